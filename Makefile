@@ -1,0 +1,39 @@
+# The README's two commands: `make run` and `make test`. Each sets up .venv when needed.
+PYTHON ?= python3.12
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: run test lint bench setup syslibs clean
+
+$(BIN)/python:
+	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) (Drake 1.58 has no wheel for older Pythons)" >&2; exit 1; }
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/pip install --quiet -e '.[test]'
+	@touch $(STAMP)
+
+syslibs:
+	@scripts/check-system-libs
+
+setup: syslibs $(STAMP)
+
+run: setup
+	$(BIN)/iropro run
+
+test: setup
+	$(BIN)/ruff check iropro_drake tests bench
+	$(BIN)/python -m pytest -q
+
+lint: setup
+	$(BIN)/ruff check iropro_drake tests bench
+	$(BIN)/ruff format --check iropro_drake tests bench
+
+bench: setup
+	$(BIN)/pip install --quiet -e '.[test,bench]'
+	for b in bench/*.py; do $(BIN)/python $$b; done
+
+clean:
+	rm -rf $(VENV) .pytest_cache

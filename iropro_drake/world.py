@@ -1,0 +1,129 @@
+"""Plain world-description types shared by perception, teaching and planning.
+
+No Drake types here: these are what the GUI, the planner and the tests exchange.
+
+Frames: the world frame W lies on the floor under the robot; Baxter's ``base`` frame is
+W translated up by 0.93 m with no rotation, so base-frame xy equals world xy.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+from scipy.spatial.transform import Rotation
+
+BASE_HEIGHT_M = 0.93
+
+Vec3 = tuple[float, float, float]
+
+
+class Pose(BaseModel):
+    """A rigid transform X_AB: position of B in A and orientation as a unit quaternion."""
+
+    model_config = ConfigDict(frozen=True)
+
+    xyz: Vec3 = (0.0, 0.0, 0.0)
+    quat_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+
+    @field_validator("quat_wxyz")
+    @classmethod
+    def _normalised(cls, q: tuple[float, float, float, float]):
+        norm = float(np.linalg.norm(q))
+        if not np.isfinite(norm) or norm < 1e-9:
+            raise ValueError("quat_wxyz must be a non-zero quaternion")
+        return tuple(float(v) / norm for v in q)
+
+    @classmethod
+    def from_matrix(cls, X: np.ndarray) -> Pose:
+        X = np.asarray(X, dtype=float)
+        x, y, z, w = Rotation.from_matrix(X[:3, :3]).as_quat()
+        return cls(xyz=tuple(X[:3, 3].tolist()), quat_wxyz=(w, x, y, z))
+
+    @classmethod
+    def from_xyz_rpy(cls, xyz, rpy=(0.0, 0.0, 0.0)) -> Pose:
+        X = np.eye(4)
+        X[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix()
+        X[:3, 3] = xyz
+        return cls.from_matrix(X)
+
+    def rotation(self) -> np.ndarray:
+        w, x, y, z = self.quat_wxyz
+        return Rotation.from_quat([x, y, z, w]).as_matrix()
+
+    def matrix(self) -> np.ndarray:
+        X = np.eye(4)
+        X[:3, :3] = self.rotation()
+        X[:3, 3] = self.xyz
+        return X
+
+    def rpy(self) -> Vec3:
+        return tuple(Rotation.from_matrix(self.rotation()).as_euler("xyz").tolist())
+
+    def yaw(self) -> float:
+        """Heading of the x axis about world z (rad)."""
+        R = self.rotation()
+        return float(np.arctan2(R[1, 0], R[0, 0]))
+
+    def inverse(self) -> Pose:
+        return Pose.from_matrix(np.linalg.inv(self.matrix()))
+
+    def __matmul__(self, other: Pose) -> Pose:
+        return Pose.from_matrix(self.matrix() @ other.matrix())
+
+
+class Landmark(BaseModel):
+    """Something on the table the robot knows about: a detected block or a marked position.
+
+    ``pose`` is X_WB (box centre for blocks, square centre on the table top for positions);
+    ``dims`` is (x, y, z) with x <= y and z the height.
+    """
+
+    model_config = ConfigDict(frozen=True)
+
+    name: Annotated[str, Field(min_length=1, max_length=64)]
+    type: Annotated[str, Field(min_length=1, max_length=64)]
+    pose: Pose
+    dims: Vec3
+    type_confidence: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
+
+
+class Atom(BaseModel):
+    """A ground predicate such as ``(on cube1 posa)``."""
+
+    model_config = ConfigDict(frozen=True)
+
+    predicate: Annotated[str, Field(min_length=1, max_length=64)]
+    args: tuple[str, ...] = ()
+
+    def to_pddl(self) -> str:
+        return "(" + " ".join((self.predicate, *self.args)) + ")"
+
+    def __str__(self) -> str:
+        return self.to_pddl()
+
+
+class WorldState(BaseModel):
+    """One perception: the landmarks seen and the atoms true of them (sorted)."""
+
+    model_config = ConfigDict(frozen=True)
+
+    landmarks: tuple[Landmark, ...] = ()
+    atoms: tuple[Atom, ...] = ()
+
+    def atom_set(self) -> frozenset[Atom]:
+        return frozenset(self.atoms)
+
+    def landmark(self, name: str) -> Landmark:
+        for lm in self.landmarks:
+            if lm.name == name:
+                return lm
+        raise KeyError(name)
+
+    def to_pddl(self) -> str:
+        return "\n".join(a.to_pddl() for a in sorted(self.atoms, key=_atom_key))
+
+
+def _atom_key(atom: Atom) -> tuple:
+    return (atom.predicate, atom.args)
