@@ -1,0 +1,176 @@
+"""Planning speed: our API against Fast Downward's own command line on the same files.
+
+For Hanoi 3-8, house building with 3/6/10/15 objects and the eight study tasks: wall time
+of ``solve()`` (model in memory; ``own_s`` is the part spent outside the planner
+subprocess), of reading the files and solving, and of the bare ``fast-downward.py``
+command line with the same search, plus plan lengths. Also compares
+optimal search configurations. Prints one JSON line.
+
+    .venv/bin/python bench/planning.py [--repeat N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from iropro_drake.paths import PLANNERS_DIR
+from iropro_drake.planning.benchmarks import HANOI_DISCS, HOUSE_OBJECTS
+from iropro_drake.planning.pddl_io import read_domain, read_problem
+from iropro_drake.planning.planner import (
+    FAST_SEARCH,
+    OPTIMAL_SEARCH,
+    Solved,
+    fast_downward_driver,
+    solve,
+)
+
+OPTIMAL_CONFIGS = {
+    "blind": ("--search", "astar(blind())"),
+    "ipdb": ("--search", "astar(ipdb())"),
+    "lmcut": ("--search", "astar(lmcut())"),
+}
+
+
+def problems() -> list[tuple[str, Path, Path]]:
+    cases = [
+        (
+            f"hanoi-{n}",
+            PLANNERS_DIR / "hanoi" / "domain.pddl",
+            PLANNERS_DIR / "hanoi" / f"hanoi-{n}.pddl",
+        )
+        for n in HANOI_DISCS
+    ]
+    cases += [
+        (
+            f"house-{n}",
+            PLANNERS_DIR / "house" / "domain.pddl",
+            PLANNERS_DIR / "house" / f"house-{n}.pddl",
+        )
+        for n in HOUSE_OBJECTS
+    ]
+    for task in sorted((PLANNERS_DIR / "study").iterdir()):
+        cases.append((f"study-{task.name}", task / "domain.pddl", task / "problem.pddl"))
+    return cases
+
+
+def bare_command_line(domain: Path, problem: Path, search: tuple[str, ...], timeout: float):
+    """Wall time of fast-downward.py itself; None when it ran past ``timeout``."""
+    alias = list(search[:2]) if search[:1] == ("--alias",) else []
+    with tempfile.TemporaryDirectory() as tmp:
+        command = [
+            sys.executable,
+            str(fast_downward_driver()),
+            "--plan-file",
+            "plan",
+            *alias,
+            str(domain),
+            str(problem),
+            *search[len(alias) :],
+        ]
+        start = time.perf_counter()
+        try:
+            subprocess.run(command, cwd=tmp, capture_output=True, timeout=timeout, check=True)
+        except subprocess.TimeoutExpired:
+            return None
+        return time.perf_counter() - start
+
+
+def timed(fn):
+    start = time.perf_counter()
+    result = fn()
+    return time.perf_counter() - start, result
+
+
+def measure(name, domain_path, problem_path, fast, repeat, timeout):
+    """Medians over ``repeat`` rounds; each round runs the three ways one after another."""
+    domain = read_domain(domain_path)
+    problem = read_problem(problem_path, domain)
+    search = FAST_SEARCH if fast else OPTIMAL_SEARCH
+    row = {"problem": name, "mode": "fast" if fast else "optimal"}
+    api, own, files, bare = [], [], [], []
+    for _ in range(repeat):
+        seconds, outcome = timed(lambda: solve(domain, problem, fast=fast, timeout_s=timeout))
+        row["outcome"] = type(outcome).__name__
+        if not isinstance(outcome, Solved):
+            return row
+        row["length"] = outcome.length
+        api.append(seconds)
+        own.append(seconds - outcome.seconds)
+        files.append(
+            timed(
+                lambda: solve(
+                    read_domain(domain_path),
+                    read_problem(problem_path),
+                    fast=fast,
+                    timeout_s=timeout,
+                )
+            )[0]
+        )
+        bare.append(bare_command_line(domain_path, problem_path, search, timeout))
+    median = statistics.median
+    row.update(
+        api_s=round(median(api), 3),
+        own_s=round(median(own), 4),
+        api_files_s=round(median(files), 3),
+    )
+    if None not in bare:
+        row.update(fd_cli_s=round(median(bare), 3), overhead=round(median(files) / median(bare), 2))
+    return row
+
+
+def compare_configs(timeout: float) -> list[dict]:
+    rows = []
+    for name, domain_path, problem_path in problems():
+        if name not in {"hanoi-8", "house-10", "study-task8"}:
+            continue
+        domain, problem = read_domain(domain_path), read_problem(problem_path)
+        for config, search in OPTIMAL_CONFIGS.items():
+            outcome = solve(domain, problem, search=search, timeout_s=timeout)
+            rows.append(
+                {
+                    "problem": name,
+                    "config": config,
+                    "outcome": type(outcome).__name__,
+                    "seconds": round(outcome.seconds, 3),
+                    "length": getattr(outcome, "length", None),
+                }
+            )
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3, help="runs per measurement (median)")
+    parser.add_argument("--timeout", type=float, default=30.0, help="bound per solve (s)")
+    args = parser.parse_args()
+    rows = []
+    for name, domain_path, problem_path in problems():
+        repeat = 1 if name in {"house-10", "house-15", "hanoi-8"} else args.repeat
+        rows.append(measure(name, domain_path, problem_path, False, repeat, args.timeout))
+        if name.startswith("house"):
+            rows.append(measure(name, domain_path, problem_path, True, repeat, args.timeout))
+    print(
+        json.dumps(
+            {
+                "bench": "planning",
+                "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+                "python": platform.python_version(),
+                "optimal_search": " ".join(OPTIMAL_SEARCH),
+                "timeout_s": args.timeout,
+                "solves": rows,
+                "configs": compare_configs(args.timeout),
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()

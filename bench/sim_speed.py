@@ -1,0 +1,68 @@
+"""Station speed: real-time rate while both arms follow a joint trajectory and the head
+camera renders once a second; and the cost of one render (colour + depth).
+
+Prints one JSON line. Usage: python bench/sim_speed.py [--duration S] [--scene FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+
+from iropro_drake.paths import DIAGRAMS_DIR
+from iropro_drake.station.scenario import load_scenario
+from iropro_drake.station.scripted import TICK, StationRunner
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=10.0)
+    parser.add_argument("--scene", default=str(DIAGRAMS_DIR / "task8.yaml"))
+    args = parser.parse_args()
+
+    scenario = load_scenario(args.scene)
+    runner = StationRunner(scenario)
+    q0 = {side: np.array(scenario.initial_arm_positions[side]) for side in ("left", "right")}
+    amplitude = np.array([0.3, 0.2, 0.3, 0.3, 0.4, 0.4, 0.5])
+    render_times, next_render = [], 0.0
+    rgb = runner.station.GetOutputPort("camera.rgb_image")
+    depth = runner.station.GetOutputPort("camera.depth_image")
+    render_wall = 0.0
+    start = time.perf_counter()
+    while runner.time < args.duration - 1e-9:
+        phase = np.sin(2 * np.pi * runner.time / 4.0)
+        for side, sign in (("left", 1.0), ("right", -1.0)):
+            runner.station.GetInputPort(f"{side}_arm.position").FixValue(
+                runner.context, q0[side] + sign * phase * amplitude)
+        if runner.time >= next_render - 1e-9:
+            t = time.perf_counter()
+            rgb.Eval(runner.context)
+            depth.Eval(runner.context)
+            render_times.append(time.perf_counter() - t)
+            render_wall += render_times[-1]
+            next_render += 1.0
+        runner.simulator.AdvanceTo(runner.time + TICK)
+    wall = time.perf_counter() - start
+    steady = render_times[1:] or render_times
+    print(json.dumps({
+        "bench": "sim_speed",
+        "scene": args.scene.rsplit("/", 1)[-1],
+        "sim_time": round(runner.time, 3),
+        "wall_time": round(wall, 3),
+        "realtime_rate": round(runner.time / wall, 3),
+        "realtime_rate_without_renders": round(runner.time / (wall - render_wall), 3),
+        "renders": len(render_times),
+        "first_render_s": round(render_times[0], 4),
+        "render_s_median": round(float(np.median(steady)), 4),
+        "time_step": scenario.plant_config.time_step,
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+    }))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,62 @@
+"""Perception subcommand: ``iropro perceive SCENE [--json] [--noise]``.
+
+Drake is imported inside the handler so that ``iropro --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+NOISE_SEED = 0
+
+
+def register(subparsers) -> None:
+    perceive = subparsers.add_parser(
+        "perceive", help="render a scene once, print the landmarks and the state seen"
+    )
+    perceive.add_argument("scene", type=Path, help="scene file (diagrams/*.yaml)")
+    perceive.add_argument("--json", action="store_true", help="print one JSON object")
+    perceive.add_argument(
+        "--noise", action="store_true", help="add depth noise (σ 2 mm, 1%% dropped pixels)"
+    )
+    perceive.set_defaults(handler=perceive_handler)
+
+
+def perceive_handler(args) -> int:
+    import numpy as np
+
+    from iropro_drake.perception.pipeline import add_depth_noise
+    from iropro_drake.perception.scene import perception_for, render_frame
+    from iropro_drake.station.scenario import load_scenario
+
+    scenario = load_scenario(args.scene)
+    frame = render_frame(scenario)
+    depth = frame.depth
+    if args.noise:
+        depth = add_depth_noise(depth, np.random.default_rng(NOISE_SEED))
+    perception = perception_for(scenario)
+    start = time.perf_counter()
+    state = perception.perceive(depth, frame.X_WC)
+    latency_ms = (time.perf_counter() - start) * 1000.0
+    objects = [lm for lm in state.landmarks if lm.type != "position"]
+    if args.json:
+        print(json.dumps({
+            "scene": str(args.scene),
+            "noise": bool(args.noise),
+            "latency_ms": round(latency_ms, 2),
+            "landmarks": [lm.model_dump(mode="json") for lm in state.landmarks],
+            "atoms": [atom.to_pddl() for atom in state.atoms],
+        }))
+        return 0
+    print(f"{len(objects)} object(s) seen in {args.scene} ({latency_ms:.1f} ms)")
+    for lm in state.landmarks:
+        x, y, z = lm.pose.xyz
+        dims = " x ".join(f"{1000 * d:.0f}" for d in lm.dims)
+        shown = "OBJECT" if lm.type == "obj" else lm.type
+        print(f"  {lm.name:8s} {shown:8s} conf {lm.type_confidence:.2f}  "
+              f"at ({x:.3f}, {y:.3f}, {z:.3f}) m  yaw {np.degrees(lm.pose.yaw()):6.1f} deg  "
+              f"{dims} mm")
+    print(state.to_pddl())
+    return 0

@@ -1,0 +1,137 @@
+"""Depth image geometry: pixels to world points, the table plane, plane coordinates.
+
+Plain numpy; no Drake types. Camera frame C is Drake's (and OpenCV's) optical frame:
++z along the optical axis, +x right in the image, +y down. Depth images hold the z
+coordinate in C (metres); 0, NaN and ±inf mean "no return".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """Pinhole intrinsics of a depth camera (pixels)."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    @classmethod
+    def from_fov_y(cls, width: int, height: int, fov_y: float) -> Intrinsics:
+        """Square pixels, principal point in the centre (Drake's CameraInfo convention)."""
+        focal = height / 2.0 / np.tan(fov_y / 2.0)
+        return cls(width, height, focal, focal, width / 2.0 - 0.5, height / 2.0 - 0.5)
+
+    def matrix(self) -> np.ndarray:
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class Plane:
+    """The plane n·p + offset = 0 with unit normal n pointing up (towards the camera)."""
+
+    normal: np.ndarray
+    offset: float
+
+    def height(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance of each point above the plane (last axis holds xyz)."""
+        n = self.normal.astype(points.dtype)
+        return points @ n + points.dtype.type(self.offset)
+
+    def basis(self) -> np.ndarray:
+        """Rows e1, e2, n: e1 is world x projected into the plane, e2 = n × e1."""
+        n = self.normal
+        e1 = np.array([1.0, 0.0, 0.0]) - n[0] * n
+        e1 /= np.linalg.norm(e1)
+        return np.stack([e1, np.cross(n, e1), n])
+
+    def origin(self) -> np.ndarray:
+        """The point of the plane nearest the world origin."""
+        return -self.offset * self.normal
+
+
+def pixel_rays(intrinsics: Intrinsics) -> np.ndarray:
+    """(H, W, 3) directions in C scaled so that their z component is 1."""
+    u = (np.arange(intrinsics.width) - intrinsics.cx) / intrinsics.fx
+    v = (np.arange(intrinsics.height) - intrinsics.cy) / intrinsics.fy
+    rays = np.empty((intrinsics.height, intrinsics.width, 3))
+    rays[..., 0] = u[None, :]
+    rays[..., 1] = v[:, None]
+    rays[..., 2] = 1.0
+    return rays
+
+
+def depth_to_world(
+    depth: np.ndarray, rays_W: np.ndarray, X_WC: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Organised points: (H, W, 3) world coordinates and the (H, W) mask of valid pixels.
+
+    ``rays_W`` are :func:`pixel_rays` of the same pixels rotated into the world
+    (``pixel_rays(K) @ R_WC.T``); computed once per camera pose, they make this one
+    multiply-add per pixel. Invalid pixels hold NaN.
+    """
+    valid = np.isfinite(depth) & (depth > 0.0)
+    z = np.where(valid, depth, np.nan).astype(rays_W.dtype)
+    points = rays_W * z[..., None]
+    points += X_WC[:3, 3].astype(rays_W.dtype)
+    return points, valid
+
+
+def world_rays(intrinsics: Intrinsics, X_WC: np.ndarray) -> np.ndarray:
+    """(H, W, 3) pixel rays (z component 1 in C) expressed in the world frame."""
+    return pixel_rays(intrinsics) @ np.asarray(X_WC)[:3, :3].T
+
+
+def fit_plane(
+    points: np.ndarray,
+    *,
+    inlier_m: float,
+    max_tilt: float,
+    iterations: int = 64,
+    sample_size: int = 3000,
+    seed: int = 0,
+) -> tuple[Plane, np.ndarray]:
+    """Robust fit of the dominant near-horizontal plane to (N, 3) points.
+
+    RANSAC on a random subsample (planes tilted more than ``max_tilt`` rad from
+    horizontal are not candidates, so block sides and the arm cannot win), then least
+    squares on all inliers. Returns the plane and the inlier mask over ``points``.
+    """
+    if len(points) < 3:
+        raise ValueError("need at least 3 points to fit a plane")
+    rng = np.random.default_rng(seed)
+    subset = points[rng.integers(0, len(points), size=min(sample_size, len(points)))]
+    triples = subset[rng.integers(0, len(subset), size=(iterations, 3))]
+    normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
+    lengths = np.linalg.norm(normals, axis=1)
+    usable = lengths > 1e-12
+    normals = normals[usable] / lengths[usable, None]
+    normals *= np.sign(normals[:, 2:3] + 1e-12)
+    upright = normals[:, 2] >= np.cos(max_tilt)
+    normals = normals[upright]
+    if len(normals) == 0:
+        raise ValueError("no near-horizontal plane candidate")
+    offsets = -np.einsum("ij,ij->i", normals, triples[usable][upright][:, 0])
+    support = (np.abs(subset @ normals.T + offsets) < inlier_m).sum(axis=0)
+    best = int(np.argmax(support))
+    plane = Plane(normals[best], float(offsets[best]))
+    for _ in range(2):  # refit on the inliers, then once more on the refined inliers
+        inliers = np.abs(plane.height(points)) < inlier_m
+        plane = _least_squares_plane(points[inliers])
+    return plane, np.abs(plane.height(points)) < inlier_m
+
+
+def _least_squares_plane(points: np.ndarray) -> Plane:
+    points = np.asarray(points, dtype=np.float64)
+    centroid = points.mean(axis=0)
+    centred = points - centroid
+    _, vectors = np.linalg.eigh(centred.T @ centred)
+    normal = vectors[:, 0] * np.sign(vectors[2, 0] + 1e-12)
+    return Plane(normal, float(-normal @ centroid))

@@ -1,0 +1,144 @@
+"""What perception knows about object types, as data: sizes, hierarchy, predicate rules.
+
+Loaded from ``types.yaml`` (or a file of the same shape); nothing here is hard-coded.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from iropro_drake.errors import UserInputError
+
+DEFAULT_TYPES_FILE = Path(__file__).with_name("types.yaml")
+ROOT_TYPE = "element"
+OBJECT_TYPE = "obj"
+POSITION_TYPE = "position"
+
+
+class TypingRule(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    cutoff_m: float = Field(gt=0.0)
+    sigma_m: float = Field(gt=0.0)
+    object_confidence: float = Field(ge=0.0, le=1.0)
+
+
+class StackRule(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", populate_by_name=True)
+
+    top: tuple[str, ...]
+    under: tuple[str, ...]
+    except_: tuple[str, ...] = Field(default=(), alias="except")
+
+
+class Classification(BaseModel):
+    model_config = ConfigDict(frozen=True)
+
+    type: str
+    confidence: float
+    distance_m: float
+
+
+class TypeKnowledge(BaseModel):
+    """Type hierarchy, reference sizes and the rules for flat/thin/stackable."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    hierarchy: dict[str, str]
+    sizes: dict[str, tuple[float, float, float]]
+    typing: TypingRule
+    flat: tuple[str, ...]
+    thin: tuple[str, ...]
+    stackable: tuple[StackRule, ...]
+
+    @model_validator(mode="after")
+    def _names_known(self):
+        known = set(self.hierarchy) | {ROOT_TYPE}
+        for child, parent in self.hierarchy.items():
+            if parent not in known:
+                raise ValueError(f"hierarchy: parent {parent!r} of {child!r} is not a type")
+        named = [*self.sizes, *self.flat, *self.thin]
+        for rule in self.stackable:
+            named += [*rule.top, *rule.under, *rule.except_]
+        unknown = sorted(set(named) - known)
+        if unknown:
+            raise ValueError(f"unknown type(s) {unknown}; declare them under hierarchy")
+        for name in self.sizes:
+            if not self.is_a(name, OBJECT_TYPE):
+                raise ValueError(f"sizes: {name!r} is not a kind of {OBJECT_TYPE!r}")
+        return self
+
+    def ancestors(self, type_name: str) -> list[str]:
+        """``type_name`` and every type above it, nearest first."""
+        chain = [type_name]
+        while chain[-1] != ROOT_TYPE and len(chain) <= len(self.hierarchy) + 1:
+            chain.append(self.hierarchy.get(chain[-1], ROOT_TYPE))
+        return chain
+
+    def is_a(self, type_name: str, ancestor: str) -> bool:
+        return ancestor in self.ancestors(type_name)
+
+    def _any(self, type_name: str, names: tuple[str, ...]) -> bool:
+        return any(self.is_a(type_name, name) for name in names)
+
+    def is_flat(self, type_name: str) -> bool:
+        return self._any(type_name, self.flat)
+
+    def is_thin(self, type_name: str) -> bool:
+        return self._any(type_name, self.thin)
+
+    def can_stack(self, top: str, under: str) -> bool:
+        return any(
+            self._any(top, rule.top)
+            and self._any(under, rule.under)
+            and not self._any(under, rule.except_)
+            for rule in self.stackable
+        )
+
+    @cached_property
+    def _sorted_sizes(self) -> tuple[list[str], np.ndarray]:
+        names = sorted(self.sizes)
+        return names, np.array([sorted(self.sizes[n]) for n in names], dtype=float)
+
+    def classify(self, dims) -> Classification:
+        """Type of a box of size ``dims`` (any order): the reference size nearest to it.
+
+        Sorted sizes are compared with sorted sizes. Beyond ``cutoff_m`` the box is the
+        generic ``obj``. The confidence of a known type is its share of the Gaussian
+        likelihoods (σ = ``sigma_m``) over all types, lowered as the distance nears the
+        cutoff; ``obj`` gets the fixed, low ``object_confidence``.
+        """
+        names, refs = self._sorted_sizes
+        distances = np.linalg.norm(refs - np.sort(np.asarray(dims, dtype=float)), axis=1)
+        best = int(np.argmin(distances))
+        nearest = float(distances[best])
+        if nearest > self.typing.cutoff_m:
+            return Classification(
+                type=OBJECT_TYPE, confidence=self.typing.object_confidence, distance_m=nearest
+            )
+        log_likelihood = -0.5 * (distances / self.typing.sigma_m) ** 2
+        share = 1.0 / float(np.sum(np.exp(log_likelihood - log_likelihood[best])))
+        confidence = share * (1.0 - (nearest / self.typing.cutoff_m) ** 2)
+        return Classification(type=names[best], confidence=confidence, distance_m=nearest)
+
+
+def load_types(path: str | Path = DEFAULT_TYPES_FILE) -> TypeKnowledge:
+    """Read a types file; a missing or malformed one raises UserInputError naming it."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as error:
+        raise UserInputError(f"{path}: cannot read ({error.strerror})") from error
+    except yaml.YAMLError as error:
+        raise UserInputError(f"{path}: not valid YAML ({error})".replace("\n", " ")) from error
+    try:
+        return TypeKnowledge.model_validate(data)
+    except ValidationError as error:
+        first = error.errors()[0]
+        field = ".".join(str(p) for p in first["loc"]) or "(top level)"
+        raise UserInputError(f"{path}: field {field}: {first['msg']}") from error

@@ -1,0 +1,262 @@
+"""Perception end to end: a depth frame and the camera pose in, a ``WorldState`` out.
+
+``Perception`` holds what does not change between frames (intrinsics, the marked
+positions, types and thresholds, the image region that can see the table) and runs the
+plain functions of ``geometry``, ``segmentation``, ``knowledge``, ``naming`` and
+``predicates`` on each frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from iropro_drake.perception.geometry import (
+    Intrinsics,
+    Plane,
+    depth_to_world,
+    fit_plane,
+    pixel_rays,
+)
+from iropro_drake.perception.knowledge import OBJECT_TYPE, TypeKnowledge, load_types
+from iropro_drake.perception.naming import Detection, assign_names
+from iropro_drake.perception.predicates import state_atoms
+from iropro_drake.perception.segmentation import (
+    Box,
+    SegmentationConfig,
+    box_gap,
+    boxes_in_frame,
+    merged_box,
+    object_mask,
+)
+from iropro_drake.world import Landmark, WorldState
+
+# A block can stand this much above the table at most (a three-high stack is ~0.15 m).
+REGION_HEIGHT_M = 0.25
+# A box covering at most this share of the box around it and a neighbour is a fragment.
+FRAGMENT_AREA = 0.5
+
+
+class PerceptionConfig(BaseModel):
+    """Thresholds beyond the segmentation's (metres)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    segmentation: SegmentationConfig = SegmentationConfig()
+    # The table region: the positions' bounding box grown by this much.
+    region_margin_m: float = Field(0.15, gt=0)
+    # (on o p) when o's centre is within this of p's in xy.
+    on_distance_m: float = Field(0.07, gt=0)
+    # Heights that meet within this count as touching (on the table, on a block).
+    contact_tolerance_m: float = Field(0.015, gt=0)
+    # A stack of identical blocks shows one top only; split a box this many times at most.
+    max_identical_stack: int = Field(3, ge=1)
+    reidentify_distance_m: float = Field(0.6, gt=0)
+    reidentify_size_m: float = Field(0.02, gt=0)
+    plane_stride: int = Field(3, ge=1)
+
+
+def add_depth_noise(
+    depth: np.ndarray, rng: np.random.Generator, sigma: float = 0.002, dropped: float = 0.01
+) -> np.ndarray:
+    """Gaussian depth noise (σ metres) and a fraction of pixels with no return (0)."""
+    noisy = depth + rng.normal(0.0, sigma, depth.shape).astype(depth.dtype)
+    noisy[rng.random(depth.shape) < dropped] = 0.0
+    return noisy
+
+
+class Perception:
+    """Depth frames to landmarks and world states for one camera and one set of positions.
+
+    ``positions`` are the marked squares (type ``position``, pose on the table top).
+    """
+
+    def __init__(
+        self,
+        *,
+        intrinsics: Intrinsics,
+        positions: Sequence[Landmark],
+        knowledge: TypeKnowledge | None = None,
+        config: PerceptionConfig | None = None,
+    ):
+        if not positions:
+            raise ValueError("perception needs the marked positions to find the table")
+        self.intrinsics = intrinsics
+        self.positions = tuple(positions)
+        self.knowledge = knowledge or load_types()
+        self.config = config or PerceptionConfig()
+        xy = np.array([p.pose.xyz[:2] for p in self.positions])
+        margin = self.config.region_margin_m
+        self.region_xy = (*(xy.min(axis=0) - margin), *(xy.max(axis=0) + margin))
+        self.table_z_prior = float(np.mean([p.pose.xyz[2] for p in self.positions]))
+        self._rays = pixel_rays(intrinsics)
+        self._view_cache: tuple[bytes, tuple[slice, slice, np.ndarray]] | None = None
+
+    def detect(self, depth: np.ndarray, X_WC: np.ndarray) -> tuple[list[Detection], Plane]:
+        """Typed boxes seen in one frame (unnamed) and the fitted table plane."""
+        depth = np.asarray(depth, dtype=np.float32).reshape(
+            self.intrinsics.height, self.intrinsics.width
+        )
+        rows, cols, rays_W = self._view(X_WC)
+        sub_depth = depth[rows, cols]
+        points, valid = depth_to_world(sub_depth, rays_W, X_WC)
+        x0, y0, x1, y1 = self.region_xy
+        with np.errstate(invalid="ignore"):
+            in_region = (
+                valid
+                & (points[..., 0] >= x0) & (points[..., 0] <= x1)
+                & (points[..., 1] >= y0) & (points[..., 1] <= y1)
+            )
+        seg = self.config.segmentation
+        stride = self.config.plane_stride
+        sample = points[::stride, ::stride][in_region[::stride, ::stride]]
+        plane, _ = fit_plane(sample, inlier_m=seg.plane_inlier_m, max_tilt=seg.plane_max_tilt_rad)
+        heights = plane.height(points)
+        mask = object_mask(heights, sub_depth, in_region, seg)
+        occluded = _occlusion_test(depth, self.intrinsics, X_WC, plane)
+        boxes = boxes_in_frame(points, heights, mask, plane, seg, occluded)
+        boxes = self._merge_fragments(boxes, plane)
+        return [d for box in boxes for d in self._typed(box)], plane
+
+    def _merge_fragments(self, boxes: list[Box], plane: Plane) -> list[Box]:
+        """Joins pieces of one block that an object on it cut apart in the image.
+
+        Two boxes spanning the same heights, less than ``join_gap_m`` apart, become one
+        when the box around both is of a known type and one of them covers at most
+        FRAGMENT_AREA of it (two whole blocks side by side are never one known block).
+        """
+        seg = self.config.segmentation
+        tol = self.config.contact_tolerance_m
+        boxes = list(boxes)
+        merged = True
+        while merged:
+            merged = False
+            for i in range(len(boxes)):
+                for j in range(i + 1, len(boxes)):
+                    a, b = boxes[i], boxes[j]
+                    if abs(a.bottom - b.bottom) > tol or abs(a.top - b.top) > tol:
+                        continue
+                    if box_gap(a, b) > seg.join_gap_m:
+                        continue
+                    union = merged_box(a, b, plane)
+                    fit = self.knowledge.classify(union.dims)
+                    smaller = min(x.dims[0] * x.dims[1] for x in (a, b))
+                    fragment = smaller <= FRAGMENT_AREA * union.dims[0] * union.dims[1]
+                    if fit.type != OBJECT_TYPE and fragment:
+                        boxes[i] = union
+                        del boxes[j]
+                        merged = True
+                        break
+                if merged:
+                    break
+        return boxes
+
+    def landmarks(
+        self, depth: np.ndarray, X_WC: np.ndarray, previous: Sequence[Landmark] = ()
+    ) -> list[Landmark]:
+        """Named object landmarks (names kept from ``previous`` where they match)."""
+        detections, _ = self.detect(depth, X_WC)
+        return self._named(detections, previous)
+
+    def perceive(
+        self, depth: np.ndarray, X_WC: np.ndarray, previous: Sequence[Landmark] = ()
+    ) -> WorldState:
+        """The world state seen in one frame: positions, objects and atoms."""
+        detections, plane = self.detect(depth, X_WC)
+        return self.state(self._named(detections, previous), table_z=self._table_z(plane))
+
+    def state(self, objects: Sequence[Landmark], *, table_z: float | None = None) -> WorldState:
+        """The world state of these objects on this table (also for ground truth)."""
+        atoms = state_atoms(
+            objects,
+            self.positions,
+            table_z=self.table_z_prior if table_z is None else table_z,
+            knowledge=self.knowledge,
+            on_distance=self.config.on_distance_m,
+            tolerance=self.config.contact_tolerance_m,
+        )
+        return WorldState(landmarks=(*self.positions, *objects), atoms=atoms)
+
+    def _named(self, detections, previous) -> list[Landmark]:
+        objects = [lm for lm in previous if lm.type != "position"]
+        return assign_names(
+            detections,
+            objects,
+            max_distance=self.config.reidentify_distance_m,
+            max_size_change=self.config.reidentify_size_m,
+        )
+
+    def _typed(self, box: Box) -> list[Detection]:
+        """The box typed; a tall box of unknown type that is a stack of identical blocks
+        (one top visible, e.g. a cube on a cube) is split into them."""
+        verdict = self.knowledge.classify(box.dims)
+        pieces = 1
+        if verdict.type == OBJECT_TYPE:
+            for n in range(2, self.config.max_identical_stack + 1):
+                split = self.knowledge.classify((*box.dims[:2], box.dims[2] / n))
+                if split.type != OBJECT_TYPE:
+                    verdict, pieces = split, n
+                    break
+        height = box.dims[2] / pieces
+        detections = []
+        for k in range(pieces):
+            X_WB = box.X_WB.copy()
+            X_WB[:3, 3] += X_WB[:3, 2] * (height * (k + 0.5) - box.dims[2] / 2.0)
+            dims = (box.dims[0], box.dims[1], height)
+            detections.append(Detection(verdict.type, verdict.confidence, X_WB, dims))
+        return detections
+
+    def _table_z(self, plane: Plane) -> float:
+        """Table height under the positions, from the fitted plane."""
+        xy = np.mean([p.pose.xyz[:2] for p in self.positions], axis=0)
+        n = plane.normal
+        return float(-(plane.offset + n[0] * xy[0] + n[1] * xy[1]) / n[2])
+
+    def _view(self, X_WC: np.ndarray) -> tuple[slice, slice, np.ndarray]:
+        """Image rows and columns that can see the table region, and their rays in the
+        world frame (cached per camera pose)."""
+        key = np.asarray(X_WC, dtype=float).tobytes()
+        if self._view_cache is None or self._view_cache[0] != key:
+            rows, cols = self._compute_roi(X_WC)
+            rays_W = (self._rays[rows, cols] @ X_WC[:3, :3].T).astype(np.float32)
+            self._view_cache = (key, (rows, cols, rays_W))
+        return self._view_cache[1]
+
+    def _compute_roi(self, X_WC: np.ndarray) -> tuple[slice, slice]:
+        x0, y0, x1, y1 = self.region_xy
+        z0 = self.table_z_prior - 0.05
+        corners = np.array(
+            [(x, y, z) for x in (x0, x1) for y in (y0, y1) for z in (z0, z0 + REGION_HEIGHT_M)]
+        )
+        p_C = (corners - X_WC[:3, 3]) @ X_WC[:3, :3]
+        K = self.intrinsics
+        if np.any(p_C[:, 2] <= 1e-6):
+            return slice(0, K.height), slice(0, K.width)
+        u = K.fx * p_C[:, 0] / p_C[:, 2] + K.cx
+        v = K.fy * p_C[:, 1] / p_C[:, 2] + K.cy
+        cols = slice(int(np.clip(np.floor(u.min()), 0, K.width)),
+                     int(np.clip(np.ceil(u.max()) + 1, 0, K.width)))
+        rows = slice(int(np.clip(np.floor(v.min()), 0, K.height)),
+                     int(np.clip(np.ceil(v.max()) + 1, 0, K.height)))
+        return rows, cols
+
+
+def _occlusion_test(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):
+    """occluded(uv, h): the pixel of each plane point sees something nearer than it."""
+    basis = plane.basis()
+    origin = plane.origin()
+
+    def occluded(uv: np.ndarray, h: np.ndarray) -> np.ndarray:
+        p_W = origin + uv @ basis[:2] + h[:, None] * basis[2]
+        p_C = (p_W - X_WC[:3, 3]) @ X_WC[:3, :3]
+        z = p_C[:, 2]
+        u = np.rint(K.fx * p_C[:, 0] / z + K.cx).astype(int)
+        v = np.rint(K.fy * p_C[:, 1] / z + K.cy).astype(int)
+        inside = (z > 0) & (u >= 0) & (u < K.width) & (v >= 0) & (v < K.height)
+        seen = np.full(len(z), np.inf)
+        seen[inside] = depth[v[inside], u[inside]]
+        return inside & (seen > 0) & (seen < z - 0.01)
+
+    return occluded

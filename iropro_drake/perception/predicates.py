@@ -1,0 +1,83 @@
+"""The state as atoms: on, clear, flat, thin, stackable — from landmarks' geometry alone.
+
+The same function describes a perception and a scene's ground truth, so the two can be
+compared atom for atom. Blocks stand upright: a landmark's bottom is its centre z minus
+half its height.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from iropro_drake.perception.knowledge import POSITION_TYPE, TypeKnowledge
+from iropro_drake.world import Atom, Landmark
+
+
+def bottom_z(landmark: Landmark) -> float:
+    return landmark.pose.xyz[2] - landmark.dims[2] / 2.0
+
+
+def top_z(landmark: Landmark) -> float:
+    return landmark.pose.xyz[2] + landmark.dims[2] / 2.0
+
+
+def support_of(obj: Landmark, others: Sequence[Landmark], tolerance: float) -> Landmark | None:
+    """The object ``obj`` stands on: its top meets obj's bottom (within ``tolerance``)
+    and obj's centre lies over its footprint (grown by ``tolerance``); the highest such."""
+    best = None
+    for under in others:
+        if under is obj or abs(top_z(under) - bottom_z(obj)) > tolerance:
+            continue
+        offset = under.pose.rotation().T @ (np.subtract(obj.pose.xyz, under.pose.xyz))
+        half = np.asarray(under.dims[:2]) / 2.0 + tolerance
+        if np.all(np.abs(offset[:2]) <= half) and (best is None or top_z(under) > top_z(best)):
+            best = under
+    return best
+
+
+def nearest_position(
+    obj: Landmark, positions: Sequence[Landmark], max_distance: float
+) -> Landmark | None:
+    """The position whose centre is nearest obj's in xy, if within ``max_distance``."""
+    best, best_distance = None, max_distance
+    for position in positions:
+        distance = float(np.hypot(*np.subtract(obj.pose.xyz[:2], position.pose.xyz[:2])))
+        if distance <= best_distance:
+            best, best_distance = position, distance
+    return best
+
+
+def state_atoms(
+    objects: Sequence[Landmark],
+    positions: Sequence[Landmark],
+    *,
+    table_z: float,
+    knowledge: TypeKnowledge,
+    on_distance: float,
+    tolerance: float,
+) -> tuple[Atom, ...]:
+    """Every true atom, sorted. ``(on o p)`` needs o resting on the table (bottom within
+    ``tolerance`` of ``table_z``, nothing under it) within ``on_distance`` of p."""
+    atoms: set[Atom] = set()
+    for obj in objects:
+        under = support_of(obj, objects, tolerance)
+        if under is None and abs(bottom_z(obj) - table_z) <= tolerance:
+            under = nearest_position(obj, positions, on_distance)
+        if under is not None:
+            atoms.add(Atom(predicate="on", args=(obj.name, under.name)))
+    covered = {atom.args[1] for atom in atoms}
+    elements = [*objects, *positions]
+    for element in elements:
+        if element.name not in covered:
+            atoms.add(Atom(predicate="clear", args=(element.name,)))
+        if knowledge.is_flat(element.type):
+            atoms.add(Atom(predicate="flat", args=(element.name,)))
+        if element.type != POSITION_TYPE and knowledge.is_thin(element.type):
+            atoms.add(Atom(predicate="thin", args=(element.name,)))
+    for obj in objects:
+        for under in elements:
+            if under is not obj and knowledge.can_stack(obj.type, under.type):
+                atoms.add(Atom(predicate="stackable", args=(obj.name, under.name)))
+    return tuple(sorted(atoms, key=lambda a: (a.predicate, a.args)))

@@ -1,0 +1,113 @@
+"""Adapters from the station's scenes to perception's inputs, and scene ground truth.
+
+Imports the station (and so pydrake) — for the CLI, tests and benchmarks, not for the
+plain perception functions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.schema import Transform
+from pydrake.math import RigidTransform, RollPitchYaw
+
+from iropro_drake.perception.geometry import Intrinsics
+from iropro_drake.perception.naming import Detection, assign_names
+from iropro_drake.perception.pipeline import Perception, PerceptionConfig
+from iropro_drake.station.scenario import (
+    OBJECT_DIMS,
+    PlacedObject,
+    SceneObject,
+    camera_intrinsics,
+    object_poses,
+    replace,
+    table_top_z,
+)
+from iropro_drake.station.station import fix_default_inputs, make_station
+from iropro_drake.world import Landmark, Pose
+
+POSITION_THICKNESS_M = 0.001
+
+
+def intrinsics_of(scenario) -> Intrinsics:
+    k = camera_intrinsics(scenario)
+    return Intrinsics(k.width, k.height, k.fx, k.fy, k.cx, k.cy)
+
+
+def position_landmarks(scenario) -> list[Landmark]:
+    """The marked squares as landmarks ``pos<name>`` on the table top."""
+    z = table_top_z(scenario)
+    return [
+        Landmark(
+            name=f"pos{p.name.lower()}",
+            type="position",
+            pose=Pose(xyz=(float(p.xy[0]), float(p.xy[1]), z)),
+            dims=(p.size, p.size, POSITION_THICKNESS_M),
+        )
+        for p in scenario.positions
+    ]
+
+
+def true_detection(obj: PlacedObject) -> Detection:
+    """A placed object as perception would report it: frame x along the shorter side."""
+    X_WB = np.array(obj.X_WO, dtype=float)
+    dx, dy, dz = obj.dims
+    if dx > dy:
+        X_WB[:3, :2] = np.stack([X_WB[:3, 1], -X_WB[:3, 0]], axis=1)
+        dx, dy = dy, dx
+    return Detection(obj.type, 1.0, X_WB, (dx, dy, dz))
+
+
+def true_landmarks(objects: list[PlacedObject]) -> list[Landmark]:
+    """Ground-truth object landmarks, named as perception names them."""
+    return assign_names([true_detection(o) for o in objects])
+
+
+def scene_truth(scenario) -> list[Landmark]:
+    return true_landmarks(object_poses(scenario))
+
+
+def perception_for(scenario, config: PerceptionConfig | None = None) -> Perception:
+    """Perception set up for a scene's camera and marked positions."""
+    return Perception(
+        intrinsics=intrinsics_of(scenario), positions=position_landmarks(scenario), config=config
+    )
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One rendered head-camera frame: depth (H, W) float32 metres and X_WC (4x4)."""
+
+    depth: np.ndarray
+    X_WC: np.ndarray
+
+
+def render_frame(scenario, *, arm_positions: Mapping[str, Sequence[float]] | None = None):
+    """Builds the scene's station and renders the head camera once, objects at their
+    initial poses; ``arm_positions`` ({"left"|"right": 7 joints}) poses the arms."""
+    station = make_station(scenario=scenario)
+    context = station.CreateDefaultContext()
+    fix_default_inputs(station, context, scenario)
+    if arm_positions:
+        plant = station.GetSubsystemByName("plant")
+        plant_context = plant.GetMyMutableContextFromRoot(context)
+        for side, q in arm_positions.items():
+            instance = plant.GetModelInstanceByName(f"{side}_arm")
+            plant.SetPositions(plant_context, instance, np.asarray(q, dtype=float))
+    image = station.GetOutputPort("camera.depth_image").Eval(context)
+    X_WC = station.GetOutputPort("camera.X_WC").Eval(context).GetAsMatrix4()
+    return Frame(np.array(image.data, dtype=np.float32)[..., 0], X_WC)
+
+
+def with_objects(scenario, objects: Sequence[tuple[str, str, Sequence[float], float]]):
+    """A copy of ``scenario`` holding ``objects`` = (name, type, (x, y, bottom above the
+    table), yaw) instead of its own; bottom 0 stands on the table."""
+    table_z = table_top_z(scenario)
+    placed = []
+    for name, type_name, (x, y, bottom), yaw in objects:
+        centre = (x, y, table_z + bottom + OBJECT_DIMS[type_name][2] / 2.0)
+        X_WO = RigidTransform(RollPitchYaw(0.0, 0.0, yaw), centre)
+        placed.append(SceneObject(name=name, type=type_name, X_WO=Transform(X_WO)))
+    return replace(scenario, objects=placed)

@@ -1,0 +1,393 @@
+"""From world points above the table to boxes: clusters, stacks, oriented rectangles.
+
+Plain numpy/scipy. Clustering is connected components on the organised depth grid
+(``scipy.ndimage.label``), cut at depth jumps so that a block seen in front of another
+does not merge with it; ``bench/perception.py`` measures it against a KD-tree radius
+graph (same clusters, far slower).
+
+A cluster may hold a stack. It is split by its distinct top surfaces: on a top-down
+height map of the cluster (max height per cell), every flat level (a cube's or base's top)
+ends one object, and a top rising clearly above the highest flat level (a roof's ridge)
+is one more object. Cells are assigned to the object whose height band holds them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+from scipy import ndimage
+from scipy.spatial import ConvexHull, QhullError
+
+from iropro_drake.perception.geometry import Plane
+
+EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
+# occluded(uv (N, 2), heights (N,)) -> (N,) bool: the camera's view of these plane points
+# is blocked by something nearer.
+Occlusion = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+class SegmentationConfig(BaseModel):
+    """Thresholds of the segmentation (metres unless named otherwise)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    plane_inlier_m: float = Field(0.006, gt=0)
+    plane_max_tilt_rad: float = Field(0.25, gt=0)
+    above_plane_m: float = Field(0.008, gt=0)
+    depth_jump_m: float = Field(0.015, gt=0)
+    min_cluster_pixels: int = Field(60, ge=1)
+    max_object_height_m: float = Field(0.2, gt=0)
+    resting_max_m: float = Field(0.02, gt=0)
+    cell_m: float = Field(0.004, gt=0)
+    level_tolerance_m: float = Field(0.004, gt=0)
+    min_level_cells: int = Field(20, ge=1)
+    level_concentration: float = Field(2.0, gt=0)
+    min_peaked_top_m: float = Field(0.012, gt=0)
+    min_object_cells: int = Field(12, ge=1)
+    band_step_m: float = Field(0.012, gt=0)
+    join_gap_m: float = Field(0.025, gt=0)
+    join_height_m: float = Field(0.012, gt=0)
+    edge_quantile: float = Field(0.003, ge=0, lt=0.5)
+
+
+@dataclass(frozen=True)
+class Box:
+    """A box resting on the table or on another box.
+
+    ``X_WB`` has its origin at the box centre, x along the shorter side, z along the table
+    normal; ``dims`` = (x, y, z) with x <= y. ``bottom``/``top`` are heights above the
+    table plane.
+    """
+
+    X_WB: np.ndarray
+    dims: tuple[float, float, float]
+    bottom: float
+    top: float
+
+
+@dataclass(frozen=True)
+class Rectangle:
+    """An oriented rectangle in plane coordinates; ``axis`` is the unit x (shorter) side."""
+
+    centre: np.ndarray
+    axis: np.ndarray
+    size: tuple[float, float]
+
+
+def object_mask(
+    heights: np.ndarray, depth: np.ndarray, in_region: np.ndarray, config: SegmentationConfig
+) -> np.ndarray:
+    """Pixels above the table by the margin and below the tallest stack, inside the
+    region, not just behind a depth jump.
+
+    At a depth jump between neighbouring pixels the farther one is dropped: it lies on
+    whatever is seen behind an edge, and removing it cuts the grid between objects.
+    """
+    with np.errstate(invalid="ignore"):
+        mask = (
+            in_region
+            & (heights > config.above_plane_m)
+            & (heights <= config.max_object_height_m)
+        )
+    behind = np.zeros_like(mask)
+    jump = config.depth_jump_m
+    # The neighbours that 8-connected labelling links: right, down and both diagonals.
+    pairs = (
+        (np.s_[:, 1:], np.s_[:, :-1]),
+        (np.s_[1:, :], np.s_[:-1, :]),
+        (np.s_[1:, 1:], np.s_[:-1, :-1]),
+        (np.s_[1:, :-1], np.s_[:-1, 1:]),
+    )
+    with np.errstate(invalid="ignore"):
+        for one, other in pairs:
+            step = depth[one] - depth[other]
+            behind[one] |= step > jump
+            behind[other] |= step < -jump
+    return mask & ~behind
+
+
+def clusters(
+    mask: np.ndarray, heights: np.ndarray, uv: np.ndarray, config: SegmentationConfig
+) -> list[np.ndarray]:
+    """Flat pixel indices of each cluster of pixels that can be a resting object.
+
+    ``uv`` (H, W, 2) are the plane coordinates of the pixels. Connected components of
+    ``mask``; then a component that does not reach the table (a block whose overhang
+    hides the one it stands on, cut from it at the depth jump) joins the components it
+    stands on: their tops meet its bottom and its footprint. Dropped: components smaller
+    than ``min_cluster_pixels``; components touching a pixel higher than
+    ``max_object_height_m`` (the arm reaching over the table: its low part is cut off by
+    the height limit but still touches the rest); clusters whose lowest point is more
+    than ``resting_max_m`` above the table (a gripper in the air).
+    """
+    labels, count = ndimage.label(mask, structure=EIGHT_CONNECTED)
+    if count == 0:
+        return []
+    with np.errstate(invalid="ignore"):
+        tall = heights > config.max_object_height_m
+    next_to_tall = set(np.unique(labels[ndimage.binary_dilation(tall, EIGHT_CONNECTED)]))
+    flat = labels.ravel()
+    order = np.argsort(flat, kind="stable")
+    starts = np.searchsorted(flat[order], np.arange(1, count + 2))
+    flat_heights = heights.ravel()
+    flat_uv = uv.reshape(-1, 2)
+    parts = []
+    for k in range(count):
+        pixels = order[starts[k] : starts[k + 1]]
+        if len(pixels) >= config.min_cluster_pixels and k + 1 not in next_to_tall:
+            parts.append(pixels)
+    groups = _join_supported(parts, flat_heights, flat_uv, config)
+    return [
+        pixels for pixels in groups if flat_heights[pixels].min() <= config.resting_max_m
+    ]
+
+
+def _join_supported(parts, heights, uv, config: SegmentationConfig) -> list[np.ndarray]:
+    """Joins each part that does not reach the table with the parts it stands on."""
+    # Robust extremes: depth noise makes the plain min/max of many points wander.
+    lows = [float(np.quantile(heights[p], 0.01)) for p in parts]
+    highs = [float(np.quantile(heights[p], 0.99)) for p in parts]
+    owner = list(range(len(parts)))
+
+    def root(i: int) -> int:
+        while owner[i] != i:
+            i = owner[i]
+        return i
+
+    for i in sorted(range(len(parts)), key=lambda k: lows[k]):
+        if lows[i] <= config.resting_max_m:
+            continue
+        footprint = min_area_rectangle(uv[parts[i]])
+        if footprint is None:
+            continue
+        for j in range(len(parts)):
+            if j == i or abs(highs[j] - lows[i]) > config.join_height_m:
+                continue
+            tops = parts[j][heights[parts[j]] >= highs[j] - config.level_tolerance_m]
+            if _distance_to_rectangle(uv[tops], footprint).min() <= config.join_gap_m:
+                owner[root(j)] = root(i)
+    groups: dict[int, list[np.ndarray]] = {}
+    for i, pixels in enumerate(parts):
+        groups.setdefault(root(i), []).append(pixels)
+    return [np.concatenate(members) for members in groups.values()]
+
+
+def _distance_to_rectangle(points: np.ndarray, rectangle: Rectangle) -> np.ndarray:
+    axis = rectangle.axis
+    local = (points - rectangle.centre) @ np.stack([axis, (-axis[1], axis[0])], axis=1)
+    outside = np.maximum(np.abs(local) - np.asarray(rectangle.size) / 2.0, 0.0)
+    return np.linalg.norm(outside, axis=1)
+
+
+def split_stack(
+    uv: np.ndarray,
+    h: np.ndarray,
+    config: SegmentationConfig,
+    occluded: Occlusion | None = None,
+) -> list[tuple[Rectangle, float, float]]:
+    """Objects of one cluster, bottom up: (rectangle, bottom height, top height).
+
+    ``uv`` are plane coordinates (N, 2) and ``h`` heights above the plane (N,). An object
+    under another is partly hidden by it; with ``occluded`` (which plane points the
+    camera cannot see), its visible top is mirrored through the centre of what stands on
+    it and the mirrored points the camera could not have seen are added (stacks are
+    built roughly centred: the centre of the rectangle around all points above it), so
+    that its far side is not lost.
+    """
+    cells = np.floor((uv - uv.min(axis=0)) / config.cell_m).astype(np.int64)
+    shape = tuple(cells.max(axis=0) + 1)
+    height_map = np.full(shape, -np.inf)
+    order = np.argsort(h)  # later writes win: each cell keeps its highest point
+    height_map[cells[order, 0], cells[order, 1]] = h[order]
+    occupied = np.isfinite(height_map)
+    bounds = _height_bounds(height_map[occupied], h, config)
+    tol = config.level_tolerance_m
+    objects: list[tuple[Rectangle, float, float]] = []
+    step_over = config.band_step_m
+    bridge = max(1, int(np.ceil(config.join_gap_m / 2.0 / config.cell_m)))
+    for band, (bottom, top) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
+        lower = -np.inf if band == 0 else bottom + step_over
+        upper = np.inf if band == len(bounds) - 2 else top + step_over
+        at_least = occupied & (height_map > lower)
+        in_band = at_least & (height_map <= upper)
+        # Parts of one object can lie apart where what stands on it hides the gap.
+        bridged = ndimage.binary_dilation(at_least, EIGHT_CONNECTED, iterations=bridge)
+        regions, count = ndimage.label(bridged, structure=EIGHT_CONNECTED)
+        regions[~at_least] = 0
+        for region in range(1, count + 1):
+            in_region = regions == region
+            own_cells = in_band & in_region
+            if own_cells.sum() < config.min_object_cells:
+                continue
+            # Its own top cells, and its sides: points of its region below its top.
+            point_in_region = in_region[cells[:, 0], cells[:, 1]]
+            own = own_cells[cells[:, 0], cells[:, 1]] | (
+                point_in_region & (h < top - tol) & (h > bottom + tol)
+            )
+            footprint = uv[own]
+            above = point_in_region & (h > top + step_over)
+            upper = min_area_rectangle(uv[above]) if occluded is not None else None
+            if upper is not None:
+                centre = upper.centre
+                mirrored = 2.0 * centre - uv[own & (np.abs(h - top) <= tol)]
+                hidden = occluded(mirrored, np.full(len(mirrored), top))
+                footprint = np.concatenate([footprint, mirrored[hidden]])
+            rectangle = min_area_rectangle(footprint, config.edge_quantile)
+            if rectangle is not None:
+                objects.append((rectangle, bottom, top))
+    return objects
+
+
+def _height_bounds(cell_heights: np.ndarray, h: np.ndarray, config: SegmentationConfig):
+    """Heights separating stacked objects: 0, each flat level, and a peaked top if any."""
+    levels = flat_levels(cell_heights, config)
+    tol = config.level_tolerance_m
+    refined = []
+    for level in levels:
+        near = h[np.abs(h - level) <= tol]
+        refined.append(float(np.median(near)) if len(near) else level)
+    top = float(np.quantile(cell_heights, 0.97))
+    bounds = [0.0, *refined]
+    if top > bounds[-1] + config.min_peaked_top_m or len(bounds) == 1:
+        bounds.append(top)
+    return bounds
+
+
+def flat_levels(cell_heights: np.ndarray, config: SegmentationConfig) -> list[float]:
+    """Heights of flat tops, ascending: histogram peaks that are dense and concentrated.
+
+    A flat top puts many cells within ±tolerance of one height; a slope (a roof) or a
+    side spreads them evenly, so a peak must hold ``level_concentration`` times as many
+    cells as the two bands of the same width beside it together.
+    """
+    tol = config.level_tolerance_m
+    step = tol / 4.0
+    edges = np.arange(0.0, cell_heights.max() + 4 * tol + step, step)
+    counts, _ = np.histogram(cell_heights, bins=edges)
+    cumulative = np.concatenate([[0], np.cumsum(counts)])
+    half = 4  # bins in one tolerance
+
+    def window(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        return cumulative[np.clip(hi, 0, len(counts))] - cumulative[np.clip(lo, 0, len(counts))]
+
+    centre = np.arange(len(counts))
+    inside = window(centre - half, centre + half + 1)
+    beside = window(centre - 3 * half, centre - half) + window(
+        centre + half + 1, centre + 3 * half + 1
+    )
+    is_peak = (inside >= config.min_level_cells) & (
+        inside >= config.level_concentration * beside
+    )
+    narrow = window(centre - 1, centre + 2)  # breaks ties between windows holding one spike
+    levels: list[float] = []
+    for index in np.lexsort((-narrow, -inside)):
+        if not is_peak[index]:
+            continue
+        height = _mean_shift(cell_heights, (edges[index] + edges[index + 1]) / 2.0, tol)
+        if all(abs(height - other) > 2.5 * tol for other in levels):
+            levels.append(float(height))
+    return sorted(levels)
+
+
+def _mean_shift(values: np.ndarray, start: float, radius: float, steps: int = 3) -> float:
+    """Move ``start`` to the median of the values within ``radius`` of it, a few times."""
+    centre = start
+    for _ in range(steps):
+        near = values[np.abs(values - centre) <= radius]
+        if len(near) == 0:
+            break
+        centre = float(np.median(near))
+    return centre
+
+
+def min_area_rectangle(points: np.ndarray, edge_quantile: float = 0.0) -> Rectangle | None:
+    """Smallest-area rectangle around (N, 2) points (rotating calipers over the hull).
+
+    The hull gives the orientation; the extents along it are then taken between the
+    ``edge_quantile`` and 1 - ``edge_quantile`` quantiles so that a few noisy points
+    outside an edge do not widen the rectangle.
+    """
+    try:
+        hull = points[ConvexHull(points).vertices]
+    except (QhullError, ValueError):
+        return None
+    edges = np.roll(hull, -1, axis=0) - hull
+    angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
+    axes = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    normals = np.stack([-axes[:, 1], axes[:, 0]], axis=1)
+    along = hull @ axes.T
+    across = hull @ normals.T
+    areas = (along.max(axis=0) - along.min(axis=0)) * (across.max(axis=0) - across.min(axis=0))
+    best = int(np.argmin(areas))
+    axis, normal = axes[best], normals[best]
+    quantiles = (edge_quantile, 1.0 - edge_quantile)
+    a_lo, a_hi = np.quantile(points @ axis, quantiles)
+    b_lo, b_hi = np.quantile(points @ normal, quantiles)
+    centre = (a_lo + a_hi) / 2.0 * axis + (b_lo + b_hi) / 2.0 * normal
+    span_a, span_b = float(a_hi - a_lo), float(b_hi - b_lo)
+    if span_a <= span_b:
+        return Rectangle(centre, axis, (span_a, span_b))
+    return Rectangle(centre, normal, (span_b, span_a))
+
+
+def boxes_in_frame(
+    points: np.ndarray,
+    heights: np.ndarray,
+    mask: np.ndarray,
+    plane: Plane,
+    config: SegmentationConfig,
+    occluded: Occlusion | None = None,
+) -> list[Box]:
+    """All boxes seen: cluster the mask, split each cluster's stack, place in the world."""
+    basis = plane.basis()
+    origin = plane.origin()
+    uv = np.zeros((*mask.shape, 2))
+    uv[mask] = points[mask] @ basis[:2].T
+    flat_uv = uv.reshape(-1, 2)
+    flat_heights = heights.ravel()
+    boxes: list[Box] = []
+    for pixels in clusters(mask, heights, uv, config):
+        found = split_stack(flat_uv[pixels], flat_heights[pixels], config, occluded)
+        for rectangle, bottom, top in found:
+            boxes.append(_box(rectangle, bottom, top, basis, origin))
+    return boxes
+
+
+def _box(rectangle: Rectangle, bottom: float, top: float, basis, origin) -> Box:
+    x_axis = rectangle.axis[0] * basis[0] + rectangle.axis[1] * basis[1]
+    normal = basis[2]
+    X_WB = np.eye(4)
+    X_WB[:3, :3] = np.stack([x_axis, np.cross(normal, x_axis), normal], axis=1)
+    centre_in_plane = rectangle.centre[0] * basis[0] + rectangle.centre[1] * basis[1]
+    X_WB[:3, 3] = origin + centre_in_plane + normal * (bottom + top) / 2.0
+    dims = (rectangle.size[0], rectangle.size[1], top - bottom)
+    return Box(X_WB=X_WB, dims=dims, bottom=bottom, top=top)
+
+
+def box_gap(a: Box, b: Box) -> float:
+    """Distance between two boxes' footprints (0 when they overlap), via their corners."""
+    gaps = []
+    for one, other in ((a, b), (b, a)):
+        rectangle = Rectangle(one.X_WB[:2, 3], one.X_WB[:2, 0], one.dims[:2])
+        gaps.append(_distance_to_rectangle(footprint_corners(other)[:, :2], rectangle).min())
+    return float(min(gaps))
+
+
+def footprint_corners(box: Box) -> np.ndarray:
+    """The four bottom corners of a box in the world (4, 3)."""
+    half_x = box.X_WB[:3, 0] * box.dims[0] / 2.0
+    half_y = box.X_WB[:3, 1] * box.dims[1] / 2.0
+    centre = box.X_WB[:3, 3]
+    return np.array([centre + sx * half_x + sy * half_y for sx in (-1, 1) for sy in (-1, 1)])
+
+
+def merged_box(a: Box, b: Box, plane: Plane) -> Box:
+    """One box around two boxes of the same height band (the smallest rectangle)."""
+    basis = plane.basis()
+    corners = np.vstack([footprint_corners(a), footprint_corners(b)]) @ basis[:2].T
+    rectangle = min_area_rectangle(corners)
+    bottom, top = min(a.bottom, b.bottom), max(a.top, b.top)
+    return _box(rectangle, bottom, top, basis, plane.origin())

@@ -1,0 +1,46 @@
+# Object types the perception knows, their reference sizes (metres, any order: they are
+# compared sorted with sorted measured sizes) and the rules the state is built from.
+# Seeded with the seed system's values.
+
+# Parent of each type; `element` is the root. `obj` is the generic object type (shown to
+# users as OBJECT; PDDL's built-in `object` is never used as a type name).
+hierarchy:
+  position: element
+  obj: element
+  cube: obj
+  base: obj
+  roof: obj
+  disc1: obj
+  disc2: obj
+  disc3: obj
+
+sizes:
+  cube: [0.066, 0.066, 0.05]
+  base: [0.04, 0.11, 0.04]
+  roof: [0.04, 0.067, 0.05]
+  # Tower-of-Hanoi discs (cylinders: their footprint rectangle is a square).
+  disc1: [0.042, 0.042, 0.02]
+  disc2: [0.057, 0.057, 0.02]
+  disc3: [0.07, 0.07, 0.02]
+
+# Typing: nearest reference size (Euclidean distance of sorted sizes) within
+# `cutoff_m`, else `obj`. `sigma_m` is the size measurement noise used to turn distances
+# into confidences; `obj` always gets `object_confidence`.
+typing:
+  cutoff_m: 0.011
+  sigma_m: 0.004
+  object_confidence: 0.25
+
+# (flat e) and (thin o) hold for these types (and their subtypes).
+flat: [cube, base, position, disc1, disc2, disc3]
+thin: [cube, roof]
+
+# (stackable o e): o may be put on e when some rule has o's type under `top` and e's
+# type under `under`, and e's type is not under that rule's `except`.
+stackable:
+  - {top: [cube, roof], under: [element], except: [roof]}
+  - {top: [base], under: [position, base]}
+  - {top: [obj], under: [position]}
+  # Hanoi: a disc only on a larger disc.
+  - {top: [disc1], under: [disc2, disc3]}
+  - {top: [disc2], under: [disc3]}

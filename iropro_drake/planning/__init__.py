@@ -1,0 +1,69 @@
+"""Action models and planning: infer, edit, write PDDL, solve with Fast Downward, review.
+
+Pure Python (no Drake). The main entry points::
+
+    infer_action(name, before, after, object_types)      -> Action
+    edits.generalise_parameter / add_precondition / ...  -> Domain (or EditRejected)
+    write_domain / write_problem / read_domain / read_problem
+    problem_from_world(world_state, goals, domain=...)   -> Problem
+    solve(domain, problem, fast=False, timeout_s=60)     -> Solved | Unsolvable | TimedOut
+                                                            | InvalidInput | PlannerError
+    validate_plan(domain, problem, plan)                 -> PlanCheck
+    review(domain, problem) / explain(...)               -> tuple[Hint, ...]
+"""
+
+from __future__ import annotations
+
+import importlib
+
+# Names exported here, by module: imported on first use so that building the CLI parser
+# (which imports iropro_drake.planning.cli) stays cheap.
+_EXPORTS = {
+    "edits": ("EditRejected", "parse_literal"),
+    "inference": ("infer_action",),
+    "model": (
+        "Action",
+        "Domain",
+        "Literal",
+        "ModelError",
+        "PredicateSignature",
+        "Problem",
+        "TypedName",
+        "TypeHierarchy",
+        "atom",
+        "display_type",
+        "lit",
+    ),
+    "pddl_io": (
+        "parse_domain",
+        "parse_plan",
+        "parse_problem",
+        "read_domain",
+        "read_plan",
+        "read_problem",
+        "write_domain",
+        "write_plan",
+        "write_problem",
+    ),
+    "planner": (
+        "InvalidInput",
+        "PlannerError",
+        "PlanOutcome",
+        "Solved",
+        "TimedOut",
+        "Unsolvable",
+        "solve",
+    ),
+    "plans": ("PlanCheck", "PlanStep", "validate_plan"),
+    "problems": ("load_partial_domain", "problem_from_world"),
+    "review": ("Hint", "explain", "review"),
+}
+_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
+__all__ = sorted(_MODULE_OF)
+
+
+def __getattr__(name: str):
+    if name in _MODULE_OF:
+        module = importlib.import_module(f"{__name__}.{_MODULE_OF[name]}")
+        return getattr(module, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,398 @@
+"""Read and write PDDL: a deterministic writer and a reader built on the ``pddl`` parser.
+
+The writer sorts everything (types, predicates, actions, literals, objects) so the same
+model always gives the same text, and ``read_domain(write_domain(d)) == d``. An action's
+keyframe program id travels in a ``; program:`` comment line just before the action.
+
+The reader accepts STRIPS with typing, negative preconditions, constants and 0-ary
+predicates, including files we did not write. Every error names the file and line:
+``domain.pddl:12: unknown predicate 'ontop' (known: clear, on)``.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from collections import defaultdict
+from pathlib import Path
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.planning.model import (
+    ROOT_TYPE,
+    Action,
+    Domain,
+    Literal,
+    ModelError,
+    PredicateSignature,
+    Problem,
+    TypedName,
+    TypeHierarchy,
+    atom,
+    atom_key,
+)
+from iropro_drake.planning.plans import PlanStep
+from iropro_drake.world import Atom
+
+REQUIREMENTS = "(:requirements :strips :typing :negative-preconditions)"
+PROGRAM_COMMENT = "; program:"
+SUPPORTED_REQUIREMENTS = {"strips", "typing", "negative-preconditions"}
+
+
+# ----------------------------------------------------------------------------- writer
+
+
+def _typed_list(items: tuple[TypedName, ...] | list[TypedName], keep_order: bool = False) -> str:
+    """``?a ?b - t1 ?c - t2``: consecutive names of one type share its tag; untyped
+    (all ``object``) lists carry no tags."""
+    if not keep_order:
+        items = sorted(items, key=lambda i: (i.type, i.name))
+    if all(item.type == ROOT_TYPE for item in items):
+        return " ".join(item.name for item in items)
+    groups: list[tuple[str, list[str]]] = []
+    for item in items:
+        if groups and groups[-1][0] == item.type:
+            groups[-1][1].append(item.name)
+        else:
+            groups.append((item.type, [item.name]))
+    return " ".join(f"{' '.join(names)} - {type_}" for type_, names in groups)
+
+
+def _conjunction(literals: list[str]) -> str:
+    if len(literals) == 1:
+        return literals[0]
+    return "(and " + " ".join(literals) + ")"
+
+
+def _action_text(action: Action) -> str:
+    lines = []
+    if action.program_id is not None:
+        lines.append(f"  {PROGRAM_COMMENT} {action.program_id}")
+    lines.append(f"  (:action {action.name}")
+    lines.append(f"    :parameters ({_typed_list(action.parameters, keep_order=True)})")
+    if action.preconditions:
+        pre = _conjunction([lit.to_pddl() for lit in action.preconditions])
+        lines.append(f"    :precondition {pre}")
+    effects = [a.to_pddl() for a in action.add_effects]
+    effects += [f"(not {a.to_pddl()})" for a in action.del_effects]
+    lines.append(f"    :effect {_conjunction(effects) if effects else '(and)'})")
+    return "\n".join(lines)
+
+
+def write_domain(domain: Domain) -> str:
+    children: dict[str, list[str]] = defaultdict(list)
+    for child, parent in domain.types.parents:
+        children[parent].append(child)
+    parts = [f"(define (domain {domain.name})", f"  {REQUIREMENTS}"]
+    if children:
+        order = sorted(children, key=lambda t: (len(domain.types.ancestors(t)), t))
+        type_lines = [f"    {' '.join(sorted(children[parent]))} - {parent}" for parent in order]
+        parts.append("  (:types\n" + "\n".join(type_lines) + ")")
+    if domain.constants:
+        parts.append(f"  (:constants {_typed_list(domain.constants)})")
+    predicates = []
+    for p in domain.predicates:
+        params = _typed_list(p.params, keep_order=True)
+        predicates.append(f"    ({p.name}{' ' + params if params else ''})")
+    parts.append("  (:predicates\n" + "\n".join(predicates) + ")")
+    parts.extend(_action_text(a) for a in domain.actions)
+    return "\n".join(parts) + ")\n"
+
+
+def write_problem(problem: Problem) -> str:
+    parts = [f"(define (problem {problem.name})", f"  (:domain {problem.domain_name})"]
+    if problem.objects:
+        parts.append(f"  (:objects {_typed_list(problem.objects)})")
+    init = "\n".join(f"    {a.to_pddl()}" for a in sorted(problem.init, key=atom_key))
+    parts.append("  (:init" + ("\n" + init if init else "") + ")")
+    goals = [g.to_pddl() for g in problem.goals]
+    parts.append(f"  (:goal {_conjunction(goals) if goals else '(and)'})")
+    return "\n".join(parts) + ")\n"
+
+
+def write_plan(plan: tuple[PlanStep, ...] | list[PlanStep]) -> str:
+    return "".join(step.to_pddl() + "\n" for step in plan)
+
+
+# ----------------------------------------------------------------------------- reader
+
+
+@functools.cache
+def _domain_parser():
+    from pddl.parser.domain import DomainParser
+
+    return DomainParser()
+
+
+@functools.cache
+def _problem_parser():
+    from pddl.parser.problem import ProblemParser
+
+    return ProblemParser()
+
+
+def _error(source: str, line: int, message: str) -> UserInputError:
+    return UserInputError(f"{source}:{line}: {message}")
+
+
+def _line_at(text: str, index: int) -> int:
+    return text.count("\n", 0, max(index, 0)) + 1
+
+
+def _find_line(text: str, patterns: list[str], start: int = 0, end: int | None = None) -> int:
+    """Line of the first pattern found in text[start:end] (tried in order), else start's."""
+    region = text[start:end]
+    for pattern in patterns:
+        match = re.search(pattern, region, re.IGNORECASE)
+        if match:
+            return _line_at(text, start + match.start())
+    return _line_at(text, start)
+
+
+def _atom_pattern(a: Atom) -> str:
+    return r"\(\s*" + r"\s+".join(re.escape(t) + r"(?![\w\-])" for t in (a.predicate, *a.args))
+
+
+def _parse_fresh_after_error(parser, text: str):
+    try:
+        return parser(text)
+    except Exception:
+        # The pddl transformers keep state after a failed parse: start afresh next time.
+        _domain_parser.cache_clear()
+        _problem_parser.cache_clear()
+        raise
+
+
+def _parse(text: str, source: str, parser) -> object:
+    from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
+
+    end_of_file = _error(
+        source, _line_at(text, len(text.rstrip())), "unexpected end of file (a ')' is missing)"
+    )
+    try:
+        return _parse_fresh_after_error(parser, text)
+    except UnexpectedEOF:
+        raise end_of_file from None
+    except UnexpectedCharacters as error:
+        word = (
+            re.match(r"[^\s()]*", text[error.pos_in_stream :]).group(0) or text[error.pos_in_stream]
+        )
+        raise _error(source, error.line, f"syntax error: unexpected {word!r}") from None
+    except UnexpectedInput as error:
+        token = getattr(error, "token", None)
+        if token is not None and token.type == "$END":
+            raise end_of_file from None
+        word = str(token) if token is not None else "input"
+        raise _error(source, error.line, f"syntax error: unexpected {word!r}") from None
+    except Exception as error:  # the pddl transformer raises plain errors without a line
+        message = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        quoted = re.search(r"'([^'\s]+)'", message)
+        if "requirement" in message.lower():
+            line = _find_line(text, [r"\(:requirements"])
+        else:
+            line = _find_line(text, [_word_pattern(quoted.group(1))] if quoted else [])
+        raise _error(source, line, message) from None
+
+
+def _name(value) -> str:
+    return str(value).lower()
+
+
+def _type_of(type_tags, source: str, text: str, what: str) -> str:
+    tags = sorted(_name(t) for t in type_tags)
+    if not tags:
+        return ROOT_TYPE
+    if len(tags) > 1:
+        raise _error(
+            source,
+            _find_line(text, [r"\(\s*either"]),
+            f"{what} has type (either {' '.join(tags)}); 'either' types are not supported",
+        )
+    return tags[0]
+
+
+def _check_requirements(requirements, text: str, source: str) -> None:
+    for r in requirements:
+        value = str(r).removeprefix(":")
+        if value not in SUPPORTED_REQUIREMENTS:
+            raise _error(
+                source,
+                _find_line(text, [re.escape(":" + value)]),
+                f"requirement :{value} is not supported (only :strips, :typing, "
+                ":negative-preconditions)",
+            )
+
+
+def _literals(formula, source: str, text: str, start: int, where: str) -> list[Literal]:
+    """Flatten a conjunction of (possibly negated) atoms; reject anything richer."""
+    from pddl.logic.base import And, Not
+    from pddl.logic.predicates import Predicate
+
+    if formula is None:
+        return []
+    if isinstance(formula, And):
+        return [lit for op in formula.operands for lit in _literals(op, source, text, start, where)]
+    if isinstance(formula, Not) and isinstance(formula.argument, Predicate):
+        return [Literal(_atom(formula.argument), False)]
+    if isinstance(formula, Predicate):
+        return [Literal(_atom(formula))]
+    keyword = type(formula).__name__.lower()
+    raise _error(
+        source,
+        _find_line(text, [r"\(\s*(or|imply|exists|forall|when|=)\b"], start),
+        f"{where} uses {keyword}; only conjunctions of literals are supported",
+    )
+
+
+def _atom(predicate) -> Atom:
+    args = []
+    for term in predicate.terms:
+        text = _name(term.name)
+        args.append("?" + text if type(term).__name__ == "Variable" else text)
+    return atom(_name(predicate.name), *args)
+
+
+def _action_spans(text: str) -> dict[str, int]:
+    return {
+        m.group(1).lower(): m.start()
+        for m in re.finditer(r"\(\s*:action\s+([^\s()]+)", text, re.IGNORECASE)
+    }
+
+
+def _program_ids(text: str) -> dict[str, str]:
+    pattern = re.escape(PROGRAM_COMMENT) + r"\s*(\S+)\s*\n\s*\(\s*:action\s+([^\s()]+)"
+    return {m.group(2).lower(): m.group(1) for m in re.finditer(pattern, text, re.IGNORECASE)}
+
+
+def parse_domain(text: str, source: str = "<domain>") -> Domain:
+    parsed = _parse(text, source, _domain_parser())
+    _check_requirements(parsed.requirements, text, source)
+    parents = {_name(k): _name(v) if v is not None else ROOT_TYPE for k, v in parsed.types.items()}
+    for parent in set(parents.values()) - set(parents) - {ROOT_TYPE}:
+        parents[parent] = ROOT_TYPE  # a type named only as a parent is declared implicitly
+    try:
+        types = TypeHierarchy.of(parents)
+    except ModelError as error:
+        raise _error(source, _find_line(text, [r"\(:types"]), str(error)) from None
+    predicates = []
+    for p in sorted(parsed.predicates, key=lambda p: _name(p.name)):
+        params = tuple(
+            TypedName(
+                "?" + _name(t.name), _type_of(t.type_tags, source, text, f"predicate {p.name}")
+            )
+            for t in p.terms
+        )
+        predicates.append(PredicateSignature(_name(p.name), params))
+    constants = tuple(
+        TypedName(_name(c.name), _type_of(c.type_tags, source, text, f"constant {c.name}"))
+        for c in parsed.constants
+    )
+    try:
+        domain = Domain(_name(parsed.name), types, tuple(predicates), (), constants)
+    except ModelError as error:
+        raise _error(
+            source, _find_line(text, [r"\(:predicates", r"\(:types"]), str(error)
+        ) from None
+    starts = _action_spans(text)
+    programs = _program_ids(text)
+    for parsed_action in sorted(parsed.actions, key=lambda a: _name(a.name)):
+        name = _name(parsed_action.name)
+        start = starts.get(name, 0)
+        where = f"action {name}"
+        params = tuple(
+            TypedName("?" + _name(v.name), _type_of(v.type_tags, source, text, where))
+            for v in parsed_action.parameters
+        )
+        pre = _literals(parsed_action.precondition, source, text, start, where + " precondition")
+        effects = _literals(parsed_action.effect, source, text, start, where + " effect")
+        try:
+            action = Action(
+                name,
+                params,
+                tuple(pre),
+                tuple(e.atom for e in effects if e.positive),
+                tuple(e.atom for e in effects if not e.positive),
+                programs.get(name),
+            )
+            domain = domain.with_action(action)
+        except ModelError as error:
+            raise _error(source, _locate(text, error, start), str(error)) from None
+    return domain
+
+
+def _locate(text: str, error: ModelError, start: int) -> int:
+    """Line of the atom an error is about, searched from ``start`` on."""
+    if error.atom is not None:
+        return _find_line(text, [_atom_pattern(error.atom)], start)
+    if error.subject is not None:
+        return _find_line(text, [_word_pattern(error.subject)], start)
+    return _line_at(text, start)
+
+
+def _word_pattern(word: str) -> str:
+    return r"(?<![\w\-?])" + re.escape(word) + r"(?![\w\-])"
+
+
+def parse_problem(text: str, source: str = "<problem>", domain: Domain | None = None) -> Problem:
+    """Parse a problem; with ``domain``, also check it against the domain."""
+    parsed = _parse(text, source, _problem_parser())
+    objects = tuple(
+        TypedName(_name(o.name), _type_of(o.type_tags, source, text, f"object {o.name}"))
+        for o in parsed.objects
+    )
+    init = []
+    for fact in parsed.init:
+        literals = _literals(fact, source, text, 0, "the initial state")
+        if not literals[0].positive:
+            raise _error(
+                source,
+                _find_line(text, [r"\(:init"]),
+                "the initial state lists a negated fact; list only true facts",
+            )
+        init.append(literals[0].atom)
+    goal_start = text.lower().find("(:goal")
+    goals = _literals(parsed.goal, source, text, max(goal_start, 0), "the goal")
+    try:
+        problem = Problem(
+            _name(parsed.name), _name(parsed.domain_name), objects, frozenset(init), tuple(goals)
+        )
+        if domain is not None:
+            problem.check_against(domain)
+    except ModelError as error:
+        start = goal_start if str(error).startswith("goal") and goal_start >= 0 else 0
+        raise _error(source, _locate(text, error, start), str(error)) from None
+    return problem
+
+
+def parse_plan(text: str, source: str = "<plan>") -> tuple[PlanStep, ...]:
+    """A plan, one ``(action arg ...)`` a line; ``;`` starts a comment."""
+    steps = []
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split(";", 1)[0].strip()
+        if not line:
+            continue
+        match = re.fullmatch(r"\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)", line)
+        if not match:
+            raise _error(source, number, f"expected '(action arg ...)', got {line!r}")
+        steps.append(PlanStep(match.group(1).lower(), tuple(match.group(2).lower().split())))
+    return tuple(steps)
+
+
+def _read(path: str | Path) -> tuple[str, str]:
+    path = Path(path)
+    try:
+        return path.read_text(), str(path)
+    except OSError as error:
+        raise UserInputError(f"{path}: cannot read ({error.strerror})") from None
+
+
+def read_domain(path: str | Path) -> Domain:
+    return parse_domain(*_read(path))
+
+
+def read_problem(path: str | Path, domain: Domain | None = None) -> Problem:
+    text, source = _read(path)
+    return parse_problem(text, source, domain)
+
+
+def read_plan(path: str | Path) -> tuple[PlanStep, ...]:
+    return parse_plan(*_read(path))

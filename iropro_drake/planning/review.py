@@ -1,0 +1,459 @@
+"""Why is there no plan, or the wrong plan? Specific hints in plain words.
+
+``review(domain, problem)`` returns structured hints: a code, the message a
+non-programmer reads, and the action / predicate / object / type / fact at fault so a GUI
+can highlight them. The checks, in order: goals naming objects or predicates that do not
+exist, goals that contradict each other, goals already true, goals no action can make
+true (with the parameter type that blocks it), actions whose parameter types match no
+object, actions that can never be applied (with the precondition that never holds), and
+goals unreachable even when delete effects are ignored (with the first missing fact).
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from dataclasses import dataclass
+
+from iropro_drake.planning.edits import state_problems
+from iropro_drake.planning.model import (
+    ROOT_TYPE,
+    Action,
+    Domain,
+    Literal,
+    Problem,
+    TypedName,
+    display_type,
+    is_variable,
+)
+from iropro_drake.planning.plans import ground
+from iropro_drake.world import Atom
+
+MAX_GROUND_ACTIONS = 200_000  # relaxed analysis is skipped beyond this
+ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth")
+
+
+@dataclass(frozen=True)
+class Hint:
+    code: str
+    message: str
+    action: str | None = None
+    predicate: str | None = None
+    object: str | None = None
+    type: str | None = None
+    fact: str | None = None
+
+    def __str__(self) -> str:
+        return self.message
+
+
+# --------------------------------------------------------------------------- plain words
+
+
+def say_object(name: str) -> str:
+    """``posa`` -> "position A", ``cube1`` -> "CUBE1", ``?to`` stays ``?to``."""
+    if is_variable(name):
+        return name
+    match = re.fullmatch(r"pos([a-z])", name)
+    return f"position {match.group(1).upper()}" if match else name.upper()
+
+
+def say(literal: Literal | Atom) -> str:
+    """A literal as a sentence: (on cube1 base1) -> "CUBE1 is on BASE1"."""
+    lit = literal if isinstance(literal, Literal) else Literal(literal)
+    args = [say_object(a) for a in lit.atom.args]
+    neg = "" if lit.positive else " not"
+    match lit.atom.predicate, len(args):
+        case "on", 2:
+            return f"{args[0]} is{neg} on {args[1]}"
+        case "clear", 1:
+            return f"nothing is on {args[0]}" if lit.positive else f"something is on {args[0]}"
+        case "stackable", 2:
+            return f"{args[0]} can{'' if lit.positive else 'not'} be stacked on {args[1]}"
+        case ("flat" | "thin") as word, 1:
+            return f"{args[0]} is{neg} {word}"
+    text = f"{lit.atom.predicate}({', '.join(args)})"
+    return text if lit.positive else f"not {text}"
+
+
+def _ordinal(index: int) -> str:
+    return ORDINALS[index] if index < len(ORDINALS) else f"number {index + 1}"
+
+
+# --------------------------------------------------------------------------- grounding
+
+
+class _Grounding:
+    """Objects by type and the ground actions of a problem (type-correct bindings)."""
+
+    def __init__(self, domain: Domain, problem: Problem):
+        self.domain = domain
+        self.types = {**domain.constant_types, **problem.object_types}
+        self.known = {name for name, t in self.types.items() if t in domain.types}
+
+    def fits(self, obj: str, type_name: str) -> bool:
+        return obj in self.known and self.domain.types.is_subtype(self.types[obj], type_name)
+
+    def candidates(self, param: TypedName) -> list[str]:
+        return sorted(o for o in self.known if self.fits(o, param.type))
+
+    def count(self, action: Action) -> int:
+        total = 1
+        for p in action.parameters:
+            total *= len(self.candidates(p))
+        return total
+
+    def bindings(self, action: Action):
+        names = [p.name for p in action.parameters]
+        for values in itertools.product(*(self.candidates(p) for p in action.parameters)):
+            yield dict(zip(names, values, strict=True))
+
+
+def _relaxed_reachable(grounding: _Grounding, init: frozenset[Atom], actions) -> frozenset[Atom]:
+    """Facts reachable when delete effects (and negative preconditions) are ignored."""
+    pending = []
+    for action in actions:
+        positive = [lit.atom for lit in action.preconditions if lit.positive]
+        for binding in grounding.bindings(action):
+            pending.append(
+                (
+                    [ground(a, binding) for a in positive],
+                    [ground(a, binding) for a in action.add_effects],
+                )
+            )
+    reached = set(init)
+    changed = True
+    while changed:
+        changed = False
+        waiting = []
+        for pre, add in pending:
+            if all(a in reached for a in pre):
+                if not reached.issuperset(add):
+                    reached.update(add)
+                    changed = True
+            else:
+                waiting.append((pre, add))
+        pending = waiting
+    return frozenset(reached)
+
+
+# --------------------------------------------------------------------------- checks
+
+
+def _unknown_in_goals(domain: Domain, problem: Problem, grounding: _Grounding) -> list[Hint]:
+    hints = []
+    for goal in problem.goals:
+        if goal.atom.predicate not in domain.predicate_table:
+            hints.append(
+                Hint(
+                    "unknown-predicate",
+                    f"The goal {goal} uses '{goal.atom.predicate}', which the domain does not "
+                    f"define (it knows: {', '.join(sorted(domain.predicate_table))}).",
+                    predicate=goal.atom.predicate,
+                    fact=str(goal),
+                )
+            )
+            continue
+        for obj in goal.atom.args:
+            if obj not in grounding.types:
+                hints.append(
+                    Hint(
+                        "unknown-object",
+                        f"The goal '{say(goal)}' mentions {say_object(obj)}, which is not in the "
+                        "scene. Check its name, or add it to the scene.",
+                        object=obj,
+                        predicate=goal.atom.predicate,
+                        fact=str(goal),
+                    )
+                )
+    return hints
+
+
+def _contradictions(problem: Problem) -> list[Hint]:
+    hints = []
+    positive = {g.atom for g in problem.goals if g.positive}
+    for g in problem.goals:
+        if not g.positive and g.atom in positive:
+            hints.append(
+                Hint(
+                    "contradictory-goals",
+                    f"The goals ask for both '{say(g.atom)}' and '{say(g)}'; remove one of them.",
+                    predicate=g.atom.predicate,
+                    fact=str(g.atom),
+                )
+            )
+    for _, message in state_problems(positive, "in the goal", say_object):
+        hints.append(
+            Hint(
+                "contradictory-goals",
+                f"{message[0].upper()}{message[1:]}; these goals cannot all be true at once.",
+                predicate="on",
+            )
+        )
+    for top, below in (a.args for a in positive if a.predicate == "on" and len(a.args) == 2):
+        if top == below:
+            hints.append(
+                Hint(
+                    "contradictory-goals",
+                    f"The goal asks for {say_object(top)} to be on itself.",
+                    object=top,
+                    predicate="on",
+                )
+            )
+    return hints
+
+
+def _already_true(problem: Problem) -> list[Hint]:
+    return [
+        Hint(
+            "goal-already-true",
+            f"'{say(g)}' is already true in the scene, so this goal needs no action.",
+            predicate=g.atom.predicate,
+            fact=str(g),
+        )
+        for g in problem.goals
+        if (g.atom in problem.init) == g.positive
+    ]
+
+
+def _unify(effect: Atom, goal: Atom, action: Action, grounding: _Grounding):
+    """None if the effect can produce the goal, else (parameter index, object) blocking it."""
+    types = action.parameter_types()
+    binding: dict[str, str] = {}
+    for term, obj in zip(effect.args, goal.args, strict=True):
+        if not is_variable(term):
+            if term != obj:
+                return (-1, obj)
+            continue
+        if binding.setdefault(term, obj) != obj:
+            return (-1, obj)
+        if not grounding.fits(obj, types[term]):
+            index = [p.name for p in action.parameters].index(term)
+            return (index, obj)
+    return None
+
+
+def _common_type(domain: Domain, a: str, b: str) -> str:
+    for t in domain.types.ancestors(a):
+        if domain.types.is_subtype(b, t):
+            return t
+    return ROOT_TYPE
+
+
+def _no_achiever(domain: Domain, problem: Problem, grounding: _Grounding) -> list[Hint]:
+    hints = []
+    for goal in problem.goals:
+        if (goal.atom in problem.init) == goal.positive:
+            continue
+        if not all(o in grounding.types for o in goal.atom.args):
+            continue
+        blocked = []
+        achievable = False
+        for action in domain.actions:
+            effects = action.add_effects if goal.positive else action.del_effects
+            for effect in effects:
+                if effect.predicate != goal.atom.predicate:
+                    continue
+                failure = _unify(effect, goal.atom, action, grounding)
+                if failure is None:
+                    achievable = True
+                    break
+                if failure[0] >= 0:
+                    blocked.append((action, failure))
+            if achievable:
+                break
+        if achievable:
+            continue
+        hints.append(_no_achiever_hint(domain, goal, blocked, grounding))
+    return hints
+
+
+def _no_achiever_hint(domain: Domain, goal: Literal, blocked, grounding: _Grounding) -> Hint:
+    head = f"No action can make '{say(goal)}' true"
+    if not blocked:
+        kind = "adds" if goal.positive else "removes"
+        return Hint(
+            "no-achiever",
+            f"{head}: no action {kind} '{goal.atom.predicate}' facts. Teach an action that does.",
+            predicate=goal.atom.predicate,
+            fact=str(goal),
+        )
+    action, (index, obj) = blocked[0]
+    param = action.parameters[index]
+    obj_type = grounding.types[obj]
+    wider = _common_type(domain, param.type, obj_type)
+    return Hint(
+        "no-achiever",
+        f"{head}: {action.name} only takes objects of type {display_type(param.type)} as its "
+        f"{_ordinal(index)} parameter ({param.name}), and {say_object(obj)} is "
+        f"{display_type(obj_type)}. Change its {_ordinal(index)} parameter to "
+        f"{display_type(wider)}.",
+        action=action.name,
+        predicate=goal.atom.predicate,
+        object=obj,
+        type=param.type,
+        fact=str(goal),
+    )
+
+
+def _unusable_actions(domain: Domain, grounding: _Grounding) -> list[Hint]:
+    hints = []
+    for action in domain.actions:
+        for index, param in enumerate(action.parameters):
+            if not grounding.candidates(param):
+                hints.append(
+                    Hint(
+                        "no-matching-object",
+                        f"{action.name} can never be used here: its {_ordinal(index)} parameter "
+                        f"({param.name}) must be {display_type(param.type)}, and the scene has "
+                        f"no {display_type(param.type)}.",
+                        action=action.name,
+                        type=param.type,
+                    )
+                )
+                break
+    return hints
+
+
+def _never_applicable(domain: Domain, grounding: _Grounding, reached) -> list[Hint]:
+    hints = []
+    for action in domain.actions:
+        if grounding.count(action) == 0:
+            continue
+        positive = [lit for lit in action.preconditions if lit.positive]
+        applicable = any(
+            all(ground(lit.atom, b) in reached for lit in positive)
+            for b in grounding.bindings(action)
+        )
+        if applicable:
+            continue
+        never = [
+            lit
+            for lit in positive
+            if not any(ground(lit.atom, b) in reached for b in grounding.bindings(action))
+        ]
+        if never:
+            hints.append(
+                Hint(
+                    "never-applicable",
+                    f"{action.name} can never be applied: its precondition '{say(never[0])}' "
+                    "is never true for any objects in the scene. Remove or change it.",
+                    action=action.name,
+                    predicate=never[0].atom.predicate,
+                    fact=str(never[0]),
+                )
+            )
+        else:
+            hints.append(
+                Hint(
+                    "never-applicable",
+                    f"{action.name} can never be applied: its preconditions never hold at the "
+                    "same time in this scene.",
+                    action=action.name,
+                )
+            )
+    return hints
+
+
+def _missing_fact(domain, grounding, reached, goal: Atom) -> tuple[Action, Literal] | None:
+    """For an unreachable goal: an achiever and its first precondition never reached."""
+    for action in domain.actions:
+        for effect in action.add_effects:
+            if effect.predicate != goal.predicate or _unify(effect, goal, action, grounding):
+                continue
+            fixed = {t: o for t, o in zip(effect.args, goal.args, strict=True) if is_variable(t)}
+            for lit in action.preconditions:
+                if lit.positive and all(t in fixed or not is_variable(t) for t in lit.atom.args):
+                    fact = ground(lit.atom, fixed)
+                    if fact not in reached:
+                        return action, Literal(fact)
+            for lit in action.preconditions:
+                if lit.positive and not any(
+                    ground(lit.atom, {**b, **fixed}) in reached for b in grounding.bindings(action)
+                ):
+                    return action, lit
+    return None
+
+
+def _relaxed_unreachable(domain, problem, grounding, reached, already: set[str]) -> list[Hint]:
+    hints = []
+    for goal in problem.goals:
+        if not goal.positive or goal.atom in reached or str(goal) in already:
+            continue
+        if not all(o in grounding.types for o in goal.atom.args):
+            continue
+        found = _missing_fact(domain, grounding, reached, goal.atom)
+        if found:
+            action, missing = found
+            detail = (
+                f" {action.name} could make it true, but needs '{say(missing)}', "
+                "which never becomes true."
+            )
+        else:
+            detail = ""
+        hints.append(
+            Hint(
+                "unreachable-goal",
+                f"'{say(goal)}' can never be reached, even ignoring what actions undo.{detail}",
+                action=found[0].name if found else None,
+                predicate=goal.atom.predicate,
+                fact=str(found[1]) if found else str(goal),
+            )
+        )
+    return hints
+
+
+def review(domain: Domain, problem: Problem) -> tuple[Hint, ...]:
+    """All hints for a problem, most basic first; empty when nothing looks wrong."""
+    grounding = _Grounding(domain, problem)
+    hints = _unknown_in_goals(domain, problem, grounding)
+    hints += _contradictions(problem)
+    hints += _already_true(problem)
+    achiever_hints = _no_achiever(domain, problem, grounding)
+    hints += achiever_hints
+    hints += _unusable_actions(domain, grounding)
+    if sum(grounding.count(a) for a in domain.actions) <= MAX_GROUND_ACTIONS:
+        reached = _relaxed_reachable(grounding, problem.init, domain.actions)
+        hints += _never_applicable(domain, grounding, reached)
+        hints += _relaxed_unreachable(
+            domain, problem, grounding, reached, {h.fact for h in achiever_hints}
+        )
+    return tuple(hints)
+
+
+NON_BLOCKING = {"goal-already-true", "no-matching-object"}
+
+
+def explain(domain: Domain, problem: Problem, *, timeout_s: float = 30.0) -> tuple[Hint, ...]:
+    """``review``'s hints; when none of them blocks planning, also the planner's verdict."""
+    from iropro_drake.planning.planner import Solved, TimedOut, Unsolvable, solve
+
+    hints = review(domain, problem)
+    if any(h.code not in NON_BLOCKING for h in hints):
+        return hints
+    outcome = solve(domain, problem, timeout_s=timeout_s)
+    if isinstance(outcome, Solved):
+        steps = ", ".join(step.to_pddl() for step in outcome.plan[:5])
+        more = " ..." if outcome.length > 5 else ""
+        final = Hint(
+            "plan-found",
+            f"A plan of {outcome.length} step(s) exists: {steps}{more}. "
+            "If it is the wrong plan, add the precondition it ignores.",
+        )
+    elif isinstance(outcome, Unsolvable):
+        final = Hint(
+            "no-plan",
+            "Each goal can be reached on its own, but no sequence of actions reaches them "
+            "all: the actions get in each other's way (for example, there is no free place "
+            "to put a block down). Make an action more general (a parameter to ELEMENT), "
+            "or free a position.",
+        )
+    elif isinstance(outcome, TimedOut):
+        final = Hint(
+            "timeout",
+            f"The planner found no plan within {timeout_s:g} s. "
+            "Try the fast mode, or fewer objects.",
+        )
+    else:
+        final = Hint("planner-error", f"The planner could not run: {outcome.message}")
+    return (*hints, final)

@@ -1,0 +1,118 @@
+"""Station subcommands: ``iropro run``, ``iropro simulate``, ``iropro snapshot``.
+
+Drake is imported inside the handlers so that ``iropro --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.paths import DIAGRAMS_DIR
+
+DEFAULT_SCENE = DIAGRAMS_DIR / "task8.yaml"
+
+
+def register(subparsers) -> None:
+    run = subparsers.add_parser(
+        "run", help="the station in Meshcat (localhost), left arm relaxed, until Ctrl-C"
+    )
+    run.add_argument("scene", nargs="?", type=Path, default=DEFAULT_SCENE)
+    run.add_argument("--port", type=int, default=None, help="Meshcat port (default 7000+)")
+    run.set_defaults(handler=run_handler)
+
+    simulate = subparsers.add_parser("simulate", help="simulate a scene headless, time it")
+    simulate.add_argument("scene", type=Path)
+    simulate.add_argument("--duration", type=_positive_float, default=None, help="seconds")
+    simulate.add_argument("--json", action="store_true", help="print one JSON line")
+    simulate.set_defaults(handler=simulate_handler)
+
+    snapshot = subparsers.add_parser(
+        "snapshot", help="write the head camera's rgb.png, depth.png and objects.json"
+    )
+    snapshot.add_argument("scene", type=Path)
+    snapshot.add_argument("--out", type=Path, required=True, help="output folder")
+    snapshot.add_argument(
+        "--overview", action="store_true", help="also overview.png, a view of the station"
+    )
+    snapshot.set_defaults(handler=snapshot_handler)
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0: {text!r}")
+    return value
+
+
+def simulate_handler(args) -> int:
+    from iropro_drake.station.scenario import load_scenario
+    from iropro_drake.station.scripted import StationRunner
+
+    scenario = load_scenario(args.scene)
+    duration = args.duration or scenario.simulation_duration
+    runner = StationRunner(scenario)
+    start = time.perf_counter()
+    runner.simulator.AdvanceTo(duration)
+    wall = time.perf_counter() - start
+    result = {
+        "sim_time": round(runner.time, 6),
+        "wall_time": round(wall, 4),
+        "realtime_rate": round(runner.time / wall, 3),
+    }
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"simulated {result['sim_time']} s in {result['wall_time']} s "
+              f"({result['realtime_rate']}x real time)")
+    return 0
+
+
+def snapshot_handler(args) -> int:
+    from iropro_drake.station.scenario import load_scenario
+    from iropro_drake.station.snapshot import write_snapshot
+
+    scenario = load_scenario(args.scene)
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UserInputError(f"--out {args.out}: {error.strerror}") from error
+    for path in write_snapshot(scenario, args.out, overview=args.overview):
+        print(path)
+    return 0
+
+
+def run_handler(args) -> int:
+    from pydrake.geometry import Meshcat, MeshcatParams
+    from pydrake.systems.analysis import Simulator
+
+    from iropro_drake.station.drivers import ArmMode
+    from iropro_drake.station.scenario import load_scenario
+    from iropro_drake.station.station import fix_default_inputs, make_station
+
+    scenario = load_scenario(args.scene)
+    params = MeshcatParams(host="localhost")
+    if args.port is not None:
+        params.port = args.port
+    meshcat = Meshcat(params)
+    station = make_station(scenario=scenario, meshcat=meshcat)
+    simulator = Simulator(station)
+    context = simulator.get_mutable_context()
+    station.GetInputPort("left_arm.mode").FixValue(context, [float(ArmMode.RELAXED)])
+    fix_default_inputs(station, context, scenario)
+    simulator.set_target_realtime_rate(1.0)
+    simulator.Initialize()
+    print(f"Meshcat: {meshcat.web_url()}  (left arm relaxed: ctrl-drag it; Ctrl-C to stop)",
+          flush=True)
+    try:
+        while True:
+            simulator.AdvanceTo(context.get_time() + 1.0)
+    except KeyboardInterrupt:
+        print("stopped")
+    return 0

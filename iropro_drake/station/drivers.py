@@ -1,0 +1,265 @@
+"""Drivers between the station's commands and the plant: arms, claw, suction.
+
+Pure logic lives in plain functions (tested alone); the LeafSystems only move numbers
+between ports. Joint PD itself runs inside the MultibodyPlant (``PdControllerGains`` on the
+actuators, implicit in SAP, clamped to the effort limits); the drivers supply its desired
+state and a gravity-compensating feed-forward.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
+
+# Claw geometry (models/baxter/claw.sdf): opening between the pads = CLOSED + q_l + q_r.
+CLAW_CLOSED_OPENING = 0.035
+CLAW_FINGER_TRAVEL = 0.0208
+
+# Suction: the cup seals on a flat top if its face is within this band of it (m) when
+# switched on; the seal breaks when the gap grows past SUCTION_BREAK_GAP.
+SUCTION_SEAL_BAND = (-0.008, 0.004)
+SUCTION_BREAK_GAP = 0.008
+SUCTION_MAX_FORCE = 12.0  # N, pulling the sealed surface into the cup
+SUCTION_MIN_ALIGNMENT = np.cos(np.radians(25))  # cup axis vs the top's normal
+SUCTION_UPDATE_PERIOD = 0.01
+
+
+class ArmMode(IntEnum):
+    """``<arm>.mode`` input (a 1-vector holding the enum's value, e.g. ``[float(HOLD)]``)."""
+
+    HOLD = 0
+    RELAXED = 1
+
+
+def arm_desired_state(mode: float, position_command, q_measured) -> np.ndarray:
+    """PD target [q; v] for the plant: the command in HOLD; in RELAXED the current q, so
+    the PD only damps (the arm floats in gravity compensation and stays where left)."""
+    if int(round(float(mode))) == ArmMode.RELAXED:
+        q = np.asarray(q_measured, dtype=float)
+    else:
+        q = np.asarray(position_command, dtype=float)
+    return np.concatenate([q, np.zeros_like(q)])
+
+
+def claw_finger_targets(opening: float) -> np.ndarray:
+    """Finger joint targets (q_l, q_r) for a commanded opening between the pads (m)."""
+    q = np.clip((float(opening) - CLAW_CLOSED_OPENING) / 2, 0.0, CLAW_FINGER_TRAVEL)
+    return np.array([q, q])
+
+
+def claw_opening(finger_state) -> tuple[float, float]:
+    """(opening m, opening rate m/s) from the fingers' state [q_l, q_r, v_l, v_r]."""
+    x = np.asarray(finger_state, dtype=float)
+    return CLAW_CLOSED_OPENING + x[0] + x[1], x[2] + x[3]
+
+
+@dataclass(frozen=True)
+class SuctionTarget:
+    """A body the cup may seal on: its index and the half-height of its flat top."""
+
+    body_index: int
+    half_dims: tuple[float, float, float]
+
+
+def suction_seal_point(X_WO: np.ndarray, half_dims, p_WT, z_WT) -> np.ndarray | None:
+    """Where on an object's flat top (+z face, object frame) the cup would seal, or None.
+
+    ``p_WT`` is the centre of the cup's face and ``z_WT`` the cup's axis (out of the cup).
+    Seals only if the face is on the top (inside its outline, within SUCTION_SEAL_BAND of
+    it) and the cup points into the top.
+    """
+    R, p = X_WO[:3, :3], X_WO[:3, 3]
+    p_OT = R.T @ (np.asarray(p_WT) - p)
+    hx, hy, hz = half_dims
+    gap = p_OT[2] - hz
+    if abs(p_OT[0]) > hx or abs(p_OT[1]) > hy:
+        return None
+    if not SUCTION_SEAL_BAND[0] <= gap <= SUCTION_SEAL_BAND[1]:
+        return None
+    if float(-np.asarray(z_WT) @ R[:, 2]) < SUCTION_MIN_ALIGNMENT:
+        return None
+    return np.array([p_OT[0], p_OT[1], hz])
+
+
+def suction_force(gap: float) -> float:
+    """Vacuum pull (N) on a sealed surface whose distance to the cup's face is ``gap``."""
+    if gap >= SUCTION_BREAK_GAP:
+        return 0.0
+    return SUCTION_MAX_FORCE * min(1.0, 1.0 - gap / SUCTION_BREAK_GAP)
+
+
+def arm_velocity_selector(plant, arm_instance) -> np.ndarray:
+    """Matrix (7 x nv) picking an arm's entries, in actuator order, out of a plant-wide
+    generalized-force vector (used to feed gravity compensation to the arm's actuators)."""
+    selector = np.zeros((7, plant.num_velocities()))
+    for row, name in enumerate(ARM_JOINTS):
+        side = plant.GetModelInstanceName(arm_instance).removesuffix("_arm")
+        actuator = plant.GetJointActuatorByName(f"{side}_{name}_motor", arm_instance)
+        if actuator.input_start() - _first_input(plant, arm_instance) != row:
+            raise ValueError(f"actuator {actuator.name()} is not number {row} of its arm")
+        selector[row, actuator.joint().velocity_start()] = 1.0
+    return selector
+
+
+def _first_input(plant, instance) -> int:
+    return min(plant.get_joint_actuator(i).input_start()
+               for i in plant.GetJointActuatorIndices(instance))
+
+
+class ArmDriver(LeafSystem):
+    """One arm's mode: the PD target the plant tracks (hold) or floats at (relaxed).
+
+    Gravity compensation is a separate C++ InverseDynamics system in the station.
+
+    Input ports:
+      position (7): joint targets used in HOLD.
+      mode (1): ``ArmMode`` value.
+      state_measured (14): the arm's [q; v].
+    Output ports:
+      desired_state (14): to the plant's desired-state input of this arm.
+    """
+
+    def __init__(self):
+        super().__init__()
+        self._position = self.DeclareVectorInputPort("position", 7)
+        self._mode = self.DeclareVectorInputPort("mode", 1)
+        self._state = self.DeclareVectorInputPort("state_measured", 14)
+        self.DeclareVectorOutputPort("desired_state", 14, self._calc_desired_state)
+
+    def _calc_desired_state(self, context, output: BasicVector):
+        q = self._state.Eval(context)[:7]
+        mode = self._mode.Eval(context)[0]
+        output.SetFromVector(arm_desired_state(mode, self._position.Eval(context), q))
+
+
+class ClawDriver(LeafSystem):
+    """The claw: position command for both fingers; force limited by the actuators (20 N).
+
+    Input ports:
+      command (1): desired opening between the finger pads (m), 0.035-0.0766.
+      finger_state (4): the claw instance's state [q_l, q_r, v_l, v_r].
+    Output ports:
+      desired_state (4): to the plant's desired-state input of the claw.
+      state_measured (2): [opening m, opening rate m/s].
+    """
+
+    def __init__(self):
+        super().__init__()
+        self._command = self.DeclareVectorInputPort("command", 1)
+        self._finger_state = self.DeclareVectorInputPort("finger_state", 4)
+        self.DeclareVectorOutputPort("desired_state", 4, self._calc_desired_state)
+        self.DeclareVectorOutputPort("state_measured", 2, self._calc_state_measured)
+
+    def _calc_desired_state(self, context, output: BasicVector):
+        q = claw_finger_targets(self._command.Eval(context)[0])
+        output.SetFromVector(np.concatenate([q, np.zeros(2)]))
+
+    def _calc_state_measured(self, context, output: BasicVector):
+        output.SetFromVector(claw_opening(self._finger_state.Eval(context)))
+
+
+class SuctionDriver(LeafSystem):
+    """The vacuum cup: seals on a flat top it touches when switched on; never snaps.
+
+    Every SUCTION_UPDATE_PERIOD s: on a rising command it looks for a target whose top the
+    cup's face touches (``suction_seal_point``) and seals on it; it unseals when the
+    command drops or the gap exceeds SUCTION_BREAK_GAP. While sealed, a pull of at most
+    SUCTION_MAX_FORCE draws the sealed point into the cup, and the opposite force acts on
+    the cup: contact and friction do the rest.
+
+    Input ports:
+      command (1): > 0.5 means vacuum on.
+      plant_state (plant nq+nv): the plant's full state.
+    Output ports:
+      generalized_force (plant nv): to the plant's applied-generalized-force input.
+      holding (1): 1.0 while sealed on something.
+    Discrete state: [target number or -1, previous command, sealed point in the target's
+    frame (3)].
+    """
+
+    def __init__(self, plant, cup_frame, targets: list[SuctionTarget]):
+        super().__init__()
+        self._plant = plant
+        self._cup = cup_frame
+        self._targets = list(targets)
+        self._bodies = [plant.get_body(BodyIndex(t.body_index)) for t in self._targets]
+        self._scratch = plant.CreateDefaultContext()
+        self._command = self.DeclareVectorInputPort("command", 1)
+        self._plant_state = self.DeclareVectorInputPort(
+            "plant_state", plant.num_multibody_states()
+        )
+        self._state = self.DeclareDiscreteState(np.array([-1.0, 0.0, 0.0, 0.0, 0.0]))
+        self.DeclarePeriodicDiscreteUpdateEvent(SUCTION_UPDATE_PERIOD, 0.0, self._update)
+        self.DeclareVectorOutputPort(
+            "generalized_force", plant.num_velocities(), self._calc_force
+        )
+        self.DeclareVectorOutputPort("holding", 1, self._calc_holding)
+
+    def _kinematics(self, context):
+        self._plant.SetPositionsAndVelocities(self._scratch, self._plant_state.Eval(context))
+        X_WT = self._cup.CalcPoseInWorld(self._scratch)
+        return X_WT.translation(), X_WT.rotation().col(2)
+
+    def _body_pose(self, i: int) -> np.ndarray:
+        return self._plant.EvalBodyPoseInWorld(self._scratch, self._bodies[i]).GetAsMatrix4()
+
+    def _update(self, context, discrete_state):
+        held, previous, *_ = context.get_discrete_state(self._state).value()
+        command = self._command.Eval(context)[0]
+        new = context.get_discrete_state(self._state).value().copy()
+        new[1] = command
+        if command <= 0.5:
+            new[0] = -1
+        elif held < 0 and previous <= 0.5:
+            p_WT, z_WT = self._kinematics(context)
+            for i, target in enumerate(self._targets):
+                point = suction_seal_point(self._body_pose(i), target.half_dims, p_WT, z_WT)
+                if point is not None:
+                    new[0], new[2:] = i, point
+                    break
+        elif held >= 0 and self._gap(context, int(held), new[2:]) >= SUCTION_BREAK_GAP:
+            new[0] = -1
+        discrete_state.get_mutable_vector(self._state).SetFromVector(new)
+
+    def _gap(self, context, held: int, p_OS) -> float:
+        p_WT, z_WT = self._kinematics(context)
+        X_WO = self._body_pose(held)
+        p_WS = X_WO[:3, :3] @ p_OS + X_WO[:3, 3]
+        return float(np.linalg.norm(p_WS - p_WT))
+
+    def _calc_force(self, context, output: BasicVector):
+        held, _, *p_OS = context.get_discrete_state(self._state).value()
+        tau = np.zeros(self._plant.num_velocities())
+        if held >= 0:
+            p_WT, z_WT = self._kinematics(context)
+            X_WO = self._body_pose(int(held))
+            p_WS = X_WO[:3, :3] @ np.asarray(p_OS) + X_WO[:3, 3]
+            f_W = -z_WT * suction_force(float(np.linalg.norm(p_WS - p_WT)))
+            tau = self._jacobian_transpose(int(held), np.asarray(p_OS), f_W, p_WS)
+        output.SetFromVector(tau)
+
+    def _jacobian_transpose(self, held: int, p_OS, f_W, p_WS) -> np.ndarray:
+        plant, world = self._plant, self._plant.world_frame()
+        J_object = plant.CalcJacobianTranslationalVelocity(
+            self._scratch,
+            JacobianWrtVariable.kV,
+            self._bodies[held].body_frame(),
+            p_OS.reshape(3, 1),
+            world,
+            world,
+        )
+        p_CS = self._cup.CalcPoseInWorld(self._scratch).inverse().multiply(p_WS)
+        J_cup = plant.CalcJacobianTranslationalVelocity(
+            self._scratch, JacobianWrtVariable.kV, self._cup, p_CS.reshape(3, 1), world, world
+        )
+        return J_object.T @ f_W - J_cup.T @ f_W
+
+    def _calc_holding(self, context, output: BasicVector):
+        held = context.get_discrete_state(self._state).value()[0]
+        output.SetFromVector([1.0 if held >= 0 else 0.0])

@@ -1,0 +1,295 @@
+"""Scenes as data: the ``Scenario`` schema, its loader and plain read-outs of a scene.
+
+A scene file in ``diagrams/`` holds only what differs from ``diagrams/_station.yaml`` (the
+robot, table, camera, positions and simulation settings shared by every scene): usually a
+``description`` and the ``objects``. Both are loaded with Drake's ``yaml_load_typed``, the
+scene on top of the shared defaults, as in Drake's ``examples/hardware_sim``.
+
+Plain read-outs for perception, teaching and planning (no Drake types needed by callers
+beyond numpy arrays):
+
+- ``scenario.positions``: ``Position(name, xy, size)``, xy in the world (= base) frame.
+- ``object_poses(scenario)``: ``PlacedObject(name, type, X_WO (4x4), dims)`` with O at the
+  centre of the object's bounding box; ``scenario.objects`` holds the same as loaded.
+- ``table_top_z(scenario)``: world z of the table surface.
+- ``camera_pose(scenario)`` (4x4 X_WC, Drake camera frame: +z out of the lens, +x right,
+  +y down) and ``camera_intrinsics(scenario)``.
+- ``scenario.reach``: which arm reaches which position with its tool pointing down.
+"""
+
+
+import dataclasses
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.schema import Transform
+from pydrake.common.yaml import yaml_dump, yaml_load_file, yaml_load_typed
+from pydrake.multibody.parsing import ModelDirective
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.sensors import CameraConfig
+from pydrake.visualization import VisualizationConfig
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.paths import DIAGRAMS_DIR, MODELS_DIR
+from iropro_drake.world import BASE_HEIGHT_M
+
+STATION_DEFAULTS = DIAGRAMS_DIR / "_station.yaml"
+TABLE_TOP_FRAME = "table::table_top"
+
+# Bounding-box dimensions (x, y, z) of every object type, in the object's frame; each type
+# is the model file models/blocks/<type>.sdf.
+OBJECT_DIMS: dict[str, tuple[float, float, float]] = {
+    "cube": (0.066, 0.066, 0.05),
+    "base": (0.04, 0.11, 0.04),
+    "roof": (0.04, 0.067, 0.05),
+    "disc1": (0.042, 0.042, 0.02),
+    "disc2": (0.057, 0.057, 0.02),
+    "disc3": (0.07, 0.07, 0.02),
+}
+
+
+@dataclass
+class Position:
+    """A marked square on the table (scene name A, B, C or M; landmark ``pos<name>``)."""
+
+    name: str = ""
+    xy: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    size: float = 0.05
+    rgba: list[float] = field(default_factory=lambda: [0.2, 0.2, 0.2, 1.0])
+
+
+@dataclass(frozen=True)
+class PlacedObject:
+    """An object's name, type, initial pose X_WO (4x4, O at the bounding-box centre) and
+    bounding-box dims (x, y, z)."""
+
+    name: str
+    type: str
+    X_WO: np.ndarray
+    dims: tuple[float, float, float]
+
+
+@dataclass
+class SceneObject:
+    """One movable object: ``type`` is one of OBJECT_DIMS; ``X_WO`` its initial pose."""
+
+    name: str = ""
+    type: str = "cube"
+    X_WO: Transform = field(default_factory=Transform)
+
+
+@dataclass
+class Scenario:
+    """Everything needed to build the station for one scene (see module docstring)."""
+
+    description: str = ""
+    simulation_duration: float = 5.0
+    plant_config: MultibodyPlantConfig = field(default_factory=MultibodyPlantConfig)
+    directives: list[ModelDirective] = field(default_factory=list)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    positions: list[Position] = field(default_factory=list)
+    objects: list[SceneObject] = field(default_factory=list)
+    # Joint positions (s0 s1 e0 e1 w0 w1 w2) at the start, per arm "left"/"right".
+    initial_arm_positions: dict[str, list[float]] = field(default_factory=dict)
+    # Initial claw opening between the finger pads (m).
+    initial_claw_opening: float = 0.07
+    # Positions each arm reaches with its tool pointing straight down (IK-checked).
+    reach: dict[str, list[str]] = field(default_factory=dict)
+    visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
+
+
+def load_scenario(path: str | Path):
+    """Loads a scene file on top of ``diagrams/_station.yaml``; returns a ``Scenario``.
+
+    Raises UserInputError (naming the file and field) for a missing file, malformed YAML,
+    an unknown field, an unknown object type or model file, or a bad value.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise UserInputError(f"{path}: no such scene file")
+    defaults = _load_yaml(STATION_DEFAULTS, None)
+    scenario = _load_yaml(path, defaults)
+    _validate(scenario, path)
+    return scenario
+
+
+def _load_yaml(path: Path, defaults: Scenario | None) -> Scenario:
+    try:
+        if defaults is None:
+            return yaml_load_typed(schema=Scenario, filename=str(path))
+        return yaml_load_typed(schema=Scenario, filename=str(path), defaults=defaults)
+    except Exception as error:  # yaml, schema and value errors all mean a bad file
+        field_name = _bad_field(path)
+        where = f"{path}: {field_name}" if field_name else f"{path}"
+        raise UserInputError(f"{where}: {_one_line(error)}") from error
+
+
+def _bad_field(path: Path) -> str:
+    """The deepest field whose value alone fails to load (e.g. ``objects[1].X_WO``), or ''
+    when the file is not even YAML."""
+    try:
+        document = yaml_load_file(str(path))
+    except Exception:
+        return ""
+    if not isinstance(document, dict):
+        return ""
+    return _deepest_failure(document, lambda sub: sub, "")
+
+
+def _loads(document: dict) -> bool:
+    try:
+        yaml_load_typed(schema=Scenario, data=yaml_dump(document))
+    except Exception:
+        return False
+    return True
+
+
+def _deepest_failure(node, wrap, where: str) -> str:
+    """Descends into the first child of ``node`` that fails to load on its own; ``wrap``
+    rebuilds a whole document around a replacement of ``node``."""
+    if isinstance(node, dict):
+        for key, value in node.items():
+            if key == "_tag":
+                continue
+            keep = {"_tag": node["_tag"]} if "_tag" in node else {}
+
+            def rewrap(sub, key=key, keep=keep):
+                return wrap({**keep, key: sub})
+
+            if not _loads(rewrap(value)):
+                return _deepest_failure(value, rewrap, f"{where}.{key}" if where else key)
+    elif isinstance(node, list) and all(isinstance(item, dict) for item in node):
+        for i, item in enumerate(node):
+
+            def rewrap(sub):
+                return wrap([sub])
+
+            if not _loads(rewrap(item)):
+                return _deepest_failure(item, rewrap, f"{where}[{i}]")
+    return where
+
+
+def _one_line(error: Exception) -> str:
+    text = " ".join(str(error).split())
+    if "incompatible function arguments" in text:
+        return "wrong type or number of values"
+    return text[:300] or type(error).__name__
+
+
+def _validate(scenario, path: Path) -> None:
+    names = set()
+    for i, obj in enumerate(scenario.objects):
+        where = f"{path}: objects[{i}]"
+        if not re.fullmatch(r"[a-z][a-z0-9_]*", obj.name or ""):
+            raise UserInputError(f"{where}.name: {obj.name!r} is not a lower-case identifier")
+        if obj.name in names:
+            raise UserInputError(f"{where}.name: {obj.name!r} is used twice")
+        names.add(obj.name)
+        if obj.type not in OBJECT_DIMS:
+            raise UserInputError(
+                f"{where}.type: unknown object type {obj.type!r} "
+                f"(known: {', '.join(sorted(OBJECT_DIMS))})"
+            )
+        if not obj.X_WO.IsDeterministic():
+            raise UserInputError(f"{where}.X_WO: must be a fixed transform")
+    for i, pos in enumerate(scenario.positions):
+        if len(pos.xy) != 2 or not all(np.isfinite(pos.xy)):
+            raise UserInputError(f"{path}: positions[{i}].xy: need two finite numbers")
+    for side, q in scenario.initial_arm_positions.items():
+        if side not in ("left", "right") or len(q) != 7:
+            raise UserInputError(
+                f"{path}: initial_arm_positions.{side}: need 'left'/'right' with 7 values"
+            )
+    for i, directive in enumerate(scenario.directives):
+        model = directive.add_model
+        if model is not None and not _model_file(model.file).is_file():
+            raise UserInputError(
+                f"{path}: directives[{i}].add_model.file: unknown model {model.file!r}"
+            )
+    if scenario.plant_config.time_step <= 0:
+        raise UserInputError(f"{path}: plant_config.time_step: must be > 0 (discrete plant)")
+
+
+def _model_file(url: str) -> Path:
+    prefix = "package://iropro_drake/models/"
+    if url.startswith(prefix):
+        return MODELS_DIR / url[len(prefix) :]
+    return Path(url.removeprefix("file://"))
+
+
+def scene_files() -> list[Path]:
+    """Every scene in ``diagrams/`` (files starting with '_' are shared parts, not scenes)."""
+    return sorted(p for p in DIAGRAMS_DIR.glob("*.yaml") if not p.name.startswith("_"))
+
+
+def object_poses(scenario) -> list[PlacedObject]:
+    """The scene's objects with their initial poses, as plain numpy data."""
+    return [
+        PlacedObject(
+            name=obj.name,
+            type=obj.type,
+            X_WO=obj.X_WO.GetDeterministicValue().GetAsMatrix4(),
+            dims=OBJECT_DIMS[obj.type],
+        )
+        for obj in scenario.objects
+    ]
+
+
+def position_xy(scenario, name: str) -> np.ndarray:
+    for pos in scenario.positions:
+        if pos.name == name:
+            return np.array(pos.xy, dtype=float)
+    raise KeyError(name)
+
+
+def table_top_z(scenario) -> float:
+    """World z of the table surface (from the weld of ``table::table_top``)."""
+    for directive in scenario.directives:
+        weld = directive.add_weld
+        if weld is not None and weld.child == TABLE_TOP_FRAME:
+            if weld.parent != "world":
+                raise UserInputError(f"{TABLE_TOP_FRAME} must be welded to the world")
+            return float(weld.X_PC.GetDeterministicValue().translation()[2])
+    raise UserInputError(f"directives: no add_weld of {TABLE_TOP_FRAME}")
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    def matrix(self) -> np.ndarray:
+        return np.array([[self.fx, 0, self.cx], [0, self.fy, self.cy], [0, 0, 1.0]])
+
+
+def camera_intrinsics(scenario) -> CameraIntrinsics:
+    c = scenario.camera
+    cx, cy = c.principal_point()
+    return CameraIntrinsics(c.width, c.height, c.focal_x(), c.focal_y(), float(cx), float(cy))
+
+
+def camera_pose(scenario) -> np.ndarray:
+    """X_WC (4x4) of the head camera's colour/depth frame (both share one pose here)."""
+    X_PB = scenario.camera.X_PB
+    parent = X_PB.base_frame or "world"
+    X_WP = np.eye(4)
+    if parent == "baxter::base":
+        X_WP[2, 3] = BASE_HEIGHT_M
+    elif parent != "world":
+        raise UserInputError(f"camera.X_PB.base_frame: {parent!r} (use world or baxter::base)")
+    return (
+        X_WP
+        @ X_PB.GetDeterministicValue().GetAsMatrix4()
+        @ scenario.camera.X_BC.GetDeterministicValue().GetAsMatrix4()
+    )
+
+
+def replace(scenario, **changes):
+    """A copy of ``scenario`` with some fields changed (dataclasses.replace)."""
+    return dataclasses.replace(scenario, **changes)

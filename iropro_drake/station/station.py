@@ -1,0 +1,242 @@
+"""The station: Baxter at the table as one Drake diagram (``make_station``).
+
+Exported ports (names are the contract; look them up by name):
+
+Inputs
+  ``left_arm.position``, ``right_arm.position`` (7)  joint targets s0..w2 used in HOLD.
+  ``left_arm.mode``, ``right_arm.mode`` (1)  ``float(ArmMode.HOLD)`` (0) or
+      ``float(ArmMode.RELAXED)`` (1); RELAXED = gravity compensation + damping only.
+  ``claw.command`` (1)  desired opening between the claw's pads (m, 0.035-0.0766);
+      the fingers squeeze with at most 20 N each, so command 0.0 to grasp firmly.
+  ``suction.command`` (1)  > 0.5 = vacuum on.
+  ``applied_spatial_force`` (abstract list of ExternallyAppliedSpatialForce)  the plant's
+      input, for tests that push the arm; only when no Meshcat mouse spring uses it.
+  Every input must be connected or fixed: ``fix_default_inputs`` fixes the ones left
+  unconnected to the scenario's initial pose, HOLD, the initial claw opening, vacuum off.
+
+Outputs
+  ``left_arm.state_measured``, ``right_arm.state_measured`` (14)  q then v.
+  ``claw.state_measured`` (2)  [opening m, opening rate m/s].
+  ``suction.holding`` (1)  1.0 while the cup is sealed on an object.
+  ``camera.rgb_image`` (ImageRgba8U), ``camera.depth_image`` (ImageDepth32F, metres),
+  ``camera.label_image`` (cheat: ImageLabel16I, labels = plant body index),
+  ``camera.X_WC`` (abstract RigidTransform of the camera frame).
+  ``body_poses`` (cheat: list of RigidTransform X_WB indexed by BodyIndex).
+  ``plant.state`` (full plant state, for tests).
+
+Frames: ``left_gripper`` (claw finger tips) and ``right_gripper`` (suction cup face), z out
+of the tool. Models: baxter (torso), left_arm, right_arm, claw, suction, table, and one
+instance per scene object named as the object (its body is named after its type).
+The camera renders only when one of its image ports is evaluated.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+from pydrake.geometry import Box
+from pydrake.lcm import DrakeLcm
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
+from pydrake.multibody.plant import AddMultibodyPlant
+from pydrake.multibody.tree import PdControllerGains
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import MatrixGain
+from pydrake.systems.sensors import ApplyCameraConfig
+from pydrake.visualization import ApplyVisualizationConfig
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.paths import MODELS_DIR, PACKAGE_XML
+from iropro_drake.station.drivers import (
+    ARM_JOINTS,
+    ArmDriver,
+    ArmMode,
+    ClawDriver,
+    SuctionDriver,
+    SuctionTarget,
+    arm_velocity_selector,
+    claw_finger_targets,
+)
+from iropro_drake.station.scenario import OBJECT_DIMS, Scenario, table_top_z
+
+SIDES = ("left", "right")
+# PD gains per arm joint s0..w2 (Nm/rad, Nms/rad); torques are clamped to effort limits.
+ARM_KP = (400.0, 500.0, 200.0, 200.0, 60.0, 60.0, 30.0)
+ARM_KD = (25.0, 30.0, 10.0, 10.0, 2.0, 2.0, 1.0)
+FINGER_KP, FINGER_KD = 2000.0, 20.0
+# Object types the suction cup can seal on (flat tops).
+SUCTION_TYPES = ("cube", "base", "disc1", "disc2", "disc3")
+POSITION_MARKER_THICKNESS = 0.001
+MOUSE_STIFFNESS = 100.0
+
+# Keeps the null LCM objects alive as long as the process (the systems borrow them).
+_NULL_LCM = []
+
+
+def null_lcm() -> DrakeLcm:
+    """A DrakeLcm that sends nothing anywhere (``memq://null``)."""
+    if not _NULL_LCM:
+        _NULL_LCM.append(DrakeLcm("memq://null"))
+    return _NULL_LCM[0]
+
+
+def make_station(*, scenario: Scenario, meshcat=None, mouse_dragging: bool = True):
+    """Builds the station diagram for ``scenario`` (see the module docstring for ports).
+
+    With ``meshcat``, adds Meshcat visualization and, if ``mouse_dragging``, the mouse
+    spring (ctrl-drag a body), which then owns the plant's applied-spatial-force input.
+    """
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    try:
+        ProcessModelDirectives(ModelDirectives(directives=scenario.directives), plant, parser)
+    except Exception as error:
+        raise UserInputError(f"directives: {' '.join(str(error).split())[:300]}") from error
+    _add_objects(plant, parser, scenario)
+    _add_position_markers(plant, scenario)
+    _set_gains_and_defaults(plant, scenario)
+    plant.Finalize()
+
+    ApplyCameraConfig(config=scenario.camera, builder=builder, lcm=null_lcm())
+    sensor = builder.GetSubsystemByName(f"rgbd_sensor_{scenario.camera.name}")
+    builder.ExportOutput(sensor.color_image_output_port(), "camera.rgb_image")
+    builder.ExportOutput(sensor.depth_image_32F_output_port(), "camera.depth_image")
+    builder.ExportOutput(sensor.label_image_output_port(), "camera.label_image")
+    builder.ExportOutput(sensor.body_pose_in_world_output_port(), "camera.X_WC")
+
+    _add_arm_drivers(builder, plant)
+    _add_claw_driver(builder, plant)
+    _add_suction_driver(builder, plant, scenario)
+
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    builder.ExportOutput(plant.get_state_output_port(), "plant.state")
+
+    spring = False
+    if meshcat is not None:
+        config = copy.copy(scenario.visualization)
+        config.mouse_interaction_stiffness = MOUSE_STIFFNESS if mouse_dragging else None
+        ApplyVisualizationConfig(config, builder, lcm=null_lcm(), meshcat=meshcat)
+        spring = mouse_dragging
+    if not spring:
+        builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
+    diagram = builder.Build()
+    diagram.set_name("station")
+    return diagram
+
+
+def _add_objects(plant, parser, scenario: Scenario) -> None:
+    for obj in scenario.objects:
+        model_file = MODELS_DIR / "blocks" / f"{obj.type}.sdf"
+        (instance,) = parser.AddModels(str(model_file))
+        plant.RenameModelInstance(instance, obj.name)
+        body = plant.GetBodyByName(obj.type, instance)
+        plant.SetDefaultFloatingBaseBodyPose(body, obj.X_WO.GetDeterministicValue())
+
+
+def _add_position_markers(plant, scenario: Scenario) -> None:
+    """Thin coloured squares (visual only) on the table top for the positions."""
+    z = table_top_z(scenario) + POSITION_MARKER_THICKNESS / 2
+    for pos in scenario.positions:
+        plant.RegisterVisualGeometry(
+            plant.world_body(),
+            RigidTransform([pos.xy[0], pos.xy[1], z]),
+            Box(pos.size, pos.size, POSITION_MARKER_THICKNESS),
+            f"position_{pos.name}",
+            np.asarray(pos.rgba, dtype=float),
+        )
+
+
+def _set_gains_and_defaults(plant, scenario: Scenario) -> None:
+    for side in SIDES:
+        instance = plant.GetModelInstanceByName(f"{side}_arm")
+        q0 = scenario.initial_arm_positions.get(side, [0.0] * 7)
+        for name, kp, kd, q in zip(ARM_JOINTS, ARM_KP, ARM_KD, q0, strict=True):
+            joint = plant.GetJointByName(f"{side}_{name}", instance)
+            joint.set_default_angle(q)
+            actuator = plant.GetJointActuatorByName(f"{side}_{name}_motor", instance)
+            actuator.set_controller_gains(PdControllerGains(p=kp, d=kd))
+    claw = plant.GetModelInstanceByName("claw")
+    q_finger = claw_finger_targets(scenario.initial_claw_opening)[0]
+    for finger in ("l", "r"):
+        joint = plant.GetJointByName(f"left_gripper_{finger}_finger_joint", claw)
+        joint.set_default_translation(q_finger)
+        actuator = plant.GetJointActuatorByName(joint.name(), claw)
+        actuator.set_controller_gains(PdControllerGains(p=FINGER_KP, d=FINGER_KD))
+
+
+def _add_arm_drivers(builder, plant) -> None:
+    gravity = builder.AddNamedSystem(
+        "gravity_compensation",
+        InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation),
+    )
+    builder.Connect(plant.get_state_output_port(), gravity.get_input_port_estimated_state())
+    for side in SIDES:
+        instance = plant.GetModelInstanceByName(f"{side}_arm")
+        feedforward = builder.AddNamedSystem(
+            f"{side}_arm_gravity_feedforward", MatrixGain(arm_velocity_selector(plant, instance))
+        )
+        builder.Connect(gravity.get_output_port_generalized_force(), feedforward.get_input_port())
+        builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(instance))
+        driver = builder.AddNamedSystem(f"{side}_arm_driver", ArmDriver())
+        builder.Connect(
+            plant.get_state_output_port(instance), driver.GetInputPort("state_measured")
+        )
+        builder.Connect(
+            driver.GetOutputPort("desired_state"), plant.get_desired_state_input_port(instance)
+        )
+        builder.ExportInput(driver.GetInputPort("position"), f"{side}_arm.position")
+        builder.ExportInput(driver.GetInputPort("mode"), f"{side}_arm.mode")
+        builder.ExportOutput(plant.get_state_output_port(instance), f"{side}_arm.state_measured")
+
+
+def _add_claw_driver(builder, plant) -> None:
+    claw = plant.GetModelInstanceByName("claw")
+    driver = builder.AddNamedSystem("claw_driver", ClawDriver())
+    builder.Connect(plant.get_state_output_port(claw), driver.GetInputPort("finger_state"))
+    builder.Connect(driver.GetOutputPort("desired_state"), plant.get_desired_state_input_port(claw))
+    builder.ExportInput(driver.GetInputPort("command"), "claw.command")
+    builder.ExportOutput(driver.GetOutputPort("state_measured"), "claw.state_measured")
+
+
+def _add_suction_driver(builder, plant, scenario: Scenario) -> None:
+    targets = [
+        SuctionTarget(
+            body_index=int(plant.GetBodyByName(obj.type, plant.GetModelInstanceByName(obj.name))
+                           .index()),
+            half_dims=tuple(d / 2 for d in OBJECT_DIMS[obj.type]),
+        )
+        for obj in scenario.objects
+        if obj.type in SUCTION_TYPES
+    ]
+    cup = plant.GetFrameByName("right_gripper")
+    driver = builder.AddNamedSystem("suction_driver", SuctionDriver(plant, cup, targets))
+    builder.Connect(plant.get_state_output_port(), driver.GetInputPort("plant_state"))
+    builder.Connect(
+        driver.GetOutputPort("generalized_force"), plant.get_applied_generalized_force_input_port()
+    )
+    builder.ExportInput(driver.GetInputPort("command"), "suction.command")
+    builder.ExportOutput(driver.GetOutputPort("holding"), "suction.holding")
+
+
+def fix_default_inputs(station, context, scenario: Scenario) -> None:
+    """Fixes every exported input that is not connected to its resting default."""
+    defaults = {
+        "claw.command": [scenario.initial_claw_opening],
+        "suction.command": [0.0],
+    }
+    for side in SIDES:
+        q0 = scenario.initial_arm_positions.get(side, [0.0] * 7)
+        defaults[f"{side}_arm.position"] = q0
+        defaults[f"{side}_arm.mode"] = [float(ArmMode.HOLD)]
+    for name, value in defaults.items():
+        port = station.GetInputPort(name)
+        if not port.HasValue(context):
+            port.FixValue(context, np.asarray(value, dtype=float))
+    if station.HasInputPort("applied_spatial_force"):
+        port = station.GetInputPort("applied_spatial_force")
+        if not port.HasValue(context):
+            port.FixValue(context, [])

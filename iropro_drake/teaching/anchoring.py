@@ -1,0 +1,91 @@
+"""Which frame a keyframe is stored in, and where that frame is when the program runs.
+
+Teaching: a keyframe is relative to the landmark whose box centre is nearest to the end
+effector, if within ``ANCHOR_RADIUS_M``; else relative to the torso.
+
+Replay: each role is bound to a current landmark. A role taught on a position but bound
+to a block (stacking) is anchored on that block's top: a position's frame lies on the
+table surface, so the block's footprint frame raised by its perceived height.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from iropro_drake.teaching.program import (
+    POSITION_TYPE,
+    TORSO,
+    X_W_TORSO,
+    KeyframeStep,
+    Program,
+)
+from iropro_drake.world import Landmark, Pose
+
+ANCHOR_RADIUS_M = 0.4
+
+
+def nearest_landmark(
+    p_WG: Sequence[float], landmarks: Sequence[Landmark], radius: float = ANCHOR_RADIUS_M
+) -> Landmark | None:
+    """The landmark whose box centre is nearest to ``p_WG`` if within ``radius``."""
+    best, best_distance = None, radius
+    for landmark in landmarks:
+        distance = float(np.linalg.norm(np.subtract(landmark.pose.xyz, p_WG)))
+        if distance <= best_distance:
+            best, best_distance = landmark, distance
+    return best
+
+
+def anchor_pose_for(role_type: str, landmark: Landmark) -> Pose:
+    """X_WA of the anchor frame for a role of ``role_type`` bound to ``landmark``."""
+    if role_type == POSITION_TYPE and landmark.type != POSITION_TYPE:
+        x, y, z = landmark.pose.xyz
+        return Pose(xyz=(x, y, z + landmark.dims[2] / 2.0))
+    return landmark.pose
+
+
+def missing_roles(program: Program, binding: Mapping[str, Landmark]) -> list[str]:
+    used = {s.anchor for s in program.steps if isinstance(s, KeyframeStep)} - {TORSO}
+    return sorted(used - set(binding))
+
+
+def keyframe_target(program: Program, step_index: int, binding: Mapping[str, Landmark]) -> Pose:
+    """X_WG for a keyframe on replay: X_W(current anchor) · X_(anchor, gripper)."""
+    step = program.steps[step_index]
+    if not isinstance(step, KeyframeStep):
+        raise ValueError(f"step {step_index} is not a keyframe")
+    if step.anchor == TORSO:
+        return X_W_TORSO @ step.pose
+    role = program.role(step.anchor)
+    return anchor_pose_for(role.type, binding[step.anchor]) @ step.pose
+
+
+def anchor_label(program: Program, step_index: int, binding: Mapping[str, Landmark]) -> str:
+    """How a keyframe's anchor is named to a user: the bound landmark, else the torso."""
+    anchor = program.steps[step_index].anchor
+    if anchor == TORSO:
+        return TORSO
+    landmark = binding.get(anchor)
+    return landmark.name if landmark is not None else anchor
+
+
+def taught_binding(program: Program) -> dict[str, Landmark]:
+    """Each role bound to the landmark it was taught on (replay on the demo's scene)."""
+    return {role.name: role.taught_landmark() for role in program.roles}
+
+
+def bind_by_name(
+    program: Program, landmarks: Sequence[Landmark], renames: Mapping[str, str] | None = None
+) -> dict[str, Landmark]:
+    """Bind each role to the current landmark named as the one it was taught on, or as
+    ``renames[taught_on]`` (e.g. ``{"posb": "posm"}`` to place on M instead of B)."""
+    renames = renames or {}
+    by_name = {lm.name: lm for lm in landmarks}
+    binding = {}
+    for role in program.roles:
+        name = renames.get(role.taught_on, role.taught_on)
+        if name in by_name:
+            binding[role.name] = by_name[name]
+    return binding

@@ -1,0 +1,253 @@
+"""Kinematics of one Baxter arm on a MultibodyPlant: FK, IK, differential IK, Cartesian lines.
+
+Works on any plant holding the joints ``<arm>_s0 .. <arm>_w2`` and the end-effector frame
+``<arm>_gripper`` (the station's plant does). The other joints stay at the values of this
+object's own context (see ``set_other_positions``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import (
+    DifferentialInverseKinematicsParameters,
+    DifferentialInverseKinematicsStatus,
+    DoDifferentialInverseKinematics,
+    InverseKinematics,
+)
+from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.solvers import Solve
+from scipy.spatial.transform import Rotation, Slerp
+
+from iropro_drake.paths import PACKAGE_XML
+from iropro_drake.world import Pose
+
+JOINT_SUFFIXES = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
+POSITION_TOLERANCE_M = 0.0002
+ORIENTATION_TOLERANCE_RAD = 0.002
+TIP_CLEARANCE_M = 0.003  # tool tip above the table surface
+HAND_CLEARANCE_M = 0.06  # wrist/hand origin above the table surface
+
+
+def joint_names(arm: str) -> list[str]:
+    return [f"{arm}_{s}" for s in JOINT_SUFFIXES]
+
+
+def to_rigid_transform(pose: Pose) -> RigidTransform:
+    return RigidTransform(pose.matrix())
+
+
+def to_pose(X: RigidTransform) -> Pose:
+    return Pose.from_matrix(X.GetAsMatrix4())
+
+
+@dataclass(frozen=True)
+class IkSolution:
+    q: np.ndarray | None
+    seconds: float
+
+    @property
+    def ok(self) -> bool:
+        return self.q is not None
+
+
+class ArmKinematics:
+    """FK / IK for ``arm`` ("left" or "right") keeping the tool above ``table_top_z``."""
+
+    def __init__(self, plant: MultibodyPlant, arm: str, *, table_top_z: float):
+        self.plant = plant
+        self.arm = arm
+        self.table_top_z = float(table_top_z)
+        joints = [plant.GetJointByName(n) for n in joint_names(arm)]
+        self.q_indices = np.array([j.position_start() for j in joints])
+        self.v_indices = np.array([j.velocity_start() for j in joints])
+        self.lower = np.array([j.position_lower_limits()[0] for j in joints])
+        self.upper = np.array([j.position_upper_limits()[0] for j in joints])
+        self.velocity_limit = np.array([j.velocity_upper_limits()[0] for j in joints])
+        self.frame_G = plant.GetFrameByName(f"{arm}_gripper")
+        self.frame_hand = plant.GetFrameByName(f"{arm}_hand")
+        self._context = plant.CreateDefaultContext()
+        self._q_full = plant.GetPositions(self._context).copy()
+
+    # ---- configuration -------------------------------------------------------------
+    def set_other_positions(self, q_full: np.ndarray) -> None:
+        """The plant positions of everything but this arm (e.g. the other arm's pose)."""
+        self._q_full = np.asarray(q_full, dtype=float).copy()
+        self.plant.SetPositions(self._context, self._q_full)
+
+    def _full(self, q_arm: np.ndarray) -> np.ndarray:
+        q = self._q_full.copy()
+        q[self.q_indices] = q_arm
+        return q
+
+    def within_limits(self, q_arm: np.ndarray, slack: float = 1e-6) -> bool:
+        return bool(np.all(q_arm >= self.lower - slack) and np.all(q_arm <= self.upper + slack))
+
+    # ---- forward kinematics ----------------------------------------------------------
+    def fk(self, q_arm: np.ndarray) -> Pose:
+        self.plant.SetPositions(self._context, self._full(q_arm))
+        return to_pose(self.frame_G.CalcPoseInWorld(self._context))
+
+    def jacobian(self, q_arm: np.ndarray) -> np.ndarray:
+        """6×7 Jacobian of the tool's spatial velocity in W (angular rows first)."""
+        self.plant.SetPositions(self._context, self._full(q_arm))
+        J = self.plant.CalcJacobianSpatialVelocity(
+            self._context,
+            JacobianWrtVariable.kV,
+            self.frame_G,
+            np.zeros(3),
+            self.plant.world_frame(),
+            self.plant.world_frame(),
+        )
+        return J[:, self.v_indices]
+
+    # ---- inverse kinematics ----------------------------------------------------------
+    def solve(self, X_WG: Pose, seed: np.ndarray, *, stay_near: np.ndarray | None = None):
+        """IK for the tool pose ``X_WG`` within joint limits, the hand above the table.
+
+        Seeded with ``seed``; a small cost keeps the answer near ``stay_near`` (default:
+        the seed) so successive keyframes do not flip the elbow.
+        """
+        started = time.perf_counter()
+        world = self.plant.world_frame()
+        ik = InverseKinematics(self.plant, with_joint_limits=True)
+        q = ik.q()
+        prog = ik.get_mutable_prog()
+        p = np.asarray(X_WG.xyz)
+        ik.AddPositionConstraint(
+            self.frame_G, np.zeros(3), world,
+            p - POSITION_TOLERANCE_M, p + POSITION_TOLERANCE_M,
+        )
+        ik.AddOrientationConstraint(
+            world, RotationMatrix(X_WG.rotation()), self.frame_G, RotationMatrix(),
+            ORIENTATION_TOLERANCE_RAD,
+        )
+        for frame, clearance in ((self.frame_G, TIP_CLEARANCE_M),
+                                 (self.frame_hand, HAND_CLEARANCE_M)):
+            ik.AddPositionConstraint(
+                frame, np.zeros(3), world,
+                np.array([-np.inf, -np.inf, self.table_top_z + clearance]),
+                np.full(3, np.inf),
+            )
+        others = np.setdiff1d(np.arange(self.plant.num_positions()), self.q_indices)
+        if len(others):
+            prog.AddBoundingBoxConstraint(self._q_full[others], self._q_full[others], q[others])
+        seed = np.clip(np.asarray(seed, dtype=float), self.lower, self.upper)
+        near = seed if stay_near is None else np.asarray(stay_near, dtype=float)
+        prog.AddQuadraticErrorCost(0.01 * np.eye(7), near, q[self.q_indices])
+        prog.SetInitialGuess(q, self._full(seed))
+        result = Solve(prog)
+        seconds = time.perf_counter() - started
+        if not result.is_success():
+            return IkSolution(None, seconds)
+        return IkSolution(result.GetSolution(q)[self.q_indices], seconds)
+
+    def cartesian_line(
+        self, q_start: np.ndarray, X_WG_end: Pose, *, step_m: float = 0.01
+    ) -> np.ndarray | None:
+        """Joint waypoints moving the tool on a straight line (slerped orientation) from
+        its pose at ``q_start`` to ``X_WG_end``; None if a point on the way has no IK."""
+        X_start = self.fk(q_start)
+        p0, p1 = np.asarray(X_start.xyz), np.asarray(X_WG_end.xyz)
+        angle = _rotation_angle(X_start.rotation().T @ X_WG_end.rotation())
+        count = int(np.ceil(max(np.linalg.norm(p1 - p0) / step_m, angle / 0.05))) + 1
+        waypoints = [np.asarray(q_start, dtype=float)]
+        for fraction in np.linspace(0.0, 1.0, max(count, 2))[1:]:
+            X = Pose.from_matrix(_interpolate(X_start.matrix(), X_WG_end.matrix(), fraction))
+            solution = self.solve(X, waypoints[-1])
+            if not solution.ok:
+                return None
+            waypoints.append(solution.q)
+        return np.array(waypoints)
+
+    def differential_path(
+        self,
+        q_start: np.ndarray,
+        X_WG_end: Pose,
+        *,
+        velocity_scale: float = 0.7,
+        dt: float = 0.02,
+        max_iterations: int = 400,
+    ) -> np.ndarray:
+        """Joint waypoints from differential IK driving the tool to ``X_WG_end`` within
+        joint position and (scaled) velocity limits; stops early if stuck."""
+        params = DifferentialInverseKinematicsParameters(7, 7)
+        params.set_time_step(dt)
+        params.set_joint_position_limits((self.lower, self.upper))
+        v_max = velocity_scale * self.velocity_limit
+        params.set_joint_velocity_limits((-v_max, v_max))
+        target = X_WG_end.matrix()
+        q = np.asarray(q_start, dtype=float).copy()
+        path = [q.copy()]
+        for _ in range(max_iterations):
+            X = self.fk(q).matrix()
+            V = _pose_error(X, target)
+            if np.linalg.norm(V[3:]) < 1e-4 and np.linalg.norm(V[:3]) < 1e-3:
+                break
+            # At most 5 mm / 0.05 rad per iteration keeps the path close to a line.
+            scale = min(1.0, 0.005 / max(np.linalg.norm(V[3:]), 1e-12),
+                        0.05 / max(np.linalg.norm(V[:3]), 1e-12))
+            result = DoDifferentialInverseKinematics(
+                q, np.zeros(7), scale * V / dt, self.jacobian(q), params
+            )
+            if result.status != DifferentialInverseKinematicsStatus.kSolutionFound:
+                break
+            q = np.clip(q + result.joint_velocities.reshape(-1) * dt, self.lower, self.upper)
+            path.append(q.copy())
+        return np.array(path)
+
+
+def _rotation_angle(R: np.ndarray) -> float:
+    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+def _pose_error(X: np.ndarray, X_target: np.ndarray) -> np.ndarray:
+    """Spatial displacement (angular; translational) from X to X_target, in W."""
+    R_err = X_target[:3, :3] @ X[:3, :3].T
+    angle = _rotation_angle(R_err)
+    if angle < 1e-9:
+        w = np.zeros(3)
+    else:
+        axis = np.array([R_err[2, 1] - R_err[1, 2], R_err[0, 2] - R_err[2, 0],
+                         R_err[1, 0] - R_err[0, 1]]) / (2 * np.sin(angle))
+        w = axis * angle
+    return np.concatenate([w, X_target[:3, 3] - X[:3, 3]])
+
+
+def _interpolate(X0: np.ndarray, X1: np.ndarray, fraction: float) -> np.ndarray:
+    rotations = Rotation.from_matrix(np.stack([X0[:3, :3], X1[:3, :3]]))
+    X = np.eye(4)
+    X[:3, :3] = Slerp([0.0, 1.0], rotations)(fraction).as_matrix()
+    X[:3, 3] = (1 - fraction) * X0[:3, 3] + fraction * X1[:3, 3]
+    return X
+
+
+def kinematics_plant(directives) -> MultibodyPlant:
+    """A continuous plant of the scene's fixed parts (robot, table) for kinematics only."""
+    plant = MultibodyPlant(time_step=0.0)
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    ProcessModelDirectives(ModelDirectives(directives=list(directives)), plant, parser)
+    plant.Finalize()
+    return plant
+
+
+def arm_kinematics_for(scenario, arm: str, plant: MultibodyPlant | None = None):
+    """ArmKinematics for a station ``Scenario`` (its own plant unless one is given)."""
+    from iropro_drake.station.scenario import table_top_z
+
+    plant = plant or kinematics_plant(scenario.directives)
+    kinematics = ArmKinematics(plant, arm, table_top_z=table_top_z(scenario))
+    other = "right" if arm == "left" else "left"
+    q_other = scenario.initial_arm_positions.get(other)
+    if q_other is not None:
+        q_full = plant.GetPositions(plant.CreateDefaultContext())
+        other_indices = [plant.GetJointByName(n).position_start() for n in joint_names(other)]
+        q_full[other_indices] = q_other
+        kinematics.set_other_positions(q_full)
+    return kinematics

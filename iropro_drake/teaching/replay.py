@@ -1,0 +1,123 @@
+"""Turn a program and a binding of its roles into a joint trajectory, or a reason it can't.
+
+Everything is solved before any motion: IK for every keyframe (seeded with the demo's
+joints), straight Cartesian lines for the last approach to and the first retreat from
+each gripper step, then timing within the limits. The first failure names the keyframe
+and the landmark it is relative to.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from iropro_drake.teaching.anchoring import anchor_label, keyframe_target, missing_roles
+from iropro_drake.teaching.kinematics import ArmKinematics
+from iropro_drake.teaching.program import GripperStep, Program
+from iropro_drake.teaching.trajectory import JointPath, Limits, Trajectory, segment_duration
+from iropro_drake.world import Landmark, Pose
+
+CLAW_OPEN_M = 0.0766
+CLAW_CLOSED_M = 0.0
+GRIPPER_COMMANDS = {"open": CLAW_OPEN_M, "close": CLAW_CLOSED_M, "on": 1.0, "off": 0.0}
+GRIPPER_DWELL_S = {"claw": 0.8, "suction": 0.5}
+SETTLE_BEFORE_GRIPPER_S = 0.25  # let the arm come to rest before grasping or releasing
+INITIAL_GRIPPER = {"claw": CLAW_OPEN_M, "suction": 0.0}
+# Both grippers are symmetric under a half turn about the tool axis, so is a box block.
+_HALF_TURN_Z = Pose.from_xyz_rpy((0.0, 0.0, 0.0), (0.0, 0.0, np.pi))
+
+
+def default_limits(kinematics: ArmKinematics, acceleration: float = 3.0) -> Limits:
+    return Limits(velocity=kinematics.velocity_limit, acceleration=np.full(7, acceleration))
+
+
+@dataclass
+class ReplayPlan:
+    trajectory: Trajectory | None
+    reason: str | None = None
+    ik_seconds: list[float] = field(default_factory=list)
+    keyframe_q: dict[int, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.trajectory is not None
+
+
+def _straight_into(program: Program, step_index: int, first_keyframe: bool) -> bool:
+    """Is the motion into this keyframe a last approach or a first retreat?"""
+    if first_keyframe:
+        return False
+    steps = program.steps
+    before = steps[step_index - 1] if step_index > 0 else None
+    after = steps[step_index + 1] if step_index + 1 < len(steps) else None
+    return isinstance(before, GripperStep) or isinstance(after, GripperStep)
+
+
+def _solve_keyframe(
+    kinematics: ArmKinematics, target: Pose, seeds: list[np.ndarray]
+) -> tuple[np.ndarray | None, float]:
+    seconds = 0.0
+    for X in (target, target @ _HALF_TURN_Z):
+        for seed in seeds:
+            solution = kinematics.solve(X, seed)
+            seconds += solution.seconds
+            if solution.ok:
+                return solution.q, seconds
+    return None, seconds
+
+
+def plan_replay(
+    program: Program,
+    binding: Mapping[str, Landmark],
+    q_start: np.ndarray,
+    kinematics: ArmKinematics,
+    *,
+    limits: Limits | None = None,
+    start_time: float = 0.0,
+    gripper_start: float | None = None,
+) -> ReplayPlan:
+    limits = limits or default_limits(kinematics)
+    gripper_start = INITIAL_GRIPPER[program.gripper] if gripper_start is None else gripper_start
+    if program.arm != kinematics.arm:
+        return ReplayPlan(None, f"program is for the {program.arm} arm, not {kinematics.arm}")
+    missing = missing_roles(program, binding)
+    if missing:
+        return ReplayPlan(None, f"no landmark bound to role(s) {', '.join(missing)}")
+    q_start = np.asarray(q_start, dtype=float)
+    plan = ReplayPlan(Trajectory(start_time, q_start, gripper_start))
+    q_prev, first = q_start, True
+    for index, step in enumerate(program.steps):
+        if isinstance(step, GripperStep):
+            command = GRIPPER_COMMANDS[step.action]
+            if command != plan.trajectory.gripper(plan.trajectory.end_time):
+                plan.trajectory.append_pause(SETTLE_BEFORE_GRIPPER_S, index)
+                plan.trajectory.append_gripper(command, GRIPPER_DWELL_S[program.gripper], index)
+            continue
+        label = (
+            f"keyframe {program.keyframe_number(index)} relative to "
+            f"{anchor_label(program, index, binding)}"
+        )
+        target = keyframe_target(program, index, binding)
+        q_goal, seconds = _solve_keyframe(kinematics, target, [np.array(step.seed), q_prev])
+        plan.ik_seconds.append(seconds)
+        if q_goal is None:
+            return ReplayPlan(None, f"{label}: no IK solution within joint limits",
+                              plan.ik_seconds)
+        if _straight_into(program, index, first):
+            waypoints = kinematics.cartesian_line(q_prev, kinematics.fk(q_goal))
+            if waypoints is None:
+                return ReplayPlan(None, f"{label}: no straight-line path within joint limits",
+                                  plan.ik_seconds)
+            length = float(np.linalg.norm(
+                np.subtract(kinematics.fk(q_prev).xyz, target.xyz)))
+            path = JointPath(waypoints)
+            duration = segment_duration(path, limits, cartesian_length=length)
+        else:
+            path = JointPath(np.vstack([q_prev, q_goal]))
+            duration = segment_duration(path, limits)
+        plan.trajectory.append_path(path, duration, index)
+        plan.keyframe_q[index] = path.end
+        q_prev, first = path.end, False
+    return plan

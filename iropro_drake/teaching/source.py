@@ -1,0 +1,172 @@
+"""The keyframe trajectory source: a LeafSystem that replays a program on one arm."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from iropro_drake.teaching.kinematics import ArmKinematics
+from iropro_drake.teaching.program import Program
+from iropro_drake.teaching.replay import INITIAL_GRIPPER, plan_replay
+from iropro_drake.teaching.trajectory import Limits, Trajectory
+from iropro_drake.world import Landmark
+
+
+@dataclass(frozen=True)
+class KeyframeCommand:
+    """Run ``program`` on ``arm`` with each role bound to a current landmark (pose, dims).
+
+    Send a new command (or the same one with another ``sequence``) to run again.
+    """
+
+    program: Program
+    binding: Mapping[str, Landmark] = field(default_factory=dict)
+    arm: str = ""
+    sequence: int = 0
+
+    def __post_init__(self):
+        if not self.arm:
+            object.__setattr__(self, "arm", self.program.arm)
+
+    def __deepcopy__(self, memo):  # immutable: Drake copies values often
+        return self
+
+
+@dataclass(frozen=True)
+class _Run:
+    """What the source is doing; immutable, so cloning the abstract state is free."""
+
+    q_hold: np.ndarray | None = None
+    gripper_hold: float = 0.0
+    command: KeyframeCommand | None = None
+    trajectory: Trajectory | None = None
+    failure: str | None = None
+    step_count: int = 0
+
+    def __deepcopy__(self, memo):
+        return self
+
+
+class KeyframeTrajectorySource(LeafSystem):
+    """Plans a ``KeyframeCommand`` when it arrives and plays the trajectory.
+
+    Input ports:
+      - ``command``: abstract ``KeyframeCommand`` (unconnected or unset = hold still).
+      - ``arm.state_measured``: 14 (the arm's joint positions then velocities).
+    Output ports:
+      - ``arm.desired_state``: 14. Before the first update, the measured state with zero
+        velocity; when idle, done or failed, the configuration latched (held still).
+      - ``gripper.command``: 1 (claw opening in m, or suction > 0.5 on).
+      - ``status``: abstract str: ``idle``, ``running k/n`` (step k of n), ``done``,
+        ``failed: <reason>``.
+
+    A new command is noticed at the next periodic update (every ``period`` s) and at
+    initialization; everything is solved before motion starts at that instant, from the
+    measured configuration, so the desired state does not jump. A failed command moves
+    nothing.
+    """
+
+    def __init__(
+        self,
+        kinematics: ArmKinematics,
+        *,
+        gripper: str,
+        limits: Limits | None = None,
+        period: float = 0.01,
+    ):
+        super().__init__()
+        self._kinematics = kinematics
+        self._limits = limits
+        self.last_plan = None  # the latest ReplayPlan (for figures and tests)
+        self._run_index = self.DeclareAbstractState(
+            AbstractValue.Make(_Run(gripper_hold=INITIAL_GRIPPER[gripper]))
+        )
+        self._command = self.DeclareAbstractInputPort("command", AbstractValue.Make(object()))
+        self._measured = self.DeclareVectorInputPort("arm.state_measured", 14)
+        self.DeclareVectorOutputPort("arm.desired_state", 14, self._calc_desired)
+        self.DeclareVectorOutputPort("gripper.command", 1, self._calc_gripper)
+        self.DeclareAbstractOutputPort("status", lambda: AbstractValue.Make(""), self._calc_status)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
+
+    # ---- events ------------------------------------------------------------------------
+    def _current_command(self, context) -> KeyframeCommand | None:
+        if not self._command.HasValue(context):
+            return None
+        value = self._command.Eval(context)
+        return value if isinstance(value, KeyframeCommand) else None
+
+    def _update(self, context, state):
+        run: _Run = context.get_abstract_state(self._run_index).get_value()
+        command = self._current_command(context)
+        changed = command is not None and command is not run.command and command != run.command
+        if run.q_hold is not None and not changed:
+            return
+        now = context.get_time()
+        if run.trajectory is not None:  # start where the last run leaves the arm, no jump
+            q_start, gripper_start = run.trajectory.state(now)[0], run.trajectory.gripper(now)
+        elif run.q_hold is not None:
+            q_start, gripper_start = run.q_hold, run.gripper_hold
+        else:
+            q_start, gripper_start = self._measured.Eval(context)[:7].copy(), run.gripper_hold
+        if changed:
+            new_run = self._plan(command, q_start, gripper_start, now)
+        else:
+            new_run = replace(run, q_hold=q_start)
+        state.get_mutable_abstract_state(self._run_index).set_value(new_run)
+
+    def _plan(self, command: KeyframeCommand, q_start, gripper_start, now) -> _Run:
+        steps = len(command.program.steps)
+        base = _Run(q_hold=q_start, gripper_hold=gripper_start, command=command,
+                    step_count=steps)
+        if command.arm != self._kinematics.arm:
+            return replace(base, failure=f"command for the {command.arm} arm; this source "
+                            f"drives the {self._kinematics.arm} arm")
+        plan = plan_replay(
+            command.program, command.binding, q_start, self._kinematics,
+            limits=self._limits, start_time=now, gripper_start=gripper_start,
+        )
+        self.last_plan = plan
+        if not plan.ok:
+            return replace(base, failure=plan.reason)
+        return replace(base, trajectory=plan.trajectory)
+
+    # ---- outputs -----------------------------------------------------------------------
+    def _run(self, context) -> _Run:
+        return context.get_abstract_state(self._run_index).get_value()
+
+    def _calc_desired(self, context, output: BasicVector):
+        run = self._run(context)
+        if run.trajectory is not None:
+            q, v = run.trajectory.state(context.get_time())
+        elif run.q_hold is not None:
+            q, v = run.q_hold, np.zeros(7)
+        else:
+            q, v = self._measured.Eval(context)[:7], np.zeros(7)
+        output.SetFromVector(np.concatenate([q, v]))
+
+    def _calc_gripper(self, context, output: BasicVector):
+        run = self._run(context)
+        if run.trajectory is not None:
+            output.SetAtIndex(0, run.trajectory.gripper(context.get_time()))
+        else:
+            output.SetAtIndex(0, run.gripper_hold)
+
+    def _calc_status(self, context, output: AbstractValue):
+        run = self._run(context)
+        output.set_value(status_text(run, context.get_time()))
+
+
+def status_text(run: _Run, now: float) -> str:
+    if run.failure is not None:
+        return f"failed: {run.failure}"
+    if run.trajectory is None:
+        return "idle"
+    step = run.trajectory.active_step(now)
+    if step is None:
+        return "done"
+    return f"running {step + 1}/{run.step_count}"

@@ -1,0 +1,22 @@
+(define (domain iropro)
+  (:requirements :strips :typing :negative-preconditions)
+  (:types
+    element - object
+    obj position - element
+    base cube roof - obj)
+  (:predicates
+    (clear ?x - element)
+    (flat ?x - element)
+    (on ?x ?y - element)
+    (stackable ?x ?y - element)
+    (thin ?x - element))
+  ; program: move
+  (:action move
+    :parameters (?obj - obj ?from ?to - position)
+    :precondition (and (clear ?to) (on ?obj ?from))
+    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from))))
+  ; program: stack
+  (:action stack
+    :parameters (?obj - cube ?from - position ?to - obj)
+    :precondition (and (clear ?to) (on ?obj ?from) (stackable ?obj ?to))
+    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)))))

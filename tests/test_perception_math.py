@@ -1,0 +1,298 @@
+"""Perception's plain functions, on numbers and on ray-cast synthetic depth frames."""
+
+import numpy as np
+import pytest
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.perception import synthetic
+from iropro_drake.perception.geometry import depth_to_world, fit_plane, world_rays
+from iropro_drake.perception.knowledge import load_types
+from iropro_drake.perception.naming import Detection, assign_names
+from iropro_drake.perception.pipeline import Perception, add_depth_noise
+from iropro_drake.perception.predicates import state_atoms
+from iropro_drake.perception.segmentation import min_area_rectangle
+from iropro_drake.world import Atom, Landmark, Pose
+
+TABLE_Z = 0.78
+POSITIONS_XY = {"posa": (0.656, -0.33), "posb": (0.76, -0.01), "posc": (0.656, 0.25),
+                "posm": (0.656, -0.02)}
+SIZES = {"cube": (0.066, 0.066, 0.05), "base": (0.04, 0.11, 0.04), "roof": (0.04, 0.067, 0.05)}
+
+
+@pytest.fixture(scope="module")
+def knowledge():
+    return load_types()
+
+
+def positions():
+    return [
+        Landmark(name=n, type="position", pose=Pose(xyz=(x, y, TABLE_Z)), dims=(0.05, 0.05, 0.001))
+        for n, (x, y) in POSITIONS_XY.items()
+    ]
+
+
+def block(name, type_name, xy, bottom=0.0, yaw=0.0):
+    dx, dy, dz = SIZES[type_name]
+    return Landmark(
+        name=name,
+        type=type_name,
+        pose=Pose.from_xyz_rpy((xy[0], xy[1], TABLE_Z + bottom + dz / 2), (0, 0, yaw)),
+        dims=(dx, dy, dz),
+    )
+
+
+def atoms(objects, knowledge):
+    return set(state_atoms(objects, positions(), table_z=TABLE_Z, knowledge=knowledge,
+                           on_distance=0.07, tolerance=0.015))
+
+
+def on(a, b):
+    return Atom(predicate="on", args=(a, b))
+
+
+# --- geometry ---------------------------------------------------------------------------
+
+def test_depth_to_world_inverts_a_projection():
+    K = synthetic.HEAD_CAMERA
+    X_WC = synthetic.head_camera_pose()
+    depth = np.full((K.height, K.width), 1.25, dtype=np.float32)
+    depth[0, 0] = np.inf
+    depth[1, 1] = 0.0
+    points, valid = depth_to_world(depth, world_rays(K, X_WC), X_WC)
+    assert not valid[0, 0] and not valid[1, 1] and valid.sum() == K.width * K.height - 2
+    p_C = (points[100, 200] - X_WC[:3, 3]) @ X_WC[:3, :3]
+    assert p_C[2] == pytest.approx(1.25, abs=1e-5)
+    assert K.fx * p_C[0] / p_C[2] + K.cx == pytest.approx(200, abs=1e-3)
+    assert K.fy * p_C[1] / p_C[2] + K.cy == pytest.approx(100, abs=1e-3)
+
+
+def test_plane_fit_ignores_outliers_and_walls():
+    rng = np.random.default_rng(3)
+    table = np.column_stack([rng.uniform(0.4, 1.0, 3000), rng.uniform(-0.5, 0.5, 3000),
+                             np.full(3000, TABLE_Z) + rng.normal(0, 0.001, 3000)])
+    wall = np.column_stack([np.full(2500, 0.7), rng.uniform(-0.5, 0.5, 2500),
+                            rng.uniform(TABLE_Z, TABLE_Z + 0.5, 2500)])
+    junk = rng.uniform([0.4, -0.5, 0.0], [1.0, 0.5, 1.5], (1500, 3))
+    plane, inliers = fit_plane(np.vstack([table, wall, junk]), inlier_m=0.005, max_tilt=0.25)
+    assert plane.normal[2] > 0.9999
+    assert -plane.offset == pytest.approx(TABLE_Z, abs=0.001)
+    assert inliers[:3000].mean() > 0.99 and inliers[3000:5500].mean() < 0.05
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.3, -1.2, np.pi / 2])
+def test_min_area_rectangle_of_a_rotated_rectangle(yaw):
+    rng = np.random.default_rng(1)
+    local = rng.uniform([-0.02, -0.055], [0.02, 0.055], (800, 2))
+    R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+    rect = min_area_rectangle(local @ R.T + (0.7, 0.1))
+    assert rect.size == pytest.approx((0.04, 0.11), abs=0.002)
+    assert rect.centre == pytest.approx((0.7, 0.1), abs=0.002)
+    assert abs(rect.axis @ R[:, 0]) == pytest.approx(1.0, abs=1e-3)  # x along the short side
+
+
+# --- types ------------------------------------------------------------------------------
+
+def test_types_are_data_with_hierarchy(knowledge):
+    assert knowledge.sizes["cube"] == (0.066, 0.066, 0.05)
+    assert knowledge.ancestors("roof") == ["roof", "obj", "element"]
+    assert knowledge.is_a("position", "element") and not knowledge.is_a("position", "obj")
+
+
+@pytest.mark.parametrize("measured, expected", [
+    ((0.11, 0.04, 0.04), "base"),   # a BASE seen long side first: the seed's bug made it ROOF
+    ((0.04, 0.11, 0.04), "base"),
+    ((0.067, 0.05, 0.04), "roof"),
+    ((0.05, 0.066, 0.066), "cube"),
+    ((0.064, 0.069, 0.052), "cube"),
+])
+def test_classify_compares_sorted_sizes(knowledge, measured, expected):
+    verdict = knowledge.classify(measured)
+    assert verdict.type == expected
+    assert verdict.confidence > 0.5
+
+
+def test_classify_unknown_size_is_object_with_low_confidence(knowledge):
+    verdict = knowledge.classify((0.03, 0.03, 0.12))
+    assert verdict.type == "obj"
+    assert verdict.confidence < knowledge.classify((0.066, 0.066, 0.05)).confidence
+    assert verdict.confidence <= 0.5
+
+
+def test_confidence_falls_towards_the_cutoff(knowledge):
+    exact = knowledge.classify((0.066, 0.066, 0.05)).confidence
+    off = knowledge.classify((0.066, 0.074, 0.05)).confidence
+    assert exact > off > 0.0
+
+
+def test_bad_types_file_names_file_and_field(tmp_path):
+    bad = tmp_path / "types.yaml"
+    text = (load_types.__defaults__[0]).read_text().replace("thin: [cube, roof]", "thin: [cub]")
+    bad.write_text(text)
+    with pytest.raises(UserInputError, match="types.yaml.*cub"):
+        load_types(bad)
+    with pytest.raises(UserInputError, match="cannot read"):
+        load_types(tmp_path / "missing.yaml")
+
+
+# --- predicates -------------------------------------------------------------------------
+
+def test_state_of_a_house_and_a_loose_block(knowledge):
+    objects = [
+        block("base1", "base", POSITIONS_XY["posb"]),
+        block("cube1", "cube", (0.762, -0.012), bottom=0.04),
+        block("roof1", "roof", (0.761, -0.011), bottom=0.09, yaw=0.2),
+        block("cube2", "cube", (0.656 + 0.03, 0.25 - 0.02), yaw=0.7),
+    ]
+    state = atoms(objects, knowledge)
+    assert {a for a in state if a.predicate == "on"} == {
+        on("base1", "posb"), on("cube1", "base1"), on("roof1", "cube1"), on("cube2", "posc")
+    }
+    clear = {a.args[0] for a in state if a.predicate == "clear"}
+    assert clear == {"roof1", "cube2", "posa", "posm"}
+    assert {a.args[0] for a in state if a.predicate == "flat"} == {
+        "base1", "cube1", "cube2", *POSITIONS_XY
+    }
+    assert {a.args[0] for a in state if a.predicate == "thin"} == {"cube1", "cube2", "roof1"}
+    stackable = {a.args for a in state if a.predicate == "stackable"}
+    assert ("cube1", "base1") in stackable and ("roof1", "cube2") in stackable
+    assert ("cube1", "roof1") not in stackable  # nothing on a roof
+    assert ("base1", "cube1") not in stackable and ("base1", "posa") in stackable
+    assert not any(a == b for a, b in stackable)
+
+
+def test_on_position_needs_the_distance(knowledge):
+    near = atoms([block("cube1", "cube", (0.656, 0.25 - 0.069))], knowledge)
+    far = atoms([block("cube1", "cube", (0.656, 0.25 - 0.08))], knowledge)
+    assert on("cube1", "posc") in near
+    assert not any(a.predicate == "on" for a in far)
+    assert Atom(predicate="clear", args=("posc",)) in far
+
+
+def test_stackable_rules_are_data(knowledge):
+    assert knowledge.can_stack("cube", "roof") is False
+    assert knowledge.can_stack("roof", "base") and knowledge.can_stack("base", "base")
+    assert knowledge.can_stack("obj", "position") and not knowledge.can_stack("obj", "cube")
+
+
+# --- naming -----------------------------------------------------------------------------
+
+def detection(type_name, xyz, dims=None):
+    X = np.eye(4)
+    X[:3, 3] = xyz
+    return Detection(type_name, 0.9, X, dims or SIZES[type_name])
+
+
+def test_names_are_type_and_index_in_reading_order():
+    named = assign_names([
+        detection("cube", (0.66, -0.33, 0.805)),
+        detection("cube", (0.66, 0.25, 0.805)),
+        detection("base", (0.76, -0.01, 0.80)),
+    ])
+    assert [(lm.name, lm.pose.xyz[1]) for lm in named] == [
+        ("cube1", 0.25), ("base1", -0.01), ("cube2", -0.33)
+    ]
+
+
+def test_redetection_keeps_names_when_objects_move():
+    before = assign_names([detection("cube", (0.66, 0.25, 0.805)),
+                           detection("cube", (0.66, -0.33, 0.805))])
+    assert [lm.name for lm in before] == ["cube1", "cube2"]
+    # cube1 (at C) was carried to M; the other stayed; a base appeared.
+    after = assign_names([detection("cube", (0.661, -0.331, 0.805)),
+                          detection("cube", (0.656, -0.02, 0.805)),
+                          detection("base", (0.76, -0.01, 0.80))], before)
+    names = {lm.name: lm.pose.xyz[:2] for lm in after}
+    assert names["cube2"] == pytest.approx((0.661, -0.331))
+    assert names["cube1"] == pytest.approx((0.656, -0.02))
+    assert names["base1"] == pytest.approx((0.76, -0.01))
+
+
+def test_a_new_object_never_takes_a_vanished_ones_name():
+    before = assign_names([detection("cube", (0.66, 0.25, 0.805))])
+    after = assign_names([detection("roof", (0.66, 0.25, 0.805))], before)
+    assert [lm.name for lm in after] == ["roof1"]
+    again = assign_names([detection("cube", (0.9, 0.4, 0.805), (0.03, 0.03, 0.03))], before)
+    assert [lm.name for lm in again] == ["cube2"]  # too different in size to be cube1
+
+
+# --- the pipeline on synthetic frames ---------------------------------------------------
+
+def synthetic_frame(blocks, *, extra=(), noise_seed=None):
+    """blocks: (type, xy, bottom, yaw)."""
+    solids = []
+    for type_name, xy, bottom, yaw in blocks:
+        size = SIZES[type_name]
+        X = synthetic.block_pose(xy, yaw, TABLE_Z + bottom, size[2])
+        prism = synthetic.ROOF_PRISM_HEIGHT if type_name == "roof" else 0.0
+        solids.append(synthetic.box_solid(X, size, prism))
+    X_WC = synthetic.head_camera_pose()
+    depth = synthetic.render_depth([*solids, *extra], X_WC, table_z=TABLE_Z)
+    if noise_seed is not None:
+        depth = add_depth_noise(depth, np.random.default_rng(noise_seed))
+    return depth, X_WC
+
+
+@pytest.fixture(scope="module")
+def perception():
+    return Perception(intrinsics=synthetic.HEAD_CAMERA, positions=positions())
+
+
+STACKS = [
+    ("base", (0.656, -0.02), 0.0, 0.0),
+    ("cube", (0.656, -0.02), 0.04, 0.0),
+    ("cube", (0.76, 0.11), 0.0, 0.2),
+    ("roof", (0.76, 0.11), 0.05, 0.2),
+    ("cube", (0.76, -0.25), 0.0, -0.3),
+    ("cube", (0.76, -0.25), 0.05, -0.3),
+    ("roof", (0.656, 0.25), 0.0, 0.5),
+]
+
+
+@pytest.fixture(scope="module")
+def stack_frame():
+    return synthetic_frame(STACKS)
+
+
+@pytest.mark.parametrize("noise_seed", [None, 7])
+def test_synthetic_stacks_give_the_on_chain(perception, stack_frame, noise_seed):
+    depth, X_WC = stack_frame
+    if noise_seed is not None:
+        depth = add_depth_noise(depth, np.random.default_rng(noise_seed))
+    state = perception.perceive(depth, X_WC)
+    objects = [lm for lm in state.landmarks if lm.type != "position"]
+    assert sorted(lm.type for lm in objects) == sorted(t for t, *_ in STACKS)
+
+    def find(type_name, xy, bottom):
+        (match,) = [lm.name for lm in objects if lm.type == type_name
+                    and np.hypot(*np.subtract(lm.pose.xyz[:2], xy)) < 0.01
+                    and abs(lm.pose.xyz[2] - lm.dims[2] / 2 - TABLE_Z - bottom) < 0.01]
+        return match
+
+    names = [find(t, xy, bottom) for t, xy, bottom, _ in STACKS]
+    base, cube_on_base, lower, roof, bottom, top, loose_roof = names
+    ons = {a for a in state.atoms if a.predicate == "on"}
+    assert ons == {
+        on(base, "posm"), on(cube_on_base, base), on(roof, lower),  # lower: 0.12 m from B
+        on(top, bottom), on(loose_roof, "posc"),
+    }
+
+
+def test_empty_synthetic_table(perception):
+    state = perception.perceive(*synthetic_frame([]))
+    assert [lm.type for lm in state.landmarks] == ["position"] * 4
+    assert {a for a in state.atoms if a.predicate == "clear"} == {
+        Atom(predicate="clear", args=(n,)) for n in POSITIONS_XY
+    }
+
+
+def test_a_hanging_link_over_the_table_is_no_object(perception):
+    """A tall box hanging over the table (an arm link) and a low floating one (a gripper)."""
+    link = synthetic.box_solid(synthetic.block_pose((0.70, 0.1), 0.4, TABLE_Z + 0.05, 0.5),
+                               (0.06, 0.06, 0.5))
+    gripper = synthetic.box_solid(synthetic.block_pose((0.75, -0.2), 0.0, TABLE_Z + 0.06, 0.05),
+                                  (0.05, 0.08, 0.05))
+    depth, X_WC = synthetic_frame([("cube", (0.656, -0.02), 0.0, 0.3)], extra=(link, gripper))
+    objects = [lm for lm in perception.perceive(depth, X_WC).landmarks if lm.type != "position"]
+    assert [(lm.type, lm.pose.xyz[:2]) for lm in objects] == [
+        ("cube", pytest.approx((0.656, -0.02), abs=0.003))
+    ]

@@ -1,0 +1,141 @@
+"""Review hints: each on a problem built to trigger it, none on a solvable problem."""
+
+from __future__ import annotations
+
+import pytest
+
+from iropro_drake.planning import edits
+from iropro_drake.planning.model import lit
+from iropro_drake.planning.review import Hint, explain, review, say
+from iropro_drake.planning.study import scene_problem, study_domains, study_tasks
+
+
+@pytest.fixture(scope="module")
+def domains():
+    return study_domains()
+
+
+def codes(hints: tuple[Hint, ...]) -> list[str]:
+    return [h.code for h in hints]
+
+
+def test_no_hint_on_solvable_problems():
+    for task in study_tasks():
+        assert review(task.domain, task.problem) == (), task.title
+
+
+def test_goal_no_action_can_make_true_names_the_parameter_to_change(domains):
+    problem = scene_problem(
+        "p", {"posa": ("base1",), "posc": ("cube1",)}, (lit("on", "base1", "posb"),)
+    )
+    hints = review(domains[0], problem)
+    hint = hints[0]
+    assert hint.code == "no-achiever"
+    assert hint.message == (
+        "No action can make 'BASE1 is on position B' true: move only takes objects of type "
+        "CUBE as its first parameter (?obj), and BASE1 is BASE. Change its first parameter "
+        "to OBJECT."
+    )
+    assert (hint.action, hint.object, hint.type) == ("move", "base1", "cube")
+
+
+def test_goal_no_action_adds_at_all(domains):
+    problem = scene_problem("p", {"posa": ("cube1",)}, (lit("flat", "posa"),))
+    hint = review(domains[-1], problem)[0]
+    assert hint.code == "no-achiever" and hint.predicate == "flat"
+    assert "no action adds 'flat' facts" in hint.message
+
+
+def test_contradictory_goals(domains):
+    problem = scene_problem(
+        "p",
+        {"posa": ("base1",), "posb": ("cube1",)},
+        (lit("on", "cube1", "posc"), lit("clear", "posc")),
+    )
+    hints = review(domains[-1], problem)
+    assert "contradictory-goals" in codes(hints)
+    message = next(h for h in hints if h.code == "contradictory-goals").message
+    assert "position C would be clear while CUBE1 is on it" in message
+    both = scene_problem(
+        "p",
+        {"posa": ("base1",), "posb": ("cube1",)},
+        (lit("on", "cube1", "posc"), lit("on", "base1", "posc")),
+    )
+    assert "BASE1 and CUBE1 would both be on position C" in review(domains[-1], both)[0].message
+
+
+def test_goal_with_an_object_not_in_the_problem(domains):
+    problem = scene_problem("p", {"posa": ("cube1",)}, (lit("on", "cube7", "posb"),))
+    hint = review(domains[-1], problem)[0]
+    assert (hint.code, hint.object) == ("unknown-object", "cube7")
+    assert "CUBE7, which is not in the scene" in hint.message
+
+
+def test_action_whose_parameter_types_match_no_object(domains):
+    problem = scene_problem(
+        "p", {"posa": ("base1",), "posb": ("base2",)}, (lit("on", "base1", "posc"),)
+    )
+    hints = review(domains[4], problem)
+    hint = next(h for h in hints if h.code == "no-matching-object")
+    assert (hint.action, hint.type) == ("stack", "cube")
+    assert "the scene has no CUBE" in hint.message
+
+
+def test_action_never_applicable_names_the_precondition(domains):
+    problem = scene_problem(
+        "p", {"posa": ("cube1",), "posb": ("roof1",)}, (lit("on", "cube1", "roof1"),)
+    )
+    hints = review(domains[4], problem)
+    never = next(h for h in hints if h.code == "never-applicable")
+    assert never.action == "stack" and never.predicate == "stackable"
+    assert "'?obj can be stacked on ?to' is never true" in never.message
+
+
+def test_goal_unreachable_when_deletes_are_ignored_names_the_missing_fact(domains):
+    domain = edits.add_precondition(domains[-1], "move", "(flat ?to)")
+    problem = scene_problem(
+        "p", {"posa": ("cube1",), "posb": ("base1",)}, (lit("on", "cube1", "base1"),)
+    )
+    problem = problem.__class__(
+        problem.name,
+        problem.domain_name,
+        problem.objects,
+        problem.init - {lit("flat", "base1").atom},
+        problem.goals,
+    )
+    hints = review(domain, problem)
+    hint = next(h for h in hints if h.code == "unreachable-goal")
+    assert hint.fact == "(flat base1)"
+    assert "needs 'BASE1 is flat', which never becomes true" in hint.message
+
+
+def test_goal_already_true(domains):
+    problem = scene_problem(
+        "p",
+        {"posa": ("cube1",), "posb": ("base1",)},
+        (lit("on", "cube1", "posa"), lit("on", "base1", "posc")),
+    )
+    hints = review(domains[-1], problem)
+    assert codes(hints) == ["goal-already-true"]
+    assert hints[0].message.startswith("'CUBE1 is on position A' is already true")
+
+
+def test_explain_falls_back_to_the_planner(domains):
+    task7 = study_tasks()[6]
+    hints = explain(domains[5], task7.problem, timeout_s=20)
+    assert codes(hints) == ["no-plan"]
+    hints = explain(task7.domain, task7.problem, timeout_s=20)
+    assert codes(hints) == ["plan-found"] and "(move cube1 base1 base2)" in hints[0].message
+
+
+def test_plain_words():
+    assert say(lit("on", "cube1", "posa")) == "CUBE1 is on position A"
+    assert say(lit("clear", "base1", positive=False)) == "something is on BASE1"
+    assert say(lit("smaller", "d1", "d2")) == "smaller(D1, D2)"
+
+
+def test_goal_with_an_unknown_predicate(domains):
+    problem = scene_problem("p", {"posa": ("cube1",)}, (lit("ontop", "cube1", "posb"),))
+    hint = review(domains[-1], problem)[0]
+    assert (hint.code, hint.predicate) == ("unknown-predicate", "ontop")
+    assert "which the domain does not define" in hint.message

@@ -1,0 +1,237 @@
+"""Planning with Fast Downward: the study's tasks, Hanoi, outcomes, time-outs, the CLI."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+from iropro_drake.cli import main
+from iropro_drake.paths import PLANNERS_DIR, PROJECT_ROOT
+from iropro_drake.planning import edits
+from iropro_drake.planning.benchmarks import hanoi_problem, house_problem
+from iropro_drake.planning.model import lit
+from iropro_drake.planning.pddl_io import (
+    read_domain,
+    read_problem,
+    write_domain,
+    write_problem,
+)
+from iropro_drake.planning.planner import (
+    InvalidInput,
+    Solved,
+    TimedOut,
+    Unsolvable,
+    fast_downward_driver,
+    solve,
+)
+from iropro_drake.planning.plans import PlanStep, validate_plan
+from iropro_drake.planning.study import scene_problem, study_domains, study_tasks
+
+STUDY = PLANNERS_DIR / "study"
+HOUSE_DOMAIN = PLANNERS_DIR / "house" / "domain.pddl"
+HARD = PLANNERS_DIR / "house" / "house-15.pddl"  # no optimal plan within minutes
+
+
+def steps(*texts: str) -> tuple[PlanStep, ...]:
+    return tuple(PlanStep(t.split()[0], tuple(t.split()[1:])) for t in texts)
+
+
+def test_driver_is_found_in_the_installed_package():
+    assert fast_downward_driver().name == "fast-downward.py"
+
+
+@pytest.mark.parametrize("task", study_tasks(), ids=lambda t: f"task{t.number}")
+def test_study_task_is_solved_optimally(task):
+    expected = validate_plan(task.domain, task.problem, task.plan)
+    assert expected.valid, expected.message
+    outcome = solve(task.domain, task.problem)
+    assert isinstance(outcome, Solved)
+    assert outcome.optimal
+    assert outcome.length == len(task.plan)
+    assert validate_plan(task.domain, task.problem, outcome.plan).valid
+
+
+def test_task2_needs_the_generalised_object_parameter():
+    task = study_tasks()[1]
+    assert isinstance(solve(study_domains()[0], task.problem), Unsolvable)
+
+
+def test_task3_swap_needs_a_free_position_and_clear_to():
+    task = study_tasks()[2]
+    assert {"posm"} <= {arg for step in task.plan for arg in step.args}
+    careless = edits.remove_precondition(task.domain, "move", "(clear ?to)")
+    careless = edits.remove_effect(careless, "move", "(clear ?to)", positive=False)
+    shortcut = solve(careless, task.problem)
+    assert isinstance(shortcut, Solved) and shortcut.length == 2  # passes through each other
+    assert not validate_plan(task.domain, task.problem, shortcut.plan).valid
+    blocked = scene_problem(
+        "swap-full",
+        {"posa": ("base1",), "posb": ("base2",), "posc": ("roof1",), "posm": ("cube1",)},
+        task.problem.goals,
+    )
+    assert isinstance(solve(task.domain, blocked), Unsolvable)
+
+
+def test_task5_stackable_stops_a_cube_on_a_roof():
+    task = study_tasks()[4]
+    on_roof = steps("stack cube1 posa roof1")
+    without = edits.remove_precondition(task.domain, "stack", "(stackable ?obj ?to)")
+    assert validate_plan(without, task.problem, on_roof).valid
+    check = validate_plan(task.domain, task.problem, on_roof)
+    assert not check.valid
+    assert check.failed[0] == lit("stackable", "cube1", "roof1")
+
+
+def test_task6_clear_obj_stops_moving_a_loaded_base():
+    task = study_tasks()[5]
+    carry = steps("move base1 posa posb")
+    without = edits.remove_precondition(task.domain, "move", "(clear ?obj)")
+    assert validate_plan(without, task.problem, carry).valid
+    assert not validate_plan(task.domain, task.problem, carry).valid
+
+
+def test_task7_needs_element_parameters():
+    task = study_tasks()[6]
+    assert isinstance(solve(study_domains()[5], task.problem), Unsolvable)
+    assert task.domain.action("move").parameter("to").type == "element"
+
+
+@pytest.mark.parametrize("discs", [3, 4, 5, 6])
+def test_hanoi_is_solved_in_two_to_the_n_minus_one(discs):
+    domain = read_domain(PLANNERS_DIR / "hanoi" / "domain.pddl")
+    problem = hanoi_problem(discs)
+    outcome = solve(domain, problem)
+    assert isinstance(outcome, Solved)
+    assert outcome.length == 2**discs - 1
+    assert validate_plan(domain, problem, outcome.plan).valid
+
+
+def test_fast_mode_plans_a_house_that_optimal_search_cannot():
+    domain = read_domain(HOUSE_DOMAIN)
+    problem = house_problem(15)
+    outcome = solve(domain, problem, fast=True, timeout_s=30)
+    assert isinstance(outcome, Solved) and not outcome.optimal
+    assert validate_plan(domain, problem, outcome.plan).valid
+
+
+def test_unsolvable_and_invalid_input_are_distinct_outcomes():
+    domain = study_domains()[-1]
+    impossible = scene_problem("p", {"posa": ("cube1",)}, (lit("on", "cube1", "cube1"),))
+    outcome = solve(domain, impossible)
+    assert isinstance(outcome, Unsolvable) and outcome.proved
+    ghost = scene_problem("p", {"posa": ("cube1",)}, (lit("on", "cube9", "posb"),))
+    outcome = solve(domain, ghost)
+    assert isinstance(outcome, InvalidInput)
+    assert "unknown object cube9" in outcome.message
+
+
+def _processes_in(folder: Path) -> list[int]:
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            if str(folder) in os.readlink(entry / "cwd"):
+                found.append(int(entry.name))
+        except OSError:
+            continue
+    return found
+
+
+def test_time_out_kills_the_planner_and_leaves_nothing(tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    domain = read_domain(HOUSE_DOMAIN)
+    start = time.perf_counter()
+    outcome = solve(domain, house_problem(15), timeout_s=1.0)
+    elapsed = time.perf_counter() - start
+    assert isinstance(outcome, TimedOut)
+    assert elapsed < 2.0
+    assert list(tmp_path.iterdir()) == []
+    assert _processes_in(tmp_path) == []
+
+
+# ---------------------------------------------------------------- command line
+
+
+def test_cli_plan_prints_one_action_a_line(capsys):
+    folder = STUDY / "task3"
+    code = main(["plan", str(folder / "domain.pddl"), str(folder / "problem.pddl")])
+    assert code == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 3 and all(line.startswith("(move ") for line in lines)
+    code = main(["plan", "--json", str(folder / "domain.pddl"), str(folder / "problem.pddl")])
+    result = json.loads(capsys.readouterr().out)
+    assert (code, result["outcome"], result["length"]) == (0, "plan", 3)
+
+
+def test_cli_plan_exit_codes_for_unsolvable_and_bad_input(tmp_path, capsys):
+    task1 = STUDY / "task1" / "domain.pddl"
+    assert main(["plan", str(task1), str(STUDY / "task2" / "problem.pddl")]) == 3
+    broken = tmp_path / "domain.pddl"
+    broken.write_text(task1.read_text().replace(":precondition", ":precondtion"))
+    assert main(["plan", str(broken), str(STUDY / "task1" / "problem.pddl")]) == 2
+    err = capsys.readouterr().err
+    assert f"{broken}:" in err and "precondtion" in err
+    assert main(["plan", "--fast", str(task1), str(STUDY / "task1" / "problem.pddl")]) == 0
+
+
+def test_cli_validate_exit_codes(capsys):
+    folder = STUDY / "task3"
+    files = [str(folder / "domain.pddl"), str(folder / "problem.pddl")]
+    assert main(["validate", *files, str(folder / "plan.txt")]) == 0
+    assert main(["validate", *files, str(STUDY / "task2" / "plan.txt")]) == 1
+    assert "precondition (clear posb) does not hold" in capsys.readouterr().out
+
+
+def test_cli_explain_prints_the_hint(capsys):
+    code = main(
+        ["explain", str(STUDY / "task1" / "domain.pddl"), str(STUDY / "task2" / "problem.pddl")]
+    )
+    assert code == 0
+    assert "Change its first parameter to OBJECT" in capsys.readouterr().out
+
+
+def test_cli_time_out_exits_4_within_the_bound(tmp_path):
+    bound = 2.0
+    start = time.perf_counter()
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "iropro_drake.cli",
+            "plan",
+            "--timeout",
+            str(bound),
+            str(HOUSE_DOMAIN),
+            str(HARD),
+        ],
+        cwd=PROJECT_ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    elapsed = time.perf_counter() - start
+    assert result.returncode == 4, result.stderr
+    assert elapsed < bound + 1.0
+
+
+def test_written_files_solve_like_the_model(tmp_path):
+    task = study_tasks()[7]
+    (tmp_path / "d.pddl").write_text(write_domain(task.domain))
+    (tmp_path / "p.pddl").write_text(write_problem(task.problem))
+    assert main(["plan", str(tmp_path / "d.pddl"), str(tmp_path / "p.pddl")]) == 0
+
+
+def test_foreign_domain_and_problem_are_solved():
+    domain = read_domain(PLANNERS_DIR / "foreign" / "gripper.pddl")
+    problem = read_problem(PLANNERS_DIR / "foreign" / "gripper-fetch.pddl", domain)
+    outcome = solve(domain, problem)
+    assert isinstance(outcome, Solved)
+    assert [s.to_pddl() for s in outcome.plan] == ["(switch)", "(pick b1 kitchen left)"]

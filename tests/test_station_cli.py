@@ -1,0 +1,75 @@
+"""`iropro simulate` / `iropro snapshot`: output, files, and one-line errors (exit 2)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from pydrake.systems.sensors import ImageIo
+
+from iropro_drake.cli import main
+from iropro_drake.paths import DIAGRAMS_DIR
+
+
+def test_simulate_prints_one_json_line():
+    result = subprocess.run(
+        [sys.executable, "-m", "iropro_drake.cli", "simulate", str(DIAGRAMS_DIR / "task1.yaml"),
+         "--duration", "0.2", "--json"],
+        capture_output=True, text=True, timeout=120, check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    (line,) = result.stdout.splitlines()
+    figures = json.loads(line)
+    assert figures["sim_time"] == pytest.approx(0.2)
+    assert figures["wall_time"] > 0
+    assert figures["realtime_rate"] == pytest.approx(0.2 / figures["wall_time"], rel=0.01)
+
+
+def test_snapshot_writes_images_and_ground_truth(tmp_path):
+    assert main(["snapshot", str(DIAGRAMS_DIR / "task8.yaml"), "--out", str(tmp_path)]) == 0
+    rgb = ImageIo().Load(tmp_path / "rgb.png")
+    depth = ImageIo().Load(tmp_path / "depth.png")
+    assert (rgb.width(), rgb.height()) == (640, 480)
+    depth_mm = np.asarray(depth.data)
+    assert depth_mm.dtype == np.uint16 and 500 < np.median(depth_mm) < 2000
+    truth = json.loads((tmp_path / "objects.json").read_text())
+    assert {o["name"] for o in truth["objects"]} == {"base1", "cube1", "roof1"}
+    assert truth["camera"]["intrinsics"]["width"] == 640
+
+
+BAD = {
+    "missing": None,
+    "malformed": "objects: [\n",
+    "unknown_field": "objectz: []\n",
+    "unknown_model": "objects:\n- {name: a, type: pyramid}\n",
+    "bad_value": "simulation_duration: soon\n",
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+@pytest.mark.parametrize("command", ["simulate", "snapshot"])
+def test_bad_scene_exits_2_with_one_line(tmp_path, capsys, case, command):
+    path = tmp_path / "scene.yaml"
+    if BAD[case] is not None:
+        path.write_text(BAD[case])
+    argv = [command, str(path)] + (["--out", str(tmp_path / "out")] if command == "snapshot"
+                                   else [])
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    (line,) = captured.err.splitlines()
+    assert str(path) in line and "Traceback" not in line
+
+
+def test_bad_scene_from_the_shell_has_no_traceback(tmp_path):
+    path = tmp_path / "scene.yaml"
+    path.write_text("objects:\n- {name: a, type: cube, X_WO: {translation: [1, 2]}}\n")
+    result = subprocess.run(
+        [sys.executable, "-m", "iropro_drake.cli", "simulate", str(path)],
+        capture_output=True, text=True, timeout=120, check=False,
+    )
+    assert result.returncode == 2
+    assert result.stderr.splitlines() == [
+        f"iropro simulate: {path}: objects[0].X_WO.translation: wrong type or number of values"
+    ]

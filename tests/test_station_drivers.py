@@ -1,0 +1,148 @@
+"""Driver logic and LeafSystems alone (CreateDefaultContext -> FixValue -> Eval)."""
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+
+from iropro_drake.paths import MODELS_DIR
+from iropro_drake.station import drivers as d
+from iropro_drake.station.scenario import OBJECT_DIMS, load_scenario, scene_files
+
+
+def test_arm_desired_state_holds_command_or_floats_at_measured():
+    command, measured = np.arange(7.0), -np.arange(7.0)
+    np.testing.assert_array_equal(
+        d.arm_desired_state(d.ArmMode.HOLD, command, measured), [*command, *np.zeros(7)])
+    np.testing.assert_array_equal(
+        d.arm_desired_state(d.ArmMode.RELAXED, command, measured), [*measured, *np.zeros(7)])
+
+
+def test_claw_targets_and_opening_invert_each_other_within_travel():
+    for opening in (0.035, 0.05, 0.066, 0.0766):
+        q = d.claw_finger_targets(opening)
+        assert d.claw_opening([*q, 0, 0])[0] == pytest.approx(opening)
+    np.testing.assert_array_equal(d.claw_finger_targets(0.0), [0, 0])
+    np.testing.assert_array_equal(d.claw_finger_targets(1.0), [0.0208, 0.0208])
+
+
+def test_claw_driver_alone():
+    driver = d.ClawDriver()
+    context = driver.CreateDefaultContext()
+    driver.GetInputPort("command").FixValue(context, [0.055])
+    driver.GetInputPort("finger_state").FixValue(context, [0.01, 0.005, 0.1, 0.0])
+    np.testing.assert_allclose(
+        driver.GetOutputPort("desired_state").Eval(context), [0.01, 0.01, 0, 0])
+    np.testing.assert_allclose(
+        driver.GetOutputPort("state_measured").Eval(context), [0.05, 0.1])
+
+
+HALF_CUBE = tuple(v / 2 for v in OBJECT_DIMS["cube"])
+DOWN = np.array([0.0, 0.0, -1.0])
+
+
+@pytest.mark.parametrize(
+    ("tip", "axis", "seals"),
+    [
+        ((0.01, -0.02, 0.025), DOWN, True),  # touching the top
+        ((0.0, 0.0, 0.022), DOWN, True),  # pressed 3 mm into it
+        ((0.0, 0.0, 0.055), DOWN, False),  # 3 cm above
+        ((0.04, 0.0, 0.025), DOWN, False),  # beside the top
+        ((0.0, 0.0, 0.025), np.array([0.0, 0.7071, -0.7071]), False),  # tilted 45 degrees
+        ((0.0, 0.0, -0.025), -DOWN, False),  # under the bottom, pointing up
+    ],
+)
+def test_suction_seals_only_on_a_touched_top(tip, axis, seals):
+    X_WO = RigidTransform([0.5, 0.1, 0.8]).GetAsMatrix4()
+    point = d.suction_seal_point(X_WO, HALF_CUBE, X_WO[:3, 3] + tip, axis)
+    assert (point is not None) == seals
+    if seals:
+        np.testing.assert_allclose(point, [tip[0], tip[1], HALF_CUBE[2]])
+
+
+def test_suction_force_falls_to_zero_at_the_break_gap():
+    assert d.suction_force(0.0) == d.SUCTION_MAX_FORCE
+    assert 0 < d.suction_force(d.SUCTION_BREAK_GAP / 2) < d.SUCTION_MAX_FORCE
+    assert d.suction_force(d.SUCTION_BREAK_GAP) == 0.0
+
+
+@pytest.fixture(scope="module")
+def cup_and_cube():
+    """A free suction cup and a free cube, no gravity needed: kinematics only."""
+    plant = MultibodyPlant(0.0)
+    parser = Parser(plant)
+    parser.AddModels(str(MODELS_DIR / "baxter" / "suction.sdf"))
+    parser.AddModels(str(MODELS_DIR / "blocks" / "cube.sdf"))
+    plant.Finalize()
+    cup, cube = plant.GetBodyByName("right_suction_cup"), plant.GetBodyByName("cube")
+    target = d.SuctionTarget(body_index=int(cube.index()), half_dims=HALF_CUBE)
+    driver = d.SuctionDriver(plant, plant.GetFrameByName("right_gripper"), [target])
+    return plant, cup, cube, driver
+
+
+def _state(plant, cup, cube, cup_height):
+    context = plant.CreateDefaultContext()
+    plant.SetFreeBodyPose(context, cube, RigidTransform([0.6, 0.0, 0.8]))
+    face_z = 0.8 + HALF_CUBE[2] + cup_height
+    X_WCup = RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.6, 0.0, face_z + 0.08])
+    plant.SetFreeBodyPose(context, cup, X_WCup)
+    return plant.GetPositionsAndVelocities(context)
+
+
+@pytest.mark.parametrize(("cup_height", "holds"), [(0.001, True), (0.03, False)])
+def test_suction_driver_alone(cup_and_cube, cup_height, holds):
+    plant, cup, cube, driver = cup_and_cube
+    context = driver.CreateDefaultContext()
+    driver.GetInputPort("plant_state").FixValue(context, _state(plant, cup, cube, cup_height))
+    driver.GetInputPort("command").FixValue(context, [1.0])
+    context.SetDiscreteState(driver.EvalUniquePeriodicDiscreteUpdate(context).value())
+    assert driver.GetOutputPort("holding").Eval(context)[0] == (1.0 if holds else 0.0)
+    tau = driver.GetOutputPort("generalized_force").Eval(context)
+    cube_v = plant.GetVelocitiesFromArray(plant.GetModelInstanceByName("cube"), tau)
+    cup_v = plant.GetVelocitiesFromArray(plant.GetModelInstanceByName("suction"), tau)
+    if holds:
+        assert cube_v[5] > 0 and cube_v[5] <= d.SUCTION_MAX_FORCE  # pulled up, bounded
+        assert cup_v[5] == pytest.approx(-cube_v[5])  # and the cup pulled down
+    else:
+        assert not np.any(tau)
+    driver.GetInputPort("command").FixValue(context, [0.0])
+    context.SetDiscreteState(driver.EvalUniquePeriodicDiscreteUpdate(context).value())
+    assert driver.GetOutputPort("holding").Eval(context)[0] == 0.0
+
+
+def test_arm_driver_alone_picks_the_target_by_mode():
+    driver = d.ArmDriver()
+    context = driver.CreateDefaultContext()
+    measured = np.linspace(-1, 1, 14)
+    driver.GetInputPort("state_measured").FixValue(context, measured)
+    driver.GetInputPort("position").FixValue(context, np.full(7, 0.3))
+    for mode, q in ((d.ArmMode.HOLD, np.full(7, 0.3)), (d.ArmMode.RELAXED, measured[:7])):
+        driver.GetInputPort("mode").FixValue(context, [float(mode)])
+        np.testing.assert_allclose(
+            driver.GetOutputPort("desired_state").Eval(context), [*q, *np.zeros(7)])
+
+
+def test_gravity_feedforward_holds_the_arm_still():
+    """The arm's share of -tau_g, fed to its actuators, leaves its joints unaccelerated."""
+    from iropro_drake.station.ik import ArmIk
+
+    scenario = load_scenario(scene_files()[0])
+    plant = ArmIk(scenario).plant
+    context = plant.CreateDefaultContext()
+    for side in ("left", "right"):
+        plant.SetPositions(context, plant.GetModelInstanceByName(f"{side}_arm"),
+                           np.array(scenario.initial_arm_positions[side]))
+    tau_g = plant.CalcGravityGeneralizedForces(context)
+    for instance_name in ("left_arm", "right_arm", "claw"):
+        instance = plant.GetModelInstanceByName(instance_name)
+        if instance_name == "claw":
+            u = np.zeros(plant.num_actuated_dofs(instance))
+        else:
+            u = -d.arm_velocity_selector(plant, instance) @ tau_g
+            assert abs(u[1]) > 1.0  # the shoulder carries the arm
+        plant.get_actuation_input_port(instance).FixValue(context, u)
+    vdot = plant.EvalTimeDerivatives(context).get_generalized_velocity().CopyToVector()
+    for side in ("left", "right"):
+        instance = plant.GetModelInstanceByName(f"{side}_arm")
+        np.testing.assert_allclose(plant.GetVelocitiesFromArray(instance, vdot), 0, atol=1e-3)

@@ -1,0 +1,86 @@
+"""The keyframe trajectory source alone: fixed inputs, no plant simulation."""
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
+
+from iropro_drake.paths import DIAGRAMS_DIR
+from iropro_drake.station.scenario import load_scenario
+from iropro_drake.teaching.kinematics import arm_kinematics_for
+from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.teaching.source import KeyframeCommand, KeyframeTrajectorySource
+from iropro_drake.world import BASE_HEIGHT_M, Landmark, Pose
+
+DOWN = (np.pi, 0.0, 0.0)
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(DIAGRAMS_DIR / "task8.yaml")
+
+
+@pytest.fixture(scope="module")
+def kinematics(scenario):
+    return arm_kinematics_for(scenario, "left")
+
+
+def torso_keyframe(xyz_base, seed):
+    return KeyframeStep(anchor=TORSO, pose=Pose.from_xyz_rpy(xyz_base, DOWN), seed=seed)
+
+
+def make_source(kinematics, command, q0):
+    source = KeyframeTrajectorySource(kinematics, gripper="claw")
+    context = source.CreateDefaultContext()
+    source.GetInputPort("arm.state_measured").FixValue(context, np.concatenate([q0, np.zeros(7)]))
+    source.GetInputPort("command").FixValue(context, AbstractValue.Make(command))
+    return source, context
+
+
+def test_desired_starts_at_measured_and_ends_at_last_keyframe_ik(scenario, kinematics):
+    q0 = np.array(scenario.initial_arm_positions["left"])
+    seed = (-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8)
+    program = Program(arm="left", steps=(
+        torso_keyframe((0.66, 0.25, -0.05), seed),
+        GripperStep(action="close"),
+        torso_keyframe((0.66, 0.25, 0.0), seed),
+        torso_keyframe((0.70, 0.0, -0.05), seed),
+    ))
+    source, context = make_source(kinematics, KeyframeCommand(program=program), q0)
+    desired = source.GetOutputPort("arm.desired_state")
+    assert np.allclose(desired.Eval(context), np.concatenate([q0, np.zeros(7)]))
+
+    simulator = Simulator(source, context)
+    simulator.Initialize()
+    assert np.allclose(desired.Eval(context), np.concatenate([q0, np.zeros(7)]))
+    assert source.GetOutputPort("status").Eval(context) == "running 1/4"
+    plan = source.last_plan
+    assert plan.ok and plan.trajectory.end_time > 1.0
+    simulator.AdvanceTo(plan.trajectory.end_time + 0.05)
+    assert source.GetOutputPort("status").Eval(context) == "done"
+    last = program.steps[-1]
+    target = Pose(xyz=(0, 0, BASE_HEIGHT_M)) @ last.pose
+    expected = kinematics.solve(target, np.array(last.seed), stay_near=np.array(last.seed))
+    assert np.allclose(desired.Eval(context)[:7], expected.q, atol=1e-6)
+    assert np.allclose(desired.Eval(context)[7:], 0.0)
+    assert source.GetOutputPort("gripper.command").Eval(context)[0] == pytest.approx(0.0)
+    X_end = kinematics.fk(desired.Eval(context)[:7])
+    assert np.linalg.norm(np.subtract(X_end.xyz, target.xyz)) < 5e-4
+
+
+def test_unreachable_keyframe_fails_before_motion(scenario, kinematics):
+    q0 = np.array(scenario.initial_arm_positions["left"])
+    far = Landmark(name="posfar", type="position", pose=Pose(xyz=(1.6, 0.2, 0.78)),
+                   dims=(0.05, 0.05, 0.001))
+    program, role = Program(arm="left").with_landmark_role(
+        far.model_copy(update={"name": "posb", "pose": Pose(xyz=(0.76, -0.01, 0.78))}))
+    program = program.appended(torso_keyframe((0.66, 0.25, 0.0), tuple(q0)))
+    program = program.appended(KeyframeStep(
+        anchor=role, pose=Pose.from_xyz_rpy((0, 0, 0.05), DOWN), seed=tuple(q0)))
+    command = KeyframeCommand(program=program, binding={role: far})
+    source, context = make_source(kinematics, command, q0)
+    simulator = Simulator(source, context)
+    simulator.AdvanceTo(0.5)
+    status = source.GetOutputPort("status").Eval(context)
+    assert status == "failed: keyframe 2 relative to posfar: no IK solution within joint limits"
+    assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context)[:7], q0)
