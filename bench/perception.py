@@ -40,6 +40,7 @@ from iropro_drake.station.scenario import (  # noqa: E402
     OBJECT_DIMS,
     PlacedObject,
     SceneObject,
+    camera_pose,
     load_scenario,
     replace,
     table_top_z,
@@ -57,8 +58,21 @@ STACK_KINDS = (("base", "cube"), ("cube", "roof"), ("base", "roof"), ("cube", "c
                ("base", "base"), ("base", "cube", "roof"))
 
 
-def random_scene(rng: np.random.Generator, positions_xy: np.ndarray, table_z: float):
-    """Objects (type, X_WO) of one scene: 1-6 blocks, 0-2 stacks, on and off positions."""
+def in_view(xy, radius, top_z, X_WC, intrinsics) -> bool:
+    """Whether a block's bounding cylinder lies wholly inside the camera image."""
+    corners = np.array([(xy[0] + dx, xy[1] + dy, z) for dx in (-radius, radius)
+                        for dy in (-radius, radius) for z in (top_z - 0.15, top_z)])
+    p_C = (corners - X_WC[:3, 3]) @ X_WC[:3, :3]
+    u = intrinsics.fx * p_C[:, 0] / p_C[:, 2] + intrinsics.cx
+    v = intrinsics.fy * p_C[:, 1] / p_C[:, 2] + intrinsics.cy
+    return bool(np.all((u >= 2) & (u < intrinsics.width - 2) & (v >= 2)
+                       & (v < intrinsics.height - 2)))
+
+
+def random_scene(rng: np.random.Generator, positions_xy: np.ndarray, table_z: float,
+                 visible=lambda xy, radius: True):
+    """Objects (type, X_WO) of one scene: 1-6 blocks, 0-2 stacks, on and off positions,
+    each wholly in view (``visible``)."""
     n_blocks = int(rng.integers(1, 7))
     n_stacks = int(rng.integers(0, min(2, n_blocks // 2) + 1))
     columns = []
@@ -81,7 +95,7 @@ def random_scene(rng: np.random.Generator, positions_xy: np.ndarray, table_z: fl
             else:
                 xy = np.array([rng.uniform(*AREA[0]), rng.uniform(*AREA[1])])
             nearest = np.min(np.linalg.norm(positions_xy - xy, axis=1))
-            if ON_BAND[0] <= nearest <= ON_BAND[1]:
+            if ON_BAND[0] <= nearest <= ON_BAND[1] or not visible(xy, radius):
                 continue
             if all(np.linalg.norm(xy - c) >= radius + r + GAP for c, r in footprints):
                 break
@@ -277,6 +291,11 @@ def main() -> None:
     perception = perception_for(scenario)
     positions_xy = np.array([p.pose.xyz[:2] for p in perception.positions])
     renderer = PoolRenderer(scenario)
+    X_WC = camera_pose(scenario)
+
+    def visible(xy, radius):
+        return in_view(xy, radius, table_z + 0.15, X_WC, perception.intrinsics)
+
     rng = np.random.default_rng(args.seed)
     noise_rng = np.random.default_rng(args.seed + 1)
     pipelines = {"ours": perception}
@@ -287,7 +306,7 @@ def main() -> None:
     frames = []
     start = time.perf_counter()
     for _ in range(args.scenes):
-        placed = random_scene(rng, positions_xy, table_z)
+        placed = random_scene(rng, positions_xy, table_z, visible)
         truth = true_landmarks([PlacedObject(f"o{i}", t, X, OBJECT_DIMS[t])
                                 for i, (t, X) in enumerate(placed)])
         truth_state = perception.state(truth)

@@ -1,6 +1,10 @@
 """Station speed: real-time rate while both arms follow a joint trajectory and the head
 camera renders once a second; and the cost of one render (colour + depth).
 
+``realtime_rate`` is sim time / wall time; ``realtime_rate_cpu`` divides by this process's
+CPU time instead, which is what matters when other jobs share the two cores (the load
+average is printed too).
+
 Prints one JSON line. Usage: python bench/sim_speed.py [--duration S] [--scene FILE]
 """
 
@@ -33,7 +37,7 @@ def main() -> None:
     rgb = runner.station.GetOutputPort("camera.rgb_image")
     depth = runner.station.GetOutputPort("camera.depth_image")
     render_wall = 0.0
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     while runner.time < args.duration - 1e-9:
         phase = np.sin(2 * np.pi * runner.time / 4.0)
         for side, sign in (("left", 1.0), ("right", -1.0)):
@@ -47,7 +51,7 @@ def main() -> None:
             render_wall += render_times[-1]
             next_render += 1.0
         runner.simulator.AdvanceTo(runner.time + TICK)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     steady = render_times[1:] or render_times
     print(json.dumps({
         "bench": "sim_speed",
@@ -55,12 +59,14 @@ def main() -> None:
         "sim_time": round(runner.time, 3),
         "wall_time": round(wall, 3),
         "realtime_rate": round(runner.time / wall, 3),
+        "realtime_rate_cpu": round(runner.time / cpu, 3),
         "realtime_rate_without_renders": round(runner.time / (wall - render_wall), 3),
         "renders": len(render_times),
         "first_render_s": round(render_times[0], 4),
         "render_s_median": round(float(np.median(steady)), 4),
         "time_step": scenario.plant_config.time_step,
         "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+        "load_average_1min": round(os.getloadavg()[0], 2),
     }))
 
 

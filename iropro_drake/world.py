@@ -12,9 +12,15 @@ from typing import Annotated
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
-from scipy.spatial.transform import Rotation
 
 BASE_HEIGHT_M = 0.93
+
+
+def _rotation():
+    # scipy costs ~0.5 s to import; the CLI should not pay it for commands without poses.
+    from scipy.spatial.transform import Rotation
+
+    return Rotation
 
 Vec3 = tuple[float, float, float]
 
@@ -38,19 +44,19 @@ class Pose(BaseModel):
     @classmethod
     def from_matrix(cls, X: np.ndarray) -> Pose:
         X = np.asarray(X, dtype=float)
-        x, y, z, w = Rotation.from_matrix(X[:3, :3]).as_quat()
+        x, y, z, w = _rotation().from_matrix(X[:3, :3]).as_quat()
         return cls(xyz=tuple(X[:3, 3].tolist()), quat_wxyz=(w, x, y, z))
 
     @classmethod
     def from_xyz_rpy(cls, xyz, rpy=(0.0, 0.0, 0.0)) -> Pose:
         X = np.eye(4)
-        X[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix()
+        X[:3, :3] = _rotation().from_euler("xyz", rpy).as_matrix()
         X[:3, 3] = xyz
         return cls.from_matrix(X)
 
     def rotation(self) -> np.ndarray:
         w, x, y, z = self.quat_wxyz
-        return Rotation.from_quat([x, y, z, w]).as_matrix()
+        return _rotation().from_quat([x, y, z, w]).as_matrix()
 
     def matrix(self) -> np.ndarray:
         X = np.eye(4)
@@ -59,7 +65,7 @@ class Pose(BaseModel):
         return X
 
     def rpy(self) -> Vec3:
-        return tuple(Rotation.from_matrix(self.rotation()).as_euler("xyz").tolist())
+        return tuple(_rotation().from_matrix(self.rotation()).as_euler("xyz").tolist())
 
     def yaw(self) -> float:
         """Heading of the x axis about world z (rad)."""

@@ -144,7 +144,8 @@ def test_a_yawed_base_keeps_its_dims_and_type(off_and_yawed):
     (base,) = [lm for lm in objects_of(seen) if lm.type == "base"]
     assert base.dims == pytest.approx((0.04, 0.11, 0.04), abs=0.004)
     # x is the short side: the base's own x axis, yawed 0.6 rad (mod pi).
-    assert np.mod(base.pose.yaw() - 0.6 + np.pi / 2, np.pi) - np.pi / 2 == pytest.approx(0, abs=0.03)
+    yaw_error = np.mod(base.pose.yaw() - 0.6 + np.pi / 2, np.pi) - np.pi / 2
+    assert yaw_error == pytest.approx(0, abs=0.03)
     assert on(base.name, "posa") in seen.atom_set()
 
 

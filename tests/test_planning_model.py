@@ -61,6 +61,15 @@ def test_partial_domain_is_loaded_from_its_file(partial):
     assert partial.types.ancestors("base") == ("base", "obj", "element", "object")
     assert partial.types.ancestors("position") == ("position", "element", "object")
     assert partial.actions == ()
+    assert set(partial.types.names()) == {
+        "object",
+        "element",
+        "position",
+        "obj",
+        "cube",
+        "base",
+        "roof",
+    }
     assert display_type("obj") == "OBJECT"
     text = (PLANNERS_DIR / "iropro-domain.pddl").read_text()
     assert "obj position - element" in text and "object -" not in text
@@ -380,3 +389,11 @@ def test_plan_reader_skips_comments_and_reports_bad_lines():
     assert [s.to_pddl() for s in steps] == ["(move a posa posb)"]
     with pytest.raises(UserInputError, match=r"^plan.txt:2: expected"):
         parse_plan("(move a b c)\nmove a b\n", "plan.txt")
+
+
+def test_package_exports_the_api():
+    import iropro_drake.planning as planning
+    from iropro_drake.planning import explain, infer_action, review, solve, validate_plan
+
+    assert all(callable(f) for f in (explain, infer_action, review, solve, validate_plan))
+    assert all(hasattr(planning, name) for name in planning.__all__)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from iropro_drake.planning import edits
+from iropro_drake.planning.hints import Hint, explain, review, say
 from iropro_drake.planning.model import lit
-from iropro_drake.planning.review import Hint, explain, review, say
 from iropro_drake.planning.study import scene_problem, study_domains, study_tasks
 
 
@@ -139,3 +139,10 @@ def test_goal_with_an_unknown_predicate(domains):
     hint = review(domains[-1], problem)[0]
     assert (hint.code, hint.predicate) == ("unknown-predicate", "ontop")
     assert "which the domain does not define" in hint.message
+
+
+def test_goal_with_the_wrong_number_of_objects(domains):
+    problem = scene_problem("p", {"posa": ("cube1",)}, (lit("on", "cube1"),))
+    hints = review(domains[-1], problem)
+    assert codes(hints) == ["wrong-arity"]
+    assert "gives 'on' 1 object(s); it takes 2" in hints[0].message

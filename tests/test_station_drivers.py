@@ -11,12 +11,10 @@ from iropro_drake.station import drivers as d
 from iropro_drake.station.scenario import OBJECT_DIMS, load_scenario, scene_files
 
 
-def test_arm_desired_state_holds_command_or_floats_at_measured():
-    command, measured = np.arange(7.0), -np.arange(7.0)
-    np.testing.assert_array_equal(
-        d.arm_desired_state(d.ArmMode.HOLD, command, measured), [*command, *np.zeros(7)])
-    np.testing.assert_array_equal(
-        d.arm_desired_state(d.ArmMode.RELAXED, command, measured), [*measured, *np.zeros(7)])
+def test_arm_mode_values():
+    assert not d.arm_is_relaxed(float(d.ArmMode.HOLD))
+    assert d.arm_is_relaxed(float(d.ArmMode.RELAXED))
+    assert d.arm_is_relaxed(0.9) and not d.arm_is_relaxed(0.2)
 
 
 def test_claw_targets_and_opening_invert_each_other_within_travel():

@@ -18,6 +18,7 @@ from iropro_drake.station.scenario import (
     table_top_z,
 )
 from iropro_drake.station.scripted import StationRunner
+from iropro_drake.station.station import make_station
 
 
 @pytest.mark.parametrize("path", scene_files(), ids=lambda p: p.stem)
@@ -113,3 +114,18 @@ def test_camera_depth_matches_table_and_block_top(task8):
     cube_body = runner.plant.GetBodyByName("cube", runner.plant.GetModelInstanceByName(cube.name))
     assert label[v, u, 0] == int(cube_body.index())
     assert rgb.shape == (480, 640, 4)
+
+
+def test_meshcat_station_on_localhost_has_the_mouse_spring(task8):
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    meshcat = Meshcat(MeshcatParams(host="localhost"))
+    station = make_station(scenario=task8, meshcat=meshcat)
+    names = {system.get_name() for system in station.GetSystems()}
+    assert "meshcat_mouse_spring" in names
+    assert not station.HasInputPort("applied_spatial_force")  # the spring drives it
+    assert meshcat.web_url().startswith("http://localhost:")
+    assert task8.visualization.mouse_interaction_stiffness != 0  # scenario left as it was
+    headless = make_station(scenario=task8)
+    assert headless.HasInputPort("applied_spatial_force")
+    assert not any(s.get_name().startswith("meshcat") for s in headless.GetSystems())

@@ -76,9 +76,11 @@ def assert_on_position(rig, scene, kind, goal):
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_taught_move_replays_on_taught_scene(taught, name):
-    arm, kind, _, goal, _, _ = CASES[name]
     case = taught(name)
-    assert [r.type for r in case.program.roles] == [kind, "position"]
+    arm, kind, start, goal, _, _ = CASES[name]
+    roles = [(r.type, r.taught_on) for r in case.program.roles]
+    assert roles == [(kind, "b1"), ("position", f"pos{goal.lower()}"),
+                     ("position", f"pos{start.lower()}")]
     case.rig.reset()
     result = case.rig.run(case.program, taught_binding(case.program))
     assert result.done, result.status
@@ -87,13 +89,15 @@ def test_taught_move_replays_on_taught_scene(taught, name):
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_taught_move_replays_on_other_block_pose_and_goal(taught, name):
-    arm, kind, _, goal, start2, goal2 = CASES[name]
+    arm, kind, start, goal, start2, goal2 = CASES[name]
     case = taught(name)
     x, y = xy_of(case.scene, start2)
     z = table_top_z(case.scene) + OBJECT_DIMS[kind][2] / 2
     case.rig.reset({"b1": Pose.from_xyz_rpy((x, y, z), (0, 0, 0.0))})
     binding = bind_by_name(case.program, case.rig.landmarks(),
-                           {f"pos{goal.lower()}": f"pos{goal2.lower()}"})
+                           {f"pos{goal.lower()}": f"pos{goal2.lower()}",
+                            f"pos{start.lower()}": f"pos{start2.lower()}"})
+    assert binding["pos2"].name == f"pos{start2.lower()}"
     result = case.rig.run(case.program, binding)
     assert result.done, result.status
     assert_on_position(case.rig, case.scene, kind, goal2)
@@ -156,3 +160,22 @@ def test_drag_moves_relaxed_hand_and_save_pose_records_it(empty_demo):
     saved = program.taught_world_pose(index)
     assert np.linalg.norm(np.subtract(saved.xyz, demo.gripper_pose("left").xyz)) < 0.002
     assert program.steps[index].anchor in {r.name for r in program.roles} | {"torso"}
+
+
+def test_teach_and_replay_on_perceived_landmarks(station_defaults):
+    """Landmarks from perception's head-camera frame instead of the ground truth."""
+    d = station_defaults
+    scene = scene_with(d, [("cube1", "cube", *xy_of(d, "A"), 0.0),
+                           ("base1", "base", *xy_of(d, "B"), 0.0),
+                           ("roof1", "roof", *xy_of(d, "C"), 0.0)])
+    demo = Demonstration(scene, perceive="camera")
+    program = teach_pick_and_place(demo, "left", "roof1", position_landmark(scene, "M"))
+    assert program.role("obj1").taught_on == "roof1"
+    rig = ReplayRig(scene)
+    binding = bind_by_name(program, rig.camera_landmarks())
+    assert set(binding) == {r.name for r in program.roles}
+    result = rig.run(program, binding)
+    assert result.done, result.status
+    roof = next(lm for lm in rig.landmarks() if lm.name == "roof1")
+    expected = (*xy_of(scene, "M"), table_top_z(scene) + OBJECT_DIMS["roof"][2] / 2)
+    assert np.linalg.norm(np.subtract(roof.pose.xyz, expected)) < 0.015

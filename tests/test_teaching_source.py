@@ -67,6 +67,13 @@ def test_desired_starts_at_measured_and_ends_at_last_keyframe_ik(scenario, kinem
     X_end = kinematics.fk(desired.Eval(context)[:7])
     assert np.linalg.norm(np.subtract(X_end.xyz, target.xyz)) < 5e-4
 
+    # The first retreat after the gripper step (keyframe 2) is a straight line up.
+    retreat = next(s for s in plan.trajectory.segments if s.step_index == 2)
+    times = np.linspace(retreat.start_time, retreat.end_time, 25)
+    tips = np.array([kinematics.fk(plan.trajectory.state(t)[0]).xyz for t in times])
+    assert np.allclose(tips[:, :2], tips[0, :2], atol=0.002)
+    assert np.all(np.diff(tips[:, 2]) > -1e-4) and tips[-1, 2] - tips[0, 2] > 0.045
+
 
 def test_unreachable_keyframe_fails_before_motion(scenario, kinematics):
     q0 = np.array(scenario.initial_arm_positions["left"])
@@ -84,3 +91,25 @@ def test_unreachable_keyframe_fails_before_motion(scenario, kinematics):
     status = source.GetOutputPort("status").Eval(context)
     assert status == "failed: keyframe 2 relative to posfar: no IK solution within joint limits"
     assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context)[:7], q0)
+
+
+def test_ik_keeps_the_tool_above_the_table(scenario, kinematics):
+    seed = np.array((-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8))
+    table = kinematics.table_top_z
+    above = kinematics.solve(Pose.from_xyz_rpy((0.66, 0.1, table + 0.01), DOWN), seed)
+    below = kinematics.solve(Pose.from_xyz_rpy((0.66, 0.1, table - 0.01), DOWN), seed)
+    assert above.ok and kinematics.within_limits(above.q)
+    assert not below.ok
+
+
+def test_unbound_role_fails_with_its_name(scenario, kinematics):
+    q0 = np.array(scenario.initial_arm_positions["left"])
+    posb = Landmark(name="posb", type="position", pose=Pose(xyz=(0.76, -0.01, 0.78)),
+                    dims=(0.05, 0.05, 0.001))
+    program, role = Program(arm="left").with_landmark_role(posb)
+    program = program.appended(KeyframeStep(
+        anchor=role, pose=Pose.from_xyz_rpy((0, 0, 0.05), DOWN), seed=tuple(q0)))
+    source, context = make_source(kinematics, KeyframeCommand(program=program), q0)
+    Simulator(source, context).AdvanceTo(0.02)
+    status = source.GetOutputPort("status").Eval(context)
+    assert status == "failed: no landmark bound to role(s) pos1"

@@ -35,8 +35,9 @@ from iropro_drake.world import Landmark, WorldState
 
 # A block can stand this much above the table at most (a three-high stack is ~0.15 m).
 REGION_HEIGHT_M = 0.25
-# A box covering at most this share of the box around it and a neighbour is a fragment.
-FRAGMENT_AREA = 0.5
+# A box is a fragment of a neighbour when the box around both is at most this much
+# larger (in area) than the neighbour.
+FRAGMENT_GROWTH = 1.3
 
 
 class PerceptionConfig(BaseModel):
@@ -53,6 +54,8 @@ class PerceptionConfig(BaseModel):
     contact_tolerance_m: float = Field(0.015, gt=0)
     # A stack of identical blocks shows one top only; split a box this many times at most.
     max_identical_stack: int = Field(3, ge=1)
+    # Narrower boxes are slivers of a block cut apart by occlusion, not objects.
+    min_object_side_m: float = Field(0.02, ge=0)
     reidentify_distance_m: float = Field(0.6, gt=0)
     reidentify_size_m: float = Field(0.02, gt=0)
     plane_stride: int = Field(3, ge=1)
@@ -117,15 +120,18 @@ class Perception:
         mask = object_mask(heights, sub_depth, in_region, seg)
         occluded = _occlusion_test(depth, self.intrinsics, X_WC, plane)
         boxes = boxes_in_frame(points, heights, mask, plane, seg, occluded)
-        boxes = self._merge_fragments(boxes, plane)
+        boxes = [
+            box for box in self._merge_fragments(boxes, plane)
+            if box.dims[0] >= self.config.min_object_side_m
+        ]
         return [d for box in boxes for d in self._typed(box)], plane
 
     def _merge_fragments(self, boxes: list[Box], plane: Plane) -> list[Box]:
         """Joins pieces of one block that an object on it cut apart in the image.
 
         Two boxes spanning the same heights, less than ``join_gap_m`` apart, become one
-        when the box around both is of a known type and one of them covers at most
-        FRAGMENT_AREA of it (two whole blocks side by side are never one known block).
+        when the box around both is at most FRAGMENT_GROWTH times the larger's area: a
+        fragment lies along its block, while two blocks side by side need far more.
         """
         seg = self.config.segmentation
         tol = self.config.contact_tolerance_m
@@ -141,10 +147,8 @@ class Perception:
                     if box_gap(a, b) > seg.join_gap_m:
                         continue
                     union = merged_box(a, b, plane)
-                    fit = self.knowledge.classify(union.dims)
-                    smaller = min(x.dims[0] * x.dims[1] for x in (a, b))
-                    fragment = smaller <= FRAGMENT_AREA * union.dims[0] * union.dims[1]
-                    if fit.type != OBJECT_TYPE and fragment:
+                    larger = max(x.dims[0] * x.dims[1] for x in (a, b))
+                    if union.dims[0] * union.dims[1] <= FRAGMENT_GROWTH * larger:
                         boxes[i] = union
                         del boxes[j]
                         merged = True
@@ -190,13 +194,14 @@ class Perception:
 
     def _typed(self, box: Box) -> list[Detection]:
         """The box typed; a tall box of unknown type that is a stack of identical blocks
-        (one top visible, e.g. a cube on a cube) is split into them."""
+        (one top visible, e.g. a cube on a cube) is split into them, for types that may
+        stand on their own kind."""
         verdict = self.knowledge.classify(box.dims)
         pieces = 1
         if verdict.type == OBJECT_TYPE:
             for n in range(2, self.config.max_identical_stack + 1):
                 split = self.knowledge.classify((*box.dims[:2], box.dims[2] / n))
-                if split.type != OBJECT_TYPE:
+                if split.type != OBJECT_TYPE and self.knowledge.can_stack(split.type, split.type):
                     verdict, pieces = split, n
                     break
         height = box.dims[2] / pieces

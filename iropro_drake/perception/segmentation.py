@@ -27,6 +27,9 @@ EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
 # occluded(uv (N, 2), heights (N,)) -> (N,) bool: the camera's view of these plane points
 # is blocked by something nearer.
 Occlusion = Callable[[np.ndarray, np.ndarray], np.ndarray]
+# Along an axis where the visible points span this share of the completed extent, the
+# visible extent is kept (see _complete_hidden).
+COMPLETE_SHARE = 0.85
 
 
 class SegmentationConfig(BaseModel):
@@ -192,10 +195,7 @@ def split_stack(
 
     ``uv`` are plane coordinates (N, 2) and ``h`` heights above the plane (N,). An object
     under another is partly hidden by it; with ``occluded`` (which plane points the
-    camera cannot see), its visible top is mirrored through the centre of what stands on
-    it and the mirrored points the camera could not have seen are added (stacks are
-    built roughly centred: the centre of the rectangle around all points above it), so
-    that its far side is not lost.
+    camera cannot see) its hidden far side is completed (see ``_complete_hidden``).
     """
     cells = np.floor((uv - uv.min(axis=0)) / config.cell_m).astype(np.int64)
     shape = tuple(cells.max(axis=0) + 1)
@@ -203,46 +203,91 @@ def split_stack(
     order = np.argsort(h)  # later writes win: each cell keeps its highest point
     height_map[cells[order, 0], cells[order, 1]] = h[order]
     occupied = np.isfinite(height_map)
-    bounds = _height_bounds(height_map[occupied], h, config)
+    bounds, peaked = _height_bounds(height_map[occupied], h, config)
     tol = config.level_tolerance_m
     objects: list[tuple[Rectangle, float, float]] = []
     step_over = config.band_step_m
     bridge = max(1, int(np.ceil(config.join_gap_m / 2.0 / config.cell_m)))
+    last = len(bounds) - 2
     for band, (bottom, top) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
         lower = -np.inf if band == 0 else bottom + step_over
-        upper = np.inf if band == len(bounds) - 2 else top + step_over
+        upper = np.inf if band == last else top + step_over
         at_least = occupied & (height_map > lower)
         in_band = at_least & (height_map <= upper)
+        if not (peaked and band == last):
+            # A flat top: only cells reaching it are its top (not cells holding just the
+            # low part of the side of something standing on it).
+            in_band &= height_map >= top - tol
         # Parts of one object can lie apart where what stands on it hides the gap.
         bridged = ndimage.binary_dilation(at_least, EIGHT_CONNECTED, iterations=bridge)
         regions, count = ndimage.label(bridged, structure=EIGHT_CONNECTED)
         regions[~at_least] = 0
         for region in range(1, count + 1):
             in_region = regions == region
-            own_cells = in_band & in_region
-            if own_cells.sum() < config.min_object_cells:
+            top_cells = in_band & in_region
+            if top_cells.sum() < config.min_object_cells:
                 continue
-            # Its own top cells, and its sides: points of its region below its top.
+            # Its top cells, and its sides: points of its region below its top.
             point_in_region = in_region[cells[:, 0], cells[:, 1]]
-            own = own_cells[cells[:, 0], cells[:, 1]] | (
-                point_in_region & (h < top - tol) & (h > bottom + tol)
-            )
-            footprint = uv[own]
+            on_top = top_cells[cells[:, 0], cells[:, 1]]
+            own = on_top | (point_in_region & (h < top - tol) & (h > bottom + tol))
+            rectangle = min_area_rectangle(uv[own], config.edge_quantile)
             above = point_in_region & (h > top + step_over)
-            upper = min_area_rectangle(uv[above]) if occluded is not None else None
-            if upper is not None:
-                centre = upper.centre
-                mirrored = 2.0 * centre - uv[own & (np.abs(h - top) <= tol)]
-                hidden = occluded(mirrored, np.full(len(mirrored), top))
-                footprint = np.concatenate([footprint, mirrored[hidden]])
-            rectangle = min_area_rectangle(footprint, config.edge_quantile)
+            if rectangle is not None and occluded is not None and above.sum() >= 3:
+                rectangle = _complete_hidden(
+                    rectangle, uv[own], uv[on_top & (np.abs(h - top) <= tol)], uv[above],
+                    top, occluded, config,
+                )
             if rectangle is not None:
                 objects.append((rectangle, bottom, top))
     return objects
 
 
+def _complete_hidden(
+    visible_rectangle: Rectangle,
+    visible: np.ndarray,
+    visible_top: np.ndarray,
+    above: np.ndarray,
+    top: float,
+    occluded: Occlusion,
+    config: SegmentationConfig,
+) -> Rectangle:
+    """The rectangle of a partly hidden object under others.
+
+    Its visible top is mirrored through the centre of the rectangle around what stands
+    on it (stacks are built roughly centred); the mirrored points the camera cannot see
+    extend it. Along an axis where the visible points already span nearly the whole
+    extended extent, the visible extent is kept: the mirror would only add twice the
+    stacking offset there.
+    """
+    upper = min_area_rectangle(above)
+    if upper is None or len(visible_top) == 0:
+        return visible_rectangle
+    mirrored = 2.0 * upper.centre - visible_top
+    hidden = mirrored[occluded(mirrored, np.full(len(mirrored), top))]
+    if len(hidden) == 0:
+        return visible_rectangle
+    union = min_area_rectangle(np.concatenate([visible, hidden]), config.edge_quantile)
+    if union is None:
+        return visible_rectangle
+    axes = np.stack([union.axis, (-union.axis[1], union.axis[0])])
+    quantiles = (config.edge_quantile, 1.0 - config.edge_quantile)
+    centre, size = np.zeros(2), []
+    for axis, span in zip(axes, union.size, strict=True):
+        lo, hi = np.quantile(visible @ axis, quantiles)
+        if hi - lo < COMPLETE_SHARE * span:
+            mid = float(union.centre @ axis)
+            lo, hi = mid - span / 2.0, mid + span / 2.0
+        centre += (lo + hi) / 2.0 * axis
+        size.append(float(hi - lo))
+    if size[0] <= size[1]:
+        return Rectangle(centre, axes[0], (size[0], size[1]))
+    return Rectangle(centre, axes[1], (size[1], size[0]))
+
+
 def _height_bounds(cell_heights: np.ndarray, h: np.ndarray, config: SegmentationConfig):
-    """Heights separating stacked objects: 0, each flat level, and a peaked top if any."""
+    """Heights separating stacked objects (0, each flat level, and a peaked top if any)
+    and whether the last is a peaked top (a roof's ridge) rather than a flat level."""
     levels = flat_levels(cell_heights, config)
     tol = config.level_tolerance_m
     refined = []
@@ -251,9 +296,10 @@ def _height_bounds(cell_heights: np.ndarray, h: np.ndarray, config: Segmentation
         refined.append(float(np.median(near)) if len(near) else level)
     top = float(np.quantile(cell_heights, 0.97))
     bounds = [0.0, *refined]
-    if top > bounds[-1] + config.min_peaked_top_m or len(bounds) == 1:
+    peaked = top > bounds[-1] + config.min_peaked_top_m or len(bounds) == 1
+    if peaked:
         bounds.append(top)
-    return bounds
+    return bounds, peaked
 
 
 def flat_levels(cell_heights: np.ndarray, config: SegmentationConfig) -> list[float]:

@@ -56,7 +56,7 @@ _EXPORTS = {
     ),
     "plans": ("PlanCheck", "PlanStep", "validate_plan"),
     "problems": ("load_partial_domain", "problem_from_world"),
-    "review": ("Hint", "explain", "review"),
+    "hints": ("Hint", "explain", "review"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_MODULE_OF)

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 MIN_PLANNER_S = 0.05
+EXIT_RESERVE_S = 0.2  # kept from --timeout for killing the planner and exiting
 
 
 def register(subparsers) -> None:
@@ -75,7 +76,7 @@ def run_plan(args) -> int:
     timeout = _timeout(args.timeout)
     domain, problem = _read(args)
     # --timeout bounds the whole command: the planner gets what start-up left of it.
-    budget = max(MIN_PLANNER_S, timeout - seconds_since_process_start())
+    budget = max(MIN_PLANNER_S, timeout - seconds_since_process_start() - EXIT_RESERVE_S)
     outcome = solve(domain, problem, fast=args.fast, timeout_s=budget)
     if isinstance(outcome, InvalidInput):
         raise UserInputError(f"{args.problem}: {outcome.message}")
@@ -148,8 +149,8 @@ def run_validate(args) -> int:
 
 
 def run_explain(args) -> int:
+    from iropro_drake.planning.hints import explain
     from iropro_drake.planning.pddl_io import read_domain, read_problem
-    from iropro_drake.planning.review import explain
 
     domain = read_domain(args.domain)
     problem = read_problem(args.problem)  # goals naming unknown objects are hints here

@@ -91,13 +91,11 @@ class TypeHierarchy:
         return dict(self.parents)
 
     def names(self) -> tuple[str, ...]:
+        """Every type, the root ``object`` first (for a GUI's type chooser)."""
         return (ROOT_TYPE, *self._table)
 
     def __contains__(self, type_name: str) -> bool:
         return type_name == ROOT_TYPE or type_name in self._table
-
-    def parent(self, type_name: str) -> str | None:
-        return self._table.get(type_name)
 
     def ancestors(self, type_name: str) -> tuple[str, ...]:
         """``type_name`` and its ancestors up to ``object``, nearest first."""
@@ -152,9 +150,6 @@ class Literal:
 
     atom: Atom
     positive: bool = True
-
-    def negated(self) -> Literal:
-        return Literal(self.atom, not self.positive)
 
     def to_pddl(self) -> str:
         return self.atom.to_pddl() if self.positive else f"(not {self.atom.to_pddl()})"

@@ -150,10 +150,11 @@ def run_fast_downward(
             output, _ = process.communicate(timeout=timeout_s)
             returncode = process.returncode
         except subprocess.TimeoutExpired:
-            returncode = None
-            output = ""
-        finally:
+            returncode, output = None, ""
             _kill_group(process)
+        except BaseException:  # interrupted: leave nothing running
+            _kill_group(process)
+            raise
         seconds = time.perf_counter() - start
         plan_file = folder / "plan"
         plan_text = plan_file.read_text() if plan_file.exists() else None
@@ -161,7 +162,9 @@ def run_fast_downward(
 
 
 def _kill_group(process: subprocess.Popen) -> None:
-    """Kill the driver and everything it started (translator, search), then reap it."""
+    """Kill the driver and everything it started (translator, search), then reap it.
+
+    Only called while the driver has not been reaped, so its group id is still ours."""
     try:
         os.killpg(process.pid, signal.SIGKILL)
     except ProcessLookupError:
@@ -179,7 +182,9 @@ def solve(
 ) -> PlanOutcome:
     """Plan for ``problem``: optimal by default, ``fast`` = lama-first (satisficing).
 
-    ``search`` overrides the planner options (e.g. ``("--search", "astar(blind())")``).
+    ``search`` overrides the planner options (e.g. ``("--search", "astar(blind())")``);
+    ``Solved.optimal`` is True only for the default optimal search. A problem that does
+    not fit the domain comes back as InvalidInput without running the planner.
     """
     if timeout_s <= 0:
         raise ValueError("timeout_s must be positive")

@@ -37,14 +37,11 @@ class ArmMode(IntEnum):
     RELAXED = 1
 
 
-def arm_desired_state(mode: float, position_command, q_measured) -> np.ndarray:
-    """PD target [q; v] for the plant: the command in HOLD; in RELAXED the current q, so
-    the PD only damps (the arm floats in gravity compensation and stays where left)."""
-    if int(round(float(mode))) == ArmMode.RELAXED:
-        q = np.asarray(q_measured, dtype=float)
-    else:
-        q = np.asarray(position_command, dtype=float)
-    return np.concatenate([q, np.zeros_like(q)])
+def arm_is_relaxed(mode: float) -> bool:
+    """True for an ``<arm>.mode`` value meaning RELAXED (the PD target then follows the
+    measured q, so the PD only damps: the arm floats in gravity compensation and stays
+    where it is left); False for HOLD (the PD tracks the position command)."""
+    return round(float(mode)) == ArmMode.RELAXED
 
 
 def claw_finger_targets(opening: float) -> np.ndarray:
@@ -133,9 +130,13 @@ class ArmDriver(LeafSystem):
         self.DeclareVectorOutputPort("desired_state", 14, self._calc_desired_state)
 
     def _calc_desired_state(self, context, output: BasicVector):
-        q = self._state.Eval(context)[:7]
-        mode = self._mode.Eval(context)[0]
-        output.SetFromVector(arm_desired_state(mode, self._position.Eval(context), q))
+        # Per plant step: only the input that is needed is evaluated.
+        target = output.get_mutable_value()
+        if arm_is_relaxed(self._mode.Eval(context)[0]):
+            target[:7] = self._state.Eval(context)[:7]
+        else:
+            target[:7] = self._position.Eval(context)
+        target[7:] = 0.0
 
 
 class ClawDriver(LeafSystem):
@@ -234,15 +235,16 @@ class SuctionDriver(LeafSystem):
         return float(np.linalg.norm(p_WS - p_WT))
 
     def _calc_force(self, context, output: BasicVector):
-        held, _, *p_OS = context.get_discrete_state(self._state).value()
-        tau = np.zeros(self._plant.num_velocities())
-        if held >= 0:
-            p_WT, z_WT = self._kinematics(context)
-            X_WO = self._body_pose(int(held))
-            p_WS = X_WO[:3, :3] @ np.asarray(p_OS) + X_WO[:3, 3]
-            f_W = -z_WT * suction_force(float(np.linalg.norm(p_WS - p_WT)))
-            tau = self._jacobian_transpose(int(held), np.asarray(p_OS), f_W, p_WS)
-        output.SetFromVector(tau)
+        state = context.get_discrete_state(self._state).value()
+        if state[0] < 0:  # per plant step: keep the common case cheap
+            output.SetZero()
+            return
+        held, p_OS = int(state[0]), state[2:]
+        p_WT, z_WT = self._kinematics(context)
+        X_WO = self._body_pose(held)
+        p_WS = X_WO[:3, :3] @ p_OS + X_WO[:3, 3]
+        f_W = -z_WT * suction_force(float(np.linalg.norm(p_WS - p_WT)))
+        output.SetFromVector(self._jacobian_transpose(held, p_OS, f_W, p_WS))
 
     def _jacobian_transpose(self, held: int, p_OS, f_W, p_WS) -> np.ndarray:
         plant, world = self._plant, self._plant.world_frame()

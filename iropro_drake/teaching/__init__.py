@@ -2,6 +2,8 @@
 program relative to landmarks, replay it on other objects and positions.
 
 Plain parts (no Drake): ``program`` (the pydantic model), ``anchoring`` (relative-frame
-rule, stacking), ``trajectory`` (timing within limits). Drake parts: ``kinematics`` (IK),
-``source`` (the keyframe trajectory LeafSystem), ``demo`` (the demonstration API).
+rule, binding, stacking), ``trajectory`` (timing within limits). Drake parts:
+``kinematics`` (FK, IK, differential IK), ``replay`` (program + binding -> trajectory or
+a reason), ``source`` (the keyframe trajectory LeafSystem), ``rig`` (station + sources),
+``demo`` (the demonstration API), ``scripted`` (scripted demos), ``cli``.
 """

@@ -29,6 +29,7 @@ from iropro_drake.teaching.kinematics import arm_kinematics_for
 from iropro_drake.teaching.program import (
     ARMS,
     GRIPPER_OF_ARM,
+    POSITION_TYPE,
     TORSO,
     X_W_TORSO,
     GripperStep,
@@ -36,12 +37,18 @@ from iropro_drake.teaching.program import (
     Program,
 )
 from iropro_drake.teaching.replay import GRIPPER_COMMANDS, GRIPPER_DWELL_S
-from iropro_drake.teaching.rig import GRIPPER_PORT, object_landmarks, position_landmarks
+from iropro_drake.teaching.rig import (
+    GRIPPER_PORT,
+    CameraLandmarks,
+    object_landmarks,
+    position_landmarks,
+)
 from iropro_drake.teaching.trajectory import JointPath, Limits, quintic, segment_duration
 from iropro_drake.world import Landmark, Pose
 
 log = logging.getLogger(__name__)
 
+START_POSITION_RADIUS_M = 0.03  # an object this close to a position's centre stands on it
 JOG_AXES = ("x", "y", "z", "yaw", "pitch")
 COMMAND_PERIOD_S = 0.01  # how often a scripted move updates the arm's position command
 SETTLE_CHECK_S = 0.05
@@ -61,7 +68,7 @@ class Demonstration:
         self,
         scenario: Scenario,
         *,
-        perceive: Callable[[], Sequence[Landmark]] | None = None,
+        perceive: Callable[[], Sequence[Landmark]] | str | None = None,
         meshcat=None,
         acceleration: float = 3.0,
     ):
@@ -74,7 +81,10 @@ class Demonstration:
         self._context = self.simulator.get_mutable_context()
         fix_default_inputs(self.station, self._context, scenario)
         self.simulator.Initialize()
+        if perceive == "camera":
+            perceive = self.camera_landmarks
         self._perceive = perceive or self.ground_truth_landmarks
+        self._perception = None
         self._kinematics = {arm: arm_kinematics_for(scenario, arm) for arm in ARMS}
         self._acceleration = acceleration
         self._arm: str | None = None
@@ -87,6 +97,14 @@ class Demonstration:
         return position_landmarks(self.scenario) + object_landmarks(
             self.plant, plant_context, self.scenario
         )
+
+    def camera_landmarks(self) -> list[Landmark]:
+        """What perception sees in one head-camera frame now: positions, then objects.
+        ``Demonstration(scene, perceive="camera")`` freezes these at ``start_demo``; the
+        default (``perceive=None``) is the ground truth, any other callable its result."""
+        if self._perception is None:
+            self._perception = CameraLandmarks(self.scenario)
+        return self._perception(self.station, self._context)
 
     @property
     def landmarks(self) -> list[Landmark]:
@@ -213,12 +231,23 @@ class Demonstration:
         self.gripper(action)
 
     def stop_demo(self) -> Program:
-        """End the demo: the arm holds where it is; returns the recorded program."""
+        """End the demo: the arm holds where it is; returns the recorded program, with a
+        role too for the position each object it was taught on stood on."""
         arm = self._require_arm()
         self._command_positions(arm, self.joint_positions(arm))
         self._set_mode(arm, ArmMode.HOLD)
-        program = self._program
+        program = self._with_start_positions(self._program)
         self._arm, self._program = None, None
+        return program
+
+    def _with_start_positions(self, program: Program) -> Program:
+        """Add a role for the position each object role stood on (the move's "from")."""
+        positions = [lm for lm in self._landmarks if lm.type == POSITION_TYPE]
+        for role in [r for r in program.roles if not r.is_position]:
+            for position in positions:
+                gap = np.subtract(position.pose.xyz[:2], role.taught_pose.xyz[:2])
+                if np.linalg.norm(gap) <= START_POSITION_RADIUS_M:
+                    program, _ = program.with_landmark_role(position)
         return program
 
     # ---- helpers -------------------------------------------------------------------------

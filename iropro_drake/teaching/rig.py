@@ -62,6 +62,21 @@ def position_landmark(scenario: Scenario, name: str) -> Landmark:
                     dims=(0.05, 0.05, POSITION_THICKNESS_M))
 
 
+class CameraLandmarks:
+    """Landmarks from perception on one head-camera frame of a station (renders once)."""
+
+    def __init__(self, scenario: Scenario):
+        from iropro_drake.perception.scene import perception_for
+
+        self._perception = perception_for(scenario)
+
+    def __call__(self, station, station_context) -> list[Landmark]:
+        depth = station.GetOutputPort("camera.depth_image").Eval(station_context)
+        X_WC = station.GetOutputPort("camera.X_WC").Eval(station_context).GetAsMatrix4()
+        objects = self._perception.landmarks(np.array(depth.data).squeeze(), X_WC)
+        return [*self._perception.positions, *objects]
+
+
 @dataclass(frozen=True)
 class RunResult:
     status: str
@@ -110,6 +125,7 @@ class ReplayRig:
         self.station = station
         self.plant = station.GetSubsystemByName("plant")
         self.simulator = Simulator(self.diagram)
+        self._camera = None
         self.reset()
 
     # ---- state -------------------------------------------------------------------------
@@ -138,6 +154,12 @@ class ReplayRig:
         return position_landmarks(self.scenario) + object_landmarks(
             self.plant, self.plant_context(), self.scenario
         )
+
+    def camera_landmarks(self) -> list[Landmark]:
+        """What perception sees in one head-camera frame now."""
+        if self._camera is None:
+            self._camera = CameraLandmarks(self.scenario)
+        return self._camera(self.station, self.station.GetMyContextFromRoot(self.context))
 
     def arm_positions(self, arm: str) -> np.ndarray:
         return self.diagram.GetOutputPort(f"{arm}_arm.state_measured").Eval(self.context)[:7]

@@ -11,6 +11,7 @@ goals unreachable even when delete effects are ignored (with the first missing f
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import re
 from dataclasses import dataclass
@@ -29,7 +30,7 @@ from iropro_drake.planning.model import (
 from iropro_drake.planning.plans import ground
 from iropro_drake.world import Atom
 
-MAX_GROUND_ACTIONS = 200_000  # relaxed analysis is skipped beyond this
+MAX_GROUND_ACTIONS = 50_000  # relaxed analysis is skipped beyond this
 ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth")
 
 
@@ -140,33 +141,47 @@ def _relaxed_reachable(grounding: _Grounding, init: frozenset[Atom], actions) ->
 # --------------------------------------------------------------------------- checks
 
 
-def _unknown_in_goals(domain: Domain, problem: Problem, grounding: _Grounding) -> list[Hint]:
-    hints = []
-    for goal in problem.goals:
-        if goal.atom.predicate not in domain.predicate_table:
-            hints.append(
-                Hint(
-                    "unknown-predicate",
-                    f"The goal {goal} uses '{goal.atom.predicate}', which the domain does not "
-                    f"define (it knows: {', '.join(sorted(domain.predicate_table))}).",
-                    predicate=goal.atom.predicate,
-                    fact=str(goal),
-                )
+def _bad_goals(domain: Domain, grounding: _Grounding, goals) -> list[tuple[Literal, Hint]]:
+    """Goals with an unknown predicate, the wrong number of arguments or unknown objects."""
+    bad = []
+    for goal in goals:
+        a = goal.atom
+        signature = domain.predicate_table.get(a.predicate)
+        if signature is None:
+            known = ", ".join(sorted(domain.predicate_table))
+            message = (
+                f"The goal {goal} uses '{a.predicate}', which the domain does not define "
+                f"(it knows: {known})."
             )
-            continue
-        for obj in goal.atom.args:
-            if obj not in grounding.types:
-                hints.append(
-                    Hint(
-                        "unknown-object",
-                        f"The goal '{say(goal)}' mentions {say_object(obj)}, which is not in the "
-                        "scene. Check its name, or add it to the scene.",
-                        object=obj,
-                        predicate=goal.atom.predicate,
-                        fact=str(goal),
+            bad.append(
+                (goal, Hint("unknown-predicate", message, predicate=a.predicate, fact=str(goal)))
+            )
+        elif len(a.args) != signature.arity:
+            message = (
+                f"The goal {goal} gives '{a.predicate}' {len(a.args)} object(s); it takes "
+                f"{signature.arity}."
+            )
+            bad.append((goal, Hint("wrong-arity", message, predicate=a.predicate, fact=str(goal))))
+        else:
+            for obj in a.args:
+                if obj not in grounding.types:
+                    message = (
+                        f"The goal '{say(goal)}' mentions {say_object(obj)}, which is not in "
+                        "the scene. Check its name, or add it to the scene."
                     )
-                )
-    return hints
+                    bad.append(
+                        (
+                            goal,
+                            Hint(
+                                "unknown-object",
+                                message,
+                                object=obj,
+                                predicate=a.predicate,
+                                fact=str(goal),
+                            ),
+                        )
+                    )
+    return bad
 
 
 def _contradictions(problem: Problem) -> list[Hint]:
@@ -244,8 +259,6 @@ def _no_achiever(domain: Domain, problem: Problem, grounding: _Grounding) -> lis
     hints = []
     for goal in problem.goals:
         if (goal.atom in problem.init) == goal.positive:
-            continue
-        if not all(o in grounding.types for o in goal.atom.args):
             continue
         blocked = []
         achievable = False
@@ -380,8 +393,6 @@ def _relaxed_unreachable(domain, problem, grounding, reached, already: set[str])
     for goal in problem.goals:
         if not goal.positive or goal.atom in reached or str(goal) in already:
             continue
-        if not all(o in grounding.types for o in goal.atom.args):
-            continue
         found = _missing_fact(domain, grounding, reached, goal.atom)
         if found:
             action, missing = found
@@ -406,7 +417,13 @@ def _relaxed_unreachable(domain, problem, grounding, reached, already: set[str])
 def review(domain: Domain, problem: Problem) -> tuple[Hint, ...]:
     """All hints for a problem, most basic first; empty when nothing looks wrong."""
     grounding = _Grounding(domain, problem)
-    hints = _unknown_in_goals(domain, problem, grounding)
+    bad = _bad_goals(domain, grounding, problem.goals)
+    hints = [hint for _, hint in bad]
+    # The other checks look only at goals that make sense.
+    unusable = {goal for goal, _ in bad}
+    problem = dataclasses.replace(
+        problem, goals=tuple(g for g in problem.goals if g not in unusable)
+    )
     hints += _contradictions(problem)
     hints += _already_true(problem)
     achiever_hints = _no_achiever(domain, problem, grounding)
