@@ -32,6 +32,8 @@ lint: setup
 	$(BIN)/ruff format --check iropro_drake tests bench
 
 bench: setup
+	@# Open3D (the reference pipeline of bench/perception.py) needs Debian's libusb-1.0-0.
+	@dpkg-query -W -f='$${Status}' libusb-1.0-0 2>/dev/null | grep -q "install ok installed" || { echo "bench needs libusb-1.0-0: apt-get install -y libusb-1.0-0" >&2; exit 1; }
 	$(BIN)/pip install --quiet -e '.[test,bench]'
 	for b in bench/*.py; do $(BIN)/python $$b; done
 

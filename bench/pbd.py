@@ -56,11 +56,12 @@ def run_gripper(gripper: str, trials: int, seed: int) -> dict:
     program = teach_pick_and_place(Demonstration(scene), arm, "b1",
                                    position_landmark(scene, goal))
     object_role = next(r.name for r in program.roles if r.type == kind)
-    goal_role = next(r.name for r in program.roles if r.type == "position")
+    goal_role = next(r.name for r in program.roles if r.taught_on == f"pos{goal.lower()}")
     rig = ReplayRig(scene)
     table_z = table_top_z(scene)
     rng = np.random.default_rng(seed)
     successes, sim_times, wall_times, ik_times, failures = 0, [], [], [], []
+    plan_times, errors = [], []
     for trial in range(trials):
         (x, y, yaw), (gx, gy) = sample_placement(rng, x_range, y_range)
         z = table_z + OBJECT_DIMS[kind][2] / 2
@@ -71,10 +72,12 @@ def run_gripper(gripper: str, trials: int, seed: int) -> dict:
         result = rig.run(program, {object_role: block, goal_role: target})
         plan = rig.sources[arm].last_plan
         ik_times.extend(plan.ik_seconds)
+        plan_times.append(plan.seconds)
         final = next(lm for lm in rig.landmarks() if lm.name == "b1").pose
         error = float(np.linalg.norm(np.subtract(final.xyz, (gx, gy, z))))
         ok = result.done and error < SUCCESS_DISTANCE_M and tilt_deg(final) < UPRIGHT_TILT_DEG
         successes += ok
+        errors.append(error)
         if result.done:
             sim_times.append(result.sim_seconds)
             wall_times.append(result.wall_seconds)
@@ -91,8 +94,11 @@ def run_gripper(gripper: str, trials: int, seed: int) -> dict:
         "mean_execution_sim_s": round(statistics.fmean(sim_times), 2) if sim_times else None,
         "mean_wall_s_per_execution": round(statistics.fmean(wall_times), 2)
         if wall_times else None,
+        "error_mm_median": round(1000 * statistics.median(errors), 1),
+        "error_mm_max": round(1000 * max(errors), 1),
         "ik_ms_per_keyframe_median": _ms(statistics.median, ik_times),
         "ik_ms_per_keyframe_mean": _ms(statistics.fmean, ik_times),
+        "plan_ms_per_execution_median": _ms(statistics.median, plan_times),
         "failures": failures,
     }
 

@@ -25,6 +25,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 from pydrake.common.schema import Transform  # noqa: E402
 from pydrake.math import RigidTransform, RollPitchYaw  # noqa: E402
+from scipy import ndimage  # noqa: E402
 from scipy.optimize import linear_sum_assignment  # noqa: E402
 from scipy.sparse import coo_matrix  # noqa: E402
 from scipy.sparse.csgraph import connected_components  # noqa: E402
@@ -35,7 +36,11 @@ from iropro_drake.perception.geometry import depth_to_world, fit_plane  # noqa: 
 from iropro_drake.perception.naming import Detection, assign_names  # noqa: E402
 from iropro_drake.perception.pipeline import add_depth_noise  # noqa: E402
 from iropro_drake.perception.scene import perception_for, true_landmarks  # noqa: E402
-from iropro_drake.perception.segmentation import clusters, object_mask  # noqa: E402
+from iropro_drake.perception.segmentation import (  # noqa: E402
+    EIGHT_CONNECTED,
+    clusters,
+    object_mask,
+)
 from iropro_drake.station.scenario import (  # noqa: E402
     OBJECT_DIMS,
     PlacedObject,
@@ -156,6 +161,7 @@ class Open3dReference:
 
         self.o3d = o3d
         o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
+        o3d.utility.random.seed(0)  # its plane RANSAC draws from this generator
         self.perception = perception
         K = perception.intrinsics
         self.intrinsic = o3d.camera.PinholeCameraIntrinsic(K.width, K.height, K.fx, K.fy,
@@ -240,7 +246,7 @@ def summary(rows, latencies):
     }
 
 
-def kd_tree_clusters(points, mask, heights, radius=0.01):
+def kd_tree_clusters(points, mask, radius=0.01):
     """The alternative clustering: a radius graph over the masked points (KD-tree)."""
     flat = np.flatnonzero(mask.ravel())
     xyz = points.reshape(-1, 3)[flat]
@@ -252,10 +258,18 @@ def kd_tree_clusters(points, mask, heights, radius=0.01):
     return int(np.sum(sizes >= 60))
 
 
+def grid_components(mask, min_pixels=60):
+    """The chosen clustering's core: 8-connected components of the organised grid."""
+    labels, count = ndimage.label(mask, structure=EIGHT_CONNECTED)
+    sizes = np.bincount(labels.ravel(), minlength=count + 1)[1:]
+    return int(np.sum(sizes >= min_pixels))
+
+
 def clustering_costs(perception, frames):
-    """Median ms of grid connected components vs KD-tree radius graph on the same masks."""
+    """Median ms: grid components vs KD-tree radius graph (1 cm) on the same masks, how
+    often they find as many clusters, and the whole cluster step (joins, filters)."""
     seg = perception.config.segmentation
-    grid, tree, same = [], [], []
+    grid, tree, full, same = [], [], [], []
     for depth, X_WC in frames:
         rows, cols, rays_W = perception._view(X_WC)
         sub = depth[rows, cols]
@@ -264,19 +278,26 @@ def clustering_costs(perception, frames):
                              max_tilt=seg.plane_max_tilt_rad)
         heights = plane.height(points)
         mask = object_mask(heights, sub, valid, seg)
-        uv = np.zeros((*mask.shape, 2))
-        uv[mask] = points[mask] @ plane.basis()[:2].T
+        basis, flat_points = plane.basis(), points.reshape(-1, 3)
+
+        def uv(pixels, basis=basis, flat_points=flat_points):
+            return flat_points[pixels] @ basis[:2].T
+
         start = time.perf_counter()
-        found = clusters(mask, heights, uv, seg)
+        count_grid = grid_components(mask)
         grid.append(time.perf_counter() - start)
         start = time.perf_counter()
-        count = kd_tree_clusters(points, mask, heights)
+        count_tree = kd_tree_clusters(points, mask)
         tree.append(time.perf_counter() - start)
-        same.append(count == len(found))
+        start = time.perf_counter()
+        clusters(mask, heights, uv, seg)
+        full.append(time.perf_counter() - start)
+        same.append(count_grid == count_tree)
     return {
         "grid_components_ms_median": round(float(np.median(grid)) * 1000, 2),
         "kd_tree_radius_graph_ms_median": round(float(np.median(tree)) * 1000, 2),
         "same_cluster_count_fraction": round(float(np.mean(same)), 3),
+        "cluster_step_ms_median": round(float(np.median(full)) * 1000, 2),
     }
 
 
@@ -303,6 +324,7 @@ def main() -> None:
         pipelines["open3d"] = Open3dReference(perception)
     rows = {name: [] for name in (*pipelines, "ours_noisy")}
     latency = {name: [] for name in rows}
+    cpu = {name: [] for name in rows}
     frames = []
     start = time.perf_counter()
     for _ in range(args.scenes):
@@ -315,20 +337,23 @@ def main() -> None:
         inputs = {name: (pipe, depth) for name, pipe in pipelines.items()}
         inputs["ours_noisy"] = (perception, add_depth_noise(depth, noise_rng))
         for name, (pipe, frame_depth) in inputs.items():
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             state = pipe.perceive(frame_depth, X_WC, previous=truth)
             latency[name].append(time.perf_counter() - t0)
+            cpu[name].append(time.process_time() - c0)
             rows[name].append(score(state, truth, truth_state))
     total_s = time.perf_counter() - start
     result = {"bench": "perception", "scenes": args.scenes, "seed": args.seed,
               "objects": sum(r[1] for r in rows["ours"])}
     for name in rows:
         result[name] = summary(rows[name], latency[name])
+        result[name]["cpu_ms_median"] = round(float(np.median(cpu[name])) * 1000, 2)
     if "open3d" in pipelines:
         result["speedup_vs_open3d"] = round(
             result["open3d"]["latency_ms_median"] / result["ours"]["latency_ms_median"], 2)
     result["clustering"] = clustering_costs(perception, frames[:50])
     result["machine"] = f"{platform.machine()} {os.cpu_count()} cpu, {platform.python_version()}"
+    result["load_average_1min"] = round(os.getloadavg()[0], 2)
     result["wall_s"] = round(total_s, 1)
     print(json.dumps(result))
 

@@ -42,7 +42,8 @@ def main() -> None:
         phase = np.sin(2 * np.pi * runner.time / 4.0)
         for side, sign in (("left", 1.0), ("right", -1.0)):
             runner.station.GetInputPort(f"{side}_arm.position").FixValue(
-                runner.context, q0[side] + sign * phase * amplitude)
+                runner.context, q0[side] + sign * phase * amplitude
+            )
         if runner.time >= next_render - 1e-9:
             t = time.perf_counter()
             rgb.Eval(runner.context)
@@ -53,21 +54,25 @@ def main() -> None:
         runner.simulator.AdvanceTo(runner.time + TICK)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     steady = render_times[1:] or render_times
-    print(json.dumps({
-        "bench": "sim_speed",
-        "scene": args.scene.rsplit("/", 1)[-1],
-        "sim_time": round(runner.time, 3),
-        "wall_time": round(wall, 3),
-        "realtime_rate": round(runner.time / wall, 3),
-        "realtime_rate_cpu": round(runner.time / cpu, 3),
-        "realtime_rate_without_renders": round(runner.time / (wall - render_wall), 3),
-        "renders": len(render_times),
-        "first_render_s": round(render_times[0], 4),
-        "render_s_median": round(float(np.median(steady)), 4),
-        "time_step": scenario.plant_config.time_step,
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores",
-        "load_average_1min": round(os.getloadavg()[0], 2),
-    }))
+    print(
+        json.dumps(
+            {
+                "bench": "sim_speed",
+                "scene": args.scene.rsplit("/", 1)[-1],
+                "sim_time": round(runner.time, 3),
+                "wall_time": round(wall, 3),
+                "realtime_rate": round(runner.time / wall, 3),
+                "realtime_rate_cpu": round(runner.time / cpu, 3),
+                "realtime_rate_without_renders": round(runner.time / (wall - render_wall), 3),
+                "renders": len(render_times),
+                "first_render_s": round(render_times[0], 4),
+                "render_s_median": round(float(np.median(steady)), 4),
+                "time_step": scenario.plant_config.time_step,
+                "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+                "load_average_1min": round(os.getloadavg()[0], 2),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

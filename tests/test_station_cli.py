@@ -1,6 +1,7 @@
 """`iropro simulate` / `iropro snapshot`: output, files, and one-line errors (exit 2)."""
 
 import json
+import signal
 import subprocess
 import sys
 
@@ -14,9 +15,20 @@ from iropro_drake.paths import DIAGRAMS_DIR
 
 def test_simulate_prints_one_json_line():
     result = subprocess.run(
-        [sys.executable, "-m", "iropro_drake.cli", "simulate", str(DIAGRAMS_DIR / "task1.yaml"),
-         "--duration", "0.2", "--json"],
-        capture_output=True, text=True, timeout=120, check=False,
+        [
+            sys.executable,
+            "-m",
+            "iropro_drake.cli",
+            "simulate",
+            str(DIAGRAMS_DIR / "task1.yaml"),
+            "--duration",
+            "0.2",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
     )
     assert result.returncode == 0, result.stderr
     (line,) = result.stdout.splitlines()
@@ -53,8 +65,9 @@ def test_bad_scene_exits_2_with_one_line(tmp_path, capsys, case, command):
     path = tmp_path / "scene.yaml"
     if BAD[case] is not None:
         path.write_text(BAD[case])
-    argv = [command, str(path)] + (["--out", str(tmp_path / "out")] if command == "snapshot"
-                                   else [])
+    argv = [command, str(path)] + (
+        ["--out", str(tmp_path / "out")] if command == "snapshot" else []
+    )
     assert main(argv) == 2
     captured = capsys.readouterr()
     assert captured.out == ""
@@ -67,9 +80,30 @@ def test_bad_scene_from_the_shell_has_no_traceback(tmp_path):
     path.write_text("objects:\n- {name: a, type: cube, X_WO: {translation: [1, 2]}}\n")
     result = subprocess.run(
         [sys.executable, "-m", "iropro_drake.cli", "simulate", str(path)],
-        capture_output=True, text=True, timeout=120, check=False,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
     )
     assert result.returncode == 2
     assert result.stderr.splitlines() == [
         f"iropro simulate: {path}: objects[0].X_WO.translation: wrong type or number of values"
     ]
+
+
+def test_run_serves_meshcat_on_localhost_until_ctrl_c():
+    process = subprocess.Popen(
+        [sys.executable, "-m", "iropro_drake.cli", "run", str(DIAGRAMS_DIR / "task1.yaml")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = process.stdout.readline()
+        assert line.startswith("Meshcat: http://localhost:"), line
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=60) == 0
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()

@@ -31,9 +31,9 @@ def test_claw_driver_alone():
     driver.GetInputPort("command").FixValue(context, [0.055])
     driver.GetInputPort("finger_state").FixValue(context, [0.01, 0.005, 0.1, 0.0])
     np.testing.assert_allclose(
-        driver.GetOutputPort("desired_state").Eval(context), [0.01, 0.01, 0, 0])
-    np.testing.assert_allclose(
-        driver.GetOutputPort("state_measured").Eval(context), [0.05, 0.1])
+        driver.GetOutputPort("desired_state").Eval(context), [0.01, 0.01, 0, 0]
+    )
+    np.testing.assert_allclose(driver.GetOutputPort("state_measured").Eval(context), [0.05, 0.1])
 
 
 HALF_CUBE = tuple(v / 2 for v in OBJECT_DIMS["cube"])
@@ -118,7 +118,8 @@ def test_arm_driver_alone_picks_the_target_by_mode():
     for mode, q in ((d.ArmMode.HOLD, np.full(7, 0.3)), (d.ArmMode.RELAXED, measured[:7])):
         driver.GetInputPort("mode").FixValue(context, [float(mode)])
         np.testing.assert_allclose(
-            driver.GetOutputPort("desired_state").Eval(context), [*q, *np.zeros(7)])
+            driver.GetOutputPort("desired_state").Eval(context), [*q, *np.zeros(7)]
+        )
 
 
 def test_gravity_feedforward_holds_the_arm_still():
@@ -129,8 +130,11 @@ def test_gravity_feedforward_holds_the_arm_still():
     plant = ArmIk(scenario).plant
     context = plant.CreateDefaultContext()
     for side in ("left", "right"):
-        plant.SetPositions(context, plant.GetModelInstanceByName(f"{side}_arm"),
-                           np.array(scenario.initial_arm_positions[side]))
+        plant.SetPositions(
+            context,
+            plant.GetModelInstanceByName(f"{side}_arm"),
+            np.array(scenario.initial_arm_positions[side]),
+        )
     tau_g = plant.CalcGravityGeneralizedForces(context)
     for instance_name in ("left_arm", "right_arm", "claw"):
         instance = plant.GetModelInstanceByName(instance_name)

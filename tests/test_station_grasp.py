@@ -42,14 +42,20 @@ def suction_runs():
     runner.wait(0.3)
     held_in_air = runner.holding()
     runner.move_tool("right", [*xy, top + 0.12], 0.0, 0.6)
-    air = {"held": held_in_air, "moved": float(np.linalg.norm(
-        runner.object_pose("cube1")[:3, 3] - cube_start[:3, 3]))}
+    air = {
+        "held": held_in_air,
+        "moved": float(np.linalg.norm(runner.object_pose("cube1")[:3, 3] - cube_start[:3, 3])),
+    }
     runner.set_suction(False)
     runner.wait(0.1)
-    return scenario, air, {
-        "cube1": pick_and_place(runner, "right", "cube1", position_xy(scenario, "M")),
-        "base1": pick_and_place(runner, "right", "base1", position_xy(scenario, "A")),
-    }
+    return (
+        scenario,
+        air,
+        {
+            "cube1": pick_and_place(runner, "right", "cube1", position_xy(scenario, "M")),
+            "base1": pick_and_place(runner, "right", "base1", position_xy(scenario, "A")),
+        },
+    )
 
 
 @pytest.mark.parametrize(("name", "target"), [("cube1", "B"), ("roof1", "M")])
@@ -76,4 +82,3 @@ def test_suction_switched_on_in_the_air_lifts_nothing(suction_runs):
     _, air, _ = suction_runs
     assert not air["held"]
     assert air["moved"] < 0.001
-

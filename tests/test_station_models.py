@@ -23,12 +23,19 @@ TABLE = {
     "w2": ((0.115975, 0, 0), (PI / 2, 0, PI / 2), -3.059, 3.059, 4.0, 15),
 }
 LINK_MASSES = {
-    "upper_shoulder": 5.70044, "lower_shoulder": 3.22698, "upper_elbow": 4.31272,
-    "lower_elbow": 2.07206, "upper_forearm": 2.24665, "lower_forearm": 1.60979,
-    "wrist": 0.35093, "hand": 0.19125,
+    "upper_shoulder": 5.70044,
+    "lower_shoulder": 3.22698,
+    "upper_elbow": 4.31272,
+    "lower_elbow": 2.07206,
+    "upper_forearm": 2.24665,
+    "lower_forearm": 1.60979,
+    "wrist": 0.35093,
+    "hand": 0.19125,
 }
-MOUNTS = {"left": ((0.024645, 0.219645, 0.118588), PI / 4),
-          "right": ((0.024645, -0.219645, 0.118588), -PI / 4)}
+MOUNTS = {
+    "left": ((0.024645, 0.219645, 0.118588), PI / 4),
+    "right": ((0.024645, -0.219645, 0.118588), -PI / 4),
+}
 
 
 @pytest.fixture(scope="module")
@@ -43,8 +50,11 @@ def robot():
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_arm_joints_match_the_table(robot, side):
     instance = robot.GetModelInstanceByName(f"{side}_arm")
-    names = [robot.get_joint(i).name() for i in robot.GetJointIndices(instance)
-             if robot.get_joint(i).num_positions() == 1]
+    names = [
+        robot.get_joint(i).name()
+        for i in robot.GetJointIndices(instance)
+        if robot.get_joint(i).num_positions() == 1
+    ]
     assert names == [f"{side}_{j}" for j in TABLE]
     for j, (xyz, rpy, lower, upper, velocity, effort) in TABLE.items():
         joint = robot.GetJointByName(f"{side}_{j}", instance)
@@ -114,8 +124,11 @@ def test_every_scene_loads_with_its_objects_on_the_table():
         top = sc.table_top_z(scenario)
         for obj in objects:
             bottom = obj.X_WO[2, 3] - obj.dims[2] / 2
-            below = [o for o in objects if o is not obj
-                     and np.linalg.norm(o.X_WO[:2, 3] - obj.X_WO[:2, 3]) < 0.03]
+            below = [
+                o
+                for o in objects
+                if o is not obj and np.linalg.norm(o.X_WO[:2, 3] - obj.X_WO[:2, 3]) < 0.03
+            ]
             supports = [top] + [o.X_WO[2, 3] + o.dims[2] / 2 for o in below]
             assert min(abs(bottom - s) for s in supports) < 1e-6, (path, obj.name)
 
@@ -142,11 +155,15 @@ def test_scenario_read_outs():
         ("objects: [\n", None),
         ("objectz: []\n", "objectz"),
         ("objects:\n- {name: a, type: pyramid}\n", "objects[0].type"),
-        ("objects:\n- {name: a, type: cube, X_WO: {translation: [1, 2]}}\n",
-         "objects[0].X_WO.translation"),
+        (
+            "objects:\n- {name: a, type: cube, X_WO: {translation: [1, 2]}}\n",
+            "objects[0].X_WO.translation",
+        ),
         ("simulation_duration: soon\n", "simulation_duration"),
-        ("directives:\n- add_model: {name: x, file: package://iropro_drake/models/no.sdf}\n",
-         "directives[0].add_model.file"),
+        (
+            "directives:\n- add_model: {name: x, file: package://iropro_drake/models/no.sdf}\n",
+            "directives[0].add_model.file",
+        ),
     ],
 )
 def test_bad_scene_files_name_the_file_and_field(tmp_path, text, field):

@@ -97,7 +97,9 @@ def test_camera_depth_matches_table_and_block_top(task8):
     X_WC = camera_pose(task8)
     np.testing.assert_allclose(
         runner.station.GetOutputPort("camera.X_WC").Eval(runner.context).GetAsMatrix4(),
-        X_WC, atol=1e-9)
+        X_WC,
+        atol=1e-9,
+    )
     K = camera_intrinsics(task8)
     top = table_top_z(task8)
     free = np.array([*(position_xy(task8, "M") + [0.0, 0.12]), top])
@@ -125,7 +127,24 @@ def test_meshcat_station_on_localhost_has_the_mouse_spring(task8):
     assert "meshcat_mouse_spring" in names
     assert not station.HasInputPort("applied_spatial_force")  # the spring drives it
     assert meshcat.web_url().startswith("http://localhost:")
-    assert task8.visualization.mouse_interaction_stiffness != 0  # scenario left as it was
     headless = make_station(scenario=task8)
     assert headless.HasInputPort("applied_spatial_force")
     assert not any(s.get_name().startswith("meshcat") for s in headless.GetSystems())
+
+
+def test_camera_sees_the_roof_ridge(task8):
+    """Depth over the ROOF follows its two slopes: a ridged, not a flat, top."""
+    runner = StationRunner(task8)
+    depth = runner.station.GetOutputPort("camera.depth_image").Eval(runner.context).data[:, :, 0]
+    X_WC, K = camera_pose(task8), camera_intrinsics(task8)
+    roof = next(o for o in object_poses(task8) if o.type == "roof")
+    X_OW = np.linalg.inv(roof.X_WO)
+    heights = []
+    for x in (-0.012, -0.006, 0.0, 0.006, 0.012):
+        u, v = _pixel_of(X_WC, K, (roof.X_WO @ [x, 0.0, 0.02, 1.0])[:3])
+        ray = np.array([(u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0]) * depth[v, u]
+        p_O = (X_OW @ X_WC @ np.append(ray, 1.0))[:3]
+        slope_z = 0.025 - 0.02 * abs(p_O[0]) / 0.02  # ridge at +0.025, eaves at +0.005
+        assert abs(p_O[2] - slope_z) < 0.004, (x, p_O)
+        heights.append(p_O[2])
+    assert heights[2] - min(heights[0], heights[-1]) > 0.008

@@ -78,8 +78,9 @@ def depth_to_world(
     multiply-add per pixel. Invalid pixels hold NaN.
     """
     valid = np.isfinite(depth) & (depth > 0.0)
-    z = np.where(valid, depth, np.nan).astype(rays_W.dtype)
-    points = rays_W * z[..., None]
+    z = depth.astype(rays_W.dtype)  # a copy: the caller's image is left alone
+    z[~valid] = np.nan
+    points = np.multiply(rays_W, z[..., None])
     points += X_WC[:3, 3].astype(rays_W.dtype)
     return points, valid
 

@@ -56,9 +56,11 @@ class PerceptionConfig(BaseModel):
     max_identical_stack: int = Field(3, ge=1)
     # Narrower boxes are slivers of a block cut apart by occlusion, not objects.
     min_object_side_m: float = Field(0.02, ge=0)
+    # A re-detection keeps an earlier object's name within this distance and size change.
     reidentify_distance_m: float = Field(0.6, gt=0)
     reidentify_size_m: float = Field(0.02, gt=0)
-    plane_stride: int = Field(3, ge=1)
+    # The table plane is fitted to every plane_stride-th pixel in each direction.
+    plane_stride: int = Field(4, ge=1)
 
 
 def add_depth_noise(
@@ -265,3 +267,4 @@ def _occlusion_test(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: P
         return inside & (seen > 0) & (seen < z - 0.01)
 
     return occluded
+

@@ -30,6 +30,8 @@ Occlusion = Callable[[np.ndarray, np.ndarray], np.ndarray]
 # Along an axis where the visible points span this share of the completed extent, the
 # visible extent is kept (see _complete_hidden).
 COMPLETE_SHARE = 0.85
+# uv(flat pixel indices (N,)) -> (N, 2) plane coordinates of those pixels.
+PlaneCoordinates = Callable[[np.ndarray], np.ndarray]
 
 
 class SegmentationConfig(BaseModel):
@@ -80,6 +82,15 @@ class Rectangle:
     size: tuple[float, float]
 
 
+@dataclass(frozen=True)
+class Part:
+    """One object of a cluster: its rectangle and bottom and top heights above the table."""
+
+    rectangle: Rectangle
+    bottom: float
+    top: float
+
+
 def object_mask(
     heights: np.ndarray, depth: np.ndarray, in_region: np.ndarray, config: SegmentationConfig
 ) -> np.ndarray:
@@ -113,11 +124,11 @@ def object_mask(
 
 
 def clusters(
-    mask: np.ndarray, heights: np.ndarray, uv: np.ndarray, config: SegmentationConfig
+    mask: np.ndarray, heights: np.ndarray, uv: PlaneCoordinates, config: SegmentationConfig
 ) -> list[np.ndarray]:
     """Flat pixel indices of each cluster of pixels that can be a resting object.
 
-    ``uv`` (H, W, 2) are the plane coordinates of the pixels. Connected components of
+    ``uv`` gives the plane coordinates of pixels (by flat index). Connected components of
     ``mask``; then a component that does not reach the table (a block whose overhang
     hides the one it stands on, cut from it at the depth jump) joins the components it
     stands on: their tops meet its bottom and its footprint. Dropped: components smaller
@@ -131,28 +142,32 @@ def clusters(
         return []
     with np.errstate(invalid="ignore"):
         tall = heights > config.max_object_height_m
-    next_to_tall = set(np.unique(labels[ndimage.binary_dilation(tall, EIGHT_CONNECTED)]))
-    flat = labels.ravel()
-    order = np.argsort(flat, kind="stable")
-    starts = np.searchsorted(flat[order], np.arange(1, count + 2))
+    next_to_tall = set()
+    if tall.any():
+        next_to_tall = set(np.unique(labels[ndimage.binary_dilation(tall, EIGHT_CONNECTED)]))
     flat_heights = heights.ravel()
-    flat_uv = uv.reshape(-1, 2)
+    width = labels.shape[1]
     parts = []
-    for k in range(count):
-        pixels = order[starts[k] : starts[k + 1]]
-        if len(pixels) >= config.min_cluster_pixels and k + 1 not in next_to_tall:
-            parts.append(pixels)
-    groups = _join_supported(parts, flat_heights, flat_uv, config)
+    for k, window in enumerate(ndimage.find_objects(labels), start=1):
+        if window is None or k in next_to_tall:
+            continue
+        rows, cols = np.nonzero(labels[window] == k)
+        if len(rows) >= config.min_cluster_pixels:
+            parts.append((rows + window[0].start) * width + cols + window[1].start)
+    groups = _join_supported(parts, flat_heights, uv, config)
     return [
         pixels for pixels in groups if flat_heights[pixels].min() <= config.resting_max_m
     ]
 
 
-def _join_supported(parts, heights, uv, config: SegmentationConfig) -> list[np.ndarray]:
+def _join_supported(
+    parts, heights, uv: PlaneCoordinates, config: SegmentationConfig
+) -> list[np.ndarray]:
     """Joins each part that does not reach the table with the parts it stands on."""
     # Robust extremes: depth noise makes the plain min/max of many points wander.
-    lows = [float(np.quantile(heights[p], 0.01)) for p in parts]
-    highs = [float(np.quantile(heights[p], 0.99)) for p in parts]
+    extremes = [trimmed_range(heights[p], 0.01) for p in parts]
+    lows = [lo for lo, _ in extremes]
+    highs = [hi for _, hi in extremes]
     owner = list(range(len(parts)))
 
     def root(i: int) -> int:
@@ -163,14 +178,14 @@ def _join_supported(parts, heights, uv, config: SegmentationConfig) -> list[np.n
     for i in sorted(range(len(parts)), key=lambda k: lows[k]):
         if lows[i] <= config.resting_max_m:
             continue
-        footprint = min_area_rectangle(uv[parts[i]])
+        footprint = min_area_rectangle(uv(parts[i]))
         if footprint is None:
             continue
         for j in range(len(parts)):
             if j == i or abs(highs[j] - lows[i]) > config.join_height_m:
                 continue
             tops = parts[j][heights[parts[j]] >= highs[j] - config.level_tolerance_m]
-            if _distance_to_rectangle(uv[tops], footprint).min() <= config.join_gap_m:
+            if _distance_to_rectangle(uv(tops), footprint).min() <= config.join_gap_m:
                 owner[root(j)] = root(i)
     groups: dict[int, list[np.ndarray]] = {}
     for i, pixels in enumerate(parts):
@@ -190,8 +205,8 @@ def split_stack(
     h: np.ndarray,
     config: SegmentationConfig,
     occluded: Occlusion | None = None,
-) -> list[tuple[Rectangle, float, float]]:
-    """Objects of one cluster, bottom up: (rectangle, bottom height, top height).
+) -> list[Part]:
+    """Objects of one cluster, bottom up.
 
     ``uv`` are plane coordinates (N, 2) and ``h`` heights above the plane (N,). An object
     under another is partly hidden by it; with ``occluded`` (which plane points the
@@ -231,15 +246,17 @@ def split_stack(
             point_in_region = in_region[cells[:, 0], cells[:, 1]]
             on_top = top_cells[cells[:, 0], cells[:, 1]]
             own = on_top | (point_in_region & (h < top - tol) & (h > bottom + tol))
-            rectangle = min_area_rectangle(uv[own], config.edge_quantile)
+            seen = min_area_rectangle(uv[own], config.edge_quantile)
+            if seen is None:
+                continue
+            rectangle = seen
             above = point_in_region & (h > top + step_over)
-            if rectangle is not None and occluded is not None and above.sum() >= 3:
+            if occluded is not None and above.sum() >= 3:
                 rectangle = _complete_hidden(
-                    rectangle, uv[own], uv[on_top & (np.abs(h - top) <= tol)], uv[above],
+                    seen, uv[own], uv[on_top & (np.abs(h - top) <= tol)], uv[above],
                     top, occluded, config,
                 )
-            if rectangle is not None:
-                objects.append((rectangle, bottom, top))
+            objects.append(Part(rectangle, bottom, top))
     return objects
 
 
@@ -271,10 +288,9 @@ def _complete_hidden(
     if union is None:
         return visible_rectangle
     axes = np.stack([union.axis, (-union.axis[1], union.axis[0])])
-    quantiles = (config.edge_quantile, 1.0 - config.edge_quantile)
     centre, size = np.zeros(2), []
     for axis, span in zip(axes, union.size, strict=True):
-        lo, hi = np.quantile(visible @ axis, quantiles)
+        lo, hi = trimmed_range(visible @ axis, config.edge_quantile)
         if hi - lo < COMPLETE_SHARE * span:
             mid = float(union.centre @ axis)
             lo, hi = mid - span / 2.0, mid + span / 2.0
@@ -329,12 +345,17 @@ def flat_levels(cell_heights: np.ndarray, config: SegmentationConfig) -> list[fl
     )
     narrow = window(centre - 1, centre + 2)  # breaks ties between windows holding one spike
     levels: list[float] = []
+    taken: list[float] = []  # the histogram positions of the peaks kept
     for index in np.lexsort((-narrow, -inside)):
         if not is_peak[index]:
             continue
-        height = _mean_shift(cell_heights, (edges[index] + edges[index + 1]) / 2.0, tol)
+        start = (edges[index] + edges[index + 1]) / 2.0
+        if any(abs(start - other) <= 2.5 * tol for other in taken):
+            continue  # a shoulder of a peak already kept
+        height = _mean_shift(cell_heights, start, tol)
         if all(abs(height - other) > 2.5 * tol for other in levels):
             levels.append(float(height))
+            taken.append(start)
     return sorted(levels)
 
 
@@ -347,6 +368,15 @@ def _mean_shift(values: np.ndarray, start: float, radius: float, steps: int = 3)
             break
         centre = float(np.median(near))
     return centre
+
+
+def trimmed_range(values: np.ndarray, share: float) -> tuple[float, float]:
+    """The values' range without the lowest and highest ``share`` of them (a partial
+    sort: several times cheaper than two quantiles)."""
+    n = len(values)
+    k = min(int(share * n), (n - 1) // 2)
+    low, high = np.partition(values, (k, n - 1 - k))[[k, n - 1 - k]]
+    return float(low), float(high)
 
 
 def min_area_rectangle(points: np.ndarray, edge_quantile: float = 0.0) -> Rectangle | None:
@@ -369,9 +399,8 @@ def min_area_rectangle(points: np.ndarray, edge_quantile: float = 0.0) -> Rectan
     areas = (along.max(axis=0) - along.min(axis=0)) * (across.max(axis=0) - across.min(axis=0))
     best = int(np.argmin(areas))
     axis, normal = axes[best], normals[best]
-    quantiles = (edge_quantile, 1.0 - edge_quantile)
-    a_lo, a_hi = np.quantile(points @ axis, quantiles)
-    b_lo, b_hi = np.quantile(points @ normal, quantiles)
+    a_lo, a_hi = trimmed_range(points @ axis, edge_quantile)
+    b_lo, b_hi = trimmed_range(points @ normal, edge_quantile)
     centre = (a_lo + a_hi) / 2.0 * axis + (b_lo + b_hi) / 2.0 * normal
     span_a, span_b = float(a_hi - a_lo), float(b_hi - b_lo)
     if span_a <= span_b:
@@ -389,20 +418,22 @@ def boxes_in_frame(
 ) -> list[Box]:
     """All boxes seen: cluster the mask, split each cluster's stack, place in the world."""
     basis = plane.basis()
-    origin = plane.origin()
-    uv = np.zeros((*mask.shape, 2))
-    uv[mask] = points[mask] @ basis[:2].T
-    flat_uv = uv.reshape(-1, 2)
+    flat_points = points.reshape(-1, 3)
     flat_heights = heights.ravel()
+
+    def uv(pixels: np.ndarray) -> np.ndarray:
+        return flat_points[pixels] @ basis[:2].T
+
     boxes: list[Box] = []
     for pixels in clusters(mask, heights, uv, config):
-        found = split_stack(flat_uv[pixels], flat_heights[pixels], config, occluded)
-        for rectangle, bottom, top in found:
-            boxes.append(_box(rectangle, bottom, top, basis, origin))
+        for part in split_stack(uv(pixels), flat_heights[pixels], config, occluded):
+            boxes.append(box_from_rectangle(part.rectangle, part.bottom, part.top, plane))
     return boxes
 
 
-def _box(rectangle: Rectangle, bottom: float, top: float, basis, origin) -> Box:
+def box_from_rectangle(rectangle: Rectangle, bottom: float, top: float, plane: Plane) -> Box:
+    """The box over a plane rectangle between two heights above the plane."""
+    basis, origin = plane.basis(), plane.origin()
     x_axis = rectangle.axis[0] * basis[0] + rectangle.axis[1] * basis[1]
     normal = basis[2]
     X_WB = np.eye(4)
@@ -435,5 +466,5 @@ def merged_box(a: Box, b: Box, plane: Plane) -> Box:
     basis = plane.basis()
     corners = np.vstack([footprint_corners(a), footprint_corners(b)]) @ basis[:2].T
     rectangle = min_area_rectangle(corners)
-    bottom, top = min(a.bottom, b.bottom), max(a.top, b.top)
-    return _box(rectangle, bottom, top, basis, plane.origin())
+    return box_from_rectangle(rectangle, min(a.bottom, b.bottom), max(a.top, b.top), plane)
+

@@ -1,6 +1,6 @@
 """Synthetic depth frames by ray casting (numpy): blocks on a table seen by a pinhole.
 
-For tests and benchmarks of the pure perception math without Drake's renderer. Blocks
+For tests of the pure perception math without Drake's renderer. Blocks
 are convex polytopes (a box; a ROOF is a box topped by a triangular prism with its ridge
 along the long side), so one ray/half-space routine renders everything.
 """

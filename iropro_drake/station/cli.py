@@ -69,8 +69,10 @@ def simulate_handler(args) -> int:
     if args.json:
         print(json.dumps(result))
     else:
-        print(f"simulated {result['sim_time']} s in {result['wall_time']} s "
-              f"({result['realtime_rate']}x real time)")
+        print(
+            f"simulated {result['sim_time']} s in {result['wall_time']} s "
+            f"({result['realtime_rate']}x real time)"
+        )
     return 0
 
 
@@ -108,9 +110,11 @@ def run_handler(args) -> int:
     fix_default_inputs(station, context, scenario)
     simulator.set_target_realtime_rate(1.0)
     simulator.Initialize()
-    print(f"Meshcat: {meshcat.web_url()}  (left arm relaxed: ctrl-drag it; Ctrl-C to stop)",
-          flush=True)
-    try:
+    try:  # Ctrl-C is the normal way out, from the moment the URL is shown
+        print(
+            f"Meshcat: {meshcat.web_url()}  (left arm relaxed: ctrl-drag it; Ctrl-C to stop)",
+            flush=True,
+        )
         while True:
             simulator.AdvanceTo(context.get_time() + 1.0)
     except KeyboardInterrupt:

@@ -105,8 +105,9 @@ def arm_velocity_selector(plant, arm_instance) -> np.ndarray:
 
 
 def _first_input(plant, instance) -> int:
-    return min(plant.get_joint_actuator(i).input_start()
-               for i in plant.GetJointActuatorIndices(instance))
+    return min(
+        plant.get_joint_actuator(i).input_start() for i in plant.GetJointActuatorIndices(instance)
+    )
 
 
 class ArmDriver(LeafSystem):
@@ -192,14 +193,10 @@ class SuctionDriver(LeafSystem):
         self._bodies = [plant.get_body(BodyIndex(t.body_index)) for t in self._targets]
         self._scratch = plant.CreateDefaultContext()
         self._command = self.DeclareVectorInputPort("command", 1)
-        self._plant_state = self.DeclareVectorInputPort(
-            "plant_state", plant.num_multibody_states()
-        )
+        self._plant_state = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
         self._state = self.DeclareDiscreteState(np.array([-1.0, 0.0, 0.0, 0.0, 0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(SUCTION_UPDATE_PERIOD, 0.0, self._update)
-        self.DeclareVectorOutputPort(
-            "generalized_force", plant.num_velocities(), self._calc_force
-        )
+        self.DeclareVectorOutputPort("generalized_force", plant.num_velocities(), self._calc_force)
         self.DeclareVectorOutputPort("holding", 1, self._calc_holding)
 
     def _kinematics(self, context):

@@ -17,7 +17,6 @@ beyond numpy arrays):
 - ``scenario.reach``: which arm reaches which position with its tool pointing down.
 """
 
-
 import dataclasses
 import re
 from dataclasses import dataclass, field

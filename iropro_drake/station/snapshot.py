@@ -23,18 +23,24 @@ def ground_truth(runner: StationRunner) -> dict:
     objects = []
     for obj in runner.scenario.objects:
         pose = Pose.from_matrix(runner.object_pose(obj.name))
-        objects.append({"name": obj.name, "type": obj.type, "pose": pose.model_dump(),
-                        "dims": list(OBJECT_DIMS[obj.type])})
+        objects.append(
+            {
+                "name": obj.name,
+                "type": obj.type,
+                "pose": pose.model_dump(),
+                "dims": list(OBJECT_DIMS[obj.type]),
+            }
+        )
     X_WC = runner.station.GetOutputPort("camera.X_WC").Eval(runner.context)
     intrinsics = camera_intrinsics(runner.scenario)
     return {
         "time": runner.time,
         "objects": objects,
-        "camera": {"X_WC": Pose.from_matrix(X_WC.GetAsMatrix4()).model_dump(),
-                   "intrinsics": intrinsics.__dict__},
+        "camera": {
+            "X_WC": Pose.from_matrix(X_WC.GetAsMatrix4()).model_dump(),
+            "intrinsics": intrinsics.__dict__,
+        },
     }
-
-
 
 
 OVERVIEW_EYE = (2.3, -1.55, 2.0)
@@ -73,7 +79,9 @@ def write_snapshot(scenario, out_dir: Path, *, overview: bool = False) -> list[P
     depth_mm = ImageDepth16U(depth.width(), depth.height())
     ConvertDepth32FTo16U(depth, depth_mm)
     rgb_path, depth_path, truth_path = (
-        out_dir / "rgb.png", out_dir / "depth.png", out_dir / "objects.json"
+        out_dir / "rgb.png",
+        out_dir / "depth.png",
+        out_dir / "objects.json",
     )
     ImageIo().Save(rgb, rgb_path)
     ImageIo().Save(depth_mm, depth_path)

@@ -205,8 +205,9 @@ def _add_claw_driver(builder, plant) -> None:
 def _add_suction_driver(builder, plant, scenario: Scenario) -> None:
     targets = [
         SuctionTarget(
-            body_index=int(plant.GetBodyByName(obj.type, plant.GetModelInstanceByName(obj.name))
-                           .index()),
+            body_index=int(
+                plant.GetBodyByName(obj.type, plant.GetModelInstanceByName(obj.name)).index()
+            ),
             half_dims=tuple(d / 2 for d in OBJECT_DIMS[obj.type]),
         )
         for obj in scenario.objects

@@ -8,6 +8,7 @@ and the landmark it is relative to.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -39,6 +40,7 @@ class ReplayPlan:
     reason: str | None = None
     ik_seconds: list[float] = field(default_factory=list)
     keyframe_q: dict[int, np.ndarray] = field(default_factory=dict)
+    seconds: float = 0.0  # planning time (all IK, lines and timing)
 
     @property
     def ok(self) -> bool:
@@ -78,6 +80,14 @@ def plan_replay(
     start_time: float = 0.0,
     gripper_start: float | None = None,
 ) -> ReplayPlan:
+    started = time.perf_counter()
+    plan = _plan_replay(program, binding, q_start, kinematics, limits=limits,
+                        start_time=start_time, gripper_start=gripper_start)
+    plan.seconds = time.perf_counter() - started
+    return plan
+
+
+def _plan_replay(program, binding, q_start, kinematics, *, limits, start_time, gripper_start):
     limits = limits or default_limits(kinematics)
     gripper_start = INITIAL_GRIPPER[program.gripper] if gripper_start is None else gripper_start
     if program.arm != kinematics.arm:

@@ -92,11 +92,18 @@
       <geometry><cylinder radius="0.045" length="0.09"/></geometry>
       <material name="black"><color rgba="0.08 0.08 0.08 1"/></material>
     </visual>
+    <collision>
+      <geometry><cylinder radius="0.045" length="0.09"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.0579875 0 0" rpy="0 1.57079633 0"/>
       <geometry><cylinder radius="0.03825" length="0.115975"/></geometry>
       <material name="black"><color rgba="0.08 0.08 0.08 1"/></material>
     </visual>
+    <collision>
+      <origin xyz="0.0579875 0 0" rpy="0 1.57079633 0"/>
+      <geometry><cylinder radius="0.03825" length="0.115975"/></geometry>
+    </collision>
   </link>
   <link name="left_wrist">
     <inertial>
@@ -108,11 +115,18 @@
       <geometry><cylinder radius="0.04" length="0.08"/></geometry>
       <material name="black"><color rgba="0.08 0.08 0.08 1"/></material>
     </visual>
+    <collision>
+      <geometry><cylinder radius="0.04" length="0.08"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0 0.056775" rpy="0 0 0"/>
       <geometry><cylinder radius="0.034" length="0.11355"/></geometry>
       <material name="black"><color rgba="0.08 0.08 0.08 1"/></material>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.056775" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.034" length="0.11355"/></geometry>
+    </collision>
   </link>
   <link name="left_hand">
     <inertial>
@@ -124,6 +138,9 @@
       <geometry><cylinder radius="0.04" length="0.08"/></geometry>
       <material name="black"><color rgba="0.08 0.08 0.08 1"/></material>
     </visual>
+    <collision>
+      <geometry><cylinder radius="0.04" length="0.08"/></geometry>
+    </collision>
   </link>
   <joint name="left_s0" type="revolute">
     <origin xyz="0.055695 0 0.011038" rpy="0 0 0"/>
@@ -214,4 +231,10 @@
     <parent link="left_wrist"/>
     <child link="left_hand"/>
   </joint>
+  <drake:collision_filter_group name="left_arm_links">
+    <drake:member link="left_lower_forearm"/>
+    <drake:member link="left_wrist"/>
+    <drake:member link="left_hand"/>
+    <drake:ignored_collision_filter_group name="left_arm_links"/>
+  </drake:collision_filter_group>
 </robot>

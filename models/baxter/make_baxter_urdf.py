@@ -32,6 +32,9 @@ RADII = (0.07, 0.065, 0.055, 0.055, 0.045, 0.045, 0.04, 0.04)
 DAMPING = 0.7
 MOUNTS = {"left": ((0.024645, 0.219645, 0.118588), PI / 4),
           "right": ((0.024645, -0.219645, 0.118588), -PI / 4)}
+# Links near the table get collision geometry (point contact), so a dragged or commanded
+# arm cannot pass through the table or the blocks; they never collide with each other.
+COLLIDING_LINKS = ("lower_forearm", "wrist", "hand")
 RED = "0.75 0.08 0.08 1"
 BLACK = "0.08 0.08 0.08 1"
 
@@ -57,22 +60,33 @@ def cylinder_inertia(mass: float, radius: float, p: np.ndarray) -> np.ndarray:
     return R.as_matrix() @ np.diag([transverse, transverse, axial]) @ R.as_matrix().T
 
 
-def link_xml(name: str, mass: float, radius: float, p_next, colour: str) -> str:
+def link_xml(name: str, mass: float, radius: float, p_next, colour: str, collide: bool) -> str:
     p = np.asarray(p_next, dtype=float)
-    I = cylinder_inertia(mass, radius, p)
+    inertia = cylinder_inertia(mass, radius, p)
+    housing = f'<cylinder radius="{radius:.4g}" length="{2 * radius:.4g}"/>'
     body = ""
+    if collide:
+        body += f"""
+    <collision>
+      <geometry>{housing}</geometry>
+    </collision>"""
     if np.linalg.norm(p) > 1e-6:
-        body = f"""
-    <visual>
+        segment = f"""
       <origin xyz="{fmt(p / 2)}" rpy="{fmt(segment_rpy(p))}"/>
-      <geometry><cylinder radius="{radius * 0.85:.4g}" length="{np.linalg.norm(p):.6g}"/></geometry>
+      <geometry><cylinder radius="{radius * 0.85:.4g}" length="{np.linalg.norm(p):.6g}"/></geometry>"""
+        body += f"""
+    <visual>{segment}
       <material name="{colour == RED and 'red' or 'black'}"><color rgba="{colour}"/></material>
     </visual>"""
+        if collide:
+            body += f"""
+    <collision>{segment}
+    </collision>"""
     return f"""  <link name="{name}">
     <inertial>
       <origin xyz="{fmt(p / 2)}" rpy="0 0 0"/>
       <mass value="{mass}"/>
-      <inertia ixx="{I[0, 0]:.6g}" ixy="{I[0, 1]:.6g}" ixz="{I[0, 2]:.6g}" iyy="{I[1, 1]:.6g}" iyz="{I[1, 2]:.6g}" izz="{I[2, 2]:.6g}"/>
+      <inertia ixx="{inertia[0, 0]:.6g}" ixy="{inertia[0, 1]:.6g}" ixz="{inertia[0, 2]:.6g}" iyy="{inertia[1, 1]:.6g}" iyz="{inertia[1, 2]:.6g}" izz="{inertia[2, 2]:.6g}"/>
     </inertial>
     <visual>
       <geometry><cylinder radius="{radius:.4g}" length="{2 * radius:.4g}"/></geometry>
@@ -89,7 +103,8 @@ def arm_urdf(side: str) -> str:
     next_origins = [j[1] for j in JOINTS[1:]] + [HAND_XYZ, (0, 0, 0)]
     for i, link in enumerate(LINKS):
         colour = RED if i % 2 == 0 and i < 6 else BLACK
-        out.append(link_xml(f"{side}_{link}", MASSES[i], RADII[i], next_origins[i], colour))
+        out.append(link_xml(f"{side}_{link}", MASSES[i], RADII[i], next_origins[i], colour,
+                            link in COLLIDING_LINKS))
     for (jname, xyz, rpy, lo, hi, vel, eff), parent, child in zip(
         JOINTS, parents, LINKS, strict=False
     ):
@@ -107,11 +122,15 @@ def arm_urdf(side: str) -> str:
     <actuator name="{name}_motor"/>
   </transmission>
 """)
+    members = "".join(f'\n    <drake:member link="{side}_{link}"/>' for link in COLLIDING_LINKS)
     out.append(f"""  <joint name="{side}_hand" type="fixed">
     <origin xyz="{fmt(HAND_XYZ)}" rpy="0 0 0"/>
     <parent link="{side}_wrist"/>
     <child link="{side}_hand"/>
   </joint>
+  <drake:collision_filter_group name="{side}_arm_links">{members}
+    <drake:ignored_collision_filter_group name="{side}_arm_links"/>
+  </drake:collision_filter_group>
 </robot>
 """)
     return "".join(out)
