@@ -40,10 +40,10 @@ def test_goal_no_action_can_make_true_names_the_parameter_to_change(domains):
 
 
 def test_goal_no_action_adds_at_all(domains):
-    problem = scene_problem("p", {"posa": ("cube1",)}, (lit("flat", "posa"),))
+    problem = scene_problem("p", {"posa": ("base1",)}, (lit("thin", "base1"),))
     hint = review(domains[-1], problem)[0]
-    assert hint.code == "no-achiever" and hint.predicate == "flat"
-    assert "no action adds 'flat' facts" in hint.message
+    assert hint.code == "no-achiever" and hint.predicate == "thin"
+    assert "no action adds 'thin' facts" in hint.message
 
 
 def test_contradictory_goals(domains):

@@ -16,14 +16,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cache
 
+from iropro_drake.perception.knowledge import load_types
 from iropro_drake.planning import edits
 from iropro_drake.planning.inference import infer_action
 from iropro_drake.planning.model import Domain, Literal, Problem, TypedName, atom, lit
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.problems import POSITION_NAMES, load_partial_domain
 from iropro_drake.world import Atom
-
-FLAT_TOPS = ("cube", "base")  # things a block can rest on, besides positions
 
 
 def object_type(name: str) -> str:
@@ -43,18 +42,17 @@ def scene(stacks: dict[str, tuple[str, ...]], positions=POSITION_NAMES) -> froze
 
 
 def static_facts(objects: list[str], positions=POSITION_NAMES) -> frozenset[Atom]:
-    """stackable x y for every block x on a position or another flat-topped block;
-    cubes and bases are flat, bases thin."""
-    facts = set()
-    for x in objects:
-        facts |= {atom("stackable", x, p) for p in positions}
-        facts |= {
-            atom("stackable", x, y) for y in objects if y != x and object_type(y) in FLAT_TOPS
-        }
-        if object_type(x) in FLAT_TOPS:
-            facts.add(atom("flat", x))
-        if object_type(x) == "base":
-            facts.add(atom("thin", x))
+    """flat, thin and stackable facts, from the same type rules perception uses."""
+    knowledge = load_types()
+    elements = [*positions, *objects]
+    facts = {
+        atom("stackable", x, y)
+        for x in objects
+        for y in elements
+        if y != x and knowledge.can_stack(object_type(x), object_type(y))
+    }
+    facts |= {atom("flat", e) for e in elements if knowledge.is_flat(object_type(e))}
+    facts |= {atom("thin", x) for x in objects if knowledge.is_thin(object_type(x))}
     return frozenset(facts)
 
 
