@@ -1,4 +1,4 @@
-description: "Study task 4 (start): a CUBE on M and a ROOF on C"
+description: "Study task 4 (start): a BASE on M and a CUBE on C"
 objects:
-- {name: cube1, type: cube, X_WO: {translation: [0.656, -0.02, 0.805]}}
-- {name: roof1, type: roof, X_WO: {translation: [0.656, 0.25, 0.805]}}
+- {name: base1, type: base, X_WO: {translation: [0.656, -0.02, 0.80]}}
+- {name: cube1, type: cube, X_WO: {translation: [0.656, 0.25, 0.805]}}

@@ -76,11 +76,13 @@ def test_task_scenes_match_ground_truth(task_frames, noise):
 
 
 def test_names_without_history_follow_the_reading_order(task_frames):
-    scenario, frame = task_frames["task6"]
+    scenario, frame = task_frames["task5"]
     seen = perception_for(scenario).perceive(frame.depth, frame.X_WC)
     names = {lm.name: lm.pose.xyz[1] for lm in objects_of(seen)}
-    assert sorted(names) == ["base1", "cube1", "cube2"]
+    assert sorted(names) == ["base1", "cube1", "cube2", "roof1", "roof2"]
     assert names["cube1"] > names["cube2"]  # cube1 is the one further left (+y)
+    assert on("roof1", "posb") in seen.atom_set()  # B is left of M
+    assert on("roof2", "base1") in seen.atom_set()
 
 
 STACKS = [

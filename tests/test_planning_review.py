@@ -75,24 +75,31 @@ def test_action_whose_parameter_types_match_no_object(domains):
     problem = scene_problem(
         "p", {"posa": ("base1",), "posb": ("base2",)}, (lit("on", "base1", "posc"),)
     )
-    hints = review(domains[4], problem)
+    hints = review(domains[0], problem)
     hint = next(h for h in hints if h.code == "no-matching-object")
-    assert (hint.action, hint.type) == ("stack", "cube")
+    assert (hint.action, hint.type) == ("move", "cube")
     assert "the scene has no CUBE" in hint.message
 
 
 def test_action_never_applicable_names_the_precondition(domains):
     problem = scene_problem(
-        "p", {"posa": ("cube1",), "posb": ("roof1",)}, (lit("on", "cube1", "roof1"),)
+        "p", {"posa": ("base1",), "posb": ("base2",)}, (lit("on", "base1", "posc"),)
     )
-    hints = review(domains[4], problem)
+    hints = review(domains[5], problem)
     never = next(h for h in hints if h.code == "never-applicable")
-    assert never.action == "stack" and never.predicate == "stackable"
-    assert "'?obj can be stacked on ?to' is never true" in never.message
+    assert never.action == "claw_move" and never.predicate == "thin"
+    assert "'?obj is thin' is never true" in never.message
+
+
+def test_goal_no_action_can_reach_names_the_parameter_to_widen(domains):
+    task4 = study_tasks()[3]
+    (hint,) = review(domains[2], task4.problem)
+    assert hint.code == "no-achiever" and (hint.action, hint.type) == ("move", "position")
+    assert hint.message.endswith("Change its third parameter to ELEMENT.")
 
 
 def test_goal_unreachable_when_deletes_are_ignored_names_the_missing_fact(domains):
-    domain = edits.add_precondition(domains[-1], "move", "(flat ?to)")
+    domain = edits.add_precondition(domains[4], "move", "(flat ?to)")  # move alone
     problem = scene_problem(
         "p", {"posa": ("cube1",), "posb": ("base1",)}, (lit("on", "cube1", "base1"),)
     )
@@ -121,11 +128,15 @@ def test_goal_already_true(domains):
 
 
 def test_explain_falls_back_to_the_planner(domains):
-    task7 = study_tasks()[6]
-    hints = explain(domains[5], task7.problem, timeout_s=20)
+    """Without the suction's move the claw may not take the flat CUBE: a negative
+    precondition, which review's relaxed reachability ignores and the planner does not."""
+    task8 = study_tasks()[7]
+    claw_only = edits.remove_action(task8.domain, "move")
+    assert review(claw_only, task8.problem) == ()
+    hints = explain(claw_only, task8.problem, timeout_s=20)
     assert codes(hints) == ["no-plan"]
-    hints = explain(task7.domain, task7.problem, timeout_s=20)
-    assert codes(hints) == ["plan-found"] and "(move cube1 base1 base2)" in hints[0].message
+    hints = explain(task8.domain, task8.problem, timeout_s=20)
+    assert codes(hints) == ["plan-found"] and "(move cube1 posa base1)" in hints[0].message
 
 
 def test_plain_words():

@@ -73,34 +73,71 @@ def test_task3_swap_needs_a_free_position_and_clear_to():
     assert not validate_plan(task.domain, task.problem, shortcut.plan).valid
     blocked = scene_problem(
         "swap-full",
-        {"posa": ("base1",), "posb": ("base2",), "posc": ("roof1",), "posm": ("cube1",)},
+        {"posa": ("base2",), "posb": ("base1",), "posc": ("roof1",), "posm": ("cube1",)},
         task.problem.goals,
     )
     assert isinstance(solve(task.domain, blocked), Unsolvable)
 
 
-def test_task5_stackable_stops_a_cube_on_a_roof():
-    task = study_tasks()[4]
-    on_roof = steps("stack cube1 posa roof1")
-    without = edits.remove_precondition(task.domain, "stack", "(stackable ?obj ?to)")
-    assert validate_plan(without, task.problem, on_roof).valid
-    check = validate_plan(task.domain, task.problem, on_roof)
-    assert not check.valid
-    assert check.failed[0] == lit("stackable", "cube1", "roof1")
-
-
-def test_task6_clear_obj_stops_moving_a_loaded_base():
-    task = study_tasks()[5]
-    carry = steps("move base1 posa posb")
+def test_task4_needs_element_parameters_and_clear_obj():
+    task = study_tasks()[3]
+    assert isinstance(solve(study_domains()[2], task.problem), Unsolvable)
+    move = task.domain.action("move")
+    assert {p.name: p.type for p in move.parameters} == {
+        "?obj": "obj",
+        "?from": "element",
+        "?to": "element",
+    }
+    carry = (*task.plan, *steps("move base1 posm posb"))  # the base with the cube on it
     without = edits.remove_precondition(task.domain, "move", "(clear ?obj)")
     assert validate_plan(without, task.problem, carry).valid
-    assert not validate_plan(task.domain, task.problem, carry).valid
+    check = validate_plan(task.domain, task.problem, carry)
+    assert check.step == 2 and check.failed == (lit("clear", "base1"),)
 
 
-def test_task7_needs_element_parameters():
+def test_task5_stackable_stops_a_cube_on_a_roof():
+    task = study_tasks()[4]
+    without = edits.remove_precondition(task.domain, "move", "(stackable ?obj ?to)")
+    for roof in ("roof1", "roof2"):
+        on_roof = steps(f"move cube2 posa {roof}")
+        assert validate_plan(without, task.problem, on_roof).valid
+        check = validate_plan(task.domain, task.problem, on_roof)
+        assert not check.valid
+        assert check.failed[0] == lit("stackable", "cube2", roof)
+
+
+def test_task6_a_roof_is_not_flat_so_only_the_claw_moves_it():
+    task = study_tasks()[5]
+    by_suction = steps("move roof1 posc posm")
+    assert validate_plan(study_domains()[4], task.problem, by_suction).valid
+    check = validate_plan(task.domain, task.problem, by_suction)
+    assert check.failed == (lit("flat", "roof1"),)
+    suction_only = edits.remove_action(task.domain, "claw_move")
+    assert isinstance(solve(suction_only, task.problem), Unsolvable)
+    claw = task.domain.action("claw_move")
+    assert claw.parameter("obj").type == "obj"
+    assert lit("thin", "?obj") in claw.preconditions
+
+
+def test_task7_needs_element_parameters_for_the_claw():
     task = study_tasks()[6]
     assert isinstance(solve(study_domains()[5], task.problem), Unsolvable)
-    assert task.domain.action("move").parameter("to").type == "element"
+    claw = task.domain.action("claw_move")
+    assert (claw.parameter("from").type, claw.parameter("to").type) == ("element", "element")
+    on_roof = scene_problem(
+        "p", {"posc": ("roof1",), "posm": ("roof2",)}, (lit("on", "roof1", "roof2"),)
+    )
+    assert isinstance(solve(task.domain, on_roof), Unsolvable)
+
+
+def test_task8_claw_only_takes_what_the_suction_cannot():
+    task = study_tasks()[7]
+    by_claw = steps("claw_move cube1 posa base1", "claw_move roof1 posc cube1")
+    assert validate_plan(study_domains()[6], task.problem, by_claw).valid
+    check = validate_plan(task.domain, task.problem, by_claw)
+    assert check.step == 1 and check.failed == (lit("flat", "cube1", positive=False),)
+    outcome = solve(task.domain, task.problem)
+    assert isinstance(outcome, Solved) and outcome.plan == task.plan
 
 
 @pytest.mark.parametrize("discs", [3, 4, 5, 6])
@@ -182,11 +219,13 @@ def test_cli_plan_exit_codes_for_unsolvable_and_bad_input(tmp_path, capsys):
     assert main(["plan", "--fast", str(task1), str(STUDY / "task1" / "problem.pddl")]) == 0
 
 
-def test_cli_validate_exit_codes(capsys):
+def test_cli_validate_exit_codes(tmp_path, capsys):
     folder = STUDY / "task3"
     files = [str(folder / "domain.pddl"), str(folder / "problem.pddl")]
     assert main(["validate", *files, str(folder / "plan.txt")]) == 0
-    assert main(["validate", *files, str(STUDY / "task2" / "plan.txt")]) == 1
+    onto_base1 = tmp_path / "plan.txt"
+    onto_base1.write_text("(move base2 posa posb)\n")
+    assert main(["validate", *files, str(onto_base1)]) == 1
     assert "precondition (clear posb) does not hold" in capsys.readouterr().out
 
 

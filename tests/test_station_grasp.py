@@ -19,8 +19,8 @@ def _placed_error(scenario, record, target):
 
 @pytest.fixture(scope="module")
 def claw_runs():
-    """task4: the claw moves the CUBE M -> B, then the ROOF C -> M."""
-    scenario = _scene("task4")
+    """task7: the claw moves the CUBE M -> B, then the ROOF C -> M."""
+    scenario = _scene("task7")
     runner = StationRunner(scenario)
     return scenario, {
         "cube1": pick_and_place(runner, "left", "cube1", position_xy(scenario, "B")),

@@ -162,8 +162,9 @@ def test_drag_moves_relaxed_hand_and_save_pose_records_it(empty_demo):
     assert program.steps[index].anchor in {r.name for r in program.roles} | {"torso"}
 
 
-def test_teach_and_replay_on_perceived_landmarks(station_defaults):
-    """Landmarks from perception's head-camera frame instead of the ground truth."""
+def test_teach_and_replay_on_perceived_landmarks_and_stack(station_defaults):
+    """Landmarks from perception's head-camera frame instead of the ground truth; the
+    taught move replayed onto another block stacks on it."""
     d = station_defaults
     scene = scene_with(d, [("cube1", "cube", *xy_of(d, "A"), 0.0),
                            ("base1", "base", *xy_of(d, "B"), 0.0),
@@ -179,3 +180,15 @@ def test_teach_and_replay_on_perceived_landmarks(station_defaults):
     roof = next(lm for lm in rig.landmarks() if lm.name == "roof1")
     expected = (*xy_of(scene, "M"), table_top_z(scene) + OBJECT_DIMS["roof"][2] / 2)
     assert np.linalg.norm(np.subtract(roof.pose.xyz, expected)) < 0.015
+
+    # Stacking: the goal taught as a position, bound to a perceived block, is raised by it.
+    rig.reset()
+    seen = rig.camera_landmarks()
+    base = next(lm for lm in seen if lm.type == "base")
+    result = rig.run(program, bind_by_name(program, seen, {"posm": base.name}))
+    assert result.done, result.status
+    roof = next(lm for lm in rig.landmarks() if lm.name == "roof1")
+    on_base = (*xy_of(scene, "B"), table_top_z(scene) + OBJECT_DIMS["base"][2]
+               + OBJECT_DIMS["roof"][2] / 2)
+    assert np.linalg.norm(np.subtract(roof.pose.xyz, on_base)) < 0.015
+    assert angle_to_upright_yaw(roof.pose, 0.0) < 10.0

@@ -67,6 +67,13 @@ def test_desired_starts_at_measured_and_ends_at_last_keyframe_ik(scenario, kinem
     X_end = kinematics.fk(desired.Eval(context)[:7])
     assert np.linalg.norm(np.subtract(X_end.xyz, target.xyz)) < 5e-4
 
+    # Within 0.7 x Baxter's velocity limits and the acceleration limit all the way.
+    times = np.arange(0.0, plan.trajectory.end_time, 0.002)
+    velocities = np.array([plan.trajectory.state(t)[1] for t in times])
+    assert np.all(np.abs(velocities) <= 0.7 * kinematics.velocity_limit + 1e-9)
+    accelerations = np.diff(velocities, axis=0) / 0.002
+    assert np.max(np.abs(accelerations)) <= 3.0 * 1.02
+
     # The first retreat after the gripper step (keyframe 2) is a straight line up.
     retreat = next(s for s in plan.trajectory.segments if s.step_index == 2)
     times = np.linspace(retreat.start_time, retreat.end_time, 25)

@@ -38,7 +38,8 @@ def house_problem(objects: int) -> Problem:
 
     Each full triple starts as one upside-down tower on its own position (roof at the
     bottom, then cube, then base) and must become a house: cube on base, roof on cube.
-    Left-over blocks stand alone. Solved with the study's final domain (one ``move``).
+    Left-over blocks stand alone. Solved with the study's final domain (suction ``move``
+    for BASEs and CUBEs, ``claw_move`` for ROOFs).
     """
     positions = tuple(f"pos{i}" for i in range(1, objects + 1))
     blocks = [f"{HOUSE_PARTS[i % 3]}{i // 3 + 1}" for i in range(objects)]

@@ -1,18 +1,25 @@
-"""The iRoPro user study's eight tasks in symbolic form.
+"""The iRoPro user study's eight tasks in symbolic form, one canonical list.
 
-Each task is the domain as it stands after that task's teaching or edit, a problem,
-and the expected optimal plan. Domains are built the way a user builds them: actions are
-inferred from a demonstration (before/after states) and then edited, so these tasks test
-inference and edits as much as planning. The scene has positions A, B, C, M.
+Each task is the domain as it stands after that task's teaching or edits, a problem whose
+initial state is exactly what perception reports for the scene ``diagrams/task<N>.yaml``
+(same object names: perception names blocks ``<type><k>`` in reading order, left to right
+as the robot sees the table, i.e. C, B, M, A), and the expected optimal plan. Domains are
+built the way a user builds them: actions are inferred from a demonstration (before/after
+states) and then edited, so these tasks test inference and edits as much as planning.
+``docs/study-tasks.md`` has the table.
 
-1 move a CUBE (teach ``move``)            5 stack, never on a ROOF (generalise, stackable)
-2 move a BASE (generalise ?obj to OBJECT)  6 unstack (teach ``unstack``; add clear ?obj)
-3 swap two BASEs (needs M and clear ?to)    7 stack to stack (move's ?from ?to to ELEMENT)
-4 stack a CUBE on a BASE (teach ``stack``)  8 build a house (move alone: drop stack, unstack)
+1 move a CUBE (teach suction ``move``)   5 don't stack on a ROOF (+ stackable)
+2 move a BASE (?obj to OBJECT)           6 move a ROOF (+ flat; teach ``claw_move``)
+3 swap two BASEs (M free, clear ?to)     7 stack a ROOF on a CUBE (claw to ELEMENT)
+4 stack a CUBE on a BASE (to ELEMENT)    8 build a house (claw only if not flat)
+
+Arm reach stays out of PDDL: the claw arm does not reach A, so the claw tasks keep their
+roofs off A, and in task 8 the claw is kept for what the suction cannot hold.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from functools import cache
 
@@ -20,9 +27,12 @@ from iropro_drake.perception.knowledge import load_types
 from iropro_drake.planning import edits
 from iropro_drake.planning.inference import infer_action
 from iropro_drake.planning.model import Domain, Literal, Problem, TypedName, atom, lit
-from iropro_drake.planning.plans import PlanStep
+from iropro_drake.planning.plans import PlanStep, apply, bind
 from iropro_drake.planning.problems import POSITION_NAMES, load_partial_domain
 from iropro_drake.world import Atom
+
+# The arm whose taught keyframe program executes each study action.
+ACTION_ARMS = {"move": "right", "claw_move": "left"}
 
 
 def object_type(name: str) -> str:
@@ -92,29 +102,40 @@ def _steps(*texts: str) -> tuple[PlanStep, ...]:
     return tuple(PlanStep(t.split()[0], tuple(t.split()[1:])) for t in texts)
 
 
+def _generalise(domain: Domain, action: str, parameters: Iterable[str], new_type: str) -> Domain:
+    for parameter in parameters:
+        domain = edits.generalise_parameter(domain, action, parameter, new_type)
+    return domain
+
+
 @cache
 def study_domains() -> tuple[Domain, ...]:
-    """The domain after each task's teaching or edit, tasks 1 to 8."""
-    move = demonstrate("move", {"posa": ("cube1",)}, {"posb": ("cube1",)})
+    """The domain after each task's teaching or edits, tasks 1 to 8."""
+    # 1: the suction arm is shown moving cube1 from C to B.
+    move = demonstrate("move", {"posc": ("cube1",)}, {"posb": ("cube1",)})
     d1 = edits.add_action(load_partial_domain(), move)
+    # 2: a BASE is an OBJECT too.
     d2 = edits.generalise_parameter(d1, "move", "?obj", "OBJECT")
+    # 3: nothing new: (clear ?to) came with the demonstration, M is free.
     d3 = d2
-    stack = demonstrate(
-        "stack", {"posa": ("cube1",), "posb": ("base1",)}, {"posb": ("base1", "cube1")}
-    )
-    d4 = edits.add_action(d3, stack)
-    d5 = edits.generalise_parameter(d4, "stack", "?to", "OBJECT")
-    d5 = edits.add_precondition(d5, "stack", lit("stackable", "?obj", "?to"))
-    unstack = demonstrate(
-        "unstack", {"posa": ("base1", "cube1")}, {"posa": ("base1",), "posb": ("cube1",)}
-    )
-    d6 = edits.add_action(d5, unstack)
-    for name in ("move", "stack", "unstack"):
-        d6 = edits.add_precondition(d6, name, lit("clear", "?obj"))
-    d7 = edits.generalise_parameter(d6, "move", "?from", "ELEMENT")
-    d7 = edits.generalise_parameter(d7, "move", "?to", "ELEMENT")
-    d7 = edits.add_precondition(d7, "move", lit("stackable", "?obj", "?to"))
-    d8 = edits.remove_action(edits.remove_action(d7, "stack"), "unstack")
+    # 4: the hint says ?to must be ELEMENT to reach a BASE; blocks now come from and go
+    # onto blocks, so only a block with nothing on it may be picked up.
+    d4 = _generalise(d3, "move", ("?from", "?to"), "ELEMENT")
+    d4 = edits.add_precondition(d4, "move", lit("clear", "?obj"))
+    # 5: never onto a ROOF.
+    d5 = edits.add_precondition(d4, "move", lit("stackable", "?obj", "?to"))
+    # 6: the suction cannot seal on a ridged roof; the claw arm is shown moving roof1 C->M.
+    d6 = edits.add_precondition(d5, "move", lit("flat", "?obj"))
+    claw_move = demonstrate("claw_move", {"posc": ("roof1",)}, {"posm": ("roof1",)})
+    d6 = edits.add_action(d6, claw_move)
+    d6 = edits.generalise_parameter(d6, "claw_move", "?obj", "OBJECT")
+    d6 = edits.add_precondition(d6, "claw_move", lit("thin", "?obj"))
+    # 7: the claw stacks too, with move's rules.
+    d7 = _generalise(d6, "claw_move", ("?from", "?to"), "ELEMENT")
+    d7 = edits.add_precondition(d7, "claw_move", lit("clear", "?obj"))
+    d7 = edits.add_precondition(d7, "claw_move", lit("stackable", "?obj", "?to"))
+    # 8: the claw arm does not reach A; keep it for what the suction cannot hold.
+    d8 = edits.add_precondition(d7, "claw_move", lit("flat", "?obj", positive=False))
     return (d1, d2, d3, d4, d5, d6, d7, d8)
 
 
@@ -124,83 +145,114 @@ def study_tasks() -> tuple[StudyTask, ...]:
     on = lambda x, y: lit("on", x, y)  # noqa: E731
     problems = (
         (
-            "move a cube",
-            scene_problem("task1", {"posa": ("cube1",)}, (on("cube1", "posc"),)),
-            _steps("move cube1 posa posc"),
+            "move a CUBE",
+            scene_problem("task1", {"posc": ("cube1",)}, (on("cube1", "posb"),)),
+            _steps("move cube1 posc posb"),
         ),
         (
-            "move a base",
+            "move a BASE",
             scene_problem(
-                "task2", {"posa": ("base1",), "posc": ("cube1",)}, (on("base1", "posb"),)
+                "task2", {"posb": ("base1",), "posc": ("cube1",)}, (on("base1", "posm"),)
             ),
-            _steps("move base1 posa posb"),
+            _steps("move base1 posb posm"),
         ),
         (
-            "swap two bases",
+            "swap two BASEs",
             scene_problem(
                 "task3",
-                {"posa": ("base1",), "posb": ("base2",), "posc": ("roof1",)},
-                (on("base1", "posb"), on("base2", "posa")),
+                {"posa": ("base2",), "posb": ("base1",), "posc": ("roof1",)},
+                (on("base1", "posa"), on("base2", "posb")),
             ),
-            _steps("move base1 posa posm", "move base2 posb posa", "move base1 posm posb"),
+            _steps("move base1 posb posm", "move base2 posa posb", "move base1 posm posa"),
         ),
         (
-            "stack a cube on a base",
+            "stack a CUBE on a BASE",
             scene_problem(
-                "task4", {"posa": ("base1",), "posc": ("cube1",)}, (on("cube1", "base1"),)
+                "task4", {"posc": ("cube1",), "posm": ("base1",)}, (on("cube1", "base1"),)
             ),
-            _steps("stack cube1 posc base1"),
+            _steps("move cube1 posc base1"),
         ),
         (
-            "clear A, never stacking on a roof",
+            "don't stack on a ROOF",
             scene_problem(
                 "task5",
                 {
-                    "posa": ("cube1",),
+                    "posa": ("cube2",),
                     "posb": ("roof1",),
-                    "posc": ("cube2",),
+                    "posc": ("cube1",),
                     "posm": ("base1", "roof2"),
                 },
                 (lit("clear", "posa"),),
             ),
-            _steps("stack cube1 posa cube2"),
+            _steps("move cube2 posa cube1"),
         ),
         (
-            "move a base that carries a cube",
+            "move a ROOF with the claw",
             scene_problem(
-                "task6",
-                {"posa": ("base1", "cube1"), "posc": ("roof1",), "posm": ("cube2",)},
-                (on("base1", "posb"),),
+                "task6", {"posb": ("base1",), "posc": ("roof1",)}, (on("roof1", "posm"),)
             ),
-            _steps("unstack cube1 base1 posb", "stack cube1 posb cube2", "move base1 posa posb"),
+            _steps("claw_move roof1 posc posm"),
         ),
         (
-            "move a cube from one stack to another",
+            "stack a ROOF on a CUBE",
             scene_problem(
-                "task7",
-                {
-                    "posa": ("base1", "cube1"),
-                    "posb": ("base2",),
-                    "posc": ("roof1",),
-                    "posm": ("cube2",),
-                },
-                (on("cube1", "base2"),),
+                "task7", {"posc": ("roof1",), "posm": ("cube1",)}, (on("roof1", "cube1"),)
             ),
-            _steps("move cube1 base1 base2"),
+            _steps("claw_move roof1 posc cube1"),
         ),
         (
             "build a house",
             scene_problem(
                 "task8",
-                {"posa": ("base1",), "posb": ("cube1", "roof2"), "posm": ("roof1",)},
+                {"posa": ("cube1",), "posb": ("base1",), "posc": ("roof1",)},
                 (on("cube1", "base1"), on("roof1", "cube1")),
             ),
-            _steps("move roof2 cube1 posc", "move cube1 posb base1", "move roof1 posm cube1"),
+            _steps("move cube1 posa base1", "claw_move roof1 posc cube1"),
         ),
     )
     return tuple(
         StudyTask(number, title, domain, problem, plan)
         for number, (domain, (title, problem, plan)) in enumerate(
-            zip(d, problems, strict=False), start=1
+            zip(d, problems, strict=True), start=1
         )
     )
+
+
+def position_under(state: frozenset[Atom], thing: str, positions=POSITION_NAMES) -> str | None:
+    """The position at the bottom of the stack ``thing`` is in (None when it is on
+    nothing)."""
+    support = {a.args[0]: a.args[1] for a in state if a.predicate == "on" and len(a.args) == 2}
+    seen = set()
+    while thing not in positions:
+        if thing in seen or thing not in support:
+            return None
+        seen.add(thing)
+        thing = support[thing]
+    return thing
+
+
+def unreachable_steps(
+    domain: Domain,
+    problem: Problem,
+    plan: Iterable[PlanStep],
+    reach: Mapping[str, Iterable[str]],
+    arms: Mapping[str, str] = ACTION_ARMS,
+) -> list[str]:
+    """Steps whose arm (``arms[action]``) would have to pick ?obj up or put it down over a
+    position it does not reach; ``reach`` maps an arm to scene position names (A, B, ...).
+    The plan must be valid (see ``validate_plan``)."""
+    reached = {arm: {f"pos{p.lower()}" for p in names} for arm, names in reach.items()}
+    state = frozenset(problem.init)
+    found = []
+    for index, step in enumerate(plan, start=1):
+        action, binding = bind(domain, problem, step)
+        after = apply(action, binding, state)
+        arm = arms[action.name]
+        for where in (
+            position_under(state, binding["?obj"]),
+            position_under(after, binding["?obj"]),
+        ):
+            if where not in reached[arm]:
+                found.append(f"step {index} {step}: the {arm} arm does not reach {where}")
+        state = after
+    return found

@@ -66,8 +66,9 @@ class KeyframeTrajectorySource(LeafSystem):
 
     A new command is noticed at the next periodic update (every ``period`` s) and at
     initialization; everything is solved before motion starts at that instant, from the
-    measured configuration, so the desired state does not jump. A failed command moves
-    nothing.
+    configuration held so far (the measured one at the first update), so the desired
+    state does not jump. A failed command moves nothing. ``gripper`` ("claw" or
+    "suction") sets the gripper command held before the first program (open / off).
     """
 
     def __init__(

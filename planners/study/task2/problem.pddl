@@ -4,7 +4,7 @@
   (:init
     (clear base1)
     (clear cube1)
-    (clear posb)
+    (clear posa)
     (clear posm)
     (flat base1)
     (flat cube1)
@@ -12,7 +12,7 @@
     (flat posb)
     (flat posc)
     (flat posm)
-    (on base1 posa)
+    (on base1 posb)
     (on cube1 posc)
     (stackable base1 posa)
     (stackable base1 posb)
@@ -24,4 +24,4 @@
     (stackable cube1 posc)
     (stackable cube1 posm)
     (thin cube1))
-  (:goal (on base1 posb)))
+  (:goal (on base1 posm)))

@@ -12,11 +12,6 @@
     (thin ?x - element))
   ; program: move
   (:action move
-    :parameters (?obj - obj ?from ?to - position)
-    :precondition (and (clear ?to) (on ?obj ?from))
-    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from))))
-  ; program: stack
-  (:action stack
-    :parameters (?obj - cube ?from - position ?to - base)
-    :precondition (and (clear ?to) (on ?obj ?from))
+    :parameters (?obj - obj ?from ?to - element)
+    :precondition (and (clear ?obj) (clear ?to) (on ?obj ?from))
     :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)))))

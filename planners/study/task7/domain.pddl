@@ -10,18 +10,13 @@
     (on ?x ?y - element)
     (stackable ?x ?y - element)
     (thin ?x - element))
+  ; program: claw_move
+  (:action claw_move
+    :parameters (?obj - obj ?from ?to - element)
+    :precondition (and (clear ?obj) (clear ?to) (on ?obj ?from) (stackable ?obj ?to) (thin ?obj))
+    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from))))
   ; program: move
   (:action move
     :parameters (?obj - obj ?from ?to - element)
-    :precondition (and (clear ?obj) (clear ?to) (on ?obj ?from) (stackable ?obj ?to))
-    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from))))
-  ; program: stack
-  (:action stack
-    :parameters (?obj - cube ?from - position ?to - obj)
-    :precondition (and (clear ?obj) (clear ?to) (on ?obj ?from) (stackable ?obj ?to))
-    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from))))
-  ; program: unstack
-  (:action unstack
-    :parameters (?obj - cube ?from - base ?to - position)
-    :precondition (and (clear ?obj) (clear ?to) (on ?obj ?from))
+    :precondition (and (clear ?obj) (clear ?to) (flat ?obj) (on ?obj ?from) (stackable ?obj ?to))
     :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)))))

@@ -10,8 +10,13 @@
     (on ?x ?y - element)
     (stackable ?x ?y - element)
     (thin ?x - element))
+  ; program: claw_move
+  (:action claw_move
+    :parameters (?obj - obj ?from ?to - element)
+    :precondition (and (clear ?obj) (clear ?to) (on ?obj ?from) (stackable ?obj ?to) (thin ?obj) (not (flat ?obj)))
+    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from))))
   ; program: move
   (:action move
     :parameters (?obj - obj ?from ?to - element)
-    :precondition (and (clear ?obj) (clear ?to) (on ?obj ?from) (stackable ?obj ?to))
+    :precondition (and (clear ?obj) (clear ?to) (flat ?obj) (on ?obj ?from) (stackable ?obj ?to))
     :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)))))
