@@ -8,6 +8,7 @@ W translated up by 0.93 m with no rotation, so base-frame xy equals world xy.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Annotated
 
 import numpy as np
@@ -77,6 +78,27 @@ class Pose(BaseModel):
 
     def __matmul__(self, other: Pose) -> Pose:
         return Pose.from_matrix(self.matrix() @ other.matrix())
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """Pinhole intrinsics of a camera (pixels), optical frame +z forward, +x right, +y down."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    @classmethod
+    def from_fov_y(cls, width: int, height: int, fov_y: float) -> Intrinsics:
+        """Square pixels, principal point in the centre (Drake's CameraInfo convention)."""
+        focal = height / 2.0 / np.tan(fov_y / 2.0)
+        return cls(width, height, focal, focal, width / 2.0 - 0.5, height / 2.0 - 0.5)
+
+    def matrix(self) -> np.ndarray:
+        return np.array([[self.fx, 0, self.cx], [0, self.fy, self.cy], [0, 0, 1.0]])
 
 
 class Landmark(BaseModel):

@@ -11,26 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class Intrinsics:
-    """Pinhole intrinsics of a depth camera (pixels)."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-
-    @classmethod
-    def from_fov_y(cls, width: int, height: int, fov_y: float) -> Intrinsics:
-        """Square pixels, principal point in the centre (Drake's CameraInfo convention)."""
-        focal = height / 2.0 / np.tan(fov_y / 2.0)
-        return cls(width, height, focal, focal, width / 2.0 - 0.5, height / 2.0 - 0.5)
-
-    def matrix(self) -> np.ndarray:
-        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+from iropro_drake.world import Intrinsics
 
 
 @dataclass(frozen=True)

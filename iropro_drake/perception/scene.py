@@ -32,8 +32,7 @@ POSITION_THICKNESS_M = 0.001
 
 
 def intrinsics_of(scenario) -> Intrinsics:
-    k = camera_intrinsics(scenario)
-    return Intrinsics(k.width, k.height, k.fx, k.fy, k.cx, k.cy)
+    return camera_intrinsics(scenario)
 
 
 def position_landmarks(scenario) -> list[Landmark]:

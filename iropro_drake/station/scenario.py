@@ -32,7 +32,7 @@ from pydrake.visualization import VisualizationConfig
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.paths import DIAGRAMS_DIR, MODELS_DIR
-from iropro_drake.world import BASE_HEIGHT_M
+from iropro_drake.world import BASE_HEIGHT_M, Intrinsics
 
 STATION_DEFAULTS = DIAGRAMS_DIR / "_station.yaml"
 TABLE_TOP_FRAME = "table::table_top"
@@ -254,23 +254,10 @@ def table_top_z(scenario) -> float:
     raise UserInputError(f"directives: no add_weld of {TABLE_TOP_FRAME}")
 
 
-@dataclass(frozen=True)
-class CameraIntrinsics:
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-
-    def matrix(self) -> np.ndarray:
-        return np.array([[self.fx, 0, self.cx], [0, self.fy, self.cy], [0, 0, 1.0]])
-
-
-def camera_intrinsics(scenario) -> CameraIntrinsics:
+def camera_intrinsics(scenario) -> Intrinsics:
     c = scenario.camera
     cx, cy = c.principal_point()
-    return CameraIntrinsics(c.width, c.height, c.focal_x(), c.focal_y(), float(cx), float(cy))
+    return Intrinsics(c.width, c.height, c.focal_x(), c.focal_y(), float(cx), float(cy))
 
 
 def camera_pose(scenario) -> np.ndarray:
