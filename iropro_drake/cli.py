@@ -1,4 +1,4 @@
-"""The ``iropro`` command line.
+"""iropro: teach a simulated Baxter by demonstration, reuse what it learnt with a planner.
 
 Each area of the project registers its own subcommands (a module exposing
 ``register(subparsers)``); a subcommand's handler returns the exit code. A
