@@ -29,7 +29,8 @@ from iropro_drake.station.scenario import (
 )
 from iropro_drake.world import Atom
 
-TASKS = [p for p in scene_files() if p.stem.startswith("task")]
+SCENES = scene_files()
+TASKS = [p for p in SCENES if p.stem.startswith("task")]
 A, B, C, M = (0.656, -0.33), (0.76, -0.01), (0.656, 0.25), (0.656, -0.02)
 
 
@@ -49,7 +50,7 @@ def base_scenario():
 @pytest.fixture(scope="module")
 def task_frames():
     frames = {}
-    for path in TASKS:
+    for path in SCENES:
         scenario = load_scenario(path)
         frames[path.stem] = (scenario, render_frame(scenario))
     return frames
@@ -60,7 +61,7 @@ def test_there_are_eight_task_scenes():
 
 
 @pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
-def test_task_scenes_match_ground_truth(task_frames, noise):
+def test_every_scene_matches_ground_truth(task_frames, noise):
     rng = np.random.default_rng(11)
     for stem, (scenario, frame) in task_frames.items():
         perception = perception_for(scenario)

@@ -10,18 +10,18 @@ hierarchy:
   cube: obj
   base: obj
   roof: obj
-  disc1: obj
-  disc2: obj
-  disc3: obj
+  small_disc: obj
+  medium_disc: obj
+  large_disc: obj
 
 sizes:
   cube: [0.066, 0.066, 0.05]
   base: [0.04, 0.11, 0.04]
   roof: [0.04, 0.067, 0.05]
-  # Tower-of-Hanoi discs (cylinders: their footprint rectangle is a square).
-  disc1: [0.042, 0.042, 0.02]
-  disc2: [0.057, 0.057, 0.02]
-  disc3: [0.07, 0.07, 0.02]
+  # Tower-of-Hanoi discs: square plates of three sizes.
+  small_disc: [0.042, 0.042, 0.02]
+  medium_disc: [0.057, 0.057, 0.02]
+  large_disc: [0.07, 0.07, 0.02]
 
 # Typing: nearest reference size (Euclidean distance of sorted sizes) within
 # `cutoff_m`, else `obj`. `sigma_m` is the size measurement noise used to turn distances
@@ -32,7 +32,7 @@ typing:
   object_confidence: 0.25
 
 # (flat e) and (thin o) hold for these types (and their subtypes).
-flat: [cube, base, position, disc1, disc2, disc3]
+flat: [cube, base, position, small_disc, medium_disc, large_disc]
 thin: [cube, roof]
 
 # (stackable o e): o may be put on e when some rule has o's type under `top` and e's
@@ -42,5 +42,5 @@ stackable:
   - {top: [base], under: [position, base]}
   - {top: [obj], under: [position]}
   # Hanoi: a disc only on a larger disc.
-  - {top: [disc1], under: [disc2, disc3]}
-  - {top: [disc2], under: [disc3]}
+  - {top: [small_disc], under: [medium_disc, large_disc]}
+  - {top: [medium_disc], under: [large_disc]}

@@ -67,7 +67,7 @@ ARM_KP = (400.0, 500.0, 200.0, 200.0, 60.0, 60.0, 30.0)
 ARM_KD = (25.0, 30.0, 10.0, 10.0, 2.0, 2.0, 1.0)
 FINGER_KP, FINGER_KD = 2000.0, 20.0
 # Object types the suction cup can seal on (flat tops).
-SUCTION_TYPES = ("cube", "base", "disc1", "disc2", "disc3")
+SUCTION_TYPES = ("cube", "base", "small_disc", "medium_disc", "large_disc")
 POSITION_MARKER_THICKNESS = 0.001
 MOUSE_STIFFNESS = 100.0
 
