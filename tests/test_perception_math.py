@@ -10,7 +10,11 @@ from iropro_drake.perception.knowledge import load_types
 from iropro_drake.perception.naming import Detection, assign_names
 from iropro_drake.perception.pipeline import Perception, add_depth_noise
 from iropro_drake.perception.predicates import state_atoms
-from iropro_drake.perception.segmentation import min_area_rectangle
+from iropro_drake.perception.segmentation import (
+    SegmentationConfig,
+    min_area_rectangle,
+    split_stack,
+)
 from iropro_drake.world import Atom, Landmark, Pose
 
 TABLE_Z = 0.78
@@ -296,3 +300,55 @@ def test_a_hanging_link_over_the_table_is_no_object(perception):
     assert [(lm.type, lm.pose.xyz[:2]) for lm in objects] == [
         ("cube", pytest.approx((0.656, -0.02), abs=0.003))
     ]
+
+
+def roof_along_a_base_top(yaw, phase, spacing=0.0015, plane_offset=0.0003):
+    """Plane points (uv, heights) of the top of a BASE under a ROOF along it, on a square
+    lattice (``phase`` of a step off the block's centre), heights measured from a plane
+    fitted ``plane_offset`` low. Along the height map's grid both of the roof's slopes
+    give cell heights in steps of one cell's rise, in the same phase."""
+    steps = (np.arange(-45, 45) + phase) * spacing
+    local = np.stack(np.meshgrid(steps, steps, indexing="ij"), axis=-1).reshape(-1, 2)
+    base_x, base_y, base_z = SIZES["base"]
+    roof_x, roof_y, _ = SIZES["roof"]
+    local = local[(np.abs(local[:, 0]) <= base_x / 2) & (np.abs(local[:, 1]) <= base_y / 2)]
+    on_roof = np.abs(local[:, 1]) <= roof_y / 2
+    ridge = base_z + 0.03 + synthetic.ROOF_PRISM_HEIGHT
+    slope = synthetic.ROOF_PRISM_HEIGHT / (roof_x / 2)
+    h = np.where(on_roof, ridge - slope * np.abs(local[:, 0]), base_z) + plane_offset
+    c, s = np.cos(yaw), np.sin(yaw)
+    return local @ np.array([[c, s], [-s, c]]), h
+
+
+@pytest.mark.parametrize("phase", [0.0, 0.2])
+@pytest.mark.parametrize("yaw", [0.0, np.pi / 2, np.pi, 0.3])
+def test_a_roof_slope_along_the_grid_is_no_flat_level(yaw, phase):
+    """None of a slope's steps may end an object: a BASE, and a ROOF up to its ridge."""
+    uv, h = roof_along_a_base_top(yaw, phase)
+    parts = split_stack(uv, h, SegmentationConfig())
+    assert [(p.bottom, p.top) for p in parts] == [
+        (pytest.approx(0.0), pytest.approx(0.04, abs=0.001)),
+        (pytest.approx(0.04, abs=0.001), pytest.approx(0.09, abs=0.002)),
+    ]
+    assert parts[1].rectangle.size == pytest.approx(SIZES["roof"][:2], abs=0.006)
+
+
+@pytest.mark.parametrize("noise_seed", [None, 3])
+@pytest.mark.parametrize("yaw", [0.0, 0.15, np.pi / 2, np.pi])
+def test_synthetic_roof_along_a_base_on_m_and_c(perception, yaw, noise_seed):
+    stacks = [(xy, yaw) for xy in (POSITIONS_XY["posm"], POSITIONS_XY["posc"])]
+    blocks = [b for xy, z in stacks for b in (("base", xy, 0.0, z), ("roof", xy, 0.04, z))]
+    state = perception.perceive(*synthetic_frame(blocks, noise_seed=noise_seed))
+    objects = {lm.name: lm for lm in state.landmarks if lm.type != "position"}
+    assert sorted(lm.type for lm in objects.values()) == ["base", "base", "roof", "roof"]
+    for roof in (lm for lm in objects.values() if lm.type == "roof"):
+        assert roof.dims == pytest.approx(SIZES["roof"], abs=0.005)
+        assert roof.pose.xyz[2] == pytest.approx(TABLE_Z + 0.04 + 0.025, abs=0.003)
+    bases = {lm.name: lm.pose.xyz for lm in objects.values() if lm.type == "base"}
+    position_of = {b: min(POSITIONS_XY, key=lambda n: np.hypot(*np.subtract(
+        POSITIONS_XY[n], xyz[:2]))) for b, xyz in bases.items()}
+    ons = {a for a in state.atoms if a.predicate == "on"}
+    roofs_on = {a.args[1] for a in ons if a.args[0].startswith("roof")}
+    assert roofs_on == set(bases)
+    assert {on(b, p) for b, p in position_of.items()} <= ons
+    assert sorted(position_of.values()) == ["posc", "posm"]

@@ -123,6 +123,83 @@ def test_stacks_give_the_on_chain(stacked, noise):
     assert seen.atom_set() == perception.state(truth).atom_set()
 
 
+ROOF_ALONG_YAWS = [0.0, 0.15, np.pi]
+
+
+@pytest.fixture(scope="module")
+def roofs_along_bases(base_scenario):
+    """Per yaw: a ROOF along a BASE (the same yaw) on M and on C; at yaw 0 the roof's
+    walls are flush with the base's sides and its ridge runs along the height grid."""
+    frames = {}
+    for yaw in ROOF_ALONG_YAWS:
+        scenario = with_objects(base_scenario, [
+            ("base1", "base", (*M, 0.0), yaw), ("roof1", "roof", (*M, 0.04), yaw),
+            ("base2", "base", (*C, 0.0), yaw), ("roof2", "roof", (*C, 0.04), yaw),
+        ])
+        frames[yaw] = (scenario, render_frame(scenario))
+    return frames
+
+
+@pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
+@pytest.mark.parametrize("yaw", ROOF_ALONG_YAWS)
+def test_a_roof_along_a_base_is_a_roof_on_it(roofs_along_bases, yaw, noise):
+    scenario, frame = roofs_along_bases[yaw]
+    perception = perception_for(scenario)
+    truth = scene_truth(scenario)
+    depth = add_depth_noise(frame.depth, np.random.default_rng(9)) if noise else frame.depth
+    seen = perception.perceive(depth, frame.X_WC, previous=truth)
+    assert sorted(lm.type for lm in objects_of(seen)) == ["base", "base", "roof", "roof"]
+    assert seen.atom_set() == perception.state(truth).atom_set()
+    roofs_on = {a.args for a in seen.atoms if a.predicate == "on" and a.args[0].startswith("roof")}
+    assert len(roofs_on) == 2 and all(b.startswith("base") for _, b in roofs_on)
+    for lm in objects_of(seen):
+        true = next(t for t in truth if t.name == lm.name)
+        assert np.allclose(lm.pose.xyz, true.pose.xyz, atol=0.006)
+        assert np.allclose(lm.dims, true.dims, atol=0.007)
+
+
+# Stacks from the perception bench (type, xy, bottom, yaw) whose base points its long
+# axis towards the camera: its far end is hidden behind the cube on it.
+BASES_UNDER_CUBES = [
+    [("base", (0.6609, -0.0307), 0.0, 1.9791), ("cube", (0.6587, -0.0316), 0.04, 1.8816)],
+    [("base", (0.6288, 0.0693), 0.0, 1.0605), ("cube", (0.6282, 0.0664), 0.04, 1.0623)],
+    [("base", (0.5896, 0.0994), 0.0, 1.299), ("cube", (0.588, 0.0997), 0.04, 1.1596)],
+    [("base", (0.6532, -0.0292), 0.0, 1.9036), ("cube", (0.6547, -0.0276), 0.04, 1.8679)],
+    [("base", (0.6674, -0.0206), 0.0, 2.5757), ("cube", (0.6689, -0.0226), 0.04, 2.5048),
+     ("roof", (0.6669, -0.0227), 0.09, 2.4427)],
+]
+
+
+@pytest.fixture(scope="module")
+def bases_under_cubes(base_scenario):
+    frames = []
+    for blocks in BASES_UNDER_CUBES:
+        scenario = with_objects(base_scenario, [
+            (f"{kind}1", kind, (*xy, bottom), yaw) for kind, xy, bottom, yaw in blocks
+        ])
+        frames.append((scenario, render_frame(scenario)))
+    return frames
+
+
+@pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
+@pytest.mark.parametrize("stack", range(len(BASES_UNDER_CUBES)))
+def test_a_base_under_a_cube_pointing_at_the_camera_keeps_its_size(
+    bases_under_cubes, stack, noise
+):
+    """The hidden far end is completed by mirroring; neither the foot of the cube's
+    sides, seen level with the base's top, nor a piece of the base cut off beside the
+    cube may widen it."""
+    scenario, frame = bases_under_cubes[stack]
+    perception = perception_for(scenario)
+    truth = scene_truth(scenario)
+    depth = add_depth_noise(frame.depth, np.random.default_rng(13)) if noise else frame.depth
+    seen = perception.perceive(depth, frame.X_WC, previous=truth)
+    assert sorted(lm.type for lm in objects_of(seen)) == sorted(lm.type for lm in truth)
+    (base,) = [lm for lm in objects_of(seen) if lm.type == "base"]
+    assert base.dims == pytest.approx((0.04, 0.11, 0.04), abs=0.007)
+    assert seen.atom_set() == perception.state(truth).atom_set()
+
+
 @pytest.fixture(scope="module")
 def off_and_yawed(base_scenario):
     scenario = with_objects(base_scenario, [

@@ -28,6 +28,7 @@ from iropro_drake.perception.segmentation import (
     SegmentationConfig,
     box_gap,
     boxes_in_frame,
+    holds_centre,
     merged_box,
     object_mask,
 )
@@ -133,7 +134,8 @@ class Perception:
 
         Two boxes spanning the same heights, less than ``join_gap_m`` apart, become one
         when the box around both is at most FRAGMENT_GROWTH times the larger's area: a
-        fragment lies along its block, while two blocks side by side need far more.
+        fragment lies along its block, while two blocks side by side need far more. A
+        fragment whose centre lies inside the larger box is absorbed by it unchanged.
         """
         seg = self.config.segmentation
         tol = self.config.contact_tolerance_m
@@ -148,9 +150,15 @@ class Perception:
                         continue
                     if box_gap(a, b) > seg.join_gap_m:
                         continue
-                    union = merged_box(a, b, plane)
-                    larger = max(x.dims[0] * x.dims[1] for x in (a, b))
-                    if union.dims[0] * union.dims[1] <= FRAGMENT_GROWTH * larger:
+                    larger, smaller = sorted((a, b), key=lambda x: x.dims[0] * x.dims[1])[::-1]
+                    # A piece whose centre is inside the other adds nothing to it: its
+                    # corners would only widen the box around both.
+                    if holds_centre(larger, smaller):
+                        union = larger
+                    else:
+                        union = merged_box(a, b, plane)
+                    area = larger.dims[0] * larger.dims[1]
+                    if union.dims[0] * union.dims[1] <= FRAGMENT_GROWTH * area:
                         boxes[i] = union
                         del boxes[j]
                         merged = True

@@ -8,7 +8,9 @@ graph (same clusters, far slower).
 A cluster may hold a stack. It is split by its distinct top surfaces: on a top-down
 height map of the cluster (max height per cell), every flat level (a cube's or base's top)
 ends one object, and a top rising clearly above the highest flat level (a roof's ridge)
-is one more object. Cells are assigned to the object whose height band holds them.
+is one more object. Cells are assigned to the object whose height band holds them. Cells
+on a slope (a roof's sides) never make a flat level: where the grid runs along a ridge,
+their heights come in steps of one cell's rise and would look like narrow levels.
 """
 
 from __future__ import annotations
@@ -218,7 +220,8 @@ def split_stack(
     order = np.argsort(h)  # later writes win: each cell keeps its highest point
     height_map[cells[order, 0], cells[order, 1]] = h[order]
     occupied = np.isfinite(height_map)
-    bounds, peaked = _height_bounds(height_map[occupied], h, config)
+    flat = ~sloped_cells(height_map, config)[occupied]
+    bounds, peaked = _height_bounds(height_map[occupied], flat, h, config)
     tol = config.level_tolerance_m
     objects: list[tuple[Rectangle, float, float]] = []
     step_over = config.band_step_m
@@ -253,8 +256,7 @@ def split_stack(
             above = point_in_region & (h > top + step_over)
             if occluded is not None and above.sum() >= 3:
                 rectangle = _complete_hidden(
-                    seen, uv[own], uv[on_top & (np.abs(h - top) <= tol)], uv[above],
-                    top, occluded, config,
+                    seen, uv[own], h[own], uv[above], top, occluded, config
                 )
             objects.append(Part(rectangle, bottom, top))
     return objects
@@ -263,7 +265,7 @@ def split_stack(
 def _complete_hidden(
     visible_rectangle: Rectangle,
     visible: np.ndarray,
-    visible_top: np.ndarray,
+    visible_h: np.ndarray,
     above: np.ndarray,
     top: float,
     occluded: Occlusion,
@@ -278,7 +280,15 @@ def _complete_hidden(
     stacking offset there.
     """
     upper = min_area_rectangle(above)
-    if upper is None or len(visible_top) == 0:
+    if upper is None:
+        return visible_rectangle
+    # Points at the foot of the upper object's sides, level with this top or above it,
+    # are no part of this object.
+    tol = config.level_tolerance_m
+    foot = (visible_h >= top - tol) & (_distance_to_rectangle(visible, upper) <= config.cell_m)
+    visible, visible_h = visible[~foot], visible_h[~foot]
+    visible_top = visible[np.abs(visible_h - top) <= tol]
+    if len(visible_top) == 0:
         return visible_rectangle
     mirrored = 2.0 * upper.centre - visible_top
     hidden = mirrored[occluded(mirrored, np.full(len(mirrored), top))]
@@ -301,10 +311,37 @@ def _complete_hidden(
     return Rectangle(centre, axes[1], (size[1], size[0]))
 
 
-def _height_bounds(cell_heights: np.ndarray, h: np.ndarray, config: SegmentationConfig):
+def sloped_cells(height_map: np.ndarray, config: SegmentationConfig) -> np.ndarray:
+    """Cells of a height map on a slope: along a row, column or diagonal, one neighbour
+    is higher and the opposite one lower, each by more than half the level tolerance (not
+    noise) and less than ``band_step_m`` (not the side of another object)."""
+    least, most = config.level_tolerance_m / 2.0, config.band_step_m
+    padded = np.pad(height_map, 1, constant_values=-np.inf)
+    rows, cols = height_map.shape
+    centre = padded[1:-1, 1:-1]
+
+    def shifted(dr: int, dc: int) -> np.ndarray:
+        return padded[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols]
+
+    sloped = np.zeros(height_map.shape, dtype=bool)
+    with np.errstate(invalid="ignore"):
+        for dr, dc in ((1, 0), (0, 1), (1, 1), (1, -1)):
+            rise = shifted(dr, dc) - centre
+            fall = centre - shifted(-dr, -dc)
+            same_way = np.sign(rise) == np.sign(fall)
+            sloped |= same_way & (np.minimum(np.abs(rise), np.abs(fall)) > least) & (
+                np.maximum(np.abs(rise), np.abs(fall)) < most
+            )
+    return sloped
+
+
+def _height_bounds(
+    cell_heights: np.ndarray, flat: np.ndarray, h: np.ndarray, config: SegmentationConfig
+):
     """Heights separating stacked objects (0, each flat level, and a peaked top if any)
-    and whether the last is a peaked top (a roof's ridge) rather than a flat level."""
-    levels = flat_levels(cell_heights, config)
+    and whether the last is a peaked top (a roof's ridge) rather than a flat level.
+    ``flat`` marks the cells not on a slope (see ``sloped_cells``)."""
+    levels = flat_levels(cell_heights, config, flat)
     tol = config.level_tolerance_m
     refined = []
     for level in levels:
@@ -318,32 +355,38 @@ def _height_bounds(cell_heights: np.ndarray, h: np.ndarray, config: Segmentation
     return bounds, peaked
 
 
-def flat_levels(cell_heights: np.ndarray, config: SegmentationConfig) -> list[float]:
+def flat_levels(
+    cell_heights: np.ndarray, config: SegmentationConfig, flat: np.ndarray | None = None
+) -> list[float]:
     """Heights of flat tops, ascending: histogram peaks that are dense and concentrated.
 
     A flat top puts many cells within ±tolerance of one height; a slope (a roof) or a
     side spreads them evenly, so a peak must hold ``level_concentration`` times as many
-    cells as the two bands of the same width beside it together.
+    cells as the two bands of the same width beside it together. With ``flat`` (a mask
+    over the cells), only flat cells count inside a peak (and give its height), all
+    cells beside it.
     """
     tol = config.level_tolerance_m
     step = tol / 4.0
     edges = np.arange(0.0, cell_heights.max() + 4 * tol + step, step)
     counts, _ = np.histogram(cell_heights, bins=edges)
-    cumulative = np.concatenate([[0], np.cumsum(counts)])
+    flat_heights = cell_heights if flat is None else cell_heights[flat]
+    flat_counts, _ = np.histogram(flat_heights, bins=edges)
     half = 4  # bins in one tolerance
 
-    def window(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    def window(counted: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        cumulative = np.concatenate([[0], np.cumsum(counted)])
         return cumulative[np.clip(hi, 0, len(counts))] - cumulative[np.clip(lo, 0, len(counts))]
 
     centre = np.arange(len(counts))
-    inside = window(centre - half, centre + half + 1)
-    beside = window(centre - 3 * half, centre - half) + window(
-        centre + half + 1, centre + 3 * half + 1
+    inside = window(flat_counts, centre - half, centre + half + 1)
+    beside = window(counts, centre - 3 * half, centre - half) + window(
+        counts, centre + half + 1, centre + 3 * half + 1
     )
     is_peak = (inside >= config.min_level_cells) & (
         inside >= config.level_concentration * beside
     )
-    narrow = window(centre - 1, centre + 2)  # breaks ties between windows holding one spike
+    narrow = window(flat_counts, centre - 1, centre + 2)  # breaks ties between spiky windows
     levels: list[float] = []
     taken: list[float] = []  # the histogram positions of the peaks kept
     for index in np.lexsort((-narrow, -inside)):
@@ -352,7 +395,7 @@ def flat_levels(cell_heights: np.ndarray, config: SegmentationConfig) -> list[fl
         start = (edges[index] + edges[index + 1]) / 2.0
         if any(abs(start - other) <= 2.5 * tol for other in taken):
             continue  # a shoulder of a peak already kept
-        height = _mean_shift(cell_heights, start, tol)
+        height = _mean_shift(flat_heights, start, tol)
         if all(abs(height - other) > 2.5 * tol for other in levels):
             levels.append(float(height))
             taken.append(start)
@@ -451,6 +494,12 @@ def box_gap(a: Box, b: Box) -> float:
         rectangle = Rectangle(one.X_WB[:2, 3], one.X_WB[:2, 0], one.dims[:2])
         gaps.append(_distance_to_rectangle(footprint_corners(other)[:, :2], rectangle).min())
     return float(min(gaps))
+
+
+def holds_centre(outer: Box, inner: Box) -> bool:
+    """Whether the footprint of ``outer`` holds the centre of ``inner`` (in world xy)."""
+    rectangle = Rectangle(outer.X_WB[:2, 3], outer.X_WB[:2, 0], outer.dims[:2])
+    return bool(_distance_to_rectangle(inner.X_WB[None, :2, 3], rectangle)[0] == 0.0)
 
 
 def footprint_corners(box: Box) -> np.ndarray:
