@@ -3,8 +3,15 @@
 import numpy as np
 import pytest
 
-from iropro_drake.station.scenario import load_scenario, position_xy, scene_files
-from iropro_drake.station.scripted import StationRunner, pick_and_place
+from iropro_drake.station.ik import tool_down_rotation
+from iropro_drake.station.scenario import OBJECT_DIMS, load_scenario, position_xy, scene_files
+from iropro_drake.station.scripted import (
+    CLAW_GRASP_TIP_HEIGHT,
+    CLAW_OPEN,
+    CLAW_SQUEEZE,
+    StationRunner,
+    pick_and_place,
+)
 
 
 def _scene(stem):
@@ -82,3 +89,46 @@ def test_suction_switched_on_in_the_air_lifts_nothing(suction_runs):
     _, air, _ = suction_runs
     assert not air["held"]
     assert air["moved"] < 0.001
+
+
+CLAW_OFF_CENTRE = 0.004  # m along the closing axis (pads open 5.5 mm clear of each side)
+
+
+@pytest.fixture(scope="module")
+def off_centre_squeeze():
+    """task7: the claw lowered around the CUBE 4 mm off its centre along the closing axis,
+    then squeezed; returns the cube's offset from the tool along that axis before and
+    after, the finger positions and the measured opening."""
+    scenario = _scene("task7")
+    runner = StationRunner(scenario)
+    X_WO = runner.object_pose("cube1")
+    yaw = float(np.arctan2(X_WO[1, 0], X_WO[0, 0]))
+    closing_axis = tool_down_rotation(yaw).matrix()[:, 1]
+    bottom = X_WO[2, 3] - OBJECT_DIMS["cube"][2] / 2
+    tip = X_WO[:3, 3] + CLAW_OFF_CENTRE * closing_axis
+    runner.set_claw(CLAW_OPEN)
+    runner.move_tool("left", [tip[0], tip[1], bottom + 0.2], yaw, 1.2)
+    runner.move_tool("left", [tip[0], tip[1], bottom + CLAW_GRASP_TIP_HEIGHT], yaw, 0.8)
+    runner.wait(0.3)
+
+    def offset():
+        X_WG = runner.tool_pose("left")
+        return float((runner.object_pose("cube1")[:3, 3] - X_WG[:3, 3]) @ X_WG[:3, 1])
+
+    before = offset()
+    runner.set_claw(CLAW_SQUEEZE)
+    runner.wait(0.6)
+    plant = runner.plant
+    fingers = plant.GetPositions(
+        plant.GetMyContextFromRoot(runner.context), plant.GetModelInstanceByName("claw")
+    )
+    opening = runner.station.GetOutputPort("claw.state_measured").Eval(runner.context)[0]
+    return before, offset(), fingers, opening
+
+
+def test_claw_fingers_close_together_and_centre_an_off_centre_block(off_centre_squeeze):
+    before, after, fingers, opening = off_centre_squeeze
+    assert abs(before) > 0.0015  # it started off-centre (IK and arm: ~2 mm of the 4)
+    assert abs(after) < 0.001  # pushed to the middle (independent fingers: 2.8 mm off)
+    assert abs(fingers[0] - fingers[1]) < 0.0005
+    assert opening == pytest.approx(0.066, abs=0.003)  # the cube's width, pads pressed in

@@ -60,6 +60,68 @@ def test_both_arms_hold_working_poses_for_five_seconds(task8):
     assert max(worst.values()) < 0.01, worst
 
 
+# A 0.03 rad step on s0 and e0 (the pair whose inertias couple; ~4 cm at the tool).
+HOLD_STEP = np.array([0.03, 0.0, 0.03, 0.0, 0.0, 0.0, 0.0])
+STILL_SPEED = 0.002  # m/s at the tool
+STILL_AFTER = 0.8  # s after the step (the old 25/10 Nms/rad gains rang for > 1.5 s)
+
+
+@pytest.fixture(scope="module")
+def hold_step(task8):
+    """Both arms held, then their HOLD targets stepped by HOLD_STEP; samples every 10 ms
+    for 1.5 s: time, tool speed and position, joint positions, largest |actuation|."""
+    runner = StationRunner(task8)
+    runner.wait(0.2)
+    plant = runner.plant
+    sides = ("left", "right")
+    start = {side: runner.tool_pose(side)[:3, 3].copy() for side in sides}
+    target = {}
+    for side in sides:
+        target[side] = runner.command(f"{side}_arm.position") + HOLD_STEP
+        runner.station.GetInputPort(f"{side}_arm.position").FixValue(runner.context, target[side])
+    t0 = runner.time
+    samples = {side: [] for side in sides}
+    while runner.time < t0 + 1.5 - 1e-9:
+        runner.simulator.AdvanceTo(runner.time + 0.01)
+        plant_context = plant.GetMyContextFromRoot(runner.context)
+        for side in sides:
+            tool = plant.GetFrameByName(f"{side}_gripper")
+            instance = plant.GetModelInstanceByName(f"{side}_arm")
+            u = plant.get_net_actuation_output_port(instance).Eval(plant_context)
+            samples[side].append(
+                (
+                    runner.time - t0,
+                    np.linalg.norm(tool.CalcSpatialVelocityInWorld(plant_context).translational()),
+                    runner.tool_pose(side)[:3, 3].copy(),
+                    runner.arm_q(side).copy(),
+                    np.abs(u),
+                )
+            )
+    return plant, start, target, samples
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_held_arm_settles_after_a_small_step_without_ringing(hold_step, side):
+    plant, start, target, samples = hold_step
+    t, speed, p, q, u = (np.array(column) for column in zip(*samples[side], strict=True))
+    final = p[-1]
+    assert np.linalg.norm(final - start[side]) > 0.03  # the step moved the tool
+    assert speed.max() > 0.1
+    assert np.all(speed[t >= STILL_AFTER] < STILL_SPEED), speed[t >= STILL_AFTER].max()
+    # No overshoot: the tool never passes its final position along the step (old: 18 mm),
+    # and s0 / e0 never pass their targets (old: 13 mrad).
+    direction = (final - start[side]) / np.linalg.norm(final - start[side])
+    assert np.max((p - final) @ direction) < 0.0015
+    assert np.max(q[:, [0, 2]] - target[side][[0, 2]]) < 0.002
+    np.testing.assert_allclose(q[-1], target[side], atol=1e-3)
+    # The PD stays inside the effort limits (unsaturated, so its damping acts).
+    instance = plant.GetModelInstanceByName(f"{side}_arm")
+    limits = [
+        plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices(instance)
+    ]
+    assert np.all(u.max(axis=0) < np.array(limits)), u.max(axis=0)
+
+
 def test_relaxed_arm_moves_under_a_push_and_stays_where_left(task8):
     runner = StationRunner(task8)
     runner.set_mode("left", ArmMode.RELAXED)

@@ -141,7 +141,8 @@ class ArmDriver(LeafSystem):
 
 
 class ClawDriver(LeafSystem):
-    """The claw: position command for both fingers; force limited by the actuators (20 N).
+    """The claw: position command for both fingers; force limited by the actuators (20 N
+    each). The station couples the fingers (q_l = q_r), so both targets are the same.
 
     Input ports:
       command (1): desired opening between the finger pads (m), 0.035-0.0766.

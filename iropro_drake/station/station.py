@@ -7,7 +7,8 @@ Inputs
   ``left_arm.mode``, ``right_arm.mode`` (1)  ``float(ArmMode.HOLD)`` (0) or
       ``float(ArmMode.RELAXED)`` (1); RELAXED = gravity compensation + damping only.
   ``claw.command`` (1)  desired opening between the claw's pads (m, 0.035-0.0766);
-      the fingers squeeze with at most 20 N each, so command 0.0 to grasp firmly.
+      the fingers squeeze with at most 20 N each, so command 0.0 to grasp firmly. They
+      are coupled (q_l = q_r, as Baxter's gripper): an object is centred between them.
   ``suction.command`` (1)  > 0.5 = vacuum on.
   ``applied_spatial_force`` (abstract list of ExternallyAppliedSpatialForce)  the plant's
       input, for tests that push the arm; only when no Meshcat mouse spring uses it.
@@ -63,8 +64,11 @@ from iropro_drake.station.scenario import OBJECT_DIMS, Scenario, table_top_z
 
 SIDES = ("left", "right")
 # PD gains per arm joint s0..w2 (Nm/rad, Nms/rad); torques are clamped to effort limits.
-ARM_KP = (400.0, 500.0, 200.0, 200.0, 60.0, 60.0, 30.0)
-ARM_KD = (25.0, 30.0, 10.0, 10.0, 2.0, 2.0, 1.0)
+# The damping is sized for the coupled link inertias (s0 and e0 share ~1.5 kg m^2): at
+# working poses every mode of the held arm has a damping ratio >= 0.8, so a step settles
+# in ~0.6 s without ringing (the old 25/10 on s0/e0 left a 0.7 s mode at 0.28).
+ARM_KP = (800.0, 1000.0, 400.0, 400.0, 60.0, 60.0, 30.0)
+ARM_KD = (100.0, 100.0, 50.0, 40.0, 6.0, 5.0, 1.0)
 FINGER_KP, FINGER_KD = 2000.0, 20.0
 # Object types the suction cup can seal on (flat tops).
 SUCTION_TYPES = ("cube", "base", "small_disc", "medium_disc", "large_disc")
@@ -161,11 +165,16 @@ def _set_gains_and_defaults(plant, scenario: Scenario) -> None:
             actuator.set_controller_gains(PdControllerGains(p=kp, d=kd))
     claw = plant.GetModelInstanceByName("claw")
     q_finger = claw_finger_targets(scenario.initial_claw_opening)[0]
-    for finger in ("l", "r"):
-        joint = plant.GetJointByName(f"left_gripper_{finger}_finger_joint", claw)
+    fingers = [
+        plant.GetJointByName(f"left_gripper_{finger}_finger_joint", claw) for finger in ("l", "r")
+    ]
+    for joint in fingers:
         joint.set_default_translation(q_finger)
         actuator = plant.GetJointActuatorByName(joint.name(), claw)
         actuator.set_controller_gains(PdControllerGains(p=FINGER_KP, d=FINGER_KD))
+    # Baxter's electric gripper moves both fingers together (one motor, mirrored): q_l = q_r,
+    # so a finger that touches first pushes the object to the centre, not off it.
+    plant.AddCouplerConstraint(joint0=fingers[0], joint1=fingers[1], gear_ratio=1.0)
 
 
 def _add_arm_drivers(builder, plant) -> None:
