@@ -55,6 +55,9 @@ SETTLE_CHECK_S = 0.05
 SETTLE_MAX_S = 2.0
 SETTLED_SPEED = 0.002  # rad/s
 SETTLED_ERROR_RAD = 2e-4
+# A carried or pressed block (not in the gravity feed-forward) holds the arm still a little
+# off its target; still for this long counts as settled too.
+SETTLED_STILL_S = 0.2
 
 
 class DemoError(UserInputError):
@@ -280,15 +283,21 @@ class Demonstration:
         self._settle(arm)
 
     def _settle(self, arm: str) -> None:
-        """Wait until the arm is (nearly) still at its target, at most SETTLE_MAX_S."""
+        """Wait until the arm is still at its target, or still for SETTLED_STILL_S, at most
+        SETTLE_MAX_S."""
         deadline = self.time + SETTLE_MAX_S
         port = self.station.GetOutputPort(f"{arm}_arm.state_measured")
         target = self.station.GetInputPort(f"{arm}_arm.position").Eval(self._context)
+        still_since = None
         while self.time < deadline:
             self.advance(SETTLE_CHECK_S)
             state = port.Eval(self._context)
-            still = np.max(np.abs(state[7:])) < SETTLED_SPEED
-            if still and np.max(np.abs(state[:7] - target)) < SETTLED_ERROR_RAD:
+            if np.max(np.abs(state[7:])) >= SETTLED_SPEED:
+                still_since = None
+                continue
+            still_since = self.time if still_since is None else still_since
+            at_target = np.max(np.abs(state[:7] - target)) < SETTLED_ERROR_RAD
+            if at_target or self.time - still_since >= SETTLED_STILL_S:
                 return
 
 
