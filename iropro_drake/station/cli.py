@@ -14,6 +14,8 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.paths import DIAGRAMS_DIR
 
 DEFAULT_SCENE = DIAGRAMS_DIR / "task8.yaml"
+# Meshcat's opening view: in front of the robot and to its right, looking at the table.
+VIEW_EYE_W, VIEW_TARGET_W = (2.2, -1.6, 1.9), (0.5, 0.0, 0.8)
 
 
 def register(subparsers) -> None:
@@ -91,6 +93,7 @@ def snapshot_handler(args) -> int:
 
 
 def run_handler(args) -> int:
+    import numpy as np
     from pydrake.geometry import Meshcat, MeshcatParams
     from pydrake.systems.analysis import Simulator
 
@@ -104,6 +107,7 @@ def run_handler(args) -> int:
         params.port = args.port
     meshcat = Meshcat(params)
     station = make_station(scenario=scenario, meshcat=meshcat)
+    meshcat.SetCameraPose(np.array(VIEW_EYE_W), np.array(VIEW_TARGET_W))
     simulator = Simulator(station)
     context = simulator.get_mutable_context()
     station.GetInputPort("left_arm.mode").FixValue(context, [float(ArmMode.RELAXED)])
