@@ -26,15 +26,21 @@ def tool_down_rotation(yaw: float) -> RotationMatrix:
     return RotationMatrix(np.column_stack([np.cross(y, z), y, z]))
 
 
+def kinematics_plant(directives) -> MultibodyPlant:
+    """A continuous plant of the scene's fixed parts (robot, table) for kinematics only."""
+    plant = MultibodyPlant(time_step=0.0)
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    ProcessModelDirectives(ModelDirectives(directives=list(directives)), plant, parser)
+    plant.Finalize()
+    return plant
+
+
 class ArmIk:
     """IK for both arms of the scenario's robot; ``solve`` returns one arm's 7 joints."""
 
     def __init__(self, scenario):
-        self.plant = MultibodyPlant(time_step=0.0)
-        parser = Parser(self.plant)
-        parser.package_map().AddPackageXml(str(PACKAGE_XML))
-        ProcessModelDirectives(ModelDirectives(directives=scenario.directives), self.plant, parser)
-        self.plant.Finalize()
+        self.plant = kinematics_plant(scenario.directives)
         self._context = self.plant.CreateDefaultContext()
         self._instances = {
             side: self.plant.GetModelInstanceByName(f"{side}_arm") for side in TOOL_FRAMES

@@ -18,13 +18,12 @@ from pydrake.multibody.inverse_kinematics import (
     DoDifferentialInverseKinematics,
     InverseKinematics,
 )
-from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.solvers import Solve
 from scipy.spatial.transform import Rotation, Slerp
 
-from iropro_drake.paths import PACKAGE_XML
+from iropro_drake.station.ik import kinematics_plant
 from iropro_drake.world import Pose
 
 JOINT_SUFFIXES = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
@@ -225,16 +224,6 @@ def _interpolate(X0: np.ndarray, X1: np.ndarray, fraction: float) -> np.ndarray:
     X[:3, :3] = Slerp([0.0, 1.0], rotations)(fraction).as_matrix()
     X[:3, 3] = (1 - fraction) * X0[:3, 3] + fraction * X1[:3, 3]
     return X
-
-
-def kinematics_plant(directives) -> MultibodyPlant:
-    """A continuous plant of the scene's fixed parts (robot, table) for kinematics only."""
-    plant = MultibodyPlant(time_step=0.0)
-    parser = Parser(plant)
-    parser.package_map().AddPackageXml(str(PACKAGE_XML))
-    ProcessModelDirectives(ModelDirectives(directives=list(directives)), plant, parser)
-    plant.Finalize()
-    return plant
 
 
 def arm_kinematics_for(scenario, arm: str, plant: MultibodyPlant | None = None):
