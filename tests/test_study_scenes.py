@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 
 from iropro_drake.paths import DIAGRAMS_DIR
+from iropro_drake.perception.knowledge import load_types
 from iropro_drake.perception.scene import perception_for, scene_truth
+from iropro_drake.planning import edits
+from iropro_drake.planning.model import lit
 from iropro_drake.planning.planner import Solved, solve
 from iropro_drake.planning.plans import PlanStep, validate_plan
 from iropro_drake.planning.problems import problem_from_world
@@ -74,3 +77,28 @@ def test_task8_without_its_edit_can_send_the_claw_to_a(scenarios):
         "step 1 (claw_move cube1 posa base1): the left arm does not reach posa"
     ]
     assert not validate_plan(task.domain, task.problem, by_claw).valid
+
+
+def test_perceived_hanoi_scene_is_solved_by_the_study_domain_in_seven_moves():
+    """The Hanoi scene, as perception reports it, is a problem of the study's final domain
+    once perception's disc types are declared; the BASE on A keeps it three-peg Hanoi."""
+    scenario = load_scenario(DIAGRAMS_DIR / "hanoi.yaml")
+    perception = perception_for(scenario)
+    truth = perception.state(scene_truth(scenario))
+    domain = edits.add_types(study_domains()[-1], load_types().hierarchy)
+    goals = (
+        lit("on", "large_disc1", "posb"),
+        lit("on", "medium_disc1", "large_disc1"),
+        lit("on", "small_disc1", "medium_disc1"),
+    )
+    problem = problem_from_world(truth, goals, domain=domain, name="hanoi")
+    outcome = solve(domain, problem)
+    assert isinstance(outcome, Solved) and outcome.length == 7
+    assert {step.action for step in outcome.plan} == {"move"}  # discs are flat: suction
+    assert validate_plan(domain, problem, outcome.plan).valid
+    assert unreachable_steps(domain, problem, outcome.plan, scenario.reach) == []
+
+
+def test_a_perceived_type_cannot_change_a_declared_types_parent():
+    with pytest.raises(edits.EditRejected, match="already a kind of"):
+        edits.add_types(study_domains()[-1], {"cube": "position"})

@@ -21,6 +21,7 @@ from iropro_drake.planning.model import (
     Domain,
     Literal,
     ModelError,
+    TypeHierarchy,
     atom,
     check_name,
     display_type,
@@ -195,6 +196,26 @@ def generalise_parameter(domain: Domain, action_name: str, parameter: str, new_t
         for p in action.parameters
     )
     return _replace(domain, action, dataclasses.replace(action, parameters=params))
+
+
+def add_types(domain: Domain, parents: dict[str, str]) -> Domain:
+    """Declare the types of ``parents`` (child -> parent) the domain lacks, e.g. the types
+    perception knows (``types.yaml``); a type already declared must keep its parent."""
+    table = dict(domain.types.parents)
+    for child, parent in parents.items():
+        child, parent = _type_name(child), _type_name(parent)
+        if child in table and table[child] != parent:
+            raise EditRejected(
+                "type-clash",
+                f"{display_type(child)} is already a kind of {display_type(table[child])}, "
+                f"not {display_type(parent)}",
+            )
+        table[child] = parent
+    try:
+        types = TypeHierarchy.of(table)
+    except ModelError as error:
+        raise EditRejected(error.code, str(error)) from None
+    return dataclasses.replace(domain, types=types)
 
 
 def _type_name(shown: str) -> str:
