@@ -20,7 +20,7 @@ from iropro_drake.perception.scene import (
     with_objects,
 )
 from iropro_drake.perception.system import PerceptionSystem
-from iropro_drake.station.ik import ArmIk, tool_down_rotation
+from iropro_drake.station.kinematics import arm_kinematics_for, to_pose, tool_down_rotation
 from iropro_drake.station.scenario import (
     load_scenario,
     position_xy,
@@ -244,15 +244,15 @@ def test_the_arm_over_the_table_is_no_phantom_object(base_scenario):
     scenario = with_objects(base_scenario, [
         ("cube1", "cube", (*M, 0.0), 0.0), ("roof1", "roof", (*C, 0.0), 0.3),
     ])
-    ik = ArmIk(scenario)
     table_z = table_top_z(scenario)
+    # claw 6 cm above the cube on M; suction cup 4 cm above the table beside A
+    tool_at = {"left": [*M, table_z + 0.11], "right": [A[0], A[1] + 0.08, table_z + 0.04]}
     arms = {
-        # claw 6 cm above the cube on M; suction cup 4 cm above the table beside A
-        "left": ik.solve("left", RigidTransform(tool_down_rotation(0.0), [*M, table_z + 0.11]),
-                         scenario.initial_arm_positions["left"]),
-        "right": ik.solve("right", RigidTransform(tool_down_rotation(0.0),
-                                                  [A[0], A[1] + 0.08, table_z + 0.04]),
-                          scenario.initial_arm_positions["right"]),
+        side: arm_kinematics_for(scenario, side).solve(
+            to_pose(RigidTransform(tool_down_rotation(0.0), p_WG)),
+            scenario.initial_arm_positions[side],
+        ).q
+        for side, p_WG in tool_at.items()
     }
     assert all(q is not None for q in arms.values())
     frame = render_frame(scenario, arm_positions=arms)

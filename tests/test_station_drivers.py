@@ -124,10 +124,10 @@ def test_arm_driver_alone_picks_the_target_by_mode():
 
 def test_gravity_feedforward_holds_the_arm_still():
     """The arm's share of -tau_g, fed to its actuators, leaves its joints unaccelerated."""
-    from iropro_drake.station.ik import ArmIk
+    from iropro_drake.station.kinematics import kinematics_plant
 
     scenario = load_scenario(scene_files()[0])
-    plant = ArmIk(scenario).plant
+    plant = kinematics_plant(scenario.directives)
     context = plant.CreateDefaultContext()
     for side in ("left", "right"):
         plant.SetPositions(

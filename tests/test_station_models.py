@@ -41,10 +41,10 @@ MOUNTS = {
 @pytest.fixture(scope="module")
 def robot():
     """The robot-only plant of the shared station directives (continuous, for kinematics)."""
-    from iropro_drake.station.ik import ArmIk
+    from iropro_drake.station.kinematics import kinematics_plant
 
     scenario = sc.load_scenario(sc.scene_files()[0])
-    return ArmIk(scenario).plant
+    return kinematics_plant(scenario.directives)
 
 
 @pytest.mark.parametrize("side", ["left", "right"])

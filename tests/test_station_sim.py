@@ -7,7 +7,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
 from iropro_drake.station.drivers import ArmMode
-from iropro_drake.station.ik import tool_down_rotation
+from iropro_drake.station.kinematics import to_pose, tool_down_rotation
 from iropro_drake.station.scenario import (
     camera_intrinsics,
     camera_pose,
@@ -44,9 +44,10 @@ def test_both_arms_hold_working_poses_for_five_seconds(task8):
     reach_out = {"left": [0.6, 0.15, top + 0.2], "right": [0.6, -0.2, top + 0.25]}
     targets = {}
     for side, p_WG in reach_out.items():
-        targets[side] = runner.ik.solve(
-            side, RigidTransform(tool_down_rotation(0.0), p_WG), task8.initial_arm_positions[side]
-        )
+        targets[side] = runner.kinematics(side).solve(
+            to_pose(RigidTransform(tool_down_rotation(0.0), p_WG)),
+            task8.initial_arm_positions[side],
+        ).q
         runner.move(side, targets[side], 1.0)
     runner.wait(0.5)
     worst = dict.fromkeys(targets, 0.0)

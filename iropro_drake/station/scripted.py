@@ -11,10 +11,17 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from iropro_drake.station.drivers import ArmMode
-from iropro_drake.station.ik import ArmIk, tool_down_rotation
+from iropro_drake.station.kinematics import (
+    ArmKinematics,
+    arm_kinematics_for,
+    kinematics_plant,
+    to_pose,
+    tool_down_rotation,
+)
 from iropro_drake.station.station import fix_default_inputs, make_station
 
 TICK = 0.02
@@ -31,18 +38,20 @@ class StationRunner:
         self.context = self.simulator.get_mutable_context()
         fix_default_inputs(self.station, self.context, scenario)
         self.simulator.Initialize()
-        self._ik = None
+        self._kinematics: dict[str, ArmKinematics] = {}
         self.on_tick: Callable[[StationRunner], None] | None = None
 
     @property
     def time(self) -> float:
         return self.context.get_time()
 
-    @property
-    def ik(self) -> ArmIk:
-        if self._ik is None:
-            self._ik = ArmIk(self.scenario)
-        return self._ik
+    def kinematics(self, side: str) -> ArmKinematics:
+        """FK / IK for one arm on a robot-only plant (both arms share it; built on first use)."""
+        if side not in self._kinematics:
+            shared = next(iter(self._kinematics.values()), None)
+            plant = shared.plant if shared else kinematics_plant(self.scenario.directives)
+            self._kinematics[side] = arm_kinematics_for(self.scenario, side, plant)
+        return self._kinematics[side]
 
     def _fix(self, port: str, value) -> None:
         self.station.GetInputPort(port).FixValue(self.context, np.asarray(value, dtype=float))
@@ -74,14 +83,13 @@ class StationRunner:
 
     def move_tool(self, side: str, p_WG, yaw: float, duration: float) -> np.ndarray:
         """IK for the tool pointing down at p_WG with heading yaw, then ``move``."""
-        from pydrake.math import RigidTransform
-
         seed = self.command(f"{side}_arm.position")
-        q = self.ik.solve(side, RigidTransform(tool_down_rotation(yaw), p_WG), seed)
-        if q is None:
+        X_WG = to_pose(RigidTransform(tool_down_rotation(yaw), p_WG))
+        solution = self.kinematics(side).solve(X_WG, seed)
+        if not solution.ok:
             raise RuntimeError(f"IK failed for {side} tool at {np.round(p_WG, 3)}")
-        self.move(side, q, duration)
-        return q
+        self.move(side, solution.q, duration)
+        return solution.q
 
     def set_mode(self, side: str, mode: ArmMode) -> None:
         if mode == ArmMode.HOLD:

@@ -2,8 +2,9 @@
 program relative to landmarks, replay it on other objects and positions.
 
 Plain parts (no Drake): ``program`` (the pydantic model), ``anchoring`` (relative-frame
-rule, binding, stacking), ``trajectory`` (timing within limits). Drake parts:
-``kinematics`` (FK, IK, differential IK), ``replay`` (program + binding -> trajectory or
-a reason), ``source`` (the keyframe trajectory LeafSystem), ``rig`` (station + sources),
-``demo`` (the demonstration API), ``scripted`` (scripted demos), ``cli``.
+rule, binding, stacking), ``trajectory`` (timing within limits). Drake parts (arm FK / IK
+come from ``iropro_drake.station.kinematics``): ``replay`` (program + binding ->
+trajectory or a reason), ``source`` (the keyframe trajectory LeafSystem), ``rig``
+(station + sources), ``demo`` (the demonstration API), ``scripted`` (scripted demos),
+``cli``.
 """

@@ -22,10 +22,10 @@ from pydrake.systems.analysis import Simulator
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.station.drivers import ArmMode
+from iropro_drake.station.kinematics import arm_kinematics_for
 from iropro_drake.station.scenario import Scenario
 from iropro_drake.station.station import fix_default_inputs, make_station
 from iropro_drake.teaching.anchoring import nearest_landmark
-from iropro_drake.teaching.kinematics import arm_kinematics_for
 from iropro_drake.teaching.program import (
     ARMS,
     GRIPPER_OF_ARM,

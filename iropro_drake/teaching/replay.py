@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from iropro_drake.station.kinematics import ArmKinematics
 from iropro_drake.teaching.anchoring import anchor_label, keyframe_target, missing_roles
-from iropro_drake.teaching.kinematics import ArmKinematics
 from iropro_drake.teaching.program import GripperStep, Program
 from iropro_drake.teaching.trajectory import JointPath, Limits, Trajectory, segment_duration
 from iropro_drake.world import Landmark, Pose

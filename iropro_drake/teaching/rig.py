@@ -17,9 +17,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer
 
+from iropro_drake.station.kinematics import arm_kinematics_for
 from iropro_drake.station.scenario import OBJECT_DIMS, Scenario, position_xy, table_top_z
 from iropro_drake.station.station import fix_default_inputs, make_station
-from iropro_drake.teaching.kinematics import arm_kinematics_for
 from iropro_drake.teaching.program import ARMS, GRIPPER_OF_ARM, Program
 from iropro_drake.teaching.source import KeyframeCommand, KeyframeTrajectorySource
 from iropro_drake.world import Landmark, Pose

@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from iropro_drake.teaching.kinematics import ArmKinematics
+from iropro_drake.station.kinematics import ArmKinematics
 from iropro_drake.teaching.program import Program
 from iropro_drake.teaching.replay import INITIAL_GRIPPER, plan_replay
 from iropro_drake.teaching.trajectory import Limits, Trajectory

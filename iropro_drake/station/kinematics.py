@@ -1,8 +1,9 @@
 """Kinematics of one Baxter arm on a MultibodyPlant: FK, IK, differential IK, Cartesian lines.
 
 Works on any plant holding the joints ``<arm>_s0 .. <arm>_w2`` and the end-effector frame
-``<arm>_gripper`` (the station's plant does). The other joints stay at the values of this
-object's own context (see ``set_other_positions``).
+``<arm>_gripper`` (the station's plant does, and so does ``kinematics_plant``, the robot
+and table alone). The other joints stay at the values of this object's own context (see
+``set_other_positions``). Used by the station's scripted moves and by keyframe teaching.
 """
 
 from __future__ import annotations
@@ -18,15 +19,17 @@ from pydrake.multibody.inverse_kinematics import (
     DoDifferentialInverseKinematics,
     InverseKinematics,
 )
+from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.solvers import Solve
 from scipy.spatial.transform import Rotation, Slerp
 
-from iropro_drake.station.ik import kinematics_plant
+from iropro_drake.paths import PACKAGE_XML
+from iropro_drake.station.drivers import ARM_JOINTS
+from iropro_drake.station.scenario import table_top_z
 from iropro_drake.world import Pose
 
-JOINT_SUFFIXES = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 POSITION_TOLERANCE_M = 0.0002
 ORIENTATION_TOLERANCE_RAD = 0.002
 TIP_CLEARANCE_M = 0.003  # tool tip above the table surface
@@ -34,7 +37,25 @@ HAND_CLEARANCE_M = 0.06  # wrist/hand origin above the table surface
 
 
 def joint_names(arm: str) -> list[str]:
-    return [f"{arm}_{s}" for s in JOINT_SUFFIXES]
+    return [f"{arm}_{s}" for s in ARM_JOINTS]
+
+
+def kinematics_plant(directives) -> MultibodyPlant:
+    """A continuous plant of the scene's fixed parts (robot, table) for kinematics only."""
+    plant = MultibodyPlant(time_step=0.0)
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    ProcessModelDirectives(ModelDirectives(directives=list(directives)), plant, parser)
+    plant.Finalize()
+    return plant
+
+
+def tool_down_rotation(yaw: float) -> RotationMatrix:
+    """R_WG for a tool pointing straight down (z_G = -z_W) whose y axis has heading
+    ``yaw`` (the claw closes along its y axis)."""
+    y = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    z = np.array([0.0, 0.0, -1.0])
+    return RotationMatrix(np.column_stack([np.cross(y, z), y, z]))
 
 
 def to_rigid_transform(pose: Pose) -> RigidTransform:
@@ -228,8 +249,6 @@ def _interpolate(X0: np.ndarray, X1: np.ndarray, fraction: float) -> np.ndarray:
 
 def arm_kinematics_for(scenario, arm: str, plant: MultibodyPlant | None = None):
     """ArmKinematics for a station ``Scenario`` (its own plant unless one is given)."""
-    from iropro_drake.station.scenario import table_top_z
-
     plant = plant or kinematics_plant(scenario.directives)
     kinematics = ArmKinematics(plant, arm, table_top_z=table_top_z(scenario))
     other = "right" if arm == "left" else "left"
