@@ -242,13 +242,17 @@ def remove_precondition(domain: Domain, action_name: str, literal: Literal | str
     return _replace(domain, action, dataclasses.replace(action, preconditions=kept))
 
 
+def _effect_list(domain: Domain, action_name: str, effect: Atom | str, positive: bool):
+    """The action, the effect as an Atom, and the name and value of the list it belongs in."""
+    action = _action(domain, action_name)
+    field = "add_effects" if positive else "del_effects"
+    return action, _as_atom(effect), field, getattr(action, field)
+
+
 def add_effect(
     domain: Domain, action_name: str, effect: Atom | str, positive: bool = True
 ) -> Domain:
-    action = _action(domain, action_name)
-    effect = _as_atom(effect)
-    field = "add_effects" if positive else "del_effects"
-    current = getattr(action, field)
+    action, effect, field, current = _effect_list(domain, action_name, effect, positive)
     if effect in current:
         kind = "an effect" if positive else "a negative effect"
         raise EditRejected("duplicate", f"{effect} is already {kind} of {action.name}")
@@ -259,10 +263,7 @@ def add_effect(
 def remove_effect(
     domain: Domain, action_name: str, effect: Atom | str, positive: bool = True
 ) -> Domain:
-    action = _action(domain, action_name)
-    effect = _as_atom(effect)
-    field = "add_effects" if positive else "del_effects"
-    current = getattr(action, field)
+    action, effect, field, current = _effect_list(domain, action_name, effect, positive)
     if effect not in current:
         raise EditRejected("not-found", f"{effect} is not an effect of {action.name}")
     new = dataclasses.replace(action, **{field: tuple(e for e in current if e != effect)})

@@ -183,21 +183,23 @@ def pick_and_place(
     runner.move_tool(side, at(p_src, bottom + grasp_offset), yaw, 0.8 * t)
     runner.wait(0.2)
     runner.on_tick = watch_lift
-    if side == "left":
-        runner.set_claw(CLAW_SQUEEZE)
-    else:
-        runner.set_suction(True)
+    _grip(runner, side, hold=True)
     runner.wait(0.4)
     runner.move_tool(side, at(p_src, bottom + grasp_offset + LIFT), yaw, 0.8 * t)
     runner.move_tool(side, at(target, bottom + grasp_offset + LIFT), yaw, 1.0 * t)
     runner.on_tick = None
     runner.move_tool(side, at(target, target_surface_z + grasp_offset + 0.003), yaw, 0.8 * t)
-    if side == "left":
-        runner.set_claw(CLAW_OPEN)
-    else:
-        runner.set_suction(False)
+    _grip(runner, side, hold=False)
     runner.wait(0.3)
     runner.move_tool(side, at(target, target_surface_z + height + APPROACH_HEIGHT), yaw, 0.6 * t)
     runner.wait(0.2)
     record.final = runner.object_pose(name)
     return record
+
+
+def _grip(runner: StationRunner, side: str, *, hold: bool) -> None:
+    """Close (hold) or open the claw on the left arm, vacuum on or off on the right."""
+    if side == "left":
+        runner.set_claw(CLAW_SQUEEZE if hold else CLAW_OPEN)
+    else:
+        runner.set_suction(hold)
