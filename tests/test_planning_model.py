@@ -43,7 +43,7 @@ def partial():
 
 
 @pytest.fixture(scope="module")
-def move_domain(partial):
+def move_domain():
     return study_domains()[0]
 
 
@@ -162,7 +162,7 @@ def test_inference_rejects_an_empty_demonstration_and_untyped_objects():
         infer_action("move", same, {atom("on", "cube1", "posb")}, POSITIONS)
 
 
-def test_problem_from_world_types_objects_by_landmark_type(partial):
+def test_problem_from_world_types_objects_by_landmark_type():
     marks = (
         Landmark(name="cube1", type="cube", pose=Pose(), dims=(0.05, 0.05, 0.05)),
         Landmark(name="posa", type="position", pose=Pose(), dims=(0.1, 0.1, 0.0)),

@@ -127,7 +127,7 @@ def test_goal_already_true(domains):
     assert hints[0].message.startswith("'CUBE1 is on position A' is already true")
 
 
-def test_explain_falls_back_to_the_planner(domains):
+def test_explain_falls_back_to_the_planner():
     """Without the suction's move the claw may not take the flat CUBE: a negative
     precondition, which review's relaxed reachability ignores and the planner does not."""
     task8 = study_tasks()[7]

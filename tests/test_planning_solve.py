@@ -237,7 +237,7 @@ def test_cli_explain_prints_the_hint(capsys):
     assert "Change its first parameter to OBJECT" in capsys.readouterr().out
 
 
-def test_cli_time_out_exits_4_within_the_bound(tmp_path):
+def test_cli_time_out_exits_4_within_the_bound():
     bound = 2.0
     start = time.perf_counter()
     result = subprocess.run(

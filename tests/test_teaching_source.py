@@ -100,7 +100,7 @@ def test_unreachable_keyframe_fails_before_motion(scenario, kinematics):
     assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context)[:7], q0)
 
 
-def test_ik_keeps_the_tool_above_the_table(scenario, kinematics):
+def test_ik_keeps_the_tool_above_the_table(kinematics):
     seed = np.array((-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8))
     table = kinematics.table_top_z
     above = kinematics.solve(Pose.from_xyz_rpy((0.66, 0.1, table + 0.01), DOWN), seed)

@@ -22,31 +22,16 @@ from iropro_drake.station.scenario import (
     SceneObject,
     camera_intrinsics,
     object_poses,
+    position_landmarks,
     replace,
     table_top_z,
 )
 from iropro_drake.station.station import fix_default_inputs, make_station
-from iropro_drake.world import Landmark, Pose
-
-POSITION_THICKNESS_M = 0.001
+from iropro_drake.world import Landmark
 
 
 def intrinsics_of(scenario) -> Intrinsics:
     return camera_intrinsics(scenario)
-
-
-def position_landmarks(scenario) -> list[Landmark]:
-    """The marked squares as landmarks ``pos<name>`` on the table top."""
-    z = table_top_z(scenario)
-    return [
-        Landmark(
-            name=f"pos{p.name.lower()}",
-            type="position",
-            pose=Pose(xyz=(float(p.xy[0]), float(p.xy[1]), z)),
-            dims=(p.size, p.size, POSITION_THICKNESS_M),
-        )
-        for p in scenario.positions
-    ]
 
 
 def true_detection(obj: PlacedObject) -> Detection:

@@ -20,6 +20,7 @@ ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 # Claw geometry (models/baxter/claw.sdf): opening between the pads = CLOSED + q_l + q_r.
 CLAW_CLOSED_OPENING = 0.035
 CLAW_FINGER_TRAVEL = 0.0208
+CLAW_FULL_OPENING = CLAW_CLOSED_OPENING + 2 * CLAW_FINGER_TRAVEL  # 0.0766
 
 # Suction: the cup seals on a flat top if its face is within this band of it (m) when
 # switched on; the seal breaks when the gap grows past SUCTION_BREAK_GAP.

@@ -85,6 +85,7 @@ class ArmKinematics:
         self.table_top_z = float(table_top_z)
         joints = [plant.GetJointByName(n) for n in joint_names(arm)]
         self.q_indices = np.array([j.position_start() for j in joints])
+        self._other_indices = np.setdiff1d(np.arange(plant.num_positions()), self.q_indices)
         self.v_indices = np.array([j.velocity_start() for j in joints])
         self.lower = np.array([j.position_lower_limits()[0] for j in joints])
         self.upper = np.array([j.position_upper_limits()[0] for j in joints])
@@ -154,7 +155,7 @@ class ArmKinematics:
                 np.array([-np.inf, -np.inf, self.table_top_z + clearance]),
                 np.full(3, np.inf),
             )
-        others = np.setdiff1d(np.arange(self.plant.num_positions()), self.q_indices)
+        others = self._other_indices
         if len(others):
             prog.AddBoundingBoxConstraint(self._q_full[others], self._q_full[others], q[others])
         seed = np.clip(np.asarray(seed, dtype=float), self.lower, self.upper)

@@ -32,7 +32,7 @@ from pydrake.visualization import VisualizationConfig
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.paths import DIAGRAMS_DIR, MODELS_DIR
-from iropro_drake.world import BASE_HEIGHT_M, Intrinsics
+from iropro_drake.world import BASE_HEIGHT_M, Intrinsics, Landmark, Pose
 
 STATION_DEFAULTS = DIAGRAMS_DIR / "_station.yaml"
 TABLE_TOP_FRAME = "table::table_top"
@@ -279,3 +279,20 @@ def camera_pose(scenario) -> np.ndarray:
 def replace(scenario, **changes):
     """A copy of ``scenario`` with some fields changed (dataclasses.replace)."""
     return dataclasses.replace(scenario, **changes)
+
+
+POSITION_MARKER_THICKNESS = 0.001  # the coloured squares drawn on the table top
+
+
+def position_landmarks(scenario) -> list[Landmark]:
+    """The marked positions A, B, C, M as landmarks ``posa`` ... on the table top."""
+    z = table_top_z(scenario)
+    return [
+        Landmark(
+            name=f"pos{p.name.lower()}",
+            type="position",
+            pose=Pose(xyz=(float(p.xy[0]), float(p.xy[1]), z)),
+            dims=(p.size, p.size, POSITION_MARKER_THICKNESS),
+        )
+        for p in scenario.positions
+    ]

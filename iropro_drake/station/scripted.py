@@ -14,7 +14,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from iropro_drake.station.drivers import ArmMode
+from iropro_drake.station.drivers import CLAW_FULL_OPENING, ArmMode
 from iropro_drake.station.kinematics import (
     ArmKinematics,
     arm_kinematics_for,
@@ -129,7 +129,7 @@ class PickPlaceRecord:
 
 
 CLAW_GRASP_TIP_HEIGHT = 0.012  # finger tips above the object's bottom when grasping
-CLAW_OPEN, CLAW_SQUEEZE = 0.077, 0.0
+CLAW_OPEN, CLAW_SQUEEZE = CLAW_FULL_OPENING, 0.0
 APPROACH_HEIGHT = 0.12
 LIFT = 0.10
 

@@ -60,7 +60,12 @@ from iropro_drake.station.drivers import (
     arm_velocity_selector,
     claw_finger_targets,
 )
-from iropro_drake.station.scenario import OBJECT_DIMS, Scenario, table_top_z
+from iropro_drake.station.scenario import (
+    OBJECT_DIMS,
+    POSITION_MARKER_THICKNESS,
+    Scenario,
+    table_top_z,
+)
 
 SIDES = ("left", "right")
 # PD gains per arm joint s0..w2 (Nm/rad, Nms/rad); torques are clamped to effort limits.
@@ -72,7 +77,6 @@ ARM_KD = (100.0, 100.0, 50.0, 40.0, 6.0, 5.0, 1.0)
 FINGER_KP, FINGER_KD = 2000.0, 20.0
 # Object types the suction cup can seal on (flat tops).
 SUCTION_TYPES = ("cube", "base", "small_disc", "medium_disc", "large_disc")
-POSITION_MARKER_THICKNESS = 0.001
 MOUSE_STIFFNESS = 100.0
 
 # Keeps the null LCM objects alive as long as the process (the systems borrow them).

@@ -22,7 +22,7 @@ from pydrake.systems.analysis import Simulator
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.station.drivers import ArmMode
-from iropro_drake.station.kinematics import arm_kinematics_for
+from iropro_drake.station.kinematics import arm_kinematics_for, kinematics_plant
 from iropro_drake.station.scenario import Scenario
 from iropro_drake.station.station import fix_default_inputs, make_station
 from iropro_drake.teaching.anchoring import nearest_landmark
@@ -88,7 +88,8 @@ class Demonstration:
             perceive = self.camera_landmarks
         self._perceive = perceive or self.ground_truth_landmarks
         self._perception = None
-        self._kinematics = {arm: arm_kinematics_for(scenario, arm) for arm in ARMS}
+        plant = kinematics_plant(scenario.directives)  # one robot plant for both arms
+        self._kinematics = {arm: arm_kinematics_for(scenario, arm, plant) for arm in ARMS}
         self._acceleration = acceleration
         self._arm: str | None = None
         self._landmarks: list[Landmark] = []

@@ -20,10 +20,7 @@ TORSO = "torso"
 ARMS = ("left", "right")
 GRIPPER_OF_ARM = {"left": "claw", "right": "suction"}
 GRIPPER_ACTIONS = {"claw": ("open", "close"), "suction": ("on", "off")}
-# Gripper actions that take hold of an object / let it go.
-GRASP_ACTIONS = frozenset({"close", "on"})
 POSITION_TYPE = "position"
-JOINT_COUNT = 7
 
 X_W_TORSO = Pose(xyz=(0.0, 0.0, BASE_HEIGHT_M))
 
@@ -200,11 +197,6 @@ class Program(BaseModel):
             for s in self.steps
         )
         return Program(name=self.name, arm=self.arm, roles=roles, steps=steps)
-
-    def without_unused_roles(self) -> Program:
-        used = {s.anchor for s in self.steps if isinstance(s, KeyframeStep)}
-        roles = tuple(r for r in self.roles if r.name in used)
-        return self.model_copy(update={"roles": roles})
 
     # ---- JSON ---------------------------------------------------------------------------
     def to_json(self) -> str:

@@ -14,13 +14,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from iropro_drake.station.drivers import CLAW_FULL_OPENING
 from iropro_drake.station.kinematics import ArmKinematics
 from iropro_drake.teaching.anchoring import anchor_label, keyframe_target, missing_roles
 from iropro_drake.teaching.program import GripperStep, Program
 from iropro_drake.teaching.trajectory import JointPath, Limits, Trajectory, segment_duration
 from iropro_drake.world import Landmark, Pose
 
-CLAW_OPEN_M = 0.0766
+CLAW_OPEN_M = CLAW_FULL_OPENING
 CLAW_CLOSED_M = 0.0
 GRIPPER_COMMANDS = {"open": CLAW_OPEN_M, "close": CLAW_CLOSED_M, "on": 1.0, "off": 0.0}
 GRIPPER_DWELL_S = {"claw": 0.8, "suction": 0.5}

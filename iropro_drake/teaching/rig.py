@@ -12,34 +12,22 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer
 
-from iropro_drake.station.kinematics import arm_kinematics_for
-from iropro_drake.station.scenario import OBJECT_DIMS, Scenario, position_xy, table_top_z
+from iropro_drake.station.kinematics import (
+    arm_kinematics_for,
+    kinematics_plant,
+    to_rigid_transform,
+)
+from iropro_drake.station.scenario import OBJECT_DIMS, Scenario, position_landmarks
 from iropro_drake.station.station import fix_default_inputs, make_station
 from iropro_drake.teaching.program import ARMS, GRIPPER_OF_ARM, Program
 from iropro_drake.teaching.source import KeyframeCommand, KeyframeTrajectorySource
 from iropro_drake.world import Landmark, Pose
 
-POSITION_THICKNESS_M = 0.001
 GRIPPER_PORT = {"claw": "claw.command", "suction": "suction.command"}
-
-
-def position_landmarks(scenario: Scenario) -> list[Landmark]:
-    """The marked positions A, B, C, M as landmarks ``posa`` ... on the table top."""
-    z = table_top_z(scenario)
-    return [
-        Landmark(
-            name=f"pos{p.name.lower()}",
-            type="position",
-            pose=Pose(xyz=(p.xy[0], p.xy[1], z)),
-            dims=(p.size, p.size, POSITION_THICKNESS_M),
-        )
-        for p in scenario.positions
-    ]
 
 
 def object_landmarks(plant, plant_context, scenario: Scenario) -> list[Landmark]:
@@ -55,11 +43,11 @@ def object_landmarks(plant, plant_context, scenario: Scenario) -> list[Landmark]
 
 def position_landmark(scenario: Scenario, name: str) -> Landmark:
     """``name`` is a scene position (``B``) or a landmark name (``posb``)."""
-    short = name.removeprefix("pos").upper()
-    x, y = position_xy(scenario, short)
-    return Landmark(name=f"pos{short.lower()}", type="position",
-                    pose=Pose(xyz=(x, y, table_top_z(scenario))),
-                    dims=(0.05, 0.05, POSITION_THICKNESS_M))
+    wanted = "pos" + name.lower().removeprefix("pos")
+    for landmark in position_landmarks(scenario):
+        if landmark.name == wanted:
+            return landmark
+    raise KeyError(name)
 
 
 class CameraLandmarks:
@@ -102,9 +90,10 @@ class ReplayRig:
             "station", make_station(scenario=scenario, meshcat=meshcat, mouse_dragging=False)
         )
         self.sources: dict[str, KeyframeTrajectorySource] = {}
+        plant = kinematics_plant(scenario.directives)  # one robot plant for both arms
         for arm in ARMS:
             gripper = GRIPPER_OF_ARM[arm]
-            kinematics = arm_kinematics_for(scenario, arm)
+            kinematics = arm_kinematics_for(scenario, arm, plant)
             source = builder.AddNamedSystem(
                 f"{arm}_keyframes", KeyframeTrajectorySource(kinematics, gripper=gripper)
             )
@@ -138,7 +127,7 @@ class ReplayRig:
         for name, pose in (object_poses or {}).items():
             obj = next(o for o in self.scenario.objects if o.name == name)
             body = self.plant.GetBodyByName(obj.type, self.plant.GetModelInstanceByName(name))
-            self.plant.SetFreeBodyPose(plant_context, body, RigidTransform(pose.matrix()))
+            self.plant.SetFreeBodyPose(plant_context, body, to_rigid_transform(pose))
         self.simulator.reset_context(context)
         self.simulator.Initialize()
 
@@ -184,7 +173,6 @@ class ReplayRig:
             self.context, AbstractValue.Make(command)
         )
         started_wall, started_sim = time.perf_counter(), self.context.get_time()
-        status = "idle"
         source = self.sources[arm]
         self.simulator.AdvanceTo(started_sim + 0.011)  # the source plans at its next update
         status = self.status(arm)

@@ -8,16 +8,9 @@ keyframe at each stop. ``scene_with`` makes a scene holding chosen blocks.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.common.schema import Transform
-from pydrake.math import RigidTransform, RollPitchYaw
 
-from iropro_drake.station.scenario import (
-    OBJECT_DIMS,
-    Scenario,
-    SceneObject,
-    replace,
-    table_top_z,
-)
+from iropro_drake.perception.scene import with_objects
+from iropro_drake.station.scenario import Scenario
 from iropro_drake.teaching.demo import Demonstration
 from iropro_drake.teaching.program import GRIPPER_OF_ARM, Program
 from iropro_drake.world import Landmark, Pose
@@ -31,17 +24,7 @@ PLACE_GAP_M = 0.003  # the block's bottom above the surface when it is let go
 
 def scene_with(scenario: Scenario, blocks: list[tuple[str, str, float, float, float]]):
     """``scenario`` holding only ``blocks``: (name, type, x, y, yaw), resting on the table."""
-    z = table_top_z(scenario)
-    objects = [
-        SceneObject(
-            name=name,
-            type=kind,
-            X_WO=Transform(RigidTransform(RollPitchYaw(0, 0, yaw),
-                                          [x, y, z + OBJECT_DIMS[kind][2] / 2])),
-        )
-        for name, kind, x, y, yaw in blocks
-    ]
-    return replace(scenario, objects=objects)
+    return with_objects(scenario, [(n, kind, (x, y, 0.0), yaw) for n, kind, x, y, yaw in blocks])
 
 
 def tool_down(xyz, yaw: float) -> Pose:

@@ -120,11 +120,6 @@ class Trajectory:
     def end_time(self) -> float:
         return self.segments[-1].end_time if self.segments else self.start_time
 
-    @property
-    def q_end(self) -> np.ndarray:
-        paths = [s.path for s in self.segments if s.path is not None]
-        return paths[-1].end if paths else self.q_start
-
     def append_path(self, path: JointPath, duration: float, step_index: int) -> None:
         self.segments.append(Segment(self.end_time, duration, step_index, path=path))
 
