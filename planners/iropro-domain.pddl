@@ -1,6 +1,7 @@
 ; The partial iRoPro domain: the types and predicates perception reports. Taught actions
 ; are added to it. The generic object type is written obj (PDDL's own root type is
-; called object); users see it as OBJECT.
+; called object); users see it as OBJECT. reaches_left / reaches_right are worked out by
+; the robot (inverse kinematics) for each landmark; the system adds them to taught actions.
 (define (domain iropro)
   (:requirements :strips :typing :negative-preconditions)
   (:types
@@ -11,5 +12,7 @@
     (clear ?x - element)
     (flat ?x - element)
     (on ?x - element ?y - element)
+    (reaches_left ?e - element)
+    (reaches_right ?e - element)
     (stackable ?x - element ?y - element)
     (thin ?x - element)))

@@ -55,9 +55,12 @@ def test_partial_domain_is_loaded_from_its_file(partial):
         "clear",
         "flat",
         "on",
+        "reaches_left",
+        "reaches_right",
         "stackable",
         "thin",
     ]
+    assert partial.predicate("reaches_left").params[0].type == "element"
     assert partial.types.ancestors("base") == ("base", "obj", "element", "object")
     assert partial.types.ancestors("position") == ("position", "element", "object")
     assert partial.actions == ()

@@ -10,6 +10,8 @@ Pure Python (no Drake). The main entry points::
                                                             | InvalidInput | PlannerError
     validate_plan(domain, problem, plan)                 -> PlanCheck
     review(domain, problem) / explain(...)               -> tuple[Hint, ...]
+    review_plan(domain, problem, plan)                   -> tuple[Hint, ...]
+    with_reach(domain, arms, anchored) / without_reach(domain) / reach_facts(reach)
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ _EXPORTS = {
     "inference": ("infer_action",),
     "model": (
         "Action",
+        "ConditionalEffect",
         "Domain",
         "Literal",
         "ModelError",
@@ -57,6 +60,8 @@ _EXPORTS = {
     "plans": ("PlanCheck", "PlanStep", "validate_plan"),
     "problems": ("load_partial_domain", "problem_from_world"),
     "hints": ("Hint", "explain", "review"),
+    "plan_review": ("review_plan",),
+    "reach": ("REACH_PREDICATES", "reach_facts", "with_reach", "without_reach"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_MODULE_OF)

@@ -26,6 +26,7 @@ from iropro_drake.planning.model import (
     check_name,
     display_type,
 )
+from iropro_drake.planning.reach import is_reach
 from iropro_drake.world import Atom
 
 POSITION_TYPE = "position"
@@ -51,16 +52,25 @@ def parse_literal(text: str) -> Literal:
 
 
 def _as_literal(value: Literal | str) -> Literal:
-    return parse_literal(value) if isinstance(value, str) else value
+    return _not_reach(parse_literal(value) if isinstance(value, str) else value)
 
 
 def _as_atom(value: Atom | str) -> Atom:
     if isinstance(value, Atom):
-        return value
-    literal = parse_literal(value)
+        return _not_reach(Literal(value)).atom
+    literal = _not_reach(parse_literal(value))
     if not literal.positive:
         raise EditRejected("bad-literal", f"write the effect without 'not': {value!r}")
     return literal.atom
+
+
+def _not_reach(literal: Literal) -> Literal:
+    """Reach facts belong to the system: a user edit may neither add nor remove them."""
+    if is_reach(literal.atom.predicate):
+        raise EditRejected(
+            "system-fact", "reach is worked out by the robot for each landmark; it cannot be edited"
+        )
+    return literal
 
 
 def _term(term: str) -> str:

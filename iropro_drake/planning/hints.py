@@ -5,143 +5,45 @@ non-programmer reads, and the action / predicate / object / type / fact at fault
 can highlight them. The checks, in order: goals naming objects or predicates that do not
 exist, goals that contradict each other, goals already true, goals no action can make
 true (with the parameter type that blocks it), actions whose parameter types match no
-object, actions that can never be applied (with the precondition that never holds), and
-goals unreachable even when delete effects are ignored (with the first missing fact).
+object, actions that can never be applied (with the precondition that never holds),
+goals out of the arms' reach (naming arm and landmark), and goals unreachable even when
+delete effects are ignored (with the first missing fact). ``plan_review.review_plan``
+says why a given plan is physically wrong.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
-import re
-from dataclasses import dataclass
+import time
 
 from iropro_drake.planning.edits import state_problems
 from iropro_drake.planning.model import (
-    ROOT_TYPE,
+    PDDL_ROOT_TYPE,
     Action,
     Domain,
     Literal,
     Problem,
-    TypedName,
     display_type,
     is_variable,
 )
 from iropro_drake.planning.plans import ground
+from iropro_drake.planning.reach_hints import out_of_reach
+from iropro_drake.planning.relaxed import (
+    MAX_GROUND_ACTIONS,
+    Grounding,
+    relaxed_reachable,
+    unify,
+)
+from iropro_drake.planning.words import Hint, ordinal, say, say_object
 from iropro_drake.world import Atom
 
-MAX_GROUND_ACTIONS = 50_000  # relaxed analysis is skipped beyond this
-ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth")
-
-
-@dataclass(frozen=True)
-class Hint:
-    code: str
-    message: str
-    action: str | None = None
-    predicate: str | None = None
-    object: str | None = None
-    type: str | None = None
-    fact: str | None = None
-
-    def __str__(self) -> str:
-        return self.message
-
-
-# --------------------------------------------------------------------------- plain words
-
-
-def say_object(name: str) -> str:
-    """``posa`` -> "position A", ``cube1`` -> "CUBE1", ``?to`` stays ``?to``."""
-    if is_variable(name):
-        return name
-    match = re.fullmatch(r"pos([a-z])", name)
-    return f"position {match.group(1).upper()}" if match else name.upper()
-
-
-def say(literal: Literal | Atom) -> str:
-    """A literal as a sentence: (on cube1 base1) -> "CUBE1 is on BASE1"."""
-    lit = literal if isinstance(literal, Literal) else Literal(literal)
-    args = [say_object(a) for a in lit.atom.args]
-    neg = "" if lit.positive else " not"
-    match lit.atom.predicate, len(args):
-        case "on", 2:
-            return f"{args[0]} is{neg} on {args[1]}"
-        case "clear", 1:
-            return f"nothing is on {args[0]}" if lit.positive else f"something is on {args[0]}"
-        case "stackable", 2:
-            return f"{args[0]} can{'' if lit.positive else 'not'} be stacked on {args[1]}"
-        case ("flat" | "thin") as word, 1:
-            return f"{args[0]} is{neg} {word}"
-    text = f"{lit.atom.predicate}({', '.join(args)})"
-    return text if lit.positive else f"not {text}"
-
-
-def _ordinal(index: int) -> str:
-    return ORDINALS[index] if index < len(ORDINALS) else f"number {index + 1}"
-
-
-# --------------------------------------------------------------------------- grounding
-
-
-class _Grounding:
-    """Objects by type and the ground actions of a problem (type-correct bindings)."""
-
-    def __init__(self, domain: Domain, problem: Problem):
-        self.domain = domain
-        self.types = {**domain.constant_types, **problem.object_types}
-        self.known = {name for name, t in self.types.items() if t in domain.types}
-
-    def fits(self, obj: str, type_name: str) -> bool:
-        return obj in self.known and self.domain.types.is_subtype(self.types[obj], type_name)
-
-    def candidates(self, param: TypedName) -> list[str]:
-        return sorted(o for o in self.known if self.fits(o, param.type))
-
-    def count(self, action: Action) -> int:
-        total = 1
-        for p in action.parameters:
-            total *= len(self.candidates(p))
-        return total
-
-    def bindings(self, action: Action):
-        names = [p.name for p in action.parameters]
-        for values in itertools.product(*(self.candidates(p) for p in action.parameters)):
-            yield dict(zip(names, values, strict=True))
-
-
-def _relaxed_reachable(grounding: _Grounding, init: frozenset[Atom], actions) -> frozenset[Atom]:
-    """Facts reachable when delete effects (and negative preconditions) are ignored."""
-    pending = []
-    for action in actions:
-        positive = [lit.atom for lit in action.preconditions if lit.positive]
-        for binding in grounding.bindings(action):
-            pending.append(
-                (
-                    [ground(a, binding) for a in positive],
-                    [ground(a, binding) for a in action.add_effects],
-                )
-            )
-    reached = set(init)
-    changed = True
-    while changed:
-        changed = False
-        waiting = []
-        for pre, add in pending:
-            if all(a in reached for a in pre):
-                if not reached.issuperset(add):
-                    reached.update(add)
-                    changed = True
-            else:
-                waiting.append((pre, add))
-        pending = waiting
-    return frozenset(reached)
+__all__ = ["Hint", "explain", "review", "say", "say_object"]
 
 
 # --------------------------------------------------------------------------- checks
 
 
-def _bad_goals(domain: Domain, grounding: _Grounding, goals) -> list[tuple[Literal, Hint]]:
+def _bad_goals(domain: Domain, grounding: Grounding, goals) -> list[tuple[Literal, Hint]]:
     """Goals with an unknown predicate, the wrong number of arguments or unknown objects."""
     bad = []
     for goal in goals:
@@ -231,31 +133,14 @@ def _already_true(problem: Problem) -> list[Hint]:
     ]
 
 
-def _unify(effect: Atom, goal: Atom, action: Action, grounding: _Grounding):
-    """None if the effect can produce the goal, else (parameter index, object) blocking it."""
-    types = action.parameter_types()
-    binding: dict[str, str] = {}
-    for term, obj in zip(effect.args, goal.args, strict=True):
-        if not is_variable(term):
-            if term != obj:
-                return (-1, obj)
-            continue
-        if binding.setdefault(term, obj) != obj:
-            return (-1, obj)
-        if not grounding.fits(obj, types[term]):
-            index = [p.name for p in action.parameters].index(term)
-            return (index, obj)
-    return None
-
-
 def _common_type(domain: Domain, a: str, b: str) -> str:
     for t in domain.types.ancestors(a):
         if domain.types.is_subtype(b, t):
             return t
-    return ROOT_TYPE
+    return PDDL_ROOT_TYPE
 
 
-def _no_achiever(domain: Domain, problem: Problem, grounding: _Grounding) -> list[Hint]:
+def _no_achiever(domain: Domain, problem: Problem, grounding: Grounding) -> list[Hint]:
     hints = []
     for goal in problem.goals:
         if (goal.atom in problem.init) == goal.positive:
@@ -263,11 +148,18 @@ def _no_achiever(domain: Domain, problem: Problem, grounding: _Grounding) -> lis
         blocked = []
         achievable = False
         for action in domain.actions:
-            effects = action.add_effects if goal.positive else action.del_effects
+            effects = [
+                *(action.add_effects if goal.positive else action.del_effects),
+                *(
+                    c.effect.atom
+                    for c in action.conditional_effects
+                    if c.effect.positive == goal.positive
+                ),
+            ]
             for effect in effects:
                 if effect.predicate != goal.atom.predicate:
                     continue
-                failure = _unify(effect, goal.atom, action, grounding)
+                failure = unify(effect, goal.atom, action, grounding)
                 if failure is None:
                     achievable = True
                     break
@@ -281,7 +173,7 @@ def _no_achiever(domain: Domain, problem: Problem, grounding: _Grounding) -> lis
     return hints
 
 
-def _no_achiever_hint(domain: Domain, goal: Literal, blocked, grounding: _Grounding) -> Hint:
+def _no_achiever_hint(domain: Domain, goal: Literal, blocked, grounding: Grounding) -> Hint:
     head = f"No action can make '{say(goal)}' true"
     if not blocked:
         kind = "adds" if goal.positive else "removes"
@@ -298,8 +190,8 @@ def _no_achiever_hint(domain: Domain, goal: Literal, blocked, grounding: _Ground
     return Hint(
         "no-achiever",
         f"{head}: {action.name} only takes objects of type {display_type(param.type)} as its "
-        f"{_ordinal(index)} parameter ({param.name}), and {say_object(obj)} is "
-        f"{display_type(obj_type)}. Change its {_ordinal(index)} parameter to "
+        f"{ordinal(index)} parameter ({param.name}), and {say_object(obj)} is "
+        f"{display_type(obj_type)}. Change its {ordinal(index)} parameter to "
         f"{display_type(wider)}.",
         action=action.name,
         predicate=goal.atom.predicate,
@@ -309,7 +201,7 @@ def _no_achiever_hint(domain: Domain, goal: Literal, blocked, grounding: _Ground
     )
 
 
-def _unusable_actions(domain: Domain, grounding: _Grounding) -> list[Hint]:
+def _unusable_actions(domain: Domain, grounding: Grounding) -> list[Hint]:
     hints = []
     for action in domain.actions:
         for index, param in enumerate(action.parameters):
@@ -317,7 +209,7 @@ def _unusable_actions(domain: Domain, grounding: _Grounding) -> list[Hint]:
                 hints.append(
                     Hint(
                         "no-matching-object",
-                        f"{action.name} can never be used here: its {_ordinal(index)} parameter "
+                        f"{action.name} can never be used here: its {ordinal(index)} parameter "
                         f"({param.name}) must be {display_type(param.type)}, and the scene has "
                         f"no {display_type(param.type)}.",
                         action=action.name,
@@ -328,7 +220,7 @@ def _unusable_actions(domain: Domain, grounding: _Grounding) -> list[Hint]:
     return hints
 
 
-def _never_applicable(domain: Domain, grounding: _Grounding, reached) -> list[Hint]:
+def _never_applicable(domain: Domain, grounding: Grounding, reached) -> list[Hint]:
     hints = []
     for action in domain.actions:
         if grounding.count(action) == 0:
@@ -372,7 +264,7 @@ def _missing_fact(domain, grounding, reached, goal: Atom) -> tuple[Action, Liter
     """For an unreachable goal: an achiever and its first precondition never reached."""
     for action in domain.actions:
         for effect in action.add_effects:
-            if effect.predicate != goal.predicate or _unify(effect, goal, action, grounding):
+            if effect.predicate != goal.predicate or unify(effect, goal, action, grounding):
                 continue
             fixed = {t: o for t, o in zip(effect.args, goal.args, strict=True) if is_variable(t)}
             for lit in action.preconditions:
@@ -416,7 +308,7 @@ def _relaxed_unreachable(domain, problem, grounding, reached, already: set[str])
 
 def review(domain: Domain, problem: Problem) -> tuple[Hint, ...]:
     """All hints for a problem, most basic first; empty when nothing looks wrong."""
-    grounding = _Grounding(domain, problem)
+    grounding = Grounding(domain, problem)
     bad = _bad_goals(domain, grounding, problem.goals)
     hints = [hint for _, hint in bad]
     # The other checks look only at goals that make sense.
@@ -429,26 +321,42 @@ def review(domain: Domain, problem: Problem) -> tuple[Hint, ...]:
     achiever_hints = _no_achiever(domain, problem, grounding)
     hints += achiever_hints
     hints += _unusable_actions(domain, grounding)
-    if sum(grounding.count(a) for a in domain.actions) <= MAX_GROUND_ACTIONS:
-        reached = _relaxed_reachable(grounding, problem.init, domain.actions)
+    if grounding.total() <= MAX_GROUND_ACTIONS:
+        reached = relaxed_reachable(grounding, problem.init, domain.actions)
         hints += _never_applicable(domain, grounding, reached)
-        hints += _relaxed_unreachable(
-            domain, problem, grounding, reached, {h.fact for h in achiever_hints}
-        )
+        reach_hints = out_of_reach(domain, problem, grounding, reached)
+        hints += reach_hints
+        explained = {h.fact for h in (*achiever_hints, *reach_hints)}
+        hints += _relaxed_unreachable(domain, problem, grounding, reached, explained)
     return tuple(hints)
 
 
 NON_BLOCKING = {"goal-already-true", "no-matching-object"}
+MIN_PLANNER_S = 0.05  # below this a planner run cannot even start
+
+
+def _timeout_hint(timeout_s: float) -> Hint:
+    return Hint(
+        "timeout",
+        f"The planner found no plan within {timeout_s:g} s. "
+        "Allow it more time, or try with fewer objects.",
+    )
 
 
 def explain(domain: Domain, problem: Problem, *, timeout_s: float = 30.0) -> tuple[Hint, ...]:
-    """``review``'s hints; when none of them blocks planning, also the planner's verdict."""
+    """``review``'s hints; when none of them blocks planning, also the planner's verdict.
+
+    ``timeout_s`` bounds the whole call: the planner gets what the review left of it."""
     from iropro_drake.planning.planner import Solved, TimedOut, Unsolvable, solve
 
+    started = time.monotonic()
     hints = review(domain, problem)
     if any(h.code not in NON_BLOCKING for h in hints):
         return hints
-    outcome = solve(domain, problem, timeout_s=timeout_s)
+    left = timeout_s - (time.monotonic() - started)
+    if left < MIN_PLANNER_S:
+        return (*hints, _timeout_hint(timeout_s))
+    outcome = solve(domain, problem, timeout_s=left)
     if isinstance(outcome, Solved):
         steps = ", ".join(step.to_pddl() for step in outcome.plan[:5])
         more = " ..." if outcome.length > 5 else ""
@@ -466,11 +374,7 @@ def explain(domain: Domain, problem: Problem, *, timeout_s: float = 30.0) -> tup
             "or free a position.",
         )
     elif isinstance(outcome, TimedOut):
-        final = Hint(
-            "timeout",
-            f"The planner found no plan within {timeout_s:g} s. "
-            "Try the fast mode, or fewer objects.",
-        )
+        final = _timeout_hint(timeout_s)
     else:
         final = Hint("planner-error", f"The planner could not run: {outcome.message}")
     return (*hints, final)

@@ -17,7 +17,8 @@ from functools import cached_property
 
 from iropro_drake.world import Atom
 
-ROOT_TYPE = "object"
+PDDL_ROOT_TYPE = "object"  # PDDL's built-in root type, never declared
+ROOT_TYPE = PDDL_ROOT_TYPE  # old name, kept for callers outside planning
 NAME_RE = re.compile(r"^[a-z][a-z0-9_\-]*$")
 DISPLAY_NAMES = {"obj": "OBJECT", ROOT_TYPE: "ANYTHING"}
 
@@ -175,6 +176,25 @@ def literal_key(literal: Literal) -> tuple:
 
 
 @dataclass(frozen=True)
+class ConditionalEffect:
+    """``(when CONDITION EFFECT)``: ``effect`` (an add, or a delete when negative) happens
+    only in states where ``condition`` holds before the action."""
+
+    condition: Literal
+    effect: Literal
+
+    def to_pddl(self) -> str:
+        return f"(when {self.condition.to_pddl()} {self.effect.to_pddl()})"
+
+    def __str__(self) -> str:
+        return self.to_pddl()
+
+
+def conditional_key(effect: ConditionalEffect) -> tuple:
+    return (literal_key(effect.condition), literal_key(effect.effect))
+
+
+@dataclass(frozen=True)
 class Action:
     """A PDDL action; ``program_id`` names the keyframe program that executes it."""
 
@@ -184,9 +204,15 @@ class Action:
     add_effects: tuple[Atom, ...] = ()
     del_effects: tuple[Atom, ...] = ()
     program_id: str | None = None
+    conditional_effects: tuple[ConditionalEffect, ...] = ()
 
     def __post_init__(self):
         check_name(self.name, "action")
+        object.__setattr__(
+            self,
+            "conditional_effects",
+            tuple(sorted(set(self.conditional_effects), key=conditional_key)),
+        )
         object.__setattr__(self, "parameters", tuple(self.parameters))
         object.__setattr__(
             self, "preconditions", tuple(sorted(set(self.preconditions), key=literal_key))
@@ -220,6 +246,8 @@ class Action:
             *(("precondition", pre) for pre in self.preconditions),
             *(("add effect", Literal(a)) for a in self.add_effects),
             *(("delete effect", Literal(a, False)) for a in self.del_effects),
+            *(("effect condition", c.condition) for c in self.conditional_effects),
+            *(("conditional effect", c.effect) for c in self.conditional_effects),
         )
 
 

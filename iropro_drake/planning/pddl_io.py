@@ -20,6 +20,7 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import (
     ROOT_TYPE,
     Action,
+    ConditionalEffect,
     Domain,
     Literal,
     ModelError,
@@ -33,9 +34,10 @@ from iropro_drake.planning.model import (
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.world import Atom
 
-REQUIREMENTS = "(:requirements :strips :typing :negative-preconditions)"
+BASE_REQUIREMENTS = (":strips", ":typing", ":negative-preconditions")
+CONDITIONAL_REQUIREMENT = ":conditional-effects"
 PROGRAM_COMMENT = "; program:"
-SUPPORTED_REQUIREMENTS = {"strips", "typing", "negative-preconditions"}
+SUPPORTED_REQUIREMENTS = {"strips", "typing", "negative-preconditions", "conditional-effects"}
 
 
 # ----------------------------------------------------------------------------- writer
@@ -74,6 +76,7 @@ def _action_text(action: Action) -> str:
         lines.append(f"    :precondition {pre}")
     effects = [a.to_pddl() for a in action.add_effects]
     effects += [f"(not {a.to_pddl()})" for a in action.del_effects]
+    effects += [c.to_pddl() for c in action.conditional_effects]
     lines.append(f"    :effect {_conjunction(effects) if effects else '(and)'})")
     return "\n".join(lines)
 
@@ -82,7 +85,10 @@ def write_domain(domain: Domain) -> str:
     children: dict[str, list[str]] = defaultdict(list)
     for child, parent in domain.types.parents:
         children[parent].append(child)
-    parts = [f"(define (domain {domain.name})", f"  {REQUIREMENTS}"]
+    requirements = list(BASE_REQUIREMENTS)
+    if any(a.conditional_effects for a in domain.actions):
+        requirements.append(CONDITIONAL_REQUIREMENT)
+    parts = [f"(define (domain {domain.name})", f"  (:requirements {' '.join(requirements)})"]
     if children:
         order = sorted(children, key=lambda t: (len(domain.types.ancestors(t)), t))
         type_lines = [f"    {' '.join(sorted(children[parent]))} - {parent}" for parent in order]
@@ -218,7 +224,7 @@ def _check_requirements(requirements, text: str, source: str) -> None:
                 source,
                 _find_line(text, [re.escape(":" + value)]),
                 f"requirement :{value} is not supported (only :strips, :typing, "
-                ":negative-preconditions)",
+                ":negative-preconditions, :conditional-effects)",
             )
 
 
@@ -241,6 +247,30 @@ def _literals(formula, source: str, text: str, start: int, where: str) -> list[L
         _find_line(text, [r"\(\s*(or|imply|exists|forall|when|=)\b"], start),
         f"{where} uses {keyword}; only conjunctions of literals are supported",
     )
+
+
+def _effects(formula, source: str, text: str, start: int, where: str):
+    """An effect: its plain literals and its ``(when LITERAL EFFECTS)`` parts."""
+    from pddl.logic.base import And
+    from pddl.logic.effects import When
+
+    parts = formula.operands if isinstance(formula, And) else ([] if formula is None else [formula])
+    plain: list[Literal] = []
+    conditional: list[ConditionalEffect] = []
+    for part in parts:
+        if not isinstance(part, When):
+            plain += _literals(part, source, text, start, where)
+            continue
+        condition = _literals(part.condition, source, text, start, where + " condition")
+        if len(condition) != 1:
+            raise _error(
+                source,
+                _find_line(text, [r"\(\s*when\b"], start),
+                f"{where}: a (when ...) condition must be one literal",
+            )
+        for effect in _literals(part.effect, source, text, start, where):
+            conditional.append(ConditionalEffect(condition[0], effect))
+    return plain, conditional
 
 
 def _atom(predicate) -> Atom:
@@ -303,7 +333,9 @@ def parse_domain(text: str, source: str = "<domain>") -> Domain:
             for v in parsed_action.parameters
         )
         pre = _literals(parsed_action.precondition, source, text, start, where + " precondition")
-        effects = _literals(parsed_action.effect, source, text, start, where + " effect")
+        effects, conditional = _effects(
+            parsed_action.effect, source, text, start, where + " effect"
+        )
         try:
             action = Action(
                 name,
@@ -312,6 +344,7 @@ def parse_domain(text: str, source: str = "<domain>") -> Domain:
                 tuple(e.atom for e in effects if e.positive),
                 tuple(e.atom for e in effects if not e.positive),
                 programs.get(name),
+                tuple(conditional),
             )
             domain = domain.with_action(action)
         except ModelError as error:

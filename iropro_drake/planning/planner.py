@@ -33,6 +33,9 @@ log = logging.getLogger(__name__)
 
 # Optimal search: measured in bench/planning.py (see BENCHMARKS.md, "Planning").
 OPTIMAL_SEARCH = ("--search", "astar(ipdb())")
+# iPDB and LM-cut reject conditional effects (search exit 34); h^max is admissible and
+# takes them (reach: a moved block takes the reach of its support).
+OPTIMAL_CONDITIONAL_SEARCH = ("--search", "astar(hmax())")
 FAST_SEARCH = ("--alias", "lama-first")
 DEFAULT_TIMEOUT_S = 60.0
 
@@ -192,9 +195,16 @@ def solve(
         problem.check_against(domain)
     except ModelError as error:
         return InvalidInput(str(error))
-    options = search or (FAST_SEARCH if fast else OPTIMAL_SEARCH)
+    options = search or (FAST_SEARCH if fast else optimal_search(domain))
     run = run_fast_downward(write_domain(domain), write_problem(problem), options, timeout_s)
     return outcome_of(run, optimal=not fast and search is None, timeout_s=timeout_s)
+
+
+def optimal_search(domain: Domain) -> tuple[str, ...]:
+    """The optimal configuration that supports what the domain uses."""
+    if any(a.conditional_effects for a in domain.actions):
+        return OPTIMAL_CONDITIONAL_SEARCH
+    return OPTIMAL_SEARCH
 
 
 def outcome_of(run: RunResult, *, optimal: bool, timeout_s: float) -> PlanOutcome:

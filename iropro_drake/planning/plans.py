@@ -70,8 +70,14 @@ def unmet(literals, state: frozenset[Atom], binding: dict[str, str] | None = Non
 
 
 def apply(action: Action, binding: dict[str, str], state: frozenset[Atom]) -> frozenset[Atom]:
+    """The state after one step; conditions of conditional effects are read in ``state``
+    (before the step) and, as in PDDL, adds win over deletes."""
     deleted = {ground(a, binding) for a in action.del_effects}
     added = {ground(a, binding) for a in action.add_effects}
+    for conditional in action.conditional_effects:
+        if not unmet((conditional.condition,), state, binding):
+            effect = ground(conditional.effect.atom, binding)
+            (added if conditional.effect.positive else deleted).add(effect)
     return frozenset((state - deleted) | added)
 
 

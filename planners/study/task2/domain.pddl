@@ -8,6 +8,8 @@
     (clear ?x - element)
     (flat ?x - element)
     (on ?x ?y - element)
+    (reaches_left ?e - element)
+    (reaches_right ?e - element)
     (stackable ?x ?y - element)
     (thin ?x - element))
   ; program: move

@@ -1,0 +1,99 @@
+"""Grounding a problem's actions and the delete relaxation, for the review's checks."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterable
+
+from iropro_drake.planning.model import Action, Domain, Problem, TypedName, is_variable
+from iropro_drake.planning.plans import ground
+from iropro_drake.world import Atom
+
+MAX_GROUND_ACTIONS = 50_000  # relaxed analysis is skipped beyond this
+
+
+class Grounding:
+    """Objects by type and the ground actions of a problem (type-correct bindings)."""
+
+    def __init__(self, domain: Domain, problem: Problem):
+        self.domain = domain
+        self.types = {**domain.constant_types, **problem.object_types}
+        self.known = {name for name, t in self.types.items() if t in domain.types}
+
+    def fits(self, obj: str, type_name: str) -> bool:
+        return obj in self.known and self.domain.types.is_subtype(self.types[obj], type_name)
+
+    def candidates(self, param: TypedName) -> list[str]:
+        return sorted(o for o in self.known if self.fits(o, param.type))
+
+    def count(self, action: Action) -> int:
+        total = 1
+        for p in action.parameters:
+            total *= len(self.candidates(p))
+        return total
+
+    def total(self) -> int:
+        return sum(self.count(a) for a in self.domain.actions)
+
+    def bindings(self, action: Action):
+        names = [p.name for p in action.parameters]
+        for values in itertools.product(*(self.candidates(p) for p in action.parameters)):
+            yield dict(zip(names, values, strict=True))
+
+
+def relaxed_rules(action: Action) -> list[tuple[list[Atom], list[Atom]]]:
+    """(positive preconditions, adds) of an action under the delete relaxation: its plain
+    adds, and each conditional add with a positive condition as one more precondition
+    (negative conditions and preconditions count as satisfiable)."""
+    positive = [lit.atom for lit in action.preconditions if lit.positive]
+    rules = [(positive, list(action.add_effects))]
+    for conditional in action.conditional_effects:
+        if conditional.effect.positive:
+            condition = [conditional.condition.atom] if conditional.condition.positive else []
+            rules.append((positive + condition, [conditional.effect.atom]))
+    return rules
+
+
+def relaxed_reachable(
+    grounding: Grounding, init: Iterable[Atom], actions: Iterable[Action]
+) -> frozenset[Atom]:
+    """Facts reachable when delete effects (and negative preconditions) are ignored."""
+    pending = []
+    for action in actions:
+        rules = relaxed_rules(action)
+        for binding in grounding.bindings(action):
+            for pre, add in rules:
+                pending.append(
+                    ([ground(a, binding) for a in pre], [ground(a, binding) for a in add])
+                )
+    reached = set(init)
+    changed = True
+    while changed:
+        changed = False
+        waiting = []
+        for pre, add in pending:
+            if all(a in reached for a in pre):
+                if not reached.issuperset(add):
+                    reached.update(add)
+                    changed = True
+            else:
+                waiting.append((pre, add))
+        pending = waiting
+    return frozenset(reached)
+
+
+def unify(effect: Atom, goal: Atom, action: Action, grounding: Grounding):
+    """None if the effect can produce the goal, else (parameter index, object) blocking it."""
+    types = action.parameter_types()
+    binding: dict[str, str] = {}
+    for term, obj in zip(effect.args, goal.args, strict=True):
+        if not is_variable(term):
+            if term != obj:
+                return (-1, obj)
+            continue
+        if binding.setdefault(term, obj) != obj:
+            return (-1, obj)
+        if not grounding.fits(obj, types[term]):
+            index = [p.name for p in action.parameters].index(term)
+            return (index, obj)
+    return None

@@ -1,0 +1,64 @@
+"""Hints and the plain words they are written in: facts as sentences a user reads."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from iropro_drake.planning.model import Literal, is_variable
+from iropro_drake.world import Atom
+
+ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth")
+ARM_WORDS = {"reaches_left": "the left arm", "reaches_right": "the right arm"}
+
+
+@dataclass(frozen=True)
+class Hint:
+    """One finding: ``code`` names the rule, ``message`` is what a non-programmer reads;
+    the other fields name what is at fault so a GUI can highlight it (``step`` is the
+    1-based plan step, for plan reviews)."""
+
+    code: str
+    message: str
+    action: str | None = None
+    predicate: str | None = None
+    object: str | None = None
+    type: str | None = None
+    fact: str | None = None
+    step: int | None = None
+
+    def __str__(self) -> str:
+        return self.message
+
+
+def say_object(name: str) -> str:
+    """``posa`` -> "position A", ``cube1`` -> "CUBE1", ``?to`` stays ``?to``."""
+    if is_variable(name):
+        return name
+    match = re.fullmatch(r"pos([a-z])", name)
+    return f"position {match.group(1).upper()}" if match else name.upper()
+
+
+def say(literal: Literal | Atom) -> str:
+    """A literal as a sentence: (on cube1 base1) -> "CUBE1 is on BASE1"."""
+    lit = literal if isinstance(literal, Literal) else Literal(literal)
+    args = [say_object(a) for a in lit.atom.args]
+    neg = "" if lit.positive else " not"
+    match lit.atom.predicate, len(args):
+        case "on", 2:
+            return f"{args[0]} is{neg} on {args[1]}"
+        case "clear", 1:
+            return f"nothing is on {args[0]}" if lit.positive else f"something is on {args[0]}"
+        case "stackable", 2:
+            return f"{args[0]} can{'' if lit.positive else 'not'} be stacked on {args[1]}"
+        case ("flat" | "thin") as word, 1:
+            return f"{args[0]} is{neg} {word}"
+        case ("reaches_left" | "reaches_right") as predicate, 1:
+            verb = "reaches" if lit.positive else "does not reach"
+            return f"{ARM_WORDS[predicate]} {verb} {args[0]}"
+    text = f"{lit.atom.predicate}({', '.join(args)})"
+    return text if lit.positive else f"not {text}"
+
+
+def ordinal(index: int) -> str:
+    return ORDINALS[index] if index < len(ORDINALS) else f"number {index + 1}"
