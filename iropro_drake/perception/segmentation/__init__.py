@@ -1,0 +1,42 @@
+"""From world points above the table to boxes: clusters, stacks, oriented rectangles.
+
+Plain numpy/scipy, in four steps: ``clusters`` (pixels above the table to connected
+clusters that can be resting objects), ``stacks`` (one cluster to the objects stacked in
+it, by their flat tops and ridges), ``rectangles`` (oriented rectangles around plane
+points) and ``boxes`` (parts placed in the world as boxes, fragments joined);
+``config`` holds the thresholds.
+"""
+
+from iropro_drake.perception.segmentation.boxes import (
+    Box,
+    box_from_rectangle,
+    box_gap,
+    boxes_in_frame,
+    footprint_corners,
+    holds_centre,
+    merge_fragments,
+    merged_box,
+)
+from iropro_drake.perception.segmentation.clusters import clusters, object_mask
+from iropro_drake.perception.segmentation.config import EIGHT_CONNECTED, SegmentationConfig
+from iropro_drake.perception.segmentation.rectangles import Rectangle, min_area_rectangle
+from iropro_drake.perception.segmentation.stacks import Part, split_stack
+
+__all__ = [
+    "EIGHT_CONNECTED",
+    "Box",
+    "Part",
+    "Rectangle",
+    "SegmentationConfig",
+    "box_from_rectangle",
+    "box_gap",
+    "boxes_in_frame",
+    "clusters",
+    "footprint_corners",
+    "holds_centre",
+    "merge_fragments",
+    "merged_box",
+    "min_area_rectangle",
+    "object_mask",
+    "split_stack",
+]

@@ -1,0 +1,153 @@
+"""Boxes in the world: from a cluster's parts, and the joins between boxes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from iropro_drake.perception.geometry import Plane
+from iropro_drake.perception.segmentation.clusters import clusters
+from iropro_drake.perception.segmentation.config import Occlusion, SegmentationConfig
+from iropro_drake.perception.segmentation.rectangles import (
+    Rectangle,
+    distance_to_rectangle,
+    min_area_rectangle,
+)
+from iropro_drake.perception.segmentation.stacks import split_stack
+
+# A box is a fragment of a neighbour when the box around both is at most this much
+# larger (in area) than the neighbour.
+FRAGMENT_GROWTH = 1.3
+
+
+@dataclass(frozen=True)
+class Box:
+    """A box resting on the table or on another box.
+
+    ``X_WB`` has its origin at the box centre, x along the shorter side, z along the table
+    normal; ``dims`` = (x, y, z) with x <= y. ``bottom``/``top`` are heights above the
+    table plane. ``cut``: part of it may lie beyond what the camera sees (its cluster
+    reaches the image's or the table region's edge), so ``dims`` are only what is seen.
+    """
+
+    X_WB: np.ndarray
+    dims: tuple[float, float, float]
+    bottom: float
+    top: float
+    cut: bool = False
+
+
+def boxes_in_frame(
+    points: np.ndarray,
+    heights: np.ndarray,
+    mask: np.ndarray,
+    plane: Plane,
+    config: SegmentationConfig,
+    occluded: Occlusion | None = None,
+    at_edge: np.ndarray | None = None,
+) -> list[Box]:
+    """All boxes seen: cluster the mask, split each cluster's stack, place in the world.
+
+    ``at_edge`` marks the pixels at the edge of what is seen (the image border, the
+    table region's rim): every box of a cluster that reaches one is ``cut``.
+    """
+    basis = plane.basis()
+    flat_points = points.reshape(-1, 3)
+    flat_heights = heights.ravel()
+
+    def uv(pixels: np.ndarray) -> np.ndarray:
+        return flat_points[pixels] @ basis[:2].T
+
+    boxes: list[Box] = []
+    edge = None if at_edge is None else at_edge.ravel()
+    for pixels in clusters(mask, heights, uv, config):
+        cut = edge is not None and bool(edge[pixels].any())
+        for part in split_stack(uv(pixels), flat_heights[pixels], config, occluded):
+            box = box_from_rectangle(part.rectangle, part.bottom, part.top, plane)
+            boxes.append(replace(box, cut=cut))
+    return boxes
+
+
+def box_from_rectangle(rectangle: Rectangle, bottom: float, top: float, plane: Plane) -> Box:
+    """The box over a plane rectangle between two heights above the plane."""
+    basis, origin = plane.basis(), plane.origin()
+    x_axis = rectangle.axis[0] * basis[0] + rectangle.axis[1] * basis[1]
+    normal = basis[2]
+    X_WB = np.eye(4)
+    X_WB[:3, :3] = np.stack([x_axis, np.cross(normal, x_axis), normal], axis=1)
+    centre_in_plane = rectangle.centre[0] * basis[0] + rectangle.centre[1] * basis[1]
+    X_WB[:3, 3] = origin + centre_in_plane + normal * (bottom + top) / 2.0
+    dims = (rectangle.size[0], rectangle.size[1], top - bottom)
+    return Box(X_WB=X_WB, dims=dims, bottom=bottom, top=top)
+
+
+def box_gap(a: Box, b: Box) -> float:
+    """Distance between two boxes' footprints (0 when they overlap), via their corners."""
+    gaps = []
+    for one, other in ((a, b), (b, a)):
+        rectangle = Rectangle(one.X_WB[:2, 3], one.X_WB[:2, 0], one.dims[:2])
+        gaps.append(distance_to_rectangle(footprint_corners(other)[:, :2], rectangle).min())
+    return float(min(gaps))
+
+
+def holds_centre(outer: Box, inner: Box) -> bool:
+    """Whether the footprint of ``outer`` holds the centre of ``inner`` (in world xy)."""
+    rectangle = Rectangle(outer.X_WB[:2, 3], outer.X_WB[:2, 0], outer.dims[:2])
+    return bool(distance_to_rectangle(inner.X_WB[None, :2, 3], rectangle)[0] == 0.0)
+
+
+def footprint_corners(box: Box) -> np.ndarray:
+    """The four bottom corners of a box in the world (4, 3)."""
+    half_x = box.X_WB[:3, 0] * box.dims[0] / 2.0
+    half_y = box.X_WB[:3, 1] * box.dims[1] / 2.0
+    centre = box.X_WB[:3, 3]
+    return np.array([centre + sx * half_x + sy * half_y for sx in (-1, 1) for sy in (-1, 1)])
+
+
+def merged_box(a: Box, b: Box, plane: Plane) -> Box:
+    """One box around two boxes of the same height band (the smallest rectangle)."""
+    basis = plane.basis()
+    corners = np.vstack([footprint_corners(a), footprint_corners(b)]) @ basis[:2].T
+    rectangle = min_area_rectangle(corners)
+    box = box_from_rectangle(rectangle, min(a.bottom, b.bottom), max(a.top, b.top), plane)
+    return replace(box, cut=a.cut or b.cut)
+
+
+
+def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, tolerance: float):
+    """Joins pieces of one block that an object on it cut apart in the image.
+
+    Two boxes spanning the same heights (within ``tolerance``), less than ``join_gap``
+    apart, become one when the box around both is at most FRAGMENT_GROWTH times the
+    larger's area: a fragment lies along its block, while two blocks side by side need
+    far more. A fragment whose centre lies inside the larger box is absorbed by it
+    unchanged.
+    """
+    boxes = list(boxes)
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(boxes)):
+            for j in range(i + 1, len(boxes)):
+                a, b = boxes[i], boxes[j]
+                if abs(a.bottom - b.bottom) > tolerance or abs(a.top - b.top) > tolerance:
+                    continue
+                if box_gap(a, b) > join_gap:
+                    continue
+                larger, smaller = sorted((a, b), key=lambda x: x.dims[0] * x.dims[1])[::-1]
+                # A piece whose centre is inside the other adds nothing to it: its
+                # corners would only widen the box around both.
+                if holds_centre(larger, smaller):
+                    union = replace(larger, cut=a.cut or b.cut)
+                else:
+                    union = merged_box(a, b, plane)
+                area = larger.dims[0] * larger.dims[1]
+                if union.dims[0] * union.dims[1] <= FRAGMENT_GROWTH * area:
+                    boxes[i] = union
+                    del boxes[j]
+                    merged = True
+                    break
+            if merged:
+                break
+    return boxes

@@ -1,0 +1,126 @@
+"""Pixels above the table to clusters that can be resting objects.
+
+Connected components on the organised depth grid (``scipy.ndimage.label``), cut at depth
+jumps so that a block seen in front of another does not merge with it;
+``bench/perception.py`` measures it against a KD-tree radius graph (same clusters, far
+slower).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from iropro_drake.perception.segmentation.config import (
+    EIGHT_CONNECTED,
+    PlaneCoordinates,
+    SegmentationConfig,
+)
+from iropro_drake.perception.segmentation.rectangles import (
+    distance_to_rectangle,
+    min_area_rectangle,
+    trimmed_range,
+)
+
+
+def object_mask(
+    heights: np.ndarray, depth: np.ndarray, in_region: np.ndarray, config: SegmentationConfig
+) -> np.ndarray:
+    """Pixels above the table by the margin and below the tallest stack, inside the
+    region, not just behind a depth jump.
+
+    At a depth jump between neighbouring pixels the farther one is dropped: it lies on
+    whatever is seen behind an edge, and removing it cuts the grid between objects.
+    """
+    with np.errstate(invalid="ignore"):
+        mask = (
+            in_region
+            & (heights > config.above_plane_m)
+            & (heights <= config.max_object_height_m)
+        )
+    behind = np.zeros_like(mask)
+    jump = config.depth_jump_m
+    # The neighbours that 8-connected labelling links: right, down and both diagonals.
+    pairs = (
+        (np.s_[:, 1:], np.s_[:, :-1]),
+        (np.s_[1:, :], np.s_[:-1, :]),
+        (np.s_[1:, 1:], np.s_[:-1, :-1]),
+        (np.s_[1:, :-1], np.s_[:-1, 1:]),
+    )
+    with np.errstate(invalid="ignore"):
+        for one, other in pairs:
+            step = depth[one] - depth[other]
+            behind[one] |= step > jump
+            behind[other] |= step < -jump
+    return mask & ~behind
+
+
+def clusters(
+    mask: np.ndarray, heights: np.ndarray, uv: PlaneCoordinates, config: SegmentationConfig
+) -> list[np.ndarray]:
+    """Flat pixel indices of each cluster of pixels that can be a resting object.
+
+    ``uv`` gives the plane coordinates of pixels (by flat index). Connected components of
+    ``mask``; then a component that does not reach the table (a block whose overhang
+    hides the one it stands on, cut from it at the depth jump) joins the components it
+    stands on: their tops meet its bottom and its footprint. Dropped: components smaller
+    than ``min_cluster_pixels``; components touching a pixel higher than
+    ``max_object_height_m`` (the arm reaching over the table: its low part is cut off by
+    the height limit but still touches the rest); clusters whose lowest point is more
+    than ``resting_max_m`` above the table (a gripper in the air).
+    """
+    labels, count = ndimage.label(mask, structure=EIGHT_CONNECTED)
+    if count == 0:
+        return []
+    with np.errstate(invalid="ignore"):
+        tall = heights > config.max_object_height_m
+    next_to_tall = set()
+    if tall.any():
+        next_to_tall = set(np.unique(labels[ndimage.binary_dilation(tall, EIGHT_CONNECTED)]))
+    flat_heights = heights.ravel()
+    width = labels.shape[1]
+    parts = []
+    for k, window in enumerate(ndimage.find_objects(labels), start=1):
+        if window is None or k in next_to_tall:
+            continue
+        rows, cols = np.nonzero(labels[window] == k)
+        if len(rows) >= config.min_cluster_pixels:
+            parts.append((rows + window[0].start) * width + cols + window[1].start)
+    groups = _join_supported(parts, flat_heights, uv, config)
+    return [
+        pixels for pixels in groups if flat_heights[pixels].min() <= config.resting_max_m
+    ]
+
+
+def _join_supported(
+    parts, heights, uv: PlaneCoordinates, config: SegmentationConfig
+) -> list[np.ndarray]:
+    """Joins each part that does not reach the table with the parts it stands on."""
+    # Robust extremes: depth noise makes the plain min/max of many points wander.
+    extremes = [trimmed_range(heights[p], 0.01) for p in parts]
+    lows = [lo for lo, _ in extremes]
+    highs = [hi for _, hi in extremes]
+    owner = list(range(len(parts)))
+
+    def root(i: int) -> int:
+        while owner[i] != i:
+            i = owner[i]
+        return i
+
+    for i in sorted(range(len(parts)), key=lambda k: lows[k]):
+        if lows[i] <= config.resting_max_m:
+            continue
+        footprint = min_area_rectangle(uv(parts[i]))
+        if footprint is None:
+            continue
+        for j in range(len(parts)):
+            if j == i or abs(highs[j] - lows[i]) > config.join_height_m:
+                continue
+            tops = parts[j][heights[parts[j]] >= highs[j] - config.level_tolerance_m]
+            if distance_to_rectangle(uv(tops), footprint).min() <= config.join_gap_m:
+                owner[root(j)] = root(i)
+    groups: dict[int, list[np.ndarray]] = {}
+    for i, pixels in enumerate(parts):
+        groups.setdefault(root(i), []).append(pixels)
+    return [np.concatenate(members) for members in groups.values()]
+

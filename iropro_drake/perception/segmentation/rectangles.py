@@ -1,0 +1,65 @@
+"""Oriented rectangles in table-plane coordinates: smallest-area fit, distances."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+
+@dataclass(frozen=True)
+class Rectangle:
+    """An oriented rectangle in plane coordinates; ``axis`` is the unit x (shorter) side."""
+
+    centre: np.ndarray
+    axis: np.ndarray
+    size: tuple[float, float]
+
+
+
+def distance_to_rectangle(points: np.ndarray, rectangle: Rectangle) -> np.ndarray:
+    axis = rectangle.axis
+    local = (points - rectangle.centre) @ np.stack([axis, (-axis[1], axis[0])], axis=1)
+    outside = np.maximum(np.abs(local) - np.asarray(rectangle.size) / 2.0, 0.0)
+    return np.linalg.norm(outside, axis=1)
+
+
+
+def trimmed_range(values: np.ndarray, share: float) -> tuple[float, float]:
+    """The values' range without the lowest and highest ``share`` of them (a partial
+    sort: several times cheaper than two quantiles)."""
+    n = len(values)
+    k = min(int(share * n), (n - 1) // 2)
+    low, high = np.partition(values, (k, n - 1 - k))[[k, n - 1 - k]]
+    return float(low), float(high)
+
+
+def min_area_rectangle(points: np.ndarray, edge_quantile: float = 0.0) -> Rectangle | None:
+    """Smallest-area rectangle around (N, 2) points (rotating calipers over the hull).
+
+    The hull gives the orientation; the extents along it are then taken between the
+    ``edge_quantile`` and 1 - ``edge_quantile`` quantiles so that a few noisy points
+    outside an edge do not widen the rectangle.
+    """
+    try:
+        hull = points[ConvexHull(points).vertices]
+    except (QhullError, ValueError):
+        return None
+    edges = np.roll(hull, -1, axis=0) - hull
+    angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
+    axes = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    normals = np.stack([-axes[:, 1], axes[:, 0]], axis=1)
+    along = hull @ axes.T
+    across = hull @ normals.T
+    areas = (along.max(axis=0) - along.min(axis=0)) * (across.max(axis=0) - across.min(axis=0))
+    best = int(np.argmin(areas))
+    axis, normal = axes[best], normals[best]
+    a_lo, a_hi = trimmed_range(points @ axis, edge_quantile)
+    b_lo, b_hi = trimmed_range(points @ normal, edge_quantile)
+    centre = (a_lo + a_hi) / 2.0 * axis + (b_lo + b_hi) / 2.0 * normal
+    span_a, span_b = float(a_hi - a_lo), float(b_hi - b_lo)
+    if span_a <= span_b:
+        return Rectangle(centre, axis, (span_a, span_b))
+    return Rectangle(centre, normal, (span_b, span_a))
+

@@ -1,0 +1,252 @@
+"""One cluster to the objects stacked in it, bottom up.
+
+A cluster is split by its distinct top surfaces: on a top-down height map of the cluster
+(max height per cell), every flat level (a cube's or base's top) ends one object, and a
+top rising clearly above the highest flat level (a roof's ridge) is one more object.
+Cells are assigned to the object whose height band holds them. Cells on a slope (a roof's
+sides) never make a flat level: where the grid runs along a ridge, their heights come in
+steps of one cell's rise and would look like narrow levels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from iropro_drake.perception.segmentation.config import (
+    EIGHT_CONNECTED,
+    Occlusion,
+    SegmentationConfig,
+)
+from iropro_drake.perception.segmentation.rectangles import (
+    Rectangle,
+    distance_to_rectangle,
+    min_area_rectangle,
+    trimmed_range,
+)
+
+# Along an axis where the visible points span this share of the completed extent, the
+# visible extent is kept (see _complete_hidden).
+COMPLETE_SHARE = 0.85
+
+
+@dataclass(frozen=True)
+class Part:
+    """One object of a cluster: its rectangle and bottom and top heights above the table."""
+
+    rectangle: Rectangle
+    bottom: float
+    top: float
+
+
+def split_stack(
+    uv: np.ndarray,
+    h: np.ndarray,
+    config: SegmentationConfig,
+    occluded: Occlusion | None = None,
+) -> list[Part]:
+    """Objects of one cluster, bottom up.
+
+    ``uv`` are plane coordinates (N, 2) and ``h`` heights above the plane (N,). An object
+    under another is partly hidden by it; with ``occluded`` (which plane points the
+    camera cannot see) its hidden far side is completed (see ``_complete_hidden``).
+    """
+    cells = np.floor((uv - uv.min(axis=0)) / config.cell_m).astype(np.int64)
+    shape = tuple(cells.max(axis=0) + 1)
+    height_map = np.full(shape, -np.inf)
+    order = np.argsort(h)  # later writes win: each cell keeps its highest point
+    height_map[cells[order, 0], cells[order, 1]] = h[order]
+    occupied = np.isfinite(height_map)
+    flat = ~sloped_cells(height_map, config)[occupied]
+    bounds, peaked = _height_bounds(height_map[occupied], flat, h, config)
+    tol = config.level_tolerance_m
+    objects: list[tuple[Rectangle, float, float]] = []
+    step_over = config.band_step_m
+    bridge = max(1, int(np.ceil(config.join_gap_m / 2.0 / config.cell_m)))
+    last = len(bounds) - 2
+    for band, (bottom, top) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
+        lower = -np.inf if band == 0 else bottom + step_over
+        upper = np.inf if band == last else top + step_over
+        at_least = occupied & (height_map > lower)
+        in_band = at_least & (height_map <= upper)
+        if not (peaked and band == last):
+            # A flat top: only cells reaching it are its top (not cells holding just the
+            # low part of the side of something standing on it).
+            in_band &= height_map >= top - tol
+        # Parts of one object can lie apart where what stands on it hides the gap.
+        bridged = ndimage.binary_dilation(at_least, EIGHT_CONNECTED, iterations=bridge)
+        regions, count = ndimage.label(bridged, structure=EIGHT_CONNECTED)
+        regions[~at_least] = 0
+        for region in range(1, count + 1):
+            in_region = regions == region
+            top_cells = in_band & in_region
+            if top_cells.sum() < config.min_object_cells:
+                continue
+            # Its top cells, and its sides: points of its region below its top.
+            point_in_region = in_region[cells[:, 0], cells[:, 1]]
+            on_top = top_cells[cells[:, 0], cells[:, 1]]
+            own = on_top | (point_in_region & (h < top - tol) & (h > bottom + tol))
+            seen = min_area_rectangle(uv[own], config.edge_quantile)
+            if seen is None:
+                continue
+            rectangle = seen
+            above = point_in_region & (h > top + step_over)
+            if occluded is not None and above.sum() >= 3:
+                rectangle = _complete_hidden(
+                    seen, uv[own], h[own], uv[above], top, occluded, config
+                )
+            objects.append(Part(rectangle, bottom, top))
+    return objects
+
+
+def _complete_hidden(
+    visible_rectangle: Rectangle,
+    visible: np.ndarray,
+    visible_h: np.ndarray,
+    above: np.ndarray,
+    top: float,
+    occluded: Occlusion,
+    config: SegmentationConfig,
+) -> Rectangle:
+    """The rectangle of a partly hidden object under others.
+
+    Its visible top is mirrored through the centre of the rectangle around what stands
+    on it (stacks are built roughly centred); the mirrored points the camera cannot see
+    extend it. Along an axis where the visible points already span nearly the whole
+    extended extent, the visible extent is kept: the mirror would only add twice the
+    stacking offset there.
+    """
+    upper = min_area_rectangle(above)
+    if upper is None:
+        return visible_rectangle
+    # Points at the foot of the upper object's sides, level with this top or above it,
+    # are no part of this object.
+    tol = config.level_tolerance_m
+    foot = (visible_h >= top - tol) & (distance_to_rectangle(visible, upper) <= config.cell_m)
+    visible, visible_h = visible[~foot], visible_h[~foot]
+    visible_top = visible[np.abs(visible_h - top) <= tol]
+    if len(visible_top) == 0:
+        return visible_rectangle
+    mirrored = 2.0 * upper.centre - visible_top
+    hidden = mirrored[occluded(mirrored, np.full(len(mirrored), top))]
+    if len(hidden) == 0:
+        return visible_rectangle
+    union = min_area_rectangle(np.concatenate([visible, hidden]), config.edge_quantile)
+    if union is None:
+        return visible_rectangle
+    axes = np.stack([union.axis, (-union.axis[1], union.axis[0])])
+    centre, size = np.zeros(2), []
+    for axis, span in zip(axes, union.size, strict=True):
+        lo, hi = trimmed_range(visible @ axis, config.edge_quantile)
+        if hi - lo < COMPLETE_SHARE * span:
+            mid = float(union.centre @ axis)
+            lo, hi = mid - span / 2.0, mid + span / 2.0
+        centre += (lo + hi) / 2.0 * axis
+        size.append(float(hi - lo))
+    if size[0] <= size[1]:
+        return Rectangle(centre, axes[0], (size[0], size[1]))
+    return Rectangle(centre, axes[1], (size[1], size[0]))
+
+
+def sloped_cells(height_map: np.ndarray, config: SegmentationConfig) -> np.ndarray:
+    """Cells of a height map on a slope: along a row, column or diagonal, one neighbour
+    is higher and the opposite one lower, each by more than half the level tolerance (not
+    noise) and less than ``band_step_m`` (not the side of another object)."""
+    least, most = config.level_tolerance_m / 2.0, config.band_step_m
+    padded = np.pad(height_map, 1, constant_values=-np.inf)
+    rows, cols = height_map.shape
+    centre = padded[1:-1, 1:-1]
+
+    def shifted(dr: int, dc: int) -> np.ndarray:
+        return padded[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols]
+
+    sloped = np.zeros(height_map.shape, dtype=bool)
+    with np.errstate(invalid="ignore"):
+        for dr, dc in ((1, 0), (0, 1), (1, 1), (1, -1)):
+            rise = shifted(dr, dc) - centre
+            fall = centre - shifted(-dr, -dc)
+            same_way = np.sign(rise) == np.sign(fall)
+            sloped |= same_way & (np.minimum(np.abs(rise), np.abs(fall)) > least) & (
+                np.maximum(np.abs(rise), np.abs(fall)) < most
+            )
+    return sloped
+
+
+def _height_bounds(
+    cell_heights: np.ndarray, flat: np.ndarray, h: np.ndarray, config: SegmentationConfig
+):
+    """Heights separating stacked objects (0, each flat level, and a peaked top if any)
+    and whether the last is a peaked top (a roof's ridge) rather than a flat level.
+    ``flat`` marks the cells not on a slope (see ``sloped_cells``)."""
+    levels = flat_levels(cell_heights, config, flat)
+    tol = config.level_tolerance_m
+    refined = []
+    for level in levels:
+        near = h[np.abs(h - level) <= tol]
+        refined.append(float(np.median(near)) if len(near) else level)
+    top = float(np.quantile(cell_heights, 0.97))
+    bounds = [0.0, *refined]
+    peaked = top > bounds[-1] + config.min_peaked_top_m or len(bounds) == 1
+    if peaked:
+        bounds.append(top)
+    return bounds, peaked
+
+
+def flat_levels(
+    cell_heights: np.ndarray, config: SegmentationConfig, flat: np.ndarray | None = None
+) -> list[float]:
+    """Heights of flat tops, ascending: histogram peaks that are dense and concentrated.
+
+    A flat top puts many cells within ±tolerance of one height; a slope (a roof) or a
+    side spreads them evenly, so a peak must hold ``level_concentration`` times as many
+    cells as the two bands of the same width beside it together. With ``flat`` (a mask
+    over the cells), only flat cells count inside a peak (and give its height), all
+    cells beside it.
+    """
+    tol = config.level_tolerance_m
+    step = tol / 4.0
+    edges = np.arange(0.0, cell_heights.max() + 4 * tol + step, step)
+    counts, _ = np.histogram(cell_heights, bins=edges)
+    flat_heights = cell_heights if flat is None else cell_heights[flat]
+    flat_counts, _ = np.histogram(flat_heights, bins=edges)
+    half = 4  # bins in one tolerance
+
+    def window(counted: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        cumulative = np.concatenate([[0], np.cumsum(counted)])
+        return cumulative[np.clip(hi, 0, len(counts))] - cumulative[np.clip(lo, 0, len(counts))]
+
+    centre = np.arange(len(counts))
+    inside = window(flat_counts, centre - half, centre + half + 1)
+    beside = window(counts, centre - 3 * half, centre - half) + window(
+        counts, centre + half + 1, centre + 3 * half + 1
+    )
+    is_peak = (inside >= config.min_level_cells) & (
+        inside >= config.level_concentration * beside
+    )
+    narrow = window(flat_counts, centre - 1, centre + 2)  # breaks ties between spiky windows
+    levels: list[float] = []
+    taken: list[float] = []  # the histogram positions of the peaks kept
+    for index in np.lexsort((-narrow, -inside)):
+        if not is_peak[index]:
+            continue
+        start = (edges[index] + edges[index + 1]) / 2.0
+        if any(abs(start - other) <= 2.5 * tol for other in taken):
+            continue  # a shoulder of a peak already kept
+        height = _mean_shift(flat_heights, start, tol)
+        if all(abs(height - other) > 2.5 * tol for other in levels):
+            levels.append(float(height))
+            taken.append(start)
+    return sorted(levels)
+
+
+def _mean_shift(values: np.ndarray, start: float, radius: float, steps: int = 3) -> float:
+    """Move ``start`` to the median of the values within ``radius`` of it, a few times."""
+    centre = start
+    for _ in range(steps):
+        near = values[np.abs(values - centre) <= radius]
+        if len(near) == 0:
+            break
+        centre = float(np.median(near))
+    return centre
