@@ -8,7 +8,8 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from iropro_drake.paths import MODELS_DIR
 from iropro_drake.station import drivers as d
-from iropro_drake.station.scenario import OBJECT_DIMS, load_scenario, scene_files
+from iropro_drake.station.blocks import block_model
+from iropro_drake.station.scenario import load_scenario, scene_files
 
 
 def test_arm_mode_values():
@@ -36,8 +37,19 @@ def test_claw_driver_alone():
     np.testing.assert_allclose(driver.GetOutputPort("state_measured").Eval(context), [0.05, 0.1])
 
 
-HALF_CUBE = tuple(v / 2 for v in OBJECT_DIMS["cube"])
+CUBE = block_model("cube")
+HALF_CUBE = tuple(v / 2 for v in CUBE.dims)
 DOWN = np.array([0.0, 0.0, -1.0])
+LOW, HIGH = d.SUCTION_SEAL_BAND
+EDGE = 0.0005  # m: "just inside" / "just outside" a band edge or the top's outline
+
+
+def _tilted(degrees: float) -> np.ndarray:
+    """The cup's axis tilted from straight down by ``degrees`` about x."""
+    return RotationMatrix.MakeXRotation(np.radians(degrees)).matrix() @ DOWN
+
+
+LIMIT_DEG = np.degrees(d.SUCTION_MAX_TILT)
 
 
 @pytest.mark.parametrize(
@@ -47,22 +59,26 @@ DOWN = np.array([0.0, 0.0, -1.0])
         ((0.0, 0.0, 0.022), DOWN, True),  # pressed 3 mm into it
         ((0.0, 0.0, 0.055), DOWN, False),  # 3 cm above
         ((0.04, 0.0, 0.025), DOWN, False),  # beside the top
-        ((0.0, 0.0, 0.025), np.array([0.0, 0.7071, -0.7071]), False),  # tilted 45 degrees
+        ((0.0, 0.0, 0.025), _tilted(45), False),  # tilted 45 degrees
         ((0.0, 0.0, -0.025), -DOWN, False),  # under the bottom, pointing up
+        # The edges: the seal band, the tilt limit, the top's outline.
+        ((0.0, 0.0, 0.025 + HIGH - EDGE), DOWN, True),
+        ((0.0, 0.0, 0.025 + HIGH + EDGE), DOWN, False),
+        ((0.0, 0.0, 0.025 + LOW + EDGE), DOWN, True),
+        ((0.0, 0.0, 0.025 + LOW - EDGE), DOWN, False),
+        ((0.0, 0.0, 0.025), _tilted(LIMIT_DEG - 1), True),
+        ((0.0, 0.0, 0.025), _tilted(LIMIT_DEG + 1), False),
+        ((0.033 - EDGE, 0.033 - EDGE, 0.025), DOWN, True),
+        ((0.033 + EDGE, 0.0, 0.025), DOWN, False),
     ],
 )
 def test_suction_seals_only_on_a_touched_top(tip, axis, seals):
-    X_WO = RigidTransform([0.5, 0.1, 0.8]).GetAsMatrix4()
-    point = d.suction_seal_point(X_WO, HALF_CUBE, X_WO[:3, 3] + tip, axis)
+    X_WO = RigidTransform(RotationMatrix.MakeZRotation(0.4), [0.5, 0.1, 0.8]).GetAsMatrix4()
+    p_WT = X_WO[:3, :3] @ tip + X_WO[:3, 3]
+    point = d.suction_seal_point(X_WO, CUBE.top, p_WT, X_WO[:3, :3] @ axis)
     assert (point is not None) == seals
     if seals:
         np.testing.assert_allclose(point, [tip[0], tip[1], HALF_CUBE[2]])
-
-
-def test_suction_force_falls_to_zero_at_the_break_gap():
-    assert d.suction_force(0.0) == d.SUCTION_MAX_FORCE
-    assert 0 < d.suction_force(d.SUCTION_BREAK_GAP / 2) < d.SUCTION_MAX_FORCE
-    assert d.suction_force(d.SUCTION_BREAK_GAP) == 0.0
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +90,7 @@ def cup_and_cube():
     parser.AddModels(str(MODELS_DIR / "blocks" / "cube.sdf"))
     plant.Finalize()
     cup, cube = plant.GetBodyByName("right_suction_cup"), plant.GetBodyByName("cube")
-    target = d.SuctionTarget(body_index=int(cube.index()), half_dims=HALF_CUBE)
+    target = d.SuctionTarget(body_index=int(cube.index()), top=CUBE.top)
     driver = d.SuctionDriver(plant, plant.GetFrameByName("right_gripper"), [target])
     return plant, cup, cube, driver
 
@@ -100,8 +116,8 @@ def test_suction_driver_alone(cup_and_cube, cup_height, holds):
     cube_v = plant.GetVelocitiesFromArray(plant.GetModelInstanceByName("cube"), tau)
     cup_v = plant.GetVelocitiesFromArray(plant.GetModelInstanceByName("suction"), tau)
     if holds:
-        assert cube_v[5] > 0 and cube_v[5] <= d.SUCTION_MAX_FORCE  # pulled up, bounded
-        assert cup_v[5] == pytest.approx(-cube_v[5])  # and the cup pulled down
+        assert cube_v[5] > 0  # the cube pulled up (how hard: test_station_suction)
+        assert cup_v[5] == pytest.approx(-cube_v[5])  # and the cup down as hard
     else:
         assert not np.any(tau)
     driver.GetInputPort("command").FixValue(context, [0.0])

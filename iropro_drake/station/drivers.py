@@ -15,6 +15,8 @@ import numpy as np
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from iropro_drake.station.blocks import TopFace
+
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 
 # Claw geometry (models/baxter/claw.sdf): opening between the pads = CLOSED + q_l + q_r.
@@ -22,12 +24,13 @@ CLAW_CLOSED_OPENING = 0.035
 CLAW_FINGER_TRAVEL = 0.0208
 CLAW_FULL_OPENING = CLAW_CLOSED_OPENING + 2 * CLAW_FINGER_TRAVEL  # 0.0766
 
-# Suction: the cup seals on a flat top if its face is within this band of it (m) when
+# Suction: the cup seals on a block's flat top (``blocks.TopFace``, read from the block's
+# collision shape; a ridge has none) if its face is within this band of it (m) when
 # switched on; the seal breaks when the gap grows past SUCTION_BREAK_GAP.
 SUCTION_SEAL_BAND = (-0.008, 0.004)
 SUCTION_BREAK_GAP = 0.008
 SUCTION_MAX_FORCE = 12.0  # N, pulling the sealed surface into the cup
-SUCTION_MIN_ALIGNMENT = np.cos(np.radians(25))  # cup axis vs the top's normal
+SUCTION_MAX_TILT = np.radians(25)  # largest angle between the cup's axis and the top's normal
 SUCTION_UPDATE_PERIOD = 0.01
 
 
@@ -59,30 +62,30 @@ def claw_opening(finger_state) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class SuctionTarget:
-    """A body the cup may seal on: its index and the half-height of its flat top."""
+    """A body the cup may seal on: its index and its flat top (``blocks.TopFace``)."""
 
     body_index: int
-    half_dims: tuple[float, float, float]
+    top: TopFace
 
 
-def suction_seal_point(X_WO: np.ndarray, half_dims, p_WT, z_WT) -> np.ndarray | None:
-    """Where on an object's flat top (+z face, object frame) the cup would seal, or None.
+def suction_seal_point(X_WO: np.ndarray, top: TopFace, p_WT, z_WT) -> np.ndarray | None:
+    """Where on an object's flat top (a +z face in the object frame) the cup would seal,
+    or None.
 
     ``p_WT`` is the centre of the cup's face and ``z_WT`` the cup's axis (out of the cup).
-    Seals only if the face is on the top (inside its outline, within SUCTION_SEAL_BAND of
-    it) and the cup points into the top.
+    Seals only if the face's centre is over the top's outline, within SUCTION_SEAL_BAND of
+    its plane, and the cup points into the top (within SUCTION_MAX_TILT of its normal).
     """
     R, p = X_WO[:3, :3], X_WO[:3, 3]
     p_OT = R.T @ (np.asarray(p_WT) - p)
-    hx, hy, hz = half_dims
-    gap = p_OT[2] - hz
-    if abs(p_OT[0]) > hx or abs(p_OT[1]) > hy:
+    gap = p_OT[2] - top.height
+    if not top.contains(p_OT[0], p_OT[1]):
         return None
     if not SUCTION_SEAL_BAND[0] <= gap <= SUCTION_SEAL_BAND[1]:
         return None
-    if float(-np.asarray(z_WT) @ R[:, 2]) < SUCTION_MIN_ALIGNMENT:
+    if float(-np.asarray(z_WT) @ R[:, 2]) < np.cos(SUCTION_MAX_TILT):
         return None
-    return np.array([p_OT[0], p_OT[1], hz])
+    return np.array([p_OT[0], p_OT[1], top.height])
 
 
 def suction_force(gap: float) -> float:
@@ -219,7 +222,7 @@ class SuctionDriver(LeafSystem):
         elif held < 0 and previous <= 0.5:
             p_WT, z_WT = self._kinematics(context)
             for i, target in enumerate(self._targets):
-                point = suction_seal_point(self._body_pose(i), target.half_dims, p_WT, z_WT)
+                point = suction_seal_point(self._body_pose(i), target.top, p_WT, z_WT)
                 if point is not None:
                     new[0], new[2:] = i, point
                     break

@@ -49,7 +49,8 @@ from pydrake.systems.sensors import ApplyCameraConfig
 from pydrake.visualization import ApplyVisualizationConfig
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.paths import MODELS_DIR, PACKAGE_XML
+from iropro_drake.paths import PACKAGE_XML
+from iropro_drake.station.blocks import BLOCKS_DIR, block_model
 from iropro_drake.station.drivers import (
     ARM_JOINTS,
     ArmDriver,
@@ -61,7 +62,6 @@ from iropro_drake.station.drivers import (
     claw_finger_targets,
 )
 from iropro_drake.station.scenario import (
-    OBJECT_DIMS,
     POSITION_MARKER_THICKNESS,
     Scenario,
     table_top_z,
@@ -75,8 +75,6 @@ SIDES = ("left", "right")
 ARM_KP = (800.0, 1000.0, 400.0, 400.0, 60.0, 60.0, 30.0)
 ARM_KD = (100.0, 100.0, 50.0, 40.0, 6.0, 5.0, 1.0)
 FINGER_KP, FINGER_KD = 2000.0, 20.0
-# Object types the suction cup can seal on (flat tops).
-SUCTION_TYPES = ("cube", "base", "small_disc", "medium_disc", "large_disc")
 MOUSE_STIFFNESS = 100.0
 
 # Keeps the null LCM objects alive as long as the process (the systems borrow them).
@@ -138,7 +136,7 @@ def make_station(*, scenario: Scenario, meshcat=None, mouse_dragging: bool = Tru
 
 def _add_objects(plant, parser, scenario: Scenario) -> None:
     for obj in scenario.objects:
-        model_file = MODELS_DIR / "blocks" / f"{obj.type}.sdf"
+        model_file = BLOCKS_DIR / f"{obj.type}.sdf"
         (instance,) = parser.AddModels(str(model_file))
         plant.RenameModelInstance(instance, obj.name)
         body = plant.GetBodyByName(obj.type, instance)
@@ -216,15 +214,16 @@ def _add_claw_driver(builder, plant) -> None:
 
 
 def _add_suction_driver(builder, plant, scenario: Scenario) -> None:
+    """The cup may seal on every object whose collision shape has a flat top."""
     targets = [
         SuctionTarget(
             body_index=int(
                 plant.GetBodyByName(obj.type, plant.GetModelInstanceByName(obj.name)).index()
             ),
-            half_dims=tuple(d / 2 for d in OBJECT_DIMS[obj.type]),
+            top=block_model(obj.type).top,
         )
         for obj in scenario.objects
-        if obj.type in SUCTION_TYPES
+        if block_model(obj.type).top is not None
     ]
     cup = plant.GetFrameByName("right_gripper")
     driver = builder.AddNamedSystem("suction_driver", SuctionDriver(plant, cup, targets))
