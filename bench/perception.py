@@ -166,7 +166,8 @@ class Open3dReference:
         K = perception.intrinsics
         self.intrinsic = o3d.camera.PinholeCameraIntrinsic(K.width, K.height, K.fx, K.fy,
                                                            K.cx, K.cy)
-        x0, y0, x1, y1 = perception.region_xy
+        corners = perception.table.corners(perception.config.region_margin_m)
+        (x0, y0), (x1, y1) = corners.min(axis=0), corners.max(axis=0)
         z = perception.table_z_prior
         self.crop = o3d.geometry.AxisAlignedBoundingBox([x0, y0, z - 0.05], [x1, y1, z + 0.25])
         self.voxel, self.eps, self.min_points = voxel, eps, min_points

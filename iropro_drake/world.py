@@ -105,7 +105,9 @@ class Landmark(BaseModel):
     """Something on the table the robot knows about: a detected block or a marked position.
 
     ``pose`` is X_WB (box centre for blocks, square centre on the table top for positions);
-    ``dims`` is (x, y, z) with x <= y and z the height.
+    ``dims`` is (x, y, z) with x <= y and z the height. ``partly_out_of_view``: the block
+    runs past the edge of what the camera sees, so ``dims`` and ``pose`` describe only
+    the part seen and the type is the generic one, with a low ``type_confidence``.
     """
 
     model_config = ConfigDict(frozen=True)
@@ -115,6 +117,7 @@ class Landmark(BaseModel):
     pose: Pose
     dims: Vec3
     type_confidence: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
+    partly_out_of_view: bool = False
 
 
 class Atom(BaseModel):

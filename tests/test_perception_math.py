@@ -5,7 +5,7 @@ import pytest
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.perception import synthetic
-from iropro_drake.perception.geometry import depth_to_world, fit_plane, world_rays
+from iropro_drake.perception.geometry import TableTop, depth_to_world, fit_plane, world_rays
 from iropro_drake.perception.knowledge import load_types
 from iropro_drake.perception.naming import Detection, assign_names
 from iropro_drake.perception.pipeline import Perception, add_depth_noise
@@ -238,7 +238,8 @@ def synthetic_frame(blocks, *, extra=(), noise_seed=None):
 
 @pytest.fixture(scope="module")
 def perception():
-    return Perception(intrinsics=synthetic.HEAD_CAMERA, positions=positions())
+    return Perception(intrinsics=synthetic.HEAD_CAMERA, table=synthetic.table_top(TABLE_Z),
+                      positions=positions())
 
 
 STACKS = [
@@ -352,3 +353,68 @@ def test_synthetic_roof_along_a_base_on_m_and_c(perception, yaw, noise_seed):
     assert roofs_on == set(bases)
     assert {on(b, p) for b, p in position_of.items()} <= ons
     assert sorted(position_of.values()) == ["posc", "posm"]
+
+
+# --- the region searched: the whole table top, and what is only partly seen ----------
+
+def test_table_top_frame_inside_and_corners():
+    table = TableTop(centre=(1.0, 0.5), size=(0.4, 0.2), z=0.7, yaw=np.pi / 2)
+    # Turned 90°: its 0.4 m side runs along world y.
+    assert table.inside(np.array([(1.05, 0.68), (1.11, 0.5), (np.nan, 0.5)])).tolist() == [
+        True, False, False
+    ]
+    assert table.inside(np.array([(1.11, 0.5)]), margin=0.02).tolist() == [True]
+    corners = table.corners()
+    assert sorted(map(tuple, np.round(corners, 6))) == [
+        (0.9, 0.3), (0.9, 0.7), (1.1, 0.3), (1.1, 0.7)
+    ]
+
+
+def table_point_at_pixel(u, v, X_WC, K=synthetic.HEAD_CAMERA):
+    """Where the ray of pixel (u, v) meets the table top."""
+    ray = X_WC[:3, :3] @ np.array([(u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0])
+    t = (TABLE_Z - X_WC[2, 3]) / ray[2]
+    return X_WC[:3, 3] + t * ray
+
+
+def test_blocks_anywhere_on_the_table_are_found(perception):
+    """Far from every position (the region is the table top, not the positions')."""
+    blocks = [("base", (1.1, 0.55), 0.0, 1.2), ("cube", (0.55, -0.25), 0.0, 0.4),
+              ("roof", (1.0, -0.5), 0.0, 2.0)]
+    state = perception.perceive(*synthetic_frame(blocks))
+    objects = [lm for lm in state.landmarks if lm.type != "position"]
+    assert sorted((lm.type, tuple(np.round(lm.pose.xyz[:2], 2))) for lm in objects) == sorted(
+        (t, xy) for t, xy, _, _ in blocks
+    )
+    assert not any(lm.partly_out_of_view for lm in objects)
+    for lm in objects:
+        assert np.sort(lm.dims) == pytest.approx(np.sort(SIZES[lm.type]), abs=0.006)
+    assert not [a for a in state.atoms if a.predicate == "on"]
+
+
+def test_a_block_cut_by_the_image_edge_is_partly_out_of_view(perception):
+    X_WC = synthetic.head_camera_pose()
+    K = synthetic.HEAD_CAMERA
+    cut = table_point_at_pixel(0, K.height / 2, X_WC)[:2]  # on the left border
+    whole = table_point_at_pixel(K.width - 60, K.height / 2, X_WC)[:2]  # well inside
+    state = perception.perceive(*synthetic_frame([("base", cut, 0.0, 0.0),
+                                                  ("base", whole, 0.0, 0.0)]))
+    objects = {lm.partly_out_of_view: lm for lm in state.landmarks if lm.type != "position"}
+    assert sorted(objects) == [False, True]
+    seen_whole, seen_cut = objects[False], objects[True]
+    assert seen_whole.type == "base" and seen_whole.type_confidence > 0.5
+    assert seen_cut.type == "obj" and seen_cut.type_confidence <= 0.25
+    assert seen_cut.dims[1] < SIZES["base"][1] - 0.02  # only the part in view
+
+
+def test_a_block_cut_by_the_regions_edge_is_partly_out_of_view():
+    """A region smaller than the table: a block across its rim is flagged, one inside
+    is not."""
+    region = TableTop(centre=(0.75, 0.0), size=(0.3, 0.5), z=TABLE_Z)
+    narrow = Perception(intrinsics=synthetic.HEAD_CAMERA, table=region, positions=positions())
+    rim_y = 0.25 + narrow.config.region_margin_m
+    state = narrow.perceive(*synthetic_frame([("base", (0.7, rim_y), 0.0, 0.0),
+                                              ("cube", (0.7, 0.0), 0.0, 0.0)]))
+    objects = sorted((lm.type, lm.partly_out_of_view) for lm in state.landmarks
+                     if lm.type != "position")
+    assert objects == [("cube", False), ("obj", True)]

@@ -38,6 +38,38 @@ class Plane:
         return -self.offset * self.normal
 
 
+@dataclass(frozen=True)
+class TableTop:
+    """The table's top surface: a rectangle of ``size`` (x, y) in its own frame, centred
+    at ``centre`` (world xy), turned ``yaw`` about world z, at world height ``z``."""
+
+    centre: tuple[float, float]
+    size: tuple[float, float]
+    z: float
+    yaw: float = 0.0
+
+    def local_xy(self, xy: np.ndarray) -> np.ndarray:
+        """World xy (last axis) in the table's frame (origin at its centre)."""
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        d = xy - np.asarray(self.centre, dtype=xy.dtype)
+        return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], -1)
+
+    def inside(self, xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Whether each world xy lies over the table grown by ``margin`` on every side
+        (False for NaN)."""
+        local = np.abs(self.local_xy(xy))
+        half = np.asarray(self.size, dtype=local.dtype) / 2.0 + local.dtype.type(margin)
+        with np.errstate(invalid="ignore"):
+            return (local[..., 0] <= half[0]) & (local[..., 1] <= half[1])
+
+    def corners(self, margin: float = 0.0) -> np.ndarray:
+        """The four corners (4, 2) in world xy of the table grown by ``margin``."""
+        hx, hy = np.asarray(self.size) / 2.0 + margin
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        local = np.array([(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)])
+        return local @ np.array([[c, s], [-s, c]]) + np.asarray(self.centre)
+
+
 def pixel_rays(intrinsics: Intrinsics) -> np.ndarray:
     """(H, W, 3) directions in C scaled so that their z component is 1."""
     u = (np.arange(intrinsics.width) - intrinsics.cx) / intrinsics.fx

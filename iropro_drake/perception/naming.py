@@ -14,12 +14,14 @@ from iropro_drake.world import Landmark, Pose
 
 @dataclass(frozen=True)
 class Detection:
-    """A typed box before it has a name (X_WB at the box centre, dims x <= y, z height)."""
+    """A typed box before it has a name (X_WB at the box centre, dims x <= y, z height;
+    ``partly_out_of_view`` as in ``Landmark``)."""
 
     type: str
     confidence: float
     X_WB: np.ndarray
     dims: tuple[float, float, float]
+    partly_out_of_view: bool = False
 
     def landmark(self, name: str) -> Landmark:
         return Landmark(
@@ -28,6 +30,7 @@ class Detection:
             pose=Pose.from_matrix(self.X_WB),
             dims=tuple(float(v) for v in self.dims),
             type_confidence=float(np.clip(self.confidence, 0.0, 1.0)),
+            partly_out_of_view=self.partly_out_of_view,
         )
 
 

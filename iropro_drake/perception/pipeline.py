@@ -1,9 +1,10 @@
 """Perception end to end: a depth frame and the camera pose in, a ``WorldState`` out.
 
-``Perception`` holds what does not change between frames (intrinsics, the marked
-positions, types and thresholds, the image region that can see the table) and runs the
-plain functions of ``geometry``, ``segmentation``, ``knowledge``, ``naming`` and
-``predicates`` on each frame.
+``Perception`` holds what does not change between frames (intrinsics, the table top,
+the marked positions, types and thresholds, the image region that can see the table) and
+runs the plain functions of ``geometry``, ``segmentation``, ``knowledge``, ``naming`` and
+``predicates`` on each frame. The caller gives the table top (``scene.perception_for``
+reads it from the scenario): every block resting on it is searched for, wherever it is.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from iropro_drake.perception.geometry import (
     Intrinsics,
     Plane,
+    TableTop,
     depth_to_world,
     fit_plane,
     pixel_rays,
@@ -26,19 +28,16 @@ from iropro_drake.perception.predicates import state_atoms
 from iropro_drake.perception.segmentation import (
     Box,
     SegmentationConfig,
-    box_gap,
     boxes_in_frame,
-    holds_centre,
-    merged_box,
+    merge_fragments,
     object_mask,
 )
 from iropro_drake.world import Landmark, WorldState
 
 # A block can stand this much above the table at most (a three-high stack is ~0.15 m).
 REGION_HEIGHT_M = 0.25
-# A box is a fragment of a neighbour when the box around both is at most this much
-# larger (in area) than the neighbour.
-FRAGMENT_GROWTH = 1.3
+# Pixels this close to the image border are its edge: a block seen there is cut by it.
+IMAGE_EDGE_PX = 2
 
 
 class PerceptionConfig(BaseModel):
@@ -47,8 +46,11 @@ class PerceptionConfig(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     segmentation: SegmentationConfig = SegmentationConfig()
-    # The table region: the positions' bounding box grown by this much.
-    region_margin_m: float = Field(0.15, gt=0)
+    # The region searched: the table top grown by this much on every side (a block resting
+    # on the table can overhang its edge by up to half its length).
+    region_margin_m: float = Field(0.06, ge=0)
+    # Points this close to the region's rim are its edge: a block seen there is cut by it.
+    region_edge_m: float = Field(0.01, ge=0)
     # (on o p) when o's centre is within this of p's in xy.
     on_distance_m: float = Field(0.07, gt=0)
     # Heights that meet within this count as touching (on the table, on a block).
@@ -74,29 +76,29 @@ def add_depth_noise(
 
 
 class Perception:
-    """Depth frames to landmarks and world states for one camera and one set of positions.
+    """Depth frames to landmarks and world states for one camera, table and positions.
 
-    ``positions`` are the marked squares (type ``position``, pose on the table top).
+    ``table`` is the table top searched (the part the camera sees of it); ``positions``
+    are the marked squares (type ``position``, pose on the table top), possibly none.
+    A block cut by the image's edge or the region's is reported ``partly_out_of_view``:
+    the generic type with a low confidence and the size of the part seen.
     """
 
     def __init__(
         self,
         *,
         intrinsics: Intrinsics,
-        positions: Sequence[Landmark],
+        table: TableTop,
+        positions: Sequence[Landmark] = (),
         knowledge: TypeKnowledge | None = None,
         config: PerceptionConfig | None = None,
     ):
-        if not positions:
-            raise ValueError("perception needs the marked positions to find the table")
         self.intrinsics = intrinsics
+        self.table = table
         self.positions = tuple(positions)
         self.knowledge = knowledge or load_types()
         self.config = config or PerceptionConfig()
-        xy = np.array([p.pose.xyz[:2] for p in self.positions])
-        margin = self.config.region_margin_m
-        self.region_xy = (*(xy.min(axis=0) - margin), *(xy.max(axis=0) + margin))
-        self.table_z_prior = float(np.mean([p.pose.xyz[2] for p in self.positions]))
+        self.table_z_prior = float(table.z)
         self._rays = pixel_rays(intrinsics)
         self._view_cache: tuple[bytes, tuple[slice, slice, np.ndarray]] | None = None
 
@@ -108,64 +110,40 @@ class Perception:
         rows, cols, rays_W = self._view(X_WC)
         sub_depth = depth[rows, cols]
         points, valid = depth_to_world(sub_depth, rays_W, X_WC)
-        x0, y0, x1, y1 = self.region_xy
-        with np.errstate(invalid="ignore"):
-            in_region = (
-                valid
-                & (points[..., 0] >= x0) & (points[..., 0] <= x1)
-                & (points[..., 1] >= y0) & (points[..., 1] <= y1)
-            )
         seg = self.config.segmentation
+        margin = self.config.region_margin_m
         stride = self.config.plane_stride
-        sample = points[::stride, ::stride][in_region[::stride, ::stride]]
+        sample = points[::stride, ::stride][valid[::stride, ::stride]]
+        sample = sample[self.table.inside(sample[:, :2], margin)]
         plane, _ = fit_plane(sample, inlier_m=seg.plane_inlier_m, max_tilt=seg.plane_max_tilt_rad)
         heights = plane.height(points)
+        # Only pixels above the table can be objects: the region test runs on those alone.
+        with np.errstate(invalid="ignore"):
+            above = np.flatnonzero(heights > seg.above_plane_m)
+        above_xy = points.reshape(-1, 3)[above, :2]
+        in_region = np.zeros(valid.shape, dtype=bool)
+        in_region.flat[above] = self.table.inside(above_xy, margin)
         mask = object_mask(heights, sub_depth, in_region, seg)
         occluded = _occlusion_test(depth, self.intrinsics, X_WC, plane)
-        boxes = boxes_in_frame(points, heights, mask, plane, seg, occluded)
-        boxes = [
-            box for box in self._merge_fragments(boxes, plane)
-            if box.dims[0] >= self.config.min_object_side_m
-        ]
+        at_edge = self._image_edge(rows, cols)
+        inner = margin - self.config.region_edge_m
+        at_edge.flat[above] |= ~self.table.inside(above_xy, inner)
+        boxes = boxes_in_frame(points, heights, mask, plane, seg, occluded, at_edge)
+        boxes = merge_fragments(
+            boxes, plane, join_gap=seg.join_gap_m, tolerance=self.config.contact_tolerance_m
+        )
+        boxes = [box for box in boxes if box.dims[0] >= self.config.min_object_side_m]
         return [d for box in boxes for d in self._typed(box)], plane
 
-    def _merge_fragments(self, boxes: list[Box], plane: Plane) -> list[Box]:
-        """Joins pieces of one block that an object on it cut apart in the image.
-
-        Two boxes spanning the same heights, less than ``join_gap_m`` apart, become one
-        when the box around both is at most FRAGMENT_GROWTH times the larger's area: a
-        fragment lies along its block, while two blocks side by side need far more. A
-        fragment whose centre lies inside the larger box is absorbed by it unchanged.
-        """
-        seg = self.config.segmentation
-        tol = self.config.contact_tolerance_m
-        boxes = list(boxes)
-        merged = True
-        while merged:
-            merged = False
-            for i in range(len(boxes)):
-                for j in range(i + 1, len(boxes)):
-                    a, b = boxes[i], boxes[j]
-                    if abs(a.bottom - b.bottom) > tol or abs(a.top - b.top) > tol:
-                        continue
-                    if box_gap(a, b) > seg.join_gap_m:
-                        continue
-                    larger, smaller = sorted((a, b), key=lambda x: x.dims[0] * x.dims[1])[::-1]
-                    # A piece whose centre is inside the other adds nothing to it: its
-                    # corners would only widen the box around both.
-                    if holds_centre(larger, smaller):
-                        union = larger
-                    else:
-                        union = merged_box(a, b, plane)
-                    area = larger.dims[0] * larger.dims[1]
-                    if union.dims[0] * union.dims[1] <= FRAGMENT_GROWTH * area:
-                        boxes[i] = union
-                        del boxes[j]
-                        merged = True
-                        break
-                if merged:
-                    break
-        return boxes
+    def _image_edge(self, rows: slice, cols: slice) -> np.ndarray:
+        """Pixels of the searched window near the image border (where a block seen may
+        run on past the edge of the image)."""
+        K = self.intrinsics
+        v = np.arange(rows.start, rows.stop)
+        u = np.arange(cols.start, cols.stop)
+        near_v = (v < IMAGE_EDGE_PX) | (v >= K.height - IMAGE_EDGE_PX)
+        near_u = (u < IMAGE_EDGE_PX) | (u >= K.width - IMAGE_EDGE_PX)
+        return near_v[:, None] | near_u[None, :]
 
     def landmarks(
         self, depth: np.ndarray, X_WC: np.ndarray, previous: Sequence[Landmark] = ()
@@ -205,7 +183,11 @@ class Perception:
     def _typed(self, box: Box) -> list[Detection]:
         """The box typed; a tall box of unknown type that is a stack of identical blocks
         (one top visible, e.g. a cube on a cube) is split into them, for types that may
-        stand on their own kind."""
+        stand on their own kind. A cut box is the generic type: what is seen of it may
+        match another type's size."""
+        if box.cut:
+            confidence = self.knowledge.typing.object_confidence
+            return [Detection(OBJECT_TYPE, confidence, box.X_WB, box.dims, True)]
         verdict = self.knowledge.classify(box.dims)
         pieces = 1
         if verdict.type == OBJECT_TYPE:
@@ -224,8 +206,12 @@ class Perception:
         return detections
 
     def _table_z(self, plane: Plane) -> float:
-        """Table height under the positions, from the fitted plane."""
-        xy = np.mean([p.pose.xyz[:2] for p in self.positions], axis=0)
+        """Table height under the positions (the table's centre if none), from the
+        fitted plane."""
+        if self.positions:
+            xy = np.mean([p.pose.xyz[:2] for p in self.positions], axis=0)
+        else:
+            xy = np.asarray(self.table.centre)
         n = plane.normal
         return float(-(plane.offset + n[0] * xy[0] + n[1] * xy[1]) / n[2])
 
@@ -240,11 +226,12 @@ class Perception:
         return self._view_cache[1]
 
     def _compute_roi(self, X_WC: np.ndarray) -> tuple[slice, slice]:
-        x0, y0, x1, y1 = self.region_xy
         z0 = self.table_z_prior - 0.05
-        corners = np.array(
-            [(x, y, z) for x in (x0, x1) for y in (y0, y1) for z in (z0, z0 + REGION_HEIGHT_M)]
-        )
+        corners = np.array([
+            (x, y, z)
+            for x, y in self.table.corners(self.config.region_margin_m)
+            for z in (z0, z0 + REGION_HEIGHT_M)
+        ])
         p_C = (corners - X_WC[:3, 3]) @ X_WC[:3, :3]
         K = self.intrinsics
         if np.any(p_C[:, 2] <= 1e-6):

@@ -11,13 +11,20 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.schema import Transform
+from pydrake.geometry import Box
 from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.framework import DiagramBuilder
 
-from iropro_drake.perception.geometry import Intrinsics
+from iropro_drake.errors import UserInputError
+from iropro_drake.paths import PACKAGE_XML
+from iropro_drake.perception.geometry import Intrinsics, TableTop
 from iropro_drake.perception.naming import Detection, assign_names
 from iropro_drake.perception.pipeline import Perception, PerceptionConfig
 from iropro_drake.station.scenario import (
     OBJECT_DIMS,
+    TABLE_TOP_FRAME,
     PlacedObject,
     SceneObject,
     camera_intrinsics,
@@ -53,10 +60,50 @@ def scene_truth(scenario) -> list[Landmark]:
     return true_landmarks(object_poses(scenario))
 
 
+def table_top(scenario) -> TableTop:
+    """The table's top surface, read from the table's model and its weld in the scenario:
+    the upper face of the highest box among the collision shapes of ``table::table_top``."""
+    model, body_name = TABLE_TOP_FRAME.split("::")
+    directives = [
+        d for d in scenario.directives
+        if (d.add_model is not None and d.add_model.name == model)
+        or (d.add_weld is not None and d.add_weld.child == TABLE_TOP_FRAME)
+    ]
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    ProcessModelDirectives(ModelDirectives(directives=directives), plant, parser)
+    plant.Finalize()
+    body = plant.GetBodyByName(body_name)
+    X_WB = plant.EvalBodyPoseInWorld(plant.CreateDefaultContext(), body)
+    inspector = scene_graph.model_inspector()
+    tops = []
+    for geometry in plant.GetCollisionGeometriesForBody(body):
+        shape = inspector.GetShape(geometry)
+        if isinstance(shape, Box):
+            X_WG = X_WB @ inspector.GetPoseInFrame(geometry)
+            centre = X_WG.multiply([0.0, 0.0, shape.height() / 2.0])
+            tops.append((float(centre[2]), X_WG, centre, shape))
+    if not tops:
+        raise UserInputError(f"{TABLE_TOP_FRAME}: the table model has no box collision shape")
+    z, X_WG, centre, shape = max(tops, key=lambda top: top[0])
+    R = X_WG.rotation().matrix()
+    return TableTop(
+        centre=(float(centre[0]), float(centre[1])),
+        size=(float(shape.width()), float(shape.depth())),
+        z=z,
+        yaw=float(np.arctan2(R[1, 0], R[0, 0])),
+    )
+
+
 def perception_for(scenario, config: PerceptionConfig | None = None) -> Perception:
-    """Perception set up for a scene's camera and marked positions."""
+    """Perception set up for a scene's camera, table top and marked positions."""
     return Perception(
-        intrinsics=intrinsics_of(scenario), positions=position_landmarks(scenario), config=config
+        intrinsics=intrinsics_of(scenario),
+        table=table_top(scenario),
+        positions=position_landmarks(scenario),
+        config=config,
     )
 
 

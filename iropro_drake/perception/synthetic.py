@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from iropro_drake.perception.geometry import Intrinsics, pixel_rays
+from iropro_drake.perception.geometry import Intrinsics, TableTop, pixel_rays
 
 BASE_Z = 0.93
 # The seed system's head camera: base→camera translation, pitched down about 0.876 rad.
@@ -20,6 +20,14 @@ HEAD_CAMERA_IN_BASE = (0.189, 0.04, 0.775)
 HEAD_CAMERA_PITCH = 0.876
 HEAD_CAMERA = Intrinsics.from_fov_y(640, 480, 2 * np.arctan(np.tan(np.radians(57) / 2) * 0.75))
 ROOF_PRISM_HEIGHT = 0.02
+# The table top's extent (xmin, xmax, ymin, ymax) in world xy.
+TABLE_XY = (0.3, 1.2, -0.8, 0.8)
+
+
+def table_top(table_z: float, table_xy=TABLE_XY) -> TableTop:
+    """The table top that ``render_depth`` draws, as perception is told it."""
+    x0, x1, y0, y1 = table_xy
+    return TableTop(centre=((x0 + x1) / 2.0, (y0 + y1) / 2.0), size=(x1 - x0, y1 - y0), z=table_z)
 
 
 def head_camera_pose(
@@ -68,7 +76,7 @@ def render_depth(
     intrinsics: Intrinsics = HEAD_CAMERA,
     *,
     table_z: float,
-    table_xy: tuple[float, float, float, float] = (0.3, 1.2, -0.8, 0.8),
+    table_xy: tuple[float, float, float, float] = TABLE_XY,
 ) -> np.ndarray:
     """(H, W) float32 depth (z in C) of the solids on a table top at ``table_z`` (xy box
     xmin, xmax, ymin, ymax) over a floor at z = 0; +inf where a ray hits nothing."""
