@@ -343,6 +343,26 @@ def test_reader_accepts_untyped_strips():
     assert parse_domain(write_domain(hanoi)) == hanoi
 
 
+def test_reader_reads_any_letter_case_like_fast_downward():
+    ipc = read_domain(PLANNERS_DIR / "foreign" / "blocksworld-ipc.pddl")
+    assert ipc.name == "blocks"
+    assert [a.name for a in ipc.actions] == ["pick-up", "put-down", "stack", "unstack"]
+    assert lit("handempty") in ipc.action("pick-up").preconditions
+    problem = read_problem(PLANNERS_DIR / "foreign" / "blocksworld-ipc-4-0.pddl", ipc)
+    assert problem.name == "blocks-4-0" and lit("on", "d", "c") in problem.goals
+    lower = GOOD_MOVE.format(pre="(Clear ?Y)")
+    shouted = (
+        lower.upper()
+        .replace("(:ACTION MOVE", "; program: Move_Program-7\n  (:Action MOVE")
+        .replace(":TYPING", ":Typing")
+    )
+    domain = parse_domain(shouted)
+    assert domain == parse_domain(lower.replace("(:action", "; program: Move_Program-7\n(:action"))
+    assert domain.action("move").program_id == "Move_Program-7"  # comments keep their case
+    with pytest.raises(UserInputError, match=r"^d:8: .*unknown predicate 'ontop'"):
+        parse_domain(GOOD_MOVE.format(pre="(ONTOP ?X ?Y)"), "d")
+
+
 GOOD_MOVE = """(define (domain d)
   (:requirements :strips :typing)
   (:types block)

@@ -1,9 +1,11 @@
 """``iropro plan``, ``iropro validate`` and ``iropro explain``.
 
-plan:     exit 0 plan found (printed one action a line), 3 unsolvable, 4 time-out,
-          2 bad input (the message names file and line), 5 planner crash.
+plan:     exit 0 plan found (printed one action a line; an empty plan when the goal
+          already holds), 3 unsolvable, 4 time-out, 2 bad input (the message names file
+          and line), 5 planner crash.
 validate: exit 0 valid, 1 with the first failure, 2 bad input.
-explain:  prints the review hints (and runs the planner when there are none); exit 0.
+explain:  prints the review hints (and runs the planner when there are none); exit 0,
+          2 bad input. --timeout bounds the whole command.
 """
 
 from __future__ import annotations
@@ -43,7 +45,8 @@ def register(subparsers) -> None:
         type=float,
         default=30.0,
         metavar="S",
-        help="bound for the planner run when no hint is found",
+        help="wall-time bound in seconds for the whole command (default 30); the planner "
+        "runs only when no hint is found",
     )
     explain.add_argument("--json", action="store_true", help="print the hints as JSON")
     explain.set_defaults(handler=run_explain)
@@ -76,18 +79,21 @@ def run_plan(args) -> int:
     timeout = _timeout(args.timeout)
     domain, problem = _read(args)
     # --timeout bounds the whole command: the planner gets what start-up left of it.
-    budget = max(MIN_PLANNER_S, timeout - seconds_since_process_start() - EXIT_RESERVE_S)
+    budget = max(MIN_PLANNER_S, timeout - startup_seconds() - EXIT_RESERVE_S)
     outcome = solve(domain, problem, fast=args.fast, timeout_s=budget)
     if isinstance(outcome, InvalidInput):
         raise UserInputError(f"{args.problem}: {outcome.message}")
     if args.json:
         print(json.dumps(outcome_json(outcome)))
     elif isinstance(outcome, Solved):
+        if not outcome.plan:
+            print("the goal already holds: empty plan", file=sys.stderr)
         for step in outcome.plan:
             print(step.to_pddl())
     elif isinstance(outcome, Unsolvable):
         print(
-            f"no plan: {outcome.reason} (try: iropro explain {args.domain} {args.problem})",
+            f"no plan: {outcome.reason}; to see why, run: "
+            f"iropro explain {args.domain} {args.problem}",
             file=sys.stderr,
         )
     elif isinstance(outcome, TimedOut):
@@ -95,6 +101,17 @@ def run_plan(args) -> int:
     else:
         print(f"the planner failed: {outcome.message}", file=sys.stderr)
     return outcome.exit_code
+
+
+def startup_seconds() -> float:
+    """Time this process spent before the command, when it was started for the command
+    (``iropro ...`` or ``python -m iropro_drake.cli ...``); 0 when the command runs in a
+    long-lived process (tests, a GUI), whose age says nothing about the command."""
+    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+    started_for_it = Path(sys.argv[0]).name == "iropro" or (
+        spec is not None and spec.name == "iropro_drake.cli"
+    )
+    return seconds_since_process_start() if started_for_it else 0.0
 
 
 def seconds_since_process_start() -> float:
@@ -152,9 +169,12 @@ def run_explain(args) -> int:
     from iropro_drake.planning.hints import explain
     from iropro_drake.planning.pddl_io import read_domain, read_problem
 
+    timeout = _timeout(args.timeout)
     domain = read_domain(args.domain)
     problem = read_problem(args.problem)  # goals naming unknown objects are hints here
-    hints = explain(domain, problem, timeout_s=_timeout(args.timeout))
+    # --timeout bounds the whole command, as for plan.
+    budget = timeout - startup_seconds() - EXIT_RESERVE_S
+    hints = explain(domain, problem, timeout_s=budget, shown_timeout_s=timeout)
     if args.json:
         print(json.dumps([hint.__dict__ for hint in hints]))
     else:

@@ -343,19 +343,27 @@ def _timeout_hint(timeout_s: float) -> Hint:
     )
 
 
-def explain(domain: Domain, problem: Problem, *, timeout_s: float = 30.0) -> tuple[Hint, ...]:
+def explain(
+    domain: Domain,
+    problem: Problem,
+    *,
+    timeout_s: float = 30.0,
+    shown_timeout_s: float | None = None,
+) -> tuple[Hint, ...]:
     """``review``'s hints; when none of them blocks planning, also the planner's verdict.
 
-    ``timeout_s`` bounds the whole call: the planner gets what the review left of it."""
+    ``timeout_s`` bounds the whole call: the planner gets what the review left of it.
+    ``shown_timeout_s`` is the bound the time-out hint names (default ``timeout_s``)."""
     from iropro_drake.planning.planner import Solved, TimedOut, Unsolvable, solve
 
     started = time.monotonic()
+    shown = timeout_s if shown_timeout_s is None else shown_timeout_s
     hints = review(domain, problem)
     if any(h.code not in NON_BLOCKING for h in hints):
         return hints
     left = timeout_s - (time.monotonic() - started)
     if left < MIN_PLANNER_S:
-        return (*hints, _timeout_hint(timeout_s))
+        return (*hints, _timeout_hint(shown))
     outcome = solve(domain, problem, timeout_s=left)
     if isinstance(outcome, Solved):
         steps = ", ".join(step.to_pddl() for step in outcome.plan[:5])
@@ -374,7 +382,7 @@ def explain(domain: Domain, problem: Problem, *, timeout_s: float = 30.0) -> tup
             "or free a position.",
         )
     elif isinstance(outcome, TimedOut):
-        final = _timeout_hint(timeout_s)
+        final = _timeout_hint(shown)
     else:
         final = Hint("planner-error", f"The planner could not run: {outcome.message}")
     return (*hints, final)

@@ -4,8 +4,10 @@ The writer sorts everything (types, predicates, actions, literals, objects) so t
 model always gives the same text, and ``read_domain(write_domain(d)) == d``. An action's
 keyframe program id travels in a ``; program:`` comment line just before the action.
 
-The reader accepts STRIPS with typing, negative preconditions, constants and 0-ary
-predicates, including files we did not write. Every error names the file and line:
+The reader accepts STRIPS with typing, negative preconditions, constants, 0-ary
+predicates and single-literal conditional effects (``(when LIT EFFECT)``), in any letter
+case (PDDL is case-insensitive), including files we did not write such as IPC
+benchmarks. Every error names the file and line:
 ``domain.pddl:12: unknown predicate 'ontop' (known: clear, on)``.
 """
 
@@ -168,8 +170,19 @@ def _parse_fresh_after_error(parser, text: str):
         raise
 
 
+def _lowered(text: str) -> str:
+    """PDDL is case-insensitive (keywords, names, requirements): read it in lower case.
+    Comments keep their case; lengths and lines do not change, so positions still fit."""
+    return "\n".join(
+        code.lower() + sep + comment
+        for code, sep, comment in (line.partition(";") for line in text.split("\n"))
+    )
+
+
 def _parse(text: str, source: str, parser) -> object:
     from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
+
+    text = _lowered(text)
 
     end_of_file = _error(
         source, _line_at(text, len(text.rstrip())), "unexpected end of file (a ')' is missing)"

@@ -216,17 +216,30 @@ def outcome_of(run: RunResult, *, optimal: bool, timeout_s: float) -> PlanOutcom
     if code in FD_UNSOLVABLE:
         return Unsolvable(_unsolvable_reason(run.output), True, run.seconds)
     if code == FD_UNSOLVED_INCOMPLETE:
-        return Unsolvable("the search gave up without finding a plan", False, run.seconds)
+        return Unsolvable(
+            "the search gave up without finding a plan (it does not try every order)",
+            False,
+            run.seconds,
+        )
     if code in FD_INPUT_ERROR:
         return InvalidInput(_last_lines(run.output))
     return PlannerError(_last_lines(run.output), code)
 
 
+# What the translator's verdicts mean, in the user's words.
+UNSOLVABLE_WORDS = {
+    "Goal violates a mutex!": "the goals cannot all be true at the same time",
+    "No relaxed solution!": "some goal can never be reached from this scene, in any order "
+    "of actions",
+}
+NO_SEQUENCE = "no sequence of the actions reaches the goal from this scene"
+
+
 def _unsolvable_reason(output: str) -> str:
-    for marker in ("Goal violates a mutex!", "No relaxed solution!", "Search stopped without"):
+    for marker, words in UNSOLVABLE_WORDS.items():
         if marker in output:
-            return marker.rstrip("!")
-    return "the planner proved that no plan exists"
+            return words
+    return NO_SEQUENCE
 
 
 def _last_lines(output: str, count: int = 3) -> str:
