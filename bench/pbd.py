@@ -19,7 +19,8 @@ import time
 import numpy as np
 
 from iropro_drake.paths import DIAGRAMS_DIR
-from iropro_drake.station.scenario import OBJECT_DIMS, load_scenario, table_top_z
+from iropro_drake.station.blocks import OBJECT_DIMS
+from iropro_drake.station.scenario import load_scenario, table_top_z
 from iropro_drake.teaching.demo import Demonstration
 from iropro_drake.teaching.rig import ReplayRig, position_landmark
 from iropro_drake.teaching.scripted import scene_with, teach_pick_and_place

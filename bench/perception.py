@@ -41,8 +41,8 @@ from iropro_drake.perception.segmentation import (  # noqa: E402
     clusters,
     object_mask,
 )
+from iropro_drake.station.blocks import OBJECT_DIMS  # noqa: E402
 from iropro_drake.station.scenario import (  # noqa: E402
-    OBJECT_DIMS,
     PlacedObject,
     SceneObject,
     camera_pose,

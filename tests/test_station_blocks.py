@@ -55,3 +55,26 @@ def test_perception_sizes_agree_with_the_models():
         np.testing.assert_allclose(
             sorted(sizes[block_type]), sorted(blocks.block_dims(block_type)), atol=1e-9
         )
+
+
+def _at(x, y=0.0, z=0.0, yaw=0.0):
+    X = np.eye(4)
+    X[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
+    X[:3, 3] = x, y, z
+    return X
+
+
+@pytest.mark.parametrize(
+    ("X_WB", "depth"),
+    [
+        (_at(0.10), 0.0),  # side by side, touching
+        (_at(0.0, z=0.10), 0.0),  # stacked
+        (_at(0.12), -0.02),  # 2 cm apart
+        (_at(0.095), 0.005),  # 5 mm into each other
+        # turned 45 degrees, corner first: it reaches 0.05 * sqrt(2) towards the other
+        (_at(0.05 + 0.05 * np.sqrt(2) - 0.003, yaw=np.pi / 4), 0.003),
+    ],
+)
+def test_box_overlap_depth(X_WB, depth):
+    cube = (0.1, 0.1, 0.1)
+    assert blocks.box_overlap(_at(0.0), cube, X_WB, cube) == pytest.approx(depth, abs=1e-9)

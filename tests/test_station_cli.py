@@ -56,6 +56,10 @@ BAD = {
     "unknown_field": "objectz: []\n",
     "unknown_model": "objects:\n- {name: a, type: pyramid}\n",
     "bad_value": "simulation_duration: soon\n",
+    "two_in_one_place": "objects:\n"
+    "- {name: a, type: cube, X_WO: {translation: [0.656, -0.02, 0.805]}}\n"
+    "- {name: b, type: cube, X_WO: {translation: [0.66, -0.01, 0.805]}}\n",
+    "off_the_table": "objects:\n- {name: a, type: cube, X_WO: {translation: [3, 3, 0.805]}}\n",
 }
 
 

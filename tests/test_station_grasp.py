@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
+from iropro_drake.station.blocks import OBJECT_DIMS
 from iropro_drake.station.kinematics import tool_down_rotation
-from iropro_drake.station.scenario import OBJECT_DIMS, load_scenario, position_xy, scene_files
+from iropro_drake.station.scenario import load_scenario, position_xy, scene_files
 from iropro_drake.station.scripted import (
     CLAW_GRASP_TIP_HEIGHT,
     CLAW_OPEN,

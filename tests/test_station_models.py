@@ -10,6 +10,7 @@ from pydrake.multibody.tree import JointActuatorIndex
 from iropro_drake.errors import UserInputError
 from iropro_drake.paths import MODELS_DIR
 from iropro_drake.station import scenario as sc
+from iropro_drake.station.blocks import block_dims
 
 PI = np.pi
 # joint: origin xyz, origin rpy, lower, upper, velocity, effort (issue 2's table)
@@ -107,7 +108,7 @@ def test_claw_spans_roof_and_cube_widths():
 
     travel = plant.GetJointByName("left_gripper_l_finger_joint").position_upper_limits()[0]
     assert travel == pytest.approx(0.0208)
-    assert opening(0.0) < sc.OBJECT_DIMS["roof"][0] and opening(travel) > sc.OBJECT_DIMS["cube"][0]
+    assert opening(0.0) < block_dims("roof")[0] and opening(travel) > block_dims("cube")[0]
     for i in range(plant.num_actuators()):
         assert plant.get_joint_actuator(JointActuatorIndex(i)).effort_limit() == 20
     tip = plant.GetFrameByName("left_gripper").CalcPoseInWorld(context).translation()
@@ -149,6 +150,17 @@ def test_scenario_read_outs():
     assert "A" not in scenario.reach["left"]
 
 
+def _objects(*lines: str) -> str:
+    return "objects:\n" + "".join(f"- {line}\n" for line in lines)
+
+
+# Two CUBEs 1 cm apart on the table: their footprints overlap at the same height.
+OVERLAPPING = _objects(
+    "{name: a, type: cube, X_WO: {translation: [0.656, -0.02, 0.805]}}",
+    "{name: b, type: cube, X_WO: {translation: [0.666, -0.02, 0.805]}}",
+)
+
+
 @pytest.mark.parametrize(
     ("text", "field"),
     [
@@ -160,6 +172,11 @@ def test_scenario_read_outs():
             "objects[0].X_WO.translation",
         ),
         ("simulation_duration: soon\n", "simulation_duration"),
+        (OVERLAPPING, "objects[1].X_WO"),
+        ("objects:\n- {name: a, type: cube, X_WO: {translation: [3, 3, 0.805]}}\n",
+         "objects[0].X_WO"),
+        ("objects:\n- {name: a, type: cube, X_WO: {translation: [0.7, 0, 0.75]}}\n",
+         "objects[0].X_WO"),
         (
             "directives:\n- add_model: {name: x, file: package://iropro_drake/models/no.sdf}\n",
             "directives[0].add_model.file",
@@ -180,3 +197,49 @@ def test_bad_scene_files_name_the_file_and_field(tmp_path, text, field):
 def test_missing_scene_file(tmp_path):
     with pytest.raises(UserInputError, match="no such scene file"):
         sc.load_scenario(tmp_path / "nope.yaml")
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        _objects(  # stacked: a CUBE on a CUBE
+            "{name: a, type: cube, X_WO: {translation: [0.656, -0.02, 0.805]}}",
+            "{name: b, type: cube, X_WO: {translation: [0.656, -0.02, 0.855]}}",
+        ),
+        _objects(  # side by side, touching
+            "{name: a, type: cube, X_WO: {translation: [0.656, -0.02, 0.805]}}",
+            "{name: b, type: cube, X_WO: {translation: [0.722, -0.02, 0.805]}}",
+        ),
+        _objects(  # a BASE along y next to a CUBE: 0.02 + 0.033 = 0.053 apart in x
+            "{name: a, type: cube, X_WO: {translation: [0.656, -0.02, 0.805]}}",
+            "{name: b, type: base, X_WO: {translation: [0.710, -0.02, 0.80]}}",
+        ),
+        # a CUBE at the table's far corner, its centre just on the table
+        _objects("{name: a, type: cube, X_WO: {translation: [1.04, 0.59, 0.805]}}"),
+    ],
+)
+def test_possible_scenes_load(tmp_path, text):
+    path = tmp_path / "scene.yaml"
+    path.write_text(text)
+    assert len(sc.load_scenario(path).objects) >= 1
+
+
+def test_a_turned_block_overlaps_by_its_turned_footprint(tmp_path):
+    """The BASE of the case above turned 90 degrees reaches 0.055 m in x: into the CUBE."""
+    path = tmp_path / "scene.yaml"
+    path.write_text(_objects(
+        "{name: a, type: cube, X_WO: {translation: [0.656, -0.02, 0.805]}}",
+        "{name: b, type: base, X_WO: {translation: [0.710, -0.02, 0.80],"
+        " rotation: !Rpy {deg: [0, 0, 90]}}}",
+    ))
+    with pytest.raises(UserInputError, match=r"objects\[1\]\.X_WO: 'b' overlaps 'a'"):
+        sc.load_scenario(path)
+
+
+def test_table_extent_comes_from_the_table_model():
+    table = sc.table_extent(sc.load_scenario(sc.scene_files()[0]))
+    assert table.z == pytest.approx(sc.table_top_z(sc.load_scenario(sc.scene_files()[0])))
+    assert table.x_range == pytest.approx((0.45, 1.05)) and table.y_range == pytest.approx(
+        (-0.6, 0.6)
+    )
+    assert table.covers(1.04, 0.59) and not table.covers(1.06, 0.0) and not table.covers(3, 3)

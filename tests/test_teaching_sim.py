@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from iropro_drake.paths import DIAGRAMS_DIR
-from iropro_drake.station.scenario import OBJECT_DIMS, load_scenario, table_top_z
+from iropro_drake.station.blocks import OBJECT_DIMS
+from iropro_drake.station.scenario import load_scenario, table_top_z
 from iropro_drake.teaching.anchoring import bind_by_name, taught_binding
 from iropro_drake.teaching.demo import Demonstration
 from iropro_drake.teaching.rig import ReplayRig, position_landmark

@@ -22,8 +22,8 @@ from iropro_drake.paths import PACKAGE_XML
 from iropro_drake.perception.geometry import Intrinsics, TableTop
 from iropro_drake.perception.naming import Detection, assign_names
 from iropro_drake.perception.pipeline import Perception, PerceptionConfig
+from iropro_drake.station.blocks import OBJECT_DIMS
 from iropro_drake.station.scenario import (
-    OBJECT_DIMS,
     TABLE_TOP_FRAME,
     PlacedObject,
     SceneObject,

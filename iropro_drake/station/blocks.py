@@ -101,6 +101,25 @@ class _BlockDims(Mapping):
 OBJECT_DIMS: Mapping[str, tuple[float, float, float]] = _BlockDims()
 
 
+def box_overlap(X_WA: np.ndarray, dims_a, X_WB: np.ndarray, dims_b) -> float:
+    """How deep two boxes (centre poses 4x4, full dims) interpenetrate (m): the least
+    overlap of their projections over the separating axes; <= 0 when apart or touching."""
+    R_a, R_b = X_WA[:3, :3], X_WB[:3, :3]
+    half_a, half_b = np.asarray(dims_a) / 2, np.asarray(dims_b) / 2
+    offset = X_WB[:3, 3] - X_WA[:3, 3]
+    axes = [*R_a.T, *R_b.T]
+    axes += [np.cross(a, b) for a in R_a.T for b in R_b.T]
+    depth = np.inf
+    for axis in axes:
+        norm = np.linalg.norm(axis)
+        if norm < 1e-9:  # parallel edges: covered by the face axes
+            continue
+        axis = axis / norm
+        reach = np.abs(R_a.T @ axis) @ half_a + np.abs(R_b.T @ axis) @ half_b
+        depth = min(depth, float(reach - abs(offset @ axis)))
+    return depth
+
+
 def _collision_shape(path: Path, geometry) -> tuple[np.ndarray, list[list[int]]]:
     """Vertices (n x 3) and faces (vertex indices, outward winding) of the collision mesh."""
     uri = geometry.findtext("mesh/uri")

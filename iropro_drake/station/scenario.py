@@ -11,7 +11,8 @@ beyond numpy arrays):
 - ``scenario.positions``: ``Position(name, xy, size)``, xy in the world (= base) frame.
 - ``object_poses(scenario)``: ``PlacedObject(name, type, X_WO (4x4), dims)`` with O at the
   centre of the object's bounding box; ``scenario.objects`` holds the same as loaded.
-- ``table_top_z(scenario)``: world z of the table surface.
+- ``table_top_z(scenario)``: world z of the table surface; ``table_extent(scenario)``
+  the table top's outline too (from the table's model file).
 - ``camera_pose(scenario)`` (4x4 X_WC, Drake camera frame: +z out of the lens, +x right,
   +y down) and ``camera_intrinsics(scenario)``.
 - ``scenario.reach``: which arm reaches which position with its tool pointing down.
@@ -19,12 +20,14 @@ beyond numpy arrays):
 
 import dataclasses
 import re
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from pydrake.common.schema import Transform
 from pydrake.common.yaml import yaml_dump, yaml_load_file, yaml_load_typed
+from pydrake.math import RollPitchYaw
 from pydrake.multibody.parsing import ModelDirective
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.sensors import CameraConfig
@@ -32,21 +35,17 @@ from pydrake.visualization import VisualizationConfig
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.paths import DIAGRAMS_DIR, MODELS_DIR
+from iropro_drake.station.blocks import block_dims, block_types, box_overlap
 from iropro_drake.world import BASE_HEIGHT_M, Intrinsics, Landmark, Pose
 
 STATION_DEFAULTS = DIAGRAMS_DIR / "_station.yaml"
 TABLE_TOP_FRAME = "table::table_top"
 
-# Bounding-box dimensions (x, y, z) of every object type, in the object's frame; each type
-# is the model file models/blocks/<type>.sdf.
-OBJECT_DIMS: dict[str, tuple[float, float, float]] = {
-    "cube": (0.066, 0.066, 0.05),
-    "base": (0.04, 0.11, 0.04),
-    "roof": (0.04, 0.067, 0.05),
-    "small_disc": (0.042, 0.042, 0.02),
-    "medium_disc": (0.057, 0.057, 0.02),
-    "large_disc": (0.07, 0.07, 0.02),
-}
+# Two objects overlap when their boxes interpenetrate deeper than this (m); touching
+# (stacked, side by side) is fine.
+OVERLAP_TOLERANCE = 0.001
+# An object's bottom may sink this far (m) into the table top, no further.
+TABLE_TOLERANCE = 0.001
 
 
 @dataclass
@@ -72,7 +71,8 @@ class PlacedObject:
 
 @dataclass
 class SceneObject:
-    """One movable object: ``type`` is one of OBJECT_DIMS; ``X_WO`` its initial pose."""
+    """One movable object: ``type`` names a model ``models/blocks/<type>.sdf``
+    (``blocks.block_types()``); ``X_WO`` its initial pose (bounding-box centre)."""
 
     name: str = ""
     type: str = "cube"
@@ -103,7 +103,8 @@ def load_scenario(path: str | Path):
     """Loads a scene file on top of ``diagrams/_station.yaml``; returns a ``Scenario``.
 
     Raises UserInputError (naming the file and field) for a missing file, malformed YAML,
-    an unknown field, an unknown object type or model file, or a bad value.
+    an unknown field, an unknown object type or model file, a bad value, or an
+    impossible scene (an object off the table or in it, two objects in one place).
     """
     path = Path(path)
     if not path.is_file():
@@ -186,10 +187,10 @@ def _validate(scenario, path: Path) -> None:
         if obj.name in names:
             raise UserInputError(f"{where}.name: {obj.name!r} is used twice")
         names.add(obj.name)
-        if obj.type not in OBJECT_DIMS:
+        if obj.type not in block_types():
             raise UserInputError(
                 f"{where}.type: unknown object type {obj.type!r} "
-                f"(known: {', '.join(sorted(OBJECT_DIMS))})"
+                f"(known: {', '.join(block_types())})"
             )
         if not obj.X_WO.IsDeterministic():
             raise UserInputError(f"{where}.X_WO: must be a fixed transform")
@@ -209,6 +210,38 @@ def _validate(scenario, path: Path) -> None:
             )
     if scenario.plant_config.time_step <= 0:
         raise UserInputError(f"{path}: plant_config.time_step: must be > 0 (discrete plant)")
+    _check_placements(scenario, path)
+
+
+def _check_placements(scenario, path: Path) -> None:
+    """Each object stands over the table, not sunk into it, and no two share space."""
+    table = table_extent(scenario)
+    placed = object_poses(scenario)
+    for i, obj in enumerate(placed):
+        where = f"{path}: objects[{i}].X_WO"
+        x, y, z = obj.X_WO[:3, 3]
+        if not table.covers(x, y):
+            raise UserInputError(
+                f"{where}: {obj.name!r} at ({x:.3f}, {y:.3f}) is off the table "
+                f"(its top spans x {table.x_range[0]:.3f}..{table.x_range[1]:.3f}, "
+                f"y {table.y_range[0]:.3f}..{table.y_range[1]:.3f})"
+            )
+        bottom = z - _half_height(obj)
+        if bottom < table.z - TABLE_TOLERANCE:
+            raise UserInputError(
+                f"{where}: {obj.name!r} reaches {table.z - bottom:.3f} m into the table "
+                f"(its top is at z = {table.z:.3f})"
+            )
+        for j, other in enumerate(placed[:i]):
+            if box_overlap(obj.X_WO, obj.dims, other.X_WO, other.dims) > OVERLAP_TOLERANCE:
+                raise UserInputError(
+                    f"{where}: {obj.name!r} overlaps {other.name!r} (objects[{j}])"
+                )
+
+
+def _half_height(obj) -> float:
+    """Half the object's extent along world z (its box may be turned)."""
+    return float(np.abs(obj.X_WO[2, :3]) @ np.asarray(obj.dims) / 2)
 
 
 def _model_file(url: str) -> Path:
@@ -230,7 +263,7 @@ def object_poses(scenario) -> list[PlacedObject]:
             name=obj.name,
             type=obj.type,
             X_WO=obj.X_WO.GetDeterministicValue().GetAsMatrix4(),
-            dims=OBJECT_DIMS[obj.type],
+            dims=block_dims(obj.type),
         )
         for obj in scenario.objects
     ]
@@ -252,6 +285,74 @@ def table_top_z(scenario) -> float:
                 raise UserInputError(f"{TABLE_TOP_FRAME} must be welded to the world")
             return float(weld.X_PC.GetDeterministicValue().translation()[2])
     raise UserInputError(f"directives: no add_weld of {TABLE_TOP_FRAME}")
+
+
+@dataclass(frozen=True)
+class TableExtent:
+    """The table's top surface in the world: centre (x, y), size along the table's own
+    x and y, its yaw and its height z."""
+
+    centre: tuple[float, float]
+    size: tuple[float, float]
+    yaw: float
+    z: float
+
+    def covers(self, x: float, y: float) -> bool:
+        """True if the world point (x, y) is over the table top."""
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        dx, dy = x - self.centre[0], y - self.centre[1]
+        along, across = c * dx + s * dy, -s * dx + c * dy
+        return abs(along) <= self.size[0] / 2 and abs(across) <= self.size[1] / 2
+
+    @property
+    def x_range(self) -> tuple[float, float]:
+        half = self._world_half_extent()[0]
+        return self.centre[0] - half, self.centre[0] + half
+
+    @property
+    def y_range(self) -> tuple[float, float]:
+        half = self._world_half_extent()[1]
+        return self.centre[1] - half, self.centre[1] + half
+
+    def _world_half_extent(self) -> np.ndarray:
+        c, s = abs(np.cos(self.yaw)), abs(np.sin(self.yaw))
+        return np.array([[c, s], [s, c]]) @ np.asarray(self.size) / 2
+
+
+def table_extent(scenario) -> TableExtent:
+    """The table top from the table's model file (the highest upper face of the box
+    collision shapes of ``table::table_top``) and its weld in the scenario."""
+    model, link_name = TABLE_TOP_FRAME.split("::")
+    files = [d.add_model.file for d in scenario.directives
+             if d.add_model is not None and d.add_model.name == model]
+    welds = [d.add_weld for d in scenario.directives
+             if d.add_weld is not None and d.add_weld.child == TABLE_TOP_FRAME]
+    if len(files) != 1 or len(welds) != 1:
+        raise UserInputError(f"directives: need one add_model {model!r} and one weld of "
+                             f"{TABLE_TOP_FRAME}")
+    X_WT = welds[0].X_PC.GetDeterministicValue().GetAsMatrix4()
+    link = ET.parse(_model_file(files[0])).getroot().find(f"model/link[@name='{link_name}']")
+    tops = []
+    for collision in [] if link is None else link.findall("collision"):
+        size = collision.findtext("geometry/box/size")
+        if size is None:
+            continue
+        sx, sy, sz = (float(v) for v in size.split())
+        x, y, z, roll, pitch, yaw = (float(v) for v in
+                                     (collision.findtext("pose") or "0 0 0 0 0 0").split())
+        X_TG = np.eye(4)
+        X_TG[:3, :3] = RollPitchYaw(roll, pitch, yaw).ToRotationMatrix().matrix()
+        X_TG[:3, 3] = x, y, z
+        X_WG = X_WT @ X_TG
+        if abs(X_WG[2, 2]) < 1 - 1e-9:
+            raise UserInputError(f"{files[0]}: the table top's box must lie flat")
+        centre = X_WG @ [0.0, 0.0, sz / 2, 1.0]
+        heading = float(np.arctan2(X_WG[1, 0], X_WG[0, 0]))
+        tops.append(TableExtent((float(centre[0]), float(centre[1])), (sx, sy), heading,
+                                float(centre[2])))
+    if not tops:
+        raise UserInputError(f"{files[0]}: {link_name} has no box collision shape")
+    return max(tops, key=lambda top: top.z)
 
 
 def camera_intrinsics(scenario) -> Intrinsics:

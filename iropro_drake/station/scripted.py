@@ -150,7 +150,8 @@ def pick_and_place(
     """Picks object ``name`` with the claw (side "left") or suction (side "right"), lifts
     it LIFT m, and sets it down at ``target_xy`` on a surface at ``target_surface_z``
     (default: the table). Straight-down tool; joint targets from IK."""
-    from iropro_drake.station.scenario import OBJECT_DIMS, table_top_z
+    from iropro_drake.station.blocks import OBJECT_DIMS
+    from iropro_drake.station.scenario import table_top_z
 
     if target_surface_z is None:
         target_surface_z = table_top_z(runner.scenario)

@@ -16,12 +16,13 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer
 
+from iropro_drake.station.blocks import OBJECT_DIMS
 from iropro_drake.station.kinematics import (
     arm_kinematics_for,
     kinematics_plant,
     to_rigid_transform,
 )
-from iropro_drake.station.scenario import OBJECT_DIMS, Scenario, position_landmarks
+from iropro_drake.station.scenario import Scenario, position_landmarks
 from iropro_drake.station.station import fix_default_inputs, make_station
 from iropro_drake.teaching.program import ARMS, GRIPPER_OF_ARM, Program
 from iropro_drake.teaching.source import KeyframeCommand, KeyframeTrajectorySource
