@@ -420,3 +420,24 @@ def test_package_exports_the_api():
 
     assert all(callable(f) for f in (explain, infer_action, review, solve, validate_plan))
     assert all(hasattr(planning, name) for name in planning.__all__)
+
+
+def test_one_vocabulary_for_the_shared_type_names(partial):
+    from iropro_drake import vocabulary
+    from iropro_drake.perception import knowledge
+    from iropro_drake.planning.model import PDDL_ROOT_TYPE
+
+    assert partial.types.ancestors(vocabulary.OBJECT_TYPE) == (
+        vocabulary.OBJECT_TYPE,
+        vocabulary.ELEMENT_TYPE,
+        PDDL_ROOT_TYPE,
+    )
+    assert partial.types.is_subtype(vocabulary.POSITION_TYPE, vocabulary.ELEMENT_TYPE)
+    # perception's root is ELEMENT, planning's is PDDL's built-in object above it
+    assert knowledge.ROOT_TYPE == vocabulary.ELEMENT_TYPE != PDDL_ROOT_TYPE
+    assert (knowledge.OBJECT_TYPE, knowledge.POSITION_TYPE) == (
+        vocabulary.OBJECT_TYPE,
+        vocabulary.POSITION_TYPE,
+    )
+    assert display_type(vocabulary.OBJECT_TYPE) == "OBJECT"
+    assert set(vocabulary.GRIPPER_OF_ARM) == set(vocabulary.ARMS)

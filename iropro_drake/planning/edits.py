@@ -16,7 +16,7 @@ from collections import defaultdict
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import (
-    ROOT_TYPE,
+    PDDL_ROOT_TYPE,
     Action,
     Domain,
     Literal,
@@ -27,9 +27,8 @@ from iropro_drake.planning.model import (
     display_type,
 )
 from iropro_drake.planning.reach import is_reach
+from iropro_drake.vocabulary import OBJECT_TYPE, POSITION_TYPE
 from iropro_drake.world import Atom
-
-POSITION_TYPE = "position"
 
 
 class EditRejected(UserInputError):
@@ -190,7 +189,7 @@ def generalise_parameter(domain: Domain, action_name: str, parameter: str, new_t
     try:
         param = action.parameter(parameter.lower())
         new_type = domain.types.require(_type_name(new_type))
-        if new_type == ROOT_TYPE:
+        if new_type == PDDL_ROOT_TYPE:
             raise ModelError("not-more-general", "choose a declared type, not PDDL's root")
     except ModelError as error:
         raise EditRejected(error.code, str(error)) from None
@@ -231,7 +230,7 @@ def add_types(domain: Domain, parents: dict[str, str]) -> Domain:
 def _type_name(shown: str) -> str:
     """Accept the name users see (OBJECT) or the PDDL name (obj)."""
     lowered = shown.lower()
-    return "obj" if lowered == "object" else lowered
+    return OBJECT_TYPE if lowered == "object" else lowered
 
 
 def add_precondition(domain: Domain, action_name: str, literal: Literal | str) -> Domain:

@@ -5,8 +5,10 @@ that exists is consistent (known predicates with the right arity, bound variable
 argument types that fit). Ground and lifted atoms are both ``iropro_drake.world.Atom``;
 an argument starting with ``?`` is a variable.
 
-Type names are PDDL names. The generic object type is ``obj`` (PDDL's ``object`` is the
-built-in root and is never redeclared); users see it as "OBJECT".
+Type names are PDDL names, shared with perception through ``iropro_drake.vocabulary``.
+The generic object type is ``obj`` (``OBJECT_TYPE``); PDDL's ``object`` is the built-in
+root (``PDDL_ROOT_TYPE``, above perception's root ``element``) and is never redeclared;
+users see ``obj`` as "OBJECT".
 """
 
 from __future__ import annotations
@@ -15,12 +17,13 @@ import re
 from dataclasses import dataclass, field
 from functools import cached_property
 
+from iropro_drake.vocabulary import OBJECT_TYPE
 from iropro_drake.world import Atom
 
 PDDL_ROOT_TYPE = "object"  # PDDL's built-in root type, never declared
-ROOT_TYPE = PDDL_ROOT_TYPE  # old name, kept for callers outside planning
+ROOT_TYPE = PDDL_ROOT_TYPE  # old name, still imported by iropro_drake.web; use PDDL_ROOT_TYPE
 NAME_RE = re.compile(r"^[a-z][a-z0-9_\-]*$")
-DISPLAY_NAMES = {"obj": "OBJECT", ROOT_TYPE: "ANYTHING"}
+DISPLAY_NAMES = {OBJECT_TYPE: "OBJECT", PDDL_ROOT_TYPE: "ANYTHING"}
 
 
 class ModelError(ValueError):
@@ -68,16 +71,16 @@ class TypeHierarchy:
             raise ModelError("duplicate-type", "a type is declared twice")
         for child, parent in self.parents:
             check_name(child, "type")
-            if child == ROOT_TYPE:
+            if child == PDDL_ROOT_TYPE:
                 raise ModelError(
                     "reserved-type", "'object' is PDDL's built-in root type; name it 'obj'"
                 )
-            if parent != ROOT_TYPE and parent not in table:
+            if parent != PDDL_ROOT_TYPE and parent not in table:
                 raise ModelError("unknown-type", f"type {child!r} has unknown parent {parent!r}")
         for child, _ in self.parents:
             seen = {child}
             node = table[child]
-            while node != ROOT_TYPE:
+            while node != PDDL_ROOT_TYPE:
                 if node in seen:
                     raise ModelError("type-cycle", f"type {child!r} is its own ancestor")
                 seen.add(node)
@@ -93,15 +96,15 @@ class TypeHierarchy:
 
     def names(self) -> tuple[str, ...]:
         """Every type, the root ``object`` first (for a GUI's type chooser)."""
-        return (ROOT_TYPE, *self._table)
+        return (PDDL_ROOT_TYPE, *self._table)
 
     def __contains__(self, type_name: str) -> bool:
-        return type_name == ROOT_TYPE or type_name in self._table
+        return type_name == PDDL_ROOT_TYPE or type_name in self._table
 
     def ancestors(self, type_name: str) -> tuple[str, ...]:
         """``type_name`` and its ancestors up to ``object``, nearest first."""
         chain = [type_name]
-        while chain[-1] != ROOT_TYPE:
+        while chain[-1] != PDDL_ROOT_TYPE:
             chain.append(self._table[chain[-1]])
         return tuple(chain)
 
@@ -124,7 +127,7 @@ class TypedName:
     """A parameter (``?obj``), an object or a constant, with its type."""
 
     name: str
-    type: str = ROOT_TYPE
+    type: str = PDDL_ROOT_TYPE
 
     def __post_init__(self):
         check_name(self.name.removeprefix("?"), "parameter" if is_variable(self.name) else "object")

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import (
-    ROOT_TYPE,
+    PDDL_ROOT_TYPE,
     Action,
     ConditionalEffect,
     Domain,
@@ -50,7 +50,7 @@ def _typed_list(items: tuple[TypedName, ...] | list[TypedName], keep_order: bool
     (all ``object``) lists carry no tags."""
     if not keep_order:
         items = sorted(items, key=lambda i: (i.type, i.name))
-    if all(item.type == ROOT_TYPE for item in items):
+    if all(item.type == PDDL_ROOT_TYPE for item in items):
         return " ".join(item.name for item in items)
     groups: list[tuple[str, list[str]]] = []
     for item in items:
@@ -219,7 +219,7 @@ def _name(value) -> str:
 def _type_of(type_tags, source: str, text: str, what: str) -> str:
     tags = sorted(_name(t) for t in type_tags)
     if not tags:
-        return ROOT_TYPE
+        return PDDL_ROOT_TYPE
     if len(tags) > 1:
         raise _error(
             source,
@@ -309,9 +309,11 @@ def _program_ids(text: str) -> dict[str, str]:
 def parse_domain(text: str, source: str = "<domain>") -> Domain:
     parsed = _parse(text, source, _domain_parser())
     _check_requirements(parsed.requirements, text, source)
-    parents = {_name(k): _name(v) if v is not None else ROOT_TYPE for k, v in parsed.types.items()}
-    for parent in set(parents.values()) - set(parents) - {ROOT_TYPE}:
-        parents[parent] = ROOT_TYPE  # a type named only as a parent is declared implicitly
+    parents = {
+        _name(k): _name(v) if v is not None else PDDL_ROOT_TYPE for k, v in parsed.types.items()
+    }
+    for parent in set(parents.values()) - set(parents) - {PDDL_ROOT_TYPE}:
+        parents[parent] = PDDL_ROOT_TYPE  # a type named only as a parent is declared implicitly
     try:
         types = TypeHierarchy.of(parents)
     except ModelError as error:
