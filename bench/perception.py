@@ -19,8 +19,11 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import logging  # noqa: E402
 import platform  # noqa: E402
+import sys  # noqa: E402
 import time  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
 
 import numpy as np  # noqa: E402
 from pydrake.common.schema import Transform  # noqa: E402
@@ -33,92 +36,188 @@ from scipy.spatial import cKDTree  # noqa: E402
 
 from iropro_drake.paths import DIAGRAMS_DIR  # noqa: E402
 from iropro_drake.perception.geometry import depth_to_world, fit_plane  # noqa: E402
+from iropro_drake.perception.knowledge import load_types  # noqa: E402
 from iropro_drake.perception.naming import Detection, assign_names  # noqa: E402
 from iropro_drake.perception.pipeline import add_depth_noise  # noqa: E402
-from iropro_drake.perception.scene import perception_for, true_landmarks  # noqa: E402
+from iropro_drake.perception.scene import perception_for  # noqa: E402
 from iropro_drake.perception.segmentation import (  # noqa: E402
     EIGHT_CONNECTED,
     clusters,
     object_mask,
 )
-from iropro_drake.station.blocks import OBJECT_DIMS  # noqa: E402
 from iropro_drake.station.scenario import (  # noqa: E402
-    PlacedObject,
     SceneObject,
     camera_pose,
     load_scenario,
     replace,
-    table_top_z,
 )
 from iropro_drake.station.station import fix_default_inputs, make_station  # noqa: E402
+from iropro_drake.world import Atom  # noqa: E402
 
 TYPES = ("cube", "base", "roof")
+SIZES = load_types().sizes  # (x, y, z) of each type, from the one type file
 POOL = 6  # objects of each type in the one station built for all scenes
 PARKED = (-3.0, 0.0, 0.3)  # behind the robot, out of the camera's view
-AREA = ((0.56, 0.86), (-0.42, 0.34))  # where blocks are dropped (inside the table region)
 GAP = 0.02  # at least this between footprints of separate stacks
 ON_BAND = (0.06, 0.08)  # centres this far from a position are ambiguous: not sampled
 # Stacks allowed by the stackable rules: (bottom, top, ...).
 STACK_KINDS = (("base", "cube"), ("cube", "roof"), ("base", "roof"), ("cube", "cube"),
                ("base", "base"), ("base", "cube", "roof"))
+# Where a column is dropped, with its odds: on a marked position (±2 cm), anywhere on the
+# visible table, next to the image's edge (4-25 px inside it), next to the table's edge
+# (from 1 cm over it to 2 cm inside); a single block may instead be cut by the image's
+# edge (its centre in view, a top corner at least 6 px out).
+PLACES = {"position": 0.25, "table": 0.4, "image_edge": 0.15, "table_edge": 0.12, "cut": 0.08}
+IN_VIEW_PX = 4  # a block counts as wholly in view with every corner this far inside
+CUT_PX = 6  # ... and as cut with a top corner this far outside
 
 
-def in_view(xy, radius, top_z, X_WC, intrinsics) -> bool:
-    """Whether a block's bounding cylinder lies wholly inside the camera image."""
-    corners = np.array([(xy[0] + dx, xy[1] + dy, z) for dx in (-radius, radius)
-                        for dy in (-radius, radius) for z in (top_z - 0.15, top_z)])
-    p_C = (corners - X_WC[:3, 3]) @ X_WC[:3, :3]
-    u = intrinsics.fx * p_C[:, 0] / p_C[:, 2] + intrinsics.cx
-    v = intrinsics.fy * p_C[:, 1] / p_C[:, 2] + intrinsics.cy
-    return bool(np.all((u >= 2) & (u < intrinsics.width - 2) & (v >= 2)
-                       & (v < intrinsics.height - 2)))
+@dataclass(frozen=True)
+class Block:
+    """One placed block; ``on`` names what it stands on (a block, a position or None)."""
+
+    name: str
+    type: str
+    X_WO: np.ndarray
+    on: str | None
+    cut: bool = False
 
 
-def random_scene(rng: np.random.Generator, positions_xy: np.ndarray, table_z: float,
-                 visible=lambda xy, radius: True):
-    """Objects (type, X_WO) of one scene: 1-6 blocks, 0-2 stacks, on and off positions,
-    each wholly in view (``visible``)."""
-    n_blocks = int(rng.integers(1, 7))
-    n_stacks = int(rng.integers(0, min(2, n_blocks // 2) + 1))
-    columns = []
-    left = n_blocks
-    for _ in range(n_stacks):
-        kinds = [k for k in STACK_KINDS if len(k) <= left - (n_stacks - len(columns) - 1) * 2]
-        column = kinds[int(rng.integers(len(kinds)))]
-        columns.append(column)
-        left -= len(column)
-    columns += [(TYPES[int(rng.integers(3))],) for _ in range(left)]
-    placed, footprints = [], []
-    free_positions = list(range(len(positions_xy)))
-    for column in columns:
-        radius = np.hypot(*OBJECT_DIMS[column[0]][:2]) / 2.0
-        radius = max(radius, *(np.hypot(*OBJECT_DIMS[t][:2]) / 2.0 for t in column))
-        for _ in range(200):
-            if free_positions and rng.random() < 0.5:
-                k = free_positions[int(rng.integers(len(free_positions)))]
-                xy = positions_xy[k] + rng.uniform(-0.02, 0.02, 2)
+def block_corners(X_WO: np.ndarray, dims) -> np.ndarray:
+    """The 8 corners (8, 3) of a block's bounding box in the world."""
+    half = np.asarray(dims) / 2.0
+    local = np.array([(sx, sy, sz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    return (local * half) @ X_WO[:3, :3].T + X_WO[:3, 3]
+
+
+def pixel_margin(points: np.ndarray, X_WC: np.ndarray, K) -> float:
+    """The smallest distance in pixels from the points' projections to the image border
+    (negative when one is outside)."""
+    p_C = (points - X_WC[:3, 3]) @ X_WC[:3, :3]
+    if np.any(p_C[:, 2] <= 0):
+        return -np.inf
+    u = K.fx * p_C[:, 0] / p_C[:, 2] + K.cx
+    v = K.fy * p_C[:, 1] / p_C[:, 2] + K.cy
+    return float(np.min([u + 0.5, K.width - 0.5 - u, v + 0.5, K.height - 0.5 - v]))
+
+
+class SceneSampler:
+    """Random scenes over the visible table: 1-6 blocks, 0-2 stacks, any yaw, placed as
+    PLACES says; truth kept as built (what stands on what), not computed back."""
+
+    def __init__(self, perception, X_WC, sizes):
+        self.table = perception.table
+        self.positions = [(p.name, np.asarray(p.pose.xyz[:2])) for p in perception.positions]
+        self.on_distance = perception.config.on_distance_m
+        self.X_WC, self.K, self.sizes = X_WC, perception.intrinsics, sizes
+
+    def scene(self, rng: np.random.Generator) -> list[Block]:
+        n_blocks = int(rng.integers(1, 7))
+        n_stacks = int(rng.integers(0, min(2, n_blocks // 2) + 1))
+        columns, left = [], n_blocks
+        for _ in range(n_stacks):
+            kinds = [k for k in STACK_KINDS
+                     if len(k) <= left - (n_stacks - len(columns) - 1) * 2]
+            columns.append(kinds[int(rng.integers(len(kinds)))])
+            left -= len(columns[-1])
+        columns += [(TYPES[int(rng.integers(3))],) for _ in range(left)]
+        blocks, footprints, taken = [], [], set()
+        for column in columns:
+            placed = self._column(rng, column, footprints, taken, len(blocks))
+            if placed is not None:
+                blocks += placed
+        return blocks
+
+    def _column(self, rng, column, footprints, taken, first):
+        radius = max(np.hypot(*self.sizes[t][:2]) / 2.0 for t in column)
+        names, weights = zip(*PLACES.items(), strict=True)
+        weights = np.array(weights) * [len(column) == 1 or n != "cut" for n in names]
+        for _ in range(300):
+            place = names[rng.choice(len(names), p=weights / weights.sum())]
+            free = [k for k, (name, _) in enumerate(self.positions) if name not in taken]
+            if place == "position" and free:
+                name, xy = self.positions[free[int(rng.integers(len(free)))]]
+                xy = xy + rng.uniform(-0.02, 0.02, 2)
             else:
-                xy = np.array([rng.uniform(*AREA[0]), rng.uniform(*AREA[1])])
-            nearest = np.min(np.linalg.norm(positions_xy - xy, axis=1))
-            if ON_BAND[0] <= nearest <= ON_BAND[1] or not visible(xy, radius):
+                local = rng.uniform(-0.5, 0.5, 2) * (np.asarray(self.table.size) + 0.02)
+                xy = self.table.corners().mean(axis=0) + self._to_world(local)
+            nearest = min(((float(np.linalg.norm(p - xy)), n) for n, p in self.positions),
+                          default=(np.inf, None))
+            if ON_BAND[0] <= nearest[0] <= ON_BAND[1]:
                 continue
-            if all(np.linalg.norm(xy - c) >= radius + r + GAP for c, r in footprints):
-                break
-        else:
-            continue
-        footprints.append((xy, radius))
-        free_positions = [k for k in free_positions
-                          if np.linalg.norm(positions_xy[k] - xy) > radius + 0.03]
-        yaw = rng.uniform(0.0, np.pi)
-        bottom = table_z
-        for type_name in column:
-            jitter = rng.uniform(-0.003, 0.003, 2) if bottom > table_z else np.zeros(2)
-            height = OBJECT_DIMS[type_name][2]
+            if any(np.linalg.norm(xy - c) < radius + r + GAP for c, r in footprints):
+                continue
+            blocks = self._stack(rng, column, xy, first)
+            if not self._fits(place, blocks):
+                continue
+            footprints.append((xy, radius))
+            under = nearest[1] if nearest[0] <= self.on_distance else None
+            if under is not None:
+                taken.add(under)
+            names = [f"{t}_{first + k}" for k, (t, _) in enumerate(blocks)]
+            supports = [under, *names[:-1]]
+            return [Block(name, t, X, on, place == "cut")
+                    for name, (t, X), on in zip(names, blocks, supports, strict=True)]
+        return None
+
+    def _to_world(self, local):
+        c, s = np.cos(self.table.yaw), np.sin(self.table.yaw)
+        return np.array([c * local[0] - s * local[1], s * local[0] + c * local[1]])
+
+    def _stack(self, rng, column, xy, first):
+        yaw = rng.uniform(0.0, 2 * np.pi)
+        bottom = self.table.z
+        blocks = []
+        for k, type_name in enumerate(column):
+            jitter = rng.uniform(-0.003, 0.003, 2) if k else np.zeros(2)
+            height = self.sizes[type_name][2]
             X = RigidTransform(RollPitchYaw(0, 0, yaw), [*(xy + jitter), bottom + height / 2])
-            placed.append((type_name, X.GetAsMatrix4()))
+            blocks.append((type_name, X.GetAsMatrix4()))
             bottom += height
             yaw += rng.uniform(-0.15, 0.15)
-    return placed
+        return blocks
+
+    def _fits(self, place, blocks) -> bool:
+        corners = np.vstack([block_corners(X, self.sizes[t]) for t, X in blocks])
+        margin = pixel_margin(corners, self.X_WC, self.K)
+        local = np.abs(self.table.local_xy(corners[:, :2]))
+        inside = float(np.min(np.asarray(self.table.size) / 2.0 - local))  # < 0: overhang
+        if place == "cut":
+            (t, X), = blocks
+            tops = corners[corners[:, 2] > X[2, 3]]
+            return (inside >= 0 and pixel_margin(X[None, :3, 3], self.X_WC, self.K) >= 0
+                    and pixel_margin(tops, self.X_WC, self.K) <= -CUT_PX)
+        if margin < IN_VIEW_PX:
+            return False
+        if place == "image_edge":
+            return margin <= 25 and inside >= 0
+        if place == "table_edge":
+            return -0.01 <= inside <= 0.02
+        return inside >= 0
+
+
+def truth_atoms(blocks: list[Block], position_names, knowledge) -> frozenset[Atom]:
+    """The state as built: ``on`` as stacked, ``clear`` where nothing was put, the type
+    facts from the type file (a cut block is seen as the generic type)."""
+    types = {b.name: seen_type(b) for b in blocks} | {n: "position" for n in position_names}
+    atoms = {Atom(predicate="on", args=(b.name, b.on)) for b in blocks if b.on is not None}
+    under = {b.on for b in blocks}
+    for name, type_name in types.items():
+        if name not in under:
+            atoms.add(Atom(predicate="clear", args=(name,)))
+        if knowledge.is_flat(type_name):
+            atoms.add(Atom(predicate="flat", args=(name,)))
+        if type_name != "position" and knowledge.is_thin(type_name):
+            atoms.add(Atom(predicate="thin", args=(name,)))
+    for b in blocks:
+        for other, type_name in types.items():
+            if other != b.name and knowledge.can_stack(types[b.name], type_name):
+                atoms.add(Atom(predicate="stackable", args=(b.name, other)))
+    return frozenset(atoms)
+
+
+def seen_type(block: Block) -> str:
+    return "obj" if block.cut else block.type
 
 
 class PoolRenderer:
@@ -137,15 +236,15 @@ class PoolRenderer:
         self.bodies = {(t, k): self.plant.GetBodyByName(t, self.plant.GetModelInstanceByName(
             f"{t}_{k}")) for t in TYPES for k in range(POOL)}
 
-    def render(self, placed):
+    def render(self, blocks: list[Block]):
         used = {t: 0 for t in TYPES}
         for (t, k), body in self.bodies.items():
             X = RigidTransform([PARKED[0] - 0.2 * k, PARKED[1] + 0.3 * TYPES.index(t), PARKED[2]])
             self.plant.SetFreeBodyPose(self.plant_context, body, X)
-        for type_name, X_WO in placed:
-            body = self.bodies[(type_name, used[type_name])]
-            used[type_name] += 1
-            self.plant.SetFreeBodyPose(self.plant_context, body, RigidTransform(X_WO))
+        for block in blocks:
+            body = self.bodies[(block.type, used[block.type])]
+            used[block.type] += 1
+            self.plant.SetFreeBodyPose(self.plant_context, body, RigidTransform(block.X_WO))
         image = self.station.GetOutputPort("camera.depth_image").Eval(self.context)
         X_WC = self.station.GetOutputPort("camera.X_WC").Eval(self.context).GetAsMatrix4()
         return np.array(image.data, dtype=np.float32)[..., 0], X_WC
@@ -172,7 +271,7 @@ class Open3dReference:
         self.crop = o3d.geometry.AxisAlignedBoundingBox([x0, y0, z - 0.05], [x1, y1, z + 0.25])
         self.voxel, self.eps, self.min_points = voxel, eps, min_points
 
-    def perceive(self, depth, X_WC, previous=()):
+    def perceive(self, depth, X_WC):
         o3d = self.o3d
         seg = self.perception.config.segmentation
         image = o3d.geometry.Image(np.ascontiguousarray(np.nan_to_num(depth, posinf=0.0)))
@@ -210,27 +309,38 @@ class Open3dReference:
             dims = (float(extent[flat_axes[0]]), float(extent[flat_axes[1]]), height)
             verdict = self.perception.knowledge.classify(dims)
             detections.append(Detection(verdict.type, verdict.confidence, X_WB, dims))
-        objects = assign_names(detections, [lm for lm in previous if lm.type != "position"])
+        objects = assign_names(detections)
         table_z = -(offset + normal[:2] @ np.mean(
             [p.pose.xyz[:2] for p in self.perception.positions], axis=0)) / normal[2]
         return self.perception.state(objects, table_z=float(table_z))
 
 
-def score(state, truth, truth_state):
-    """Per scene: (types right, objects), pose and dims errors of matches, exact state."""
+def score(state, blocks: list[Block], truth: frozenset[Atom]):
+    """Per scene: the blocks whose type (and cut flag) is right, the blocks, pose and dims
+    errors of the wholly seen ones matched, objects seen that match none, and whether the
+    state is exactly the truth once each seen object takes the name of the block it
+    matches (one to one, nearest centres; names come from the camera alone)."""
     seen = [lm for lm in state.landmarks if lm.type != "position"]
-    cost = np.array([[np.linalg.norm(np.subtract(s.pose.xyz, t.pose.xyz)) for t in truth]
-                     for s in seen]).reshape(len(seen), len(truth))
-    right, pose_errors, dims_errors = 0, [], []
-    if seen and truth:
+    cost = np.array([[np.linalg.norm(np.subtract(s.pose.xyz, b.X_WO[:3, 3])) for b in blocks]
+                     for s in seen]).reshape(len(seen), len(blocks))
+    right, pose_errors, dims_errors, rename = 0, [], [], {}
+    if seen and blocks:
         for i, j in zip(*linear_sum_assignment(cost), strict=True):
-            if cost[i, j] > 0.03:
+            block = blocks[j]
+            if cost[i, j] > (0.06 if block.cut else 0.03):
                 continue
-            right += seen[i].type == truth[j].type
-            pose_errors.append(cost[i, j] * 1000)
-            dims_errors.append(np.abs(np.subtract(seen[i].dims, truth[j].dims)).max() * 1000)
-    exact = state.atom_set() == truth_state.atom_set()
-    return right, len(truth), pose_errors, dims_errors, exact
+            rename[seen[i].name] = block.name
+            right += seen[i].type == seen_type(block) and seen[i].partly_out_of_view == block.cut
+            if not block.cut:
+                pose_errors.append(cost[i, j] * 1000)
+                dims = np.abs(np.sort(seen[i].dims[:2]) - np.sort(SIZES[block.type][:2]))
+                dz = abs(seen[i].dims[2] - SIZES[block.type][2])
+                dims_errors.append(max(float(dims.max()), dz) * 1000)
+    renamed = frozenset(
+        Atom(predicate=a.predicate, args=tuple(rename.get(x, x) for x in a.args))
+        for a in state.atoms
+    )
+    return right, len(blocks), pose_errors, dims_errors, len(seen) - len(rename), renamed == truth
 
 
 def summary(rows, latencies):
@@ -240,7 +350,8 @@ def summary(rows, latencies):
     dims = [e for r in rows for e in r[3]]
     return {
         "type_accuracy": round(right / total, 4),
-        "state_exact_match": round(float(np.mean([r[4] for r in rows])), 4),
+        "state_exact_match": round(float(np.mean([r[5] for r in rows])), 4),
+        "extra_objects": int(sum(r[4] for r in rows)),
         "pose_error_mm_p95": round(float(np.percentile(poses, 95)), 2),
         "dims_error_mm_p95": round(float(np.percentile(dims, 95)), 2),
         "latency_ms_median": round(float(np.median(latencies)) * 1000, 2),
@@ -302,50 +413,62 @@ def clustering_costs(perception, frames):
     }
 
 
+def open3d_reference(perception):
+    """The reference pipeline, or None (saying why in one line) without Open3D."""
+    try:
+        return Open3dReference(perception)
+    except ImportError:
+        logging.warning("Open3D reference skipped: it needs `make bench` (the bench extra)")
+        return None
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=2026)
     parser.add_argument("--no-open3d", action="store_true")
+    parser.add_argument("--only", type=int, nargs="*", help="run these scene indices only")
+    parser.add_argument("--show-failures", action="store_true",
+                        help="print each scene not seen exactly to stderr")
     args = parser.parse_args()
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
     scenario = load_scenario(DIAGRAMS_DIR / "task1.yaml")
-    table_z = table_top_z(scenario)
     perception = perception_for(scenario)
-    positions_xy = np.array([p.pose.xyz[:2] for p in perception.positions])
     renderer = PoolRenderer(scenario)
-    X_WC = camera_pose(scenario)
-
-    def visible(xy, radius):
-        return in_view(xy, radius, table_z + 0.15, X_WC, perception.intrinsics)
-
+    sampler = SceneSampler(perception, camera_pose(scenario), SIZES)
+    position_names = [p.name for p in perception.positions]
     rng = np.random.default_rng(args.seed)
-    noise_rng = np.random.default_rng(args.seed + 1)
     pipelines = {"ours": perception}
-    if not args.no_open3d:
-        pipelines["open3d"] = Open3dReference(perception)
+    reference = None if args.no_open3d else open3d_reference(perception)
+    if reference is not None:
+        pipelines["open3d"] = reference
     rows = {name: [] for name in (*pipelines, "ours_noisy")}
     latency = {name: [] for name in rows}
     cpu = {name: [] for name in rows}
-    frames = []
+    frames, places = [], []
     start = time.perf_counter()
-    for _ in range(args.scenes):
-        placed = random_scene(rng, positions_xy, table_z, visible)
-        truth = true_landmarks([PlacedObject(f"o{i}", t, X, OBJECT_DIMS[t])
-                                for i, (t, X) in enumerate(placed)])
-        truth_state = perception.state(truth)
-        depth, X_WC = renderer.render(placed)
+    for index in range(args.scenes):
+        blocks = sampler.scene(rng)
+        if args.only is not None and index not in args.only:
+            continue
+        places.append(sum(b.cut for b in blocks))
+        truth = truth_atoms(blocks, position_names, perception.knowledge)
+        depth, X_WC = renderer.render(blocks)
         frames.append((depth, X_WC))
         inputs = {name: (pipe, depth) for name, pipe in pipelines.items()}
+        noise_rng = np.random.default_rng([args.seed + 1, index])
         inputs["ours_noisy"] = (perception, add_depth_noise(depth, noise_rng))
         for name, (pipe, frame_depth) in inputs.items():
             t0, c0 = time.perf_counter(), time.process_time()
-            state = pipe.perceive(frame_depth, X_WC, previous=truth)
+            state = pipe.perceive(frame_depth, X_WC)
             latency[name].append(time.perf_counter() - t0)
             cpu[name].append(time.process_time() - c0)
-            rows[name].append(score(state, truth, truth_state))
+            rows[name].append(score(state, blocks, truth))
+            if args.show_failures and name != "open3d" and not rows[name][-1][5]:
+                show_failure(index, name, blocks, state, truth)
     total_s = time.perf_counter() - start
-    result = {"bench": "perception", "scenes": args.scenes, "seed": args.seed,
-              "objects": sum(r[1] for r in rows["ours"])}
+    result = {"bench": "perception", "scenes": len(frames), "seed": args.seed,
+              "objects": sum(r[1] for r in rows["ours"]), "cut_objects": int(sum(places))}
     for name in rows:
         result[name] = summary(rows[name], latency[name])
         result[name]["cpu_ms_median"] = round(float(np.median(cpu[name])) * 1000, 2)
@@ -357,6 +480,20 @@ def main() -> None:
     result["load_average_1min"] = round(os.getloadavg()[0], 2)
     result["wall_s"] = round(total_s, 1)
     print(json.dumps(result))
+
+
+def show_failure(index, name, blocks, state, truth):
+    seen = [lm for lm in state.landmarks if lm.type != "position"]
+    lines = [f"scene {index} ({name}) not seen exactly:"]
+    lines += [f"  true {b.name} {b.type}{' cut' if b.cut else ''} on {b.on} at "
+              f"{np.round(b.X_WO[:3, 3], 3).tolist()} yaw "
+              f"{np.degrees(np.arctan2(b.X_WO[1, 0], b.X_WO[0, 0])):.0f}" for b in blocks]
+    lines += [f"  seen {lm.name} {lm.type} {lm.type_confidence:.2f}"
+              f"{' cut' if lm.partly_out_of_view else ''} at {np.round(lm.pose.xyz, 3).tolist()}"
+              f" dims {np.round(np.multiply(lm.dims, 1000)).tolist()}" for lm in seen]
+    lines += [f"  on seen: {sorted(a.to_pddl() for a in state.atoms if a.predicate == 'on')}",
+              f"  on true: {sorted(a.to_pddl() for a in truth if a.predicate == 'on')}"]
+    print("\n".join(lines), file=sys.stderr)
 
 
 if __name__ == "__main__":
