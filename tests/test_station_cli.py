@@ -2,6 +2,7 @@
 
 import json
 import signal
+import socket
 import subprocess
 import sys
 
@@ -111,3 +112,25 @@ def test_run_serves_meshcat_on_localhost_until_ctrl_c():
         if process.poll() is None:
             process.kill()
             process.wait()
+
+
+@pytest.mark.parametrize(
+    ("port", "message"),
+    [("-5", "a port is 1-65535"), ("0", "a port is 1-65535"), ("99999", "a port is 1-65535"),
+     ("seven", "not a number")],
+)
+def test_run_refuses_a_bad_port_in_one_line(capsys, port, message):
+    assert main(["run", str(DIAGRAMS_DIR / "task1.yaml"), f"--port={port}"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.splitlines() == [f"iropro run: --port {port}: {message}"]
+
+
+def test_run_on_a_port_in_use_says_so_instead_of_moving(capsys):
+    with socket.socket() as busy:
+        busy.bind(("localhost", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        assert main(["run", str(DIAGRAMS_DIR / "task1.yaml"), "--port", str(port)]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith(f"iropro run: --port {port}: in use")

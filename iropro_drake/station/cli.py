@@ -23,7 +23,9 @@ def register(subparsers) -> None:
         "run", help="the station in Meshcat (localhost), left arm relaxed, until Ctrl-C"
     )
     run.add_argument("scene", nargs="?", type=Path, default=DEFAULT_SCENE)
-    run.add_argument("--port", type=int, default=None, help="Meshcat port (default 7000+)")
+    run.add_argument(
+        "--port", default=None, help="Meshcat port, 1-65535 (default: the first free from 7000)"
+    )
     run.set_defaults(handler=run_handler)
 
     simulate = subparsers.add_parser("simulate", help="simulate a scene headless, time it")
@@ -92,6 +94,19 @@ def snapshot_handler(args) -> int:
     return 0
 
 
+def meshcat_port(text: str | None) -> int | None:
+    """The ``--port`` value as a port number (None: let Meshcat choose)."""
+    if text is None:
+        return None
+    try:
+        port = int(text)
+    except ValueError:
+        raise UserInputError(f"--port {text}: not a number") from None
+    if not 1 <= port <= 65535:
+        raise UserInputError(f"--port {text}: a port is 1-65535")
+    return port
+
+
 def run_handler(args) -> int:
     import numpy as np
     from pydrake.geometry import Meshcat, MeshcatParams
@@ -101,11 +116,16 @@ def run_handler(args) -> int:
     from iropro_drake.station.scenario import load_scenario
     from iropro_drake.station.station import fix_default_inputs, make_station
 
+    port = meshcat_port(args.port)
     scenario = load_scenario(args.scene)
-    params = MeshcatParams(host="localhost")
-    if args.port is not None:
-        params.port = args.port
-    meshcat = Meshcat(params)
+    params = MeshcatParams(host="localhost", port=port)
+    try:
+        meshcat = Meshcat(params)
+    except RuntimeError as error:  # Drake: "Meshcat failed to open a websocket port."
+        if port is None:
+            raise
+        raise UserInputError(f"--port {port}: in use or not available; choose another, "
+                             "or leave --port out to take a free one") from error
     station = make_station(scenario=scenario, meshcat=meshcat)
     meshcat.SetCameraPose(np.array(VIEW_EYE_W), np.array(VIEW_TARGET_W))
     simulator = Simulator(station)
