@@ -1,10 +1,12 @@
 """`iropro simulate` / `iropro snapshot`: output, files, and one-line errors (exit 2)."""
 
 import json
+import select
 import signal
 import socket
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -13,8 +15,13 @@ from pydrake.systems.sensors import ImageIo
 from iropro_drake.cli import main
 from iropro_drake.paths import DIAGRAMS_DIR
 
+PROCESS_TIMEOUT_S = 120  # every wait on a process is bounded
+
 
 def test_simulate_prints_one_json_line():
+    """The figures agree with the test's own clock: the process ran at least as long as the
+    simulation it reports, so the rate is at least sim time over the process's wall time."""
+    started = time.perf_counter()
     result = subprocess.run(
         [
             sys.executable,
@@ -28,15 +35,16 @@ def test_simulate_prints_one_json_line():
         ],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=PROCESS_TIMEOUT_S,
         check=False,
     )
+    process_wall = time.perf_counter() - started
     assert result.returncode == 0, result.stderr
     (line,) = result.stdout.splitlines()
     figures = json.loads(line)
     assert figures["sim_time"] == pytest.approx(0.2)
-    assert figures["wall_time"] > 0
-    assert figures["realtime_rate"] == pytest.approx(0.2 / figures["wall_time"], rel=0.01)
+    assert 0 < figures["wall_time"] <= process_wall
+    assert figures["realtime_rate"] >= 0.99 * 0.2 / process_wall
 
 
 def test_snapshot_writes_images_and_ground_truth(tmp_path):
@@ -87,7 +95,7 @@ def test_bad_scene_from_the_shell_has_no_traceback(tmp_path):
         [sys.executable, "-m", "iropro_drake.cli", "simulate", str(path)],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=PROCESS_TIMEOUT_S,
         check=False,
     )
     assert result.returncode == 2
@@ -96,22 +104,45 @@ def test_bad_scene_from_the_shell_has_no_traceback(tmp_path):
     ]
 
 
-def test_run_serves_meshcat_on_localhost_until_ctrl_c():
+def _line_within(stream, seconds: float) -> str:
+    """The next line of a process's output, or '' if none comes within ``seconds``."""
+    ready, _, _ = select.select([stream], [], [], seconds)
+    return stream.readline() if ready else ""
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl_c", "sigterm"])
+def test_run_serves_meshcat_on_localhost_until_stopped(stop):
     process = subprocess.Popen(
         [sys.executable, "-m", "iropro_drake.cli", "run", str(DIAGRAMS_DIR / "task1.yaml")],
         stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
         text=True,
     )
     try:
-        line = process.stdout.readline()
+        line = _line_within(process.stdout, PROCESS_TIMEOUT_S)
         assert line.startswith("Meshcat: http://localhost:"), line
-        process.send_signal(signal.SIGINT)
-        assert process.wait(timeout=60) == 0
+        process.send_signal(stop)
+        assert process.wait(timeout=PROCESS_TIMEOUT_S) == 0
+        assert _line_within(process.stdout, 5).strip() == "stopped"
     finally:
         if process.poll() is None:
             process.kill()
-            process.wait()
+            process.wait(timeout=PROCESS_TIMEOUT_S)
+
+
+def test_snapshot_overview_is_a_view_of_the_whole_station(tmp_path):
+    scene = str(DIAGRAMS_DIR / "task8.yaml")
+    assert main(["snapshot", scene, "--out", str(tmp_path), "--overview"]) == 0
+    overview = np.asarray(ImageIo().Load(tmp_path / "overview.png").data)[:, :, :3]
+    rgb = np.asarray(ImageIo().Load(tmp_path / "rgb.png").data)[:, :, :3]
+    assert overview.shape[:2] == (768, 1024)
+    # Baxter's red links fill part of the overview; the head camera sees only the table.
+    assert _red_share(overview) > 0.02 and _red_share(rgb) < 0.001
+
+
+def _red_share(image: np.ndarray) -> float:
+    r, g, b = (image[:, :, k].astype(int) for k in range(3))
+    return float(np.mean((r > 60) & (r > 2 * g) & (r > 2 * b)))
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import time
 from pathlib import Path
 
@@ -20,7 +21,7 @@ VIEW_EYE_W, VIEW_TARGET_W = (2.2, -1.6, 1.9), (0.5, 0.0, 0.8)
 
 def register(subparsers) -> None:
     run = subparsers.add_parser(
-        "run", help="the station in Meshcat (localhost), left arm relaxed, until Ctrl-C"
+        "run", help="the station in Meshcat (localhost), left arm relaxed, until Ctrl-C or SIGTERM"
     )
     run.add_argument("scene", nargs="?", type=Path, default=DEFAULT_SCENE)
     run.add_argument(
@@ -94,6 +95,10 @@ def snapshot_handler(args) -> int:
     return 0
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def meshcat_port(text: str | None) -> int | None:
     """The ``--port`` value as a port number (None: let Meshcat choose)."""
     if text is None:
@@ -134,6 +139,7 @@ def run_handler(args) -> int:
     fix_default_inputs(station, context, scenario)
     simulator.set_target_realtime_rate(1.0)
     simulator.Initialize()
+    signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops it as cleanly as Ctrl-C
     try:  # Ctrl-C is the normal way out, from the moment the URL is shown
         print(
             f"Meshcat: {meshcat.web_url()}  (left arm relaxed: ctrl-drag it; Ctrl-C to stop)",
