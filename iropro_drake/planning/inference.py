@@ -55,6 +55,19 @@ def infer_action(
     are used when ``object_types`` does not name an object). Raises UserInputError when
     nothing changed or an object's type is unknown.
     """
+    return infer_demonstration(name, before, after, object_types, program_id=program_id)[0]
+
+
+def infer_demonstration(
+    name: str,
+    before: State,
+    after: State,
+    object_types: Mapping[str, str] | None = None,
+    *,
+    program_id: str | None = None,
+) -> tuple[Action, dict[str, str]]:
+    """``infer_action`` and the object each parameter was lifted from (``?obj`` ->
+    ``cube1``): what links a parameter to the keyframe role taught on that object."""
     o1, o2 = _atoms(before), _atoms(after)
     types = _types_from((before, after)) | dict(object_types or {})
     removed = sorted(o1 - o2, key=atom_key)
@@ -85,7 +98,7 @@ def infer_action(
     def lift(a: Atom) -> Atom:
         return Atom(predicate=a.predicate, args=tuple(variables[arg] for arg in a.args))
 
-    return Action(
+    action = Action(
         name=name.strip().lower(),
         parameters=tuple(TypedName(variables[o], types[o]) for o in objects),
         preconditions=tuple(Literal(lift(a)) for a in removed),
@@ -93,3 +106,4 @@ def infer_action(
         del_effects=tuple(lift(a) for a in removed),
         program_id=program_id,
     )
+    return action, {variable: obj for obj, variable in variables.items()}

@@ -58,6 +58,15 @@ def tool_down_rotation(yaw: float) -> RotationMatrix:
     return RotationMatrix(np.column_stack([np.cross(y, z), y, z]))
 
 
+def tool_down_pose(xyz, yaw: float) -> Pose:
+    """X_WG with the tool pointing straight down at ``xyz``, its y axis heading ``yaw``:
+    the one "tool down" convention of teaching, reach and execution."""
+    X = np.eye(4)
+    X[:3, :3] = tool_down_rotation(yaw).matrix()
+    X[:3, 3] = xyz
+    return Pose.from_matrix(X)
+
+
 def to_rigid_transform(pose: Pose) -> RigidTransform:
     return RigidTransform(pose.matrix())
 

@@ -9,6 +9,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from iropro_drake.station.drivers import arm_is_relaxed
 from iropro_drake.station.kinematics import ArmKinematics
 from iropro_drake.teaching.program import Program
 from iropro_drake.teaching.replay import INITIAL_GRIPPER, plan_replay
@@ -37,6 +38,16 @@ class KeyframeCommand:
 
 
 @dataclass(frozen=True)
+class HaltCommand:
+    """Stop where the arm is now (the desired state stops moving) and hold there."""
+
+    sequence: int = 0
+
+    def __deepcopy__(self, memo):
+        return self
+
+
+@dataclass(frozen=True)
 class _Run:
     """What the source is doing; immutable, so cloning the abstract state is free."""
 
@@ -55,8 +66,12 @@ class KeyframeTrajectorySource(LeafSystem):
     """Plans a ``KeyframeCommand`` when it arrives and plays the trajectory.
 
     Input ports:
-      - ``command``: abstract ``KeyframeCommand`` (unconnected or unset = hold still).
+      - ``command``: abstract ``KeyframeCommand`` or ``HaltCommand`` (unconnected or
+        unset = hold still).
       - ``arm.state_measured``: 14 (the arm's joint positions then velocities).
+      - ``arm.mode``: 1, the station's arm mode (``ArmMode``); unconnected = HOLD. While
+        RELAXED the arm is dragged by hand: the source follows the measured joints, so
+        going back to HOLD holds the arm where it was left (no jump).
     Output ports:
       - ``arm.desired_state``: 14. Before the first update, the measured state with zero
         velocity; when idle, done or failed, the configuration latched (held still).
@@ -88,6 +103,7 @@ class KeyframeTrajectorySource(LeafSystem):
         )
         self._command = self.DeclareAbstractInputPort("command", AbstractValue.Make(object()))
         self._measured = self.DeclareVectorInputPort("arm.state_measured", 14)
+        self._mode = self.DeclareVectorInputPort("arm.mode", 1)
         self.DeclareVectorOutputPort("arm.desired_state", 14, self._calc_desired)
         self.DeclareVectorOutputPort("gripper.command", 1, self._calc_gripper)
         self.DeclareAbstractOutputPort("status", lambda: AbstractValue.Make(""), self._calc_status)
@@ -99,22 +115,34 @@ class KeyframeTrajectorySource(LeafSystem):
         if not self._command.HasValue(context):
             return None
         value = self._command.Eval(context)
-        return value if isinstance(value, KeyframeCommand) else None
+        return value if isinstance(value, KeyframeCommand | HaltCommand) else None
+
+    def _relaxed(self, context) -> bool:
+        return self._mode.HasValue(context) and arm_is_relaxed(self._mode.Eval(context)[0])
 
     def _update(self, context, state):
         run: _Run = context.get_abstract_state(self._run_index).get_value()
         command = self._current_command(context)
         changed = command is not None and command is not run.command and command != run.command
+        now = context.get_time()
+        if self._relaxed(context):  # dragged by hand: hold wherever it is let go
+            q = self._measured.Eval(context)[:7].copy()
+            gripper = run.trajectory.gripper(now) if run.trajectory else run.gripper_hold
+            new_run = replace(run, q_hold=q, gripper_hold=gripper, trajectory=None,
+                              command=command if changed else run.command)
+            state.get_mutable_abstract_state(self._run_index).set_value(new_run)
+            return
         if run.q_hold is not None and not changed:
             return
-        now = context.get_time()
         if run.trajectory is not None:  # start where the last run leaves the arm, no jump
             q_start, gripper_start = run.trajectory.state(now)[0], run.trajectory.gripper(now)
         elif run.q_hold is not None:
             q_start, gripper_start = run.q_hold, run.gripper_hold
         else:
             q_start, gripper_start = self._measured.Eval(context)[:7].copy(), run.gripper_hold
-        if changed:
+        if isinstance(command, HaltCommand) and changed:
+            new_run = _Run(q_hold=q_start, gripper_hold=gripper_start, command=command)
+        elif changed:
             new_run = self._plan(command, q_start, gripper_start, now)
         else:
             new_run = replace(run, q_hold=q_start)
@@ -142,7 +170,9 @@ class KeyframeTrajectorySource(LeafSystem):
 
     def _calc_desired(self, context, output: BasicVector):
         run = self._run(context)
-        if run.trajectory is not None:
+        if self._relaxed(context):
+            q, v = self._measured.Eval(context)[:7], np.zeros(7)
+        elif run.trajectory is not None:
             q, v = run.trajectory.state(context.get_time())
         elif run.q_hold is not None:
             q, v = run.q_hold, np.zeros(7)
@@ -165,6 +195,8 @@ class KeyframeTrajectorySource(LeafSystem):
 def status_text(run: _Run, now: float) -> str:
     if run.failure is not None:
         return f"failed: {run.failure}"
+    if isinstance(run.command, HaltCommand):
+        return "halted"
     if run.trajectory is None:
         return "idle"
     step = run.trajectory.active_step(now)

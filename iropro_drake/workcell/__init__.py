@@ -1,0 +1,23 @@
+"""The workcell: one simulated Baxter for teaching, replay and executing whole plans.
+
+``Workcell`` owns ONE diagram (station -> perception -> task-planning supervisor ->
+keyframe trajectory sources -> station) and ONE Simulator. ``TaughtAction`` and
+``ActionLibrary`` (plain pydantic) are what a demonstration produces and what the planner
+uses. Importing this package does not import Drake; ``Workcell`` does.
+"""
+
+from __future__ import annotations
+
+from iropro_drake.workcell.execution import Event
+from iropro_drake.workcell.taught import ActionLibrary, ActionModel, TaughtAction
+
+__all__ = ["ActionLibrary", "ActionModel", "Event", "Outcome", "PlanResult", "TaughtAction",
+           "Workcell"]
+
+
+def __getattr__(name: str):
+    if name in ("Workcell", "Outcome", "PlanResult", "ReachError"):
+        from iropro_drake.workcell import workcell
+
+        return getattr(workcell, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,135 @@
+"""A demonstration being recorded: keyframes and gripper steps, then the taught action.
+
+Plain Python (no Drake): the workcell feeds it measured tool poses and the perceived
+world before (O1) and after (O2). A keyframe is relative to the landmark nearest the
+tool within 0.4 m (seen in O1), else to the robot (torso). ``finish`` infers the action
+model (pre = O1 - O2, add = O2 - O1, del = O1 - O2) and links each parameter to the
+program role taught on the same landmark.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.planning.inference import infer_demonstration
+from iropro_drake.teaching.anchoring import nearest_landmark
+from iropro_drake.teaching.program import (
+    POSITION_TYPE,
+    TORSO,
+    X_W_TORSO,
+    GripperStep,
+    KeyframeStep,
+    Program,
+)
+from iropro_drake.workcell.taught import ActionModel, TaughtAction
+from iropro_drake.world import Landmark, Pose, WorldState
+
+START_POSITION_RADIUS_M = 0.03  # a block this close to a position's centre stands on it
+
+
+@dataclass(frozen=True)
+class SavedPose:
+    index: int  # step index in the program
+    anchor: str  # landmark name, or "torso"
+
+
+@dataclass
+class DemoRecorder:
+    arm: str
+    name: str
+    before: WorldState
+    program: Program = field(init=False)
+
+    def __post_init__(self):
+        self.program = Program(name=_action_name(self.name), arm=self.arm)
+
+    @property
+    def landmarks(self) -> list[Landmark]:
+        return list(self.before.landmarks)
+
+    def add_keyframe(self, X_WG: Pose, q: np.ndarray, anchor: str | None = None) -> SavedPose:
+        """A keyframe at ``X_WG``; ``anchor`` (a landmark name or "torso") overrides the
+        nearest-landmark rule."""
+        landmark = self._anchor_landmark(X_WG, anchor)
+        program = self.program
+        if landmark is None:
+            role, X_WA = TORSO, X_W_TORSO
+        else:
+            program, role = program.with_landmark_role(landmark)
+            X_WA = landmark.pose
+        step = KeyframeStep(anchor=role, pose=X_WA.inverse() @ X_WG, seed=tuple(q.tolist()))
+        self.program = program.appended(step)
+        return SavedPose(len(self.program.steps) - 1, landmark.name if landmark else TORSO)
+
+    def reanchor(self, index: int, anchor: str) -> SavedPose:
+        """Express keyframe ``index`` relative to another landmark (or "torso")."""
+        landmark = None if anchor == TORSO else self._landmark(anchor)
+        self.program = self.program.reanchored(index, landmark or TORSO)
+        return SavedPose(index, anchor)
+
+    def add_gripper(self, action: str) -> None:
+        self.program = self.program.appended(GripperStep(action=action))
+
+    def set_program(self, program: Program) -> None:
+        """Reordered or pruned steps (the GUI's step list)."""
+        if program.arm != self.arm:
+            raise UserInputError(f"program: recorded with the {self.arm} arm")
+        self.program = program
+
+    def finish(self, after: WorldState) -> TaughtAction:
+        if not self.program.keyframe_indices():
+            raise UserInputError("demo: save at least one pose before finishing")
+        model, lifted = infer_demonstration(self.program.name, self.before, after)
+        program = self._with_start_positions(self.program)
+        roles = {}
+        for parameter, landmark in lifted.items():
+            role = next((r for r in program.roles if r.taught_on == landmark), None)
+            if role is not None:
+                roles[parameter] = role.name
+        program = _unbound_anchors_to_torso(program, set(roles.values()))
+        return TaughtAction(name=program.name, arm=self.arm, model=ActionModel.of(model),
+                            program=program, roles=roles)
+
+    # ---- helpers ------------------------------------------------------------------------
+    def _anchor_landmark(self, X_WG: Pose, anchor: str | None) -> Landmark | None:
+        if anchor is None:
+            return nearest_landmark(X_WG.xyz, self.landmarks)
+        return None if anchor == TORSO else self._landmark(anchor)
+
+    def _landmark(self, name: str) -> Landmark:
+        for landmark in self.landmarks:
+            if landmark.name == name:
+                return landmark
+        raise UserInputError(f"anchor: no landmark {name!r} was seen at the start of the demo")
+
+    def _with_start_positions(self, program: Program) -> Program:
+        """A role too for the position each object role stood on (the move's "from")."""
+        positions = [lm for lm in self.landmarks if lm.type == POSITION_TYPE]
+        for role in [r for r in program.roles if not r.is_position]:
+            for position in positions:
+                gap = np.subtract(position.pose.xyz[:2], role.taught_pose.xyz[:2])
+                if np.linalg.norm(gap) <= START_POSITION_RADIUS_M:
+                    program, _ = program.with_landmark_role(position)
+        return program
+
+
+def _unbound_anchors_to_torso(program: Program, bound_roles: set[str]) -> Program:
+    """Keyframes relative to a landmark the action model does not mention (it did not
+    change) are kept where they were, relative to the robot."""
+    for index in program.keyframe_indices():
+        step = program.steps[index]
+        if step.anchor != TORSO and step.anchor not in bound_roles:
+            program = program.reanchored(index, TORSO)
+    used = {s.anchor for s in program.steps if isinstance(s, KeyframeStep)}
+    roles = tuple(r for r in program.roles if r.name in used or r.name in bound_roles)
+    return program.model_copy(update={"roles": roles})
+
+
+def _action_name(name: str) -> str:
+    cleaned = "".join(c if c.isalnum() else "_" for c in name.strip().lower()).strip("_")
+    if not cleaned or not cleaned[0].isalpha():
+        raise UserInputError(f"name: {name!r}: an action name starts with a letter")
+    return cleaned[:64]

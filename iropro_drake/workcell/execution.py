@@ -1,0 +1,187 @@
+"""What the supervisor decides, as plain functions of the symbolic core (no Drake).
+
+From a perceived world and a library of taught actions: the planning problem (with the
+reach facts the robot worked out), the binding of a plan step's parameters to landmarks
+and keyframe roles, the state a step should leave, the mental model after it, and what
+differs between what was expected and what the camera shows, in plain words.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.planning import edits
+from iropro_drake.planning.model import Domain, Literal, ModelError, Problem
+from iropro_drake.planning.plans import PlanStep, apply, bind, ground, unmet
+from iropro_drake.planning.problems import problem_from_world
+from iropro_drake.planning.reach import reach_facts, with_reach
+from iropro_drake.teaching.anchoring import anchor_pose_for
+from iropro_drake.workcell.taught import ActionLibrary, TaughtAction
+from iropro_drake.world import Atom, Landmark, Pose, WorldState
+
+DYNAMIC_PREDICATES = ("on", "clear")
+POSITION_TYPE = "position"
+
+
+class StepError(UserInputError):
+    """A plan step that cannot be carried out as it stands (the message says why)."""
+
+
+@dataclass(frozen=True)
+class Event:
+    """What the robot did or found, for the GUI and the command line.
+
+    ``kind``: perceived, step_started, step_done, verified, mismatch, replanned, failed,
+    done, stopped, moved, pose_saved, world_changed. ``text`` says it in plain words.
+    """
+
+    kind: str
+    time: float
+    text: str
+    step: int | None = None
+    data: Mapping[str, Any] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "time": round(self.time, 3), "text": self.text,
+                "step": self.step, "data": dict(self.data)}
+
+
+def parse_goals(goals: Iterable[str | Literal]) -> tuple[Literal, ...]:
+    parsed = tuple(edits.parse_literal(g) if isinstance(g, str) else g for g in goals)
+    if not parsed:
+        raise UserInputError("goal: give at least one goal, e.g. (on cube1 base1)")
+    return parsed
+
+
+def parse_step(text: str) -> PlanStep:
+    words = text.strip().strip("()").split()
+    if not words:
+        raise UserInputError(
+            f"plan step: cannot read {text!r}: write it like (move cube1 posc posb)"
+        )
+    return PlanStep(words[0].lower(), tuple(w.lower() for w in words[1:]))
+
+
+def planning_domain(library: ActionLibrary) -> Domain:
+    """The user's domain with the reach facts the system adds to each taught action."""
+    return with_reach(library.domain(), library.arms(), library.anchored())
+
+
+def planning_problem(
+    library: ActionLibrary,
+    world: WorldState,
+    goals: Sequence[Literal],
+    reach: Mapping[str, Iterable[str]],
+    *,
+    name: str = "perceived",
+) -> tuple[Domain, Problem]:
+    """Domain and problem for planning from what the robot sees now."""
+    domain = planning_domain(library)
+    problem = problem_from_world(world, goals, domain=domain, name=name)
+    init = problem.init | reach_facts(reach)
+    return domain, dataclasses.replace(problem, init=frozenset(init))
+
+
+def check_goals_name_seen_objects(goals: Sequence[Literal], world: WorldState) -> str | None:
+    """A plain reason when a goal names something the camera does not see, else None."""
+    seen = {lm.name for lm in world.landmarks}
+    for goal in goals:
+        missing = [a for a in goal.atom.args if a not in seen]
+        if missing:
+            return (f"goal {goal}: {', '.join(missing)} is not on the table "
+                    f"(the camera sees {', '.join(sorted(seen))})")
+    return None
+
+
+@dataclass(frozen=True)
+class BoundStep:
+    """A plan step ready to run: the taught action, its binding to current landmarks by
+    program role, the parameter binding, and the state it should leave."""
+
+    step: PlanStep
+    taught: TaughtAction
+    roles: Mapping[str, Landmark]
+    parameters: Mapping[str, str]
+    expected: frozenset[Atom]
+
+
+def bind_step(
+    library: ActionLibrary, domain: Domain, problem: Problem, world: WorldState, step: PlanStep
+) -> BoundStep:
+    """Bind ``step`` on the perceived ``world``; StepError if it cannot run now."""
+    try:
+        action, binding = bind(domain, problem, step)
+    except ModelError as error:
+        raise StepError(str(error)) from None
+    missing = unmet(action.preconditions, problem.init, binding)
+    if missing:
+        said = ", ".join(str(Literal(ground(m.atom, binding), m.positive)) for m in missing)
+        raise StepError(f"{step}: {said} does not hold now")
+    taught = library.action(step.action)
+    landmarks = {lm.name: lm for lm in world.landmarks}
+    roles = {}
+    for parameter, role in taught.roles.items():
+        roles[role] = landmarks[binding[parameter]]
+    return BoundStep(step, taught, roles, binding, apply(action, binding, problem.init))
+
+
+def dynamic(atoms: Iterable[Atom]) -> frozenset[Atom]:
+    return frozenset(a for a in atoms if a.predicate in DYNAMIC_PREDICATES)
+
+
+def supports(atoms: Iterable[Atom]) -> dict[str, str]:
+    return {a.args[0]: a.args[1] for a in atoms if a.predicate == "on" and len(a.args) == 2}
+
+
+def differences(expected: Iterable[Atom], world: WorldState) -> list[str]:
+    """What the camera shows that the plan did not expect, one plain sentence each."""
+    expected_on = supports(expected)
+    seen_on = supports(world.atoms)
+    seen = {lm.name for lm in world.landmarks}
+    found = []
+    for block in sorted(set(expected_on) | set(seen_on)):
+        want, have = expected_on.get(block), seen_on.get(block)
+        if want == have:
+            continue
+        if block not in seen:
+            found.append(f"{block} is not seen on the table (it should be on {want})")
+        elif want is None:
+            found.append(f"{block} is on {have}, which the plan did not expect")
+        elif have is None:
+            found.append(f"{block} is on nothing the camera can tell, but it should be on {want}")
+        else:
+            found.append(f"{block} is on {have}, but it should be on {want}")
+    return found
+
+
+def goals_met(goals: Sequence[Literal], world: WorldState) -> bool:
+    return not unmet(goals, world.atom_set())
+
+
+def predicted_model(world: WorldState, bound: BoundStep) -> tuple[Landmark, ...]:
+    """The mental model after a step (the paper's rule): the moved block stands on the
+    landmark it was put on, at the height of that landmark's top."""
+    moved = supports(dynamic(bound.expected) - world.atom_set())
+    if not moved:
+        return tuple(lm for lm in world.landmarks if lm.type != POSITION_TYPE)
+    by_name = {lm.name: lm for lm in world.landmarks}
+    objects = []
+    for landmark in world.landmarks:
+        if landmark.type == POSITION_TYPE:
+            continue
+        target = by_name.get(moved.get(landmark.name, ""))
+        if target is not None:
+            top = anchor_pose_for(POSITION_TYPE, target)
+            x, y, z = top.xyz
+            pose = Pose(xyz=(x, y, z + landmark.dims[2] / 2.0), quat_wxyz=landmark.pose.quat_wxyz)
+            landmark = landmark.model_copy(update={"pose": pose})
+        objects.append(landmark)
+    return tuple(objects)
+
+
+def plan_text(steps: Sequence[PlanStep]) -> list[str]:
+    return [s.to_pddl() for s in steps]

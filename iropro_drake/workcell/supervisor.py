@@ -1,0 +1,360 @@
+"""The task-planning supervisor: a discrete state machine in the workcell's diagram.
+
+idle -> (request) -> moving -> settling -> verify -> next step | replan -> done | failed
+| stopped. Its mode, plan, current step and mental model live in one abstract state
+(an immutable ``SupervisorState``), updated every ``PERIOD`` s. The planner, the reach
+check and the explanation of a failure are plain functions injected at construction;
+everything it decides is in ``execution`` (no Drake there).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.planning.model import Domain, Literal, Problem
+from iropro_drake.planning.planner import Solved
+from iropro_drake.planning.plans import PlanStep
+from iropro_drake.station.drivers import ArmMode
+from iropro_drake.teaching.program import ARMS, Program
+from iropro_drake.teaching.source import HaltCommand, KeyframeCommand
+from iropro_drake.workcell import execution
+from iropro_drake.workcell.execution import BoundStep, Event, StepError
+from iropro_drake.workcell.taught import ActionLibrary
+from iropro_drake.world import Landmark, WorldState
+
+log = logging.getLogger(__name__)
+
+PERIOD = 0.05
+SETTLE_S = 0.3  # after an arm's program ends, before the camera looks
+MAX_EVENTS = 256  # kept in the state; the workcell drains them as they come
+
+
+# ---- requests (what the workcell asks for; each with a fresh sequence number) ----------
+@dataclass(frozen=True)
+class PerceiveRequest:
+    sequence: int
+
+
+@dataclass(frozen=True)
+class ModeRequest:
+    sequence: int
+    arm: str
+    relaxed: bool
+
+
+@dataclass(frozen=True)
+class MotionRequest:
+    """Run a program on its arm without checking the world after (demo moves)."""
+
+    sequence: int
+    program: Program
+    binding: Mapping[str, Landmark] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ExecuteRequest:
+    """Carry out ``steps`` (plan first when empty), verifying each; replan at most
+    ``max_replans`` times; success needs ``goals`` perceived true (when given)."""
+
+    sequence: int
+    library: ActionLibrary
+    steps: tuple[PlanStep, ...]
+    goals: tuple[Literal, ...] = ()
+    max_replans: int = 3
+
+
+@dataclass(frozen=True)
+class StopRequest:
+    sequence: int
+
+
+Request = PerceiveRequest | ModeRequest | MotionRequest | ExecuteRequest | StopRequest
+BUSY_MODES = ("moving", "settling", "next")
+NO_COMMAND = "no command"  # what a command port carries before the first command
+
+
+@dataclass(frozen=True)
+class SupervisorState:
+    mode: str = "idle"  # idle moving settling next done failed stopped
+    handled: int = -1
+    job: MotionRequest | ExecuteRequest | None = None
+    steps: tuple[PlanStep, ...] = ()
+    step_index: int = 0
+    replans: int = 0
+    bound: BoundStep | None = None
+    commands: tuple = (NO_COMMAND, NO_COMMAND)  # per arm (left, right)
+    relaxed: tuple[bool, bool] = (False, False)
+    model: tuple[Landmark, ...] = ()  # the mental model: blocks where they are believed
+    world: WorldState | None = None  # the last perception
+    settle_until: float = 0.0
+    command_count: int = 0
+    events: tuple[Event, ...] = ()
+    event_count: int = 0
+    reason: str | None = None
+
+    def __deepcopy__(self, memo):  # immutable: Drake clones state values often
+        return self
+
+    @property
+    def busy(self) -> bool:
+        return self.mode in BUSY_MODES
+
+
+Planner = Callable[[Domain, Problem], object]
+Explain = Callable[[Domain, Problem], str]
+Reach = Callable[[Sequence[Landmark]], dict[str, list[str]]]
+
+
+class TaskSupervisor(LeafSystem):
+    """Perceive -> bind -> move -> verify -> next | replan, for whole plans.
+
+    Input ports:
+      ``request`` (abstract Request, fixed by the workcell; a new ``sequence`` is new work).
+      ``world_state`` (abstract WorldState) from the perception system; evaluated (a
+      camera render) only when the supervisor looks.
+      ``left.status``, ``right.status`` (abstract str) from each arm's trajectory source.
+    Output ports (from the state alone):
+      ``left.command``, ``right.command`` (abstract KeyframeCommand / HaltCommand, or the
+        string NO_COMMAND before the first).
+      ``left.mode``, ``right.mode`` (1) the station's ``ArmMode`` for each arm.
+      ``mental_model`` (abstract list of Landmark): what the supervisor believes, given to
+      perception so a block keeps its name when it has moved.
+      ``state`` (abstract SupervisorState).
+    """
+
+    def __init__(self, *, planner: Planner, reach: Reach, explain: Explain,
+                 park: Mapping[str, Program]):
+        super().__init__()
+        self._planner, self._reach, self._explain = planner, reach, explain
+        self._park = dict(park)
+        self._state = self.DeclareAbstractState(AbstractValue.Make(SupervisorState()))
+        ticket = {self.abstract_state_ticket(self._state)}
+        self._request = self.DeclareAbstractInputPort("request", AbstractValue.Make(object()))
+        self._world = self.DeclareAbstractInputPort("world_state", AbstractValue.Make(WorldState()))
+        self._status = {
+            arm: self.DeclareAbstractInputPort(f"{arm}.status", AbstractValue.Make(""))
+            for arm in ARMS
+        }
+        for index, arm in enumerate(ARMS):
+            self.DeclareAbstractOutputPort(
+                f"{arm}.command", lambda: AbstractValue.Make(object()),
+                lambda context, output, i=index: output.set_value(self._get(context).commands[i]),
+                prerequisites_of_calc=ticket,
+            )
+            self.DeclareVectorOutputPort(
+                f"{arm}.mode", 1,
+                lambda context, output, i=index: self._calc_mode(context, output, i),
+                prerequisites_of_calc=ticket,
+            )
+        self.DeclareAbstractOutputPort(
+            "mental_model", lambda: AbstractValue.Make(list()),
+            lambda context, output: output.set_value(list(self._get(context).model)),
+            prerequisites_of_calc=ticket,
+        )
+        self.DeclareAbstractOutputPort(
+            "state", lambda: AbstractValue.Make(SupervisorState()),
+            lambda context, output: output.set_value(self._get(context)),
+            prerequisites_of_calc=ticket,
+        )
+        self.DeclarePeriodicUnrestrictedUpdateEvent(PERIOD, 0.0, self._update)
+
+    # ---- plumbing -------------------------------------------------------------------------
+    def _get(self, context) -> SupervisorState:
+        return context.get_abstract_state(self._state).get_value()
+
+    def _calc_mode(self, context, output: BasicVector, index: int) -> None:
+        relaxed = self._get(context).relaxed[index]
+        output.SetAtIndex(0, float(ArmMode.RELAXED if relaxed else ArmMode.HOLD))
+
+    def _update(self, context, state) -> None:
+        st = self._get(context)
+        now = context.get_time()
+        look = _Look(self, context)
+        request = self._request.Eval(context) if self._request.HasValue(context) else None
+        if isinstance(request, Request) and request.sequence != st.handled:
+            st = dataclasses.replace(st, handled=request.sequence)
+            st = self._accept(st, request, now, look)
+        else:
+            st = self._advance(st, now, look)
+        state.get_mutable_abstract_state(self._state).set_value(st)
+
+    # ---- requests ---------------------------------------------------------------------------
+    def _accept(self, st: SupervisorState, request, now: float, look) -> SupervisorState:
+        if isinstance(request, StopRequest):
+            halt = tuple(HaltCommand(st.command_count + i + 1) for i in range(len(ARMS)))
+            st = dataclasses.replace(st, commands=halt, command_count=st.command_count + 2)
+            was = st.mode
+            st = dataclasses.replace(st, mode="stopped", bound=None)
+            return _emit(st, "stopped", now, "stopped: the arms hold where they are"
+                         + (" (execution interrupted)" if was in BUSY_MODES else ""))
+        if isinstance(request, PerceiveRequest):
+            world = look.world()
+            st = dataclasses.replace(st, world=world, model=_objects(world))
+            return _emit(st, "perceived", now, _seen_text(world),
+                         data={"objects": [lm.name for lm in _objects(world)]})
+        if isinstance(request, ModeRequest):
+            relaxed = list(st.relaxed)
+            relaxed[ARMS.index(request.arm)] = request.relaxed
+            return dataclasses.replace(st, relaxed=tuple(relaxed))
+        if isinstance(request, MotionRequest):
+            st = dataclasses.replace(st, job=request, reason=None)
+            return self._send(st, request.program, request.binding, now)
+        if isinstance(request, ExecuteRequest):
+            st = dataclasses.replace(st, job=request, steps=request.steps, step_index=0,
+                                     replans=0, reason=None, bound=None, mode="next")
+            if not request.steps:
+                return self._replan(st, look.world(), now, "planning from what the camera sees")
+            return st
+        return st
+
+    # ---- the state machine ------------------------------------------------------------
+    def _advance(self, st: SupervisorState, now: float, look) -> SupervisorState:
+        if st.mode == "moving":
+            return self._after_status(st, now, look.status(self._job_arm(st)))
+        if st.mode == "settling" and now >= st.settle_until:
+            if isinstance(st.job, MotionRequest):
+                return _emit(dataclasses.replace(st, mode="idle"), "moved", now, "arm moved")
+            return self._verify(st, now, look.world())
+        if st.mode == "next":
+            return self._next_step(st, now, look.world())
+        return st
+
+    def _after_status(self, st, now, status: str) -> SupervisorState:
+        if status.startswith("failed"):
+            reason = status.removeprefix("failed: ")
+            if st.bound is not None:
+                reason = f"{st.bound.step}: the {st.bound.taught.arm} arm cannot do it: {reason}"
+            return self._fail(st, now, reason)
+        if status == "done":
+            st = dataclasses.replace(st, mode="settling", settle_until=now + SETTLE_S)
+            if st.bound is not None:
+                st = _emit(st, "step_done", now, f"step {st.step_index + 1} done: {st.bound.step}",
+                           step=st.step_index)
+            return st
+        return st
+
+    def _next_step(self, st: SupervisorState, now: float, world: WorldState) -> SupervisorState:
+        job: ExecuteRequest = st.job
+        st = dataclasses.replace(st, world=world)
+        if st.step_index >= len(st.steps):
+            if not job.goals or execution.goals_met(job.goals, world):
+                text = "done: the goal is seen to hold" if job.goals else "done"
+                return _emit(dataclasses.replace(st, mode="done", bound=None), "done", now, text)
+            missing = [str(g) for g in job.goals if not execution.goals_met((g,), world)]
+            return self._replan(st, world, now, f"goal {' '.join(missing)} does not hold")
+        step = st.steps[st.step_index]
+        try:
+            domain, problem = self._problem(job, world)
+            bound = execution.bind_step(job.library, domain, problem, world, step)
+        except StepError as error:
+            return self._replan(st, world, now, str(error))
+        except UserInputError as error:
+            return self._fail(st, now, str(error))
+        st = dataclasses.replace(st, bound=bound, model=execution.predicted_model(world, bound))
+        st = _emit(st, "step_started", now, f"step {st.step_index + 1} of {len(st.steps)}: "
+                   f"{step}", step=st.step_index, data={"step": step.to_pddl()})
+        return self._send(st, bound.taught.program, bound.roles, now)
+
+    def _verify(self, st: SupervisorState, now: float, world: WorldState) -> SupervisorState:
+        bound = st.bound
+        wrong = execution.differences(execution.dynamic(bound.expected), world)
+        st = dataclasses.replace(st, world=world, model=_objects(world))
+        if wrong:
+            st = _emit(st, "mismatch", now, f"step {st.step_index + 1} {bound.step}: "
+                       + "; ".join(wrong), step=st.step_index, data={"differences": wrong})
+            return self._replan(st, world, now, "; ".join(wrong))
+        st = _emit(st, "verified", now, f"step {st.step_index + 1} verified: {bound.step}",
+                   step=st.step_index)
+        return dataclasses.replace(st, step_index=st.step_index + 1, mode="next", bound=None)
+
+    def _replan(self, st: SupervisorState, world: WorldState, now: float, why: str):
+        job: ExecuteRequest = st.job
+        if not job.goals:
+            return self._fail(st, now, why)
+        first = not st.steps
+        if not first and st.replans >= job.max_replans:
+            return self._fail(st, now, f"{why} (gave up after {st.replans} replan(s))")
+        missing = execution.check_goals_name_seen_objects(job.goals, world)
+        if missing:
+            return self._fail(st, now, missing)
+        domain, problem = self._problem(job, world)
+        outcome = self._planner(domain, problem)
+        if not isinstance(outcome, Solved):
+            return self._fail(st, now, "no plan reaches the goal from what the camera sees: "
+                              + self._explain(domain, problem))
+        replans = st.replans + (0 if first else 1)
+        st = dataclasses.replace(st, steps=outcome.plan, step_index=0, replans=replans,
+                                 mode="next", bound=None)
+        kind = "planned" if first else "replanned"
+        text = " ".join(execution.plan_text(outcome.plan)) or "nothing to do"
+        return _emit(st, kind, now, f"{kind} ({why}): {text}",
+                     data={"plan": execution.plan_text(outcome.plan), "why": why})
+
+    def _fail(self, st: SupervisorState, now: float, reason: str) -> SupervisorState:
+        st = dataclasses.replace(st, mode="failed", reason=reason, bound=None)
+        st = _emit(st, "failed", now, f"failed: {reason}", step=st.step_index)
+        arm = self._job_arm(st)
+        if arm is not None and isinstance(st.job, ExecuteRequest) and arm in self._park:
+            st = self._send(st, self._park[arm], {}, now, mode="failed")
+        return st
+
+    # ---- helpers ------------------------------------------------------------------------
+    def _problem(self, job: ExecuteRequest, world: WorldState):
+        reach = self._reach(world.landmarks)
+        return execution.planning_problem(job.library, world, job.goals, reach)
+
+    def _job_arm(self, st: SupervisorState) -> str | None:
+        if st.bound is not None:
+            return st.bound.taught.arm
+        if isinstance(st.job, MotionRequest):
+            return st.job.program.arm
+        return None
+
+    def _send(self, st, program: Program, binding, now, mode: str = "moving"):
+        count = st.command_count + 1
+        commands = list(st.commands)
+        commands[ARMS.index(program.arm)] = KeyframeCommand(
+            program=program, binding=dict(binding), sequence=count
+        )
+        return dataclasses.replace(st, commands=tuple(commands), command_count=count,
+                                   mode=mode, settle_until=now)
+
+
+class _Look:
+    """The supervisor's eyes during one update: the camera is rendered at most once."""
+
+    def __init__(self, system: TaskSupervisor, context):
+        self._system, self._context, self._world = system, context, None
+
+    def world(self) -> WorldState:
+        if self._world is None:
+            self._world = self._system._world.Eval(self._context)
+        return self._world
+
+    def status(self, arm: str) -> str:
+        return self._system._status[arm].Eval(self._context)
+
+
+def _objects(world: WorldState) -> tuple[Landmark, ...]:
+    return tuple(lm for lm in world.landmarks if lm.type != "position")
+
+
+def _seen_text(world: WorldState) -> str:
+    objects = _objects(world)
+    if not objects:
+        return "the camera sees no blocks on the table"
+    return "the camera sees " + ", ".join(f"{lm.name} ({lm.type})" for lm in objects)
+
+
+def _emit(st: SupervisorState, kind: str, now: float, text: str, *, step=None, data=None):
+    log.info("%.2f %s: %s", now, kind, text)
+    event = Event(kind, now, text, step, data or {})
+    events = (*st.events, event)[-MAX_EVENTS:]
+    return dataclasses.replace(st, events=events, event_count=st.event_count + 1)
