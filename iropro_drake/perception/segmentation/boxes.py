@@ -61,7 +61,7 @@ def boxes_in_frame(
 
     boxes: list[Box] = []
     edge = None if at_edge is None else at_edge.ravel()
-    for pixels in clusters(mask, heights, uv, config):
+    for pixels in clusters(mask, heights, uv, config, at_edge):
         cut = edge is not None and bool(edge[pixels].any())
         for part in split_stack(uv(pixels), flat_heights[pixels], config, occluded):
             box = box_from_rectangle(part.rectangle, part.bottom, part.top, plane)

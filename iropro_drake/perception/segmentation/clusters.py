@@ -30,7 +30,8 @@ def object_mask(
     region, not just behind a depth jump.
 
     At a depth jump between neighbouring pixels the farther one is dropped: it lies on
-    whatever is seen behind an edge, and removing it cuts the grid between objects.
+    whatever is seen behind an edge, and removing it cuts the grid between objects. A
+    pixel with no return (depth 0) makes no jump: its neighbours are kept.
     """
     with np.errstate(invalid="ignore"):
         mask = (
@@ -48,6 +49,7 @@ def object_mask(
         (np.s_[1:, :-1], np.s_[:-1, 1:]),
     )
     with np.errstate(invalid="ignore"):
+        depth = np.where(depth > 0, depth, np.float32(np.nan))
         for one, other in pairs:
             step = depth[one] - depth[other]
             behind[one] |= step > jump
@@ -56,7 +58,11 @@ def object_mask(
 
 
 def clusters(
-    mask: np.ndarray, heights: np.ndarray, uv: PlaneCoordinates, config: SegmentationConfig
+    mask: np.ndarray,
+    heights: np.ndarray,
+    uv: PlaneCoordinates,
+    config: SegmentationConfig,
+    at_edge: np.ndarray | None = None,
 ) -> list[np.ndarray]:
     """Flat pixel indices of each cluster of pixels that can be a resting object.
 
@@ -67,7 +73,8 @@ def clusters(
     than ``min_cluster_pixels``; components touching a pixel higher than
     ``max_object_height_m`` (the arm reaching over the table: its low part is cut off by
     the height limit but still touches the rest); clusters whose lowest point is more
-    than ``resting_max_m`` above the table (a gripper in the air).
+    than ``resting_max_m`` above the table (a gripper in the air), unless they reach a
+    pixel of ``at_edge`` (a block cut by the image's edge may have its foot out of view).
     """
     labels, count = ndimage.label(mask, structure=EIGHT_CONNECTED)
     if count == 0:
@@ -87,8 +94,10 @@ def clusters(
         if len(rows) >= config.min_cluster_pixels:
             parts.append((rows + window[0].start) * width + cols + window[1].start)
     groups = _join_supported(parts, flat_heights, uv, config)
+    edge = np.zeros(flat_heights.shape, dtype=bool) if at_edge is None else at_edge.ravel()
     return [
-        pixels for pixels in groups if flat_heights[pixels].min() <= config.resting_max_m
+        pixels for pixels in groups
+        if flat_heights[pixels].min() <= config.resting_max_m or edge[pixels].any()
     ]
 
 

@@ -62,16 +62,21 @@ def split_stack(
     flat = ~sloped_cells(height_map, config)[occupied]
     bounds, peaked = _height_bounds(height_map[occupied], flat, h, config)
     tol = config.level_tolerance_m
-    objects: list[tuple[Rectangle, float, float]] = []
+    objects: list[Part] = []
     step_over = config.band_step_m
     bridge = max(1, int(np.ceil(config.join_gap_m / 2.0 / config.cell_m)))
     last = len(bounds) - 2
-    for band, (bottom, top) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
+    # Top down, so that an object's hidden parts, once completed, count as what stands
+    # on the object under it.
+    completed_above = np.empty((0, 2))
+    bands = list(enumerate(zip(bounds[:-1], bounds[1:], strict=True)))
+    for band, (bottom, top) in reversed(bands):
         lower = -np.inf if band == 0 else bottom + step_over
         upper = np.inf if band == last else top + step_over
+        ridged = peaked and band == last
         at_least = occupied & (height_map > lower)
         in_band = at_least & (height_map <= upper)
-        if not (peaked and band == last):
+        if not ridged:
             # A flat top: only cells reaching it are its top (not cells holding just the
             # low part of the side of something standing on it).
             in_band &= height_map >= top - tol
@@ -79,6 +84,7 @@ def split_stack(
         bridged = ndimage.binary_dilation(at_least, EIGHT_CONNECTED, iterations=bridge)
         regions, count = ndimage.label(bridged, structure=EIGHT_CONNECTED)
         regions[~at_least] = 0
+        completed_here = []
         for region in range(1, count + 1):
             in_region = regions == region
             top_cells = in_band & in_region
@@ -92,13 +98,56 @@ def split_stack(
             if seen is None:
                 continue
             rectangle = seen
-            above = point_in_region & (h > top + step_over)
-            if occluded is not None and above.sum() >= 3:
+            above = uv[point_in_region & (h > top + step_over)]
+            if occluded is not None and ridged:
+                rectangle, hidden = _complete_ridge(seen, uv[own], h[own], top, occluded, config)
+                completed_here.append(hidden)
+            elif occluded is not None and len(above) >= 3:
+                above = np.concatenate([above, _near(completed_above, above, config)])
                 rectangle = _complete_hidden(
-                    seen, uv[own], h[own], uv[above], top, occluded, config
+                    seen, uv[own], h[own], above, top, occluded, config
                 )
             objects.append(Part(rectangle, bottom, top))
-    return objects
+        completed_above = np.concatenate([completed_above, *completed_here])
+    return objects[::-1]
+
+
+def _near(points: np.ndarray, others: np.ndarray, config: SegmentationConfig) -> np.ndarray:
+    """The points within the join gap of the rectangle around ``others``."""
+    if len(points) == 0:
+        return points
+    around = min_area_rectangle(others)
+    if around is None:
+        return points[:0]
+    return points[distance_to_rectangle(points, around) <= config.join_gap_m]
+
+
+def _complete_ridge(
+    seen: Rectangle,
+    points: np.ndarray,
+    heights: np.ndarray,
+    top: float,
+    occluded: Occlusion,
+    config: SegmentationConfig,
+) -> tuple[Rectangle, np.ndarray]:
+    """A peaked top (a roof's ridge) and the points hidden behind it.
+
+    Seen from one side at a low angle, a roof's far slope and wall lie behind its ridge.
+    Its points are mirrored through the ridge line (through its highest points, along the
+    longer side of what is seen); the mirrored points the camera cannot see extend it.
+    Returns the rectangle and those hidden points.
+    """
+    ridge = points[heights >= top - config.level_tolerance_m]
+    if len(ridge) < 3:
+        return seen, np.empty((0, 2))
+    across = seen.axis
+    offset = (points - ridge.mean(axis=0)) @ across
+    mirrored = points - 2.0 * offset[:, None] * across
+    hidden = mirrored[occluded(mirrored, heights)]
+    if len(hidden) == 0:
+        return seen, hidden
+    rectangle = min_area_rectangle(np.concatenate([points, hidden]), config.edge_quantile)
+    return (seen, hidden[:0]) if rectangle is None else (rectangle, hidden)
 
 
 def _complete_hidden(
