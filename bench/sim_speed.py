@@ -17,10 +17,13 @@ import platform
 import time
 
 import numpy as np
+from pydrake.systems.analysis import Simulator
 
 from iropro_drake.paths import DIAGRAMS_DIR
 from iropro_drake.station.scenario import load_scenario
-from iropro_drake.station.scripted import TICK, StationRunner
+from iropro_drake.station.station import fix_default_inputs, make_station
+
+TICK = 0.02  # s between joint-target updates
 
 
 def main() -> None:
@@ -30,40 +33,45 @@ def main() -> None:
     args = parser.parse_args()
 
     scenario = load_scenario(args.scene)
-    runner = StationRunner(scenario)
+    station = make_station(scenario=scenario)
+    simulator = Simulator(station)
+    context = simulator.get_mutable_context()
+    fix_default_inputs(station, context, scenario)
+    simulator.Initialize()
     q0 = {side: np.array(scenario.initial_arm_positions[side]) for side in ("left", "right")}
     amplitude = np.array([0.3, 0.2, 0.3, 0.3, 0.4, 0.4, 0.5])
     render_times, next_render = [], 0.0
-    rgb = runner.station.GetOutputPort("camera.rgb_image")
-    depth = runner.station.GetOutputPort("camera.depth_image")
+    rgb = station.GetOutputPort("camera.rgb_image")
+    depth = station.GetOutputPort("camera.depth_image")
     render_wall = 0.0
     start, cpu_start = time.perf_counter(), time.process_time()
-    while runner.time < args.duration - 1e-9:
-        phase = np.sin(2 * np.pi * runner.time / 4.0)
+    while context.get_time() < args.duration - 1e-9:
+        phase = np.sin(2 * np.pi * context.get_time() / 4.0)
         for side, sign in (("left", 1.0), ("right", -1.0)):
-            runner.station.GetInputPort(f"{side}_arm.position").FixValue(
-                runner.context, q0[side] + sign * phase * amplitude
+            station.GetInputPort(f"{side}_arm.position").FixValue(
+                context, q0[side] + sign * phase * amplitude
             )
-        if runner.time >= next_render - 1e-9:
+        if context.get_time() >= next_render - 1e-9:
             t = time.perf_counter()
-            rgb.Eval(runner.context)
-            depth.Eval(runner.context)
+            rgb.Eval(context)
+            depth.Eval(context)
             render_times.append(time.perf_counter() - t)
             render_wall += render_times[-1]
             next_render += 1.0
-        runner.simulator.AdvanceTo(runner.time + TICK)
+        simulator.AdvanceTo(context.get_time() + TICK)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    sim_time = context.get_time()
     steady = render_times[1:] or render_times
     print(
         json.dumps(
             {
                 "bench": "sim_speed",
                 "scene": args.scene.rsplit("/", 1)[-1],
-                "sim_time": round(runner.time, 3),
+                "sim_time": round(sim_time, 3),
                 "wall_time": round(wall, 3),
-                "realtime_rate": round(runner.time / wall, 3),
-                "realtime_rate_cpu": round(runner.time / cpu, 3),
-                "realtime_rate_without_renders": round(runner.time / (wall - render_wall), 3),
+                "realtime_rate": round(sim_time / wall, 3),
+                "realtime_rate_cpu": round(sim_time / cpu, 3),
+                "realtime_rate_without_renders": round(sim_time / (wall - render_wall), 3),
                 "renders": len(render_times),
                 "first_render_s": round(render_times[0], 4),
                 "render_s_median": round(float(np.median(steady)), 4),

@@ -45,6 +45,10 @@ class Rig:
     def output(self, port: str) -> np.ndarray:
         return np.array(self.station.GetOutputPort(port).Eval(self.context), dtype=float)
 
+    def output_image(self, port: str) -> np.ndarray:
+        """A camera image port's pixels (height x width x channels)."""
+        return self.station.GetOutputPort(port).Eval(self.context).data
+
     def wait(self, duration: float, watch=None) -> None:
         end = self.time + duration
         while self.time < end - 1e-9:
@@ -66,9 +70,13 @@ class Rig:
         return solution.q
 
     def move(self, side: str, p_WG, duration: float, yaw: float = 0.0, watch=None) -> None:
-        """The tool to ``p_WG`` pointing down: joint targets eased along (smoothstep)."""
+        """The tool to ``p_WG`` pointing down with heading ``yaw``."""
+        self.move_joints(side, self.ik(side, p_WG, yaw), duration, watch)
+
+    def move_joints(self, side: str, q_end, duration: float, watch=None) -> None:
+        """The arm's HOLD target eased from where it is to ``q_end`` (smoothstep)."""
         port = self.station.GetInputPort(f"{side}_arm.position")
-        q_start, q_end = np.array(port.Eval(self.context)), self.ik(side, p_WG, yaw)
+        q_start, q_end = np.array(port.Eval(self.context)), np.asarray(q_end, dtype=float)
         steps = max(1, int(round(duration / TICK)))
         start = self.time
         for k in range(1, steps + 1):
@@ -77,6 +85,9 @@ class Rig:
             self.simulator.AdvanceTo(start + k * duration / steps)
             if watch is not None:
                 watch()
+
+    def arm_q(self, side: str) -> np.ndarray:
+        return self.output(f"{side}_arm.state_measured")[:7]
 
     def body(self, name: str):
         obj = next(o for o in self.scenario.objects if o.name == name)

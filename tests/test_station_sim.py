@@ -5,6 +5,7 @@ import pytest
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from station_rig import Rig
 
 from iropro_drake.station.drivers import ArmMode
 from iropro_drake.station.kinematics import to_pose, tool_down_rotation
@@ -17,18 +18,17 @@ from iropro_drake.station.scenario import (
     scene_files,
     table_top_z,
 )
-from iropro_drake.station.scripted import StationRunner
 from iropro_drake.station.station import make_station
 
 
 @pytest.mark.parametrize("path", scene_files(), ids=lambda p: p.stem)
 def test_every_scene_simulates_half_a_second_and_settles(path):
     scenario = load_scenario(path)
-    runner = StationRunner(scenario)
-    runner.wait(0.5)
-    assert runner.time == pytest.approx(0.5)
+    rig = Rig(scenario)
+    rig.wait(0.5)
+    assert rig.time == pytest.approx(0.5)
     for obj in object_poses(scenario):
-        moved = np.linalg.norm(runner.object_pose(obj.name)[:3, 3] - obj.X_WO[:3, 3])
+        moved = np.linalg.norm(rig.object_pose(obj.name)[:3, 3] - obj.X_WO[:3, 3])
         assert moved < 0.002, obj.name
 
 
@@ -39,25 +39,24 @@ def task8():
 
 def test_both_arms_hold_working_poses_for_five_seconds(task8):
     """Each arm reaches out over the table (IK) and holds there under gravity."""
-    runner = StationRunner(task8)
+    rig = Rig(task8)
     top = table_top_z(task8)
     reach_out = {"left": [0.6, 0.15, top + 0.2], "right": [0.6, -0.2, top + 0.25]}
     targets = {}
     for side, p_WG in reach_out.items():
-        targets[side] = runner.kinematics(side).solve(
+        targets[side] = rig.kinematics(side).solve(
             to_pose(RigidTransform(tool_down_rotation(0.0), p_WG)),
             task8.initial_arm_positions[side],
         ).q
-        runner.move(side, targets[side], 1.0)
-    runner.wait(0.5)
+        rig.move_joints(side, targets[side], 1.0)
+    rig.wait(0.5)
     worst = dict.fromkeys(targets, 0.0)
 
-    def watch(r):
+    def watch():
         for side, q in targets.items():
-            worst[side] = max(worst[side], float(np.max(np.abs(r.arm_q(side) - q))))
+            worst[side] = max(worst[side], float(np.max(np.abs(rig.arm_q(side) - q))))
 
-    runner.on_tick = watch
-    runner.wait(5.0)
+    rig.wait(5.0, watch=watch)
     assert max(worst.values()) < 0.01, worst
 
 
@@ -71,30 +70,29 @@ STILL_AFTER = 0.8  # s after the step (the old 25/10 Nms/rad gains rang for > 1.
 def hold_step(task8):
     """Both arms held, then their HOLD targets stepped by HOLD_STEP; samples every 10 ms
     for 1.5 s: time, tool speed and position, joint positions, largest |actuation|."""
-    runner = StationRunner(task8)
-    runner.wait(0.2)
-    plant = runner.plant
+    rig = Rig(task8)
+    rig.wait(0.2)
+    plant, plant_context = rig.plant, rig.plant_context
     sides = ("left", "right")
-    start = {side: runner.tool_pose(side)[:3, 3].copy() for side in sides}
+    start = {side: rig.tool_pose(side)[:3, 3].copy() for side in sides}
     target = {}
     for side in sides:
-        target[side] = runner.command(f"{side}_arm.position") + HOLD_STEP
-        runner.station.GetInputPort(f"{side}_arm.position").FixValue(runner.context, target[side])
-    t0 = runner.time
+        target[side] = np.array(task8.initial_arm_positions[side]) + HOLD_STEP
+        rig.fix(f"{side}_arm.position", target[side])
+    t0 = rig.time
     samples = {side: [] for side in sides}
-    while runner.time < t0 + 1.5 - 1e-9:
-        runner.simulator.AdvanceTo(runner.time + 0.01)
-        plant_context = plant.GetMyContextFromRoot(runner.context)
+    while rig.time < t0 + 1.5 - 1e-9:
+        rig.simulator.AdvanceTo(rig.time + 0.01)
         for side in sides:
             tool = plant.GetFrameByName(f"{side}_gripper")
             instance = plant.GetModelInstanceByName(f"{side}_arm")
             u = plant.get_net_actuation_output_port(instance).Eval(plant_context)
             samples[side].append(
                 (
-                    runner.time - t0,
+                    rig.time - t0,
                     np.linalg.norm(tool.CalcSpatialVelocityInWorld(plant_context).translational()),
-                    runner.tool_pose(side)[:3, 3].copy(),
-                    runner.arm_q(side).copy(),
+                    rig.tool_pose(side)[:3, 3].copy(),
+                    rig.arm_q(side).copy(),
                     np.abs(u),
                 )
             )
@@ -124,23 +122,23 @@ def test_held_arm_settles_after_a_small_step_without_ringing(hold_step, side):
 
 
 def test_relaxed_arm_moves_under_a_push_and_stays_where_left(task8):
-    runner = StationRunner(task8)
-    runner.set_mode("left", ArmMode.RELAXED)
-    runner.wait(0.3)
-    q_before = runner.arm_q("left").copy()
-    wrist = runner.plant.GetBodyByName("left_wrist")
+    rig = Rig(task8)
+    rig.fix("left_arm.mode", [float(ArmMode.RELAXED)])
+    rig.wait(0.3)
+    q_before = rig.arm_q("left").copy()
+    wrist = rig.plant.GetBodyByName("left_wrist")
     push = ExternallyAppliedSpatialForce()
     push.body_index = wrist.index()
     push.F_Bq_W = SpatialForce(tau=[0, 0, 0], f=[0, 0, 25.0])
-    port = runner.station.GetInputPort("applied_spatial_force")
-    port.FixValue(runner.context, [push])
-    runner.wait(0.6)
-    port.FixValue(runner.context, [])
-    runner.wait(0.7)
-    q_left = runner.arm_q("left").copy()
+    port = rig.station.GetInputPort("applied_spatial_force")
+    port.FixValue(rig.context, [push])
+    rig.wait(0.6)
+    port.FixValue(rig.context, [])
+    rig.wait(0.7)
+    q_left = rig.arm_q("left").copy()
     assert np.max(np.abs(q_left - q_before)) > 0.1  # the push moved it
-    runner.wait(3.0)
-    assert np.max(np.abs(runner.arm_q("left") - q_left)) < 0.02
+    rig.wait(3.0)
+    assert np.max(np.abs(rig.arm_q("left") - q_left)) < 0.02
 
 
 def _depth_along_pixel_ray(X_WC, K, u, v, plane_z):
@@ -155,11 +153,11 @@ def _pixel_of(X_WC, K, p_W):
 
 
 def test_camera_depth_matches_table_and_block_top(task8):
-    runner = StationRunner(task8)
-    depth = runner.station.GetOutputPort("camera.depth_image").Eval(runner.context).data[:, :, 0]
+    rig = Rig(task8)
+    depth = rig.output_image("camera.depth_image")[:, :, 0]
     X_WC = camera_pose(task8)
     np.testing.assert_allclose(
-        runner.station.GetOutputPort("camera.X_WC").Eval(runner.context).GetAsMatrix4(),
+        rig.station.GetOutputPort("camera.X_WC").Eval(rig.context).GetAsMatrix4(),
         X_WC,
         atol=1e-9,
     )
@@ -173,10 +171,10 @@ def test_camera_depth_matches_table_and_block_top(task8):
         assert 0 <= u < K.width and 0 <= v < K.height
         expected = _depth_along_pixel_ray(X_WC, K, u, v, point[2])
         assert abs(depth[v, u] - expected) < 0.01, (point, depth[v, u], expected)
-    rgb = runner.station.GetOutputPort("camera.rgb_image").Eval(runner.context).data
-    label = runner.station.GetOutputPort("camera.label_image").Eval(runner.context).data
+    rgb = rig.output_image("camera.rgb_image")
+    label = rig.output_image("camera.label_image")
     u, v = _pixel_of(X_WC, K, cube_top)
-    cube_body = runner.plant.GetBodyByName("cube", runner.plant.GetModelInstanceByName(cube.name))
+    cube_body = rig.body(cube.name)
     assert label[v, u, 0] == int(cube_body.index())
     assert rgb.shape == (480, 640, 4)
 
@@ -197,8 +195,8 @@ def test_meshcat_station_on_localhost_has_the_mouse_spring(task8):
 
 def test_camera_sees_the_roof_ridge(task8):
     """Depth over the ROOF follows its two slopes: a ridged, not a flat, top."""
-    runner = StationRunner(task8)
-    depth = runner.station.GetOutputPort("camera.depth_image").Eval(runner.context).data[:, :, 0]
+    rig = Rig(task8)
+    depth = rig.output_image("camera.depth_image")[:, :, 0]
     X_WC, K = camera_pose(task8), camera_intrinsics(task8)
     roof = next(o for o in object_poses(task8) if o.type == "roof")
     X_OW = np.linalg.inv(roof.X_WO)

@@ -57,19 +57,26 @@ def _positive_float(text: str) -> float:
 
 
 def simulate_handler(args) -> int:
+    from pydrake.systems.analysis import Simulator
+
     from iropro_drake.station.scenario import load_scenario
-    from iropro_drake.station.scripted import StationRunner
+    from iropro_drake.station.station import fix_default_inputs, make_station
 
     scenario = load_scenario(args.scene)
     duration = args.duration or scenario.simulation_duration
-    runner = StationRunner(scenario)
+    station = make_station(scenario=scenario)
+    simulator = Simulator(station)
+    context = simulator.get_mutable_context()
+    fix_default_inputs(station, context, scenario)
+    simulator.Initialize()
     start = time.perf_counter()
-    runner.simulator.AdvanceTo(duration)
+    simulator.AdvanceTo(duration)
     wall = time.perf_counter() - start
+    sim_time = context.get_time()
     result = {
-        "sim_time": round(runner.time, 6),
+        "sim_time": round(sim_time, 6),
         "wall_time": round(wall, 4),
-        "realtime_rate": round(runner.time / wall, 3),
+        "realtime_rate": round(sim_time / wall, 3),
     }
     if args.json:
         print(json.dumps(result))

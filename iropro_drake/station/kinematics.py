@@ -3,7 +3,7 @@
 Works on any plant holding the joints ``<arm>_s0 .. <arm>_w2`` and the end-effector frame
 ``<arm>_gripper`` (the station's plant does, and so does ``kinematics_plant``, the robot
 and table alone). The other joints stay at the values of this object's own context (see
-``set_other_positions``). Used by the station's scripted moves and by keyframe teaching.
+``set_other_positions``). Used by keyframe teaching, the workcell and the physics tests.
 """
 
 from __future__ import annotations

@@ -14,16 +14,19 @@ from pydrake.systems.sensors import CameraConfig, ConvertDepth32FTo16U, ImageDep
 
 from iropro_drake.station.blocks import OBJECT_DIMS
 from iropro_drake.station.scenario import camera_intrinsics
-from iropro_drake.station.scripted import StationRunner
+from iropro_drake.station.station import fix_default_inputs, make_station
 from iropro_drake.world import Pose
 
 
-def ground_truth(runner: StationRunner) -> dict:
+def ground_truth(scenario, station, context) -> dict:
     """Object poses now (X_WO, bounding-box centre), dims, and the camera's pose and
     intrinsics, as plain JSON-ready data."""
+    plant = station.GetSubsystemByName("plant")
+    plant_context = plant.GetMyContextFromRoot(context)
     objects = []
-    for obj in runner.scenario.objects:
-        pose = Pose.from_matrix(runner.object_pose(obj.name))
+    for obj in scenario.objects:
+        body = plant.GetBodyByName(obj.type, plant.GetModelInstanceByName(obj.name))
+        pose = Pose.from_matrix(plant.EvalBodyPoseInWorld(plant_context, body).GetAsMatrix4())
         objects.append(
             {
                 "name": obj.name,
@@ -32,16 +35,24 @@ def ground_truth(runner: StationRunner) -> dict:
                 "dims": list(OBJECT_DIMS[obj.type]),
             }
         )
-    X_WC = runner.station.GetOutputPort("camera.X_WC").Eval(runner.context)
-    intrinsics = camera_intrinsics(runner.scenario)
+    X_WC = station.GetOutputPort("camera.X_WC").Eval(context)
+    intrinsics = camera_intrinsics(scenario)
     return {
-        "time": runner.time,
+        "time": context.get_time(),
         "objects": objects,
         "camera": {
             "X_WC": Pose.from_matrix(X_WC.GetAsMatrix4()).model_dump(),
             "intrinsics": intrinsics.__dict__,
         },
     }
+
+
+def _initial_state(scenario):
+    """The station and a context of it at the scene's initial state, inputs at rest."""
+    station = make_station(scenario=scenario)
+    context = station.CreateDefaultContext()
+    fix_default_inputs(station, context, scenario)
+    return station, context
 
 
 OVERVIEW_EYE = (2.3, -1.55, 2.0)
@@ -70,13 +81,12 @@ def write_snapshot(scenario, out_dir: Path, *, overview: bool = False) -> list[P
     paths = []
     if overview:
         view = dataclasses.replace(scenario, camera=overview_camera(scenario.camera))
-        runner = StationRunner(view)
-        image = runner.station.GetOutputPort("camera.rgb_image").Eval(runner.context)
+        station, context = _initial_state(view)
         paths.append(out_dir / "overview.png")
-        ImageIo().Save(image, paths[-1])
-    runner = StationRunner(scenario)
-    rgb = runner.station.GetOutputPort("camera.rgb_image").Eval(runner.context)
-    depth = runner.station.GetOutputPort("camera.depth_image").Eval(runner.context)
+        ImageIo().Save(station.GetOutputPort("camera.rgb_image").Eval(context), paths[-1])
+    station, context = _initial_state(scenario)
+    rgb = station.GetOutputPort("camera.rgb_image").Eval(context)
+    depth = station.GetOutputPort("camera.depth_image").Eval(context)
     depth_mm = ImageDepth16U(depth.width(), depth.height())
     ConvertDepth32FTo16U(depth, depth_mm)
     rgb_path, depth_path, truth_path = (
@@ -86,7 +96,8 @@ def write_snapshot(scenario, out_dir: Path, *, overview: bool = False) -> list[P
     )
     ImageIo().Save(rgb, rgb_path)
     ImageIo().Save(depth_mm, depth_path)
-    truth_path.write_text(json.dumps(ground_truth(runner), indent=1, default=_plain) + "\n")
+    truth = ground_truth(scenario, station, context)
+    truth_path.write_text(json.dumps(truth, indent=1, default=_plain) + "\n")
     return [*paths, rgb_path, depth_path, truth_path]
 
 
