@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "iropro_drake.perception.cli",
     "iropro_drake.planning.cli",
     "iropro_drake.teaching.cli",
+    "iropro_drake.web.cli",
 )
 
 

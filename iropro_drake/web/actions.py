@@ -360,3 +360,56 @@ def _world(problem: Problem, landmarks: list[dict]) -> WorldState:
     return WorldState(
         landmarks=tuple(marks), atoms=tuple(Atom(predicate=a.predicate, args=a.args) for a in atoms)
     )
+
+
+# ----------------------------------------------------------------------- programs
+
+
+def edit_program(doc: dict[str, Any], op: str, index: int, to: int | None, anchor: str | None):
+    """The document with one keyframe-program step deleted, moved or re-anchored."""
+    program = doc.get("program")
+    if not program:
+        raise UserInputError("program: this action has no taught motion (it was imported)")
+    steps = list(program.get("steps", []))
+    if not 0 <= index < len(steps):
+        raise UserInputError(f"index: there is no step {index + 1} (the program has {len(steps)})")
+    if program.get("symbolic"):
+        steps = _edit_steps(steps, op, index, to, anchor)
+        return {**doc, "program": {**program, "steps": steps}}
+    from iropro_drake.teaching.program import Program
+
+    real = Program.model_validate(program)
+    try:
+        if op == "delete":
+            real = real.deleted(index)
+        elif op == "move":
+            real = real.moved(index, _target(to, len(steps)))
+        else:
+            real = real.reanchored(index, _anchor(anchor))
+    except (ValueError, KeyError) as error:
+        raise UserInputError(f"program: {error}") from None
+    return {**doc, "program": json.loads(real.model_dump_json())}
+
+
+def _target(to: int | None, count: int) -> int:
+    if to is None or not 0 <= to < count:
+        raise UserInputError(f"to: choose a place from 1 to {count}")
+    return to
+
+
+def _anchor(anchor: str | None) -> str:
+    if not anchor:
+        raise UserInputError("anchor: choose the landmark the pose is relative to")
+    return anchor
+
+
+def _edit_steps(steps: list[dict], op: str, index: int, to: int | None, anchor: str | None):
+    if op == "delete":
+        del steps[index]
+    elif op == "move":
+        steps.insert(_target(to, len(steps)), steps.pop(index))
+    else:
+        if steps[index].get("kind") != "keyframe":
+            raise UserInputError(f"index: step {index + 1} is a gripper step, not a pose")
+        steps[index] = {**steps[index], "anchor": _anchor(anchor)}
+    return steps

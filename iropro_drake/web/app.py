@@ -1,0 +1,119 @@
+"""The web GUI's FastAPI application: ``create_app(workcell, store)``.
+
+``workcell`` is a workcell, or a function that builds one (a workcell with Meshcat must
+be built in the simulation thread that will drive it, so pass the function then). The
+app starts that thread on startup and stops it on shutdown.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from contextlib import asynccontextmanager
+from pathlib import Path
+from typing import Any
+from urllib.parse import urlsplit
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
+from starlette.middleware.base import BaseHTTPMiddleware
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.web import pages
+from iropro_drake.web.routes import actions, domains, events, executions, problems, scene
+from iropro_drake.web.routes.executions import Recorder
+from iropro_drake.web.simthread import SimThread
+from iropro_drake.web.store import Store
+
+log = logging.getLogger(__name__)
+STATIC_DIR = Path(__file__).parent / "static"
+SAFE_METHODS = {"GET", "HEAD", "OPTIONS"}
+
+
+def status_of(error: UserInputError) -> int:
+    return getattr(error, "status_code", 422)
+
+
+def field_of(message: str) -> str | None:
+    head, sep, _ = message.partition(":")
+    return head.strip() if sep and len(head) <= 40 and "\n" not in head else None
+
+
+class SameOriginOnly(BaseHTTPMiddleware):
+    """Refuse state-changing requests from another site's page (403): a page the user
+    visits must not drive the robot through localhost. No Origin (curl, scripts) is
+    allowed; an Origin must name this server's own host and port."""
+
+    async def dispatch(self, request: Request, call_next):
+        origin = request.headers.get("origin")
+        if request.method not in SAFE_METHODS and origin is not None:
+            own = request.headers.get("host", "")
+            if origin == "null" or urlsplit(origin).netloc != own:
+                return JSONResponse(
+                    status_code=403,
+                    content={"detail": f"origin: requests from {origin} are not allowed"},
+                )
+        return await call_next(request)
+
+
+def create_app(
+    workcell: Any | Callable[[], Any],
+    store: Store,
+    *,
+    rate: float = 1.0,
+    on_ready: Callable[[FastAPI], None] | None = None,
+) -> FastAPI:
+    factory = workcell if callable(workcell) and not hasattr(workcell, "perceive") else None
+    sim = SimThread(factory or (lambda: workcell), rate=rate)
+    sim.recorder = Recorder(store)
+    sim.add_listener(sim.recorder)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        sim.start()
+        log.info("simulation thread started")
+        if on_ready is not None:
+            on_ready(app)
+        try:
+            yield
+        finally:
+            sim.close()
+
+    app = FastAPI(
+        title="iRoPro on Drake",
+        version="0.1.0",
+        summary="Teach a simulated Baxter by demonstration; plan and execute with its actions.",
+        lifespan=lifespan,
+    )
+    app.state.store = store
+    app.state.sim = sim
+    app.add_middleware(SameOriginOnly)
+
+    @app.exception_handler(UserInputError)
+    async def user_error(request: Request, error: UserInputError):
+        message = str(error)
+        return JSONResponse(
+            status_code=status_of(error), content={"detail": message, "field": field_of(message)}
+        )
+
+    @app.exception_handler(RequestValidationError)
+    async def bad_request(request: Request, error: RequestValidationError):
+        problems = []
+        for item in error.errors():
+            where = ".".join(str(p) for p in item.get("loc", ()) if p != "body")
+            problems.append(f"{where}: {item.get('msg')}")
+        return JSONResponse(
+            status_code=422,
+            content={
+                "detail": "; ".join(problems) or "bad request",
+                "field": field_of(problems[0]) if problems else None,
+            },
+        )
+
+    for module in (domains, actions, problems, executions, scene, events):
+        app.include_router(module.router)
+    app.include_router(pages.router)
+    app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
+    return app

@@ -1,0 +1,106 @@
+"""``iropro gui``: the web GUI (FastAPI + uvicorn) over one simulated workcell."""
+
+from __future__ import annotations
+
+import ipaddress
+import logging
+import sys
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "gui", help="start the web GUI: teach, edit, plan and execute in the browser"
+    )
+    parser.add_argument("--scene", default="task1", help="scene name or YAML file (default task1)")
+    parser.add_argument("--port", type=int, default=8000, help="HTTP port (default 8000)")
+    parser.add_argument(
+        "--data",
+        type=Path,
+        default=None,
+        help="data folder for the SQLite file (default ~/.local/share/iropro-drake)",
+    )
+    parser.add_argument("--host", default="127.0.0.1", help="address to listen on (loopback)")
+    parser.add_argument(
+        "--allow-remote",
+        action="store_true",
+        help="allow a --host other than loopback (anyone on the network can drive the robot)",
+    )
+    parser.add_argument(
+        "--symbolic",
+        action="store_true",
+        help="no simulator: blocks move instantly (for trying the GUI without Drake's cost)",
+    )
+    parser.set_defaults(handler=run_gui)
+
+
+def is_loopback(host: str) -> bool:
+    if host in LOOPBACK:
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def workcell_factory(scene: str, symbolic: bool):
+    """A function building the workcell in the simulation thread (Meshcat on localhost)."""
+    from iropro_drake.web.fake import SymbolicWorkcell
+
+    if symbolic:
+        return lambda: SymbolicWorkcell(scene)
+    try:
+        from iropro_drake.workcell import Workcell  # noqa: F401
+    except ImportError:
+        log.warning("the workcell is not available: the GUI runs symbolically")
+        return lambda: SymbolicWorkcell(scene)
+
+    def build():
+        from pydrake.geometry import Meshcat, MeshcatParams
+
+        from iropro_drake.workcell import Workcell
+
+        meshcat = Meshcat(MeshcatParams(host="localhost"))
+        return Workcell(scene, meshcat=meshcat)
+
+    return build
+
+
+def run_gui(args) -> int:
+    from iropro_drake.errors import UserInputError
+
+    if not is_loopback(args.host):
+        if not args.allow_remote:
+            raise UserInputError(
+                f"--host {args.host}: not a loopback address; add --allow-remote to listen there"
+            )
+        print(
+            f"WARNING: listening on {args.host}: anyone who reaches it can drive the robot",
+            file=sys.stderr,
+        )
+    import uvicorn
+
+    from iropro_drake.web.app import create_app
+    from iropro_drake.web.store import Store, default_data_dir
+
+    store = Store(args.data or default_data_dir())
+
+    def announce(app):
+        meshcat = app.state.sim.state.get("meshcat_url")
+        print(f"iRoPro GUI: http://{_url_host(args.host)}:{args.port}", flush=True)
+        print(f"Meshcat 3D view: {meshcat or 'none (symbolic)'}", flush=True)
+        print(f"Data: {store.path}", flush=True)
+
+    app = create_app(workcell_factory(args.scene, args.symbolic), store, on_ready=announce)
+    config = uvicorn.Config(app, host=args.host, port=args.port, log_level="warning")
+    server = uvicorn.Server(config)
+    server.run()  # uvicorn stops cleanly on SIGTERM and SIGINT
+    store.close()
+    return 0
+
+
+def _url_host(host: str) -> str:
+    return f"[{host}]" if ":" in host else host

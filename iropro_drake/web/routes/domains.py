@@ -1,0 +1,168 @@
+"""Domains (the paper's "users"): list, create, rename, copy, delete, export, import,
+review; the activity log."""
+
+from __future__ import annotations
+
+import base64
+import io
+import re
+import zipfile
+from typing import Annotated
+
+from fastapi import APIRouter, Query, Response, status
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.planning import review
+from iropro_drake.web import actions as docs
+from iropro_drake.web import views
+from iropro_drake.web.deps import StoreDep
+from iropro_drake.web.schemas import DomainIn, DomainOut, Files, Id, ReviewOut, Vocabulary
+
+router = APIRouter(prefix="/api", tags=["domains"])
+
+
+@router.get("/domains", response_model=list[DomainOut])
+def list_domains(store: StoreDep):
+    return store.domains()
+
+
+@router.post("/domains", response_model=DomainOut, status_code=status.HTTP_201_CREATED)
+def create_domain(body: DomainIn, store: StoreDep):
+    return store.create_domain(body.title, docs.base_pddl())
+
+
+@router.get("/domains/{domain_id}", response_model=DomainOut)
+def get_domain(domain_id: Id, store: StoreDep):
+    return {**store.domain(domain_id), "action_count": len(store.actions(domain_id))}
+
+
+@router.patch("/domains/{domain_id}", response_model=DomainOut)
+def rename_domain(domain_id: Id, body: DomainIn, store: StoreDep):
+    store.rename_domain(domain_id, body.title)
+    return get_domain(domain_id, store)
+
+
+@router.post(
+    "/domains/{domain_id}/copy", response_model=DomainOut, status_code=status.HTTP_201_CREATED
+)
+def copy_domain(domain_id: Id, body: DomainIn, store: StoreDep):
+    copy = store.copy_domain(domain_id, body.title)
+    return get_domain(copy["id"], store)
+
+
+@router.delete("/domains/{domain_id}", status_code=status.HTTP_204_NO_CONTENT)
+def delete_domain(domain_id: Id, store: StoreDep):
+    store.delete_domain(domain_id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
+
+
+@router.get("/domains/{domain_id}/export", response_model=Files)
+def export_domain(domain_id: Id, store: StoreDep):
+    store.log("export domain", store.domain(domain_id)["title"], domain_id)
+    return {"files": store.export_domain(domain_id)}
+
+
+@router.get("/domains/{domain_id}/export.zip", response_class=Response)
+def export_zip(domain_id: Id, store: StoreDep):
+    """The exported files in one zip (what Import reads back)."""
+    title = store.domain(domain_id)["title"]
+    files = store.export_domain(domain_id)
+    store.log("export domain", title, domain_id)
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+        for path, text in sorted(files.items()):
+            archive.writestr(path, text)
+    slug = re.sub(r"[^A-Za-z0-9_-]+", "-", title).strip("-") or "domain"
+    return Response(
+        buffer.getvalue(),
+        media_type="application/zip",
+        headers={"Content-Disposition": f'attachment; filename="{slug}.zip"'},
+    )
+
+
+@router.post("/domains/import", response_model=DomainOut, status_code=status.HTTP_201_CREATED)
+def import_domain(body: Files, store: StoreDep):
+    """Files as exported (``files``), or the exported zip (``zip_base64``)."""
+    files = dict(body.files)
+    if body.zip_base64:
+        files.update(unzip(body.zip_base64))
+    imported = store.import_domain(files, title=body.title)
+    return get_domain(imported["id"], store)
+
+
+def unzip(data: str) -> dict[str, str]:
+    try:
+        raw = base64.b64decode(data, validate=True)
+        with zipfile.ZipFile(io.BytesIO(raw)) as archive:
+            names = [n for n in archive.namelist() if not n.endswith("/")][:500]
+            return {n.split("/", 1)[1] if n.count("/") > 1 else n: _text(archive, n) for n in names}
+    except (ValueError, zipfile.BadZipFile) as error:
+        raise UserInputError(f"zip_base64: not a zip file ({error})") from None
+
+
+def _text(archive, name: str) -> str:
+    data = archive.read(name)
+    if len(data) > 2_000_000:
+        raise UserInputError(f"zip_base64: {name} is larger than 2 MB")
+    return data.decode("utf-8", errors="replace")
+
+
+@router.get("/domains/{domain_id}/vocabulary", response_model=Vocabulary)
+def vocabulary(domain_id: Id, store: StoreDep):
+    """Predicates (with their arity and argument types) and types, for the row editors."""
+    domain, _ = views.domain_of(store, domain_id)
+    return views.vocabulary(domain)
+
+
+@router.get("/domains/{domain_id}/review", response_model=ReviewOut)
+def review_domain(domain_id: Id, store: StoreDep, problem_id: Id | None = None):
+    """The domain in plain words, and the planner's hints for one of its problems (the
+    given one, else the latest)."""
+    domain, rows = views.domain_of(store, domain_id)
+    problems = store.problems(domain_id)
+    chosen = None
+    if problem_id is not None:
+        chosen = store.problem(problem_id)
+        if chosen["domain_id"] != domain_id:
+            from iropro_drake.web.store import NotFound
+
+            raise NotFound(f"problem_id: problem {problem_id} is not in domain {domain_id}")
+    elif problems:
+        chosen = problems[-1]
+    hints = []
+    if chosen is not None:
+        problem = docs.problem_of(domain, chosen)
+        ids = {r.name: r.id for r in rows}
+        hints = [views.hint_link(h, ids) for h in views.hints_of(review(domain, problem))]
+        plan = store.latest_plan(chosen["id"])
+        if plan and plan["hints"]:
+            seen = {h["message"] for h in hints}
+            hints += [views.hint_link(h, ids) for h in plan["hints"] if h["message"] not in seen]
+    return {
+        "domain_id": domain_id,
+        "problem_id": chosen["id"] if chosen else None,
+        "actions": [
+            {
+                "id": r.id,
+                "name": r.name,
+                "signature": docs.signature(r.data),
+                "text": views.domain_sentences(r.data),
+            }
+            for r in rows
+        ],
+        "hints": hints,
+    }
+
+
+@router.get("/activity", tags=["activity"])
+def activity(store: StoreDep, limit: Annotated[int, Query(ge=1, le=10_000)] = 200) -> list[dict]:
+    return store.activity(limit)
+
+
+@router.get("/activity.csv", tags=["activity"], response_class=Response)
+def activity_csv(store: StoreDep):
+    return Response(
+        store.activity_csv(),
+        media_type="text/csv",
+        headers={"Content-Disposition": 'attachment; filename="iropro-activity.csv"'},
+    )

@@ -1,0 +1,38 @@
+"""Live events by Server-Sent Events, and a snapshot for a page that (re)connects."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from collections.abc import AsyncIterable
+
+from fastapi import APIRouter, Request
+from fastapi.sse import EventSourceResponse, ServerSentEvent
+
+from iropro_drake.web.deps import SimDep
+
+router = APIRouter(prefix="/api", tags=["events"])
+KEEPALIVE_S = 15.0
+
+
+@router.get("/snapshot")
+def snapshot(sim: SimDep) -> dict:
+    """The simulation's state now: time, the long command running, the last perceived
+    world, the demonstration, the execution (steps and their status)."""
+    return sim.snapshot()
+
+
+@router.get("/events", response_class=EventSourceResponse)
+async def events(request: Request, sim: SimDep) -> AsyncIterable[ServerSentEvent]:
+    queue = sim.subscribe()
+    try:
+        yield ServerSentEvent(raw_data=json.dumps({"kind": "hello", "snapshot": sim.snapshot()}))
+        while not await request.is_disconnected():
+            try:
+                event = await asyncio.wait_for(queue.get(), KEEPALIVE_S)
+            except TimeoutError:
+                yield ServerSentEvent(comment="keep-alive")
+                continue
+            yield ServerSentEvent(raw_data=json.dumps(event), id=str(event["id"]))
+    finally:
+        sim.unsubscribe(queue)

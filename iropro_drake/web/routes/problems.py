@@ -1,0 +1,178 @@
+"""Problems: the initial state (detected, rows editable), the goal rows, the plan."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Response, status
+from fastapi.responses import JSONResponse
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.planning import edits, review
+from iropro_drake.web import actions as docs
+from iropro_drake.web import views
+from iropro_drake.web.deps import SimDep, StoreDep
+from iropro_drake.web.schemas import Id, ProblemIn, ProblemOut, ProblemPatch
+from iropro_drake.world import Atom, WorldState
+
+router = APIRouter(prefix="/api", tags=["problems"])
+EMPTY_WORLD = {"landmarks": [], "atoms": []}
+
+
+def arms_of(rows) -> dict[str, str]:
+    return {r.name: r.data.get("arm", "right") for r in rows}
+
+
+def _out(store, problem_id: int) -> dict:
+    row = store.problem(problem_id)
+    domain, rows = views.domain_of(store, row["domain_id"])
+    return views.problem_out(store, domain, row, arms_of(rows))
+
+
+@router.get("/domains/{domain_id}/problems", response_model=list[ProblemOut])
+def list_problems(domain_id: Id, store: StoreDep):
+    domain, rows = views.domain_of(store, domain_id)
+    return [views.problem_out(store, domain, p, arms_of(rows)) for p in store.problems(domain_id)]
+
+
+@router.post(
+    "/domains/{domain_id}/problems", response_model=ProblemOut, status_code=status.HTTP_201_CREATED
+)
+def create_problem(domain_id: Id, body: ProblemIn, store: StoreDep):
+    store.domain(domain_id)
+    for goal in body.goals:
+        docs.parse_goal(goal)
+    row = store.create_problem(domain_id, body.name, EMPTY_WORLD, list(body.goals))
+    return _out(store, row["id"])
+
+
+@router.get("/problems/{problem_id}", response_model=ProblemOut)
+def get_problem(problem_id: Id, store: StoreDep):
+    return _out(store, problem_id)
+
+
+@router.patch("/problems/{problem_id}", response_model=ProblemOut)
+def edit_problem(problem_id: Id, body: ProblemPatch, store: StoreDep):
+    """Replace the initial-state rows and/or the goal rows (each checked first)."""
+    row = store.problem(problem_id)
+    domain, _ = views.domain_of(store, row["domain_id"])
+    world = docs.world_of(row["world"])
+    new_world = None
+    if body.atoms is not None:
+        atoms = []
+        for text in body.atoms:
+            literal = _literal("atoms", text)
+            if not literal.positive:
+                raise UserInputError(f"atoms: write what is true, without 'not': {text}")
+            atoms.append(Atom(predicate=literal.atom.predicate, args=literal.atom.args))
+        world = WorldState(
+            landmarks=world.landmarks,
+            atoms=tuple(sorted(set(atoms), key=lambda a: (a.predicate, a.args))),
+        )
+        docs.check_atoms(domain, world)
+        new_world = docs.world_json(world)
+    goals = None
+    if body.goals is not None:
+        docs.check_goals(domain, world, list(body.goals))
+        goals = [_literal("goals", g).to_pddl() for g in body.goals]
+    store.update_problem(problem_id, world=new_world, goals=goals)
+    return _out(store, problem_id)
+
+
+def _literal(field: str, text: str):
+    try:
+        return edits.parse_literal(text)
+    except edits.EditRejected as error:
+        raise UserInputError(f"{field}: {error}") from None
+
+
+@router.delete("/problems/{problem_id}", status_code=status.HTTP_204_NO_CONTENT)
+def delete_problem(problem_id: Id, store: StoreDep):
+    store.delete_problem(problem_id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
+
+
+@router.post("/problems/{problem_id}/detect", response_model=ProblemOut)
+async def detect(problem_id: Id, store: StoreDep, sim: SimDep):
+    """The initial state is what the head camera sees now."""
+    store.problem(problem_id)
+    world = await sim.perceive()
+    store.update_problem(problem_id, world=docs.world_json(world), what="detect initial state")
+    return _out(store, problem_id)
+
+
+@router.post("/problems/{problem_id}/check")
+async def check(problem_id: Id, store: StoreDep, sim: SimDep) -> dict:
+    """Detect the table now and say which goals hold (after an execution)."""
+    row = store.problem(problem_id)
+    world = await sim.perceive()
+    atoms = world.atom_set()
+    goals = []
+    for text in row["goals"]:
+        literal = docs.parse_goal(text)
+        reached = (literal.atom in atoms) == literal.positive
+        goals.append({"pddl": text, "text": docs.sentence(literal), "reached": reached})
+    store.log("check goals", f"{sum(g['reached'] for g in goals)}/{len(goals)} reached")
+    return {
+        "world": views.world_out(docs.world_json(world)),
+        "goals": goals,
+        "reached": all(g["reached"] for g in goals),
+    }
+
+
+@router.post(
+    "/problems/{problem_id}/plan",
+    response_model=ProblemOut,
+    responses={422: {"description": "no plan: the reason and the planner's hints"}},
+)
+async def plan(problem_id: Id, store: StoreDep, sim: SimDep):
+    row = store.problem(problem_id)
+    domain, rows = views.domain_of(store, row["domain_id"])
+    if not rows:
+        raise UserInputError("actions: teach an action first: there is nothing to plan with")
+    if not row["goals"]:
+        raise UserInputError("goals: add at least one goal row")
+    world = docs.world_of(row["world"])
+    if not world.landmarks:
+        raise UserInputError("initial state: detect the table first")
+    docs.check_goals(domain, world, row["goals"])
+    base = store.domain(row["domain_id"])["base_pddl"]
+    library = sim.library(base, [r.data for r in rows])
+    result = await sim.plan(library, list(row["goals"]), world)
+    hints = [views.hint_link(h, {r.name: r.id for r in rows}) for h in why(domain, row, result)]
+    store.add_plan(
+        problem_id,
+        ok=bool(result["ok"]),
+        steps=list(result.get("steps", [])),
+        seconds=float(result.get("seconds", 0.0)),
+        reason=str(result.get("reason", "")),
+        hints=hints,
+    )
+    out = _out(store, problem_id)
+    if not result["ok"]:
+        message = f"no plan: {result.get('reason') or 'the goal cannot be reached'}"
+        return JSONResponse(
+            status_code=422, content={"detail": message, "hints": hints, "problem": out}
+        )
+    return out
+
+
+def why(domain, row: dict, result: dict) -> list[dict]:
+    """Hints for the plan: what is physically wrong with a plan found (a move that puts
+    a block where another one is), or why there is none; the planner's own words last."""
+    from iropro_drake.planning.plan_review import review_plan
+    from iropro_drake.planning.plans import PlanStep
+
+    try:
+        problem = docs.problem_of(domain, row)
+    except UserInputError:
+        problem = None
+    found: list[dict] = []
+    if problem is not None and result["ok"]:
+        steps = [
+            PlanStep(s.strip("()").split()[0], tuple(s.strip("()").split()[1:]))
+            for s in result["steps"]
+        ]
+        found = views.hints_of(review_plan(domain, problem, steps))
+    elif problem is not None:
+        found = views.hints_of(review(domain, problem))
+    seen = {h["message"] for h in found}
+    return found + [h for h in result.get("hints", []) if h["message"] not in seen]

@@ -1,0 +1,258 @@
+"""Request and response models of the web API (explicit limits on every field)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+Title = Annotated[str, Field(min_length=1, max_length=80, pattern=r"^[^\x00-\x1f]+$")]
+Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
+PddlText = Annotated[str, Field(min_length=1, max_length=200)]
+FileText = Annotated[str, Field(max_length=2_000_000)]
+Id = Annotated[int, Field(ge=1, le=2**53)]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class DomainIn(Strict):
+    title: Title
+
+
+class DomainOut(BaseModel):
+    id: int
+    title: str
+    action_count: int = 0
+    created_at: str
+    updated_at: str
+
+
+class Files(Strict):
+    files: dict[Annotated[str, Field(max_length=200)], FileText] = Field(
+        default_factory=dict, max_length=500
+    )
+    zip_base64: Annotated[str, Field(max_length=4_000_000)] | None = None
+    title: Title | None = None
+
+
+class Condition(BaseModel):
+    pddl: str
+    positive: bool
+    text: str
+
+
+class Conditions(BaseModel):
+    preconditions: list[Condition]
+    add_effects: list[Condition]
+    del_effects: list[Condition]
+
+
+class TypeChoice(BaseModel):
+    name: str
+    label: str
+    parent: str
+
+
+class PredicateOut(BaseModel):
+    name: str
+    arity: int
+    types: list[str]
+
+
+class Vocabulary(BaseModel):
+    predicates: list[PredicateOut]
+    types: list[TypeChoice]
+
+
+class ParameterOut(BaseModel):
+    name: str
+    type: str
+    label: str
+    choices: list[str]
+
+
+class ActionOut(BaseModel):
+    id: int
+    domain_id: int
+    name: str
+    arm: str
+    gripper: str
+    signature: str
+    version: int
+    versions: int
+    parameters: list[ParameterOut]
+    conditions: Conditions
+    steps: list[dict[str, Any]]
+    executable: bool
+
+
+class ActionDetail(ActionOut):
+    types: list[TypeChoice]
+    history: list[dict[str, Any]]
+    document: dict[str, Any]
+
+
+class EditIn(Strict):
+    op: Literal[
+        "add_precondition",
+        "remove_precondition",
+        "negate_precondition",
+        "add_effect",
+        "remove_effect",
+        "set_type",
+        "rename",
+    ]
+    literal: PddlText | None = None
+    positive: bool = True
+    parameter: Annotated[str, Field(min_length=2, max_length=65)] | None = None
+    type: Annotated[str, Field(min_length=1, max_length=64)] | None = None
+    name: Name | None = None
+
+
+class CopyIn(Strict):
+    name: Name
+
+
+class ProgramEditIn(Strict):
+    op: Literal["delete", "move", "reanchor"]
+    index: Annotated[int, Field(ge=0, le=200)]
+    to: Annotated[int, Field(ge=0, le=200)] | None = None
+    anchor: Annotated[str, Field(min_length=1, max_length=64)] | None = None
+
+
+class TryIn(Strict):
+    binding: dict[Annotated[str, Field(max_length=65)], Annotated[str, Field(max_length=64)]] = (
+        Field(default_factory=dict, max_length=16)
+    )
+
+
+class DemoStartIn(Strict):
+    arm: Literal["left", "right"]
+
+
+class RelaxIn(Strict):
+    relaxed: bool
+
+
+class JogIn(Strict):
+    axis: Literal["x", "y", "z", "yaw"]
+    step: Annotated[float, Field(ge=-0.5, le=0.5)]
+
+
+class GripperIn(Strict):
+    action: Literal["open", "close", "on", "off"]
+
+
+class FinishIn(Strict):
+    domain_id: Id
+    name: Name
+
+
+class PoseOut(BaseModel):
+    xyz: tuple[float, float, float]
+    quat_wxyz: tuple[float, float, float, float]
+
+
+class SavedPoseOut(BaseModel):
+    index: int
+    anchor: str
+
+
+class LandmarkOut(BaseModel):
+    name: str
+    type: str
+    label: str
+    xyz: tuple[float, float, float]
+    dims: tuple[float, float, float]
+    colour: str
+
+
+class AtomRow(BaseModel):
+    pddl: str
+    text: str
+
+
+class WorldOut(BaseModel):
+    landmarks: list[LandmarkOut]
+    atoms: list[AtomRow]
+
+
+class SceneIn(Strict):
+    scene: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_\-]+$")]
+
+
+class ProblemIn(Strict):
+    name: Name
+    goals: list[PddlText] = Field(default_factory=list, max_length=32)
+
+
+class ProblemPatch(Strict):
+    atoms: list[PddlText] | None = Field(None, max_length=500)
+    goals: list[PddlText] | None = Field(None, max_length=32)
+
+
+class PlanStepOut(BaseModel):
+    pddl: str
+    text: str
+
+
+class HintOut(BaseModel):
+    code: str
+    message: str
+    action: str | None = None
+    predicate: str | None = None
+    object: str | None = None
+    type: str | None = None
+    fact: str | None = None
+    step: int | None = None
+    link: str | None = None
+
+
+class PlanOut(BaseModel):
+    id: int
+    problem_id: int
+    ok: bool
+    steps: list[PlanStepOut]
+    seconds: float
+    reason: str
+    hints: list[HintOut]
+
+
+class ProblemOut(BaseModel):
+    id: int
+    domain_id: int
+    name: str
+    world: WorldOut
+    goals: list[AtomRow]
+    objects: list[str]
+    plan: PlanOut | None = None
+
+
+class ExecutionOut(BaseModel):
+    id: int
+    plan_id: int
+    status: str
+    result: str
+    started_at: str
+    finished_at: str | None
+    events: list[dict[str, Any]]
+
+
+class ReviewAction(BaseModel):
+    id: int
+    name: str
+    signature: str
+    text: list[str]
+
+
+class ReviewOut(BaseModel):
+    domain_id: int
+    problem_id: int | None
+    actions: list[ReviewAction]
+    hints: list[HintOut]
+
+
+class Message(BaseModel):
+    detail: str

@@ -1,0 +1,208 @@
+"""What the API returns: stored rows turned into plain-words responses."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from iropro_drake.planning.edits import parse_literal
+from iropro_drake.planning.hints import say_object
+from iropro_drake.planning.model import ROOT_TYPE, Domain, Literal, display_type
+from iropro_drake.web import actions as docs
+from iropro_drake.web.store import ActionRow, Store
+from iropro_drake.world import WorldState
+
+TYPE_COLOURS = {
+    "position": "#9e9e9e",
+    "cube": "#1e88e5",
+    "base": "#43a047",
+    "roof": "#e53935",
+    "small_disc": "#fb8c00",
+    "medium_disc": "#8e24aa",
+    "large_disc": "#6d4c41",
+}
+
+
+def domain_of(store: Store, domain_id: int) -> tuple[Domain, list[ActionRow]]:
+    row = store.domain(domain_id)
+    rows = store.actions(domain_id)
+    return docs.domain_of(row["base_pddl"], [r.data for r in rows]), rows
+
+
+def action_out(domain: Domain, row: ActionRow, detail: bool = False, store=None) -> dict:
+    doc = row.data
+    action = docs.action_of(doc)
+    table = dict(domain.types.parents)
+    parameters = []
+    for p in action.parameters:
+        choices = [t for t in table if t != ROOT_TYPE]
+        parameters.append(
+            {"name": p.name, "type": p.type, "label": display_type(p.type), "choices": choices}
+        )
+    program = doc.get("program") or {}
+    out = {
+        "id": row.id,
+        "domain_id": row.domain_id,
+        "name": row.name,
+        "arm": doc.get("arm", "right"),
+        "gripper": docs.GRIPPER_OF_ARM.get(doc.get("arm", "right"), "suction"),
+        "signature": docs.signature(doc),
+        "version": row.version,
+        "versions": row.versions,
+        "parameters": parameters,
+        "conditions": docs.conditions(doc),
+        "steps": [step_out(s) for s in program.get("steps", [])],
+        "executable": bool(program),
+    }
+    if detail:
+        out["types"] = docs.type_choices(domain)
+        out["history"] = store.history(row.id) if store else []
+        out["document"] = doc
+    return out
+
+
+def step_out(step: dict[str, Any]) -> dict[str, Any]:
+    if step.get("kind") == "gripper":
+        return {"kind": "gripper", "text": f"gripper {step.get('action')}", "anchor": None}
+    anchor = step.get("anchor", "torso")
+    return {"kind": "keyframe", "text": f"move relative to {say_object(anchor)}", "anchor": anchor}
+
+
+def landmark_label(name: str, type_name: str) -> str:
+    if type_name == "position":
+        return say_object(name)
+    return f"{display_type(type_name)} {name}"
+
+
+def world_out(world_data: dict[str, Any]) -> dict:
+    world = WorldState.model_validate(world_data)
+    types = {lm.name: lm.type for lm in world.landmarks}
+    return {
+        "landmarks": [
+            {
+                "name": lm.name,
+                "type": lm.type,
+                "label": landmark_label(lm.name, lm.type),
+                "xyz": lm.pose.xyz,
+                "dims": lm.dims,
+                "colour": TYPE_COLOURS.get(lm.type, "#757575"),
+            }
+            for lm in world.landmarks
+        ],
+        "atoms": [atom_row(Literal(a), types) for a in world.atoms],
+    }
+
+
+def atom_row(literal: Literal, types: dict[str, str]) -> dict:
+    del types
+    return {"pddl": literal.to_pddl(), "text": docs.sentence(literal)}
+
+
+def step_sentence(domain: Domain, step: str, types: dict[str, str], arms: dict[str, str]) -> str:
+    """ "move CUBE cube1 from position C onto position B, with the suction gripper"."""
+    words = step.strip("() ").split()
+    if not words:
+        return step
+    name, args = words[0], words[1:]
+    try:
+        action = domain.action(name)
+    except ValueError:
+        return step
+    binding = {p.name: a for p, a in zip(action.parameters, args, strict=False)}
+
+    def thing(arg: str) -> str:
+        kind = types.get(arg, "")
+        if kind == "position":
+            return say_object(arg)
+        return f"{display_type(kind)} {arg}" if kind else arg
+
+    gripper = ""
+    if "?obj" in binding and "?from" in binding and "?to" in binding:
+        text = (
+            f"{name} {thing(binding['?obj'])} from {thing(binding['?from'])} "
+            f"onto {thing(binding['?to'])}"
+        )
+    else:
+        text = f"{name} " + ", ".join(thing(a) for a in args)
+    if arms.get(name) in docs.GRIPPER_OF_ARM:
+        gripper = f", with the {docs.GRIPPER_OF_ARM[arms[name]]} gripper"
+    return text + gripper
+
+
+def plan_out(domain: Domain, plan: dict, world: dict, arms: dict[str, str]) -> dict:
+    types = {lm["name"]: lm["type"] for lm in world.get("landmarks", [])}
+    steps = [{"pddl": s, "text": step_sentence(domain, s, types, arms)} for s in plan["steps"]]
+    return {
+        "id": plan["id"],
+        "problem_id": plan["problem_id"],
+        "ok": plan["ok"],
+        "steps": steps,
+        "seconds": plan["seconds"],
+        "reason": plan["reason"],
+        "hints": plan["hints"],
+    }
+
+
+def hint_link(hint: dict, action_ids: dict[str, int]) -> dict:
+    hint = dict(hint)
+    action = hint.get("action")
+    if action and action in action_ids:
+        anchor = ""
+        if hint.get("fact") or hint.get("predicate"):
+            anchor = "#conditions"
+        elif hint.get("type"):
+            anchor = "#parameters"
+        hint["link"] = f"/actions/{action_ids[action]}{anchor}"
+    else:
+        hint["link"] = None
+    return hint
+
+
+def hints_of(hints) -> list[dict]:
+    return [dataclasses.asdict(h) if dataclasses.is_dataclass(h) else dict(h) for h in hints]
+
+
+def problem_out(store: Store, domain: Domain, row: dict, arms: dict[str, str]) -> dict:
+    world = row["world"]
+    types = {lm["name"]: lm["type"] for lm in world.get("landmarks", [])}
+    goals = [atom_row(parse_literal(g), types) for g in row["goals"]]
+    plan = store.latest_plan(row["id"])
+    return {
+        "id": row["id"],
+        "domain_id": row["domain_id"],
+        "name": row["name"],
+        "world": world_out(world),
+        "goals": goals,
+        "objects": sorted(types),
+        "plan": plan_out(domain, plan, world, arms) if plan else None,
+    }
+
+
+def domain_sentences(doc: dict) -> list[str]:
+    rows = docs.conditions(doc)
+    types = docs.action_of(doc).parameter_types()
+    pre = [r["text"] for r in rows["preconditions"]]
+    adds = [r["text"] for r in rows["add_effects"]]
+    dels = [
+        docs.sentence(Literal(parse_literal(r["pddl"]).atom), types) for r in rows["del_effects"]
+    ]
+    out = []
+    if pre:
+        out.append("It can be done when " + "; ".join(pre) + ".")
+    else:
+        out.append("It can be done at any time.")
+    if adds:
+        out.append("Afterwards " + "; ".join(adds) + ".")
+    if dels:
+        out.append("These stop being true: " + "; ".join(dels) + ".")
+    return out
+
+
+def vocabulary(domain: Domain) -> dict:
+    return {
+        "predicates": [
+            {"name": p.name, "arity": p.arity, "types": [t.type for t in p.params]}
+            for p in domain.predicates
+        ],
+        "types": docs.type_choices(domain),
+    }
