@@ -19,6 +19,9 @@ from iropro_drake.perception.segmentation.stacks import split_stack
 # A box is a fragment of a neighbour when the box around both is at most this much
 # larger (in area) than the neighbour.
 FRAGMENT_GROWTH = 1.3
+# ... or this much when a box standing on both spans the space between them (the block
+# under it is seen only at its ends).
+BRIDGED_GROWTH = 2.0
 
 
 @dataclass(frozen=True)
@@ -114,15 +117,43 @@ def merged_box(a: Box, b: Box, plane: Plane) -> Box:
     return replace(box, cut=a.cut or b.cut)
 
 
+def extended_box(larger: Box, piece: Box) -> Box | None:
+    """``larger`` lengthened along one of its own axes to take in ``piece`` lying beyond
+    one of its ends or sides (its centre within the larger's extent across that axis);
+    None for a piece off a corner. The piece is taken as aligned with the larger (a piece
+    of one block; the few points of a piece orient it poorly): it adds its side nearest
+    that axis, centred on its centre. The larger's width is kept."""
+    R = larger.X_WB[:3, :2]
+    centre = (piece.X_WB[:3, 3] - larger.X_WB[:3, 3]) @ R
+    half = np.asarray(larger.dims[:2]) / 2.0
+    beyond = np.abs(centre) > half
+    if beyond.all():
+        return None
+    axis = int(np.argmax(beyond))
+    alignment = np.abs(piece.X_WB[:3, :2].T @ R[:, axis])
+    reach = piece.dims[int(np.argmax(alignment))] / 2.0
+    lo, hi = -half.copy(), half.copy()
+    lo[axis] = min(lo[axis], centre[axis] - reach)
+    hi[axis] = max(hi[axis], centre[axis] + reach)
+    X_WB = larger.X_WB.copy()
+    X_WB[:3, 3] += R @ ((lo + hi) / 2.0)
+    size = hi - lo
+    if size[0] > size[1]:  # keep x along the shorter side
+        X_WB[:3, :2] = np.stack([X_WB[:3, 1], -X_WB[:3, 0]], axis=1)
+        size = size[::-1]
+    dims = (float(size[0]), float(size[1]), larger.dims[2])
+    return replace(larger, X_WB=X_WB, dims=dims, cut=larger.cut or piece.cut)
+
 
 def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, tolerance: float):
     """Joins pieces of one block that an object on it cut apart in the image.
 
     Two boxes spanning the same heights (within ``tolerance``), less than ``join_gap``
-    apart, become one when the box around both is at most FRAGMENT_GROWTH times the
+    apart, become one when the larger box lengthened to take in the other (see
+    ``extended_box``), or else the box around both, is at most FRAGMENT_GROWTH times the
     larger's area: a fragment lies along its block, while two blocks side by side need
-    far more. A fragment whose centre lies inside the larger box is absorbed by it
-    unchanged.
+    far more; BRIDGED_GROWTH when a box stands over the space between them. A fragment
+    whose centre lies inside the larger box is absorbed by it unchanged.
     """
     boxes = list(boxes)
     merged = True
@@ -139,15 +170,28 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
                 # A piece whose centre is inside the other adds nothing to it: its
                 # corners would only widen the box around both.
                 if holds_centre(larger, smaller):
-                    union = replace(larger, cut=a.cut or b.cut)
+                    unions = [replace(larger, cut=a.cut or b.cut)]
                 else:
-                    union = merged_box(a, b, plane)
-                area = larger.dims[0] * larger.dims[1]
-                if union.dims[0] * union.dims[1] <= FRAGMENT_GROWTH * area:
-                    boxes[i] = union
+                    unions = [extended_box(larger, smaller), merged_box(a, b, plane)]
+                bridged = any(
+                    abs(c.bottom - larger.top) <= tolerance and over(c, larger, smaller)
+                    for c in boxes if c is not a and c is not b
+                )
+                growth = BRIDGED_GROWTH if bridged else FRAGMENT_GROWTH
+                area = growth * larger.dims[0] * larger.dims[1]
+                fits = [u for u in unions if u is not None and u.dims[0] * u.dims[1] <= area]
+                if fits:
+                    boxes[i] = fits[0]
                     del boxes[j]
                     merged = True
                     break
             if merged:
                 break
     return boxes
+
+
+def over(upper: Box, a: Box, b: Box) -> bool:
+    """Whether ``upper``'s footprint holds the midpoint of ``a``'s and ``b``'s centres."""
+    rectangle = Rectangle(upper.X_WB[:2, 3], upper.X_WB[:2, 0], upper.dims[:2])
+    midpoint = (a.X_WB[None, :2, 3] + b.X_WB[None, :2, 3]) / 2.0
+    return bool(distance_to_rectangle(midpoint, rectangle)[0] == 0.0)
