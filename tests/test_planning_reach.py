@@ -8,7 +8,9 @@ import pytest
 from pddl.logic.effects import When
 from pddl.parser.domain import DomainParser
 
-from iropro_drake.planning import edits
+from iropro_drake.planning import compile as compile_module
+from iropro_drake.planning import edits, planner
+from iropro_drake.planning.compile import without_conditional_effects
 from iropro_drake.planning.edits import EditRejected
 from iropro_drake.planning.hints import review
 from iropro_drake.planning.model import (
@@ -29,7 +31,7 @@ from iropro_drake.planning.pddl_io import (
 )
 from iropro_drake.planning.plan_review import review_plan
 from iropro_drake.planning.planner import Solved, solve
-from iropro_drake.planning.plans import PlanStep, apply, validate_plan
+from iropro_drake.planning.plans import PlanStep, apply, unmet, validate_plan
 from iropro_drake.planning.reach import (
     REACH_PREDICATES,
     reach_facts,
@@ -310,3 +312,55 @@ def test_reach_facts_read_in_words():
     assert say(lit("reaches_right", "cube1", positive=False)) == (
         "the right arm does not reach CUBE1"
     )
+
+
+# ------------------------------------------------------------------ compiling for the planner
+
+
+def test_conditional_effects_compile_to_one_plain_variant_per_condition_case(reach_domain):
+    plain, original = without_conditional_effects(reach_domain)
+    assert not any(a.conditional_effects for a in plain.actions)
+    # 2 atoms (reaches_left/right ?to) give 4 cases; the arm's own reach of ?to is a
+    # precondition, so the 2 cases where it is false are dropped
+    assert sorted(original.values()) == ["claw_move"] * 2 + ["suction_move"] * 2
+    # the variants together behave as the action: same successor in every state tried
+    problem = scene(reach_domain, {"posa": ("cube1",), "posb": ("cube2",)}, ())
+    claw = reach_domain.action("claw_move")
+    for to in ("posc", "posm", "cube2"):
+        binding = {"?obj": "cube1", "?from": "posa", "?to": to}
+        for state in (problem.init, problem.init | reach_facts({"left": ["posa"]})):
+            expected = apply(claw, binding, state)
+            applicable = [
+                v
+                for v in plain.actions
+                if original.get(v.name) == "claw_move"
+                and not unmet(v.preconditions, state, binding)
+            ]
+            if unmet(claw.preconditions, state, binding):
+                assert applicable == []
+                continue
+            assert len(applicable) == 1
+            assert apply(applicable[0], binding, state) == expected
+
+
+def test_the_planner_gets_plain_actions_and_the_plan_names_the_taught_ones(
+    reach_domain, monkeypatch
+):
+    problem = scene(reach_domain, {"posa": ("cube1",)}, (lit("on", "cube1", "posc"),))
+    written = []
+    real = planner.run_fast_downward
+
+    def recording(domain_pddl, *args, **kwargs):
+        written.append(domain_pddl)
+        return real(domain_pddl, *args, **kwargs)
+
+    monkeypatch.setattr(planner, "run_fast_downward", recording)
+    outcome = solve(reach_domain, problem)
+    assert "(when" not in written[-1] and "claw_move--" in written[-1]
+    assert "astar(ipdb())" in " ".join(planner.OPTIMAL_SEARCH)
+    assert [s.action for s in outcome.plan] == ["suction_move", "claw_move"]
+    # past the compile limit the conditional effects go to the planner as they are
+    monkeypatch.setattr(compile_module, "MAX_CONDITION_ATOMS", 1)
+    native = solve(reach_domain, problem)
+    assert "(when" in written[-1]
+    assert isinstance(native, Solved) and native.plan == outcome.plan

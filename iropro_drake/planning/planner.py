@@ -12,6 +12,7 @@ PlannerError (crash or out of memory); each carries the CLI exit code.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import logging
 import math
@@ -25,6 +26,11 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
+from iropro_drake.planning.compile import (
+    compilable,
+    original_steps,
+    without_conditional_effects,
+)
 from iropro_drake.planning.model import Domain, ModelError, Problem
 from iropro_drake.planning.pddl_io import parse_plan, write_domain, write_problem
 from iropro_drake.planning.plans import PlanStep
@@ -33,8 +39,8 @@ log = logging.getLogger(__name__)
 
 # Optimal search: measured in bench/planning.py (see BENCHMARKS.md, "Planning").
 OPTIMAL_SEARCH = ("--search", "astar(ipdb())")
-# iPDB and LM-cut reject conditional effects (search exit 34); h^max is admissible and
-# takes them (reach: a moved block takes the reach of its support).
+# iPDB and LM-cut reject conditional effects (search exit 34), so they are compiled away
+# (planning.compile); past its limit h^max, admissible and weaker, takes them as they are.
 OPTIMAL_CONDITIONAL_SEARCH = ("--search", "astar(hmax())")
 FAST_SEARCH = ("--alias", "lama-first")
 DEFAULT_TIMEOUT_S = 60.0
@@ -195,16 +201,19 @@ def solve(
         problem.check_against(domain)
     except ModelError as error:
         return InvalidInput(str(error))
-    options = search or (FAST_SEARCH if fast else optimal_search(domain))
-    run = run_fast_downward(write_domain(domain), write_problem(problem), options, timeout_s)
-    return outcome_of(run, optimal=not fast and search is None, timeout_s=timeout_s)
-
-
-def optimal_search(domain: Domain) -> tuple[str, ...]:
-    """The optimal configuration that supports what the domain uses."""
+    original: dict[str, str] = {}
+    optimal_options = OPTIMAL_SEARCH
     if any(a.conditional_effects for a in domain.actions):
-        return OPTIMAL_CONDITIONAL_SEARCH
-    return OPTIMAL_SEARCH
+        if compilable(domain):
+            domain, original = without_conditional_effects(domain)
+        else:
+            optimal_options = OPTIMAL_CONDITIONAL_SEARCH
+    options = search or (FAST_SEARCH if fast else optimal_options)
+    run = run_fast_downward(write_domain(domain), write_problem(problem), options, timeout_s)
+    outcome = outcome_of(run, optimal=not fast and search is None, timeout_s=timeout_s)
+    if isinstance(outcome, Solved) and original:
+        return dataclasses.replace(outcome, plan=original_steps(outcome.plan, original))
+    return outcome
 
 
 def outcome_of(run: RunResult, *, optimal: bool, timeout_s: float) -> PlanOutcome:
