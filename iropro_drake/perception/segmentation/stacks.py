@@ -133,21 +133,28 @@ def _complete_ridge(
     """A peaked top (a roof's ridge) and the points hidden behind it.
 
     Seen from one side at a low angle, a roof's far slope and wall lie behind its ridge.
-    Its points are mirrored through the ridge line (through its highest points, along the
-    longer side of what is seen); the mirrored points the camera cannot see extend it.
-    Returns the rectangle and those hidden points.
+    The ridge line runs through its highest points, along their main direction; the
+    points are mirrored through it, and the mirrored points the camera cannot see extend
+    it. The rectangle is aligned with the ridge. Returns it and those hidden points.
     """
     ridge = points[heights >= top - config.level_tolerance_m]
     if len(ridge) < 3:
         return seen, np.empty((0, 2))
-    across = seen.axis
-    offset = (points - ridge.mean(axis=0)) @ across
+    centre = ridge.mean(axis=0)
+    _, vectors = np.linalg.eigh(np.cov((ridge - centre).T))
+    along = vectors[:, 1]
+    across = np.array([-along[1], along[0]])
+    offset = (points - centre) @ across
     mirrored = points - 2.0 * offset[:, None] * across
     hidden = mirrored[occluded(mirrored, heights)]
-    if len(hidden) == 0:
-        return seen, hidden
-    rectangle = min_area_rectangle(np.concatenate([points, hidden]), config.edge_quantile)
-    return (seen, hidden[:0]) if rectangle is None else (rectangle, hidden)
+    everything = np.concatenate([points, hidden])
+    extents = []
+    for axis in (across, along):
+        lo, hi = trimmed_range(everything @ axis, config.edge_quantile)
+        extents.append((axis, lo, hi))
+    middle = sum((lo + hi) / 2.0 * axis for axis, lo, hi in extents)
+    (a, a_lo, a_hi), (b, b_lo, b_hi) = sorted(extents, key=lambda e: e[2] - e[1])
+    return Rectangle(middle, a, (float(a_hi - a_lo), float(b_hi - b_lo))), hidden
 
 
 def _complete_hidden(
