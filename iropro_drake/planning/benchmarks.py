@@ -9,9 +9,12 @@ from __future__ import annotations
 from pathlib import Path
 
 from iropro_drake.paths import PLANNERS_DIR
+from iropro_drake.perception.knowledge import load_types
 from iropro_drake.planning.model import Problem, TypedName, atom, lit
 from iropro_drake.planning.pddl_io import write_domain, write_plan, write_problem
-from iropro_drake.planning.study import scene_problem, study_domains, study_tasks
+from iropro_drake.planning.reach import reach_facts
+from iropro_drake.planning.study import study_domains, study_tasks
+from iropro_drake.vocabulary import ARMS, POSITION_TYPE
 
 HANOI_DISCS = (3, 4, 5, 6, 7, 8)
 HOUSE_OBJECTS = (3, 6, 10, 15)
@@ -39,20 +42,41 @@ def house_problem(objects: int) -> Problem:
     Each full triple starts as one upside-down tower on its own position (roof at the
     bottom, then cube, then base) and must become a house: cube on base, roof on cube.
     Left-over blocks stand alone. Solved with the study's final domain (suction ``move``
-    for BASEs and CUBEs, ``claw_move`` for ROOFs).
+    for BASEs and CUBEs, ``claw_move`` for ROOFs). A table with more positions than the
+    station has: the facts come from perception's type rules, and both arms reach it all.
     """
-    positions = tuple(f"pos{i}" for i in range(1, objects + 1))
+    positions = [f"pos{i}" for i in range(1, objects + 1)]
     blocks = [f"{HOUSE_PARTS[i % 3]}{i // 3 + 1}" for i in range(objects)]
-    stacks: dict[str, tuple[str, ...]] = {}
+    columns = [[p] for p in positions]
     goals = []
     houses = objects // 3
     for h in range(houses):
         base, cube, roof = blocks[3 * h : 3 * h + 3]
-        stacks[positions[h]] = (roof, cube, base)
+        columns[h] += [roof, cube, base]
         goals += [lit("on", cube, base), lit("on", roof, cube)]
     for i, block in enumerate(blocks[3 * houses :]):
-        stacks[positions[houses + i]] = (block,)
-    return scene_problem(f"house-{objects}", stacks, tuple(goals), positions)
+        columns[houses + i].append(block)
+    types = {p: POSITION_TYPE for p in positions} | {b: b.rstrip("0123456789") for b in blocks}
+    init = {atom("on", top, below) for c in columns for below, top in zip(c, c[1:], strict=False)}
+    init |= {atom("clear", c[-1]) for c in columns}
+    init |= _type_facts(types, blocks)
+    init |= reach_facts({arm: list(types) for arm in ARMS})
+    objects_ = tuple(TypedName(name, t) for name, t in types.items())
+    return Problem(f"house-{objects}", "iropro", objects_, frozenset(init), tuple(goals))
+
+
+def _type_facts(types: dict[str, str], blocks: list[str]) -> set:
+    """stackable, flat and thin, by perception's rules (``types.yaml``)."""
+    knowledge = load_types()
+    facts = {
+        atom("stackable", x, y)
+        for x in blocks
+        for y in types
+        if y != x and knowledge.can_stack(types[x], types[y])
+    }
+    facts |= {atom("flat", e) for e in types if knowledge.is_flat(types[e])}
+    facts |= {atom("thin", x) for x in blocks if knowledge.is_thin(types[x])}
+    return facts
 
 
 def benchmark_files() -> dict[Path, str]:
