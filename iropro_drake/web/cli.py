@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ipaddress
 import logging
+import signal
 import sys
 from pathlib import Path
 
@@ -95,10 +96,17 @@ def run_gui(args) -> int:
         print(f"Data: {store.path}", flush=True)
 
     app = create_app(workcell_factory(args.scene, args.symbolic), store, on_ready=announce)
-    config = uvicorn.Config(app, host=args.host, port=args.port, log_level="warning")
+    config = uvicorn.Config(
+        app, host=args.host, port=args.port, log_level="warning", timeout_graceful_shutdown=2
+    )
     server = uvicorn.Server(config)
-    server.run()  # uvicorn stops cleanly on SIGTERM and SIGINT
+    # uvicorn shuts down gracefully on SIGTERM/SIGINT, then re-raises the signal to the
+    # handler that was there before: make that one a no-op so the exit status is 0.
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: None)
+    server.run()
     store.close()
+    print("iRoPro GUI stopped", flush=True)
     return 0
 
 

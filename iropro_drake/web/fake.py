@@ -217,7 +217,7 @@ class SymbolicWorkcell:
 
     def save_pose(self) -> SavedPose:
         demo = self._require_demo()
-        anchor = self._anchor(demo["tool"])
+        anchor = self._anchor(demo["tool"], demo["held"])
         demo["steps"].append({"kind": "keyframe", "anchor": anchor, "xyz": list(demo["tool"])})
         saved = SavedPose(len(demo["steps"]) - 1, anchor)
         self._emit(
@@ -227,9 +227,11 @@ class SymbolicWorkcell:
         )
         return saved
 
-    def _anchor(self, xyz: np.ndarray) -> str:
+    def _anchor(self, xyz: np.ndarray, held: str | None) -> str:
         best, best_d = "torso", 0.12
         for lm in (*self._objects.values(), *self._positions):
+            if lm.name == held:
+                continue
             d = float(np.hypot(*(xyz[:2] - lm.pose.xyz[:2])))
             if d < best_d:
                 best, best_d = lm.name, d

@@ -12,7 +12,7 @@ from fastapi.sse import EventSourceResponse, ServerSentEvent
 from iropro_drake.web.deps import SimDep
 
 router = APIRouter(prefix="/api", tags=["events"])
-KEEPALIVE_S = 15.0
+KEEPALIVE_S = 5.0
 
 
 @router.get("/snapshot")

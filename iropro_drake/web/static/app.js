@@ -635,6 +635,7 @@ async function problemPage() {
     try {
       await act(e.target, async () => {
         $("#execution").replaceChildren();
+        $("#plan-out").replaceChildren(el("p", { class: "small" }, "Baxter is planning…"));
         problem = await api("POST", `/api/problems/${id}/plan`);
         renderPlan(problem.plan);
       });

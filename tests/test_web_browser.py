@@ -1,0 +1,318 @@
+"""The GUI in a real browser (Playwright + Debian's chromium, headless): study task 1
+done entirely through the page, and task 3's fix (a wrong plan, the hint, the added
+condition, the right plan). Screenshots of each page go to docs/.
+
+The server is ``iropro gui`` in a subprocess, stopped with SIGTERM. It runs the symbolic
+workcell (``--symbolic``: the GUI, API, store and SSE are the real ones; motion is
+instant) unless IROPRO_WEB_SIM=1, which runs the full simulation.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--use-gl=angle",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--ignore-gpu-blocklist",
+    "--no-sandbox",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+FULL_SIM = os.environ.get("IROPRO_WEB_SIM") == "1"
+
+
+class Server:
+    """``iropro gui`` on a free port, in its own data folder; stopped with SIGTERM."""
+
+    def __init__(self, data: Path, scene: str = "task1", symbolic: bool = True):
+        import socket
+
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            self.port = s.getsockname()[1]
+        command = [sys.executable, "-m", "iropro_drake.cli", "gui", "--scene", scene]
+        command += ["--port", str(self.port), "--data", str(data)]
+        if symbolic:
+            command.append("--symbolic")
+        self.process = subprocess.Popen(
+            command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
+        self.lines: list[str] = []
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline:
+            line = self.process.stdout.readline()
+            if not line:
+                break
+            self.lines.append(line)
+            if line.startswith("Data:"):
+                break
+        if not any(line.startswith("iRoPro GUI:") for line in self.lines):
+            self.stop()
+            raise RuntimeError("the GUI did not start:\n" + "".join(self.lines))
+        self.url = f"http://127.0.0.1:{self.port}"
+
+    def stop(self) -> int:
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGTERM)
+            try:
+                self.process.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        return self.process.returncode
+
+
+def launch(playwright):
+    if not Path(CHROMIUM).exists():
+        pytest.fail(f"{CHROMIUM} is missing: run make test (it installs chromium with apt-get)")
+    return playwright.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+
+
+class Clicks:
+    """Counts the user's clicks and choices (what the benchmark reports)."""
+
+    def __init__(self, page):
+        self.page = page
+        self.count = 0
+
+    def click(self, selector: str, **kw):
+        self.count += 1
+        self.page.click(selector, **kw)
+
+    def select(self, selector: str, value: str):
+        self.count += 1
+        self.page.select_option(selector, value)
+
+    def fill(self, selector: str, text: str):
+        self.count += 1
+        self.page.fill(selector, text)
+
+
+def ready(page):
+    page.wait_for_selector("body[data-ready='1']")
+
+
+def shot(page, name: str):
+    if os.environ.get("IROPRO_WEB_SCREENSHOTS", "1") == "1":
+        page.screenshot(path=str(DOCS / f"gui-{name}.png"), full_page=True)
+
+
+def no_message(page):
+    box = page.locator("#message")
+    if box.is_visible() and "info" not in (box.get_attribute("class") or ""):
+        raise AssertionError(f"the page shows an error: {box.inner_text()}")
+
+
+# The jog buttons to carry base1 from C (0.656, 0.25) to B (0.76, -0.01) with the right
+# arm's suction cup, starting from its home pose (0.6, -0.3, 0.95): (step, button, times).
+TO_C = [("0.1", "y+", 5), ("0.05", "y+", 1), ("0.05", "x+", 1), ("0.1", "z-", 1)]
+TO_B = [("0.1", "z+", 1), ("0.1", "y-", 2), ("0.05", "y-", 1), ("0.05", "x+", 2), ("0.1", "z-", 1)]
+
+
+def jog(ui: Clicks, moves):
+    for size, button, times in moves:
+        ui.select("#step-size", size)
+        axis, sign = button[:-1], "1" if button[-1] == "+" else "-1"
+        for _ in range(times):
+            ui.click(f"[data-jog='{axis}'][data-sign='{sign}']")
+            ui.page.wait_for_function("!document.querySelector('[data-jog]').disabled")
+            no_message(ui.page)
+
+
+def teach_move(ui: Clicks, base: str, name: str = "move"):
+    """New action: detect, demonstrate with the jog buttons, finish; on the conditions."""
+    page = ui.page
+    ui.click("#new-action")
+    ready(page)
+    ui.click("#detect")
+    page.wait_for_selector("#landmarks li")
+    assert "BASE base1" in page.inner_text("#landmarks")
+    assert page.locator("#map svg text", has_text="base1").count() == 1
+    shot(page, "new-action-perception")
+    ui.click("#start-demo")
+    page.wait_for_selector("#demo-controls:not([hidden])")
+    jog(ui, TO_C)
+    ui.click("#save-pose")
+    page.wait_for_selector("#demo-steps li")
+    assert "relative to base1" in page.inner_text("#demo-steps")
+    ui.click("[data-grip='on']")
+    page.wait_for_selector("#demo-steps li:nth-child(2)")
+    jog(ui, TO_B)
+    ui.click("#save-pose")
+    page.wait_for_selector("#demo-steps li:nth-child(3)")
+    assert "relative to posb" in page.inner_text("#demo-steps")
+    ui.click("[data-grip='off']")
+    page.wait_for_selector("#demo-steps li:nth-child(4)")
+    shot(page, "new-action-demonstration")
+    ui.fill("#action-name", name)
+    ui.click("#finish-demo button[type=submit]")
+    page.wait_for_selector("#preconditions li")
+    no_message(page)
+
+
+def new_problem(ui: Clicks, domain_id: str, name: str, goals: list[tuple[str, str]]):
+    page = ui.page
+    ui.click("nav a:has-text('Problems')")
+    ready(page)
+    ui.fill("#problem-name", name)
+    ui.click("#create-problem button[type=submit]")
+    page.wait_for_url(re.compile(r"/problems/\d+$"))
+    ready(page)
+    ui.click("#detect")
+    page.wait_for_selector("#init li:not(.empty)")
+    for thing, support in goals:
+        ui.select("#add-goal select[aria-label='Add goal: what']", "on")
+        ui.select("#add-goal select[data-arg='0']", thing)
+        ui.select("#add-goal select[data-arg='1']", support)
+        ui.click("#add-goal button[type=submit]")
+        page.wait_for_selector(f"#goals li:has-text('{thing.upper()}')")
+
+
+def plan(ui: Clicks) -> list[str]:
+    page = ui.page
+    ui.click("#plan")
+    page.wait_for_selector("#plan-steps li, #no-plan")
+    return [li.inner_text() for li in page.locator("#plan-steps li").all()]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = launch(p)
+        yield b
+        b.close()
+
+
+def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
+    """Study task 1 through the page; returns clicks and wall time (for bench/web.py)."""
+    server = Server(data, "task1", symbolic=not FULL_SIM)
+    started = time.perf_counter()
+    try:
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        page.on("dialog", lambda d: d.accept())
+        ui = Clicks(page)
+        page.goto(server.url)
+        ready(page)
+        shot(page, "home-empty")
+        ui.fill("#domain-title", "Study")
+        ui.click("#create-domain button[type=submit]")
+        page.wait_for_url(re.compile(r"/domains/\d+/actions$"))
+        ready(page)
+        assert page.locator("#no-actions").is_visible()  # the empty state says what to do
+        shot(page, "actions-empty")
+        domain_id = page.url.rstrip("/").split("/")[-2]
+        teach_move(ui, "base1")
+        conditions = page.inner_text("#preconditions")
+        assert "BASE (obj) is on POSITION (from)" in conditions
+        assert "nothing is on POSITION (to)" in conditions
+        assert "move(BASE, POSITION, POSITION)" in page.inner_text("#signature")
+        shot(page, "new-action-conditions")
+        ui.click("nav a:has-text('Actions')")
+        ready(page)
+        assert "move(BASE, POSITION, POSITION)" in page.inner_text("#actions")
+        shot(page, "actions")
+        # a new problem from the table as it is now (base1 on B): put it back on C
+        ui.click("nav a:has-text('Problems')")
+        ready(page)
+        new_problem(ui, domain_id, "task1", [("base1", "posc")])
+        steps = plan(ui)
+        assert steps == [
+            "move BASE base1 from position B onto position C, with the suction gripper"
+        ]
+        assert "Planning took" in page.inner_text("#plan-time")
+        shot(page, "problem-plan")
+        ui.click("#execute")
+        page.wait_for_selector("#goal-result", timeout=240_000)
+        result = page.inner_text("#goal-result")
+        assert "The goal is reached" in result
+        assert "✓ BASE1 is on position C" in page.inner_text("#check")
+        assert "✓ verified" in page.inner_text("#plan-steps")
+        shot(page, "problem-executed")
+        wall = time.perf_counter() - started
+        ui.click("nav a:has-text('Review')")
+        ready(page)
+        shot(page, "review")
+        page.close()
+        return {"clicks": ui.count, "wall_s": wall}
+    finally:
+        assert server.stop() == 0  # a clean exit on SIGTERM
+
+
+def test_study_task1_entirely_through_the_page(browser, tmp_path):
+    result = run_task1(browser, tmp_path)
+    assert result["clicks"] > 0
+
+
+def test_task3_fix_wrong_plan_review_hint_add_condition(browser, tmp_path):
+    """Task 3: swap two BASEs. Taught without "nothing is on the target" the plan swaps
+    them through each other; the hint says to add (clear ?to); with it the plan uses M."""
+    server = Server(tmp_path, "task1", symbolic=True)
+    try:
+        page = browser.new_page(viewport={"width": 820, "height": 1100})  # tablet width
+        page.on("dialog", lambda d: d.accept())
+        ui = Clicks(page)
+        page.goto(server.url)
+        ready(page)
+        ui.fill("#domain-title", "Task 3")
+        ui.click("#create-domain button[type=submit]")
+        page.wait_for_url(re.compile(r"/domains/\d+/actions$"))
+        ready(page)
+        teach_move(ui, "base1")
+        # the user dropped the target condition (as some study users did)
+        ui.click("button[aria-label='Remove: nothing is on POSITION (to)']")
+        page.wait_for_selector("#version:has-text('removed condition')")
+        ui.click("nav a:has-text('Problems')")
+        ready(page)
+        ui.fill("#problem-name", "task3")
+        ui.click("#create-problem button[type=submit]")
+        page.wait_for_url(re.compile(r"/problems/\d+$"))
+        ready(page)
+        ui.select("#scene", "task3")
+        ui.click("#reset-scene")
+        page.wait_for_function("!document.querySelector('#reset-scene').disabled")
+        ui.click("#detect")
+        page.wait_for_selector("#init li:has-text('BASE2')")
+        for thing, support in (("base1", "posa"), ("base2", "posb")):
+            ui.select("#add-goal select[data-arg='0']", thing)
+            ui.select("#add-goal select[data-arg='1']", support)
+            ui.click("#add-goal button[type=submit]")
+            page.wait_for_selector(f"#goals li:has-text('{thing.upper()}')")
+        wrong = plan(ui)
+        assert len(wrong) == 2  # through each other: a BASE onto the other's place
+        ui.click("a:has-text('Review the domain')")
+        ready(page)
+        hint = page.locator("#hints li", has_text="two things cannot be on one support")
+        assert hint.count() == 1
+        assert "(clear ?to)" in hint.inner_text()
+        shot(page, "review-hint")
+        ui.click("#hints li a:has-text('Change move')")
+        ready(page)
+        ui.select("#add-condition-pred", "clear")
+        ui.select("#add-condition select[data-arg='0']", "?to")
+        ui.click("#add-condition button[type=submit]")
+        page.wait_for_selector("#preconditions li:has-text('nothing is on POSITION (to)')")
+        shot(page, "action-edit")
+        ui.click("nav a:has-text('Problems')")
+        ready(page)
+        ui.click("#problems a:has-text('task3')")
+        ready(page)
+        right = plan(ui)
+        assert len(right) == 3 and all("position M" in s for s in (right[0] + right[2],))
+        page.close()
+    finally:
+        assert server.stop() == 0
