@@ -72,29 +72,29 @@ def _blocked_steps(domain: Domain, grounding: Grounding, reached, goal: Atom):
     return []
 
 
-def _other_arms(landmark: str, arm: str, reached) -> str:
-    others = [
+def _other_arms(landmark: str, arm: str, reached) -> list[str]:
+    return [
         a
         for a, predicate in REACH_PREDICATES.items()
         if a != arm and atom(predicate, landmark) in reached
     ]
-    if others:
-        return f"only the {' and the '.join(others)} arm reaches it"
-    return "no arm reaches it"
 
 
 def _hint(goal, action: Action, missing: list[Atom], reached) -> Hint:
     arm = ARM_OF_PREDICATE[missing[0].predicate]
     landmarks = sorted({fact.args[0] for fact in missing})
     named = " or ".join(say_object(name) for name in landmarks)
+    others = _other_arms(landmarks[0], arm, reached)
+    if others:
+        who = f"only the {' and the '.join(others)} arm reaches it"
+        advice = "Teach the move with the other arm, or choose another place."
+    else:
+        who = "no arm reaches it"
+        advice = "Choose a goal the arms can reach, or move the block by hand."
     message = (
         f"'{say(goal)}' cannot be reached: the {arm} arm ({action.name}) "
-        f"cannot reach {named} {REACH_POSE_WORDS}; {_other_arms(landmarks[0], arm, reached)}."
+        f"cannot reach {named} {REACH_POSE_WORDS}; {who}. {advice}"
     )
-    if "no arm" in message:
-        message += " Move the block, or choose a goal the arms can reach."
-    else:
-        message += " Teach the move with the other arm, or choose another place."
     return Hint(
         "out-of-reach",
         message,
