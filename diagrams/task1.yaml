@@ -1,3 +1,3 @@
-description: "Study task 1 (start): one CUBE on C"
+description: "Study task 1 (start): one BASE on C; the user teaches move by demonstration (C to B)"
 objects:
-- {name: cube1, type: cube, X_WO: {translation: [0.656, 0.25, 0.805]}}
+- {name: base1, type: base, X_WO: {translation: [0.656, 0.25, 0.80]}}

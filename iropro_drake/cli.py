@@ -19,7 +19,7 @@ COMMAND_MODULES = (
     "iropro_drake.station.cli",
     "iropro_drake.perception.cli",
     "iropro_drake.planning.cli",
-    "iropro_drake.teaching.cli",
+    "iropro_drake.workcell.cli",
     "iropro_drake.web.cli",
 )
 

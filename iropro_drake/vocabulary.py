@@ -13,3 +13,8 @@ ELEMENT_TYPE = "element"
 
 ARMS = ("left", "right")
 GRIPPER_OF_ARM = {"left": "claw", "right": "suction"}
+
+
+def position_landmark(scene_name: str) -> str:
+    """The landmark name of a marked position: scene name ``B`` -> ``posb``."""
+    return "pos" + scene_name.lower()

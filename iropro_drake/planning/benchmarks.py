@@ -13,7 +13,7 @@ from iropro_drake.perception.knowledge import load_types
 from iropro_drake.planning.model import Problem, TypedName, atom, lit
 from iropro_drake.planning.pddl_io import write_domain, write_plan, write_problem
 from iropro_drake.planning.reach import reach_facts
-from iropro_drake.planning.study import study_domains, study_tasks
+from iropro_drake.planning.study import study_domains, study_planning_domain, study_tasks
 from iropro_drake.vocabulary import ARMS, POSITION_TYPE
 
 HANOI_DISCS = (3, 4, 5, 6, 7, 8)
@@ -84,12 +84,14 @@ def benchmark_files() -> dict[Path, str]:
     files = {}
     for n in HANOI_DISCS:
         files[PLANNERS_DIR / "hanoi" / f"hanoi-{n}.pddl"] = write_problem(hanoi_problem(n))
-    files[PLANNERS_DIR / "house" / "domain.pddl"] = write_domain(study_domains()[-1])
+    files[PLANNERS_DIR / "house" / "domain.pddl"] = write_domain(
+        study_planning_domain(study_domains()[-1])
+    )
     for n in HOUSE_OBJECTS:
         files[PLANNERS_DIR / "house" / f"house-{n}.pddl"] = write_problem(house_problem(n))
     for task in study_tasks():
         folder = PLANNERS_DIR / "study" / f"task{task.number}"
-        files[folder / "domain.pddl"] = write_domain(task.domain)
+        files[folder / "domain.pddl"] = write_domain(task.planning_domain())
         files[folder / "problem.pddl"] = write_problem(task.problem)
         files[folder / "plan.txt"] = write_plan(task.plan)
     return files

@@ -1,60 +1,71 @@
-"""The iRoPro user study's eight tasks in symbolic form, one canonical list.
+"""The iRoPro user study's eight tasks (and the Tower of Hanoi), one canonical list.
 
-Each task is the domain as it stands after that task's teaching or edits, a problem whose
-initial state is exactly what perception reports for the scene ``diagrams/task<N>.yaml``
-(same object names: perception names blocks ``<type><k>`` in reading order, left to right
-as the robot sees the table, i.e. C, B, M, A), and the expected optimal plan. Domains are
-built the way a user builds them: actions are inferred from a demonstration (before/after
-states) and then edited, so these tasks test inference and edits as much as planning.
-``docs/study-tasks.md`` has the table.
+As the paper lists them (task: main solution):
 
-1 move a CUBE (teach suction ``move``)   5 don't stack on a ROOF (+ stackable)
-2 move a BASE (?obj to OBJECT)           6 move a ROOF (+ flat; teach ``claw_move``)
-3 swap two BASEs (M free, clear ?to)     7 stack a ROOF on a CUBE (claw to ELEMENT)
-4 stack a CUBE on a BASE (to ELEMENT)    8 build a house (claw only if not flat)
+1 move a BASE: create a new action by demonstration (suction ``move``)
+2 move a BASE to any position: create a new problem
+3 swap two BASEs: the condition "is clear" (here it comes with the demonstration)
+4 stack a CUBE on a BASE: modify types (OBJECT)
+5 do not stack a CUBE on a ROOF: add the condition "is stackable"
+6 move a ROOF: create a new action by demonstration (claw ``claw_move``)
+7 stack a ROOF on a CUBE: modify types (ELEMENT)
+8 build a house (BASE, CUBE, ROOF)
 
-Arm reach stays out of PDDL: the claw arm does not reach A, so the claw tasks keep their
-roofs off A, and in task 8 the claw is kept for what the suction cannot hold.
+Each task names its scene (``diagrams/<scene>.yaml``), what the user teaches (a
+demonstration: arm, block, target) and the edits they make (operations of
+``planning.edits``, which ``workcell.ActionLibrary`` offers under the same names), the
+goal and the plans that are right. ``study_domains()`` builds the domains symbolically
+(demonstrations inferred from the before/after states) for the planning tests; the
+workcell's study session does the same physically. Reach: the left arm's claw does not
+reach A pointing down (``STUDY_REACH``, checked by IK in the workcell's tests); the
+system adds reach to every taught action, so no edit is needed for it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 
 from iropro_drake.perception.knowledge import load_types
 from iropro_drake.planning import edits
 from iropro_drake.planning.inference import infer_action
 from iropro_drake.planning.model import Domain, Literal, Problem, TypedName, atom, lit
-from iropro_drake.planning.plans import PlanStep, apply, bind
-from iropro_drake.planning.problems import POSITION_NAMES, load_partial_domain
+from iropro_drake.planning.plans import PlanStep
+from iropro_drake.planning.problems import load_partial_domain
+from iropro_drake.planning.reach import reach_facts, with_reach
+from iropro_drake.positions import position_names
+from iropro_drake.vocabulary import POSITION_TYPE
 from iropro_drake.world import Atom
 
-# The arm whose taught keyframe program executes each study action.
-ACTION_ARMS = {"move": "right", "claw_move": "left"}
+# Which positions each arm reaches with its tool pointing down (IK-checked in the
+# workcell's tests); a block is reached where the stack it is in stands.
+STUDY_REACH = {"left": ("posb", "posc", "posm"), "right": ("posa", "posb", "posc", "posm")}
+# Parameters a pick-and-place program's keyframes are relative to (the block and where it
+# goes); the arm must reach them.
+PICK_AND_PLACE_ANCHORS = ("?obj", "?to")
 
 
 def object_type(name: str) -> str:
-    if name.startswith("pos"):
-        return "position"
-    return name.rstrip("0123456789")
+    if name in position_names():
+        return POSITION_TYPE
+    return name.rstrip("0123456789").rstrip("_")
 
 
-def scene(stacks: dict[str, tuple[str, ...]], positions=POSITION_NAMES) -> frozenset[Atom]:
+def scene(stacks: Mapping[str, tuple[str, ...]]) -> frozenset[Atom]:
     """Dynamic atoms (on, clear) of stacks listed bottom to top on each position."""
     atoms = set()
-    for position in positions:
+    for position in position_names():
         column = (position, *stacks.get(position, ()))
         atoms |= {atom("on", top, below) for below, top in zip(column, column[1:], strict=False)}
         atoms.add(atom("clear", column[-1]))
     return frozenset(atoms)
 
 
-def static_facts(objects: list[str], positions=POSITION_NAMES) -> frozenset[Atom]:
+def static_facts(objects: list[str]) -> frozenset[Atom]:
     """flat, thin and stackable facts, from the same type rules perception uses."""
     knowledge = load_types()
-    elements = [*positions, *objects]
+    elements = [*position_names(), *objects]
     facts = {
         atom("stackable", x, y)
         for x in objects
@@ -66,193 +77,258 @@ def static_facts(objects: list[str], positions=POSITION_NAMES) -> frozenset[Atom
     return frozenset(facts)
 
 
+def stack_reach(
+    stacks: Mapping[str, tuple[str, ...]], reach: Mapping[str, Iterable[str]] = STUDY_REACH
+) -> frozenset[Atom]:
+    """Reach facts for positions and for each block (the reach of its stack's position)."""
+    reached = {}
+    for arm, positions in reach.items():
+        names = set(positions)
+        names |= {b for p, column in stacks.items() if p in names for b in column}
+        reached[arm] = sorted(names)
+    return reach_facts(reached)
+
+
 def scene_problem(
-    name: str,
-    stacks: dict[str, tuple[str, ...]],
-    goals: tuple[Literal, ...],
-    positions=POSITION_NAMES,
+    name: str, stacks: Mapping[str, tuple[str, ...]], goals: tuple[Literal, ...]
 ) -> Problem:
     blocks = sorted({b for column in stacks.values() for b in column})
-    objects = [TypedName(p, "position") for p in positions]
+    objects = [TypedName(p, POSITION_TYPE) for p in position_names()]
     objects += [TypedName(b, object_type(b)) for b in blocks]
-    init = scene(stacks, positions) | static_facts(blocks, positions)
+    init = scene(stacks) | static_facts(blocks) | stack_reach(stacks)
     return Problem(name, "iropro", tuple(objects), init, goals)
 
 
-def demonstrate(name: str, before: dict[str, tuple[str, ...]], after: dict[str, tuple[str, ...]]):
-    """The action inferred from a demonstration between two scenes."""
-    blocks = {b for column in (*before.values(), *after.values()) for b in column}
-    types = {n: object_type(n) for n in (*POSITION_NAMES, *blocks)}
-    statics = static_facts(sorted(blocks))
-    return infer_action(
-        name, scene(before) | statics, scene(after) | statics, types, program_id=name
-    )
+@dataclass(frozen=True)
+class Edit:
+    """One user edit: an operation of ``planning.edits`` (and of ``ActionLibrary``)."""
+
+    operation: str
+    args: tuple
+
+    def apply(self, target):
+        if isinstance(target, Domain):
+            return getattr(edits, self.operation)(target, *self.args)
+        return getattr(target, self.operation)(*self.args)
+
+    def __str__(self) -> str:
+        return f"{self.operation}{self.args}"
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """The user shows ``action`` with ``arm``: ``block`` from where it stands onto
+    ``target`` (a landmark)."""
+
+    action: str
+    arm: str
+    block: str
+    target: str
 
 
 @dataclass(frozen=True)
 class StudyTask:
     number: int
     title: str
-    domain: Domain
-    problem: Problem
-    plan: tuple[PlanStep, ...]
+    solution: str  # the paper's main solution
+    scene: str  # diagrams/<scene>.yaml
+    stacks: Mapping[str, tuple[str, ...]]  # the scene as stacks (what perception sees)
+    goals: tuple[Literal, ...]
+    plans: tuple[tuple[PlanStep, ...], ...]  # the right plans (the first is shown)
+    teach: Demonstration | None = None
+    edits: tuple[Edit, ...] = ()
+    domain: Domain = field(default=None, compare=False)  # the user's domain after it
+    problem: Problem = field(default=None, compare=False)
+
+    @property
+    def plan(self) -> tuple[PlanStep, ...]:
+        return self.plans[0]
+
+    @property
+    def goal_texts(self) -> tuple[str, ...]:
+        return tuple(g.to_pddl() for g in self.goals)
+
+    def planning_domain(self) -> Domain:
+        """The domain with reach, as the planner gets it."""
+        return study_planning_domain(self.domain)
+
+
+def study_planning_domain(domain: Domain) -> Domain:
+    arms = {
+        name: arm for name, arm in ACTION_ARMS.items() if name in {a.name for a in domain.actions}
+    }
+    anchored = {name: PICK_AND_PLACE_ANCHORS for name in arms}
+    return with_reach(domain, arms, anchored)
+
+
+# The arm each study action was taught with.
+ACTION_ARMS = {"move": "right", "claw_move": "left"}
 
 
 def _steps(*texts: str) -> tuple[PlanStep, ...]:
     return tuple(PlanStep(t.split()[0], tuple(t.split()[1:])) for t in texts)
 
 
-def _generalise(domain: Domain, action: str, parameters: Iterable[str], new_type: str) -> Domain:
-    for parameter in parameters:
-        domain = edits.generalise_parameter(domain, action, parameter, new_type)
-    return domain
+def _edit(operation: str, *args) -> Edit:
+    return Edit(operation, args)
 
 
-@cache
-def study_domains() -> tuple[Domain, ...]:
-    """The domain after each task's teaching or edits, tasks 1 to 8."""
-    # 1: the suction arm is shown moving cube1 from C to B.
-    move = demonstrate("move", {"posc": ("cube1",)}, {"posb": ("cube1",)})
-    d1 = edits.add_action(load_partial_domain(), move)
-    # 2: a BASE is an OBJECT too.
-    d2 = edits.generalise_parameter(d1, "move", "?obj", "OBJECT")
-    # 3: nothing new: (clear ?to) came with the demonstration, M is free.
-    d3 = d2
-    # 4: the hint says ?to must be ELEMENT to reach a BASE; blocks now come from and go
-    # onto blocks, so only a block with nothing on it may be picked up.
-    d4 = _generalise(d3, "move", ("?from", "?to"), "ELEMENT")
-    d4 = edits.add_precondition(d4, "move", lit("clear", "?obj"))
-    # 5: never onto a ROOF.
-    d5 = edits.add_precondition(d4, "move", lit("stackable", "?obj", "?to"))
-    # 6: the suction cannot seal on a ridged roof; the claw arm is shown moving roof1 C->M.
-    d6 = edits.add_precondition(d5, "move", lit("flat", "?obj"))
-    claw_move = demonstrate("claw_move", {"posc": ("roof1",)}, {"posm": ("roof1",)})
-    d6 = edits.add_action(d6, claw_move)
-    d6 = edits.generalise_parameter(d6, "claw_move", "?obj", "OBJECT")
-    d6 = edits.add_precondition(d6, "claw_move", lit("thin", "?obj"))
-    # 7: the claw stacks too, with move's rules.
-    d7 = _generalise(d6, "claw_move", ("?from", "?to"), "ELEMENT")
-    d7 = edits.add_precondition(d7, "claw_move", lit("clear", "?obj"))
-    d7 = edits.add_precondition(d7, "claw_move", lit("stackable", "?obj", "?to"))
-    # 8: the claw arm does not reach A; keep it for what the suction cannot hold.
-    d8 = edits.add_precondition(d7, "claw_move", lit("flat", "?obj", positive=False))
-    return (d1, d2, d3, d4, d5, d6, d7, d8)
+def _on(x: str, y: str) -> Literal:
+    return lit("on", x, y)
+
+
+# (title, solution, scene stacks, goals, plans, teach, edits)
+_TASKS = (
+    (
+        "move a BASE",
+        "create a new action by demonstration",
+        {"posc": ("base1",)},
+        (_on("base1", "posm"),),
+        (_steps("move base1 posc posm"),),
+        Demonstration("move", "right", "base1", "posb"),
+        (),
+    ),
+    (
+        "move a BASE to any position",
+        "create a new problem",
+        {"posb": ("base1",), "posc": ("cube1",)},
+        (_on("base1", "posa"),),
+        (_steps("move base1 posb posa"),),
+        None,
+        (),
+    ),
+    (
+        "swap two BASEs",
+        "is clear: the target must be clear (came with the demonstration)",
+        {"posa": ("base2",), "posb": ("base1",), "posc": ("roof1",)},
+        (_on("base1", "posa"), _on("base2", "posb")),
+        (
+            _steps("move base1 posb posm", "move base2 posa posb", "move base1 posm posa"),
+            _steps("move base2 posa posm", "move base1 posb posa", "move base2 posm posb"),
+        ),
+        None,
+        (),
+    ),
+    (
+        "stack a CUBE on a BASE",
+        "modify types (OBJECT)",
+        {"posc": ("cube1",), "posm": ("base1",)},
+        (_on("cube1", "base1"),),
+        (_steps("move cube1 posc base1"),),
+        None,
+        (
+            _edit("generalise_parameter", "move", "?obj", "OBJECT"),
+            _edit("generalise_parameter", "move", "?from", "ELEMENT"),
+            _edit("generalise_parameter", "move", "?to", "ELEMENT"),
+            _edit("add_precondition", "move", "(clear ?obj)"),
+        ),
+    ),
+    (
+        "do not stack a CUBE on a ROOF",
+        "add the condition is stackable",
+        {"posa": ("cube2",), "posb": ("roof1",), "posc": ("cube1",), "posm": ("base1", "roof2")},
+        (lit("clear", "posa"),),
+        (_steps("move cube2 posa cube1"),),
+        None,
+        (_edit("add_precondition", "move", "(stackable ?obj ?to)"),),
+    ),
+    (
+        "move a ROOF with the claw",
+        "create a new action by demonstration",
+        {"posb": ("base1",), "posc": ("roof1",)},
+        (_on("roof1", "posm"),),
+        (_steps("claw_move roof1 posc posm"),),
+        Demonstration("claw_move", "left", "roof1", "posm"),
+        (_edit("add_precondition", "move", "(flat ?obj)"),),
+    ),
+    (
+        "stack a ROOF on a CUBE",
+        "modify types (ELEMENT)",
+        {"posc": ("roof1",), "posm": ("cube1",)},
+        (_on("roof1", "cube1"),),
+        (_steps("claw_move roof1 posc cube1"),),
+        None,
+        (
+            _edit("generalise_parameter", "claw_move", "?from", "ELEMENT"),
+            _edit("generalise_parameter", "claw_move", "?to", "ELEMENT"),
+            _edit("add_precondition", "claw_move", "(clear ?obj)"),
+            _edit("add_precondition", "claw_move", "(stackable ?obj ?to)"),
+        ),
+    ),
+    (
+        "build a house",
+        "use what was taught",
+        {"posa": ("cube1",), "posb": ("base1",), "posc": ("roof1",)},
+        (_on("cube1", "base1"), _on("roof1", "cube1")),
+        (_steps("move cube1 posa base1", "claw_move roof1 posc cube1"),),
+        None,
+        (),
+    ),
+)
+
+
+def demonstrated(demo: Demonstration, stacks: Mapping[str, tuple[str, ...]]):
+    """The action inferred from a demonstration on ``stacks`` (symbolic)."""
+    before = {p: column for p, column in stacks.items()}
+    after = {p: tuple(b for b in column if b != demo.block) for p, column in stacks.items()}
+    after[demo.target] = (*after.get(demo.target, ()), demo.block)
+    blocks = sorted({b for column in stacks.values() for b in column})
+    types = {n: object_type(n) for n in (*position_names(), *blocks)}
+    statics = static_facts(blocks)
+    return infer_action(
+        demo.action, scene(before) | statics, scene(after) | statics, types, program_id=demo.action
+    )
 
 
 @cache
 def study_tasks() -> tuple[StudyTask, ...]:
-    d = study_domains()
-    on = lambda x, y: lit("on", x, y)  # noqa: E731
-    problems = (
-        (
-            "move a CUBE",
-            scene_problem("task1", {"posc": ("cube1",)}, (on("cube1", "posb"),)),
-            _steps("move cube1 posc posb"),
-        ),
-        (
-            "move a BASE",
-            scene_problem(
-                "task2", {"posb": ("base1",), "posc": ("cube1",)}, (on("base1", "posm"),)
-            ),
-            _steps("move base1 posb posm"),
-        ),
-        (
-            "swap two BASEs",
-            scene_problem(
-                "task3",
-                {"posa": ("base2",), "posb": ("base1",), "posc": ("roof1",)},
-                (on("base1", "posa"), on("base2", "posb")),
-            ),
-            _steps("move base1 posb posm", "move base2 posa posb", "move base1 posm posa"),
-        ),
-        (
-            "stack a CUBE on a BASE",
-            scene_problem(
-                "task4", {"posc": ("cube1",), "posm": ("base1",)}, (on("cube1", "base1"),)
-            ),
-            _steps("move cube1 posc base1"),
-        ),
-        (
-            "don't stack on a ROOF",
-            scene_problem(
-                "task5",
-                {
-                    "posa": ("cube2",),
-                    "posb": ("roof1",),
-                    "posc": ("cube1",),
-                    "posm": ("base1", "roof2"),
-                },
-                (lit("clear", "posa"),),
-            ),
-            _steps("move cube2 posa cube1"),
-        ),
-        (
-            "move a ROOF with the claw",
-            scene_problem(
-                "task6", {"posb": ("base1",), "posc": ("roof1",)}, (on("roof1", "posm"),)
-            ),
-            _steps("claw_move roof1 posc posm"),
-        ),
-        (
-            "stack a ROOF on a CUBE",
-            scene_problem(
-                "task7", {"posc": ("roof1",), "posm": ("cube1",)}, (on("roof1", "cube1"),)
-            ),
-            _steps("claw_move roof1 posc cube1"),
-        ),
-        (
-            "build a house",
-            scene_problem(
-                "task8",
-                {"posa": ("cube1",), "posb": ("base1",), "posc": ("roof1",)},
-                (on("cube1", "base1"), on("roof1", "cube1")),
-            ),
-            _steps("move cube1 posa base1", "claw_move roof1 posc cube1"),
-        ),
-    )
-    return tuple(
-        StudyTask(number, title, domain, problem, plan)
-        for number, (domain, (title, problem, plan)) in enumerate(
-            zip(d, problems, strict=True), start=1
+    tasks = []
+    domain = load_partial_domain()
+    for number, (title, solution, stacks, goals, plans, teach, task_edits) in enumerate(
+        _TASKS, start=1
+    ):
+        if teach is not None:
+            domain = edits.add_action(domain, demonstrated(teach, stacks))
+        for edit in task_edits:
+            domain = edit.apply(domain)
+        problem = scene_problem(f"task{number}", stacks, goals)
+        tasks.append(
+            StudyTask(
+                number,
+                title,
+                solution,
+                f"task{number}",
+                stacks,
+                goals,
+                plans,
+                teach,
+                task_edits,
+                domain,
+                problem,
+            )
         )
-    )
+    return tuple(tasks)
 
 
-def position_under(state: frozenset[Atom], thing: str, positions=POSITION_NAMES) -> str | None:
-    """The position at the bottom of the stack ``thing`` is in (None when it is on
-    nothing)."""
-    support = {a.args[0]: a.args[1] for a in state if a.predicate == "on" and len(a.args) == 2}
-    seen = set()
-    while thing not in positions:
-        if thing in seen or thing not in support:
-            return None
-        seen.add(thing)
-        thing = support[thing]
-    return thing
+@cache
+def study_domains() -> tuple[Domain, ...]:
+    """The user's domain after each task's teaching or edits, tasks 1 to 8."""
+    return tuple(task.domain for task in study_tasks())
 
 
-def unreachable_steps(
-    domain: Domain,
-    problem: Problem,
-    plan: Iterable[PlanStep],
-    reach: Mapping[str, Iterable[str]],
-    arms: Mapping[str, str] = ACTION_ARMS,
-) -> list[str]:
-    """Steps whose arm (``arms[action]``) would have to pick ?obj up or put it down over a
-    position it does not reach; ``reach`` maps an arm to scene position names (A, B, ...).
-    The plan must be valid (see ``validate_plan``)."""
-    reached = {arm: {f"pos{p.lower()}" for p in names} for arm, names in reach.items()}
-    state = frozenset(problem.init)
-    found = []
-    for index, step in enumerate(plan, start=1):
-        action, binding = bind(domain, problem, step)
-        after = apply(action, binding, state)
-        arm = arms[action.name]
-        for where in (
-            position_under(state, binding["?obj"]),
-            position_under(after, binding["?obj"]),
-        ):
-            if where not in reached[arm]:
-                found.append(f"step {index} {step}: the {arm} arm does not reach {where}")
-        state = after
-    return found
+HANOI_STACKS = {"posc": ("large_disc1", "medium_disc1", "small_disc1"), "posa": ("base1",)}
+HANOI_GOALS = (
+    _on("small_disc1", "medium_disc1"),
+    _on("medium_disc1", "large_disc1"),
+    _on("large_disc1", "posb"),
+)
+HANOI_MOVES = 7
+
+
+def hanoi_types() -> dict[str, str]:
+    """The disc types perception knows, for ``add_types`` on the study's final domain."""
+    return {t: p for t, p in load_types().hierarchy.items() if t.endswith("_disc")}
+
+
+def hanoi_problem() -> Problem:
+    return scene_problem("hanoi", HANOI_STACKS, HANOI_GOALS)

@@ -1,10 +1,8 @@
-"""Keyframe teaching: demonstrate an action on the simulated Baxter, store it as a keyframe
-program relative to landmarks, replay it on other objects and positions.
+"""Keyframe teaching: programs stored relative to landmarks, replayed as trajectories.
 
 Plain parts (no Drake): ``program`` (the pydantic model), ``anchoring`` (relative-frame
 rule, binding, stacking), ``trajectory`` (timing within limits). Drake parts (arm FK / IK
 come from ``iropro_drake.station.kinematics``): ``replay`` (program + binding ->
-trajectory or a reason), ``source`` (the keyframe trajectory LeafSystem), ``rig``
-(station + sources), ``demo`` (the demonstration API), ``scripted`` (scripted demos),
-``cli``.
+trajectory or a reason) and ``source`` (the keyframe trajectory LeafSystem). The
+demonstration itself runs in the workcell (``iropro_drake.workcell``).
 """

@@ -24,6 +24,7 @@ from iropro_drake.teaching.program import (
 from iropro_drake.world import Landmark, Pose
 
 ANCHOR_RADIUS_M = 0.4
+GRIPPING = ("close", "on")
 
 
 def nearest_landmark(
@@ -51,15 +52,54 @@ def missing_roles(program: Program, binding: Mapping[str, Landmark]) -> list[str
     return sorted(used - set(binding))
 
 
+def held_roles(program: Program) -> dict[int, str | None]:
+    """For each step, the object role in the gripper then (gripped at the keyframe before
+    a close/on step, let go at an open/off step), or None."""
+    held, last_anchor, found = None, None, {}
+    for index, step in enumerate(program.steps):
+        if isinstance(step, KeyframeStep):
+            last_anchor = step.anchor
+        elif step.action in GRIPPING:
+            on_object = last_anchor not in (None, TORSO)
+            held = last_anchor if on_object and not program.role(last_anchor).is_position else None
+        else:
+            held = None
+        found[index] = held
+    return found
+
+
+def _height_change(program: Program, role_name: str, binding: Mapping[str, Landmark]) -> float:
+    role = program.role(role_name)
+    return binding[role_name].dims[2] - role.taught_dims[2]
+
+
 def keyframe_target(program: Program, step_index: int, binding: Mapping[str, Landmark]) -> Pose:
-    """X_WG for a keyframe on replay: X_W(current anchor) · X_(anchor, gripper)."""
+    """X_WG for a keyframe on replay: X_W(current anchor) · X_(anchor, gripper).
+
+    The suction cup works on tops: a keyframe relative to a block keeps its height above
+    the block's top (not its centre) when the block bound now is taller or shorter than
+    the one taught on, and while a block is held, keyframes elsewhere move up or down by
+    the held block's change of height (so it is let go just as high above its support).
+    The claw grips from the bottom up and needs neither.
+    """
     step = program.steps[step_index]
     if not isinstance(step, KeyframeStep):
         raise ValueError(f"step {step_index} is not a keyframe")
     if step.anchor == TORSO:
         return X_W_TORSO @ step.pose
     role = program.role(step.anchor)
-    return anchor_pose_for(role.type, binding[step.anchor]) @ step.pose
+    X_WA = anchor_pose_for(role.type, binding[step.anchor])
+    if program.gripper == "suction":
+        held = held_roles(program).get(step_index)
+        if not role.is_position:
+            X_WA = X_WA @ _raised(_height_change(program, step.anchor, binding) / 2.0)
+        elif held is not None and held in binding:
+            X_WA = _raised(_height_change(program, held, binding)) @ X_WA
+    return X_WA @ step.pose
+
+
+def _raised(dz: float) -> Pose:
+    return Pose(xyz=(0.0, 0.0, float(dz)))
 
 
 def anchor_label(program: Program, step_index: int, binding: Mapping[str, Landmark]) -> str:

@@ -24,14 +24,14 @@ from iropro_drake.world import Landmark, Pose
 CLAW_OPEN_M = CLAW_FULL_OPENING
 CLAW_CLOSED_M = 0.0
 GRIPPER_COMMANDS = {"open": CLAW_OPEN_M, "close": CLAW_CLOSED_M, "on": 1.0, "off": 0.0}
-GRIPPER_DWELL_S = {"claw": 0.8, "suction": 0.5}
-SETTLE_BEFORE_GRIPPER_S = 0.25  # let the arm come to rest before grasping or releasing
+GRIPPER_DWELL_S = {"claw": 0.6, "suction": 0.35}
+SETTLE_BEFORE_GRIPPER_S = 0.15  # let the arm come to rest before grasping or releasing
 INITIAL_GRIPPER = {"claw": CLAW_OPEN_M, "suction": 0.0}
 # Both grippers are symmetric under a half turn about the tool axis, so is a box block.
 _HALF_TURN_Z = Pose.from_xyz_rpy((0.0, 0.0, 0.0), (0.0, 0.0, np.pi))
 
 
-def default_limits(kinematics: ArmKinematics, acceleration: float = 3.0) -> Limits:
+def default_limits(kinematics: ArmKinematics, acceleration: float = 4.0) -> Limits:
     return Limits(velocity=kinematics.velocity_limit, acceleration=np.full(7, acceleration))
 
 

@@ -26,8 +26,8 @@ class Limits:
 
     velocity: np.ndarray
     acceleration: np.ndarray
-    velocity_scale: float = 0.7
-    cartesian_speed: float = 0.2  # m/s along straight approach / retreat lines
+    velocity_scale: float = 0.8
+    cartesian_speed: float = 0.3  # m/s along straight approach / retreat lines
     min_duration: float = 0.25
 
     def max_velocity(self) -> np.ndarray:

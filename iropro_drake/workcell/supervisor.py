@@ -32,7 +32,7 @@ from iropro_drake.world import Landmark, WorldState
 log = logging.getLogger(__name__)
 
 PERIOD = 0.05
-SETTLE_S = 0.3  # after an arm's program ends, before the camera looks
+SETTLE_S = 0.2  # after an arm's program ends, before the camera looks
 MAX_EVENTS = 256  # kept in the state; the workcell drains them as they come
 
 
@@ -89,6 +89,7 @@ class SupervisorState:
     step_index: int = 0
     replans: int = 0
     bound: BoundStep | None = None
+    parking: bool = False  # the arm is on its way back to its start after a step
     commands: tuple = (NO_COMMAND, NO_COMMAND)  # per arm (left, right)
     relaxed: tuple[bool, bool] = (False, False)
     model: tuple[Landmark, ...] = ()  # the mental model: blocks where they are believed
@@ -191,7 +192,7 @@ class TaskSupervisor(LeafSystem):
             halt = tuple(HaltCommand(st.command_count + i + 1) for i in range(len(ARMS)))
             st = dataclasses.replace(st, commands=halt, command_count=st.command_count + 2)
             was = st.mode
-            st = dataclasses.replace(st, mode="stopped", bound=None)
+            st = dataclasses.replace(st, mode="stopped", bound=None, parking=False)
             return _emit(st, "stopped", now, "stopped: the arms hold where they are"
                          + (" (execution interrupted)" if was in BUSY_MODES else ""))
         if isinstance(request, PerceiveRequest):
@@ -232,13 +233,16 @@ class TaskSupervisor(LeafSystem):
             if st.bound is not None:
                 reason = f"{st.bound.step}: the {st.bound.taught.arm} arm cannot do it: {reason}"
             return self._fail(st, now, reason)
-        if status == "done":
-            st = dataclasses.replace(st, mode="settling", settle_until=now + SETTLE_S)
-            if st.bound is not None:
-                st = _emit(st, "step_done", now, f"step {st.step_index + 1} done: {st.bound.step}",
-                           step=st.step_index)
+        if status != "done":
             return st
-        return st
+        if st.bound is not None and not st.parking:
+            # The arm goes back to its start, out of the camera's view, before it looks.
+            st = _emit(st, "step_done", now, f"step {st.step_index + 1} done: {st.bound.step}",
+                       step=st.step_index)
+            st = self._send(st, self._park[st.bound.taught.arm], {}, now)
+            return dataclasses.replace(st, parking=True)
+        return dataclasses.replace(st, mode="settling", settle_until=now + SETTLE_S,
+                                   parking=False)
 
     def _next_step(self, st: SupervisorState, now: float, world: WorldState) -> SupervisorState:
         job: ExecuteRequest = st.job
@@ -298,10 +302,10 @@ class TaskSupervisor(LeafSystem):
                      data={"plan": execution.plan_text(outcome.plan), "why": why})
 
     def _fail(self, st: SupervisorState, now: float, reason: str) -> SupervisorState:
-        st = dataclasses.replace(st, mode="failed", reason=reason, bound=None)
-        st = _emit(st, "failed", now, f"failed: {reason}", step=st.step_index)
         arm = self._job_arm(st)
-        if arm is not None and isinstance(st.job, ExecuteRequest) and arm in self._park:
+        st = dataclasses.replace(st, mode="failed", reason=reason, bound=None, parking=False)
+        st = _emit(st, "failed", now, f"failed: {reason}", step=st.step_index)
+        if arm is not None and isinstance(st.job, ExecuteRequest):
             st = self._send(st, self._park[arm], {}, now, mode="failed")
         return st
 

@@ -168,9 +168,10 @@ class Workcell:
         self.kinematics = {arm: arm_kinematics_for(self.scenario, arm, plant) for arm in ARMS}
         self._q0 = {arm: np.array(self.scenario.initial_arm_positions[arm]) for arm in ARMS}
         self._reach_cache: dict[tuple, bool] = {}
+        self._park = self._park_programs()
         supervisor = builder.AddNamedSystem("supervisor", TaskSupervisor(
             planner=lambda d, p: solve(d, p, timeout_s=PLANNER_TIMEOUT_S),
-            reach=self._reach, explain=_explain, park=self._park_programs()))
+            reach=self._reach, explain=_explain, park=self._park))
         builder.Connect(perception.GetOutputPort("world_state"),
                         supervisor.GetInputPort("world_state"))
         builder.Connect(supervisor.GetOutputPort("mental_model"),
@@ -464,6 +465,8 @@ class Workcell:
         """Perceive the table again (O2) and infer the action: the taught action."""
         arm = self._demo_arm()
         self._set_mode(arm, relaxed=False)
+        # The arm goes back to its start, out of the camera's view, before it looks.
+        self._run_motion(self._park[arm], f"the {arm} arm cannot get back to its start")
         after = self.perceive()
         taught = self._demo.finish(after)
         self._demo = None

@@ -1,5 +1,5 @@
 (define (domain iropro)
-  (:requirements :strips :typing :negative-preconditions)
+  (:requirements :strips :typing :negative-preconditions :conditional-effects)
   (:types
     element - object
     obj position - element
@@ -14,6 +14,6 @@
     (thin ?x - element))
   ; program: move
   (:action move
-    :parameters (?obj - cube ?from ?to - position)
-    :precondition (and (clear ?to) (on ?obj ?from))
-    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)))))
+    :parameters (?obj - base ?from ?to - position)
+    :precondition (and (clear ?to) (on ?obj ?from) (reaches_right ?obj) (reaches_right ?to))
+    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)) (when (reaches_left ?to) (reaches_left ?obj)) (when (reaches_right ?to) (reaches_right ?obj)) (when (not (reaches_left ?to)) (not (reaches_left ?obj))) (when (not (reaches_right ?to)) (not (reaches_right ?obj))))))

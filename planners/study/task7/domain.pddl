@@ -1,5 +1,5 @@
 (define (domain iropro)
-  (:requirements :strips :typing :negative-preconditions)
+  (:requirements :strips :typing :negative-preconditions :conditional-effects)
   (:types
     element - object
     obj position - element
@@ -14,11 +14,11 @@
     (thin ?x - element))
   ; program: claw_move
   (:action claw_move
-    :parameters (?obj - obj ?from ?to - element)
-    :precondition (and (clear ?obj) (clear ?to) (on ?obj ?from) (stackable ?obj ?to) (thin ?obj))
-    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from))))
+    :parameters (?obj - roof ?from ?to - element)
+    :precondition (and (clear ?obj) (clear ?to) (on ?obj ?from) (reaches_left ?obj) (reaches_left ?to) (stackable ?obj ?to))
+    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)) (when (reaches_left ?to) (reaches_left ?obj)) (when (reaches_right ?to) (reaches_right ?obj)) (when (not (reaches_left ?to)) (not (reaches_left ?obj))) (when (not (reaches_right ?to)) (not (reaches_right ?obj)))))
   ; program: move
   (:action move
     :parameters (?obj - obj ?from ?to - element)
-    :precondition (and (clear ?obj) (clear ?to) (flat ?obj) (on ?obj ?from) (stackable ?obj ?to))
-    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)))))
+    :precondition (and (clear ?obj) (clear ?to) (flat ?obj) (on ?obj ?from) (reaches_right ?obj) (reaches_right ?to) (stackable ?obj ?to))
+    :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)) (when (reaches_left ?to) (reaches_left ?obj)) (when (reaches_right ?to) (reaches_right ?obj)) (when (not (reaches_left ?to)) (not (reaches_left ?obj))) (when (not (reaches_right ?to)) (not (reaches_right ?obj))))))

@@ -1,0 +1,198 @@
+"""Workcell subcommands: teach, replay, solve and study, all in one simulated workcell.
+
+Exit codes: 0 done and seen done; 2 bad input; 3 no plan; 6 execution failed (the reason
+on stderr); 7 a pose or landmark out of the arm's reach. Drake is imported inside the
+handlers so that ``iropro --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from iropro_drake.errors import UserInputError
+
+EXECUTION_FAILED = 6
+UNSOLVABLE = 3
+
+
+def register(subparsers) -> None:
+    teach = subparsers.add_parser(
+        "teach", help="scripted demonstration: move one block onto a landmark; write the "
+        "taught action (model + keyframes) as JSON")
+    teach.add_argument("scene", help="scene name (task1) or YAML file")
+    teach.add_argument("--arm", choices=("left", "right"), required=True,
+                       help="left = claw, right = suction")
+    teach.add_argument("--block", required=True, help="block as the camera names it, e.g. base1")
+    teach.add_argument("--goal", required=True, help="where to put it: A, B, C, M or a landmark")
+    teach.add_argument("--name", default="move", help="action name (default move)")
+    teach.add_argument("--out", type=Path, required=True, help="taught action JSON file")
+    teach.set_defaults(handler=teach_handler)
+
+    replay = subparsers.add_parser(
+        "replay", help="run a taught action on a scene; done only when the camera sees it")
+    replay.add_argument("action", type=Path, help="taught action JSON (from iropro teach)")
+    replay.add_argument("scene", help="scene name (task1) or YAML file")
+    replay.add_argument("--bind", action="append", default=[], metavar="PARAM=LANDMARK",
+                        help="bind a parameter to a landmark the camera sees (e.g. to=posm); "
+                        "unbound parameters take the landmark they were taught on")
+    replay.add_argument("--json", action="store_true", help="print one JSON line")
+    replay.set_defaults(handler=replay_handler)
+
+    solve = subparsers.add_parser(
+        "solve", help="perceive a scene, plan to the goal, execute and verify each step")
+    solve.add_argument("scene", help="scene name (task8) or YAML file")
+    solve.add_argument("--actions", type=Path, required=True,
+                       help="taught actions JSON (iropro study --save-actions)")
+    solve.add_argument("--goal", action="append", required=True,
+                       help="a goal such as (on cube1 base1); repeat for more")
+    solve.add_argument("--max-replans", type=int, default=3)
+    solve.add_argument("--json", action="store_true", help="print one JSON line at the end")
+    solve.set_defaults(handler=solve_handler)
+
+    study = subparsers.add_parser(
+        "study", help="run the user study's tasks end to end (teach, edit, plan, execute)")
+    study.add_argument("task", nargs="?", default="all", help="1..8, hanoi or all (default)")
+    study.add_argument("--json", action="store_true", help="one JSON line per task")
+    study.add_argument("--save-actions", type=Path, help="write the taught actions here")
+    study.set_defaults(handler=study_handler)
+
+
+def _writable(path: Path) -> Path:
+    if not path.parent.is_dir():
+        raise UserInputError(f"--out: {path.parent} is not a directory")
+    return path
+
+
+def _goal_landmark(text: str) -> str:
+    lowered = text.strip().lower()
+    return f"pos{lowered}" if len(lowered) == 1 else lowered
+
+
+def teach_handler(args) -> int:
+    out = _writable(args.out)
+    from iropro_drake.workcell.scripted import demonstrate_pick_and_place
+    from iropro_drake.workcell.workcell import Workcell
+
+    workcell = Workcell(args.scene)
+    taught = demonstrate_pick_and_place(workcell, args.arm, args.block,
+                                        _goal_landmark(args.goal), name=args.name)
+    out.write_text(taught.to_json())
+    print(f"taught {taught.signature()} with the {taught.arm} arm: "
+          f"{len(taught.program.steps)} steps; pre {' '.join(taught.model.preconditions)}; "
+          f"wrote {out}")
+    return 0
+
+
+def _load(path: Path, model, what: str):
+    from pydantic import ValidationError
+
+    if not path.is_file():
+        raise UserInputError(f"{path}: no such {what} file")
+    try:
+        return model.from_json(path.read_text())
+    except ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "document"
+        raise UserInputError(f"{path}: {where}: {first['msg']}") from None
+
+
+def parse_binding(pairs: list[str]) -> dict[str, str]:
+    binding = {}
+    for pair in pairs:
+        parameter, sep, landmark = pair.partition("=")
+        if not sep or not parameter.strip() or not landmark.strip():
+            raise UserInputError(f"--bind: {pair!r}: write PARAM=LANDMARK, e.g. to=posm")
+        binding[parameter.strip().lower()] = _goal_landmark(landmark)
+    return binding
+
+
+def replay_handler(args) -> int:
+    from iropro_drake.workcell.taught import TaughtAction
+    from iropro_drake.workcell.workcell import Workcell
+
+    action = _load(args.action, TaughtAction, "taught action")
+    binding = parse_binding(args.bind)
+    workcell = Workcell(args.scene)
+    outcome = workcell.replay(action, binding)
+    if args.json:
+        print(json.dumps(_outcome_json(outcome)))
+    else:
+        print(f"{outcome.status}: {' '.join(outcome.steps)}"
+              + (f" ({outcome.reason})" if outcome.reason else ""))
+    return _exit_code(outcome)
+
+
+def solve_handler(args) -> int:
+    from iropro_drake.workcell.taught import ActionLibrary
+    from iropro_drake.workcell.workcell import Workcell
+
+    library = _load(args.actions, ActionLibrary, "actions")
+    if args.max_replans < 0:
+        raise UserInputError("--max-replans: must be 0 or more")
+    workcell = Workcell(args.scene, max_replans=args.max_replans)
+    if not args.json:
+        workcell.subscribe(lambda event: print(f"{event.time:7.2f}  {event.text}", flush=True)
+                           if event.kind not in ("perceived", "world_changed") else None)
+    result = workcell.plan(library, args.goal)
+    if not result.ok:
+        print(f"iropro solve: no plan: {result.reason} (see iropro explain for more)",
+              file=sys.stderr)
+        if args.json:
+            print(json.dumps({"status": "unsolvable", "reason": result.reason}))
+        return UNSOLVABLE
+    outcome = workcell.execute(library, result.steps, args.goal)
+    if args.json:
+        print(json.dumps({**_outcome_json(outcome),
+                          "plan": [s.to_pddl() for s in result.steps]}))
+    if not outcome.ok:
+        print(f"iropro solve: {outcome.status}: {outcome.reason}", file=sys.stderr)
+    return _exit_code(outcome)
+
+
+def study_handler(args) -> int:
+    from iropro_drake.workcell.study_session import TASK_IDS, run_study
+    from iropro_drake.workcell.workcell import Workcell
+
+    wanted = TASK_IDS if args.task == "all" else (args.task.lower(),)
+    if any(t not in TASK_IDS for t in wanted):
+        raise UserInputError(f"task: {args.task!r} is not one of {', '.join(TASK_IDS)} or all")
+    if args.save_actions is not None:
+        _writable(args.save_actions)
+    started = time.perf_counter()
+
+    def show(result):
+        if args.json:
+            print(json.dumps(result.as_dict()), flush=True)
+            return
+        seconds = sum(result.seconds.values())
+        verdict = "ok" if result.ok else f"FAILED: {result.reason}"
+        print(f"task {result.task:>5}  {result.title:<32} {' '.join(result.plan) or '-'}  "
+              f"{seconds:5.1f} s  {verdict}", flush=True)
+
+    results, library = run_study(Workcell("task1"), wanted, on_result=show)
+    if args.save_actions is not None:
+        args.save_actions.write_text(library.to_json())
+    if not args.json:
+        passed = sum(r.ok for r in results)
+        print(f"{passed} of {len(results)} tasks done in {time.perf_counter() - started:.0f} s")
+    return 0 if all(r.ok for r in results) else EXECUTION_FAILED
+
+
+def _outcome_json(outcome) -> dict:
+    return {"status": outcome.status, "ok": outcome.ok, "reason": outcome.reason,
+            "steps": list(outcome.steps), "replans": outcome.replans,
+            "sim_seconds": round(outcome.sim_seconds, 2),
+            "wall_seconds": round(outcome.wall_seconds, 2),
+            "events": [e.as_dict() for e in outcome.events]}
+
+
+def _exit_code(outcome) -> int:
+    if outcome.ok:
+        return 0
+    reason = outcome.reason or ""
+    if "cannot reach" in reason or "no IK solution" in reason:
+        return 7
+    return EXECUTION_FAILED
