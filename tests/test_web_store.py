@@ -41,9 +41,16 @@ def task_world(task):
     return docs.world_json(world)
 
 
-def move_doc(task_number=1):
-    task = study_tasks()[task_number - 1]
-    return docs.document_of(task.domain.action("move"), arm="right", program=None, roles={})
+def move_doc():
+    """The move a demonstration of cube1 from C to B gives."""
+    from iropro_drake.planning import infer_action
+    from iropro_drake.planning.model import atom
+
+    before = {atom("on", "cube1", "posc"), atom("clear", "cube1"), atom("clear", "posb")}
+    after = {atom("on", "cube1", "posb"), atom("clear", "cube1"), atom("clear", "posc")}
+    types = {"cube1": "cube", "posb": "position", "posc": "position"}
+    action = infer_action("move", before, after, types, program_id="move")
+    return docs.document_of(action, arm="right", program=None, roles={})
 
 
 def test_sqlite_is_wal_with_full_sync(store):
@@ -145,7 +152,7 @@ def test_import_of_a_plain_pddl_domain_and_bad_files(store):
     }
     d = store.import_domain(files, title="From PDDL")
     assert [a.name for a in store.actions(d["id"])] == ["move"]
-    assert store.problems(d["id"])[0]["goals"] == ["(on cube1 posb)"]
+    assert store.problems(d["id"])[0]["goals"] == [g.to_pddl() for g in task.problem.goals]
     with pytest.raises(UserInputError, match="domain.pddl is missing"):
         store.import_domain({"actions.json": "{}"})
     with pytest.raises(UserInputError, match=r"domain.pddl:\d+"):

@@ -351,10 +351,15 @@ def parse_bundle(files: dict[str, str]) -> Bundle:
 
 
 def _world(problem: Problem, landmarks: list[dict]) -> WorldState:
-    known = {lm["name"]: Landmark.model_validate(lm) for lm in landmarks if "name" in lm}
+    objects = {o.name: o for o in problem.objects}
     marks = [
-        known.get(o.name) or Landmark(name=o.name, type=o.type, pose=Pose(), dims=(0, 0, 0))
+        Landmark.model_validate(lm) for lm in landmarks if lm.get("name") in objects
+    ]  # in the order they were perceived
+    named = {lm.name for lm in marks}
+    marks += [
+        Landmark(name=o.name, type=o.type, pose=Pose(), dims=(0, 0, 0))
         for o in problem.objects
+        if o.name not in named
     ]
     atoms = sorted(problem.init, key=lambda a: (a.predicate, a.args))
     return WorldState(
