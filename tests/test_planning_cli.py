@@ -8,6 +8,7 @@ import sys
 import textwrap
 
 import pytest
+from planning_domains import scene_problem, tasks, write_files
 
 from iropro_drake.cli import main
 from iropro_drake.paths import PLANNERS_DIR, PROJECT_ROOT
@@ -17,12 +18,15 @@ from iropro_drake.planning import planner
 from iropro_drake.planning.model import lit
 from iropro_drake.planning.pddl_io import write_problem
 from iropro_drake.planning.planner import TimedOut
-from iropro_drake.planning.study import scene_problem
 
-STUDY = PLANNERS_DIR / "study"
 FOREIGN = PLANNERS_DIR / "foreign"
-TASK1 = [str(STUDY / "task1" / "domain.pddl"), str(STUDY / "task1" / "problem.pddl")]
 JARGON = ("No relaxed solution", "mutex", "Traceback", "fast mode")
+
+
+@pytest.fixture(scope="module")
+def task1(tmp_path_factory) -> list[str]:
+    """Domain, problem and plan files of the first taught task (move a CUBE)."""
+    return write_files(tmp_path_factory.mktemp("task1"), tasks()[0], plan=True)
 
 
 def one_line(text: str) -> str:
@@ -45,10 +49,10 @@ def test_ipc_blocksworld_in_upper_case_is_planned(capsys):
     assert "valid plan of 6 step(s)" in capsys.readouterr().out
 
 
-def test_a_goal_already_true_gives_an_empty_plan_and_says_so(tmp_path, capsys):
+def test_a_goal_already_true_gives_an_empty_plan_and_says_so(task1, tmp_path, capsys):
     done = scene_problem("done", {"posc": ("cube1",)}, (lit("on", "cube1", "posc"),))
     (tmp_path / "p.pddl").write_text(write_problem(done))
-    assert main(["plan", TASK1[0], str(tmp_path / "p.pddl")]) == 0
+    assert main(["plan", task1[0], str(tmp_path / "p.pddl")]) == 0
     out = capsys.readouterr()
     assert out.out == ""
     assert one_line(out.err) == "the goal already holds: empty plan"
@@ -65,28 +69,28 @@ def test_a_goal_already_true_gives_an_empty_plan_and_says_so(tmp_path, capsys):
     ids=["no-relaxed-solution", "goal-mutex"],
 )
 def test_unsolvable_is_said_in_the_users_words_and_points_to_explain(
-    tmp_path, capsys, stacks, goals, words
+    task1, tmp_path, capsys, stacks, goals, words
 ):
     problem = scene_problem("p", {**stacks, "posc": ("cube1",)}, goals)
     (tmp_path / "p.pddl").write_text(write_problem(problem))
-    assert main(["plan", TASK1[0], str(tmp_path / "p.pddl")]) == 3
+    assert main(["plan", task1[0], str(tmp_path / "p.pddl")]) == 3
     line = one_line(capsys.readouterr().err)
-    assert words in line and f"iropro explain {TASK1[0]} {tmp_path / 'p.pddl'}" in line
+    assert words in line and f"iropro explain {task1[0]} {tmp_path / 'p.pddl'}" in line
     assert not any(j in line for j in JARGON)
 
 
-def test_the_planner_crashing_exits_5_with_one_line(tmp_path, monkeypatch, capsys):
+def test_the_planner_crashing_exits_5_with_one_line(task1, tmp_path, monkeypatch, capsys):
     crash = tmp_path / "fast-downward.py"
     crash.write_text("import os, signal\nprint('search: bad things')\nos.kill(os.getpid(), 11)\n")
     monkeypatch.setattr(planner, "fast_downward_driver", lambda: crash)
-    assert main(["plan", *TASK1]) == 5
+    assert main(["plan", *task1[:2]]) == 5
     line = one_line(capsys.readouterr().err)
     assert line.startswith("the planner failed:") and "bad things" in line
 
 
 @pytest.mark.parametrize("command", ["plan", "explain"])
-def test_timeout_zero_exits_2_with_one_line(command, capsys):
-    assert main([command, *TASK1, "--timeout", "0"]) == 2
+def test_timeout_zero_exits_2_with_one_line(task1, command, capsys):
+    assert main([command, *task1[:2], "--timeout", "0"]) == 2
     assert one_line(capsys.readouterr().err) == (
         f"iropro {command}: --timeout: must be a positive number of seconds, got 0.0"
     )
@@ -97,25 +101,25 @@ BROKEN_DOMAIN = "(define (domain d)\n  (:predicates (p))\n  (:action a :paramete
 
 @pytest.mark.parametrize("command", ["validate", "explain"])
 @pytest.mark.parametrize("fault", ["missing", "syntax"])
-def test_bad_files_exit_2_with_one_line_naming_the_file(tmp_path, capsys, command, fault):
+def test_bad_files_exit_2_with_one_line_naming_the_file(task1, tmp_path, capsys, command, fault):
     domain = tmp_path / "domain.pddl"
     if fault == "syntax":
         domain.write_text(BROKEN_DOMAIN)
-    extra = [str(STUDY / "task1" / "plan.txt")] if command == "validate" else []
-    assert main([command, str(domain), TASK1[1], *extra]) == 2
+    extra = [task1[2]] if command == "validate" else []
+    assert main([command, str(domain), task1[1], *extra]) == 2
     line = one_line(capsys.readouterr().err)
     assert line.startswith(f"iropro {command}: {domain}")
     assert ("cannot read" if fault == "missing" else ":3: unexpected end of file") in line
 
 
-def test_validate_with_a_bad_plan_file_exits_2(tmp_path, capsys):
+def test_validate_with_a_bad_plan_file_exits_2(task1, tmp_path, capsys):
     plan = tmp_path / "plan.txt"
     plan.write_text("move cube1 posc posb\n")
-    assert main(["validate", *TASK1, str(plan)]) == 2
+    assert main(["validate", *task1[:2], str(plan)]) == 2
     assert f"{plan}:1: expected '(action arg ...)'" in one_line(capsys.readouterr().err)
 
 
-def test_explain_gives_the_planner_only_what_is_left_of_its_timeout(monkeypatch, capsys):
+def test_explain_gives_the_planner_only_what_is_left_of_its_timeout(task1, monkeypatch, capsys):
     given = []
 
     def slow_planner(domain, problem, *, timeout_s, **_):
@@ -124,13 +128,13 @@ def test_explain_gives_the_planner_only_what_is_left_of_its_timeout(monkeypatch,
 
     monkeypatch.setattr(planner, "solve", slow_planner)
     monkeypatch.setattr(planning_cli, "startup_seconds", lambda: 1.5)
-    assert main(["explain", *TASK1, "--timeout", "2"]) == 0
+    assert main(["explain", *task1[:2], "--timeout", "2"]) == 0
     assert len(given) == 1 and 0 < given[0] <= 2 - 1.5
     out = capsys.readouterr().out
     assert "no plan within 2 s" in out and not any(j in out for j in JARGON)
     # Nothing left for the planner: it is not started, the time-out is reported.
     monkeypatch.setattr(planning_cli, "startup_seconds", lambda: 2.5)
-    assert main(["explain", *TASK1, "--timeout", "2"]) == 0
+    assert main(["explain", *task1[:2], "--timeout", "2"]) == 0
     assert len(given) == 1
     assert "no plan within 2 s" in capsys.readouterr().out
     assert hints_module.MIN_PLANNER_S > 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from planning_domains import stages, tasks
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.paths import PLANNERS_DIR
@@ -31,7 +32,6 @@ from iropro_drake.planning.pddl_io import (
     write_problem,
 )
 from iropro_drake.planning.problems import load_partial_domain, problem_from_world
-from iropro_drake.planning.study import study_domains, study_tasks
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
 
 POSITIONS = {"posa": "position", "posb": "position", "posc": "position", "posm": "position"}
@@ -44,7 +44,7 @@ def partial():
 
 @pytest.fixture(scope="module")
 def move_domain():
-    return study_domains()[0]
+    return stages()["move_cube"]
 
 
 # ---------------------------------------------------------------- the partial domain
@@ -306,7 +306,7 @@ def test_two_objects_on_one_position_is_rejected(partial):
 # ---------------------------------------------------------------- PDDL writer and reader
 
 
-@pytest.mark.parametrize("task", study_tasks(), ids=lambda t: f"task{t.number}")
+@pytest.mark.parametrize("task", tasks(), ids=lambda t: t.problem.name)
 def test_write_read_round_trip(task):
     domain_text = write_domain(task.domain)
     assert write_domain(task.domain) == domain_text  # deterministic
@@ -396,9 +396,7 @@ def test_reader_reports_errors_as_file_line_message(text, line, words):
 
 
 def test_problem_errors_name_the_file_and_line(move_domain):
-    text = write_problem(study_tasks()[0].problem).replace(
-        "(on cube1 posc)", "(on cube1\n    table)"
-    )
+    text = write_problem(tasks()[0].problem).replace("(on cube1 posc)", "(on cube1\n    table)")
     with pytest.raises(UserInputError) as error:
         parse_problem(text, "p.pddl", move_domain)
     assert str(error.value).startswith("p.pddl:")

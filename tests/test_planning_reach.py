@@ -7,6 +7,7 @@ import dataclasses
 import pytest
 from pddl.logic.effects import When
 from pddl.parser.domain import DomainParser
+from planning_domains import stages, tasks
 
 from iropro_drake.planning import compile as compile_module
 from iropro_drake.planning import edits, planner
@@ -38,7 +39,6 @@ from iropro_drake.planning.reach import (
     with_reach,
     without_reach,
 )
-from iropro_drake.planning.study import study_domains, study_tasks
 from iropro_drake.planning.words import say
 
 ARMS = {"claw_move": "left", "suction_move": "right"}
@@ -54,7 +54,7 @@ def steps(*texts: str) -> tuple[PlanStep, ...]:
 @pytest.fixture(scope="module")
 def taught():
     """Task 4's move, taught once per arm: the user's view, without reach."""
-    domain = edits.rename_action(study_domains()[3], "move", "suction_move")
+    domain = edits.rename_action(stages()["move_element"], "move", "suction_move")
     return edits.copy_action(domain, "suction_move", "claw_move")
 
 
@@ -155,7 +155,7 @@ def test_conditional_effects_round_trip_through_the_writer_and_the_pddl_parser(
 
 def test_a_when_with_a_compound_condition_is_refused_with_its_line():
     text = write_domain(
-        with_reach(study_domains()[3], {"move": "left"}, {"move": ("to",)})
+        with_reach(stages()["move_element"], {"move": "left"}, {"move": ("to",)})
     ).replace(
         "(when (reaches_left ?to) (reaches_left ?obj))",
         "(when (and (reaches_left ?to) (clear ?to))\n (reaches_left ?obj))",
@@ -279,7 +279,7 @@ def test_the_relaxation_counts_a_conditional_add_whose_condition_is_reachable(re
 
 
 def test_a_plan_putting_two_things_on_one_support_is_wrong_and_the_hint_says_why():
-    task = study_tasks()[2]  # swap two BASEs through the free position M
+    task = tasks()[2]  # swap two BASEs through the free position M
     careless = edits.remove_precondition(task.domain, "move", "(clear ?to)")
     careless = edits.remove_effect(careless, "move", "(clear ?to)", positive=False)
     shortcut = solve(careless, task.problem)
@@ -297,7 +297,7 @@ def test_a_plan_putting_two_things_on_one_support_is_wrong_and_the_hint_says_why
 
 
 def test_plan_review_reports_a_failing_precondition_and_missing_goals():
-    task = study_tasks()[2]
+    task = tasks()[2]
     bad = review_plan(task.domain, task.problem, steps("move base1 posa posb"))
     assert bad[0].code == "precondition-fails" and bad[0].step == 1
     assert "nothing is on position B" in bad[0].message

@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 import pytest
+from planning_domains import scene_problem, stages, tasks
 
 from iropro_drake.planning import edits
 from iropro_drake.planning.hints import Hint, explain, review, say
 from iropro_drake.planning.model import lit
-from iropro_drake.planning.study import scene_problem, study_domains, study_tasks
 
 
 @pytest.fixture(scope="module")
 def domains():
-    return study_domains()
+    return stages()
 
 
 def codes(hints: tuple[Hint, ...]) -> list[str]:
@@ -20,7 +20,7 @@ def codes(hints: tuple[Hint, ...]) -> list[str]:
 
 
 def test_no_hint_on_solvable_problems():
-    for task in study_tasks():
+    for task in tasks():
         assert review(task.domain, task.problem) == (), task.title
 
 
@@ -28,7 +28,7 @@ def test_goal_no_action_can_make_true_names_the_parameter_to_change(domains):
     problem = scene_problem(
         "p", {"posa": ("base1",), "posc": ("cube1",)}, (lit("on", "base1", "posb"),)
     )
-    hints = review(domains[0], problem)
+    hints = review(domains["move_cube"], problem)
     hint = hints[0]
     assert hint.code == "no-achiever"
     assert hint.message == (
@@ -41,7 +41,7 @@ def test_goal_no_action_can_make_true_names_the_parameter_to_change(domains):
 
 def test_goal_no_action_adds_at_all(domains):
     problem = scene_problem("p", {"posa": ("base1",)}, (lit("thin", "base1"),))
-    hint = review(domains[-1], problem)[0]
+    hint = review(domains["house"], problem)[0]
     assert hint.code == "no-achiever" and hint.predicate == "thin"
     assert "no action adds 'thin' facts" in hint.message
 
@@ -52,7 +52,7 @@ def test_contradictory_goals(domains):
         {"posa": ("base1",), "posb": ("cube1",)},
         (lit("on", "cube1", "posc"), lit("clear", "posc")),
     )
-    hints = review(domains[-1], problem)
+    hints = review(domains["house"], problem)
     assert "contradictory-goals" in codes(hints)
     message = next(h for h in hints if h.code == "contradictory-goals").message
     assert "position C would be clear while CUBE1 is on it" in message
@@ -61,12 +61,14 @@ def test_contradictory_goals(domains):
         {"posa": ("base1",), "posb": ("cube1",)},
         (lit("on", "cube1", "posc"), lit("on", "base1", "posc")),
     )
-    assert "BASE1 and CUBE1 would both be on position C" in review(domains[-1], both)[0].message
+    assert (
+        "BASE1 and CUBE1 would both be on position C" in review(domains["house"], both)[0].message
+    )
 
 
 def test_goal_with_an_object_not_in_the_problem(domains):
     problem = scene_problem("p", {"posa": ("cube1",)}, (lit("on", "cube7", "posb"),))
-    hint = review(domains[-1], problem)[0]
+    hint = review(domains["house"], problem)[0]
     assert (hint.code, hint.object) == ("unknown-object", "cube7")
     assert "CUBE7, which is not in the scene" in hint.message
 
@@ -75,7 +77,7 @@ def test_action_whose_parameter_types_match_no_object(domains):
     problem = scene_problem(
         "p", {"posa": ("base1",), "posb": ("base2",)}, (lit("on", "base1", "posc"),)
     )
-    hints = review(domains[0], problem)
+    hints = review(domains["move_cube"], problem)
     hint = next(h for h in hints if h.code == "no-matching-object")
     assert (hint.action, hint.type) == ("move", "cube")
     assert "the scene has no CUBE" in hint.message
@@ -85,21 +87,21 @@ def test_action_never_applicable_names_the_precondition(domains):
     problem = scene_problem(
         "p", {"posa": ("base1",), "posb": ("base2",)}, (lit("on", "base1", "posc"),)
     )
-    hints = review(domains[5], problem)
+    hints = review(domains["claw"], problem)
     never = next(h for h in hints if h.code == "never-applicable")
     assert never.action == "claw_move" and never.predicate == "thin"
     assert "'?obj is thin' is never true" in never.message
 
 
 def test_goal_no_action_can_reach_names_the_parameter_to_widen(domains):
-    task4 = study_tasks()[3]
-    (hint,) = review(domains[2], task4.problem)
+    task4 = tasks()[3]
+    (hint,) = review(domains["move_obj"], task4.problem)
     assert hint.code == "no-achiever" and (hint.action, hint.type) == ("move", "position")
     assert hint.message.endswith("Change its third parameter to ELEMENT.")
 
 
 def test_goal_unreachable_when_deletes_are_ignored_names_the_missing_fact(domains):
-    domain = edits.add_precondition(domains[4], "move", "(flat ?to)")  # move alone
+    domain = edits.add_precondition(domains["stackable"], "move", "(flat ?to)")  # move alone
     problem = scene_problem(
         "p", {"posa": ("cube1",), "posb": ("base1",)}, (lit("on", "cube1", "base1"),)
     )
@@ -122,7 +124,7 @@ def test_goal_already_true(domains):
         {"posa": ("cube1",), "posb": ("base1",)},
         (lit("on", "cube1", "posa"), lit("on", "base1", "posc")),
     )
-    hints = review(domains[-1], problem)
+    hints = review(domains["house"], problem)
     assert codes(hints) == ["goal-already-true"]
     assert hints[0].message.startswith("'CUBE1 is on position A' is already true")
 
@@ -130,7 +132,7 @@ def test_goal_already_true(domains):
 def test_explain_falls_back_to_the_planner():
     """Without the suction's move the claw may not take the flat CUBE: a negative
     precondition, which review's relaxed reachability ignores and the planner does not."""
-    task8 = study_tasks()[7]
+    task8 = tasks()[7]
     claw_only = edits.remove_action(task8.domain, "move")
     assert review(claw_only, task8.problem) == ()
     hints = explain(claw_only, task8.problem, timeout_s=20)
@@ -147,13 +149,13 @@ def test_plain_words():
 
 def test_goal_with_an_unknown_predicate(domains):
     problem = scene_problem("p", {"posa": ("cube1",)}, (lit("ontop", "cube1", "posb"),))
-    hint = review(domains[-1], problem)[0]
+    hint = review(domains["house"], problem)[0]
     assert (hint.code, hint.predicate) == ("unknown-predicate", "ontop")
     assert "which the domain does not define" in hint.message
 
 
 def test_goal_with_the_wrong_number_of_objects(domains):
     problem = scene_problem("p", {"posa": ("cube1",)}, (lit("on", "cube1"),))
-    hints = review(domains[-1], problem)
+    hints = review(domains["house"], problem)
     assert codes(hints) == ["wrong-arity"]
     assert "gives 'on' 1 object(s); it takes 2" in hints[0].message

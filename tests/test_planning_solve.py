@@ -1,4 +1,4 @@
-"""Planning with Fast Downward: the study's tasks, Hanoi, outcomes, time-outs, the CLI."""
+"""Planning with Fast Downward: the taught tasks, Hanoi, outcomes, time-outs, the CLI."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
+from planning_domains import scene_problem, stages, steps, tasks, write_files
 
 from iropro_drake.cli import main
 from iropro_drake.paths import PLANNERS_DIR, PROJECT_ROOT
@@ -31,24 +32,28 @@ from iropro_drake.planning.planner import (
     fast_downward_driver,
     solve,
 )
-from iropro_drake.planning.plans import PlanStep, validate_plan
-from iropro_drake.planning.study import scene_problem, study_domains, study_tasks
+from iropro_drake.planning.plans import validate_plan
 
-STUDY = PLANNERS_DIR / "study"
 HOUSE_DOMAIN = PLANNERS_DIR / "house" / "domain.pddl"
 HARD = PLANNERS_DIR / "house" / "house-15.pddl"  # no optimal plan within minutes
 
 
-def steps(*texts: str) -> tuple[PlanStep, ...]:
-    return tuple(PlanStep(t.split()[0], tuple(t.split()[1:])) for t in texts)
+@pytest.fixture(scope="module")
+def task_files(tmp_path_factory) -> dict[int, list[str]]:
+    """Task number -> [domain, problem, plan] files."""
+    root = tmp_path_factory.mktemp("tasks")
+    return {
+        number: write_files(root / f"task{number}", task, plan=True)
+        for number, task in enumerate(tasks(), start=1)
+    }
 
 
 def test_driver_is_found_in_the_installed_package():
     assert fast_downward_driver().name == "fast-downward.py"
 
 
-@pytest.mark.parametrize("task", study_tasks(), ids=lambda t: f"task{t.number}")
-def test_study_task_is_solved_optimally(task):
+@pytest.mark.parametrize("task", tasks(), ids=lambda t: t.problem.name)
+def test_taught_task_is_solved_optimally(task):
     expected = validate_plan(task.domain, task.problem, task.plan)
     assert expected.valid, expected.message
     outcome = solve(task.domain, task.problem)
@@ -59,12 +64,12 @@ def test_study_task_is_solved_optimally(task):
 
 
 def test_task2_needs_the_generalised_object_parameter():
-    task = study_tasks()[1]
-    assert isinstance(solve(study_domains()[0], task.problem), Unsolvable)
+    task = tasks()[1]
+    assert isinstance(solve(stages()["move_cube"], task.problem), Unsolvable)
 
 
 def test_task3_swap_needs_a_free_position_and_clear_to():
-    task = study_tasks()[2]
+    task = tasks()[2]
     assert {"posm"} <= {arg for step in task.plan for arg in step.args}
     careless = edits.remove_precondition(task.domain, "move", "(clear ?to)")
     careless = edits.remove_effect(careless, "move", "(clear ?to)", positive=False)
@@ -80,8 +85,8 @@ def test_task3_swap_needs_a_free_position_and_clear_to():
 
 
 def test_task4_needs_element_parameters_and_clear_obj():
-    task = study_tasks()[3]
-    assert isinstance(solve(study_domains()[2], task.problem), Unsolvable)
+    task = tasks()[3]
+    assert isinstance(solve(stages()["move_obj"], task.problem), Unsolvable)
     move = task.domain.action("move")
     assert {p.name: p.type for p in move.parameters} == {
         "?obj": "obj",
@@ -96,7 +101,7 @@ def test_task4_needs_element_parameters_and_clear_obj():
 
 
 def test_task5_stackable_stops_a_cube_on_a_roof():
-    task = study_tasks()[4]
+    task = tasks()[4]
     without = edits.remove_precondition(task.domain, "move", "(stackable ?obj ?to)")
     for roof in ("roof1", "roof2"):
         on_roof = steps(f"move cube2 posa {roof}")
@@ -107,9 +112,9 @@ def test_task5_stackable_stops_a_cube_on_a_roof():
 
 
 def test_task6_a_roof_is_not_flat_so_only_the_claw_moves_it():
-    task = study_tasks()[5]
+    task = tasks()[5]
     by_suction = steps("move roof1 posc posm")
-    assert validate_plan(study_domains()[4], task.problem, by_suction).valid
+    assert validate_plan(stages()["stackable"], task.problem, by_suction).valid
     check = validate_plan(task.domain, task.problem, by_suction)
     assert check.failed == (lit("flat", "roof1"),)
     suction_only = edits.remove_action(task.domain, "claw_move")
@@ -120,8 +125,8 @@ def test_task6_a_roof_is_not_flat_so_only_the_claw_moves_it():
 
 
 def test_task7_needs_element_parameters_for_the_claw():
-    task = study_tasks()[6]
-    assert isinstance(solve(study_domains()[5], task.problem), Unsolvable)
+    task = tasks()[6]
+    assert isinstance(solve(stages()["claw"], task.problem), Unsolvable)
     claw = task.domain.action("claw_move")
     assert (claw.parameter("from").type, claw.parameter("to").type) == ("element", "element")
     on_roof = scene_problem(
@@ -131,9 +136,9 @@ def test_task7_needs_element_parameters_for_the_claw():
 
 
 def test_task8_claw_only_takes_what_the_suction_cannot():
-    task = study_tasks()[7]
+    task = tasks()[7]
     by_claw = steps("claw_move cube1 posa base1", "claw_move roof1 posc cube1")
-    assert validate_plan(study_domains()[6], task.problem, by_claw).valid
+    assert validate_plan(stages()["claw_element"], task.problem, by_claw).valid
     check = validate_plan(task.domain, task.problem, by_claw)
     assert check.step == 1 and check.failed == (lit("flat", "cube1", positive=False),)
     outcome = solve(task.domain, task.problem)
@@ -159,7 +164,7 @@ def test_fast_mode_plans_a_house_that_optimal_search_cannot():
 
 
 def test_unsolvable_and_invalid_input_are_distinct_outcomes():
-    domain = study_domains()[-1]
+    domain = stages()["house"]
     impossible = scene_problem("p", {"posa": ("cube1",)}, (lit("on", "cube1", "cube1"),))
     outcome = solve(domain, impossible)
     assert isinstance(outcome, Unsolvable) and outcome.proved
@@ -230,43 +235,38 @@ def test_time_out_kills_the_planner_and_leaves_nothing(tmp_path, monkeypatch):
 # ---------------------------------------------------------------- command line
 
 
-def test_cli_plan_prints_one_action_a_line(capsys):
-    folder = STUDY / "task3"
-    code = main(["plan", str(folder / "domain.pddl"), str(folder / "problem.pddl")])
-    assert code == 0
+def test_cli_plan_prints_one_action_a_line(task_files, capsys):
+    files = task_files[3][:2]
+    assert main(["plan", *files]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 3 and all(line.startswith("(move ") for line in lines)
-    code = main(["plan", "--json", str(folder / "domain.pddl"), str(folder / "problem.pddl")])
+    code = main(["plan", "--json", *files])
     result = json.loads(capsys.readouterr().out)
     assert (code, result["outcome"], result["length"]) == (0, "plan", 3)
 
 
-def test_cli_plan_exit_codes_for_unsolvable_and_bad_input(tmp_path, capsys):
-    task1 = STUDY / "task1" / "domain.pddl"
-    assert main(["plan", str(task1), str(STUDY / "task2" / "problem.pddl")]) == 3
+def test_cli_plan_exit_codes_for_unsolvable_and_bad_input(task_files, tmp_path, capsys):
+    move_cube, task1_problem = task_files[1][:2]
+    assert main(["plan", move_cube, task_files[2][1]]) == 3  # move takes only CUBEs
     broken = tmp_path / "domain.pddl"
-    broken.write_text(task1.read_text().replace(":precondition", ":precondtion"))
-    assert main(["plan", str(broken), str(STUDY / "task1" / "problem.pddl")]) == 2
+    broken.write_text(Path(move_cube).read_text().replace(":precondition", ":precondtion"))
+    assert main(["plan", str(broken), task1_problem]) == 2
     err = capsys.readouterr().err
     assert f"{broken}:" in err and "precondtion" in err
-    assert main(["plan", "--fast", str(task1), str(STUDY / "task1" / "problem.pddl")]) == 0
+    assert main(["plan", "--fast", move_cube, task1_problem]) == 0
 
 
-def test_cli_validate_exit_codes(tmp_path, capsys):
-    folder = STUDY / "task3"
-    files = [str(folder / "domain.pddl"), str(folder / "problem.pddl")]
-    assert main(["validate", *files, str(folder / "plan.txt")]) == 0
+def test_cli_validate_exit_codes(task_files, tmp_path, capsys):
+    files = task_files[3][:2]
+    assert main(["validate", *task_files[3]]) == 0
     onto_base1 = tmp_path / "plan.txt"
     onto_base1.write_text("(move base2 posa posb)\n")
     assert main(["validate", *files, str(onto_base1)]) == 1
     assert "precondition (clear posb) does not hold" in capsys.readouterr().out
 
 
-def test_cli_explain_prints_the_hint(capsys):
-    code = main(
-        ["explain", str(STUDY / "task1" / "domain.pddl"), str(STUDY / "task2" / "problem.pddl")]
-    )
-    assert code == 0
+def test_cli_explain_prints_the_hint(task_files, capsys):
+    assert main(["explain", task_files[1][0], task_files[2][1]]) == 0
     assert "Change its first parameter to OBJECT" in capsys.readouterr().out
 
 
@@ -297,7 +297,7 @@ def test_cli_time_out_exits_4_with_one_line_and_leaves_nothing(tmp_path):
 
 
 def test_written_files_solve_like_the_model(tmp_path):
-    task = study_tasks()[7]
+    task = tasks()[7]
     (tmp_path / "d.pddl").write_text(write_domain(task.domain))
     (tmp_path / "p.pddl").write_text(write_problem(task.problem))
     assert main(["plan", str(tmp_path / "d.pddl"), str(tmp_path / "p.pddl")]) == 0
