@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
+from functools import cache
 
 from iropro_drake.planning.model import Literal, is_variable
+from iropro_drake.positions import marked_positions
 from iropro_drake.world import Atom
 
 ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth")
@@ -32,11 +33,17 @@ class Hint:
 
 
 def say_object(name: str) -> str:
-    """``posa`` -> "position A", ``cube1`` -> "CUBE1", ``?to`` stays ``?to``."""
+    """``posa`` -> "position A" (a marked position, by its name in the scene file),
+    ``cube1`` -> "CUBE1", ``?to`` stays ``?to``."""
     if is_variable(name):
         return name
-    match = re.fullmatch(r"pos([a-z])", name)
-    return f"position {match.group(1).upper()}" if match else name.upper()
+    scene_name = _scene_names().get(name)
+    return f"position {scene_name}" if scene_name else name.upper()
+
+
+@cache
+def _scene_names() -> dict[str, str]:
+    return {p.landmark: p.name for p in marked_positions()}
 
 
 def say(literal: Literal | Atom) -> str:
