@@ -29,10 +29,11 @@ from iropro_drake.planning.model import Action, Domain, Literal, Problem, TypedN
 from iropro_drake.planning.pddl_io import write_domain, write_problem
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.problems import load_partial_domain
+from iropro_drake.positions import position_names
 from iropro_drake.vocabulary import POSITION_TYPE
 from iropro_drake.world import Atom
 
-POSITIONS = ("posa", "posb", "posc", "posm")
+POSITIONS = position_names()  # posa posb posc posm, from the scene file
 Stacks = dict[str, tuple[str, ...]]
 
 
