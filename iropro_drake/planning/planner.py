@@ -194,6 +194,8 @@ def solve(
     ``search`` overrides the planner options (e.g. ``("--search", "astar(blind())")``);
     ``Solved.optimal`` is True only for the default optimal search. A problem that does
     not fit the domain comes back as InvalidInput without running the planner.
+    Conditional effects (reach) are compiled into plain actions for the planner
+    (``planning.compile``); the plan names the domain's own actions.
     """
     if timeout_s <= 0:
         raise ValueError("timeout_s must be positive")
