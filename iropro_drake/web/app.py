@@ -72,14 +72,17 @@ def create_app(
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
-        sim.start()
-        log.info("simulation thread started")
+        owner = not sim.started  # a test may have started it for several clients
+        if owner:
+            sim.start()
+            log.info("simulation thread started")
         if on_ready is not None:
             on_ready(app)
         try:
             yield
         finally:
-            sim.close()
+            if owner:
+                sim.close()
 
     app = FastAPI(
         title="iRoPro on Drake",

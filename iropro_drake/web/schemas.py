@@ -150,9 +150,13 @@ class FinishIn(Strict):
     name: Name
 
 
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+Quat = Annotated[list[float], Field(min_length=4, max_length=4)]
+
+
 class PoseOut(BaseModel):
-    xyz: tuple[float, float, float]
-    quat_wxyz: tuple[float, float, float, float]
+    xyz: Vec3
+    quat_wxyz: Quat
 
 
 class SavedPoseOut(BaseModel):
@@ -164,8 +168,8 @@ class LandmarkOut(BaseModel):
     name: str
     type: str
     label: str
-    xyz: tuple[float, float, float]
-    dims: tuple[float, float, float]
+    xyz: Vec3
+    dims: Vec3
     colour: str
 
 
@@ -254,5 +258,21 @@ class ReviewOut(BaseModel):
     hints: list[HintOut]
 
 
-class Message(BaseModel):
+class ErrorOut(BaseModel):
+    """Every 4xx: what is wrong, in words, and the field at fault when there is one."""
+
     detail: str
+    field: str | None = None
+    hints: list[dict[str, Any]] | None = None
+    problem: dict[str, Any] | None = None
+
+
+ERRORS: dict[int | str, dict[str, Any]] = {
+    code: {"model": ErrorOut, "description": text}
+    for code, text in (
+        (403, "a request from another site's page"),
+        (404, "no such domain, action, problem, plan or execution"),
+        (409, "the name is taken, or nothing to undo/redo"),
+        (422, "bad input: the message names the field"),
+    )
+}

@@ -76,6 +76,10 @@ class SimThread:
         self.wc: Any = None
 
     # ------------------------------------------------------------------ lifecycle
+    @property
+    def started(self) -> bool:
+        return self._thread.is_alive()
+
     def start(self, timeout_s: float = 300.0) -> SimThread:
         self._running.set()
         self._thread.start()

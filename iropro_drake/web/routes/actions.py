@@ -10,6 +10,7 @@ from iropro_drake.web import actions as docs
 from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
 from iropro_drake.web.schemas import (
+    ERRORS,
     ActionDetail,
     ActionOut,
     CopyIn,
@@ -27,7 +28,7 @@ from iropro_drake.web.schemas import (
     WorldOut,
 )
 
-router = APIRouter(prefix="/api", tags=["actions"])
+router = APIRouter(prefix="/api", tags=["actions"], responses=ERRORS)
 
 
 def _detail(store, action_id: int) -> dict:

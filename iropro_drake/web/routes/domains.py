@@ -16,9 +16,9 @@ from iropro_drake.planning import review
 from iropro_drake.web import actions as docs
 from iropro_drake.web import views
 from iropro_drake.web.deps import StoreDep
-from iropro_drake.web.schemas import DomainIn, DomainOut, Files, Id, ReviewOut, Vocabulary
+from iropro_drake.web.schemas import ERRORS, DomainIn, DomainOut, Files, Id, ReviewOut, Vocabulary
 
-router = APIRouter(prefix="/api", tags=["domains"])
+router = APIRouter(prefix="/api", tags=["domains"], responses=ERRORS)
 
 
 @router.get("/domains", response_model=list[DomainOut])

@@ -10,8 +10,9 @@ from fastapi import APIRouter, Request
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 
 from iropro_drake.web.deps import SimDep
+from iropro_drake.web.schemas import ERRORS
 
-router = APIRouter(prefix="/api", tags=["events"])
+router = APIRouter(prefix="/api", tags=["events"], responses=ERRORS)
 KEEPALIVE_S = 5.0
 
 

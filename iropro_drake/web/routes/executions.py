@@ -6,9 +6,9 @@ from fastapi import APIRouter, status
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.web.deps import SimDep, StoreDep
-from iropro_drake.web.schemas import ExecutionOut, Id
+from iropro_drake.web.schemas import ERRORS, ExecutionOut, Id
 
-router = APIRouter(prefix="/api", tags=["executions"])
+router = APIRouter(prefix="/api", tags=["executions"], responses=ERRORS)
 
 FINAL_KINDS = {"execution_done": "done", "stopped": "stopped"}
 

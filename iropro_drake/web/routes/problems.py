@@ -10,10 +10,10 @@ from iropro_drake.planning import edits, review
 from iropro_drake.web import actions as docs
 from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
-from iropro_drake.web.schemas import Id, ProblemIn, ProblemOut, ProblemPatch
+from iropro_drake.web.schemas import ERRORS, Id, ProblemIn, ProblemOut, ProblemPatch
 from iropro_drake.world import Atom, WorldState
 
-router = APIRouter(prefix="/api", tags=["problems"])
+router = APIRouter(prefix="/api", tags=["problems"], responses=ERRORS)
 EMPTY_WORLD = {"landmarks": [], "atoms": []}
 
 
@@ -121,7 +121,6 @@ async def check(problem_id: Id, store: StoreDep, sim: SimDep) -> dict:
 @router.post(
     "/problems/{problem_id}/plan",
     response_model=ProblemOut,
-    responses={422: {"description": "no plan: the reason and the planner's hints"}},
 )
 async def plan(problem_id: Id, store: StoreDep, sim: SimDep):
     row = store.problem(problem_id)

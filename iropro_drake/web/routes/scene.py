@@ -8,9 +8,9 @@ from iropro_drake.paths import DIAGRAMS_DIR
 from iropro_drake.web import actions as docs
 from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
-from iropro_drake.web.schemas import SceneIn, WorldOut
+from iropro_drake.web.schemas import ERRORS, SceneIn, WorldOut
 
-router = APIRouter(prefix="/api", tags=["scene"])
+router = APIRouter(prefix="/api", tags=["scene"], responses=ERRORS)
 
 
 def scene_names() -> list[str]:
