@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench setup syslibs clean
+.PHONY: run test lint bench setup syslibs chromium clean
 
 $(BIN)/python:
 	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) (Drake 1.58 has no wheel for older Pythons)" >&2; exit 1; }
@@ -21,9 +21,13 @@ syslibs:
 setup: syslibs $(STAMP)
 
 run: setup
-	$(BIN)/iropro run
+	$(BIN)/iropro gui
 
-test: setup
+# The browser tests drive Debian's chromium (never `playwright install`).
+chromium:
+	@test -x /usr/bin/chromium || apt-get install -y chromium
+
+test: setup chromium
 	$(BIN)/ruff check iropro_drake tests bench
 	$(BIN)/python -m pytest -q
 
