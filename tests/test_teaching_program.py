@@ -133,9 +133,9 @@ def test_quintic_segment_within_limits():
         times = np.linspace(0, trajectory.end_time, 801)
         q = np.array([trajectory.state(t)[0] for t in times])
         v = np.array([trajectory.state(t)[1] for t in times])
-        assert np.all(np.abs(v) <= 0.7 * limits.velocity + 1e-6)
+        assert np.all(np.abs(v) <= limits.max_velocity() + 1e-6)
         a = np.diff(v, axis=0) / np.diff(times)[:, None]
         assert np.all(np.abs(a) <= limits.acceleration * 1.02)
         assert np.allclose(q[0], q0) and np.allclose(q[-1], q1)
-        assert np.max(np.abs(v)) > 0.5 * 0.7 * 1.5  # not needlessly slow
+        assert np.max(np.abs(v)) > 0.5 * limits.max_velocity()[0]  # not needlessly slow
     assert quintic(0.5)[0] == pytest.approx(0.5)

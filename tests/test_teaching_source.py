@@ -9,7 +9,9 @@ from iropro_drake.paths import DIAGRAMS_DIR
 from iropro_drake.station.kinematics import arm_kinematics_for
 from iropro_drake.station.scenario import load_scenario
 from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program
-from iropro_drake.teaching.source import KeyframeCommand, KeyframeTrajectorySource
+from iropro_drake.station.drivers import ArmMode
+from iropro_drake.teaching.replay import STRAIGHT_TOLERANCE_M
+from iropro_drake.teaching.source import HaltCommand, KeyframeCommand, KeyframeTrajectorySource
 from iropro_drake.world import BASE_HEIGHT_M, Landmark, Pose
 
 DOWN = (np.pi, 0.0, 0.0)
@@ -60,25 +62,25 @@ def test_desired_starts_at_measured_and_ends_at_last_keyframe_ik(scenario, kinem
     assert source.GetOutputPort("status").Eval(context) == "done"
     last = program.steps[-1]
     target = Pose(xyz=(0, 0, BASE_HEIGHT_M)) @ last.pose
-    expected = kinematics.solve(target, np.array(last.seed), stay_near=np.array(last.seed))
-    assert np.allclose(desired.Eval(context)[:7], expected.q, atol=1e-6)
     assert np.allclose(desired.Eval(context)[7:], 0.0)
     assert source.GetOutputPort("gripper.command").Eval(context)[0] == pytest.approx(0.0)
+    # The tool gets there, by forward kinematics (pointing down as taught).
     X_end = kinematics.fk(desired.Eval(context)[:7])
     assert np.linalg.norm(np.subtract(X_end.xyz, target.xyz)) < 5e-4
+    assert X_end.rotation()[:, 2] @ np.array([0, 0, -1.0]) > np.cos(0.01)
 
-    # Within 0.7 x Baxter's velocity limits and the acceleration limit all the way.
+    # Within 0.8 x Baxter's velocity limits and the acceleration limit (4 rad/s^2).
     times = np.arange(0.0, plan.trajectory.end_time, 0.002)
     velocities = np.array([plan.trajectory.state(t)[1] for t in times])
-    assert np.all(np.abs(velocities) <= 0.7 * kinematics.velocity_limit + 1e-9)
+    assert np.all(np.abs(velocities) <= 0.8 * kinematics.velocity_limit + 1e-9)
     accelerations = np.diff(velocities, axis=0) / 0.002
-    assert np.max(np.abs(accelerations)) <= 3.0 * 1.02
+    assert np.max(np.abs(accelerations)) <= 4.0 * 1.02
 
     # The first retreat after the gripper step (keyframe 2) is a straight line up.
     retreat = next(s for s in plan.trajectory.segments if s.step_index == 2)
     times = np.linspace(retreat.start_time, retreat.end_time, 25)
     tips = np.array([kinematics.fk(plan.trajectory.state(t)[0]).xyz for t in times])
-    assert np.allclose(tips[:, :2], tips[0, :2], atol=0.002)
+    assert np.allclose(tips[:, :2], tips[0, :2], atol=STRAIGHT_TOLERANCE_M)
     assert np.all(np.diff(tips[:, 2]) > -1e-4) and tips[-1, 2] - tips[0, 2] > 0.045
 
 
@@ -120,3 +122,46 @@ def test_unbound_role_fails_with_its_name(scenario, kinematics):
     Simulator(source, context).AdvanceTo(0.02)
     status = source.GetOutputPort("status").Eval(context)
     assert status == "failed: no landmark bound to role(s) pos1"
+
+
+def test_relaxed_arm_is_followed_and_held_where_it_was_left(scenario, kinematics):
+    """Dragged by hand (RELAXED) the source follows the measured joints; back in HOLD it
+    holds there, not where it was before the drag (no jump)."""
+    q0 = np.array(scenario.initial_arm_positions["left"])
+    source, context = make_source(kinematics, object(), q0)
+    mode = source.GetInputPort("arm.mode")
+    measured = source.GetInputPort("arm.state_measured")
+    desired = source.GetOutputPort("arm.desired_state")
+    simulator = Simulator(source, context)
+    mode.FixValue(context, [float(ArmMode.RELAXED)])
+    dragged = q0 + np.array([0.3, -0.2, 0.1, 0.2, 0.0, -0.1, 0.4])
+    measured.FixValue(context, np.concatenate([dragged, np.zeros(7)]))
+    simulator.AdvanceTo(0.2)
+    assert np.allclose(desired.Eval(context)[:7], dragged)
+    mode.FixValue(context, [float(ArmMode.HOLD)])
+    assert np.allclose(desired.Eval(context)[:7], dragged)  # at the switch itself
+    simulator.AdvanceTo(0.4)
+    assert np.allclose(desired.Eval(context)[:7], dragged)
+    measured.FixValue(context, np.concatenate([q0, np.zeros(7)]))  # pushed back: holds
+    simulator.AdvanceTo(0.6)
+    assert np.allclose(desired.Eval(context)[:7], dragged)
+
+
+def test_halt_stops_a_running_trajectory_where_it_is(scenario, kinematics):
+    q0 = np.array(scenario.initial_arm_positions["left"])
+    seed = (-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8)
+    program = Program(arm="left", steps=(torso_keyframe((0.70, 0.0, -0.05), seed),))
+    source, context = make_source(kinematics, KeyframeCommand(program=program), q0)
+    simulator = Simulator(source, context)
+    simulator.AdvanceTo(0.5)
+    desired = source.GetOutputPort("arm.desired_state")
+    moving = desired.Eval(context)[:7].copy()
+    assert np.max(np.abs(moving - q0)) > 0.01
+    source.GetInputPort("command").FixValue(context, AbstractValue.Make(HaltCommand(1)))
+    simulator.AdvanceTo(0.52)
+    halted = desired.Eval(context)[:7].copy()
+    simulator.AdvanceTo(1.5)
+    assert np.allclose(desired.Eval(context)[:7], halted)
+    assert np.allclose(desired.Eval(context)[7:], 0.0)
+    assert np.max(np.abs(halted - moving)) < 0.05
+    assert source.GetOutputPort("status").Eval(context) == "halted"

@@ -27,6 +27,9 @@ GRIPPER_COMMANDS = {"open": CLAW_OPEN_M, "close": CLAW_CLOSED_M, "on": 1.0, "off
 GRIPPER_DWELL_S = {"claw": 0.6, "suction": 0.35}
 SETTLE_BEFORE_GRIPPER_S = 0.15  # let the arm come to rest before grasping or releasing
 INITIAL_GRIPPER = {"claw": CLAW_OPEN_M, "suction": 0.0}
+STRAIGHT_TOLERANCE_M = 0.005  # how far the tool may stray from a straight approach line
+# (the grippers have 18 mm to spare each side of a block; the end poses are exact)
+STRAIGHT_SAMPLES = 9
 # Both grippers are symmetric under a half turn about the tool axis, so is a box block.
 _HALF_TURN_Z = Pose.from_xyz_rpy((0.0, 0.0, 0.0), (0.0, 0.0, np.pi))
 
@@ -56,6 +59,27 @@ def _straight_into(program: Program, step_index: int, first_keyframe: bool) -> b
     before = steps[step_index - 1] if step_index > 0 else None
     after = steps[step_index + 1] if step_index + 1 < len(steps) else None
     return isinstance(before, GripperStep) or isinstance(after, GripperStep)
+
+
+def straight_path(kinematics: ArmKinematics, q_start: np.ndarray, q_end: np.ndarray):
+    """A joint path whose tool moves on the straight line between the two poses: the
+    joint-space line itself when its tool stays within STRAIGHT_TOLERANCE_M of that line
+    (short approach and retreat moves: smooth and quick), else IK along the line."""
+    p0, p1 = (np.asarray(kinematics.fk(q).xyz) for q in (q_start, q_end))
+    line = p1 - p0
+    length = float(np.linalg.norm(line))
+    worst = 0.0
+    for fraction in np.linspace(0.0, 1.0, STRAIGHT_SAMPLES)[1:-1]:
+        p = np.asarray(kinematics.fk(q_start + fraction * (q_end - q_start)).xyz)
+        if length < 1e-9:
+            worst = max(worst, float(np.linalg.norm(p - p0)))
+        else:
+            along = np.clip(np.dot(p - p0, line) / length**2, 0.0, 1.0)
+            worst = max(worst, float(np.linalg.norm(p - (p0 + along * line))))
+    if worst <= STRAIGHT_TOLERANCE_M:
+        return JointPath(np.vstack([q_start, q_end]))
+    waypoints = kinematics.cartesian_line(q_start, kinematics.fk(q_end))
+    return None if waypoints is None else JointPath(waypoints)
 
 
 def _solve_keyframe(
@@ -117,13 +141,12 @@ def _plan_replay(program, binding, q_start, kinematics, *, limits, start_time, g
             return ReplayPlan(None, f"{label}: no IK solution within joint limits",
                               plan.ik_seconds)
         if _straight_into(program, index, first):
-            waypoints = kinematics.cartesian_line(q_prev, kinematics.fk(q_goal))
-            if waypoints is None:
+            path = straight_path(kinematics, q_prev, q_goal)
+            if path is None:
                 return ReplayPlan(None, f"{label}: no straight-line path within joint limits",
                                   plan.ik_seconds)
             length = float(np.linalg.norm(
                 np.subtract(kinematics.fk(q_prev).xyz, target.xyz)))
-            path = JointPath(waypoints)
             duration = segment_duration(path, limits, cartesian_length=length)
         else:
             path = JointPath(np.vstack([q_prev, q_goal]))

@@ -18,7 +18,7 @@ from iropro_drake.planning import edits
 from iropro_drake.planning.model import Domain, Literal, ModelError, Problem
 from iropro_drake.planning.plans import PlanStep, apply, bind, ground, unmet
 from iropro_drake.planning.problems import problem_from_world
-from iropro_drake.planning.reach import reach_facts, with_reach
+from iropro_drake.planning.reach import ARM_OF_PREDICATE, is_reach, reach_facts, with_reach
 from iropro_drake.teaching.anchoring import anchor_pose_for
 from iropro_drake.workcell.taught import ActionLibrary, TaughtAction
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
@@ -118,6 +118,12 @@ def bind_step(
     except ModelError as error:
         raise StepError(str(error)) from None
     missing = unmet(action.preconditions, problem.init, binding)
+    out_of_reach = [m for m in missing if is_reach(m.atom.predicate)]
+    if out_of_reach:
+        arm = ARM_OF_PREDICATE[out_of_reach[0].atom.predicate]
+        where = ", ".join(ground(m.atom, binding).args[0] for m in out_of_reach)
+        raise StepError(f"{step}: the {arm} arm cannot reach {where} with its gripper "
+                        "pointing down")
     if missing:
         said = ", ".join(str(Literal(ground(m.atom, binding), m.positive)) for m in missing)
         raise StepError(f"{step}: {said} does not hold now")

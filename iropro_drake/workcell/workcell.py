@@ -81,7 +81,8 @@ MOTION_TIMEOUT_S = 60.0
 EXECUTION_TIMEOUT_S = 600.0
 # Unused blocks wait here, locked in place: behind the robot, out of the camera's view.
 PARK_X, PARK_Z, PARK_SPACING = -0.8, 0.3, 0.15
-REACH_EXIT_CODE = 7  # a pose or landmark an arm cannot reach
+REACH_EXIT_CODE = 7
+MAX_JOG_STEP_M, MAX_JOG_TURN_RAD = 0.3, 1.6  # a pose or landmark an arm cannot reach
 
 
 class ReachError(UserInputError):
@@ -595,8 +596,10 @@ def jogged(X_WG: Pose, axis: str, step: float) -> Pose:
     the vertical through the tool tip."""
     if axis not in ("x", "y", "z", "yaw"):
         raise UserInputError(f"jog axis: {axis!r} is not one of x, y, z, yaw")
-    if not np.isfinite(step) or abs(step) > 0.3:
-        raise UserInputError(f"jog step: {step!r} must be a number of at most 0.3 (m or rad)")
+    limit = MAX_JOG_TURN_RAD if axis == "yaw" else MAX_JOG_STEP_M
+    if not np.isfinite(step) or abs(step) > limit:
+        unit = "rad" if axis == "yaw" else "m"
+        raise UserInputError(f"jog step: {step!r} must be a number of at most {limit} {unit}")
     X = X_WG.matrix()
     if axis == "yaw":
         c, s = np.cos(step), np.sin(step)

@@ -1,0 +1,192 @@
+"""The task-planning supervisor alone: fixed inputs, fake planner, no plant.
+
+The camera's world, the arms' statuses and the requests are fixed by the test; the
+planner is a plain function. The state machine must go perceive -> bind -> move -> park
+-> verify -> next | replan -> done | failed, and say so in its events.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
+from workcell_scenes import base_on, teach_move, world
+
+from iropro_drake.planning.planner import Solved, Unsolvable
+from iropro_drake.planning.plans import PlanStep
+from iropro_drake.station.drivers import ArmMode
+from iropro_drake.teaching.program import TORSO, KeyframeStep, Program
+from iropro_drake.teaching.source import HaltCommand, KeyframeCommand
+from iropro_drake.workcell.execution import parse_goals
+from iropro_drake.workcell.supervisor import (
+    ExecuteRequest,
+    ModeRequest,
+    PerceiveRequest,
+    StopRequest,
+    TaskSupervisor,
+)
+from iropro_drake.workcell.taught import ActionLibrary
+from iropro_drake.world import Pose
+
+STEP = PlanStep("move", ("base1", "posc", "posm"))
+BEFORE = world({"posc": ("base1",)}, [base_on("base1", "posc")])
+AFTER = world({"posm": ("base1",)}, [base_on("base1", "posm")])
+ELSEWHERE = world({"posb": ("base1",)}, [base_on("base1", "posb")])
+
+
+GOALS = parse_goals(["(on base1 posm)"])
+
+
+def park(arm: str) -> Program:
+    step = KeyframeStep(anchor=TORSO, pose=Pose(xyz=(0.5, 0.0, 0.2)), seed=(0.0,) * 7)
+    return Program(name="park", arm=arm, steps=(step,))
+
+
+class Rig:
+    def __init__(self, taught, plans=()):
+        self.plans = list(plans)
+        self.planned = []
+        self.system = TaskSupervisor(
+            planner=self._plan, reach=lambda landmarks: {
+                "left": [], "right": [lm.name for lm in landmarks]},
+            explain=lambda d, p: "because the test says so",
+            park={"left": park("left"), "right": park("right")})
+        self.context = self.system.CreateDefaultContext()
+        self.library = ActionLibrary(actions=(taught,))
+        self.sequence = 0
+        self.set_world(BEFORE)
+        self.set_status("idle")
+        self.simulator = Simulator(self.system, self.context)
+
+    def _plan(self, domain, problem):
+        self.planned.append(problem)
+        if not self.plans:
+            return Unsolvable("no plan", True, 0.0)
+        return Solved(self.plans.pop(0), True, 0.0)
+
+    def set_world(self, state):
+        self.system.GetInputPort("world_state").FixValue(self.context, AbstractValue.Make(state))
+
+    def set_status(self, text, arm="right"):
+        for side in ("left", "right"):
+            self.system.GetInputPort(f"{side}.status").FixValue(
+                self.context, AbstractValue.Make(text if side == arm else "idle"))
+
+    def request(self, make):
+        self.sequence += 1
+        self.system.GetInputPort("request").FixValue(
+            self.context, AbstractValue.Make(make(self.sequence)))
+
+    def run(self, seconds=0.06):
+        self.simulator.AdvanceTo(self.context.get_time() + seconds)
+        return self.state
+
+    @property
+    def state(self):
+        return self.system.GetOutputPort("state").Eval(self.context)
+
+    def command(self, arm="right"):
+        return self.system.GetOutputPort(f"{arm}.command").Eval(self.context)
+
+    def kinds(self):
+        return [e.kind for e in self.state.events]
+
+
+@pytest.fixture(scope="module")
+def taught():
+    return teach_move()
+
+
+@pytest.fixture()
+def rig(taught):
+    return Rig(taught)
+
+
+def test_perceive_stores_the_world_as_the_mental_model(rig):
+    rig.request(PerceiveRequest)
+    state = rig.run()
+    assert state.world == BEFORE and rig.kinds() == ["perceived"]
+    model = rig.system.GetOutputPort("mental_model").Eval(rig.context)
+    assert [lm.name for lm in model] == ["base1"]
+
+
+def test_mode_request_relaxes_one_arm(rig):
+    rig.request(lambda s: ModeRequest(s, "right", True))
+    rig.run()
+    assert rig.system.GetOutputPort("right.mode").Eval(rig.context)[0] == ArmMode.RELAXED
+    assert rig.system.GetOutputPort("left.mode").Eval(rig.context)[0] == ArmMode.HOLD
+
+
+def test_a_step_is_bound_moved_parked_verified_and_done(rig):
+    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
+    rig.run(0.11)
+    command = rig.command()
+    assert isinstance(command, KeyframeCommand) and command.program.name == "move"
+    bound = {role: lm.name for role, lm in command.binding.items()}
+    assert sorted(bound.values()) == ["base1", "posc", "posm"]
+    assert rig.state.mode == "moving" and "step_started" in rig.kinds()
+    rig.set_status("running 3/10")
+    assert rig.run(0.2).mode == "moving"
+    rig.set_status("done")
+    rig.run(0.06)
+    assert rig.command().program.name == "park" and rig.state.parking
+    rig.set_world(AFTER)
+    rig.run(0.6)
+    assert rig.state.mode == "done", rig.kinds()
+    assert rig.kinds()[-3:] == ["step_done", "verified", "done"]
+
+
+def test_a_mismatch_is_replanned_from_what_is_seen(rig):
+    second = PlanStep("move", ("base1", "posb", "posm"))
+    rig.plans = [(second,)]
+    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
+    rig.run(0.11)
+    rig.set_status("done")
+    rig.set_world(ELSEWHERE)  # the block fell on B instead
+    rig.run(0.6)
+    state = rig.state
+    mismatch = next(e for e in state.events if e.kind == "mismatch")
+    assert "base1 is on posb, but it should be on posm" in mismatch.text
+    assert "replanned" in rig.kinds() and state.replans == 1
+    assert state.steps == (second,)
+    (problem,) = rig.planned
+    assert any(a.predicate == "on" and a.args == ("base1", "posb") for a in problem.init)
+
+
+def test_replans_are_bounded_and_failure_says_why(rig):
+    rig.plans = []  # the planner finds nothing from there
+    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
+    rig.run(0.11)
+    rig.set_status("done")
+    rig.set_world(ELSEWHERE)
+    state = rig.run(0.6)
+    assert state.mode == "failed"
+    assert "because the test says so" in state.reason
+
+
+def test_a_goal_naming_a_block_no_longer_seen_fails_with_its_name(rig):
+    rig.set_world(world({}, []))
+    rig.request(lambda s: ExecuteRequest(s, rig.library, (), GOALS))
+    state = rig.run(0.06)
+    assert state.mode == "failed"
+    assert state.reason.startswith("goal (on base1 posm): base1 is not on the table")
+
+
+def test_unreachable_step_arm_failure_is_reported(rig):
+    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS, max_replans=0))
+    rig.run(0.11)
+    rig.set_status("failed: keyframe 4 relative to posm: no IK solution within joint limits")
+    state = rig.run(0.06)
+    assert state.mode == "failed"
+    assert "the right arm cannot do it: keyframe 4 relative to posm" in state.reason
+
+
+def test_stop_halts_both_arms(rig):
+    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
+    rig.run(0.11)
+    rig.request(StopRequest)
+    state = rig.run(0.06)
+    assert state.mode == "stopped" and rig.kinds()[-1] == "stopped"
+    assert all(isinstance(rig.command(arm), HaltCommand) for arm in ("left", "right"))
+    assert np.isfinite(state.settle_until)
