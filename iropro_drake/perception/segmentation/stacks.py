@@ -177,18 +177,21 @@ def _complete_hidden(
     upper = min_area_rectangle(above)
     if upper is None:
         return visible_rectangle
-    # Points at the foot of the upper object's sides, level with this top or above it,
-    # are no part of this object.
+    # Points at the foot of the upper object's sides, level with this top or above it
+    # (or just below it, by noise), are no part of this object.
     tol = config.level_tolerance_m
-    foot = (visible_h >= top - tol) & (distance_to_rectangle(visible, upper) <= config.cell_m)
+    foot = (visible_h >= top - 2 * tol) & (
+        distance_to_rectangle(visible, upper) <= config.cell_m
+    )
     visible, visible_h = visible[~foot], visible_h[~foot]
     visible_top = visible[np.abs(visible_h - top) <= tol]
     if len(visible_top) == 0:
         return visible_rectangle
+    without_foot = min_area_rectangle(visible, config.edge_quantile) or visible_rectangle
     mirrored = 2.0 * upper.centre - visible_top
     hidden = mirrored[occluded(mirrored, np.full(len(mirrored), top))]
     if len(hidden) == 0:
-        return visible_rectangle
+        return without_foot
     union = min_area_rectangle(np.concatenate([visible, hidden]), config.edge_quantile)
     if union is None:
         return visible_rectangle
