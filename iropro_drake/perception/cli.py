@@ -50,13 +50,39 @@ def perceive_handler(args) -> int:
             "atoms": [atom.to_pddl() for atom in state.atoms],
         }))
         return 0
-    print(f"{len(objects)} object(s) seen in {args.scene} ({latency_ms:.1f} ms)")
-    for lm in state.landmarks:
-        x, y, z = lm.pose.xyz
-        dims = " x ".join(f"{1000 * d:.0f}" for d in lm.dims)
-        shown = "OBJECT" if lm.type == "obj" else lm.type
-        print(f"  {lm.name:8s} {shown:8s} conf {lm.type_confidence:.2f}  "
-              f"at ({x:.3f}, {y:.3f}, {z:.3f}) m  yaw {np.degrees(lm.pose.yaw()):6.1f} deg  "
-              f"{dims} mm")
+    positions = [lm for lm in state.landmarks if lm.type == "position"]
+    print(f"{len(objects)} object(s) and {len(positions)} position(s) seen in {args.scene} "
+          f"({latency_ms:.1f} ms)")
+    for line in landmark_table(state.landmarks):
+        print(line)
+    print(f"{len(state.atoms)} atom(s) true:")
     print(state.to_pddl())
     return 0
+
+
+def landmark_table(landmarks) -> list[str]:
+    """A header and one row per landmark, every column left-aligned under its title and
+    as wide as its longest entry (metres, degrees, millimetres)."""
+    import numpy as np
+
+    header = ("name", "type", "conf", "x", "y", "z", "yaw", "dims (mm)")
+    rows = []
+    for lm in landmarks:
+        x, y, z = lm.pose.xyz
+        row = (
+            lm.name,
+            "OBJECT" if lm.type == "obj" else lm.type,
+            f"{lm.type_confidence:.2f}",
+            f"{x:.3f}",
+            f"{y:.3f}",
+            f"{z:.3f}",
+            f"{np.degrees(lm.pose.yaw()):.1f}",
+            " x ".join(f"{1000 * d:.0f}" for d in lm.dims),
+        )
+        rows.append((row, "  partly out of view" if lm.partly_out_of_view else ""))
+    widths = [max(len(r[k]) for r in (header, *(row for row, _ in rows))) for k in range(8)]
+
+    def line(cells) -> str:
+        return "  " + "  ".join(c.ljust(w) for c, w in zip(cells, widths, strict=True))
+
+    return [line(header).rstrip()] + [(line(row).rstrip() + note) for row, note in rows]
