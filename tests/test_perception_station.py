@@ -1,7 +1,11 @@
-"""Perception on the station's rendered head camera: task scenes, stacks, edge cases.
+"""Perception on the station's rendered head camera: scene files, stacks, edge cases.
 
-Ground truth is computed from each scene's own object poses with the same predicate
-code; every frame is rendered once per module.
+Expectations never come from perception's own code: ``expected_state`` below derives the
+atoms from a scene's object poses in plain geometry with the type rules of ``types.yaml``
+written out by hand, and ``expected_names`` names the blocks by the reading-order rule;
+some scenes built here also spell out their ``on`` atoms by hand. Names always come from
+the camera alone (no ``previous``). Scene files are read, not restated, so they may
+change. Every frame is rendered once per module.
 """
 
 import json
@@ -13,16 +17,12 @@ from pydrake.systems.sensors import ImageDepth32F
 
 from iropro_drake.cli import main
 from iropro_drake.perception.pipeline import add_depth_noise
-from iropro_drake.perception.scene import (
-    perception_for,
-    render_frame,
-    scene_truth,
-    with_objects,
-)
+from iropro_drake.perception.scene import perception_for, render_frame, with_objects
 from iropro_drake.perception.system import PerceptionSystem
 from iropro_drake.station.kinematics import arm_kinematics_for, to_pose, tool_down_rotation
 from iropro_drake.station.scenario import (
     load_scenario,
+    object_poses,
     position_xy,
     scene_files,
     table_top_z,
@@ -31,16 +31,112 @@ from iropro_drake.world import Atom
 
 SCENES = scene_files()
 TASKS = [p for p in SCENES if p.stem.startswith("task")]
-A, B, C, M = (0.656, -0.33), (0.76, -0.01), (0.656, 0.25), (0.656, -0.02)
+
+# --- the expectations, written without perception's code --------------------------------
+
+# types.yaml's rules spelled out: which types are flat and thin, what may stand on what.
+FLAT = {"cube", "base", "position", "small_disc", "medium_disc", "large_disc"}
+THIN = {"cube", "roof"}
+ON_DISTANCE = 0.07  # (on o p) when o's centre is this near p's (PerceptionConfig default)
+CONTACT = 0.005  # a block stands on what its bottom meets within this
 
 
-def on(a, b):
-    return Atom(predicate="on", args=(a, b))
+def can_stack(top: str, under: str) -> bool:
+    if top in ("cube", "roof"):
+        return under != "roof"
+    if top == "base":
+        return under in ("position", "base")
+    if top == "small_disc":
+        return under in ("position", "medium_disc", "large_disc")
+    if top == "medium_disc":
+        return under in ("position", "large_disc")
+    return under == "position"
+
+
+def atom(predicate, *args):
+    return Atom(predicate=predicate, args=args)
+
+
+def expected_names(objects) -> dict[str, str]:
+    """Scene name -> the name perception gives it: per type, ``<type><k>`` from the
+    robot's left (+y) to its right, then near to far, then bottom up."""
+    names = {}
+    for type_name in sorted({o.type for o in objects}):
+        of_type = [o for o in objects if o.type == type_name]
+        of_type.sort(key=lambda o: (-round(o.X_WO[1, 3], 3), round(o.X_WO[0, 3], 3),
+                                    round(o.X_WO[2, 3], 3)))
+        prefix = f"{type_name}_" if type_name[-1].isdigit() else type_name
+        names |= {o.name: f"{prefix}{k}" for k, o in enumerate(of_type, start=1)}
+    return names
+
+
+def footprint_holds(under, xy) -> bool:
+    offset = under.X_WO[:2, :2].T @ (np.asarray(xy) - under.X_WO[:2, 3])
+    return bool(np.all(np.abs(offset) <= np.asarray(under.dims[:2]) / 2.0))
+
+
+def expected_state(scenario) -> frozenset[Atom]:
+    """The atoms true of a scene's objects as placed, named as ``expected_names`` says."""
+    objects = object_poses(scenario)
+    name = expected_names(objects)
+    table_z = table_top_z(scenario)
+    positions = {f"pos{p.name.lower()}": np.asarray(p.xy) for p in scenario.positions}
+    atoms, covered = set(), set()
+    for o in objects:
+        bottom, xy = o.X_WO[2, 3] - o.dims[2] / 2.0, o.X_WO[:2, 3]
+        under = [u for u in objects if u is not o
+                 and abs(u.X_WO[2, 3] + u.dims[2] / 2.0 - bottom) <= CONTACT
+                 and footprint_holds(u, xy)]
+        if under:
+            support = name[under[0].name]
+        elif abs(bottom - table_z) <= CONTACT:
+            distance, support = min((np.linalg.norm(p - xy), n) for n, p in positions.items())
+            support = support if distance <= ON_DISTANCE else None
+        else:
+            support = None
+        if support is not None:
+            atoms.add(atom("on", name[o.name], support))
+            covered.add(support)
+    kinds = {name[o.name]: o.type for o in objects} | dict.fromkeys(positions, "position")
+    for element, kind in kinds.items():
+        if element not in covered:
+            atoms.add(atom("clear", element))
+        if kind in FLAT:
+            atoms.add(atom("flat", element))
+        if kind in THIN:
+            atoms.add(atom("thin", element))
+    for o in objects:
+        for other, kind in kinds.items():
+            if other != name[o.name] and can_stack(o.type, kind):
+                atoms.add(atom("stackable", name[o.name], other))
+    return frozenset(atoms)
 
 
 def objects_of(state):
     return [lm for lm in state.landmarks if lm.type != "position"]
 
+
+def assert_seen_as_placed(scenario, seen, *, pose_mm=6, dims_mm=7):
+    """Each block seen once, named from the camera as expected, with its type, pose and
+    size; and the state exactly the expected one."""
+    objects = object_poses(scenario)
+    name = expected_names(objects)
+    by_name = {lm.name: lm for lm in objects_of(seen)}
+    assert sorted(by_name) == sorted(name.values())
+    for o in objects:
+        lm = by_name[name[o.name]]
+        assert lm.type == o.type and not lm.partly_out_of_view, o.name
+        assert lm.pose.xyz == pytest.approx(o.X_WO[:3, 3], abs=pose_mm / 1000), o.name
+        assert np.sort(lm.dims[:2]) == pytest.approx(np.sort(o.dims[:2]), abs=dims_mm / 1000)
+        assert lm.dims[2] == pytest.approx(o.dims[2], abs=dims_mm / 1000), o.name
+    assert seen.atom_set() == expected_state(scenario)
+
+
+def depth_of(frame, noise, seed):
+    return add_depth_noise(frame.depth, np.random.default_rng(seed)) if noise else frame.depth
+
+
+# --- scene files -------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
 def base_scenario():
@@ -48,7 +144,12 @@ def base_scenario():
 
 
 @pytest.fixture(scope="module")
-def task_frames():
+def places(base_scenario):
+    return {n: tuple(position_xy(base_scenario, n)) for n in "ABCM"}
+
+
+@pytest.fixture(scope="module")
+def scene_frames():
     frames = {}
     for path in SCENES:
         scenario = load_scenario(path)
@@ -61,101 +162,99 @@ def test_there_are_eight_task_scenes():
 
 
 @pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
-def test_every_scene_matches_ground_truth(task_frames, noise):
-    rng = np.random.default_rng(11)
-    for stem, (scenario, frame) in task_frames.items():
-        perception = perception_for(scenario)
-        truth = scene_truth(scenario)
-        depth = add_depth_noise(frame.depth, rng) if noise else frame.depth
-        seen = perception.perceive(depth, frame.X_WC, previous=truth)
-        assert sorted(lm.type for lm in objects_of(seen)) == sorted(lm.type for lm in truth), stem
-        assert seen.atom_set() == perception.state(truth).atom_set(), stem
-        for lm in objects_of(seen):
-            true = next(t for t in truth if t.name == lm.name)
-            assert np.allclose(lm.pose.xyz, true.pose.xyz, atol=0.006), stem
-            assert np.allclose(lm.dims, true.dims, atol=0.007), stem
+@pytest.mark.parametrize("stem", [p.stem for p in SCENES])
+def test_every_scene_file_is_seen_as_placed(scene_frames, stem, noise):
+    scenario, frame = scene_frames[stem]
+    seen = perception_for(scenario).perceive(depth_of(frame, noise, 11), frame.X_WC)
+    assert_seen_as_placed(scenario, seen)
 
 
-def test_names_without_history_follow_the_reading_order(task_frames):
-    scenario, frame = task_frames["task5"]
-    seen = perception_for(scenario).perceive(frame.depth, frame.X_WC)
-    names = {lm.name: lm.pose.xyz[1] for lm in objects_of(seen)}
-    assert sorted(names) == ["base1", "cube1", "cube2", "roof1", "roof2"]
-    assert names["cube1"] > names["cube2"]  # cube1 is the one further left (+y)
-    assert on("roof1", "posb") in seen.atom_set()  # B is left of M
-    assert on("roof2", "base1") in seen.atom_set()
+def test_expected_state_of_a_hand_built_house(base_scenario, places):
+    """The test's own truth function against atoms written out by hand."""
+    scenario = with_objects(base_scenario, [
+        ("b", "base", (*places["B"], 0.0), 0.0), ("c", "cube", (*places["B"], 0.04), 0.0),
+        ("r", "roof", (*places["B"], 0.09), 0.0), ("k", "cube", (*places["C"], 0.0), 0.0),
+    ])
+    state = expected_state(scenario)
+    assert {a for a in state if a.predicate == "on"} == {
+        atom("on", "base1", "posb"), atom("on", "cube2", "base1"), atom("on", "roof1", "cube2"),
+        atom("on", "cube1", "posc"),
+    }
+    assert {a.args[0] for a in state if a.predicate == "clear"} == {
+        "roof1", "cube1", "posa", "posm"
+    }
+    assert {a.args for a in state if a.predicate == "stackable" and a.args[0] == "base1"} == {
+        ("base1", p) for p in ("posa", "posb", "posc", "posm")
+    }
 
 
-STACKS = [
-    ("base1", "base", (*C, 0.0), 0.0),
-    ("cube1", "cube", (*C, 0.04), 0.0),         # cube on base
-    ("cube2", "cube", (*A, 0.0), 0.1),
-    ("roof1", "roof", (*A, 0.05), 0.1),         # roof on cube
-    ("base2", "base", (*B, 0.0), 0.0),
-    ("cube3", "cube", (B[0], B[1] + 0.004, 0.04), 0.05),
-    ("roof2", "roof", (B[0], B[1] + 0.004, 0.09), 0.05),  # three-high house
-]
-
+# --- stacks --------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def stacked(base_scenario):
-    scenario = with_objects(base_scenario, STACKS)
+def stacked(base_scenario, places):
+    A, B, C = places["A"], places["B"], places["C"]
+    scenario = with_objects(base_scenario, [
+        ("b1", "base", (*C, 0.0), 0.0),
+        ("c1", "cube", (*C, 0.04), 0.0),                    # cube on base
+        ("c2", "cube", (*A, 0.0), 0.1),
+        ("r1", "roof", (*A, 0.05), 0.1),                    # roof on cube
+        ("b2", "base", (*B, 0.0), 0.0),
+        ("c3", "cube", (B[0], B[1] + 0.004, 0.04), 0.05),
+        ("r2", "roof", (B[0], B[1] + 0.004, 0.09), 0.05),  # three-high house
+    ])
     return scenario, render_frame(scenario)
 
 
 @pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
 def test_stacks_give_the_on_chain(stacked, noise):
     scenario, frame = stacked
-    perception = perception_for(scenario)
-    truth = scene_truth(scenario)
-    depth = add_depth_noise(frame.depth, np.random.default_rng(5)) if noise else frame.depth
-    seen = perception.perceive(depth, frame.X_WC, previous=truth)
-    names = {lm.name: lm.type for lm in objects_of(seen)}
-    assert names == {lm.name: lm.type for lm in truth}
-    ons = {a for a in seen.atoms if a.predicate == "on"}
-    true_ons = {a for a in perception.state(truth).atoms if a.predicate == "on"}
-    kinds = {lm.name: lm.type for lm in truth}
-    assert sorted((kinds[a], kinds.get(b, "position")) for a, b in (x.args for x in true_ons)) == [
-        ("base", "position"), ("base", "position"), ("cube", "base"), ("cube", "base"),
-        ("cube", "position"), ("roof", "cube"), ("roof", "cube"),
-    ]
-    assert ons == true_ons
-    assert seen.atom_set() == perception.state(truth).atom_set()
+    seen = perception_for(scenario).perceive(depth_of(frame, noise, 5), frame.X_WC)
+    # By hand, in reading order (C is leftmost, then B, then A).
+    assert {a for a in seen.atoms if a.predicate == "on"} == {
+        atom("on", "base1", "posc"), atom("on", "cube1", "base1"),
+        atom("on", "base2", "posb"), atom("on", "cube2", "base2"), atom("on", "roof1", "cube2"),
+        atom("on", "cube3", "posa"), atom("on", "roof2", "cube3"),
+    }
+    assert_seen_as_placed(scenario, seen)
 
 
 ROOF_ALONG_YAWS = [0.0, 0.15, np.pi]
 
 
 @pytest.fixture(scope="module")
-def roofs_along_bases(base_scenario):
-    """Per yaw: a ROOF along a BASE (the same yaw) on M and on C; at yaw 0 the roof's
-    walls are flush with the base's sides and its ridge runs along the height grid."""
+def roofs_along_bases(base_scenario, places):
+    """Per yaw: a ROOF along a BASE (the same yaw: its ridge along the base's long side)
+    on each of A, B, C and M; at yaw 0 the roof's walls are flush with the base's sides
+    and its ridge runs along the height grid."""
     frames = {}
     for yaw in ROOF_ALONG_YAWS:
-        scenario = with_objects(base_scenario, [
-            ("base1", "base", (*M, 0.0), yaw), ("roof1", "roof", (*M, 0.04), yaw),
-            ("base2", "base", (*C, 0.0), yaw), ("roof2", "roof", (*C, 0.04), yaw),
-        ])
+        objects = []
+        for n in "ABCM":
+            objects += [(f"b{n}", "base", (*places[n], 0.0), yaw),
+                        (f"r{n}", "roof", (*places[n], 0.04), yaw)]
+        scenario = with_objects(base_scenario, objects)
         frames[yaw] = (scenario, render_frame(scenario))
     return frames
 
 
 @pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
 @pytest.mark.parametrize("yaw", ROOF_ALONG_YAWS)
-def test_a_roof_along_a_base_is_a_roof_on_it(roofs_along_bases, yaw, noise):
+def test_a_roof_along_a_base_is_a_roof_on_it_at_every_position(
+    roofs_along_bases, places, yaw, noise
+):
     scenario, frame = roofs_along_bases[yaw]
-    perception = perception_for(scenario)
-    truth = scene_truth(scenario)
-    depth = add_depth_noise(frame.depth, np.random.default_rng(9)) if noise else frame.depth
-    seen = perception.perceive(depth, frame.X_WC, previous=truth)
-    assert sorted(lm.type for lm in objects_of(seen)) == ["base", "base", "roof", "roof"]
-    assert seen.atom_set() == perception.state(truth).atom_set()
-    roofs_on = {a.args for a in seen.atoms if a.predicate == "on" and a.args[0].startswith("roof")}
-    assert len(roofs_on) == 2 and all(b.startswith("base") for _, b in roofs_on)
-    for lm in objects_of(seen):
-        true = next(t for t in truth if t.name == lm.name)
-        assert np.allclose(lm.pose.xyz, true.pose.xyz, atol=0.006)
-        assert np.allclose(lm.dims, true.dims, atol=0.007)
+    seen = perception_for(scenario).perceive(depth_of(frame, noise, 9), frame.X_WC)
+    objects = objects_of(seen)
+    for n, xy in places.items():
+        here = sorted((lm for lm in objects if np.hypot(*np.subtract(lm.pose.xyz[:2], xy)) < 0.02),
+                      key=lambda lm: lm.pose.xyz[2])
+        assert [lm.type for lm in here] == ["base", "roof"], n
+        base, roof = here
+        assert roof.dims == pytest.approx((0.04, 0.067, 0.05), abs=0.006), n
+        assert roof.pose.xyz[2] == pytest.approx(table_top_z(scenario) + 0.065, abs=0.003), n
+        assert atom("on", roof.name, base.name) in seen.atom_set(), n
+        assert atom("on", base.name, f"pos{n.lower()}") in seen.atom_set(), n
+    assert_seen_as_placed(scenario, seen)
 
 
 # Stacks from the perception bench (type, xy, bottom, yaw) whose base points its long
@@ -188,45 +287,69 @@ def test_a_base_under_a_cube_pointing_at_the_camera_keeps_its_size(
 ):
     """The hidden far end is completed by mirroring; neither the foot of the cube's
     sides, seen level with the base's top, nor a piece of the base cut off beside the
-    cube may widen it."""
+    cube may widen it (under noise, the base's length is within 8 mm)."""
     scenario, frame = bases_under_cubes[stack]
-    perception = perception_for(scenario)
-    truth = scene_truth(scenario)
-    depth = add_depth_noise(frame.depth, np.random.default_rng(13)) if noise else frame.depth
-    seen = perception.perceive(depth, frame.X_WC, previous=truth)
-    assert sorted(lm.type for lm in objects_of(seen)) == sorted(lm.type for lm in truth)
-    (base,) = [lm for lm in objects_of(seen) if lm.type == "base"]
-    assert base.dims == pytest.approx((0.04, 0.11, 0.04), abs=0.007)
-    assert seen.atom_set() == perception.state(truth).atom_set()
+    seen = perception_for(scenario).perceive(depth_of(frame, noise, 13), frame.X_WC)
+    assert_seen_as_placed(scenario, seen, dims_mm=8 if noise else 7)
 
+
+# --- anywhere on the table, and what is only partly in view ------------------------------
 
 @pytest.fixture(scope="module")
-def off_and_yawed(base_scenario):
+def off_the_positions(base_scenario, places):
+    """The issue's cases: a BASE 0.1 m nearer the robot than M turned 70°, one turned 90°
+    beside it; blocks at the table's far corners; a yawed BASE on A; a CUBE 8 cm from C."""
+    M, A, C = places["M"], places["A"], places["C"]
     scenario = with_objects(base_scenario, [
-        ("cube1", "cube", (C[0], C[1] - 0.08, 0.0), 0.0),  # 0.08 m from C, far from M
-        ("base1", "base", (*A, 0.0), 0.6),                 # a yawed BASE on A
+        ("near70", "base", (M[0] - 0.1, M[1] - 0.1, 0.0), np.radians(70)),
+        ("near90", "base", (M[0] - 0.1, M[1] + 0.1, 0.0), np.radians(90)),
+        ("far_left", "cube", (1.0, 0.5, 0.0), 0.3),
+        ("far_right", "roof", (1.0, -0.5, 0.0), 1.0),
+        ("on_a", "base", (*A, 0.0), 0.6),
+        ("off_c", "cube", (C[0], C[1] - 0.08, 0.0), 0.0),
     ])
     return scenario, render_frame(scenario)
 
 
-def test_an_object_off_every_position_is_on_none(off_and_yawed):
-    scenario, frame = off_and_yawed
-    seen = perception_for(scenario).perceive(frame.depth, frame.X_WC)
-    cube = next(lm for lm in objects_of(seen) if lm.type == "cube")
-    assert np.hypot(*np.subtract(cube.pose.xyz[:2], position_xy(scenario, "C"))) > 0.075
-    assert not [a for a in seen.atoms if a.predicate == "on" and a.args[0] == cube.name]
-    assert Atom(predicate="clear", args=("posc",)) in seen.atom_set()
+@pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
+def test_blocks_anywhere_on_the_table_are_seen_as_placed(off_the_positions, noise):
+    scenario, frame = off_the_positions
+    seen = perception_for(scenario).perceive(depth_of(frame, noise, 3), frame.X_WC)
+    assert_seen_as_placed(scenario, seen)
+    on = {a.args for a in seen.atoms if a.predicate == "on"}
+    assert on == {("base3", "posa")}  # by hand: only the base on A is on a position
 
 
-def test_a_yawed_base_keeps_its_dims_and_type(off_and_yawed):
-    scenario, frame = off_and_yawed
+def test_a_yawed_base_keeps_its_heading(off_the_positions, places):
+    scenario, frame = off_the_positions
     seen = perception_for(scenario).perceive(frame.depth, frame.X_WC)
-    (base,) = [lm for lm in objects_of(seen) if lm.type == "base"]
-    assert base.dims == pytest.approx((0.04, 0.11, 0.04), abs=0.004)
+    (base,) = [lm for lm in objects_of(seen)
+               if np.hypot(*np.subtract(lm.pose.xyz[:2], places["A"])) < 0.01]
     # x is the short side: the base's own x axis, yawed 0.6 rad (mod pi).
     yaw_error = np.mod(base.pose.yaw() - 0.6 + np.pi / 2, np.pi) - np.pi / 2
     assert yaw_error == pytest.approx(0, abs=0.03)
-    assert on(base.name, "posa") in seen.atom_set()
+
+
+def test_a_block_cut_by_the_image_edge_is_partly_out_of_view(base_scenario, places):
+    """A BASE across the bottom edge of the image (the table's near part is out of view)
+    is reported partly out of view, never as a smaller block of another type; a CUBE
+    wholly in view beside it is not."""
+    X_WC = render_frame(with_objects(base_scenario, [])).X_WC
+    K = perception_for(base_scenario).intrinsics
+    ray = X_WC[:3, :3] @ np.array([0.0, (K.height - 1 - K.cy) / K.fy, 1.0])
+    bottom_edge = X_WC[:3, 3] + ray * (table_top_z(base_scenario) - X_WC[2, 3]) / ray[2]
+    scenario = with_objects(base_scenario, [
+        ("cut", "base", (bottom_edge[0], bottom_edge[1], 0.0), np.pi / 2),
+        ("whole", "cube", (bottom_edge[0] + 0.12, bottom_edge[1] + 0.15, 0.0), 0.0),
+    ])
+    frame = render_frame(scenario)
+    seen = objects_of(perception_for(scenario).perceive(frame.depth, frame.X_WC))
+    assert sorted((lm.type, lm.partly_out_of_view) for lm in seen) == [
+        ("cube", False), ("obj", True)
+    ]
+    cut = next(lm for lm in seen if lm.partly_out_of_view)
+    assert cut.type_confidence <= 0.25
+    assert cut.dims[1] < 0.11 - 0.02  # the part in view, not a whole block
 
 
 def test_empty_table_has_no_objects_and_clear_positions(base_scenario):
@@ -240,7 +363,8 @@ def test_empty_table_has_no_objects_and_clear_positions(base_scenario):
     assert not [a for a in seen.atoms if a.predicate == "on"]
 
 
-def test_the_arm_over_the_table_is_no_phantom_object(base_scenario):
+def test_the_arm_over_the_table_is_no_phantom_object(base_scenario, places):
+    M, A, C = places["M"], places["A"], places["C"]
     scenario = with_objects(base_scenario, [
         ("cube1", "cube", (*M, 0.0), 0.0), ("roof1", "roof", (*C, 0.0), 0.3),
     ])
@@ -257,14 +381,13 @@ def test_the_arm_over_the_table_is_no_phantom_object(base_scenario):
     assert all(q is not None for q in arms.values())
     frame = render_frame(scenario, arm_positions=arms)
     seen = perception_for(scenario).perceive(frame.depth, frame.X_WC)
-    assert sorted(lm.type for lm in objects_of(seen)) == ["cube", "roof"]
-    truth = scene_truth(scenario)
-    for lm in objects_of(seen):
-        assert min(np.hypot(*np.subtract(lm.pose.xyz[:2], t.pose.xyz[:2])) for t in truth) < 0.01
+    assert_seen_as_placed(scenario, seen)
 
 
-def test_leaf_system_alone(task_frames):
-    scenario, frame = task_frames["task8"]
+# --- the Drake system and the command line --------------------------------------------------
+
+def test_leaf_system_alone(scene_frames):
+    scenario, frame = scene_frames[TASKS[-1].stem]
     system = PerceptionSystem(perception_for(scenario))
     context = system.CreateDefaultContext()
     image = ImageDepth32F(frame.depth.shape[1], frame.depth.shape[0])
@@ -272,18 +395,38 @@ def test_leaf_system_alone(task_frames):
     system.GetInputPort("depth_image").FixValue(context, image)
     system.GetInputPort("X_WC").FixValue(context, RigidTransform(frame.X_WC))
     landmarks = system.GetOutputPort("landmarks").Eval(context)
-    truth = scene_truth(scenario)
+    objects = object_poses(scenario)
+    names = expected_names(objects)
     assert sorted((lm.name, lm.type) for lm in landmarks) == sorted(
-        (lm.name, lm.type) for lm in truth
+        (names[o.name], o.type) for o in objects
     )
     assert system.num_continuous_states() == 0 and system.num_abstract_states() == 0
 
 
 def test_cli_perceive_json(capsys):
-    assert main(["perceive", str(TASKS[1]), "--json"]) == 0
+    scene = TASKS[1]
+    assert main(["perceive", str(scene), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert "(on cube1 posc)" in out["atoms"] and "(on base1 posb)" in out["atoms"]
-    assert {lm["name"] for lm in out["landmarks"]} >= {"posa", "cube1", "base1"}
+    assert set(out["atoms"]) == {a.to_pddl() for a in expected_state(load_scenario(scene))}
+    objects = object_poses(load_scenario(scene))
+    assert {lm["name"] for lm in out["landmarks"]} == {
+        *expected_names(objects).values(), "posa", "posb", "posc", "posm"
+    }
+
+
+def test_cli_perceive_lists_what_it_counts_in_aligned_columns(capsys, base_scenario, tmp_path):
+    scene = TASKS[-1]
+    assert main(["perceive", str(scene)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    n_objects = len(object_poses(load_scenario(scene)))
+    assert lines[0].startswith(f"{n_objects} object(s) and 4 position(s) seen")
+    header = lines[1]
+    rows = lines[2:2 + n_objects + 4]
+    assert all(not r.startswith("(") for r in rows)
+    # Every column starts where its header does.
+    for title in ("type", "conf", "x", "dims"):
+        column = header.index(title)
+        assert all(r[column - 1] == " " and r[column] != " " for r in rows), title
 
 
 def test_cli_bad_scene_is_one_line_exit_2(capsys, tmp_path):
