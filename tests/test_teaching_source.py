@@ -6,10 +6,10 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 
 from iropro_drake.paths import DIAGRAMS_DIR
+from iropro_drake.station.drivers import ArmMode
 from iropro_drake.station.kinematics import arm_kinematics_for
 from iropro_drake.station.scenario import load_scenario
 from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program
-from iropro_drake.station.drivers import ArmMode
 from iropro_drake.teaching.replay import STRAIGHT_TOLERANCE_M
 from iropro_drake.teaching.source import HaltCommand, KeyframeCommand, KeyframeTrajectorySource
 from iropro_drake.world import BASE_HEIGHT_M, Landmark, Pose
