@@ -2,9 +2,11 @@
 done entirely through the page, and task 3's fix (a wrong plan, the hint, the added
 condition, the right plan). Screenshots of each page go to docs/.
 
-The server is ``iropro gui`` in a subprocess, stopped with SIGTERM. It runs the symbolic
-workcell (``--symbolic``: the GUI, API, store and SSE are the real ones; motion is
-instant) unless IROPRO_WEB_SIM=1, which runs the full simulation.
+The server is ``iropro gui --no-meshcat`` in a subprocess, stopped with SIGTERM (and must
+exit 0). Task 1 runs the full simulation (the Drake workcell: perception from the head
+camera, IK motions, supervised execution; IROPRO_WEB_SIM=0 makes it symbolic); task 3's
+fix is symbolic (``--symbolic``: the GUI, API, store and SSE are the real ones, blocks
+move instantly), since it is about the model, not the motion.
 """
 
 from __future__ import annotations
@@ -31,13 +33,15 @@ CHROMIUM_ARGS = [
     "--disable-sync",
 ]
 DOCS = Path(__file__).resolve().parents[1] / "docs"
-FULL_SIM = os.environ.get("IROPRO_WEB_SIM") == "1"
+FULL_SIM = os.environ.get("IROPRO_WEB_SIM", "1") == "1"
 
 
 class Server:
     """``iropro gui`` on a free port, in its own data folder; stopped with SIGTERM."""
 
-    def __init__(self, data: Path, scene: str = "task1", symbolic: bool = True):
+    def __init__(
+        self, data: Path, scene: str = "task1", symbolic: bool = True, meshcat: bool = False
+    ):
         import socket
 
         with socket.socket() as s:
@@ -47,6 +51,8 @@ class Server:
         command += ["--port", str(self.port), "--data", str(data)]
         if symbolic:
             command.append("--symbolic")
+        if not meshcat:
+            command.append("--no-meshcat")
         self.process = subprocess.Popen(
             command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
         )
@@ -116,20 +122,20 @@ def no_message(page):
         raise AssertionError(f"the page shows an error: {box.inner_text()}")
 
 
-# The jog buttons to carry base1 from C (0.656, 0.25) to B (0.76, -0.01) with the right
-# arm's suction cup, starting from its home pose (0.6, -0.3, 0.95): (step, button, times).
-TO_C = [("0.1", "y+", 5), ("0.05", "y+", 1), ("0.05", "x+", 1), ("0.1", "z-", 1)]
-TO_B = [("0.1", "z+", 1), ("0.1", "y-", 2), ("0.05", "y-", 1), ("0.05", "x+", 2), ("0.1", "z-", 1)]
+def jog(ui: Clicks, size: str, button: str, times: int = 1):
+    ui.select("#step-size", size)
+    axis, sign = button[:-1], "1" if button[-1] == "+" else "-1"
+    for _ in range(times):
+        ui.click(f"[data-jog='{axis}'][data-sign='{sign}']")
+        ui.page.wait_for_function("!document.querySelector('[data-jog]').disabled")
+        no_message(ui.page)
 
 
-def jog(ui: Clicks, moves):
-    for size, button, times in moves:
-        ui.select("#step-size", size)
-        axis, sign = button[:-1], "1" if button[-1] == "+" else "-1"
-        for _ in range(times):
-            ui.click(f"[data-jog='{axis}'][data-sign='{sign}']")
-            ui.page.wait_for_function("!document.querySelector('[data-jog]').disabled")
-            no_message(ui.page)
+def above(ui: Clicks, landmark: str):
+    ui.select("#above", landmark)
+    ui.click("#go-above")
+    ui.page.wait_for_function("!document.querySelector('#go-above').disabled")
+    no_message(ui.page)
 
 
 def teach_move(ui: Clicks, base: str, name: str = "move"):
@@ -144,13 +150,16 @@ def teach_move(ui: Clicks, base: str, name: str = "move"):
     shot(page, "new-action-perception")
     ui.click("#start-demo")
     page.wait_for_selector("#demo-controls:not([hidden])")
-    jog(ui, TO_C)
+    above(ui, base)  # the suction cup 10 cm above the block, pointing down
+    jog(ui, "0.1", "z-")  # down onto its top
     ui.click("#save-pose")
     page.wait_for_selector("#demo-steps li")
-    assert "relative to base1" in page.inner_text("#demo-steps")
+    assert f"relative to {base}" in page.inner_text("#demo-steps")
     ui.click("[data-grip='on']")
     page.wait_for_selector("#demo-steps li:nth-child(2)")
-    jog(ui, TO_B)
+    jog(ui, "0.1", "z+")  # lift it
+    above(ui, "posb")
+    jog(ui, "0.05", "z-")
     ui.click("#save-pose")
     page.wait_for_selector("#demo-steps li:nth-child(3)")
     assert "relative to posb" in page.inner_text("#demo-steps")
@@ -163,7 +172,7 @@ def teach_move(ui: Clicks, base: str, name: str = "move"):
     no_message(page)
 
 
-def new_problem(ui: Clicks, domain_id: str, name: str, goals: list[tuple[str, str]]):
+def new_problem(ui: Clicks, name: str, goals: list[tuple[str, str]], scene: str | None = None):
     page = ui.page
     ui.click("nav a:has-text('Problems')")
     ready(page)
@@ -171,6 +180,11 @@ def new_problem(ui: Clicks, domain_id: str, name: str, goals: list[tuple[str, st
     ui.click("#create-problem button[type=submit]")
     page.wait_for_url(re.compile(r"/problems/\d+$"))
     ready(page)
+    if scene is not None:
+        ui.select("#scene", scene)
+        ui.click("#reset-scene")
+        page.wait_for_function("!document.querySelector('#reset-scene').disabled")
+        no_message(page)
     ui.click("#detect")
     page.wait_for_selector("#init li:not(.empty)")
     for thing, support in goals:
@@ -215,7 +229,6 @@ def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
         ready(page)
         assert page.locator("#no-actions").is_visible()  # the empty state says what to do
         shot(page, "actions-empty")
-        domain_id = page.url.rstrip("/").split("/")[-2]
         teach_move(ui, "base1")
         conditions = page.inner_text("#preconditions")
         assert "BASE (obj) is on POSITION (from)" in conditions
@@ -226,13 +239,11 @@ def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
         ready(page)
         assert "move(BASE, POSITION, POSITION)" in page.inner_text("#actions")
         shot(page, "actions")
-        # a new problem from the table as it is now (base1 on B): put it back on C
-        ui.click("nav a:has-text('Problems')")
-        ready(page)
-        new_problem(ui, domain_id, "task1", [("base1", "posc")])
+        # the study's problem: the task-1 table again (base1 on C), goal base1 on M
+        new_problem(ui, "task1", [("base1", "posm")], scene="task1")
         steps = plan(ui)
         assert steps == [
-            "move BASE base1 from position B onto position C, with the suction gripper"
+            "move BASE base1 from position C onto position M, with the suction gripper"
         ]
         assert "Planning took" in page.inner_text("#plan-time")
         shot(page, "problem-plan")
@@ -240,7 +251,7 @@ def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
         page.wait_for_selector("#goal-result", timeout=240_000)
         result = page.inner_text("#goal-result")
         assert "The goal is reached" in result
-        assert "✓ BASE1 is on position C" in page.inner_text("#check")
+        assert "✓ BASE1 is on position M" in page.inner_text("#check")
         assert "✓ verified" in page.inner_text("#plan-steps")
         shot(page, "problem-executed")
         wall = time.perf_counter() - started

@@ -35,6 +35,11 @@ def register(subparsers) -> None:
         action="store_true",
         help="no simulator: blocks move instantly (for trying the GUI without Drake's cost)",
     )
+    parser.add_argument(
+        "--no-meshcat",
+        action="store_true",
+        help="no 3D view (saves the browser's software WebGL; the map still shows the table)",
+    )
     parser.set_defaults(handler=run_gui)
 
 
@@ -47,7 +52,7 @@ def is_loopback(host: str) -> bool:
         return False
 
 
-def workcell_factory(scene: str, symbolic: bool):
+def workcell_factory(scene: str, symbolic: bool, meshcat: bool = True):
     """A function building the workcell in the simulation thread (Meshcat on localhost)."""
     from iropro_drake.web.fake import SymbolicWorkcell
 
@@ -64,8 +69,11 @@ def workcell_factory(scene: str, symbolic: bool):
 
         from iropro_drake.workcell import Workcell
 
-        meshcat = Meshcat(MeshcatParams(host="localhost"))
-        return Workcell(scene, meshcat=meshcat)
+        view = Meshcat(MeshcatParams(host="localhost")) if meshcat else None
+        workcell = Workcell(scene, meshcat=view)
+        workcell.meshcat_url = view.web_url() if view is not None else None
+        workcell.scene = scene
+        return workcell
 
     return build
 
@@ -95,7 +103,9 @@ def run_gui(args) -> int:
         print(f"Meshcat 3D view: {meshcat or 'none (symbolic)'}", flush=True)
         print(f"Data: {store.path}", flush=True)
 
-    app = create_app(workcell_factory(args.scene, args.symbolic), store, on_ready=announce)
+    app = create_app(
+        workcell_factory(args.scene, args.symbolic, not args.no_meshcat), store, on_ready=announce
+    )
     config = uvicorn.Config(
         app, host=args.host, port=args.port, log_level="warning", timeout_graceful_shutdown=2
     )

@@ -204,8 +204,15 @@ class SymbolicWorkcell:
 
     def move_to(self, pose: Pose) -> Pose:
         demo = self._require_demo()
-        self._check_reach(demo["arm"], np.array(pose.xyz))
-        return self.jog("x", float(pose.xyz[0] - demo["tool"][0]))
+        target = np.array(pose.xyz, dtype=float)
+        self._check_reach(demo["arm"], target)
+        delta = target - demo["tool"]
+        demo["tool"], demo["yaw"] = target, pose.yaw()
+        if demo["held"]:
+            lm = self._objects[demo["held"]]
+            xyz = tuple(float(v) for v in np.add(lm.pose.xyz, delta))
+            self._objects[lm.name] = lm.model_copy(update={"pose": Pose(xyz=xyz)})
+        return self.tool_pose()
 
     def _check_reach(self, arm: str, xyz: np.ndarray) -> None:
         reached = [p for p in self._positions if p.name in self._reach.get(arm, set())]

@@ -141,6 +141,11 @@ class JogIn(Strict):
     step: Annotated[float, Field(ge=-0.5, le=0.5)]
 
 
+class MoveAboveIn(Strict):
+    landmark: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
+    height: Annotated[float, Field(ge=0.0, le=0.4)] = 0.10
+
+
 class GripperIn(Strict):
     action: Literal["open", "close", "on", "off"]
 

@@ -96,8 +96,7 @@ class SimThread:
         try:
             self.wc = self._factory()
             self.wc.subscribe(self._on_workcell_event)
-            meshcat = getattr(self.wc, "meshcat", None)
-            self.state["meshcat_url"] = meshcat.web_url() if meshcat is not None else None
+            self.state["meshcat_url"] = getattr(self.wc, "meshcat_url", None)
             self.state["scene"] = getattr(self.wc, "scene", None)
             self._ready.set_result(True)
         except BaseException as error:  # noqa: BLE001 - handed to start()
@@ -298,9 +297,10 @@ class SimThread:
             if self.state.get("demo") is not None and hasattr(wc, "cancel_demo"):
                 wc.cancel_demo()
             world = wc.reset(scene)
+            wc.scene = scene
             self.state["world"] = json.loads(world.model_dump_json())
             self.state["demo"] = None
-            self.state["scene"] = getattr(wc, "scene", scene)
+            self.state["scene"] = scene
             self.publish("world", "scene reloaded")
             return world
 
@@ -340,6 +340,28 @@ class SimThread:
             return pose
 
         return await self.call(run, f"Moving the arm ({axis} {step:+g})")
+
+    async def move_above(self, landmark: str, height: float) -> dict:
+        """The demo arm's tool pointing down, ``height`` m above the top of a landmark
+        seen at the last detection (a coarse move; the jog buttons do the fine ones)."""
+
+        def run(wc):
+            demo = self._demo()
+            from iropro_drake.station.kinematics import tool_down_pose
+
+            world = WorldState.model_validate(self.state.get("world") or {})
+            try:
+                lm = world.landmark(landmark)
+            except KeyError:
+                names = ", ".join(m.name for m in world.landmarks) or "none: detect first"
+                raise UserInputError(f"landmark: no {landmark!r} seen (seen: {names})") from None
+            x, y, z = lm.pose.xyz
+            top = z if lm.type == "position" else z + lm.dims[2] / 2.0
+            pose = _as_dict(wc.move_to(tool_down_pose((x, y, top + height), lm.pose.yaw())))
+            demo["pose"] = pose
+            return pose
+
+        return await self.call(run, f"Moving the arm above {landmark}")
 
     async def save_pose(self) -> dict:
         def run(wc):

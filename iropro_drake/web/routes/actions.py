@@ -20,6 +20,7 @@ from iropro_drake.web.schemas import (
     GripperIn,
     Id,
     JogIn,
+    MoveAboveIn,
     PoseOut,
     ProgramEditIn,
     RelaxIn,
@@ -139,6 +140,12 @@ async def relax(body: RelaxIn, sim: SimDep) -> dict:
 @router.post("/demo/jog", response_model=PoseOut, tags=["demonstration"])
 async def jog(body: JogIn, sim: SimDep):
     return await sim.jog(body.axis, body.step)
+
+
+@router.post("/demo/move_above", response_model=PoseOut, tags=["demonstration"])
+async def move_above(body: MoveAboveIn, sim: SimDep):
+    """Point the tool down, ``height`` m above a landmark's top (then jog to the grasp)."""
+    return await sim.move_above(body.landmark, body.height)
 
 
 @router.post("/demo/save_pose", response_model=SavedPoseOut, tags=["demonstration"])

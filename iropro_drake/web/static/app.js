@@ -448,6 +448,7 @@ async function newActionPage() {
     steps.length = 0;
     drawSteps();
     $("#demo-controls").hidden = false;
+    options($("#above"), world.landmarks.map((l) => [l.name, l.label]), (world.landmarks.find((l) => l.type !== "position") || {}).name);
     $("#grip-buttons").replaceChildren(...grips().map(([action, label]) => el("button", { type: "button", "data-grip": action, onclick: (ev) => act(ev.target, async () => {
       await api("POST", "/api/demo/gripper", { action });
       steps.push(label);
@@ -461,12 +462,17 @@ async function newActionPage() {
     e.target.setAttribute("aria-pressed", String(relaxed));
     e.target.textContent = relaxed ? "Hold the arm still" : "Relax the arm (drag it in the 3D view with ctrl)";
   }));
+  const showTool = (pose) => {
+    $("#tool").textContent = `Gripper at x ${pose.xyz[0].toFixed(3)} m, y ${pose.xyz[1].toFixed(3)} m, z ${pose.xyz[2].toFixed(3)} m`;
+  };
+  $("#go-above").addEventListener("click", (e) => act(e.target, async () => {
+    showTool(await api("POST", "/api/demo/move_above", { landmark: $("#above").value, height: 0.1 }));
+  }));
   for (const b of $$("[data-jog]")) {
     b.addEventListener("click", (e) => act(e.target, async () => {
       const axis = b.dataset.jog;
       const size = axis === "yaw" ? Math.PI / 12 : Number($("#step-size").value);
-      const pose = await api("POST", "/api/demo/jog", { axis, step: size * Number(b.dataset.sign) });
-      $("#tool").textContent = `Gripper at x ${pose.xyz[0].toFixed(3)} m, y ${pose.xyz[1].toFixed(3)} m, z ${pose.xyz[2].toFixed(3)} m`;
+      showTool(await api("POST", "/api/demo/jog", { axis, step: size * Number(b.dataset.sign) }));
     }));
   }
   $("#save-pose").addEventListener("click", (e) => act(e.target, async () => {
