@@ -194,6 +194,27 @@ def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
     assert {"pddl": "(on base1 posb)", "text": "BASE1 is on position B"} in world["atoms"]
 
 
+def test_demo_steps_can_be_reanchored_reordered_and_deleted_before_finishing(client, domain):
+    ok(client.post("/api/demo/start", json={"arm": "right"}))
+    ok(client.post("/api/demo/move_above", json={"landmark": "base1", "height": 0.1}))
+    ok(client.post("/api/demo/jog", json={"axis": "z", "step": -0.1}))
+    ok(client.post("/api/demo/save_pose"))
+    ok(client.post("/api/demo/gripper", json={"action": "on"}))
+    steps = ok(client.get("/api/demo/steps"))
+    assert steps == [{"kind": "keyframe", "anchor": "base1"}, {"kind": "gripper", "action": "on"}]
+    edit = "/api/demo/steps"
+    assert ok(client.post(edit, json={"op": "reanchor", "index": 0, "anchor": "posc"}))[0] == {
+        "kind": "keyframe",
+        "anchor": "posc",
+    }
+    assert ok(client.post(edit, json={"op": "move", "index": 1, "to": 0}))[0]["kind"] == "gripper"
+    error(client.post(edit, json={"op": "reanchor", "index": 0, "anchor": "posc"}), 422, "gripper")
+    error(client.post(edit, json={"op": "move", "index": 0, "to": 5}), 422, "to")
+    assert len(ok(client.post(edit, json={"op": "delete", "index": 0}))) == 1
+    error(client.post("/api/demo/move_above", json={"landmark": "nothing"}), 422, "landmark")
+    ok(client.post("/api/demo/cancel"))
+
+
 def test_an_unreachable_pose_is_refused_and_the_demo_goes_on(client, domain):
     ok(client.post("/api/demo/start", json={"arm": "left"}))
     ok(client.post("/api/demo/save_pose"))

@@ -363,6 +363,74 @@ class SimThread:
 
         return await self.call(run, f"Moving the arm above {landmark}")
 
+    def _demo_steps(self, wc) -> list[dict]:
+        """The demonstration's steps so far, anchors named by landmark."""
+        if self.symbolic:
+            steps = wc._demo["steps"] if wc._demo else []
+            return [
+                {"kind": "keyframe", "anchor": s["anchor"]}
+                if s["kind"] == "keyframe"
+                else {"kind": "gripper", "action": s["action"]}
+                for s in steps
+            ]
+        from iropro_drake.teaching.program import TORSO
+
+        program = wc.demo.program if wc.demo is not None else None
+        out = []
+        for step in program.steps if program else ():
+            if step.kind == "gripper":
+                out.append({"kind": "gripper", "action": step.action})
+            else:
+                anchor = TORSO if step.anchor == TORSO else program.role(step.anchor).taught_on
+                out.append({"kind": "keyframe", "anchor": anchor})
+        return out
+
+    async def demo_steps(self) -> list[dict]:
+        def run(wc):
+            demo = self._demo()
+            demo["steps"] = self._demo_steps(wc)
+            return demo["steps"]
+
+        return await self.call(run)
+
+    async def edit_demo_step(self, op: str, index: int, to: int | None, anchor: str | None):
+        """Delete, move or re-anchor a step of the running demonstration."""
+
+        def run(wc):
+            demo = self._demo()
+            steps = self._demo_steps(wc)
+            if not 0 <= index < len(steps):
+                raise UserInputError(f"index: there is no step {index + 1} ({len(steps)} so far)")
+            if op == "move" and (to is None or not 0 <= to < len(steps)):
+                raise UserInputError(f"to: choose a place from 1 to {len(steps)}")
+            if op == "reanchor" and steps[index]["kind"] != "keyframe":
+                raise UserInputError(f"index: step {index + 1} is a gripper step, not a pose")
+            if op == "reanchor" and not anchor:
+                raise UserInputError("anchor: choose the landmark the pose is relative to")
+            if self.symbolic:
+                raw = wc._demo["steps"]
+                if op == "delete":
+                    del raw[index]
+                elif op == "move":
+                    raw.insert(to, raw.pop(index))
+                else:
+                    raw[index] = {**raw[index], "anchor": anchor}
+            else:
+                recorder = wc.demo
+                try:
+                    if op == "delete":
+                        recorder.set_program(recorder.program.deleted(index))
+                    elif op == "move":
+                        recorder.set_program(recorder.program.moved(index, to))
+                    else:
+                        recorder.reanchor(index, anchor)
+                except (KeyError, ValueError) as error:
+                    raise UserInputError(f"anchor: {error}") from None
+            demo["steps"] = self._demo_steps(wc)
+            return demo["steps"]
+
+        return await self.call(run)
+
     async def save_pose(self) -> dict:
         def run(wc):
             demo = self._demo()

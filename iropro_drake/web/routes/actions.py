@@ -155,6 +155,20 @@ async def save_pose(sim: SimDep, store: StoreDep):
     return saved
 
 
+@router.get("/demo/steps", tags=["demonstration"])
+async def demo_steps(sim: SimDep) -> list[dict]:
+    """The steps shown so far: poses (with the landmark each is relative to) and grips."""
+    return await sim.demo_steps()
+
+
+@router.post("/demo/steps", tags=["demonstration"])
+async def edit_demo_steps(body: ProgramEditIn, sim: SimDep, store: StoreDep) -> list[dict]:
+    """Delete, reorder or re-anchor a step before finishing the demonstration."""
+    steps = await sim.edit_demo_step(body.op, body.index, body.to, body.anchor)
+    store.log("edit demonstration", f"{body.op} step {body.index + 1}")
+    return steps
+
+
 @router.post("/demo/gripper", tags=["demonstration"])
 async def gripper(body: GripperIn, sim: SimDep, store: StoreDep) -> dict:
     await sim.gripper(body.action)

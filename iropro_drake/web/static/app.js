@@ -438,21 +438,39 @@ async function newActionPage() {
     showWorld(await api("POST", "/api/scene/detect"));
     nav(2);
   }));
-  const steps = [];
-  const drawSteps = () => $("#demo-steps").replaceChildren(...steps.map((s) => el("li", {}, s)));
+  let seen = [];
+  const drawSteps = async () => {
+    const steps = await api("GET", "/api/demo/steps");
+    const edit = (data) => (e) => act(e.target, async () => { await api("POST", "/api/demo/steps", data); await drawSteps(); });
+    $("#demo-steps").replaceChildren(...steps.map((s, i) => {
+      let what;
+      if (s.kind === "keyframe") {
+        const anchor = el("select", { "aria-label": `Pose ${i + 1} is relative to`, "data-anchor": i });
+        const names = new Set([s.anchor, "torso", ...seen.map((l) => l.name)]);
+        options(anchor, [...names].map((n) => [n, n === "torso" ? "Baxter's torso" : n]), s.anchor);
+        anchor.addEventListener("change", (e) => edit({ op: "reanchor", index: i, anchor: anchor.value })(e));
+        what = el("span", { class: "text" }, `Pose ${i + 1}, relative to ${s.anchor === "torso" ? "Baxter's torso" : s.anchor} `, anchor);
+      } else {
+        what = el("span", { class: "text" }, s.action === "on" ? "Suction on" : s.action === "off" ? "Suction off" : s.action === "close" ? "Close the claw" : "Open the claw");
+      }
+      return el("li", {}, what,
+        el("button", { type: "button", class: "secondary", "aria-label": `Move step ${i + 1} up`, disabled: i === 0, onclick: edit({ op: "move", index: i, to: i - 1 }) }, "↑"),
+        el("button", { type: "button", class: "secondary", "aria-label": `Move step ${i + 1} down`, disabled: i === steps.length - 1, onclick: edit({ op: "move", index: i, to: i + 1 }) }, "↓"),
+        el("button", { type: "button", class: "danger", "aria-label": `Delete step ${i + 1}`, onclick: edit({ op: "delete", index: i }) }, "Delete"));
+    }));
+  };
   const arm = () => $("input[name=arm]:checked").value;
   const grips = () => (arm() === "left" ? [["close", "Close the claw"], ["open", "Open the claw"]] : [["on", "Suction on"], ["off", "Suction off"]]);
   $("#start-demo").addEventListener("click", (e) => act(e.target, async () => {
     const world = await api("POST", "/api/demo/start", { arm: arm() });
     showWorld(world);
-    steps.length = 0;
-    drawSteps();
+    seen = world.landmarks;
+    await drawSteps();
     $("#demo-controls").hidden = false;
     options($("#above"), world.landmarks.map((l) => [l.name, l.label]), (world.landmarks.find((l) => l.type !== "position") || {}).name);
     $("#grip-buttons").replaceChildren(...grips().map(([action, label]) => el("button", { type: "button", "data-grip": action, onclick: (ev) => act(ev.target, async () => {
       await api("POST", "/api/demo/gripper", { action });
-      steps.push(label);
-      drawSteps();
+      await drawSteps();
     }) }, label)));
     nav(2);
   }));
@@ -476,9 +494,8 @@ async function newActionPage() {
     }));
   }
   $("#save-pose").addEventListener("click", (e) => act(e.target, async () => {
-    const saved = await api("POST", "/api/demo/save_pose");
-    steps.push(`Pose ${saved.index + 1}, relative to ${saved.anchor === "torso" ? "Baxter's torso" : saved.anchor}`);
-    drawSteps();
+    await api("POST", "/api/demo/save_pose");
+    await drawSteps();
   }));
   $("#cancel-demo").addEventListener("click", (e) => act(e.target, async () => {
     await api("POST", "/api/demo/cancel");
