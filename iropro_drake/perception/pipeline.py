@@ -109,18 +109,28 @@ class Perception:
         )
         rows, cols, rays_W = self._view(X_WC)
         sub_depth = depth[rows, cols]
-        points, valid = depth_to_world(sub_depth, rays_W, X_WC)
+        valid = np.isfinite(sub_depth) & (sub_depth > 0)
+        z = np.where(valid, sub_depth, np.float32(np.nan))
         seg = self.config.segmentation
         margin = self.config.region_margin_m
         stride = self.config.plane_stride
-        sample = points[::stride, ::stride][valid[::stride, ::stride]]
+        sample, _ = depth_to_world(sub_depth[::stride, ::stride], rays_W[::stride, ::stride], X_WC)
+        sample = sample[valid[::stride, ::stride]]
         sample = sample[self.table.inside(sample[:, :2], margin)]
         plane, _ = fit_plane(sample, inlier_m=seg.plane_inlier_m, max_tilt=seg.plane_max_tilt_rad)
-        heights = plane.height(points)
+        # Heights straight from depth: (p_WC + z r)·n + offset, without every point.
+        n = plane.normal.astype(np.float32)
+        heights = z * (rays_W @ n) + np.float32(X_WC[:3, 3] @ plane.normal + plane.offset)
+        flat_rays, flat_z = rays_W.reshape(-1, 3), z.ravel()
+        p_WC = X_WC[:3, 3].astype(np.float32)
+
+        def points_at(pixels: np.ndarray) -> np.ndarray:
+            return flat_rays[pixels] * flat_z[pixels, None] + p_WC
+
         # Only pixels above the table can be objects: the region test runs on those alone.
         with np.errstate(invalid="ignore"):
             above = np.flatnonzero(heights > seg.above_plane_m)
-        above_xy = points.reshape(-1, 3)[above, :2]
+        above_xy = points_at(above)[:, :2]
         in_region = np.zeros(valid.shape, dtype=bool)
         in_region.flat[above] = self.table.inside(above_xy, margin)
         mask = object_mask(heights, sub_depth, in_region, seg)
@@ -128,7 +138,7 @@ class Perception:
         at_edge = self._image_edge(rows, cols)
         inner = margin - self.config.region_edge_m
         at_edge.flat[above] |= ~self.table.inside(above_xy, inner)
-        boxes = boxes_in_frame(points, heights, mask, plane, seg, occluded, at_edge)
+        boxes = boxes_in_frame(points_at, heights, mask, plane, seg, occluded, at_edge)
         boxes = merge_fragments(
             boxes, plane, join_gap=seg.join_gap_m, tolerance=self.config.contact_tolerance_m
         )

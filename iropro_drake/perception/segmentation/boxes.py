@@ -8,7 +8,11 @@ import numpy as np
 
 from iropro_drake.perception.geometry import Plane
 from iropro_drake.perception.segmentation.clusters import clusters
-from iropro_drake.perception.segmentation.config import Occlusion, SegmentationConfig
+from iropro_drake.perception.segmentation.config import (
+    Occlusion,
+    PointsAt,
+    SegmentationConfig,
+)
 from iropro_drake.perception.segmentation.rectangles import (
     Rectangle,
     distance_to_rectangle,
@@ -42,7 +46,7 @@ class Box:
 
 
 def boxes_in_frame(
-    points: np.ndarray,
+    points_at: PointsAt,
     heights: np.ndarray,
     mask: np.ndarray,
     plane: Plane,
@@ -52,15 +56,16 @@ def boxes_in_frame(
 ) -> list[Box]:
     """All boxes seen: cluster the mask, split each cluster's stack, place in the world.
 
-    ``at_edge`` marks the pixels at the edge of what is seen (the image border, the
-    table region's rim): every box of a cluster that reaches one is ``cut``.
+    ``points_at`` gives the world points of pixels (flat indices into ``heights``), so
+    that only the pixels of clusters need them. ``at_edge`` marks the pixels at the edge
+    of what is seen (the image border, the table region's rim): every box of a cluster
+    that reaches one is ``cut``.
     """
     basis = plane.basis()
-    flat_points = points.reshape(-1, 3)
     flat_heights = heights.ravel()
 
     def uv(pixels: np.ndarray) -> np.ndarray:
-        return flat_points[pixels] @ basis[:2].T
+        return points_at(pixels) @ basis[:2].T
 
     boxes: list[Box] = []
     edge = None if at_edge is None else at_edge.ravel()

@@ -39,22 +39,25 @@ def object_mask(
             & (heights > config.above_plane_m)
             & (heights <= config.max_object_height_m)
         )
-    behind = np.zeros_like(mask)
-    jump = config.depth_jump_m
-    # The neighbours that 8-connected labelling links: right, down and both diagonals.
-    pairs = (
-        (np.s_[:, 1:], np.s_[:, :-1]),
-        (np.s_[1:, :], np.s_[:-1, :]),
-        (np.s_[1:, 1:], np.s_[:-1, :-1]),
-        (np.s_[1:, :-1], np.s_[:-1, 1:]),
-    )
-    with np.errstate(invalid="ignore"):
-        depth = np.where(depth > 0, depth, np.float32(np.nan))
-        for one, other in pairs:
-            step = depth[one] - depth[other]
-            behind[one] |= step > jump
-            behind[other] |= step < -jump
-    return mask & ~behind
+    # A pixel is behind a jump when a neighbour (of the 8 that labelling links) is
+    # nearer by more than the jump; tested at the candidate pixels only.
+    candidates = np.flatnonzero(mask)
+    rows, cols = np.divmod(candidates, mask.shape[1])
+    flat_depth = depth.ravel()
+    here = flat_depth[candidates] - np.float32(config.depth_jump_m)
+    behind = np.zeros(len(candidates), dtype=bool)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr == dc == 0:
+                continue
+            inside = ((rows + dr >= 0) & (rows + dr < mask.shape[0])
+                      & (cols + dc >= 0) & (cols + dc < mask.shape[1]))
+            neighbour = flat_depth[np.where(inside, candidates + dr * mask.shape[1] + dc, 0)]
+            # A neighbour with no return (depth 0 or NaN) makes no jump.
+            with np.errstate(invalid="ignore"):
+                behind |= inside & (neighbour > 0) & (neighbour < here)
+    mask.flat[candidates[behind]] = False
+    return mask
 
 
 def clusters(

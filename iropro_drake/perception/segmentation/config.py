@@ -13,6 +13,8 @@ EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
 Occlusion = Callable[[np.ndarray, np.ndarray], np.ndarray]
 # uv(flat pixel indices (N,)) -> (N, 2) plane coordinates of those pixels.
 PlaneCoordinates = Callable[[np.ndarray], np.ndarray]
+# points_at(flat pixel indices (N,)) -> (N, 3) world points seen by those pixels.
+PointsAt = Callable[[np.ndarray], np.ndarray]
 
 
 class SegmentationConfig(BaseModel):
