@@ -34,6 +34,7 @@ CHROMIUM_ARGS = [
 ]
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 FULL_SIM = os.environ.get("IROPRO_WEB_SIM", "1") == "1"
+MESHCAT = os.environ.get("IROPRO_WEB_MESHCAT") == "1"  # the 3D view too (costs a core)
 
 
 class Server:
@@ -112,7 +113,11 @@ def ready(page):
 
 
 def shot(page, name: str):
-    if os.environ.get("IROPRO_WEB_SCREENSHOTS", "1") == "1":
+    """docs/gui-<name>.png when IROPRO_WEB_SCREENSHOTS=1 (the README shows them)."""
+    if os.environ.get("IROPRO_WEB_SCREENSHOTS") == "1":
+        page.evaluate("window.scrollTo(0, 0)")  # the sticky bar at the top of the shot
+        if MESHCAT:
+            page.wait_for_timeout(3000)  # let the 3D view draw
         page.screenshot(path=str(DOCS / f"gui-{name}.png"), full_page=True)
 
 
@@ -138,7 +143,7 @@ def above(ui: Clicks, landmark: str):
     no_message(ui.page)
 
 
-def teach_move(ui: Clicks, base: str, name: str = "move"):
+def teach_move(ui: Clicks, base: str, name: str = "move", shots: bool = True):
     """New action: detect, demonstrate with the jog buttons, finish; on the conditions."""
     page = ui.page
     ui.click("#new-action")
@@ -147,7 +152,8 @@ def teach_move(ui: Clicks, base: str, name: str = "move"):
     page.wait_for_selector("#landmarks li")
     assert "BASE base1" in page.inner_text("#landmarks")
     assert page.locator("#map svg text", has_text="base1").count() == 1
-    shot(page, "new-action-perception")
+    if shots:
+        shot(page, "new-action-perception")
     ui.click("#start-demo")
     page.wait_for_selector("#demo-controls:not([hidden])")
     above(ui, base)  # the suction cup 10 cm above the block, pointing down
@@ -165,7 +171,8 @@ def teach_move(ui: Clicks, base: str, name: str = "move"):
     assert "relative to posb" in page.inner_text("#demo-steps")
     ui.click("[data-grip='off']")
     page.wait_for_selector("#demo-steps li:nth-child(4)")
-    shot(page, "new-action-demonstration")
+    if shots:
+        shot(page, "new-action-demonstration")
     ui.fill("#action-name", name)
     ui.click("#finish-demo button[type=submit]")
     page.wait_for_selector("#preconditions li")
@@ -214,7 +221,7 @@ def browser():
 
 def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
     """Study task 1 through the page; returns clicks and wall time (for bench/web.py)."""
-    server = Server(data, "task1", symbolic=not FULL_SIM)
+    server = Server(data, "task1", symbolic=not FULL_SIM, meshcat=MESHCAT and FULL_SIM)
     started = time.perf_counter()
     try:
         page = browser.new_page(viewport={"width": 1280, "height": 900})
@@ -283,7 +290,7 @@ def test_task3_fix_wrong_plan_review_hint_add_condition(browser, tmp_path):
         ui.click("#create-domain button[type=submit]")
         page.wait_for_url(re.compile(r"/domains/\d+/actions$"))
         ready(page)
-        teach_move(ui, "base1")
+        teach_move(ui, "base1", shots=False)
         # the user dropped the target condition (as some study users did)
         ui.click("button[aria-label='Remove: nothing is on POSITION (to)']")
         page.wait_for_selector("#version:has-text('removed condition')")

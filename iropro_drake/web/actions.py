@@ -153,10 +153,13 @@ def conditions(doc: dict[str, Any]) -> dict[str, list[dict[str, Any]]]:
             "text": sentence(literal, types),
         }
 
+    def no_longer(a) -> dict[str, Any]:
+        return {**row(Literal(a, False)), "text": "no longer: " + sentence(Literal(a), types)}
+
     return {
         "preconditions": [row(p) for p in action.preconditions],
         "add_effects": [row(Literal(a)) for a in action.add_effects],
-        "del_effects": [row(Literal(a, False)) for a in action.del_effects],
+        "del_effects": [no_longer(a) for a in action.del_effects],
     }
 
 

@@ -85,6 +85,7 @@ class ActionOut(BaseModel):
     parameters: list[ParameterOut]
     conditions: Conditions
     steps: list[dict[str, Any]]
+    anchors: list[dict[str, str]]
     executable: bool
 
 

@@ -40,6 +40,13 @@ def action_out(domain: Domain, row: ActionRow, detail: bool = False, store=None)
             {"name": p.name, "type": p.type, "label": display_type(p.type), "choices": choices}
         )
     program = doc.get("program") or {}
+    taught_on = {r["name"]: r["taught_on"] for r in program.get("roles", [])}
+    if taught_on:  # a real keyframe program: anchors are its landmark roles
+        anchors = [{"value": role, "label": name} for role, name in taught_on.items()]
+    else:
+        names = sorted({s["anchor"] for s in program.get("steps", []) if "anchor" in s} - {"torso"})
+        anchors = [{"value": n, "label": n} for n in names]
+    anchors.append({"value": "torso", "label": "Baxter's torso"})
     out = {
         "id": row.id,
         "domain_id": row.domain_id,
@@ -51,7 +58,8 @@ def action_out(domain: Domain, row: ActionRow, detail: bool = False, store=None)
         "versions": row.versions,
         "parameters": parameters,
         "conditions": docs.conditions(doc),
-        "steps": [step_out(s) for s in program.get("steps", [])],
+        "steps": [step_out(s, taught_on) for s in program.get("steps", [])],
+        "anchors": anchors,
         "executable": bool(program),
     }
     if detail:
@@ -61,11 +69,13 @@ def action_out(domain: Domain, row: ActionRow, detail: bool = False, store=None)
     return out
 
 
-def step_out(step: dict[str, Any]) -> dict[str, Any]:
+def step_out(step: dict[str, Any], taught_on: dict[str, str]) -> dict[str, Any]:
     if step.get("kind") == "gripper":
         return {"kind": "gripper", "text": f"gripper {step.get('action')}", "anchor": None}
     anchor = step.get("anchor", "torso")
-    return {"kind": "keyframe", "text": f"move relative to {say_object(anchor)}", "anchor": anchor}
+    name = taught_on.get(anchor, anchor)
+    label = "Baxter's torso" if anchor == "torso" else name
+    return {"kind": "keyframe", "text": f"move relative to {label}", "anchor": anchor}
 
 
 def landmark_label(name: str, type_name: str) -> str:

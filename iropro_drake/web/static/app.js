@@ -350,7 +350,7 @@ async function renderEditor(box, action) {
   });
 
   const condRow = (c, kind) => el("li", {},
-    el("span", { class: "text" }, c.positive ? "" : el("span", { class: "neg" }, "NOT "), c.text),
+    el("span", { class: c.positive ? "text" : "text neg-row" }, c.text),
     el("code", { class: "small" }, c.pddl),
     kind === "pre" ? el("button", { type: "button", class: "secondary", "aria-label": `Negate: ${c.text}`, onclick: edit({ op: "negate_precondition", literal: c.pddl }) }, "Negate") : null,
     el("button", { type: "button", class: "danger", "aria-label": `Remove: ${c.text}`,
@@ -392,8 +392,7 @@ async function renderEditor(box, action) {
     let anchor = null;
     if (s.kind === "keyframe") {
       anchor = el("select", { "aria-label": `Step ${i + 1} is relative to` });
-      const names = new Set([s.anchor, "torso", ...((live.snapshot && live.snapshot.world && live.snapshot.world.landmarks) || []).map((l) => l.name)]);
-      options(anchor, [...names].map((n) => [n, n === "torso" ? "Baxter's torso" : n]), s.anchor);
+      options(anchor, action.anchors.map((a) => [a.value, a.label]), s.anchor);
       anchor.addEventListener("change", (e) => programEdit(e, { op: "reanchor", index: i, anchor: anchor.value }));
     }
     return el("li", {}, el("span", { class: "text" }, s.kind === "keyframe" ? "Move, relative to " : "Gripper: ",
