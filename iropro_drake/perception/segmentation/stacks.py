@@ -66,8 +66,8 @@ def split_stack(
     step_over = config.band_step_m
     bridge = max(1, int(np.ceil(config.join_gap_m / 2.0 / config.cell_m)))
     last = len(bounds) - 2
-    # Top down, so that an object's hidden parts, once completed, count as what stands
-    # on the object under it.
+    # Top down, so that a roof's rectangle, once its hidden side is completed, counts
+    # (by its corners) as what stands on the object under it.
     completed_above = np.empty((0, 2))
     bands = list(enumerate(zip(bounds[:-1], bounds[1:], strict=True)))
     for band, (bottom, top) in reversed(bands):
@@ -100,8 +100,8 @@ def split_stack(
             rectangle = seen
             above = uv[point_in_region & (h > top + step_over)]
             if occluded is not None and ridged:
-                rectangle, hidden = _complete_ridge(seen, uv[own], h[own], top, occluded, config)
-                completed_here.append(hidden)
+                rectangle, _ = _complete_ridge(seen, uv[own], h[own], top, occluded, config)
+                completed_here.append(corners(rectangle))
             elif occluded is not None and len(above) >= 3:
                 above = np.concatenate([above, _near(completed_above, above, config)])
                 rectangle = _complete_hidden(
@@ -309,3 +309,10 @@ def _mean_shift(values: np.ndarray, start: float, radius: float, steps: int = 3)
             break
         centre = float(np.median(near))
     return centre
+
+
+def corners(rectangle: Rectangle) -> np.ndarray:
+    """The four corners (4, 2) of a rectangle."""
+    x = rectangle.axis * rectangle.size[0] / 2.0
+    y = np.array([-rectangle.axis[1], rectangle.axis[0]]) * rectangle.size[1] / 2.0
+    return np.array([rectangle.centre + sx * x + sy * y for sx in (-1, 1) for sy in (-1, 1)])
