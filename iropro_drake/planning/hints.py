@@ -27,6 +27,7 @@ from iropro_drake.planning.model import (
     is_variable,
 )
 from iropro_drake.planning.plans import ground
+from iropro_drake.planning.reach import is_reach
 from iropro_drake.planning.reach_hints import out_of_reach
 from iropro_drake.planning.relaxed import (
     MAX_GROUND_ACTIONS,
@@ -237,6 +238,8 @@ def _never_applicable(domain: Domain, grounding: Grounding, reached) -> list[Hin
             for lit in positive
             if not any(ground(lit.atom, b) in reached for b in grounding.bindings(action))
         ]
+        if any(is_reach(lit.atom.predicate) for lit in never):
+            continue  # no arm reach: the out-of-reach hint says it in the user's words
         if never:
             hints.append(
                 Hint(
@@ -323,9 +326,9 @@ def review(domain: Domain, problem: Problem) -> tuple[Hint, ...]:
     hints += _unusable_actions(domain, grounding)
     if grounding.total() <= MAX_GROUND_ACTIONS:
         reached = relaxed_reachable(grounding, problem.init, domain.actions)
-        hints += _never_applicable(domain, grounding, reached)
         reach_hints = out_of_reach(domain, problem, grounding, reached)
         hints += reach_hints
+        hints += _never_applicable(domain, grounding, reached)
         explained = {h.fact for h in (*achiever_hints, *reach_hints)}
         hints += _relaxed_unreachable(domain, problem, grounding, reached, explained)
     return tuple(hints)

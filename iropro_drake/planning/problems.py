@@ -13,7 +13,6 @@ from iropro_drake.planning.pddl_io import read_domain
 from iropro_drake.world import WorldState
 
 PARTIAL_DOMAIN_FILE = PLANNERS_DIR / "iropro-domain.pddl"
-POSITION_NAMES = ("posa", "posb", "posc", "posm")
 
 
 @cache

@@ -30,8 +30,13 @@ INITIAL_GRIPPER = {"claw": CLAW_OPEN_M, "suction": 0.0}
 STRAIGHT_TOLERANCE_M = 0.005  # how far the tool may stray from a straight approach line
 # (the grippers have 18 mm to spare each side of a block; the end poses are exact)
 STRAIGHT_SAMPLES = 9
-# Both grippers are symmetric under a half turn about the tool axis, so is a box block.
-_HALF_TURN_Z = Pose.from_xyz_rpy((0.0, 0.0, 0.0), (0.0, 0.0, np.pi))
+# Turns about the tool axis that grip the same: both grippers and a box block are
+# symmetric under a half turn; the round suction cup under any turn (quarter turns tried).
+TOOL_TURNS = {
+    "claw": tuple(Pose.from_xyz_rpy((0, 0, 0), (0, 0, a)) for a in (0.0, np.pi)),
+    "suction": tuple(Pose.from_xyz_rpy((0, 0, 0), (0, 0, a))
+                     for a in (0.0, np.pi, np.pi / 2, -np.pi / 2)),
+}
 
 
 def default_limits(kinematics: ArmKinematics, acceleration: float = 4.0) -> Limits:
@@ -83,16 +88,18 @@ def straight_path(kinematics: ArmKinematics, q_start: np.ndarray, q_end: np.ndar
 
 
 def _solve_keyframe(
-    kinematics: ArmKinematics, target: Pose, seeds: list[np.ndarray]
-) -> tuple[np.ndarray | None, float]:
+    kinematics: ArmKinematics, target: Pose, seeds: list[np.ndarray], turns: list[Pose]
+) -> tuple[np.ndarray | None, float, Pose | None]:
+    """IK for the first turn of the tool that works (the caller puts the previous
+    keyframe's turn first, so a held block is not spun between keyframes)."""
     seconds = 0.0
-    for X in (target, target @ _HALF_TURN_Z):
+    for turn in turns:
         for seed in seeds:
-            solution = kinematics.solve(X, seed)
+            solution = kinematics.solve(target @ turn, seed)
             seconds += solution.seconds
             if solution.ok:
-                return solution.q, seconds
-    return None, seconds
+                return solution.q, seconds, turn
+    return None, seconds, None
 
 
 def plan_replay(
@@ -123,6 +130,7 @@ def _plan_replay(program, binding, q_start, kinematics, *, limits, start_time, g
     q_start = np.asarray(q_start, dtype=float)
     plan = ReplayPlan(Trajectory(start_time, q_start, gripper_start))
     q_prev, first = q_start, True
+    turns = list(TOOL_TURNS[program.gripper])
     for index, step in enumerate(program.steps):
         if isinstance(step, GripperStep):
             command = GRIPPER_COMMANDS[step.action]
@@ -135,8 +143,11 @@ def _plan_replay(program, binding, q_start, kinematics, *, limits, start_time, g
             f"{anchor_label(program, index, binding)}"
         )
         target = keyframe_target(program, index, binding)
-        q_goal, seconds = _solve_keyframe(kinematics, target, [np.array(step.seed), q_prev])
+        q_goal, seconds, turn = _solve_keyframe(
+            kinematics, target, [np.array(step.seed), q_prev], turns)
         plan.ik_seconds.append(seconds)
+        if turn is not None:
+            turns = [turn, *(t for t in turns if t is not turn)]
         if q_goal is None:
             return ReplayPlan(None, f"{label}: no IK solution within joint limits",
                               plan.ik_seconds)

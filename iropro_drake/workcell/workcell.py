@@ -172,7 +172,7 @@ class Workcell:
         self._park = self._park_programs()
         supervisor = builder.AddNamedSystem("supervisor", TaskSupervisor(
             planner=lambda d, p: solve(d, p, timeout_s=PLANNER_TIMEOUT_S),
-            reach=self._reach, explain=_explain, park=self._park))
+            reach=self.reach, explain=_explain, park=self._park))
         builder.Connect(perception.GetOutputPort("world_state"),
                         supervisor.GetInputPort("world_state"))
         builder.Connect(supervisor.GetOutputPort("mental_model"),
@@ -214,7 +214,7 @@ class Workcell:
             programs[arm] = Program(name="park", arm=arm, steps=(step,))
         return programs
 
-    def _reach(self, landmarks: Sequence[Landmark]) -> dict[str, list[str]]:
+    def reach(self, landmarks: Sequence[Landmark]) -> dict[str, list[str]]:
         """Reach per arm, cached per landmark type and pose (5 mm, 0.05 rad)."""
         result = {arm: [] for arm in ARMS}
         for landmark in landmarks:
@@ -329,6 +329,9 @@ class Workcell:
     # ---- time and events ------------------------------------------------------------
     def subscribe(self, callback: Callable[[Event], None]) -> None:
         self._subscribers.append(callback)
+
+    def unsubscribe(self, callback: Callable[[Event], None]) -> None:
+        self._subscribers.remove(callback)
 
     def advance(self, seconds: float) -> None:
         """Let simulated time pass (dragging, motions and executions go on meanwhile)."""
@@ -506,7 +509,7 @@ class Workcell:
         """Plan from what the camera sees now (or ``world``) to ``goals``."""
         world = world or self.perceive()
         parsed = execution.parse_goals(goals)
-        reach = self._reach(world.landmarks)
+        reach = self.reach(world.landmarks)
         domain, problem = execution.planning_problem(library, world, parsed, reach)
         texts = {"domain_pddl": write_domain(domain), "problem_pddl": write_problem(problem),
                  "world": world, "reach": reach}

@@ -1,0 +1,113 @@
+"""The workcell's demo API and execution control in the one simulation: jog precision,
+the nearest-landmark rule, dragging a relaxed arm and holding it without a jump, stop
+within 0.5 s and resume, and "done" only when the camera sees it done."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+
+from iropro_drake.station.kinematics import tool_down_pose
+from iropro_drake.workcell.workcell import ReachError, replay_step
+
+C = (0.656, 0.25)
+
+
+def push(workcell, arm: str, force, seconds: float) -> None:
+    """What the Meshcat mouse spring does: a force on the hand, then let go."""
+    frame = workcell.plant.GetFrameByName(f"{arm}_gripper")
+    applied = ExternallyAppliedSpatialForce()
+    applied.body_index = frame.body().index()
+    applied.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
+    applied.F_Bq_W = SpatialForce(np.zeros(3), np.asarray(force, dtype=float))
+    station_context = workcell.station.GetMyMutableContextFromRoot(
+        workcell.simulator.get_mutable_context())
+    port = workcell.station.GetInputPort("applied_spatial_force")
+    port.FixValue(station_context, [applied])
+    workcell.advance(seconds)
+    port.FixValue(station_context, [])
+
+
+def test_jogging_is_precise_and_keyframes_anchor_on_the_nearest_landmark(workcell):
+    world = workcell.reset("task1")
+    base = next(lm for lm in world.landmarks if lm.name == "base1")
+    workcell.start_demo("right", "probe")
+    try:
+        top = base.pose.xyz[2] + base.dims[2] / 2
+        start = workcell.move_to(tool_down_pose((*C, top + 0.06), 0.0))
+        assert np.linalg.norm(np.subtract(start.xyz, (*C, top + 0.06))) < 0.003
+        for _ in range(5):
+            workcell.jog("z", -0.01)
+        after = workcell.tool_pose()
+        assert after.xyz[2] - start.xyz[2] == pytest.approx(-0.05, abs=0.002)
+        assert np.linalg.norm(np.subtract(after.xyz[:2], start.xyz[:2])) < 0.002
+        near_block = workcell.save_pose()
+        assert near_block.anchor == "base1"  # its centre is nearer than posc's
+        workcell.move_to(tool_down_pose((0.76, -0.01, 0.80), 0.0))
+        assert workcell.save_pose().anchor == "posb"
+        workcell.move_to(tool_down_pose((0.45, -0.6, 1.15), 0.0))
+        assert workcell.save_pose().anchor == "torso"  # nothing within 0.4 m
+        with pytest.raises(ReachError, match="right arm cannot reach"):
+            workcell.move_to(tool_down_pose((1.6, 0.0, 0.9), 0.0))
+    finally:
+        workcell.cancel_demo()
+
+
+def test_a_relaxed_arm_is_dragged_and_held_where_it_is_left(workcell):
+    workcell.reset("task1")
+    workcell.start_demo("left", "drag")
+    try:
+        before = workcell.tool_pose()
+        push(workcell, "left", (0.0, 0.0, 25.0), 0.4)
+        workcell.advance(1.0)
+        dragged = workcell.tool_pose()
+        assert dragged.xyz[2] - before.xyz[2] > 0.02  # it moved and stayed
+        workcell.hold()
+        q_held = workcell.joint_positions("left")
+        workcell.advance(1.0)
+        assert np.max(np.abs(workcell.joint_positions("left") - q_held)) < 0.005  # no jump
+        assert np.linalg.norm(np.subtract(workcell.tool_pose().xyz, dragged.xyz)) < 0.005
+    finally:
+        workcell.cancel_demo()
+
+
+def test_stop_halts_within_half_a_second_and_resume_replans(workcell, study):
+    _, library, _, _ = study
+    workcell.reset("task8")
+    goals = ["(on cube1 base1)"]
+    result = workcell.plan(library, goals)
+    workcell.start_execution(library, result.steps, goals)
+    workcell.advance(2.0)
+    moving = workcell.station.GetOutputPort("right_arm.state_measured").Eval(
+        workcell.station.GetMyContextFromRoot(workcell.context))
+    assert np.max(np.abs(moving[7:])) > 0.05
+    workcell.stop()
+    workcell.advance(0.5)
+    state = workcell.station.GetOutputPort("right_arm.state_measured").Eval(
+        workcell.station.GetMyContextFromRoot(workcell.context))
+    assert np.max(np.abs(state[7:])) < 0.02
+    assert workcell.state.mode == "stopped"
+    q_stopped = state[:7].copy()
+    workcell.advance(1.0)
+    assert np.max(np.abs(workcell.joint_positions("right") - q_stopped)) < 0.005
+    outcome = workcell.resume(library, goals)
+    assert outcome.ok, outcome.reason
+    assert outcome.events[0].kind == "planned"
+
+
+def test_a_replay_is_done_only_when_the_camera_sees_it(workcell, study):
+    """The suction cup cannot hold a ROOF: the motion runs, but the replay fails and says
+    where the roof is."""
+    _, library, _, _ = study
+    world = workcell.reset("task7")
+    move = library.action("move")
+    unchecked = library.remove_precondition("move", "(flat ?obj)").action("move")
+    step = replay_step(unchecked, {"obj": "roof1", "from": "posc", "to": "posb"}, world)
+    assert step.args == ("roof1", "posc", "posb")
+    outcome = workcell.replay(unchecked, {"obj": "roof1", "from": "posc", "to": "posb"})
+    assert not outcome.ok and outcome.status == "failed"
+    assert "roof1 is on posc, but it should be on posb" in outcome.reason
+    done = workcell.replay(move, {"obj": "cube1", "from": "posm", "to": "posb"})
+    assert done.ok and done.status == "done"
