@@ -475,3 +475,13 @@ def test_sigkill_during_a_burst_of_saves_loses_nothing_acknowledged(tmp_path):
         assert set(acked) <= listed
     finally:
         assert restarted.stop() == 0
+
+
+def test_gui_refuses_a_non_loopback_host_without_allow_remote(capsys):
+    from iropro_drake.cli import main
+    from iropro_drake.web.cli import is_loopback
+
+    assert main(["gui", "--host", "0.0.0.0", "--symbolic", "--data", "/nonexistent"]) == 2
+    assert "--allow-remote" in capsys.readouterr().err
+    assert is_loopback("127.0.0.1") and is_loopback("::1") and is_loopback("localhost")
+    assert not is_loopback("0.0.0.0") and not is_loopback("192.168.1.5")

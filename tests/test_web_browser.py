@@ -331,6 +331,20 @@ def test_task3_fix_wrong_plan_review_hint_add_condition(browser, tmp_path):
         ready(page)
         right = plan(ui)
         assert len(right) == 3 and all("position M" in s for s in (right[0] + right[2],))
+        # Stop is in the top bar while the plan executes, and stops it
+        ui.click("#execute")
+        page.wait_for_selector("#stop:not([hidden])")
+        ui.click("#stop")
+        page.wait_for_selector("#exec-state:has-text('stopped')")
+        page.wait_for_selector("#stop", state="hidden")
+        # Home: copy the domain, then delete the copy (after the confirmation)
+        ui.click("nav a:has-text('Home')")
+        ready(page)
+        ui.click("button[aria-label='Copy Task 3']")
+        page.wait_for_selector("#domains a:has-text('Task 3 (copy)')")
+        ui.click("button[aria-label='Delete Task 3 (copy)']")
+        page.wait_for_selector("#domains a:has-text('Task 3 (copy)')", state="detached")
+        assert page.locator("#domains a", has_text="Task 3").count() == 1
         page.close()
     finally:
         assert server.stop() == 0

@@ -163,6 +163,7 @@ Quat = Annotated[list[float], Field(min_length=4, max_length=4)]
 class PoseOut(BaseModel):
     xyz: Vec3
     quat_wxyz: Quat
+    relaxed: bool = False
 
 
 class SavedPoseOut(BaseModel):
@@ -187,6 +188,10 @@ class AtomRow(BaseModel):
 class WorldOut(BaseModel):
     landmarks: list[LandmarkOut]
     atoms: list[AtomRow]
+
+
+class DemoStartOut(WorldOut):
+    relaxed: bool
 
 
 class SceneIn(Strict):

@@ -312,7 +312,14 @@ class SimThread:
                 raise UserInputError("arm: wait until the execution is finished")
             world = wc.start_demo(arm, name)
             self.state["world"] = json.loads(world.model_dump_json())
-            self.state["demo"] = {"arm": arm, "name": name, "steps": [], "pose": None}
+            relaxed = not self.symbolic  # the workcell relaxes the demo arm at the start
+            self.state["demo"] = {
+                "arm": arm,
+                "name": name,
+                "steps": [],
+                "pose": None,
+                "relaxed": relaxed,
+            }
             self.publish("demo", f"demonstration started with the {arm} arm")
             return world
 
@@ -324,6 +331,8 @@ class SimThread:
         return self.state["demo"]
 
     async def set_relaxed(self, relaxed: bool) -> None:
+        """Relax the demo arm (drag it; it stays where left) or hold it where it is."""
+
         def run(wc):
             self._demo()
             wc.relax() if relaxed else wc.hold()
@@ -336,8 +345,8 @@ class SimThread:
         def run(wc):
             self._demo()
             pose = _as_dict(wc.jog(axis, step))
-            self._demo()["pose"] = pose
-            return pose
+            self._demo().update(pose=pose, relaxed=False)  # a jog holds the arm there
+            return {**pose, "relaxed": False}
 
         return await self.call(run, f"Moving the arm ({axis} {step:+g})")
 
@@ -358,8 +367,8 @@ class SimThread:
             x, y, z = lm.pose.xyz
             top = z if lm.type == "position" else z + lm.dims[2] / 2.0
             pose = _as_dict(wc.move_to(tool_down_pose((x, y, top + height), lm.pose.yaw())))
-            demo["pose"] = pose
-            return pose
+            demo.update(pose=pose, relaxed=False)
+            return {**pose, "relaxed": False}
 
         return await self.call(run, f"Moving the arm above {landmark}")
 

@@ -15,6 +15,7 @@ from iropro_drake.web.schemas import (
     ActionOut,
     CopyIn,
     DemoStartIn,
+    DemoStartOut,
     EditIn,
     FinishIn,
     GripperIn,
@@ -26,7 +27,6 @@ from iropro_drake.web.schemas import (
     RelaxIn,
     SavedPoseOut,
     TryIn,
-    WorldOut,
 )
 
 router = APIRouter(prefix="/api", tags=["actions"], responses=ERRORS)
@@ -124,11 +124,12 @@ async def try_action(action_id: Id, body: TryIn, store: StoreDep, sim: SimDep) -
 # ---------------------------------------------------------------------- demonstration
 
 
-@router.post("/demo/start", response_model=WorldOut, tags=["demonstration"])
+@router.post("/demo/start", response_model=DemoStartOut, tags=["demonstration"])
 async def start_demo(body: DemoStartIn, sim: SimDep, store: StoreDep):
+    """Perceive the table (the world before) and start recording with ``arm``."""
     world = await sim.start_demo(body.arm, "action")
     store.log("start demonstration", f"{body.arm} arm")
-    return views.world_out(docs.world_json(world))
+    return {**views.world_out(docs.world_json(world)), "relaxed": sim.state["demo"]["relaxed"]}
 
 
 @router.post("/demo/relax", tags=["demonstration"])

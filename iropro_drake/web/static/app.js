@@ -463,6 +463,7 @@ async function newActionPage() {
   $("#start-demo").addEventListener("click", (e) => act(e.target, async () => {
     const world = await api("POST", "/api/demo/start", { arm: arm() });
     showWorld(world);
+    showRelaxed(world.relaxed);
     seen = world.landmarks;
     await drawSteps();
     $("#demo-controls").hidden = false;
@@ -473,13 +474,18 @@ async function newActionPage() {
     }) }, label)));
     nav(2);
   }));
+  const showRelaxed = (relaxed) => {
+    const b = $("#relax");
+    b.setAttribute("aria-pressed", String(relaxed));
+    b.textContent = relaxed ? "The arm is relaxed: ctrl-drag it in the 3D view. Hold it still" : "Relax the arm (then ctrl-drag it in the 3D view)";
+  };
   $("#relax").addEventListener("click", (e) => act(e.target, async () => {
     const relaxed = e.target.getAttribute("aria-pressed") !== "true";
     await api("POST", "/api/demo/relax", { relaxed });
-    e.target.setAttribute("aria-pressed", String(relaxed));
-    e.target.textContent = relaxed ? "Hold the arm still" : "Relax the arm (drag it in the 3D view with ctrl)";
+    showRelaxed(relaxed);
   }));
   const showTool = (pose) => {
+    showRelaxed(pose.relaxed);
     $("#tool").textContent = `Gripper at x ${pose.xyz[0].toFixed(3)} m, y ${pose.xyz[1].toFixed(3)} m, z ${pose.xyz[2].toFixed(3)} m`;
   };
   $("#go-above").addEventListener("click", (e) => act(e.target, async () => {
