@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from iropro_drake.planning.study import study_tasks
-from iropro_drake.workcell.workcell import replay_step
+from iropro_drake.workcell.execution import replay_step
 from iropro_drake.world import Pose
 
 HOUSE = study_tasks()[7]

@@ -10,7 +10,8 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
 from iropro_drake.station.kinematics import tool_down_pose
-from iropro_drake.workcell.workcell import ReachError, replay_step
+from iropro_drake.workcell.execution import replay_step
+from iropro_drake.workcell.results import ReachError
 
 C = (0.656, 0.25)
 

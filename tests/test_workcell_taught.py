@@ -16,8 +16,9 @@ from iropro_drake.planning.edits import EditRejected
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.study import scene
 from iropro_drake.workcell import execution
+from iropro_drake.workcell.demo import jogged
+from iropro_drake.workcell.execution import replay_step
 from iropro_drake.workcell.taught import ActionLibrary, TaughtAction
-from iropro_drake.workcell.workcell import jogged, replay_step
 
 
 @pytest.fixture(scope="module")

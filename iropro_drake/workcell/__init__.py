@@ -9,15 +9,16 @@ uses. Importing this package does not import Drake; ``Workcell`` does.
 from __future__ import annotations
 
 from iropro_drake.workcell.execution import Event
+from iropro_drake.workcell.results import Outcome, PlanResult, ReachError
 from iropro_drake.workcell.taught import ActionLibrary, ActionModel, TaughtAction
 
-__all__ = ["ActionLibrary", "ActionModel", "Event", "Outcome", "PlanResult", "TaughtAction",
-           "Workcell"]
+__all__ = ["ActionLibrary", "ActionModel", "Event", "Outcome", "PlanResult", "ReachError",
+           "TaughtAction", "Workcell"]
 
 
 def __getattr__(name: str):
-    if name in ("Workcell", "Outcome", "PlanResult", "ReachError"):
-        from iropro_drake.workcell import workcell
+    if name == "Workcell":
+        from iropro_drake.workcell.workcell import Workcell
 
-        return getattr(workcell, name)
+        return Workcell
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

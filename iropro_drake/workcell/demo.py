@@ -133,3 +133,24 @@ def _action_name(name: str) -> str:
     if not cleaned or not cleaned[0].isalpha():
         raise UserInputError(f"name: {name!r}: an action name starts with a letter")
     return cleaned[:64]
+
+
+MAX_JOG_STEP_M, MAX_JOG_TURN_RAD = 0.3, 1.6
+
+
+def jogged(X_WG: Pose, axis: str, step: float) -> Pose:
+    """The tool pose moved ``step`` m along base x/y/z or turned ``step`` rad (yaw) about
+    the vertical through the tool tip."""
+    if axis not in ("x", "y", "z", "yaw"):
+        raise UserInputError(f"jog axis: {axis!r} is not one of x, y, z, yaw")
+    limit = MAX_JOG_TURN_RAD if axis == "yaw" else MAX_JOG_STEP_M
+    if not np.isfinite(step) or abs(step) > limit:
+        unit = "rad" if axis == "yaw" else "m"
+        raise UserInputError(f"jog step: {step!r} must be a number of at most {limit} {unit}")
+    X = X_WG.matrix()
+    if axis == "yaw":
+        c, s = np.cos(step), np.sin(step)
+        X[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]) @ X[:3, :3]
+    else:
+        X[:3, 3] += step * np.eye(3)["xyz".index(axis)]
+    return Pose.from_matrix(X)

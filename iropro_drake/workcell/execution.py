@@ -191,3 +191,27 @@ def predicted_model(world: WorldState, bound: BoundStep) -> tuple[Landmark, ...]
 
 def plan_text(steps: Sequence[PlanStep]) -> list[str]:
     return [s.to_pddl() for s in steps]
+
+
+def replay_step(action: TaughtAction, binding: Mapping[str, str] | None,
+                world: WorldState) -> PlanStep:
+    """The plan step that runs ``action`` with each parameter bound to a landmark."""
+    taught_on = {p: action.program.role(r).taught_on for p, r in action.roles.items()}
+    names = {lm.name for lm in world.landmarks}
+    chosen = dict(taught_on)
+    for parameter, landmark in (binding or {}).items():
+        variable = parameter if parameter.startswith("?") else "?" + parameter
+        if variable not in {p.name for p in action.model.parameters}:
+            known = ", ".join(p.name[1:] for p in action.model.parameters)
+            raise UserInputError(f"bind: {action.name} has no parameter {parameter!r} "
+                                 f"(parameters: {known})")
+        chosen[variable] = landmark
+    args = []
+    for parameter in action.model.parameters:
+        landmark = chosen.get(parameter.name)
+        if landmark is None or landmark not in names:
+            raise UserInputError(
+                f"bind: {parameter.name[1:]} = {landmark!r}: the camera sees no such landmark "
+                f"(it sees {', '.join(sorted(names))})")
+        args.append(landmark)
+    return PlanStep(action.name, tuple(args))

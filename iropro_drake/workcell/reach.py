@@ -14,7 +14,7 @@ import numpy as np
 
 from iropro_drake.station.kinematics import ArmKinematics, tool_down_pose
 from iropro_drake.teaching.program import GRIPPER_OF_ARM
-from iropro_drake.world import Landmark, Pose
+from iropro_drake.world import Landmark
 
 POSITION_TYPE = "position"
 ABOVE_POSITION_M = 0.03  # tool tip above a marked position (where a block is let go)
@@ -45,24 +45,22 @@ def reaches(kinematics: ArmKinematics, landmark: Landmark, seed: np.ndarray) -> 
     return False
 
 
-def reach_of(
-    kinematics: Mapping[str, ArmKinematics],
-    seeds: Mapping[str, np.ndarray],
-    landmarks: Sequence[Landmark],
-) -> dict[str, list[str]]:
-    """For each arm, the names of the landmarks it reaches (sorted)."""
-    return {
-        arm: sorted(lm.name for lm in landmarks if reaches(kin, lm, seeds[arm]))
-        for arm, kin in kinematics.items()
-    }
+class ReachCache:
+    """``reaches`` remembered per landmark type and pose (5 mm, 0.05 rad): a plan's
+    steps ask again and again about landmarks that have not moved."""
 
+    def __init__(self, kinematics: Mapping[str, ArmKinematics], seeds: Mapping[str, np.ndarray]):
+        self._kinematics, self._seeds = dict(kinematics), dict(seeds)
+        self._known: dict[tuple, bool] = {}
 
-def unreachable_reason(arm: str, landmark: str, reach: Mapping[str, Sequence[str]]) -> str:
-    others = [a for a, names in reach.items() if a != arm and landmark in names]
-    also = f"; the {others[0]} arm does" if others else "; no arm does"
-    return (f"the {arm} arm ({GRIPPER_OF_ARM[arm]}) cannot reach {landmark} with its "
-            f"gripper pointing down{also}")
-
-
-def tool_pose_text(pose: Pose) -> str:
-    return "(" + ", ".join(f"{v:.3f}" for v in pose.xyz) + ")"
+    def __call__(self, landmarks: Sequence[Landmark]) -> dict[str, list[str]]:
+        result = {arm: [] for arm in self._kinematics}
+        for landmark in landmarks:
+            for arm, kinematics in self._kinematics.items():
+                key = (arm, landmark.type, *np.round(np.array(landmark.pose.xyz) / 0.005),
+                       round(landmark.pose.yaw() / 0.05), round(landmark.dims[2] / 0.005))
+                if key not in self._known:
+                    self._known[key] = reaches(kinematics, landmark, self._seeds[arm])
+                if self._known[key]:
+                    result[arm].append(landmark.name)
+        return {arm: sorted(names) for arm, names in result.items()}

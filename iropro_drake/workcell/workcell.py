@@ -15,37 +15,24 @@ from __future__ import annotations
 
 import logging
 import time
-from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.schema import Transform
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Demultiplexer
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.paths import DIAGRAMS_DIR
-from iropro_drake.perception.scene import perception_for
-from iropro_drake.perception.system import PerceptionSystem
 from iropro_drake.planning.hints import review
 from iropro_drake.planning.pddl_io import write_domain, write_problem
 from iropro_drake.planning.planner import Solved, solve
 from iropro_drake.planning.plans import PlanStep
-from iropro_drake.planning.reach import without_reach
 from iropro_drake.station.kinematics import arm_kinematics_for, kinematics_plant
 from iropro_drake.station.scenario import (
-    SceneObject,
     load_scenario,
-    replace,
     scene_files,
 )
-from iropro_drake.station.station import fix_default_inputs, make_station
+from iropro_drake.station.station import fix_default_inputs
 from iropro_drake.teaching.program import (
     ARMS,
     GRIPPER_OF_ARM,
@@ -55,11 +42,13 @@ from iropro_drake.teaching.program import (
     KeyframeStep,
     Program,
 )
-from iropro_drake.teaching.source import KeyframeTrajectorySource
 from iropro_drake.workcell import execution
-from iropro_drake.workcell.demo import DemoRecorder, SavedPose
-from iropro_drake.workcell.execution import Event
-from iropro_drake.workcell.reach import reach_of
+from iropro_drake.workcell.demo import DemoRecorder, SavedPose, jogged
+from iropro_drake.workcell.diagram import make_workcell_diagram
+from iropro_drake.workcell.execution import Event, replay_step
+from iropro_drake.workcell.reach import ReachCache
+from iropro_drake.workcell.results import Outcome, PlanResult, ReachError
+from iropro_drake.workcell.stock import BlockStock, inventory, resolve_scene
 from iropro_drake.workcell.supervisor import (
     ExecuteRequest,
     ModeRequest,
@@ -74,65 +63,10 @@ from iropro_drake.world import Landmark, Pose, WorldState
 
 log = logging.getLogger(__name__)
 
-GRIPPER_PORT = {"claw": "claw.command", "suction": "suction.command"}
 SLICE_S = 0.05
 PLANNER_TIMEOUT_S = 60.0
 MOTION_TIMEOUT_S = 60.0
 EXECUTION_TIMEOUT_S = 600.0
-# Unused blocks wait here, locked in place: behind the robot, out of the camera's view.
-PARK_X, PARK_Z, PARK_SPACING = -0.8, 0.3, 0.15
-REACH_EXIT_CODE = 7
-MAX_JOG_STEP_M, MAX_JOG_TURN_RAD = 0.3, 1.6  # a pose or landmark an arm cannot reach
-
-
-class ReachError(UserInputError):
-    """A pose or landmark the arm cannot reach (exit code 7)."""
-
-    exit_code = REACH_EXIT_CODE
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """How a replay or an execution ended: ``ok`` only when the camera saw it done."""
-
-    ok: bool
-    status: str  # done failed stopped
-    reason: str | None
-    events: tuple[Event, ...] = ()
-    sim_seconds: float = 0.0
-    wall_seconds: float = 0.0
-    replans: int = 0
-    steps: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True)
-class PlanResult:
-    ok: bool
-    steps: tuple[PlanStep, ...] = ()
-    seconds: float = 0.0
-    reason: str | None = None
-    hints: tuple[str, ...] = ()
-    domain_pddl: str = ""
-    problem_pddl: str = ""
-    world: WorldState | None = None
-    reach: Mapping[str, Sequence[str]] = field(default_factory=dict)
-
-
-def resolve_scene(scene: str | Path) -> Path:
-    """A scene name (``task1``) or a YAML path."""
-    path = Path(scene)
-    if path.suffix != ".yaml":
-        path = DIAGRAMS_DIR / f"{scene}.yaml"
-    return path
-
-
-def inventory(scenes: Sequence) -> Counter:
-    """How many blocks of each type the scenes need at most at once."""
-    needed: Counter = Counter()
-    for scenario in scenes:
-        for kind, count in Counter(o.type for o in scenario.objects).items():
-            needed[kind] = max(needed[kind], count)
-    return needed
 
 
 class Workcell:
@@ -142,13 +76,10 @@ class Workcell:
         self.max_replans = int(max_replans)
         self.scenario = load_scenario(resolve_scene(scene))
         scenes = [load_scenario(p) for p in scene_files()] + [self.scenario]
-        self._slots = _slots(inventory(scenes))
-        stocked = replace(self.scenario, objects=[
-            SceneObject(name=slot, type=kind, X_WO=Transform(_park_transform(i)))
-            for i, (slot, kind) in enumerate(self._slots)
-        ])
+        self._stock = BlockStock(inventory(scenes))
         self._meshcat = meshcat
-        self._build(stocked)
+        self._build(self._stock.stocked(self.scenario))
+        self._stock.plant = self.plant
         self._subscribers: list[Callable[[Event], None]] = []
         self._seen_events = 0
         self._sequence = 0
@@ -157,50 +88,19 @@ class Workcell:
 
     # ---- the diagram -------------------------------------------------------------------
     def _build(self, stocked) -> None:
-        builder = DiagramBuilder()
-        station = builder.AddNamedSystem("station", make_station(
-            scenario=stocked, meshcat=self._meshcat, mouse_dragging=self._meshcat is not None))
-        perception = builder.AddNamedSystem(
-            "perception", PerceptionSystem(perception_for(self.scenario)))
-        builder.Connect(station.GetOutputPort("camera.depth_image"),
-                        perception.GetInputPort("depth_image"))
-        builder.Connect(station.GetOutputPort("camera.X_WC"), perception.GetInputPort("X_WC"))
         plant = kinematics_plant(self.scenario.directives)  # one robot plant for both arms
         self.kinematics = {arm: arm_kinematics_for(self.scenario, arm, plant) for arm in ARMS}
         self._q0 = {arm: np.array(self.scenario.initial_arm_positions[arm]) for arm in ARMS}
-        self._reach_cache: dict[tuple, bool] = {}
+        self._reach_cache = ReachCache(self.kinematics, self._q0)
         self._park = self._park_programs()
-        supervisor = builder.AddNamedSystem("supervisor", TaskSupervisor(
+        self.supervisor = TaskSupervisor(
             planner=lambda d, p: solve(d, p, timeout_s=PLANNER_TIMEOUT_S),
-            reach=self.reach, explain=_explain, park=self._park))
-        builder.Connect(perception.GetOutputPort("world_state"),
-                        supervisor.GetInputPort("world_state"))
-        builder.Connect(supervisor.GetOutputPort("mental_model"),
-                        perception.GetInputPort("previous"))
-        for arm in ARMS:
-            gripper = GRIPPER_OF_ARM[arm]
-            source = builder.AddNamedSystem(f"{arm}_keyframes", KeyframeTrajectorySource(
-                self.kinematics[arm], gripper=gripper))
-            split = builder.AddNamedSystem(f"{arm}_desired_split", Demultiplexer([7, 7]))
-            builder.Connect(station.GetOutputPort(f"{arm}_arm.state_measured"),
-                            source.GetInputPort("arm.state_measured"))
-            builder.Connect(supervisor.GetOutputPort(f"{arm}.mode"),
-                            source.GetInputPort("arm.mode"))
-            builder.Connect(supervisor.GetOutputPort(f"{arm}.mode"),
-                            station.GetInputPort(f"{arm}_arm.mode"))
-            builder.Connect(supervisor.GetOutputPort(f"{arm}.command"),
-                            source.GetInputPort("command"))
-            builder.Connect(source.GetOutputPort("status"),
-                            supervisor.GetInputPort(f"{arm}.status"))
-            builder.Connect(source.GetOutputPort("arm.desired_state"), split.get_input_port())
-            builder.Connect(split.get_output_port(0), station.GetInputPort(f"{arm}_arm.position"))
-            builder.Connect(source.GetOutputPort("gripper.command"),
-                            station.GetInputPort(GRIPPER_PORT[gripper]))
-        builder.ExportInput(supervisor.GetInputPort("request"), "request")
-        self.diagram = builder.Build()
-        self.diagram.set_name("workcell")
-        self.station, self.supervisor = station, supervisor
-        self.plant = station.GetSubsystemByName("plant")
+            reach=self.reach, explain=_explain, park=self._park)
+        self.diagram = make_workcell_diagram(
+            scenario=self.scenario, stocked=stocked, supervisor=self.supervisor,
+            kinematics=self.kinematics, meshcat=self._meshcat)
+        self.station = self.diagram.GetSubsystemByName("station")
+        self.plant = self.station.GetSubsystemByName("plant")
         self.simulator = Simulator(self.diagram)
         if self._meshcat is not None:
             self.simulator.set_target_realtime_rate(1.0)
@@ -215,18 +115,8 @@ class Workcell:
         return programs
 
     def reach(self, landmarks: Sequence[Landmark]) -> dict[str, list[str]]:
-        """Reach per arm, cached per landmark type and pose (5 mm, 0.05 rad)."""
-        result = {arm: [] for arm in ARMS}
-        for landmark in landmarks:
-            for arm in ARMS:
-                key = (arm, landmark.type, *np.round(np.array(landmark.pose.xyz) / 0.005),
-                       round(landmark.pose.yaw() / 0.05), round(landmark.dims[2] / 0.005))
-                if key not in self._reach_cache:
-                    found = reach_of({arm: self.kinematics[arm]}, self._q0, [landmark])
-                    self._reach_cache[key] = bool(found[arm])
-                if self._reach_cache[key]:
-                    result[arm].append(landmark.name)
-        return result
+        """For each arm, the landmarks it reaches with its tool pointing down (IK)."""
+        return self._reach_cache(landmarks)
 
     # ---- scene ------------------------------------------------------------------------------
     @property
@@ -240,25 +130,13 @@ class Workcell:
     def reset(self, scene: str | Path | None = None) -> WorldState:
         """Put the table as a scene file describes it (arms at their start, blocks placed,
         the rest parked); the same diagram and simulator, time going on."""
-        if scene is not None:
-            scenario = load_scenario(resolve_scene(scene))
-        else:
-            scenario = self.scenario
-        self._check_stock(scenario)
+        scenario = load_scenario(resolve_scene(scene)) if scene is not None else self.scenario
+        self._stock.check(scenario)
         context = self.diagram.CreateDefaultContext()
         context.SetTime(self.time)
         fix_default_inputs(self.station, self.station.GetMyMutableContextFromRoot(context),
                            scenario)
-        self._names: dict[str, str] = {}
-        plant_context = self.plant.GetMyMutableContextFromRoot(context)
-        free = list(self._slots)
-        for obj in scenario.objects:
-            slot = next(s for s, kind in free if kind == obj.type)
-            free = [(s, k) for s, k in free if s != slot]
-            self._names[obj.name] = slot
-            self._set_body(plant_context, slot, obj.X_WO.GetDeterministicValue(), locked=False)
-        for slot, _ in free:
-            self._set_body(plant_context, slot, self._park_pose(slot), locked=True)
+        self._stock.set_up(self.plant.GetMyMutableContextFromRoot(context), scenario)
         self.scenario = scenario
         self._demo = None
         self._sequence += 1
@@ -271,60 +149,25 @@ class Workcell:
         self._emit_local("world_changed", f"scene {Path(str(scene or 'current')).stem} set up")
         return self.world
 
-    def _check_stock(self, scenario) -> None:
-        stock = Counter(kind for _, kind in self._slots)
-        for kind, count in Counter(o.type for o in scenario.objects).items():
-            if count > stock[kind]:
-                raise UserInputError(
-                    f"objects: the workcell has {stock[kind]} block(s) of type {kind}, "
-                    f"the scene asks for {count}"
-                )
-
-    def _slot_body(self, slot: str):
-        kind = dict(self._slots)[slot]
-        return self.plant.GetBodyByName(kind, self.plant.GetModelInstanceByName(slot))
-
-    def _set_body(self, plant_context, slot: str, X_WO: RigidTransform, *, locked: bool):
-        body = self._slot_body(slot)
-        joint = self.plant.get_joint(self.plant.GetJointIndices(body.model_instance())[0])
-        joint.Unlock(plant_context)
-        self.plant.SetFreeBodyPose(plant_context, body, X_WO)
-        self.plant.SetFreeBodySpatialVelocity(plant_context, body, _zero_velocity())
-        if locked:
-            joint.Lock(plant_context)
-
-    def _park_pose(self, slot: str) -> RigidTransform:
-        return _park_transform([s for s, _ in self._slots].index(slot))
+    def _plant_context(self):
+        return self.plant.GetMyMutableContextFromRoot(self.simulator.get_mutable_context())
 
     def place(self, name: str, pose: Pose) -> None:
         """Move a block of the scene to ``pose`` (X_WO, box centre), at rest."""
-        slot = self._slot_of(name)
-        plant_context = self.plant.GetMyMutableContextFromRoot(self.simulator.get_mutable_context())
-        self._set_body(plant_context, slot, RigidTransform(pose.matrix()), locked=False)
+        self._stock.place(self._plant_context(), name, pose)
         self._emit_local("world_changed", f"{name} moved by hand")
 
     def remove(self, name: str) -> None:
         """Take a block off the table (it is parked out of view)."""
-        slot = self._slot_of(name)
-        plant_context = self.plant.GetMyMutableContextFromRoot(self.simulator.get_mutable_context())
-        self._set_body(plant_context, slot, self._park_pose(slot), locked=True)
-        del self._names[name]
+        self._stock.remove(self._plant_context(), name)
         self._emit_local("world_changed", f"{name} taken off the table")
 
     def true_pose(self, name: str) -> Pose:
         """Ground truth X_WO of a scene block (a cheat for tests and benchmarks)."""
-        body = self._slot_body(self._slot_of(name))
-        X = self.plant.EvalBodyPoseInWorld(self.plant.GetMyContextFromRoot(self.context), body)
-        return Pose.from_matrix(X.GetAsMatrix4())
+        return self._stock.pose(self.plant.GetMyContextFromRoot(self.context), name)
 
     def block_names(self) -> list[str]:
-        return sorted(self._names)
-
-    def _slot_of(self, name: str) -> str:
-        if name not in self._names:
-            raise UserInputError(f"block: no block {name!r} on the table "
-                                 f"(blocks: {', '.join(sorted(self._names)) or 'none'})")
-        return self._names[name]
+        return self._stock.names()
 
     # ---- time and events ------------------------------------------------------------
     def subscribe(self, callback: Callable[[Event], None]) -> None:
@@ -565,63 +408,6 @@ class Workcell:
         self._request(StopRequest)
         self._wait_handled()
 
-    def user_domain(self, library: ActionLibrary):
-        """The domain as the user edits it (reach stripped)."""
-        return without_reach(library.domain())
-
-
-def replay_step(action: TaughtAction, binding: Mapping[str, str] | None,
-                world: WorldState) -> PlanStep:
-    """The plan step that runs ``action`` with each parameter bound to a landmark."""
-    taught_on = {p: action.program.role(r).taught_on for p, r in action.roles.items()}
-    names = {lm.name for lm in world.landmarks}
-    chosen = dict(taught_on)
-    for parameter, landmark in (binding or {}).items():
-        variable = parameter if parameter.startswith("?") else "?" + parameter
-        if variable not in {p.name for p in action.model.parameters}:
-            known = ", ".join(p.name[1:] for p in action.model.parameters)
-            raise UserInputError(f"bind: {action.name} has no parameter {parameter!r} "
-                                 f"(parameters: {known})")
-        chosen[variable] = landmark
-    args = []
-    for parameter in action.model.parameters:
-        landmark = chosen.get(parameter.name)
-        if landmark is None or landmark not in names:
-            raise UserInputError(
-                f"bind: {parameter.name[1:]} = {landmark!r}: the camera sees no such landmark "
-                f"(it sees {', '.join(sorted(names))})")
-        args.append(landmark)
-    return PlanStep(action.name, tuple(args))
-
-
-def jogged(X_WG: Pose, axis: str, step: float) -> Pose:
-    """The tool pose moved ``step`` m along base x/y/z or turned ``step`` rad (yaw) about
-    the vertical through the tool tip."""
-    if axis not in ("x", "y", "z", "yaw"):
-        raise UserInputError(f"jog axis: {axis!r} is not one of x, y, z, yaw")
-    limit = MAX_JOG_TURN_RAD if axis == "yaw" else MAX_JOG_STEP_M
-    if not np.isfinite(step) or abs(step) > limit:
-        unit = "rad" if axis == "yaw" else "m"
-        raise UserInputError(f"jog step: {step!r} must be a number of at most {limit} {unit}")
-    X = X_WG.matrix()
-    if axis == "yaw":
-        c, s = np.cos(step), np.sin(step)
-        X[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]) @ X[:3, :3]
-    else:
-        X[:3, 3] += step * np.eye(3)["xyz".index(axis)]
-    return Pose.from_matrix(X)
-
-
-def _slots(needed: Counter) -> list[tuple[str, str]]:
-    return [(f"slot_{kind}_{k + 1}", kind) for kind in sorted(needed) for k in range(needed[kind])]
-
-
-def _park_transform(index: int) -> RigidTransform:
-    return RigidTransform([PARK_X, (index - 4) * PARK_SPACING, PARK_Z])
-
-
-def _zero_velocity() -> SpatialVelocity:
-    return SpatialVelocity(np.zeros(3), np.zeros(3))
 
 
 def _explain(domain, problem) -> str:

@@ -1,0 +1,70 @@
+"""The workcell's one diagram: station -> perception -> supervisor -> trajectory sources.
+
+``make_workcell_diagram`` builds it as a list of steps (as Drake's hardware_sim does).
+Exported input: ``request`` (the supervisor's). Everything else is connected inside.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer
+
+from iropro_drake.perception.scene import perception_for
+from iropro_drake.perception.system import PerceptionSystem
+from iropro_drake.station.kinematics import ArmKinematics
+from iropro_drake.station.station import make_station
+from iropro_drake.teaching.program import ARMS, GRIPPER_OF_ARM
+from iropro_drake.teaching.source import KeyframeTrajectorySource
+from iropro_drake.workcell.supervisor import TaskSupervisor
+
+GRIPPER_PORT = {"claw": "claw.command", "suction": "suction.command"}
+
+
+def make_workcell_diagram(*, scenario, stocked, supervisor: TaskSupervisor,
+                          kinematics: Mapping[str, ArmKinematics], meshcat=None):
+    """The diagram for ``stocked`` (the scenario with the whole block inventory), the
+    perception set up for ``scenario``'s camera and positions, and ``supervisor``."""
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", make_station(
+        scenario=stocked, meshcat=meshcat, mouse_dragging=meshcat is not None))
+    _add_perception(builder, station, scenario, supervisor)
+    builder.AddNamedSystem("supervisor", supervisor)
+    for arm in ARMS:
+        _add_trajectory_source(builder, station, supervisor, arm, kinematics[arm])
+    builder.ExportInput(supervisor.GetInputPort("request"), "request")
+    diagram = builder.Build()
+    diagram.set_name("workcell")
+    return diagram
+
+
+def _add_perception(builder, station, scenario, supervisor) -> None:
+    perception = builder.AddNamedSystem(
+        "perception", PerceptionSystem(perception_for(scenario)))
+    builder.Connect(station.GetOutputPort("camera.depth_image"),
+                    perception.GetInputPort("depth_image"))
+    builder.Connect(station.GetOutputPort("camera.X_WC"), perception.GetInputPort("X_WC"))
+    builder.Connect(perception.GetOutputPort("world_state"),
+                    supervisor.GetInputPort("world_state"))
+    # What the supervisor believes names the blocks the camera sees again.
+    builder.Connect(supervisor.GetOutputPort("mental_model"),
+                    perception.GetInputPort("previous"))
+
+
+def _add_trajectory_source(builder, station, supervisor, arm: str, kinematics) -> None:
+    gripper = GRIPPER_OF_ARM[arm]
+    source = builder.AddNamedSystem(
+        f"{arm}_keyframes", KeyframeTrajectorySource(kinematics, gripper=gripper))
+    split = builder.AddNamedSystem(f"{arm}_desired_split", Demultiplexer([7, 7]))
+    builder.Connect(station.GetOutputPort(f"{arm}_arm.state_measured"),
+                    source.GetInputPort("arm.state_measured"))
+    builder.Connect(supervisor.GetOutputPort(f"{arm}.mode"), source.GetInputPort("arm.mode"))
+    builder.Connect(supervisor.GetOutputPort(f"{arm}.mode"),
+                    station.GetInputPort(f"{arm}_arm.mode"))
+    builder.Connect(supervisor.GetOutputPort(f"{arm}.command"), source.GetInputPort("command"))
+    builder.Connect(source.GetOutputPort("status"), supervisor.GetInputPort(f"{arm}.status"))
+    builder.Connect(source.GetOutputPort("arm.desired_state"), split.get_input_port())
+    builder.Connect(split.get_output_port(0), station.GetInputPort(f"{arm}_arm.position"))
+    builder.Connect(source.GetOutputPort("gripper.command"),
+                    station.GetInputPort(GRIPPER_PORT[gripper]))
