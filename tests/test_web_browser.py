@@ -312,6 +312,7 @@ def test_task3_fix_wrong_plan_review_hint_add_condition(browser, tmp_path):
             page.wait_for_selector(f"#goals li:has-text('{thing.upper()}')")
         wrong = plan(ui)
         assert len(wrong) == 2  # through each other: a BASE onto the other's place
+        assert "two things cannot be on one support" in page.inner_text("#plan-hints")
         ui.click("a:has-text('Review the domain')")
         ready(page)
         hint = page.locator("#hints li", has_text="two things cannot be on one support")
@@ -330,6 +331,7 @@ def test_task3_fix_wrong_plan_review_hint_add_condition(browser, tmp_path):
         ui.click("#problems a:has-text('task3')")
         ready(page)
         right = plan(ui)
+        assert page.locator("#plan-hints").count() == 0
         assert len(right) == 3 and all("position M" in s for s in (right[0] + right[2],))
         # Stop is in the top bar while the plan executes, and stops it
         ui.click("#execute")

@@ -606,7 +606,9 @@ async function problemPage() {
       $("#execution").replaceChildren(el("p", { id: "exec-state" }, "Starting…"));
       await api("POST", `/api/plans/${plan.id}/execute`);
     }) }, "▶ Execute");
-    out.replaceChildren(el("p", {}, "Baxter found this plan:"), list,
+    const warnings = plan.hints.length ? el("div", { id: "plan-hints" }, el("p", { class: "goal-bad" }, "This plan may be wrong:"),
+      el("ul", { class: "hints" }, plan.hints.map((h) => el("li", {}, h.message, " ", h.link ? el("a", { href: h.link }, "Change it") : "")))) : "";
+    out.replaceChildren(el("p", {}, "Baxter found this plan:"), list, warnings,
       el("p", { class: "small", id: "plan-time" }, `Planning took ${plan.seconds.toFixed(2)} s.`), execute,
       el("p", { class: "small" }, el("a", { href: `/domains/${domainId}/review?problem_id=${id}` }, "Not what you wanted? Review the domain")));
   }
