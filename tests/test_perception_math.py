@@ -13,6 +13,7 @@ from iropro_drake.perception.predicates import state_atoms
 from iropro_drake.perception.segmentation import (
     SegmentationConfig,
     min_area_rectangle,
+    object_mask,
     split_stack,
 )
 from iropro_drake.world import Atom, Landmark, Pose
@@ -418,3 +419,47 @@ def test_a_block_cut_by_the_regions_edge_is_partly_out_of_view():
     objects = sorted((lm.type, lm.partly_out_of_view) for lm in state.landmarks
                      if lm.type != "position")
     assert objects == [("cube", False), ("obj", True)]
+
+
+def test_a_far_roof_seen_from_one_side_keeps_its_width(perception):
+    """Far off, its ridge across the line of sight: the far slope is hidden behind the
+    ridge, and completed by mirroring through it."""
+    state = perception.perceive(*synthetic_frame([("roof", (1.0, 0.1), 0.0, 0.0),
+                                                  ("roof", (0.95, -0.3), 0.0, 0.2)]))
+    roofs = [lm for lm in state.landmarks if lm.type != "position"]
+    assert [lm.type for lm in roofs] == ["roof", "roof"]
+    for roof in roofs:
+        assert roof.dims[:2] == pytest.approx(SIZES["roof"][:2], abs=0.005)
+
+
+def test_a_dropped_pixel_is_no_depth_jump():
+    """A pixel with no return keeps its neighbours; a neighbour nearer by more than the
+    jump drops the farther pixel."""
+    config = SegmentationConfig()
+    heights = np.full((7, 7), 0.03, dtype=np.float32)
+    depth = np.full((7, 7), 1.0, dtype=np.float32)
+    depth[2, 2], heights[2, 2] = 0.0, np.nan  # no return
+    depth[6, 6] = 1.0 - 2 * config.depth_jump_m  # something nearer in the corner
+    mask = object_mask(heights, depth, np.ones((7, 7), dtype=bool), config)
+    assert mask[1:4, 1:4].sum() == 8  # every neighbour of the dropped pixel kept
+    assert mask[6, 6] and not (mask[5, 5] or mask[5, 6] or mask[6, 5])
+    assert mask.sum() == 49 - 1 - 3
+
+
+@pytest.mark.parametrize("xy, base_yaw, cube_yaw, noise_seed", [
+    ((0.642, 0.265), -2.897, -2.827, 0),
+    ((0.642, 0.265), 0.0, 0.0, 0),
+    ((0.676, 0.256), -2.461, -2.478, 1),
+])
+def test_a_base_seen_at_both_ends_of_a_cube_on_it_is_one_base(
+    perception, xy, base_yaw, cube_yaw, noise_seed
+):
+    """Across the line of sight under a CUBE, a BASE shows only its two ends; one is cut
+    off as a separate piece, which joins the base along its own axis."""
+    blocks = [("base", xy, 0.0, base_yaw),
+              ("cube", (xy[0] + 0.002, xy[1] - 0.002), 0.04, cube_yaw)]
+    state = perception.perceive(*synthetic_frame(blocks, noise_seed=noise_seed))
+    objects = sorted((lm for lm in state.landmarks if lm.type != "position"),
+                     key=lambda lm: lm.pose.xyz[2])
+    assert [lm.type for lm in objects] == ["base", "cube"]
+    assert objects[0].dims == pytest.approx(SIZES["base"], abs=0.007)
