@@ -281,9 +281,17 @@ class SimThread:
     # ------------------------------------------------------------------ the workcell API
     # Each runs ``fn(wc)`` in the simulation thread; the handlers await them.
 
+    @staticmethod
+    def _idle(wc, what: str) -> None:
+        if wc.busy:
+            raise UserInputError(f"{what}: the robot is executing a plan; wait or press Stop")
+
     async def perceive(self) -> WorldState:
         def run(wc):
-            world = wc.perceive()
+            # while a plan executes, the supervisor perceives after each step: a new
+            # request would interrupt it, so its latest view is what the camera saw
+            busy_world = getattr(wc, "world", None) if wc.busy else None
+            world = busy_world if busy_world is not None else wc.perceive()
             self.state["world"] = json.loads(world.model_dump_json())
             self.publish("world", f"{len(world.landmarks)} landmarks seen", data={})
             return world
@@ -308,8 +316,7 @@ class SimThread:
 
     async def start_demo(self, arm: str, name: str) -> WorldState:
         def run(wc):
-            if wc.busy:
-                raise UserInputError("arm: wait until the execution is finished")
+            self._idle(wc, "arm")
             world = wc.start_demo(arm, name)
             self.state["world"] = json.loads(world.model_dump_json())
             relaxed = not self.symbolic  # the workcell relaxes the demo arm at the start
@@ -344,6 +351,7 @@ class SimThread:
     async def jog(self, axis: str, step: float) -> dict:
         def run(wc):
             self._demo()
+            self._idle(wc, "axis")
             pose = _as_dict(wc.jog(axis, step))
             self._demo().update(pose=pose, relaxed=False)  # a jog holds the arm there
             return {**pose, "relaxed": False}
@@ -356,6 +364,7 @@ class SimThread:
 
         def run(wc):
             demo = self._demo()
+            self._idle(wc, "landmark")
             from iropro_drake.station.kinematics import tool_down_pose
 
             world = WorldState.model_validate(self.state.get("world") or {})
@@ -453,6 +462,7 @@ class SimThread:
     async def gripper(self, action: str) -> None:
         def run(wc):
             demo = self._demo()
+            self._idle(wc, "action")
             wc.gripper(action)
             demo["steps"].append({"kind": "gripper", "action": action})
             self.publish("demo", f"gripper {action}")
@@ -519,6 +529,7 @@ class SimThread:
 
     async def replay(self, library, doc: dict, binding: dict[str, str]) -> dict:
         def run(wc):
+            self._idle(wc, "try")
             if self.symbolic:
                 outcome = wc.replay(doc, binding or self.taught_binding(doc))
             else:
