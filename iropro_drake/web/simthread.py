@@ -31,6 +31,14 @@ from iropro_drake.world import WorldState
 log = logging.getLogger(__name__)
 
 SLICE_S = 0.02
+
+
+class SimulationStopped(UserInputError):
+    """The simulation thread is gone (HTTP 503)."""
+
+    status_code = 503
+
+
 RECENT_EVENTS = 200
 Listener = Callable[[dict[str, Any]], None]
 
@@ -91,6 +99,13 @@ class SimThread:
         self._commands.put(None)
         if self._thread.is_alive():
             self._thread.join(timeout=10)
+        while True:  # nothing left waiting for an answer
+            try:
+                command = self._commands.get_nowait()
+            except queue.Empty:
+                return
+            if command is not None:
+                command[2].set_exception(SimulationStopped("the server is stopping"))
 
     def _main(self) -> None:
         try:
@@ -107,7 +122,12 @@ class SimThread:
             self._drain()
             if not self._running.is_set():
                 break
-            self.wc.advance(self._slice_s)
+            try:
+                self.wc.advance(self._slice_s)
+            except Exception as error:  # keep serving: the page shows what went wrong
+                log.exception("the simulation failed to advance")
+                self.publish("error", f"the simulation failed: {error}")
+                time.sleep(1.0)
             self.state["time"] = float(self.wc.time)
             next_wall += self._slice_s / self._rate
             delay = next_wall - time.monotonic()
@@ -157,8 +177,8 @@ class SimThread:
     ) -> concurrent.futures.Future:
         """Queue ``fn(workcell)``; ``what`` (e.g. "Detecting the table") marks a long
         command: the page shows it as progress."""
-        if not self._running.is_set():
-            raise RuntimeError("the simulation thread is not running")
+        if not self._running.is_set() or not self._thread.is_alive():
+            raise SimulationStopped("simulation: the simulation is not running (restart the GUI)")
         future: concurrent.futures.Future = concurrent.futures.Future()
         self._commands.put((what, fn, future))
         return future

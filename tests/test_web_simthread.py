@@ -1,0 +1,101 @@
+"""The simulation thread alone: commands run between slices in the one thread, the
+event loop keeps running while a long command does, events reach asyncio subscribers,
+a failing slice does not stop it, and closing answers what was still queued."""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+import time
+
+import pytest
+
+from iropro_drake.errors import UserInputError
+from iropro_drake.web.simthread import SimThread, SimulationStopped
+
+
+class Ticking:
+    """A stand-in workcell: time advances; ``fail_once`` makes one slice raise."""
+
+    busy = False
+
+    def __init__(self):
+        self.time = 0.0
+        self.threads: set[int] = set()
+        self.listeners = []
+        self.fail_once = False
+
+    def subscribe(self, callback):
+        self.listeners.append(callback)
+
+    def advance(self, seconds):
+        self.threads.add(threading.get_ident())
+        if self.fail_once:
+            self.fail_once = False
+            raise RuntimeError("solver diverged")
+        self.time += seconds
+
+
+@pytest.fixture
+def sim():
+    thread = SimThread(Ticking, rate=10.0).start()
+    yield thread
+    thread.close()
+
+
+def test_commands_run_in_the_simulation_thread_and_errors_reach_the_caller(sim):
+    ran_in = sim.submit(lambda wc: threading.get_ident()).result(5)
+    assert ran_in != threading.get_ident() and sim.wc.threads == {ran_in}
+
+    def refuse(wc):
+        raise UserInputError("arm: no such arm")
+
+    with pytest.raises(UserInputError, match="arm"):
+        sim.submit(refuse).result(5)
+    assert sim.submit(lambda wc: wc.time).result(5) > 0
+
+
+def test_the_event_loop_runs_while_a_long_command_does(sim):
+    async def scenario():
+        ticks = 0
+
+        async def tick():
+            nonlocal ticks
+            while True:
+                await asyncio.sleep(0.01)
+                ticks += 1
+
+        queue = sim.subscribe()
+        ticker = asyncio.create_task(tick())
+        await sim.call(lambda wc: time.sleep(0.5), "Thinking")
+        ticker.cancel()
+        kinds = []
+        while not queue.empty():
+            event = queue.get_nowait()
+            kinds.append((event["kind"], event["data"].get("state")))
+        sim.unsubscribe(queue)
+        return ticks, kinds
+
+    ticks, kinds = asyncio.run(scenario())
+    assert ticks > 5  # the loop was never blocked by the command
+    assert kinds == [("progress", "started"), ("progress", "done")]
+    assert sim.snapshot()["busy"] is None
+
+
+def test_a_failing_slice_is_reported_and_the_thread_goes_on(sim):
+    seen = []
+    sim.add_listener(seen.append)
+    sim.submit(lambda wc: setattr(wc, "fail_once", True)).result(5)
+    deadline = time.monotonic() + 10
+    while not any(e["kind"] == "error" for e in seen):
+        assert time.monotonic() < deadline
+        time.sleep(0.01)
+    assert "solver diverged" in [e for e in seen if e["kind"] == "error"][0]["text"]
+    assert sim.submit(lambda wc: "still here").result(5) == "still here"
+
+
+def test_after_close_commands_are_refused():
+    sim = SimThread(Ticking).start()
+    sim.close()
+    with pytest.raises(SimulationStopped):
+        sim.submit(lambda wc: None)
