@@ -133,20 +133,25 @@ async def start_demo(body: DemoStartIn, sim: SimDep, store: StoreDep):
 
 
 @router.post("/demo/relax", tags=["demonstration"])
-async def relax(body: RelaxIn, sim: SimDep) -> dict:
+async def relax(body: RelaxIn, sim: SimDep, store: StoreDep) -> dict:
     await sim.set_relaxed(body.relaxed)
+    store.log("relax arm" if body.relaxed else "hold arm")
     return {"relaxed": body.relaxed}
 
 
 @router.post("/demo/jog", response_model=PoseOut, tags=["demonstration"])
-async def jog(body: JogIn, sim: SimDep):
-    return await sim.jog(body.axis, body.step)
+async def jog(body: JogIn, sim: SimDep, store: StoreDep):
+    pose = await sim.jog(body.axis, body.step)
+    store.log("jog", f"{body.axis} {body.step:+g}")
+    return pose
 
 
 @router.post("/demo/move_above", response_model=PoseOut, tags=["demonstration"])
-async def move_above(body: MoveAboveIn, sim: SimDep):
+async def move_above(body: MoveAboveIn, sim: SimDep, store: StoreDep):
     """Point the tool down, ``height`` m above a landmark's top (then jog to the grasp)."""
-    return await sim.move_above(body.landmark, body.height)
+    pose = await sim.move_above(body.landmark, body.height)
+    store.log("move above", f"{body.landmark} +{body.height:g} m")
+    return pose
 
 
 @router.post("/demo/save_pose", response_model=SavedPoseOut, tags=["demonstration"])
