@@ -1,13 +1,17 @@
 """Perception benchmark: 200 seeded random scenes rendered by the station's head camera.
 
-Prints one JSON line: accuracy and latency of ``iropro_drake.perception`` (clean and
-noisy depth), of a reference pipeline built on Open3D (plane RANSAC + DBSCAN + oriented
-boxes, typed and described by the same type file and predicate code), and the cost of
-the two clustering methods (connected components on the depth grid vs a KD-tree radius
-graph). One core: thread pools are limited to one thread before numpy is imported.
+Scenes cover the whole table top in view (see ``SceneSampler``); their truth is kept as
+built, and seen objects take the names of the blocks they match. Prints one JSON line:
+accuracy and latency of ``iropro_drake.perception`` (clean and noisy depth), of a
+reference pipeline built on Open3D (plane RANSAC + DBSCAN + oriented boxes, typed and
+described by the same type file and predicate code), and the cost of the two clustering
+methods (connected components on the depth grid vs a KD-tree radius graph). One core:
+thread pools are limited to one thread before numpy is imported.
 
 Usage: .venv/bin/python bench/perception.py [--scenes N] [--seed S] [--no-open3d]
-Open3D comes from the ``bench`` extra (``pip install -e '.[bench]'``).
+       [--only K ...] [--show-failures]
+Open3D comes from the ``bench`` extra (``make bench``); without it the reference is
+skipped with one line on stderr.
 """
 
 from __future__ import annotations
