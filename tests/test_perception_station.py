@@ -433,3 +433,24 @@ def test_cli_bad_scene_is_one_line_exit_2(capsys, tmp_path):
     assert main(["perceive", str(tmp_path / "missing.yaml")]) == 2
     err = capsys.readouterr().err.strip()
     assert "missing.yaml" in err and "\n" not in err
+
+
+def test_the_table_top_is_read_from_the_table_model_and_its_weld(base_scenario):
+    """Against the model file read with a plain XML parser and the weld's translation."""
+    import xml.etree.ElementTree as ElementTree
+
+    from iropro_drake.paths import MODELS_DIR
+    from iropro_drake.perception.scene import table_top
+
+    model = ElementTree.parse(MODELS_DIR / "table" / "table.sdf").getroot()
+    top = model.find(".//collision[@name='top']")
+    size = [float(v) for v in top.find("geometry/box/size").text.split()]
+    offset = [float(v) for v in top.find("pose").text.split()][:3]
+    (weld,) = [d.add_weld for d in base_scenario.directives
+               if d.add_weld is not None and d.add_weld.child == "table::table_top"]
+    p_WT = weld.X_PC.GetDeterministicValue().translation()
+    table = table_top(base_scenario)
+    assert table.size == pytest.approx(size[:2])
+    assert table.centre == pytest.approx(p_WT[:2] + offset[:2])
+    assert table.z == pytest.approx(p_WT[2] + offset[2] + size[2] / 2)
+    assert table.yaw == pytest.approx(0.0)
