@@ -24,5 +24,6 @@ def study(workcell):
     events = []
     workcell.subscribe(events.append)
     results, library = run_study(workcell)
+    workcell.unsubscribe(events.append)
     final = {name: workcell.true_pose(name) for name in workcell.block_names()}
     return results, library, events, final
