@@ -14,13 +14,11 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
 from iropro_drake.world import BASE_HEIGHT_M, Landmark, Pose, Vec3
 
 TORSO = "torso"
-ARMS = ("left", "right")
-GRIPPER_OF_ARM = {"left": "claw", "right": "suction"}
 GRIPPER_ACTIONS = {"claw": ("open", "close"), "suction": ("on", "off")}
-POSITION_TYPE = "position"
 
 X_W_TORSO = Pose(xyz=(0.0, 0.0, BASE_HEIGHT_M))
 

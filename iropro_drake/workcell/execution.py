@@ -20,11 +20,11 @@ from iropro_drake.planning.plans import PlanStep, apply, bind, ground, unmet
 from iropro_drake.planning.problems import problem_from_world
 from iropro_drake.planning.reach import ARM_OF_PREDICATE, is_reach, reach_facts, with_reach
 from iropro_drake.teaching.anchoring import anchor_pose_for
+from iropro_drake.vocabulary import POSITION_TYPE
 from iropro_drake.workcell.taught import ActionLibrary, TaughtAction
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
 
 DYNAMIC_PREDICATES = ("on", "clear")
-POSITION_TYPE = "position"
 
 
 class StepError(UserInputError):

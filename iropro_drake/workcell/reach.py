@@ -14,9 +14,9 @@ import numpy as np
 
 from iropro_drake.station.kinematics import ArmKinematics, tool_down_pose
 from iropro_drake.teaching.program import GRIPPER_OF_ARM
+from iropro_drake.vocabulary import POSITION_TYPE
 from iropro_drake.world import Landmark
 
-POSITION_TYPE = "position"
 ABOVE_POSITION_M = 0.03  # tool tip above a marked position (where a block is let go)
 CLAW_BELOW_TOP_M = 0.02  # claw tips below a block's top at the grasp
 # The suction cup is round: any heading will do. The claw closes along its y axis:
