@@ -71,6 +71,12 @@ def test_teach_then_replay_elsewhere_and_bad_bindings(capsys, tmp_path):
     code, out, err = run(capsys, "replay", str(out_file), "task1", "--bind", "to=M", "--json")
     assert code == 0, err
     assert json.loads(out)["status"] == "done"
+    # Taught on a BASE: a ROOF is not one, so the replay fails (exit 6) saying so.
+    code, out, err = run(capsys, "replay", str(out_file), "task6", "--bind", "obj=roof1",
+                         "--bind", "from=C", "--bind", "to=M", "--json")
+    assert code == 6
+    result = json.loads(out)
+    assert result["status"] == "failed" and "must be BASE, but roof1 is ROOF" in result["reason"]
     for bind, words in (("dest=posm", "no parameter 'dest'"), ("to=posz", "posz"),
                         ("to", "PARAM=LANDMARK")):
         code, _, err = run(capsys, "replay", str(out_file), "task1", "--bind", bind)
