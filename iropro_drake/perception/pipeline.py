@@ -38,6 +38,10 @@ from iropro_drake.world import Landmark, WorldState
 REGION_HEIGHT_M = 0.25
 # Pixels this close to the image border are its edge: a block seen there is cut by it.
 IMAGE_EDGE_PX = 2
+# A box typed with less confidence than this, under others, has its hidden side refitted.
+UNSURE = 0.5
+# ... and its type, inferred from a size partly hidden, at most this confidence.
+INFERRED_CONFIDENCE = 0.7
 
 
 class PerceptionConfig(BaseModel):
@@ -55,6 +59,8 @@ class PerceptionConfig(BaseModel):
     on_distance_m: float = Field(0.07, gt=0)
     # Heights that meet within this count as touching (on the table, on a block).
     contact_tolerance_m: float = Field(0.015, gt=0)
+    # A side hidden under others and completed may be refitted by this much at most.
+    hidden_change_m: float = Field(0.02, ge=0)
     # A stack of identical blocks shows one top only; split a box this many times at most.
     max_identical_stack: int = Field(3, ge=1)
     # Narrower boxes are slivers of a block cut apart by occlusion, not objects.
@@ -199,6 +205,10 @@ class Perception:
             confidence = self.knowledge.typing.object_confidence
             return [Detection(OBJECT_TYPE, confidence, box.X_WB, box.dims, True)]
         verdict = self.knowledge.classify(box.dims)
+        if box.hidden_side is not None and verdict.confidence < UNSURE:
+            refit = self._refit_hidden_side(box)
+            if refit is not None:
+                return [refit]
         pieces = 1
         if verdict.type == OBJECT_TYPE:
             for n in range(2, self.config.max_identical_stack + 1):
@@ -214,6 +224,37 @@ class Perception:
             dims = (box.dims[0], box.dims[1], height)
             detections.append(Detection(verdict.type, verdict.confidence, X_WB, dims))
         return detections
+
+    def _refit_hidden_side(self, box: Box) -> Detection | None:
+        """A box under others whose hidden side was completed by mirroring is unsure
+        across that side. Each known type that something may stand on is tried with one
+        of its own sizes there (a change of at most ``hidden_change_m``); the nearest fit,
+        if within half the typing cutoff, wins, the box resized on its hidden side."""
+        axes = box.X_WB[:3, :2]
+        k = int(np.argmax(np.abs(axes.T @ box.hidden_side)))
+        towards = float(np.sign(axes[:, k] @ box.hidden_side))
+        best = None
+        for name, reference in self.knowledge.sizes.items():
+            if not any(self.knowledge.can_stack(top, name) for top in self.knowledge.sizes):
+                continue
+            for size in set(reference):
+                if abs(size - box.dims[k]) > self.config.hidden_change_m:
+                    continue
+                dims = list(box.dims)
+                dims[k] = size
+                verdict = self.knowledge.classify(dims)
+                if verdict.type == name and (best is None or verdict.distance_m < best[0]):
+                    best = (verdict.distance_m, verdict, dims)
+        if best is None or best[0] > self.knowledge.typing.cutoff_m / 2.0:
+            return None
+        _, verdict, dims = best
+        X_WB = box.X_WB.copy()
+        X_WB[:3, 3] += axes[:, k] * towards * (dims[k] - box.dims[k]) / 2.0
+        if dims[0] > dims[1]:  # keep x along the shorter side
+            X_WB[:3, :2] = np.stack([X_WB[:3, 1], -X_WB[:3, 0]], axis=1)
+            dims[0], dims[1] = dims[1], dims[0]
+        confidence = min(verdict.confidence, INFERRED_CONFIDENCE)
+        return Detection(verdict.type, confidence, X_WB, tuple(dims))
 
     def _table_z(self, plane: Plane) -> float:
         """Table height under the positions (the table's centre if none), from the

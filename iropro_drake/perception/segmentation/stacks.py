@@ -34,11 +34,14 @@ COMPLETE_SHARE = 0.85
 
 @dataclass(frozen=True)
 class Part:
-    """One object of a cluster: its rectangle and bottom and top heights above the table."""
+    """One object of a cluster: its rectangle and bottom and top heights above the table;
+    ``hidden_side`` (a unit vector in plane coordinates, or None) points to the side of
+    it hidden by what stands on it, when that side was completed (so less sure)."""
 
     rectangle: Rectangle
     bottom: float
     top: float
+    hidden_side: np.ndarray | None = None
 
 
 def split_stack(
@@ -97,7 +100,7 @@ def split_stack(
             seen = min_area_rectangle(uv[own], config.edge_quantile)
             if seen is None:
                 continue
-            rectangle = seen
+            rectangle, hidden_side = seen, None
             above = uv[point_in_region & (h > top + step_over)]
             if occluded is not None and ridged:
                 rectangle, _ = _complete_ridge(seen, uv[own], h[own], top, occluded, config)
@@ -107,7 +110,10 @@ def split_stack(
                 rectangle = _complete_hidden(
                     seen, uv[own], h[own], above, top, occluded, config
                 )
-            objects.append(Part(rectangle, bottom, top))
+                shift = rectangle.centre - seen.centre
+                if np.linalg.norm(shift) > config.level_tolerance_m:
+                    hidden_side = shift / np.linalg.norm(shift)
+            objects.append(Part(rectangle, bottom, top, hidden_side))
         completed_above = np.concatenate([completed_above, *completed_here])
     return objects[::-1]
 
