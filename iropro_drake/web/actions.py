@@ -27,7 +27,7 @@ from typing import Any
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning import edits
 from iropro_drake.planning.model import (
-    ROOT_TYPE,
+    PDDL_ROOT_TYPE,
     Action,
     Domain,
     Literal,
@@ -39,11 +39,8 @@ from iropro_drake.planning.model import (
 )
 from iropro_drake.planning.pddl_io import parse_domain, parse_problem, write_domain
 from iropro_drake.planning.problems import load_partial_domain, problem_from_world
+from iropro_drake.vocabulary import ARMS
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
-
-ARMS = ("left", "right")
-GRIPPER_OF_ARM = {"left": "claw", "right": "suction"}
-
 
 # ----------------------------------------------------------------------- documents
 
@@ -114,7 +111,7 @@ def signature(doc: dict[str, Any]) -> str:
 
 def term_words(term: str, types: dict[str, str]) -> str:
     if is_variable(term):
-        return f"{display_type(types.get(term, ROOT_TYPE))} ({term[1:]})"
+        return f"{display_type(types.get(term, PDDL_ROOT_TYPE))} ({term[1:]})"
     from iropro_drake.planning.hints import say_object
 
     return say_object(term)
@@ -228,7 +225,7 @@ def set_parameter_type(domain: Domain, action_name: str, parameter: str, new_typ
     except ModelError as error:
         raise edits.EditRejected(error.code, f"parameter: {error}") from None
     type_name = "obj" if new_type.lower() == "object" else new_type.lower()
-    if type_name not in domain.types or type_name == ROOT_TYPE:
+    if type_name not in domain.types or type_name == PDDL_ROOT_TYPE:
         known = ", ".join(t["label"] for t in type_choices(domain))
         raise edits.EditRejected(
             "unknown-type", f"type: unknown type {new_type.upper()} (known: {known})"

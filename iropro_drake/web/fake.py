@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.world import Pose, WorldState
 
 log = logging.getLogger(__name__)
@@ -29,7 +30,6 @@ REACH_RADIUS_M = 0.35  # tool xy within this of a reached position counts as rea
 GRASP_XY_M = 0.04
 GRASP_Z_M = 0.04
 HOME = {"left": (0.6, 0.3, 0.95), "right": (0.6, -0.3, 0.95)}
-GRIPPER_OF_ARM = {"left": "claw", "right": "suction"}
 GRIPS = {"close": True, "on": True, "open": False, "off": False}
 
 

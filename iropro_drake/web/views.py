@@ -7,7 +7,8 @@ from typing import Any
 
 from iropro_drake.planning.edits import parse_literal
 from iropro_drake.planning.hints import say_object
-from iropro_drake.planning.model import ROOT_TYPE, Domain, Literal, display_type
+from iropro_drake.planning.model import PDDL_ROOT_TYPE, Domain, Literal, display_type
+from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.web import actions as docs
 from iropro_drake.web.store import ActionRow, Store
 from iropro_drake.world import WorldState
@@ -35,7 +36,7 @@ def action_out(domain: Domain, row: ActionRow, detail: bool = False, store=None)
     table = dict(domain.types.parents)
     parameters = []
     for p in action.parameters:
-        choices = [t for t in table if t != ROOT_TYPE]
+        choices = [t for t in table if t != PDDL_ROOT_TYPE]
         parameters.append(
             {"name": p.name, "type": p.type, "label": display_type(p.type), "choices": choices}
         )
@@ -52,7 +53,7 @@ def action_out(domain: Domain, row: ActionRow, detail: bool = False, store=None)
         "domain_id": row.domain_id,
         "name": row.name,
         "arm": doc.get("arm", "right"),
-        "gripper": docs.GRIPPER_OF_ARM.get(doc.get("arm", "right"), "suction"),
+        "gripper": GRIPPER_OF_ARM.get(doc.get("arm", "right"), "suction"),
         "signature": docs.signature(doc),
         "version": row.version,
         "versions": row.versions,
@@ -134,8 +135,8 @@ def step_sentence(domain: Domain, step: str, types: dict[str, str], arms: dict[s
         )
     else:
         text = f"{name} " + ", ".join(thing(a) for a in args)
-    if arms.get(name) in docs.GRIPPER_OF_ARM:
-        gripper = f", with the {docs.GRIPPER_OF_ARM[arms[name]]} gripper"
+    if arms.get(name) in GRIPPER_OF_ARM:
+        gripper = f", with the {GRIPPER_OF_ARM[arms[name]]} gripper"
     return text + gripper
 
 
