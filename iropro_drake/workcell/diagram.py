@@ -29,8 +29,8 @@ def make_workcell_diagram(*, scenario, stocked, supervisor: TaskSupervisor,
     builder = DiagramBuilder()
     station = builder.AddNamedSystem("station", make_station(
         scenario=stocked, meshcat=meshcat, mouse_dragging=meshcat is not None))
-    _add_perception(builder, station, scenario, supervisor)
     builder.AddNamedSystem("supervisor", supervisor)
+    _add_perception(builder, station, scenario, supervisor)
     for arm in ARMS:
         _add_trajectory_source(builder, station, supervisor, arm, kinematics[arm])
     builder.ExportInput(supervisor.GetInputPort("request"), "request")
