@@ -14,13 +14,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from iropro_drake.teaching.program import (
-    POSITION_TYPE,
-    TORSO,
-    X_W_TORSO,
-    KeyframeStep,
-    Program,
-)
+from iropro_drake.teaching.program import TORSO, X_W_TORSO, KeyframeStep, Program
+from iropro_drake.vocabulary import POSITION_TYPE
 from iropro_drake.world import Landmark, Pose
 
 ANCHOR_RADIUS_M = 0.4

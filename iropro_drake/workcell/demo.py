@@ -16,14 +16,8 @@ import numpy as np
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
 from iropro_drake.teaching.anchoring import nearest_landmark
-from iropro_drake.teaching.program import (
-    POSITION_TYPE,
-    TORSO,
-    X_W_TORSO,
-    GripperStep,
-    KeyframeStep,
-    Program,
-)
+from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.vocabulary import POSITION_TYPE
 from iropro_drake.workcell.taught import ActionModel, TaughtAction
 from iropro_drake.world import Landmark, Pose, WorldState
 

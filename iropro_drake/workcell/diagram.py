@@ -15,8 +15,8 @@ from iropro_drake.perception.scene import perception_for
 from iropro_drake.perception.system import PerceptionSystem
 from iropro_drake.station.kinematics import ArmKinematics
 from iropro_drake.station.station import make_station
-from iropro_drake.teaching.program import ARMS, GRIPPER_OF_ARM
 from iropro_drake.teaching.source import KeyframeTrajectorySource
+from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM
 from iropro_drake.workcell.supervisor import TaskSupervisor
 
 GRIPPER_PORT = {"claw": "claw.command", "suction": "suction.command"}

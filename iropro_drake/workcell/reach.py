@@ -13,8 +13,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from iropro_drake.station.kinematics import ArmKinematics, tool_down_pose
-from iropro_drake.teaching.program import GRIPPER_OF_ARM
-from iropro_drake.vocabulary import POSITION_TYPE
+from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
 from iropro_drake.world import Landmark
 
 ABOVE_POSITION_M = 0.03  # tool tip above a marked position (where a block is let go)

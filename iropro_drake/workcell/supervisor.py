@@ -22,8 +22,9 @@ from iropro_drake.planning.model import Domain, Literal, Problem
 from iropro_drake.planning.planner import Solved
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.station.drivers import ArmMode
-from iropro_drake.teaching.program import ARMS, Program
+from iropro_drake.teaching.program import Program
 from iropro_drake.teaching.source import HaltCommand, KeyframeCommand
+from iropro_drake.vocabulary import ARMS
 from iropro_drake.workcell import execution
 from iropro_drake.workcell.execution import BoundStep, Event, StepError
 from iropro_drake.workcell.taught import ActionLibrary

@@ -33,15 +33,8 @@ from iropro_drake.station.scenario import (
     scene_files,
 )
 from iropro_drake.station.station import fix_default_inputs
-from iropro_drake.teaching.program import (
-    ARMS,
-    GRIPPER_OF_ARM,
-    TORSO,
-    X_W_TORSO,
-    GripperStep,
-    KeyframeStep,
-    Program,
-)
+from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM
 from iropro_drake.workcell import execution
 from iropro_drake.workcell.demo import DemoRecorder, SavedPose, jogged
 from iropro_drake.workcell.diagram import make_workcell_diagram
