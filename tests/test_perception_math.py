@@ -463,3 +463,4 @@ def test_a_base_seen_at_both_ends_of_a_cube_on_it_is_one_base(
                      key=lambda lm: lm.pose.xyz[2])
     assert [lm.type for lm in objects] == ["base", "cube"]
     assert objects[0].dims == pytest.approx(SIZES["base"], abs=0.007)
+

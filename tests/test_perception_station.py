@@ -293,6 +293,26 @@ def test_a_base_under_a_cube_pointing_at_the_camera_keeps_its_size(
     assert_seen_as_placed(scenario, seen, dims_mm=8 if noise else 7)
 
 
+@pytest.fixture(scope="module")
+def base_on_base(base_scenario):
+    """From the bench (seed 5, scene 179): the upper BASE hides the lower one's top."""
+    scenario = with_objects(base_scenario, [
+        ("lower", "base", (0.6642, 0.2576, 0.0), 0.403),
+        ("upper", "base", (0.6671, 0.2585, 0.04), 0.4107),
+    ])
+    return scenario, render_frame(scenario)
+
+
+@pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
+def test_a_base_on_a_base_of_the_same_footprint_is_two_bases(base_on_base, noise):
+    scenario, frame = base_on_base
+    seen = perception_for(scenario).perceive(depth_of(frame, noise, 17), frame.X_WC)
+    assert {a.args for a in seen.atoms if a.predicate == "on"} == {
+        ("base1", "posc"), ("base2", "base1")
+    }
+    assert_seen_as_placed(scenario, seen)
+
+
 # --- anywhere on the table, and what is only partly in view ------------------------------
 
 @pytest.fixture(scope="module")

@@ -29,6 +29,7 @@ from iropro_drake.perception.segmentation import (
     Box,
     SegmentationConfig,
     boxes_in_frame,
+    grounded,
     merge_fragments,
     object_mask,
 )
@@ -149,6 +150,7 @@ class Perception:
             boxes, plane, join_gap=seg.join_gap_m, tolerance=self.config.contact_tolerance_m
         )
         boxes = [box for box in boxes if box.dims[0] >= self.config.min_object_side_m]
+        boxes = grounded(boxes, self.config.contact_tolerance_m)
         return [d for box in boxes for d in self._typed(box)], plane
 
     def _image_edge(self, rows: slice, cols: slice) -> np.ndarray:

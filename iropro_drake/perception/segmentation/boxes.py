@@ -204,3 +204,25 @@ def over(upper: Box, a: Box, b: Box) -> bool:
     rectangle = Rectangle(upper.X_WB[:2, 3], upper.X_WB[:2, 0], upper.dims[:2])
     midpoint = (a.X_WB[None, :2, 3] + b.X_WB[None, :2, 3]) / 2.0
     return bool(distance_to_rectangle(midpoint, rectangle)[0] == 0.0)
+
+
+def grounded(boxes: list[Box], tolerance: float) -> list[Box]:
+    """Boxes standing on nothing seen (no box whose top meets their bottom holds their
+    centre, or has its centre under them) reach down to the table: what stands under
+    such a box is hidden by it (a BASE on a BASE of the same footprint shows one top and
+    one side). Typing may then split the taller box into identical blocks."""
+    out = []
+    for box in boxes:
+        supported = box.bottom <= tolerance or any(
+            abs(other.top - box.bottom) <= tolerance
+            and (holds_centre(other, box) or holds_centre(box, other))
+            for other in boxes if other is not box
+        )
+        if supported:
+            out.append(box)
+            continue
+        X_WB = box.X_WB.copy()
+        X_WB[:3, 3] -= X_WB[:3, 2] * box.bottom / 2.0
+        dims = (box.dims[0], box.dims[1], box.top)
+        out.append(replace(box, X_WB=X_WB, dims=dims, bottom=0.0))
+    return out
