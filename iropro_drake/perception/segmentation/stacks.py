@@ -36,7 +36,7 @@ COMPLETE_SHARE = 0.85
 class Part:
     """One object of a cluster: its rectangle and bottom and top heights above the table;
     ``hidden_side`` (a unit vector in plane coordinates, or None) points to the side of
-    it hidden by what stands on it, when that side was completed (so less sure)."""
+    it hidden by what stands on it (its size there is less sure)."""
 
     rectangle: Rectangle
     bottom: float
@@ -110,7 +110,11 @@ def split_stack(
                 rectangle = _complete_hidden(
                     seen, uv[own], h[own], above, top, occluded, config
                 )
+                # The side hidden: where the completion moved it, else where what stands
+                # on it lies beyond its visible top.
                 shift = rectangle.centre - seen.centre
+                if np.linalg.norm(shift) <= config.level_tolerance_m:
+                    shift = above.mean(axis=0) - uv[on_top].mean(axis=0)
                 if np.linalg.norm(shift) > config.level_tolerance_m:
                     hidden_side = shift / np.linalg.norm(shift)
             objects.append(Part(rectangle, bottom, top, hidden_side))
