@@ -26,6 +26,8 @@ FRAGMENT_GROWTH = 1.3
 # ... or this much when a box standing on both spans the space between them (the block
 # under it is seen only at its ends).
 BRIDGED_GROWTH = 2.0
+# ... and they may lie this many join gaps apart (what stands on both hides the gap).
+BRIDGED_GAP_SHARE = 2.0
 
 
 @dataclass(frozen=True)
@@ -161,7 +163,8 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
     apart, become one when the larger box lengthened to take in the other (see
     ``extended_box``), or else the box around both, is at most FRAGMENT_GROWTH times the
     larger's area: a fragment lies along its block, while two blocks side by side need
-    far more; BRIDGED_GROWTH when a box stands over the space between them. A fragment
+    far more; BRIDGED_GROWTH when a box stands over the space between them (and then
+    they may lie BRIDGED_GAP_SHARE join gaps apart). A fragment
     whose centre lies inside the larger box is absorbed by it unchanged.
     """
     boxes = list(boxes)
@@ -173,19 +176,19 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
                 a, b = boxes[i], boxes[j]
                 if abs(a.bottom - b.bottom) > tolerance or abs(a.top - b.top) > tolerance:
                     continue
-                if box_gap(a, b) > join_gap:
-                    continue
                 larger, smaller = sorted((a, b), key=lambda x: x.dims[0] * x.dims[1])[::-1]
+                bridged = any(
+                    abs(c.bottom - larger.top) <= tolerance and over(c, larger, smaller)
+                    for c in boxes if c is not a and c is not b
+                )
+                if box_gap(a, b) > (BRIDGED_GAP_SHARE if bridged else 1.0) * join_gap:
+                    continue
                 # A piece whose centre is inside the other adds nothing to it: its
                 # corners would only widen the box around both.
                 if holds_centre(larger, smaller):
                     unions = [replace(larger, cut=a.cut or b.cut)]
                 else:
                     unions = [extended_box(larger, smaller), merged_box(a, b, plane)]
-                bridged = any(
-                    abs(c.bottom - larger.top) <= tolerance and over(c, larger, smaller)
-                    for c in boxes if c is not a and c is not b
-                )
                 growth = BRIDGED_GROWTH if bridged else FRAGMENT_GROWTH
                 area = growth * larger.dims[0] * larger.dims[1]
                 fits = [u for u in unions if u is not None and u.dims[0] * u.dims[1] <= area]
