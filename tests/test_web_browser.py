@@ -187,6 +187,7 @@ def new_problem(ui: Clicks, name: str, goals: list[tuple[str, str]], scene: str 
     ui.click("#create-problem button[type=submit]")
     page.wait_for_url(re.compile(r"/problems/\d+$"))
     ready(page)
+    shot(page, "problem-new")
     if scene is not None:
         ui.select("#scene", scene)
         ui.click("#reset-scene")
@@ -200,6 +201,17 @@ def new_problem(ui: Clicks, name: str, goals: list[tuple[str, str]], scene: str 
         ui.select("#add-goal select[data-arg='1']", support)
         ui.click("#add-goal button[type=submit]")
         page.wait_for_selector(f"#goals li:has-text('{thing.upper()}')")
+
+
+UNLABELLED = """() => [...document.querySelectorAll('button, select, input')]
+  .filter((e) => !(e.getAttribute('aria-label') || e.textContent.trim()
+    || (e.id && document.querySelector(`label[for="${e.id}"]`)) || e.closest('label')))
+  .map((e) => e.outerHTML)"""
+
+
+def all_labelled(page):
+    """Every control has a name a screen reader can say."""
+    assert page.evaluate(UNLABELLED) == []
 
 
 def plan(ui: Clicks) -> list[str]:
@@ -225,6 +237,7 @@ def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
     started = time.perf_counter()
     try:
         page = browser.new_page(viewport={"width": 1280, "height": 900})
+        page.set_default_timeout(120_000)  # a loaded 2-core machine: motions take time
         page.on("dialog", lambda d: d.accept())
         ui = Clicks(page)
         page.goto(server.url)
@@ -246,6 +259,12 @@ def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
         ready(page)
         assert "move(BASE, POSITION, POSITION)" in page.inner_text("#actions")
         shot(page, "actions")
+        ui.click("#actions a:has-text('Edit')")
+        ready(page)
+        assert "Baxter can do it when" in page.inner_text("#editor")
+        shot(page, "action-edit")
+        ui.click("nav a:has-text('Actions')")
+        ready(page)
         # the study's problem: the task-1 table again (base1 on C), goal base1 on M
         new_problem(ui, "task1", [("base1", "posm")], scene="task1")
         steps = plan(ui)
@@ -282,15 +301,25 @@ def test_task3_fix_wrong_plan_review_hint_add_condition(browser, tmp_path):
     server = Server(tmp_path, "task1", symbolic=True)
     try:
         page = browser.new_page(viewport={"width": 820, "height": 1100})  # tablet width
+        page.set_default_timeout(60_000)
         page.on("dialog", lambda d: d.accept())
         ui = Clicks(page)
         page.goto(server.url)
         ready(page)
-        ui.fill("#domain-title", "Task 3")
-        ui.click("#create-domain button[type=submit]")
+        all_labelled(page)
+        # by keyboard alone: the title field is the first control after the menus
+        for _ in range(20):
+            page.keyboard.press("Tab")
+            if page.evaluate("document.activeElement.id") == "domain-title":
+                break
+        assert page.evaluate("document.activeElement.id") == "domain-title"
+        page.keyboard.type("Task 3")
+        page.keyboard.press("Enter")
         page.wait_for_url(re.compile(r"/domains/\d+/actions$"))
         ready(page)
+        all_labelled(page)
         teach_move(ui, "base1", shots=False)
+        all_labelled(page)
         # the user dropped the target condition (as some study users did)
         ui.click("button[aria-label='Remove: nothing is on POSITION (to)']")
         page.wait_for_selector("#version:has-text('removed condition')")
@@ -310,6 +339,7 @@ def test_task3_fix_wrong_plan_review_hint_add_condition(browser, tmp_path):
             ui.select("#add-goal select[data-arg='1']", support)
             ui.click("#add-goal button[type=submit]")
             page.wait_for_selector(f"#goals li:has-text('{thing.upper()}')")
+        all_labelled(page)
         wrong = plan(ui)
         assert len(wrong) == 2  # through each other: a BASE onto the other's place
         assert "two things cannot be on one support" in page.inner_text("#plan-hints")
@@ -325,7 +355,7 @@ def test_task3_fix_wrong_plan_review_hint_add_condition(browser, tmp_path):
         ui.select("#add-condition select[data-arg='0']", "?to")
         ui.click("#add-condition button[type=submit]")
         page.wait_for_selector("#preconditions li:has-text('nothing is on POSITION (to)')")
-        shot(page, "action-edit")
+        shot(page, "action-condition-added")
         ui.click("nav a:has-text('Problems')")
         ready(page)
         ui.click("#problems a:has-text('task3')")
