@@ -139,7 +139,7 @@ class RelaxIn(Strict):
 
 class JogIn(Strict):
     axis: Literal["x", "y", "z", "yaw"]
-    step: Annotated[float, Field(ge=-0.5, le=0.5)]
+    step: Annotated[float, Field(ge=-0.3, le=0.3)]  # the workcell jogs at most 0.3 m
 
 
 class MoveAboveIn(Strict):

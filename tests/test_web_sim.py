@@ -1,0 +1,33 @@
+"""The web API over the full simulation (the Drake workcell in the simulation thread):
+a pose the arm cannot reach is a 4xx naming it, and the demonstration goes on."""
+
+from __future__ import annotations
+
+import pytest
+from fastapi.testclient import TestClient
+
+from iropro_drake.web.app import create_app
+from iropro_drake.web.store import Store
+
+
+@pytest.fixture(scope="module")
+def client(tmp_path_factory):
+    from iropro_drake.workcell import Workcell
+
+    store = Store(tmp_path_factory.mktemp("websim"))
+    with TestClient(create_app(lambda: Workcell("task1"), store)) as c:
+        yield c
+    store.close()
+
+
+def test_an_unreachable_pose_is_a_4xx_and_the_demo_goes_on(client):
+    assert client.post("/api/demo/start", json={"arm": "right"}).status_code == 200
+    above = client.post("/api/demo/move_above", json={"landmark": "base1", "height": 0.1})
+    assert above.status_code == 200, above.text
+    refused = client.post("/api/demo/jog", json={"axis": "x", "step": 0.3})
+    assert refused.status_code == 422
+    assert "cannot reach" in refused.json()["detail"]
+    saved = client.post("/api/demo/save_pose")
+    assert saved.status_code == 200 and saved.json()["anchor"] == "base1"
+    assert client.get("/api/demo/steps").json() == [{"kind": "keyframe", "anchor": "base1"}]
+    assert client.post("/api/demo/cancel").status_code == 200
