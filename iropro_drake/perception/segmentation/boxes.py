@@ -26,8 +26,6 @@ FRAGMENT_GROWTH = 1.3
 # ... or this much when a box standing on both spans the space between them (the block
 # under it is seen only at its ends).
 BRIDGED_GROWTH = 2.0
-# ... and they may lie this many join gaps apart (what stands on both hides the gap).
-BRIDGED_GAP_SHARE = 2.0
 
 
 @dataclass(frozen=True)
@@ -163,8 +161,9 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
     apart, become one when the larger box lengthened to take in the other (see
     ``extended_box``), or else the box around both, is at most FRAGMENT_GROWTH times the
     larger's area: a fragment lies along its block, while two blocks side by side need
-    far more; BRIDGED_GROWTH when a box stands over the space between them (and then
-    they may lie BRIDGED_GAP_SHARE join gaps apart). A fragment
+    far more. When a box stands over the space between them, they may lie as far apart
+    as that box is long, and grow by BRIDGED_GROWTH or to their areas and its together
+    (both ends of a block seen, its middle hidden). A fragment
     whose centre lies inside the larger box is absorbed by it unchanged.
     """
     boxes = list(boxes)
@@ -177,11 +176,12 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
                 if abs(a.bottom - b.bottom) > tolerance or abs(a.top - b.top) > tolerance:
                     continue
                 larger, smaller = sorted((a, b), key=lambda x: x.dims[0] * x.dims[1])[::-1]
-                bridged = any(
-                    abs(c.bottom - larger.top) <= tolerance and over(c, larger, smaller)
-                    for c in boxes if c is not a and c is not b
-                )
-                if box_gap(a, b) > (BRIDGED_GAP_SHARE if bridged else 1.0) * join_gap:
+                bridges = [
+                    c for c in boxes if c is not a and c is not b
+                    and abs(c.bottom - larger.top) <= tolerance and over(c, larger, smaller)
+                ]
+                reach = max([join_gap, *(c.dims[1] for c in bridges)])
+                if box_gap(a, b) > reach:
                     continue
                 # A piece whose centre is inside the other adds nothing to it: its
                 # corners would only widen the box around both.
@@ -189,8 +189,12 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
                     unions = [replace(larger, cut=a.cut or b.cut)]
                 else:
                     unions = [extended_box(larger, smaller), merged_box(a, b, plane)]
-                growth = BRIDGED_GROWTH if bridged else FRAGMENT_GROWTH
-                area = growth * larger.dims[0] * larger.dims[1]
+                area = FRAGMENT_GROWTH * larger.dims[0] * larger.dims[1]
+                if bridges:
+                    # Both ends seen, the middle hidden under what stands on them.
+                    hidden = max(c.dims[0] * c.dims[1] for c in bridges)
+                    area = max(BRIDGED_GROWTH * larger.dims[0] * larger.dims[1],
+                               a.dims[0] * a.dims[1] + b.dims[0] * b.dims[1] + hidden)
                 fits = [u for u in unions if u is not None and u.dims[0] * u.dims[1] <= area]
                 if fits:
                     boxes[i] = fits[0]
@@ -211,14 +215,15 @@ def over(upper: Box, a: Box, b: Box) -> bool:
 
 def grounded(boxes: list[Box], tolerance: float) -> list[Box]:
     """Boxes standing on nothing seen (no box whose top meets their bottom holds their
-    centre, or has its centre under them) reach down to the table: what stands under
+    centre, has its centre under them or touches them) reach down to the table: what stands under
     such a box is hidden by it (a BASE on a BASE of the same footprint shows one top and
     one side). Typing may then split the taller box into identical blocks."""
     out = []
     for box in boxes:
         supported = box.bottom <= tolerance or any(
             abs(other.top - box.bottom) <= tolerance
-            and (holds_centre(other, box) or holds_centre(box, other))
+            and (holds_centre(other, box) or holds_centre(box, other)
+                 or box_gap(other, box) <= tolerance)
             for other in boxes if other is not box
         )
         if supported:
