@@ -218,7 +218,7 @@ def test_demo_steps_can_be_reanchored_reordered_and_deleted_before_finishing(cli
 def test_an_unreachable_pose_is_refused_and_the_demo_goes_on(client, domain):
     ok(client.post("/api/demo/start", json={"arm": "left"}))
     ok(client.post("/api/demo/save_pose"))
-    error(client.post("/api/demo/jog", json={"axis": "z", "step": -0.5}), 422, "cannot reach")
+    error(client.post("/api/demo/jog", json={"axis": "z", "step": -0.3}), 422, "cannot reach")
     error(client.post("/api/demo/jog", json={"axis": "x", "step": 2.0}), 422, "step")
     error(client.post("/api/demo/gripper", json={"action": "on"}), 422, "claw")
     snapshot = ok(client.get("/api/snapshot"))
