@@ -151,7 +151,7 @@ class Perception:
         )
         boxes = [box for box in boxes if box.dims[0] >= self.config.min_object_side_m]
         boxes = grounded(boxes, self.config.contact_tolerance_m)
-        return [d for box in boxes for d in self._typed(box)], plane
+        return [d for box in boxes for d in self._typed(box, X_WC[:3, 3])], plane
 
     def _image_edge(self, rows: slice, cols: slice) -> np.ndarray:
         """Pixels of the searched window near the image border (where a block seen may
@@ -198,7 +198,7 @@ class Perception:
             max_size_change=self.config.reidentify_size_m,
         )
 
-    def _typed(self, box: Box) -> list[Detection]:
+    def _typed(self, box: Box, p_WC: np.ndarray) -> list[Detection]:
         """The box typed; a tall box of unknown type that is a stack of identical blocks
         (one top visible, e.g. a cube on a cube) is split into them, for types that may
         stand on their own kind. A cut box is the generic type: what is seen of it may
@@ -207,8 +207,8 @@ class Perception:
             confidence = self.knowledge.typing.object_confidence
             return [Detection(OBJECT_TYPE, confidence, box.X_WB, box.dims, True)]
         verdict = self.knowledge.classify(box.dims)
-        if box.hidden_side is not None and verdict.confidence < UNSURE:
-            refit = self._refit_hidden_side(box)
+        if box.covered and verdict.confidence < UNSURE:
+            refit = self._refit_hidden_side(box, p_WC)
             if refit is not None:
                 return [refit]
         pieces = 1
@@ -227,14 +227,17 @@ class Perception:
             detections.append(Detection(verdict.type, verdict.confidence, X_WB, dims))
         return detections
 
-    def _refit_hidden_side(self, box: Box) -> Detection | None:
-        """A box under others whose hidden side was completed by mirroring is unsure
-        across that side. Each known type that something may stand on is tried with one
+    def _refit_hidden_side(self, box: Box, p_WC: np.ndarray) -> Detection | None:
+        """A box under others is unsure on its side away from the camera (at ``p_WC``),
+        which what stands on it hides (and which was completed by mirroring, if at all).
+        Each known type that something may stand on is tried with one
         of its own sizes there (a change of at most ``hidden_change_m``); the nearest fit,
         if within half the typing cutoff, wins, the box resized on its hidden side."""
         axes = box.X_WB[:3, :2]
-        k = int(np.argmax(np.abs(axes.T @ box.hidden_side)))
-        towards = float(np.sign(axes[:, k] @ box.hidden_side))
+        away = box.X_WB[:3, 3] - p_WC
+        away -= (away @ box.X_WB[:3, 2]) * box.X_WB[:3, 2]
+        k = int(np.argmax(np.abs(axes.T @ away)))
+        towards = float(np.sign(axes[:, k] @ away))
         best = None
         for name, reference in self.knowledge.sizes.items():
             if not any(self.knowledge.can_stack(top, name) for top in self.knowledge.sizes):

@@ -36,8 +36,7 @@ class Box:
     normal; ``dims`` = (x, y, z) with x <= y. ``bottom``/``top`` are heights above the
     table plane. ``cut``: part of it may lie beyond what the camera sees (its cluster
     reaches the image's or the table region's edge), so ``dims`` are only what is seen.
-    ``hidden_side``: the world direction (3,) of a side hidden by what stands on it and
-    completed (see ``stacks.Part``), or None.
+    ``covered``: something stands on it, hiding part of it (see ``stacks.Part``).
     """
 
     X_WB: np.ndarray
@@ -45,7 +44,7 @@ class Box:
     bottom: float
     top: float
     cut: bool = False
-    hidden_side: np.ndarray | None = None
+    covered: bool = False
 
 
 def boxes_in_frame(
@@ -76,8 +75,7 @@ def boxes_in_frame(
         cut = edge is not None and bool(edge[pixels].any())
         for part in split_stack(uv(pixels), flat_heights[pixels], config, occluded):
             box = box_from_rectangle(part.rectangle, part.bottom, part.top, plane)
-            side = None if part.hidden_side is None else part.hidden_side @ basis[:2]
-            boxes.append(replace(box, cut=cut, hidden_side=side))
+            boxes.append(replace(box, cut=cut, covered=part.covered))
     return boxes
 
 

@@ -35,13 +35,12 @@ COMPLETE_SHARE = 0.85
 @dataclass(frozen=True)
 class Part:
     """One object of a cluster: its rectangle and bottom and top heights above the table;
-    ``hidden_side`` (a unit vector in plane coordinates, or None) points to the side of
-    it hidden by what stands on it (its size there is less sure)."""
+    ``covered``: something stands on it, hiding part of it (its size is less sure)."""
 
     rectangle: Rectangle
     bottom: float
     top: float
-    hidden_side: np.ndarray | None = None
+    covered: bool = False
 
 
 def split_stack(
@@ -100,7 +99,7 @@ def split_stack(
             seen = min_area_rectangle(uv[own], config.edge_quantile)
             if seen is None:
                 continue
-            rectangle, hidden_side = seen, None
+            rectangle = seen
             above = uv[point_in_region & (h > top + step_over)]
             if occluded is not None and ridged:
                 rectangle, _ = _complete_ridge(seen, uv[own], h[own], top, occluded, config)
@@ -110,14 +109,7 @@ def split_stack(
                 rectangle = _complete_hidden(
                     seen, uv[own], h[own], above, top, occluded, config
                 )
-                # The side hidden: where the completion moved it, else where what stands
-                # on it lies beyond its visible top.
-                shift = rectangle.centre - seen.centre
-                if np.linalg.norm(shift) <= config.level_tolerance_m:
-                    shift = above.mean(axis=0) - uv[on_top].mean(axis=0)
-                if np.linalg.norm(shift) > config.level_tolerance_m:
-                    hidden_side = shift / np.linalg.norm(shift)
-            objects.append(Part(rectangle, bottom, top, hidden_side))
+            objects.append(Part(rectangle, bottom, top, covered=len(above) >= 3))
         completed_above = np.concatenate([completed_above, *completed_here])
     return objects[::-1]
 
