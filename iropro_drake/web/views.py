@@ -87,7 +87,6 @@ def landmark_label(name: str, type_name: str) -> str:
 
 def world_out(world_data: dict[str, Any]) -> dict:
     world = WorldState.model_validate(world_data)
-    types = {lm.name: lm.type for lm in world.landmarks}
     return {
         "landmarks": [
             {
@@ -100,12 +99,11 @@ def world_out(world_data: dict[str, Any]) -> dict:
             }
             for lm in world.landmarks
         ],
-        "atoms": [atom_row(Literal(a), types) for a in world.atoms],
+        "atoms": [atom_row(Literal(a)) for a in world.atoms],
     }
 
 
-def atom_row(literal: Literal, types: dict[str, str]) -> dict:
-    del types
+def atom_row(literal: Literal) -> dict:
     return {"pddl": literal.to_pddl(), "text": docs.sentence(literal)}
 
 
@@ -176,7 +174,7 @@ def hints_of(hints) -> list[dict]:
 def problem_out(store: Store, domain: Domain, row: dict, arms: dict[str, str]) -> dict:
     world = row["world"]
     types = {lm["name"]: lm["type"] for lm in world.get("landmarks", [])}
-    goals = [atom_row(parse_literal(g), types) for g in row["goals"]]
+    goals = [atom_row(parse_literal(g)) for g in row["goals"]]
     plan = store.latest_plan(row["id"])
     return {
         "id": row["id"],
