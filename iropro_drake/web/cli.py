@@ -78,6 +78,7 @@ def workcell_factory(scene: str, symbolic: bool, meshcat: bool = True):
             view.SetCameraPose(np.array(VIEW_EYE_W), np.array(VIEW_TARGET_W))
         workcell = Workcell(scene, meshcat=view)
         workcell.meshcat_url = view.web_url() if view is not None else None
+        workcell.meshcat_view = view  # the simulation thread draws the landmarks in it
         workcell.scene = scene
         return workcell
 

@@ -306,12 +306,33 @@ class SimThread:
         if wc.busy:
             raise UserInputError(f"{what}: the robot is executing a plan; wait or press Stop")
 
+    def _draw_landmarks(self, wc, world: WorldState) -> None:
+        """Each perceived landmark as a translucent box in Meshcat, coloured as the page's
+        legend (Meshcat cannot draw text: the page's map names them)."""
+        view = getattr(wc, "meshcat_view", None)
+        if view is None:
+            return
+        from pydrake.geometry import Box, Rgba
+        from pydrake.math import RigidTransform
+
+        from iropro_drake.web.views import TYPE_COLOURS
+
+        view.Delete("/iropro/landmarks")
+        for lm in world.landmarks:
+            colour = TYPE_COLOURS.get(lm.type, "#757575")
+            r, g, b = (int(colour[i : i + 2], 16) / 255 for i in (1, 3, 5))
+            path = f"/iropro/landmarks/{lm.name}"
+            dx, dy, dz = (max(d, 0.002) + 0.01 for d in lm.dims)
+            view.SetObject(path, Box(dx, dy, dz), Rgba(r, g, b, 0.35))
+            view.SetTransform(path, RigidTransform(lm.pose.matrix()))
+
     async def perceive(self) -> WorldState:
         def run(wc):
             # while a plan executes, the supervisor perceives after each step: a new
             # request would interrupt it, so its latest view is what the camera saw
             busy_world = getattr(wc, "world", None) if wc.busy else None
             world = busy_world if busy_world is not None else wc.perceive()
+            self._draw_landmarks(wc, world)
             self.state["world"] = json.loads(world.model_dump_json())
             self.publish("world", f"{len(world.landmarks)} landmarks seen", data={})
             return world
