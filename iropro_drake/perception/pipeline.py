@@ -228,31 +228,31 @@ class Perception:
         return detections
 
     def _refit_hidden_side(self, box: Box, p_WC: np.ndarray) -> Detection | None:
-        """A box under others is unsure on its side away from the camera (at ``p_WC``),
-        which what stands on it hides (and which was completed by mirroring, if at all).
-        Each known type that something may stand on is tried with one
-        of its own sizes there (a change of at most ``hidden_change_m``); the nearest fit,
-        if within half the typing cutoff, wins, the box resized on its hidden side."""
+        """A box under others is unsure on its sides away from the camera (at ``p_WC``),
+        which what stands on it hides (and which were completed by mirroring, if at
+        all). Each known type that something may stand on is tried with one of its own
+        sizes along one of the box's axes (a change of at most ``hidden_change_m``); the
+        nearest fit, if within half the typing cutoff, wins, the box resized on its side
+        away from the camera."""
         axes = box.X_WB[:3, :2]
         away = box.X_WB[:3, 3] - p_WC
-        away -= (away @ box.X_WB[:3, 2]) * box.X_WB[:3, 2]
-        k = int(np.argmax(np.abs(axes.T @ away)))
-        towards = float(np.sign(axes[:, k] @ away))
         best = None
         for name, reference in self.knowledge.sizes.items():
             if not any(self.knowledge.can_stack(top, name) for top in self.knowledge.sizes):
                 continue
-            for size in set(reference):
-                if abs(size - box.dims[k]) > self.config.hidden_change_m:
-                    continue
-                dims = list(box.dims)
-                dims[k] = size
-                verdict = self.knowledge.classify(dims)
-                if verdict.type == name and (best is None or verdict.distance_m < best[0]):
-                    best = (verdict.distance_m, verdict, dims)
+            for k in (0, 1):
+                for size in set(reference):
+                    if abs(size - box.dims[k]) > self.config.hidden_change_m:
+                        continue
+                    dims = list(box.dims)
+                    dims[k] = size
+                    verdict = self.knowledge.classify(dims)
+                    if verdict.type == name and (best is None or verdict.distance_m < best[0]):
+                        best = (verdict.distance_m, verdict, dims, k)
         if best is None or best[0] > self.knowledge.typing.cutoff_m / 2.0:
             return None
-        _, verdict, dims = best
+        _, verdict, dims, k = best
+        towards = float(np.sign(axes[:, k] @ away))
         X_WB = box.X_WB.copy()
         X_WB[:3, 3] += axes[:, k] * towards * (dims[k] - box.dims[k]) / 2.0
         if dims[0] > dims[1]:  # keep x along the shorter side
