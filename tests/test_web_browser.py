@@ -274,6 +274,13 @@ def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
         assert "Planning took" in page.inner_text("#plan-time")
         shot(page, "problem-plan")
         ui.click("#execute")
+        page.wait_for_selector("#plan-steps li[aria-current='step']")
+        assert page.is_visible("#stop")
+        if FULL_SIM:  # a page that reconnects mid-execution picks it up from the snapshot
+            page.reload()
+            ready(page)
+            page.wait_for_selector("#plan-steps li[aria-current='step']")
+            assert page.is_visible("#stop")
         page.wait_for_selector("#goal-result", timeout=240_000)
         result = page.inner_text("#goal-result")
         assert "The goal is reached" in result

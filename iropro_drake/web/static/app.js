@@ -620,6 +620,17 @@ async function problemPage() {
       if (s) { s.textContent = text; s.className = `small status ${cls}`; }
     };
     switch (event.kind) {
+      case "snapshot": { // a page (re)connecting while a plan executes: show where it is
+        const ex = event.snapshot.execution;
+        if (!ex || !ex.running || !$("#plan-steps")) break;
+        if (!$("#exec-state")) $("#execution").replaceChildren(el("p", { id: "exec-state" }, ex.text || ""));
+        const words = { running: ["running…", ""], done: ["done", "status-done"], verified: ["✓ verified", "status-verified"], failed: ["✗ failed", "status-failed"] };
+        for (const [n, status] of Object.entries(ex.status || {})) mark(n, ...(words[status] || [status, "status-not"]));
+        const li = $(`#plan-steps li[data-step="${ex.current}"]`);
+        if (li) li.setAttribute("aria-current", "step");
+        $("#exec-state").textContent = `Step ${ex.current} of ${ex.steps.length}: running`;
+        break;
+      }
       case "execution_started":
         if (state) state.textContent = event.text;
         break;
@@ -674,6 +685,7 @@ async function problemPage() {
     }
   });
   render();
+  if (live.snapshot) onEvent({ kind: "snapshot", snapshot: live.snapshot });
 }
 
 // ------------------------------------------------------------------ Review
