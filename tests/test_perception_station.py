@@ -313,6 +313,45 @@ def test_a_base_on_a_base_of_the_same_footprint_is_two_bases(base_on_base, noise
     assert_seen_as_placed(scenario, seen)
 
 
+# Whole scenes from the bench (type, xy, bottom, yaw; to the micrometre, as the bench
+# placed them) and their noise seeds: a CUBE under a ROOF far off, of whose top only a
+# narrow strip is in view (seed 5, scene 162, clean: typed OBJECT without the refit), and
+# a house on C whose BASE, seen only at both ends of the CUBE on it, was completed 56 mm
+# wide (seed 2026, scene 140, noisy).
+COVERED = [
+    ([("cube", (0.884606, 0.131732), 0.0, 0.333972), ("roof", (0.883417, 0.1299), 0.05, 0.333139),
+      ("base", (0.719846, -0.148597), 0.0, -1.606526),
+      ("cube", (0.71745, -0.146143), 0.04, -1.581038),
+      ("roof", (0.722554, -0.146953), 0.09, -1.541871)], [6, 162]),
+    ([("cube", (0.662504, -0.339495), 0.0, -3.028174),
+      ("roof", (0.661096, -0.339963), 0.05, -2.999389),
+      ("base", (0.67594, 0.255678), 0.0, -0.012549), ("cube", (0.67756, 0.257677), 0.04, 0.002703),
+      ("roof", (0.678408, 0.253363), 0.09, -0.057338)], [2027, 140]),
+]
+
+@pytest.fixture(scope="module")
+def covered(base_scenario):
+    frames = []
+    for blocks, _ in COVERED:
+        scenario = with_objects(base_scenario, [
+            (f"{kind}{k}", kind, (*xy, bottom), yaw)
+            for k, (kind, xy, bottom, yaw) in enumerate(blocks)
+        ])
+        frames.append((scenario, render_frame(scenario)))
+    return frames
+
+
+@pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
+@pytest.mark.parametrize("scene", range(len(COVERED)))
+def test_a_block_under_others_is_refitted_on_its_hidden_side(covered, scene, noise):
+    """Its side away from the camera, hidden by what stands on it, is refitted to a known
+    type that something may stand on."""
+    scenario, frame = covered[scene]
+    noise_seed = COVERED[scene][1]
+    seen = perception_for(scenario).perceive(depth_of(frame, noise, noise_seed), frame.X_WC)
+    assert_seen_as_placed(scenario, seen, dims_mm=8)
+
+
 # --- anywhere on the table, and what is only partly in view ------------------------------
 
 @pytest.fixture(scope="module")
