@@ -274,9 +274,10 @@ def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
         assert "Planning took" in page.inner_text("#plan-time")
         shot(page, "problem-plan")
         ui.click("#execute")
-        page.wait_for_selector("#plan-steps li[aria-current='step']")
-        assert page.is_visible("#stop")
-        if FULL_SIM:  # a page that reconnects mid-execution picks it up from the snapshot
+        if FULL_SIM:  # (a symbolic step is over too soon to look at)
+            page.wait_for_selector("#plan-steps li[aria-current='step']")
+            assert page.is_visible("#stop")
+            # a page that reconnects mid-execution picks it up from the snapshot
             page.reload()
             ready(page)
             page.wait_for_selector("#plan-steps li[aria-current='step']")
