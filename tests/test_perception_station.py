@@ -473,6 +473,14 @@ def test_cli_perceive_json(capsys):
     }
 
 
+def test_cli_perceive_noise_still_sees_the_scene(capsys):
+    scene = TASKS[-1]
+    assert main(["perceive", str(scene), "--noise", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["noise"] is True
+    assert set(out["atoms"]) == {a.to_pddl() for a in expected_state(load_scenario(scene))}
+
+
 def test_cli_perceive_lists_what_it_counts_in_aligned_columns(capsys, base_scenario, tmp_path):
     scene = TASKS[-1]
     assert main(["perceive", str(scene)]) == 0
