@@ -35,7 +35,8 @@ class StepError(UserInputError):
 class Event:
     """What the robot did or found, for the GUI and the command line.
 
-    ``kind``: perceived, step_started, step_done, verified, mismatch, replanned, failed,
+    ``kind``: perceived, step_started, step_done, verified, relook, mismatch, planned,
+    replanned, failed,
     done, stopped, moved, pose_saved, world_changed. ``text`` says it in plain words.
     """
 

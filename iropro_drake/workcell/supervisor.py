@@ -1,6 +1,7 @@
 """The task-planning supervisor: a discrete state machine in the workcell's diagram.
 
-idle -> (request) -> moving -> settling -> verify -> next step | replan -> done | failed
+idle -> (request) -> moving -> settling -> verify -> next step | look again -> replan
+-> done | failed
 | stopped. Its mode, plan, current step and mental model live in one abstract state
 (an immutable ``SupervisorState``), updated every ``PERIOD`` s. The planner, the reach
 check and the explanation of a failure are plain functions injected at construction;
@@ -77,13 +78,14 @@ class StopRequest:
 
 
 Request = PerceiveRequest | ModeRequest | MotionRequest | ExecuteRequest | StopRequest
-BUSY_MODES = ("moving", "settling", "next")
+BUSY_MODES = ("moving", "settling", "next", "looking")
+RELOOK_S = 0.3  # a surprise is checked with a second look this much later
 NO_COMMAND = "no command"  # what a command port carries before the first command
 
 
 @dataclass(frozen=True)
 class SupervisorState:
-    mode: str = "idle"  # idle moving settling next done failed stopped
+    mode: str = "idle"  # idle moving settling next looking done failed stopped
     handled: int = -1
     job: MotionRequest | ExecuteRequest | None = None
     steps: tuple[PlanStep, ...] = ()
@@ -91,6 +93,8 @@ class SupervisorState:
     replans: int = 0
     bound: BoundStep | None = None
     parking: bool = False  # the arm is on its way back to its start after a step
+    relooked: bool = False  # a surprise was looked at twice already
+    resume: str = "verify"  # after a second look: "verify" the step or go on to "next"
     commands: tuple = (NO_COMMAND, NO_COMMAND)  # per arm (left, right)
     relaxed: tuple[bool, bool] = (False, False)
     model: tuple[Landmark, ...] = ()  # the mental model: blocks where they are believed
@@ -226,6 +230,10 @@ class TaskSupervisor(LeafSystem):
             return self._verify(st, now, look.world())
         if st.mode == "next":
             return self._next_step(st, now, look.world())
+        if st.mode == "looking" and now >= st.settle_until:
+            if st.resume == "verify":
+                return self._verify(st, now, look.world())
+            return self._next_step(st, now, look.world())
         return st
 
     def _after_status(self, st, now, status: str) -> SupervisorState:
@@ -253,16 +261,18 @@ class TaskSupervisor(LeafSystem):
                 text = "done: the goal is seen to hold" if job.goals else "done"
                 return _emit(dataclasses.replace(st, mode="done", bound=None), "done", now, text)
             missing = [str(g) for g in job.goals if not execution.goals_met((g,), world)]
-            return self._replan(st, world, now, f"goal {' '.join(missing)} does not hold")
+            return self._replan(st, world, now, f"goal {' '.join(missing)} does not hold",
+                                resume="next")
         step = st.steps[st.step_index]
         try:
             domain, problem = self._problem(job, world)
             bound = execution.bind_step(job.library, domain, problem, world, step)
         except StepError as error:
-            return self._replan(st, world, now, str(error))
+            return self._replan(st, world, now, str(error), resume="next")
         except UserInputError as error:
             return self._fail(st, now, str(error))
-        st = dataclasses.replace(st, bound=bound, model=execution.predicted_model(world, bound))
+        st = dataclasses.replace(st, bound=bound, model=execution.predicted_model(world, bound),
+                                 relooked=False)
         st = _emit(st, "step_started", now, f"step {st.step_index + 1} of {len(st.steps)}: "
                    f"{step}", step=st.step_index, data={"step": step.to_pddl()})
         return self._send(st, bound.taught.program, bound.roles, now)
@@ -271,16 +281,29 @@ class TaskSupervisor(LeafSystem):
         bound = st.bound
         wrong = execution.differences(execution.dynamic(bound.expected), world)
         st = dataclasses.replace(st, world=world, model=_objects(world))
+        if wrong and not st.relooked:
+            return self._look_again(st, now, "; ".join(wrong), "verify")
         if wrong:
             st = _emit(st, "mismatch", now, f"step {st.step_index + 1} {bound.step}: "
                        + "; ".join(wrong), step=st.step_index, data={"differences": wrong})
             return self._replan(st, world, now, "; ".join(wrong))
         st = _emit(st, "verified", now, f"step {st.step_index + 1} verified: {bound.step}",
                    step=st.step_index)
-        return dataclasses.replace(st, step_index=st.step_index + 1, mode="next", bound=None)
+        return dataclasses.replace(st, step_index=st.step_index + 1, mode="next", bound=None,
+                                   relooked=False)
 
-    def _replan(self, st: SupervisorState, world: WorldState, now: float, why: str):
+    def _look_again(self, st: SupervisorState, now: float, why: str, resume: str):
+        """A surprise is looked at once more a moment later (a block still settling, a
+        view spoilt by a shadow of doubt) before anything is replanned."""
+        st = dataclasses.replace(st, mode="looking", relooked=True, resume=resume,
+                                 settle_until=now + RELOOK_S)
+        return _emit(st, "relook", now, f"looking again: {why}", step=st.step_index)
+
+    def _replan(self, st: SupervisorState, world: WorldState, now: float, why: str,
+                resume: str | None = None):
         job: ExecuteRequest = st.job
+        if resume is not None and not st.relooked and st.steps:
+            return self._look_again(st, now, why, resume)
         if not job.goals:
             return self._fail(st, now, why)
         first = not st.steps
@@ -296,7 +319,7 @@ class TaskSupervisor(LeafSystem):
                               + self._explain(domain, problem))
         replans = st.replans + (0 if first else 1)
         st = dataclasses.replace(st, steps=outcome.plan, step_index=0, replans=replans,
-                                 mode="next", bound=None)
+                                 mode="next", bound=None, relooked=False)
         kind = "planned" if first else "replanned"
         text = " ".join(execution.plan_text(outcome.plan)) or "nothing to do"
         return _emit(st, kind, now, f"{kind} ({why}): {text}",
