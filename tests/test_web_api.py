@@ -13,9 +13,9 @@ import time
 import httpx
 import pytest
 from fastapi.testclient import TestClient
+from web_fake import SymbolicWorkcell
 
 from iropro_drake.web.app import create_app
-from iropro_drake.web.fake import SymbolicWorkcell
 from iropro_drake.web.store import Store
 
 # Right arm from home (0.6, -0.3, 0.95) to base1 on C (0.656, 0.25; top 0.82), then B.
@@ -175,12 +175,20 @@ def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
     assert [s["kind"] for s in moved["steps"]][:2] == ["gripper", "keyframe"]
     back = ok(client.post(f"{url}/undo"))
     assert [s["kind"] for s in back["steps"]][:2] == ["keyframe", "gripper"]
+    roles = {a["label"]: a["value"] for a in back["anchors"]}  # landmark -> program role
+    assert {"base1", "posb", "posc"} <= set(roles)
     anchored = ok(
-        client.post(f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": "posm"})
+        client.post(
+            f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": roles["posc"]}
+        )
     )
-    assert anchored["steps"][2]["anchor"] == "posm"
+    assert anchored["steps"][2] == {
+        "kind": "keyframe",
+        "text": "move relative to posc",
+        "anchor": roles["posc"],
+    }
     error(
-        client.post(f"{url}/program", json={"op": "reanchor", "index": 1, "anchor": "posm"}),
+        client.post(f"{url}/program", json={"op": "reanchor", "index": 1, "anchor": "torso"}),
         422,
         "gripper step",
     )
@@ -481,7 +489,7 @@ def test_gui_refuses_a_non_loopback_host_without_allow_remote(capsys):
     from iropro_drake.cli import main
     from iropro_drake.web.cli import is_loopback
 
-    assert main(["gui", "--host", "0.0.0.0", "--symbolic", "--data", "/nonexistent"]) == 2
+    assert main(["gui", "--host", "0.0.0.0", "--data", "/nonexistent"]) == 2
     assert "--allow-remote" in capsys.readouterr().err
     assert is_loopback("127.0.0.1") and is_loopback("::1") and is_loopback("localhost")
     assert not is_loopback("0.0.0.0") and not is_loopback("192.168.1.5")

@@ -5,8 +5,9 @@ condition, the right plan). Screenshots of each page go to docs/.
 The server is ``iropro gui --no-meshcat`` in a subprocess, stopped with SIGTERM (and must
 exit 0). Task 1 runs the full simulation (the Drake workcell: perception from the head
 camera, IK motions, supervised execution; IROPRO_WEB_SIM=0 makes it symbolic); task 3's
-fix is symbolic (``--symbolic``: the GUI, API, store and SSE are the real ones, blocks
-move instantly), since it is about the model, not the motion.
+fix is symbolic (``tests/web_fake_server.py``: the GUI, API, store and SSE are the real
+ones over ``web_fake.SymbolicWorkcell``, blocks move instantly), since it is about the
+model, not the motion.
 """
 
 from __future__ import annotations
@@ -38,7 +39,8 @@ MESHCAT = os.environ.get("IROPRO_WEB_MESHCAT") == "1"  # the 3D view too (costs 
 
 
 class Server:
-    """``iropro gui`` on a free port, in its own data folder; stopped with SIGTERM."""
+    """``iropro gui`` on a free port, in its own data folder; stopped with SIGTERM.
+    ``symbolic``: the same server over the symbolic workcell (``web_fake_server.py``)."""
 
     def __init__(
         self, data: Path, scene: str = "task1", symbolic: bool = True, meshcat: bool = False
@@ -48,10 +50,11 @@ class Server:
         with socket.socket() as s:
             s.bind(("127.0.0.1", 0))
             self.port = s.getsockname()[1]
-        command = [sys.executable, "-m", "iropro_drake.cli", "gui", "--scene", scene]
-        command += ["--port", str(self.port), "--data", str(data)]
         if symbolic:
-            command.append("--symbolic")
+            command = [sys.executable, str(Path(__file__).with_name("web_fake_server.py"))]
+        else:
+            command = [sys.executable, "-m", "iropro_drake.cli", "gui"]
+        command += ["--scene", scene, "--port", str(self.port), "--data", str(data)]
         if not meshcat:
             command.append("--no-meshcat")
         self.process = subprocess.Popen(

@@ -10,9 +10,9 @@ import schemathesis
 from hypothesis import HealthCheck, given, settings
 from schemathesis.checks import not_a_server_error
 from schemathesis.specs.openapi.checks import content_type_conformance, response_schema_conformance
+from web_fake import SymbolicWorkcell
 
 from iropro_drake.web.app import create_app
-from iropro_drake.web.fake import SymbolicWorkcell
 from iropro_drake.web.store import Store
 
 EXAMPLES_PER_OPERATION = 6

@@ -378,9 +378,6 @@ def edit_program(doc: dict[str, Any], op: str, index: int, to: int | None, ancho
     steps = list(program.get("steps", []))
     if not 0 <= index < len(steps):
         raise UserInputError(f"index: there is no step {index + 1} (the program has {len(steps)})")
-    if program.get("symbolic"):
-        steps = _edit_steps(steps, op, index, to, anchor)
-        return {**doc, "program": {**program, "steps": steps}}
     from iropro_drake.teaching.program import Program
 
     real = Program.model_validate(program)
@@ -407,14 +404,3 @@ def _anchor(anchor: str | None) -> str:
         raise UserInputError("anchor: choose the landmark the pose is relative to")
     return anchor
 
-
-def _edit_steps(steps: list[dict], op: str, index: int, to: int | None, anchor: str | None):
-    if op == "delete":
-        del steps[index]
-    elif op == "move":
-        steps.insert(_target(to, len(steps)), steps.pop(index))
-    else:
-        if steps[index].get("kind") != "keyframe":
-            raise UserInputError(f"index: step {index + 1} is a gripper step, not a pose")
-        steps[index] = {**steps[index], "anchor": _anchor(anchor)}
-    return steps

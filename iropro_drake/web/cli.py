@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import ipaddress
-import logging
 import signal
 import sys
 from pathlib import Path
 
-log = logging.getLogger(__name__)
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
@@ -31,11 +29,6 @@ def register(subparsers) -> None:
         help="allow a --host other than loopback (anyone on the network can drive the robot)",
     )
     parser.add_argument(
-        "--symbolic",
-        action="store_true",
-        help="no simulator: blocks move instantly (for trying the GUI without Drake's cost)",
-    )
-    parser.add_argument(
         "--no-meshcat",
         action="store_true",
         help="no 3D view (saves the browser's software WebGL; the map still shows the table)",
@@ -52,17 +45,8 @@ def is_loopback(host: str) -> bool:
         return False
 
 
-def workcell_factory(scene: str, symbolic: bool, meshcat: bool = True):
+def workcell_factory(scene: str, meshcat: bool = True):
     """A function building the workcell in the simulation thread (Meshcat on localhost)."""
-    from iropro_drake.web.fake import SymbolicWorkcell
-
-    if symbolic:
-        return lambda: SymbolicWorkcell(scene)
-    try:
-        from iropro_drake.workcell import Workcell  # noqa: F401
-    except ImportError:
-        log.warning("the workcell is not available: the GUI runs symbolically")
-        return lambda: SymbolicWorkcell(scene)
 
     def build():
         from pydrake.geometry import Meshcat, MeshcatParams
@@ -86,6 +70,11 @@ def workcell_factory(scene: str, symbolic: bool, meshcat: bool = True):
 
 
 def run_gui(args) -> int:
+    return serve(workcell_factory(args.scene, not args.no_meshcat), args)
+
+
+def serve(factory, args) -> int:
+    """Serve the GUI over the workcell ``factory()`` builds, with ``gui``'s arguments."""
     from iropro_drake.errors import UserInputError
 
     if not is_loopback(args.host):
@@ -107,12 +96,10 @@ def run_gui(args) -> int:
     def announce(app):
         meshcat = app.state.sim.state.get("meshcat_url")
         print(f"iRoPro GUI: http://{_url_host(args.host)}:{args.port}", flush=True)
-        print(f"Meshcat 3D view: {meshcat or 'none (symbolic)'}", flush=True)
+        print(f"Meshcat 3D view: {meshcat or 'none (--no-meshcat)'}", flush=True)
         print(f"Data: {store.path}", flush=True)
 
-    app = create_app(
-        workcell_factory(args.scene, args.symbolic, not args.no_meshcat), store, on_ready=announce
-    )
+    app = create_app(factory, store, on_ready=announce)
     config = uvicorn.Config(
         app, host=args.host, port=args.port, log_level="warning", timeout_graceful_shutdown=2
     )

@@ -343,7 +343,7 @@ class SimThread:
         def run(wc):
             if wc.busy:
                 raise UserInputError("scene: stop the execution before changing the scene")
-            if self.state.get("demo") is not None and hasattr(wc, "cancel_demo"):
+            if self.state.get("demo") is not None:
                 wc.cancel_demo()
             world = wc.reset(scene)
             wc.scene = scene
@@ -360,13 +360,12 @@ class SimThread:
             self._idle(wc, "arm")
             world = wc.start_demo(arm, name)
             self.state["world"] = json.loads(world.model_dump_json())
-            relaxed = not self.symbolic  # the workcell relaxes the demo arm at the start
-            self.state["demo"] = {
+            self.state["demo"] = {  # the workcell relaxes the demo arm at the start
                 "arm": arm,
                 "name": name,
                 "steps": [],
                 "pose": None,
-                "relaxed": relaxed,
+                "relaxed": True,
             }
             self.publish("demo", f"demonstration started with the {arm} arm")
             return world
@@ -424,14 +423,6 @@ class SimThread:
 
     def _demo_steps(self, wc) -> list[dict]:
         """The demonstration's steps so far, anchors named by landmark."""
-        if self.symbolic:
-            steps = wc._demo["steps"] if wc._demo else []
-            return [
-                {"kind": "keyframe", "anchor": s["anchor"]}
-                if s["kind"] == "keyframe"
-                else {"kind": "gripper", "action": s["action"]}
-                for s in steps
-            ]
         from iropro_drake.teaching.program import TORSO
 
         program = wc.demo.program if wc.demo is not None else None
@@ -466,25 +457,16 @@ class SimThread:
                 raise UserInputError(f"index: step {index + 1} is a gripper step, not a pose")
             if op == "reanchor" and not anchor:
                 raise UserInputError("anchor: choose the landmark the pose is relative to")
-            if self.symbolic:
-                raw = wc._demo["steps"]
+            recorder = wc.demo
+            try:
                 if op == "delete":
-                    del raw[index]
+                    recorder.set_program(recorder.program.deleted(index))
                 elif op == "move":
-                    raw.insert(to, raw.pop(index))
+                    recorder.set_program(recorder.program.moved(index, to))
                 else:
-                    raw[index] = {**raw[index], "anchor": anchor}
-            else:
-                recorder = wc.demo
-                try:
-                    if op == "delete":
-                        recorder.set_program(recorder.program.deleted(index))
-                    elif op == "move":
-                        recorder.set_program(recorder.program.moved(index, to))
-                    else:
-                        recorder.reanchor(index, anchor)
-                except (KeyError, ValueError) as error:
-                    raise UserInputError(f"anchor: {error}") from None
+                    recorder.reanchor(index, anchor)
+            except (KeyError, ValueError) as error:
+                raise UserInputError(f"anchor: {error}") from None
             demo["steps"] = self._demo_steps(wc)
             return demo["steps"]
 
@@ -526,28 +508,15 @@ class SimThread:
 
     async def cancel_demo(self) -> None:
         def run(wc):
-            if hasattr(wc, "cancel_demo"):
-                wc.cancel_demo()
+            wc.cancel_demo()
             self.state["demo"] = None
 
         await self.call(run)
 
-    @property
-    def symbolic(self) -> bool:
-        from iropro_drake.web.fake import SymbolicWorkcell
-
-        return isinstance(self.wc, SymbolicWorkcell)
-
     def library(self, base_pddl: str, documents: list[dict]):
         """What the workcell plans and executes with, from stored action documents."""
-        from iropro_drake.web.actions import base_domain, domain_of
-
-        if self.symbolic:
-            from iropro_drake.web.fake import SymbolicLibrary
-
-            arms = {d["name"]: d.get("arm", "right") for d in documents}
-            return SymbolicLibrary(domain_of(base_pddl, documents), arms)
         from iropro_drake.planning.problems import load_partial_domain
+        from iropro_drake.web.actions import base_domain
         from iropro_drake.workcell import ActionLibrary, TaughtAction
 
         base = base_domain(base_pddl)
@@ -563,20 +532,15 @@ class SimThread:
     def taught_binding(doc: dict) -> dict[str, str]:
         """Parameter -> the landmark the action was taught on (the default for Try it)."""
         program = doc.get("program") or {}
-        if "taught_on" in program:
-            return dict(program["taught_on"])
         roles = {r["name"]: r["taught_on"] for r in program.get("roles", [])}
         return {p: roles[r] for p, r in (doc.get("roles") or {}).items() if r in roles}
 
     async def replay(self, library, doc: dict, binding: dict[str, str]) -> dict:
         def run(wc):
             self._idle(wc, "try")
-            if self.symbolic:
-                outcome = wc.replay(doc, binding or self.taught_binding(doc))
-            else:
-                from iropro_drake.workcell import TaughtAction
+            from iropro_drake.workcell import TaughtAction
 
-                outcome = wc.replay(TaughtAction.model_validate(doc), binding or None)
+            outcome = wc.replay(TaughtAction.model_validate(doc), binding or None)
             world = wc.perceive()
             self.state["world"] = json.loads(world.model_dump_json())
             self.publish("world", "tried the action")

@@ -42,11 +42,7 @@ def action_out(domain: Domain, row: ActionRow, detail: bool = False, store=None)
         )
     program = doc.get("program") or {}
     taught_on = {r["name"]: r["taught_on"] for r in program.get("roles", [])}
-    if taught_on:  # a real keyframe program: anchors are its landmark roles
-        anchors = [{"value": role, "label": name} for role, name in taught_on.items()]
-    else:
-        names = sorted({s["anchor"] for s in program.get("steps", []) if "anchor" in s} - {"torso"})
-        anchors = [{"value": n, "label": n} for n in names]
+    anchors = [{"value": role, "label": name} for role, name in taught_on.items()]
     anchors.append({"value": "torso", "label": "Baxter's torso"})
     out = {
         "id": row.id,
