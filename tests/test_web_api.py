@@ -178,9 +178,7 @@ def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
     roles = {a["label"]: a["value"] for a in back["anchors"]}  # landmark -> program role
     assert {"base1", "posb", "posc"} <= set(roles)
     anchored = ok(
-        client.post(
-            f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": roles["posc"]}
-        )
+        client.post(f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": roles["posc"]})
     )
     assert anchored["steps"][2] == {
         "kind": "keyframe",

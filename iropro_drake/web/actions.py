@@ -403,4 +403,3 @@ def _anchor(anchor: str | None) -> str:
     if not anchor:
         raise UserInputError("anchor: choose the landmark the pose is relative to")
     return anchor
-

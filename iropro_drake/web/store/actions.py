@@ -1,0 +1,167 @@
+"""Taught actions with their versions: each edit a new version, undo/redo move
+``current``, an edit after an undo drops the versions it had stepped back over."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy import delete, func, insert, select, update
+from sqlalchemy.exc import IntegrityError
+
+from iropro_drake.web.store.schema import (
+    Conflict,
+    Database,
+    NotFound,
+    action_versions,
+    actions,
+    check_name,
+    domains,
+    log_activity,
+    now,
+)
+
+
+@dataclass(frozen=True)
+class ActionRow:
+    id: int
+    domain_id: int
+    name: str
+    version: int
+    versions: int
+    data: dict[str, Any]
+
+
+class ActionRecords(Database):
+    # ------------------------------------------------------------------ actions
+
+    def actions(self, domain_id: int) -> list[ActionRow]:
+        self.domain(domain_id)
+        with self._read() as conn:
+            rows = conn.execute(
+                select(actions).where(actions.c.domain_id == domain_id).order_by(actions.c.name)
+            ).all()
+            return [self._action_row(conn, r) for r in rows]
+
+    def _action_row(self, conn, row) -> ActionRow:
+        data = conn.execute(
+            select(action_versions.c.data).where(
+                action_versions.c.action_id == row.id, action_versions.c.version == row.current
+            )
+        ).scalar_one()
+        count = conn.execute(
+            select(func.max(action_versions.c.version)).where(action_versions.c.action_id == row.id)
+        ).scalar_one()
+        return ActionRow(row.id, row.domain_id, row.name, row.current, count, data)
+
+    def action(self, action_id: int) -> ActionRow:
+        with self._read() as conn:
+            row = self._exists(conn, actions, action_id, "action")
+            return self._action_row(conn, row)
+
+    def action_by_name(self, domain_id: int, name: str) -> ActionRow:
+        with self._read() as conn:
+            row = conn.execute(
+                select(actions).where(actions.c.domain_id == domain_id, actions.c.name == name)
+            ).first()
+            if row is None:
+                raise NotFound(f"action: there is no action called {name!r}")
+            return self._action_row(conn, row)
+
+    def add_action(self, domain_id: int, name: str, data: dict, note: str = "taught") -> ActionRow:
+        check_name(name)
+        stamp = now()
+        with self._write() as conn:
+            self._exists(conn, domains, domain_id, "domain")
+            try:
+                with conn.begin_nested():
+                    new_id = conn.execute(
+                        insert(actions).values(
+                            domain_id=domain_id, name=name, current=1, created_at=stamp
+                        )
+                    ).inserted_primary_key[0]
+            except IntegrityError:
+                raise Conflict(f"name: there is already an action called {name!r}") from None
+            conn.execute(
+                insert(action_versions).values(
+                    action_id=new_id, version=1, data=data, note=note, created_at=stamp
+                )
+            )
+            log_activity(conn, f"{note} action", name, domain_id)
+        return self.action(new_id)
+
+    def edit_action(self, action_id: int, data: dict, note: str, name: str | None = None):
+        """Save a new version (dropping versions an undo had stepped back over)."""
+        with self._write() as conn:
+            row = self._exists(conn, actions, action_id, "action")
+            if name is not None and name != row.name:
+                check_name(name)
+                clash = conn.execute(
+                    select(actions.c.id).where(
+                        actions.c.domain_id == row.domain_id, actions.c.name == name
+                    )
+                ).first()
+                if clash:
+                    raise Conflict(f"name: there is already an action called {name!r}")
+            conn.execute(
+                delete(action_versions).where(
+                    action_versions.c.action_id == action_id,
+                    action_versions.c.version > row.current,
+                )
+            )
+            version = row.current + 1
+            conn.execute(
+                insert(action_versions).values(
+                    action_id=action_id,
+                    version=version,
+                    data=data,
+                    note=note[:200],
+                    created_at=now(),
+                )
+            )
+            conn.execute(
+                update(actions)
+                .where(actions.c.id == action_id)
+                .values(current=version, name=name or row.name)
+            )
+            log_activity(conn, "edit action", f"{name or row.name}: {note}", row.domain_id)
+        return self.action(action_id)
+
+    def move_version(self, action_id: int, delta: int) -> ActionRow:
+        """Undo (-1) or redo (+1)."""
+        word = "undo" if delta < 0 else "redo"
+        with self._write() as conn:
+            row = self._exists(conn, actions, action_id, "action")
+            target = row.current + delta
+            found = conn.execute(
+                select(action_versions.c.data).where(
+                    action_versions.c.action_id == action_id,
+                    action_versions.c.version == target,
+                )
+            ).first()
+            if target < 1 or found is None:
+                raise Conflict(f"{word}: nothing to {word} for action {row.name}")
+            name = found.data.get("name", row.name)
+            conn.execute(
+                update(actions).where(actions.c.id == action_id).values(current=target, name=name)
+            )
+            log_activity(conn, f"{word} action edit", row.name, row.domain_id)
+        return self.action(action_id)
+
+    def history(self, action_id: int) -> list[dict]:
+        with self._read() as conn:
+            self._exists(conn, actions, action_id, "action")
+            rows = conn.execute(
+                select(
+                    action_versions.c.version, action_versions.c.note, action_versions.c.created_at
+                )
+                .where(action_versions.c.action_id == action_id)
+                .order_by(action_versions.c.version)
+            )
+            return [dict(r._mapping) for r in rows]
+
+    def delete_action(self, action_id: int) -> None:
+        with self._write() as conn:
+            row = self._exists(conn, actions, action_id, "action")
+            conn.execute(delete(actions).where(actions.c.id == action_id))
+            log_activity(conn, "delete action", row.name, row.domain_id)

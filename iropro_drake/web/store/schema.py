@@ -1,0 +1,215 @@
+"""The store's SQLite schema and connection: the tables, the checks of titles and names,
+the errors (404, 409), and ``Database`` (one engine, WAL, synchronous=FULL; every write
+one transaction under a lock)."""
+
+from __future__ import annotations
+
+import re
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from datetime import UTC, datetime
+from pathlib import Path
+
+from sqlalchemy import (
+    JSON,
+    Boolean,
+    Column,
+    Connection,
+    Float,
+    ForeignKey,
+    Integer,
+    MetaData,
+    String,
+    Table,
+    Text,
+    UniqueConstraint,
+    create_engine,
+    event,
+    insert,
+    select,
+    text,
+)
+
+from iropro_drake.errors import UserInputError
+
+DB_FILE = "iropro.sqlite3"
+
+metadata = MetaData()
+
+domains = Table(
+    "domains",
+    metadata,
+    Column("id", Integer, primary_key=True),
+    Column("title", String(80), nullable=False, unique=True),
+    Column("base_pddl", Text, nullable=False),
+    Column("created_at", String(32), nullable=False),
+    Column("updated_at", String(32), nullable=False),
+)
+actions = Table(
+    "actions",
+    metadata,
+    Column("id", Integer, primary_key=True),
+    Column("domain_id", ForeignKey("domains.id", ondelete="CASCADE"), nullable=False),
+    Column("name", String(64), nullable=False),
+    Column("current", Integer, nullable=False),
+    Column("created_at", String(32), nullable=False),
+    UniqueConstraint("domain_id", "name"),
+)
+action_versions = Table(
+    "action_versions",
+    metadata,
+    Column("action_id", ForeignKey("actions.id", ondelete="CASCADE"), primary_key=True),
+    Column("version", Integer, primary_key=True),
+    Column("data", JSON, nullable=False),
+    Column("note", String(200), nullable=False, default=""),
+    Column("created_at", String(32), nullable=False),
+)
+problems = Table(
+    "problems",
+    metadata,
+    Column("id", Integer, primary_key=True),
+    Column("domain_id", ForeignKey("domains.id", ondelete="CASCADE"), nullable=False),
+    Column("name", String(64), nullable=False),
+    Column("world", JSON, nullable=False),  # WorldState JSON: landmarks + atoms
+    Column("goals", JSON, nullable=False),  # list of PDDL literal strings
+    Column("created_at", String(32), nullable=False),
+    Column("updated_at", String(32), nullable=False),
+    UniqueConstraint("domain_id", "name"),
+)
+plans = Table(
+    "plans",
+    metadata,
+    Column("id", Integer, primary_key=True),
+    Column("problem_id", ForeignKey("problems.id", ondelete="CASCADE"), nullable=False),
+    Column("ok", Boolean, nullable=False),
+    Column("steps", JSON, nullable=False),  # list of "(move cube1 posc posb)"
+    Column("seconds", Float, nullable=False),
+    Column("reason", Text, nullable=False, default=""),
+    Column("hints", JSON, nullable=False),
+    Column("created_at", String(32), nullable=False),
+)
+executions = Table(
+    "executions",
+    metadata,
+    Column("id", Integer, primary_key=True),
+    Column("plan_id", ForeignKey("plans.id", ondelete="CASCADE"), nullable=False),
+    Column("status", String(16), nullable=False),  # running, done, failed, stopped
+    Column("result", Text, nullable=False, default=""),
+    Column("started_at", String(32), nullable=False),
+    Column("finished_at", String(32)),
+)
+execution_events = Table(
+    "execution_events",
+    metadata,
+    Column("id", Integer, primary_key=True),
+    Column("execution_id", ForeignKey("executions.id", ondelete="CASCADE"), nullable=False),
+    Column("sim_time", Float, nullable=False),
+    Column("kind", String(32), nullable=False),
+    Column("text", Text, nullable=False),
+    Column("step", Integer),
+    Column("data", JSON, nullable=False),
+)
+activity = Table(
+    "activity",
+    metadata,
+    Column("id", Integer, primary_key=True),
+    Column("at", String(32), nullable=False),
+    Column("domain_id", Integer),  # no foreign key: the log outlives a deleted domain
+    Column("what", String(64), nullable=False),
+    Column("detail", Text, nullable=False, default=""),
+)
+
+TITLE_RE = re.compile(r"^[^\x00-\x1f]{1,80}$")
+NAME_RE = re.compile(r"^[a-z][a-z0-9_\-]{0,63}$")
+
+
+def now() -> str:
+    return datetime.now(UTC).isoformat(timespec="milliseconds")
+
+
+def default_data_dir() -> Path:
+    """``$XDG_DATA_HOME/iropro-drake`` (``~/.local/share/iropro-drake``)."""
+    import os
+
+    base = os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share"
+    return Path(base) / "iropro-drake"
+
+
+class NotFound(UserInputError):
+    """A domain, action, problem, plan or execution that does not exist (HTTP 404)."""
+
+    status_code = 404
+
+
+class Conflict(UserInputError):
+    """A name already taken, or nothing to undo (HTTP 409)."""
+
+    status_code = 409
+
+
+def check_title(title: str, field: str = "title") -> str:
+    title = title.strip()
+    if not TITLE_RE.match(title):
+        raise UserInputError(f"{field}: 1 to 80 characters, no control characters")
+    return title
+
+
+def check_name(name: str, field: str = "name") -> str:
+    if not NAME_RE.match(name):
+        raise UserInputError(
+            f"{field}: {name!r} must start with a lowercase letter and use only lowercase "
+            "letters, digits, '-' and '_' (at most 64)"
+        )
+    return name
+
+
+class Database:
+    """The connection the record classes share; thread-safe (SQLite serialises writers,
+    a lock orders ours)."""
+
+    def __init__(self, data_dir: str | Path):
+        self.data_dir = Path(data_dir)
+        self.data_dir.mkdir(parents=True, exist_ok=True)
+        self.path = self.data_dir / DB_FILE
+        self.engine = create_engine(
+            f"sqlite:///{self.path}",
+            connect_args={"check_same_thread": False, "timeout": 30},
+        )
+        event.listen(self.engine, "connect", _configure_sqlite)
+        self._write_lock = threading.Lock()
+        metadata.create_all(self.engine)
+
+    def close(self) -> None:
+        self.engine.dispose()
+
+    @contextmanager
+    def _write(self) -> Iterator[Connection]:
+        """One transaction: committed (and fsynced) on exit, rolled back on an error."""
+        with self._write_lock, self.engine.begin() as conn:
+            yield conn
+
+    def _read(self):
+        return self.engine.connect()
+
+    def integrity(self) -> str:
+        with self._read() as conn:
+            return conn.execute(text("PRAGMA integrity_check")).scalar_one()
+
+    def _exists(self, conn, table: Table, row_id: int, what: str):
+        row = conn.execute(select(table).where(table.c.id == row_id)).first()
+        if row is None:
+            raise NotFound(f"{what}_id: there is no {what} {row_id}")
+        return row
+
+
+def _configure_sqlite(dbapi_connection, _record) -> None:
+    cursor = dbapi_connection.cursor()
+    cursor.execute("PRAGMA journal_mode=WAL")
+    cursor.execute("PRAGMA synchronous=FULL")
+    cursor.execute("PRAGMA foreign_keys=ON")
+    cursor.close()
+
+
+def log_activity(conn, what: str, detail: str, domain_id: int | None) -> None:
+    conn.execute(insert(activity).values(at=now(), domain_id=domain_id, what=what, detail=detail))
