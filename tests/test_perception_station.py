@@ -257,6 +257,24 @@ def test_a_roof_along_a_base_is_a_roof_on_it_at_every_position(
     assert_seen_as_placed(scenario, seen)
 
 
+# From the bench (seed 31, scene 31, to the micrometre): a ROOF along a BASE on M turned
+# 7° off it; a few low cells of the base's sides once drew its level to 32 mm.
+ROOF_TURNED_ON_A_BASE = [
+    ("base", (0.782571, -0.447171), 0.0, 1.077052), ("cube", (0.780716, -0.444207), 0.04, 1.105752),
+    ("roof", (0.78276, -0.444391), 0.09, 1.206756), ("base", (0.645544, -0.012226), 0.0, -1.57236),
+    ("roof", (0.643356, -0.009386), 0.04, -1.690102), ("roof", (0.92249, -0.257296), 0.0, 2.976607),
+]
+
+
+def test_a_roof_along_a_base_turned_off_it(base_scenario):
+    scenario = with_objects(base_scenario, [
+        (f"{kind}{k}", kind, (*xy, bottom), yaw)
+        for k, (kind, xy, bottom, yaw) in enumerate(ROOF_TURNED_ON_A_BASE)
+    ])
+    frame = render_frame(scenario)
+    assert_seen_as_placed(scenario, perception_for(scenario).perceive(frame.depth, frame.X_WC))
+
+
 # Stacks from the perception bench (type, xy, bottom, yaw) whose base points its long
 # axis towards the camera: its far end is hidden behind the cube on it.
 BASES_UNDER_CUBES = [

@@ -295,7 +295,11 @@ def flat_levels(
         start = (edges[index] + edges[index + 1]) / 2.0
         if any(abs(start - other) <= 2.5 * tol for other in taken):
             continue  # a shoulder of a peak already kept
-        height = _mean_shift(flat_heights, start, tol)
+        # From the densest bin of the window: a window reaching a few stray cells below
+        # a level would start, and could end, the shift between them.
+        lo = max(index - half, 0)
+        densest = lo + int(np.argmax(flat_counts[lo : index + half + 1]))
+        height = _mean_shift(flat_heights, (edges[densest] + edges[densest + 1]) / 2.0, tol)
         if all(abs(height - other) > 2.5 * tol for other in levels):
             levels.append(float(height))
             taken.append(start)
