@@ -54,7 +54,7 @@ class FileRecords(Database):
         self, files: dict[str, str], title: str | None = None, what: str = "import domain"
     ) -> dict:
         """A new domain from exported files (checked fully before anything is written)."""
-        from iropro_drake.web.actions import parse_bundle
+        from iropro_drake.web.bundle import parse_bundle
 
         bundle = parse_bundle(files)
         title = check_title(title or bundle.title)
