@@ -21,7 +21,6 @@ from iropro_drake.vocabulary import OBJECT_TYPE
 from iropro_drake.world import Atom
 
 PDDL_ROOT_TYPE = "object"  # PDDL's built-in root type, never declared
-ROOT_TYPE = PDDL_ROOT_TYPE  # old name, still imported by iropro_drake.web; use PDDL_ROOT_TYPE
 NAME_RE = re.compile(r"^[a-z][a-z0-9_\-]*$")
 DISPLAY_NAMES = {OBJECT_TYPE: "OBJECT", PDDL_ROOT_TYPE: "ANYTHING"}
 
