@@ -10,6 +10,7 @@ reads it from the scenario): every block resting on it is searched for, wherever
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import permutations
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -230,31 +231,38 @@ class Perception:
     def _refit_hidden_side(self, box: Box, p_WC: np.ndarray) -> Detection | None:
         """A box under others is unsure on its sides away from the camera (at ``p_WC``),
         which what stands on it hides (and which were completed by mirroring, if at
-        all). Each known type that something may stand on is tried with one of its own
-        sizes along one of the box's axes (a change of at most ``hidden_change_m``); the
-        nearest fit, if within half the typing cutoff, wins, the box resized on its side
-        away from the camera."""
-        axes = box.X_WB[:3, :2]
-        away = box.X_WB[:3, 3] - p_WC
+        all). Each known type that something may stand on is tried with its own sizes
+        along one of the box's axes, else along both (each changed by at most
+        ``hidden_change_m``); the nearest fit, if within half the typing cutoff, wins,
+        the box resized on its sides away from the camera."""
+        holders = [
+            name for name in self.knowledge.sizes
+            if any(self.knowledge.can_stack(top, name) for top in self.knowledge.sizes)
+        ]
         best = None
-        for name, reference in self.knowledge.sizes.items():
-            if not any(self.knowledge.can_stack(top, name) for top in self.knowledge.sizes):
-                continue
-            for k in (0, 1):
-                for size in set(reference):
-                    if abs(size - box.dims[k]) > self.config.hidden_change_m:
+        for changed in ((0,), (1,), (0, 1)):
+            if best is not None and changed == (0, 1):
+                break  # one axis sufficed
+            for name in holders:
+                for sizes in permutations(self.knowledge.sizes[name], len(changed)):
+                    if any(abs(s - box.dims[k]) > self.config.hidden_change_m
+                           for s, k in zip(sizes, changed, strict=True)):
                         continue
                     dims = list(box.dims)
-                    dims[k] = size
+                    for s, k in zip(sizes, changed, strict=True):
+                        dims[k] = s
                     verdict = self.knowledge.classify(dims)
+                    if verdict.distance_m > self.knowledge.typing.cutoff_m / 2.0:
+                        continue
                     if verdict.type == name and (best is None or verdict.distance_m < best[0]):
-                        best = (verdict.distance_m, verdict, dims, k)
-        if best is None or best[0] > self.knowledge.typing.cutoff_m / 2.0:
+                        best = (verdict.distance_m, verdict, dims)
+        if best is None:
             return None
-        _, verdict, dims, k = best
-        towards = float(np.sign(axes[:, k] @ away))
+        _, verdict, dims = best
+        axes = box.X_WB[:3, :2]
+        away = axes.T @ (box.X_WB[:3, 3] - p_WC)
         X_WB = box.X_WB.copy()
-        X_WB[:3, 3] += axes[:, k] * towards * (dims[k] - box.dims[k]) / 2.0
+        X_WB[:3, 3] += axes @ (np.sign(away) * (np.asarray(dims[:2]) - box.dims[:2]) / 2.0)
         if dims[0] > dims[1]:  # keep x along the shorter side
             X_WB[:3, :2] = np.stack([X_WB[:3, 1], -X_WB[:3, 0]], axis=1)
             dims[0], dims[1] = dims[1], dims[0]
