@@ -335,7 +335,8 @@ def test_a_base_on_a_base_of_the_same_footprint_is_two_bases(base_on_base, noise
 # placed them) and their noise seeds: a CUBE under a ROOF far off, of whose top only a
 # narrow strip is in view (seed 5, scene 162, clean: typed OBJECT without the refit), and
 # a house on C whose BASE, seen only at both ends of the CUBE on it, was completed 56 mm
-# wide (seed 2026, scene 140, noisy).
+# wide (seed 2026, scene 140, noisy); a house on M whose BASE was seen 49 × 117 mm, off
+# on both axes (seed 11, scene 88, noisy).
 COVERED = [
     ([("cube", (0.884606, 0.131732), 0.0, 0.333972), ("roof", (0.883417, 0.1299), 0.05, 0.333139),
       ("base", (0.719846, -0.148597), 0.0, -1.606526),
@@ -345,6 +346,11 @@ COVERED = [
       ("roof", (0.661096, -0.339963), 0.05, -2.999389),
       ("base", (0.67594, 0.255678), 0.0, -0.012549), ("cube", (0.67756, 0.257677), 0.04, 0.002703),
       ("roof", (0.678408, 0.253363), 0.09, -0.057338)], [2027, 140]),
+    ([("base", (0.659334, -0.033099), 0.0, 2.719152),
+      ("cube", (0.658816, -0.032948), 0.04, 2.598013),
+      ("roof", (0.658584, -0.035147), 0.09, 2.716403),
+      ("base", (0.608485, 0.503244), 0.0, -1.181209),
+      ("cube", (0.65207, 0.235211), 0.0, 0.658596)], [12, 88]),
 ]
 
 @pytest.fixture(scope="module")
