@@ -43,7 +43,8 @@ directives:
 - add_model:
     name: table
     file: package://iropro_drake/models/table/table.sdf
-# Table top 0.15 m below the base frame: both arms reach it (see `reach`).
+# Table top 0.15 m below the base frame: both arms reach it (reach is worked out by IK
+# for every landmark when a problem is made: iropro_drake/workcell/reach.py).
 - add_weld:
     parent: world
     child: table::table_top
@@ -74,11 +75,6 @@ positions:
 - {name: B, xy: [0.76, -0.01], size: 0.05, rgba: [0.2, 0.7, 0.2, 1]}
 - {name: C, xy: [0.656, 0.25], size: 0.05, rgba: [0.2, 0.3, 0.85, 1]}
 - {name: M, xy: [0.656, -0.02], size: 0.05, rgba: [0.9, 0.9, 0.9, 1]}
-# Measured by IK on this model, tool straight down, tip 3 cm above the table. The left
-# (claw) arm does not reach A pointing down, so claw tasks avoid A.
-reach:
-  left: [B, C, M]
-  right: [A, B, C, M]
 initial_arm_positions:
   left: [0.6, -0.55, 0.0, 1.3, 0.0, 0.8, 0.0]
   right: [-0.6, -0.55, 0.0, 1.3, 0.0, 0.8, 0.0]

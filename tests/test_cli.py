@@ -8,7 +8,7 @@ import pytest
 from iropro_drake.cli import build_parser, main
 
 SUBCOMMANDS = {"run", "simulate", "snapshot", "perceive", "plan", "validate", "explain",
-               "teach", "replay"}
+               "teach", "replay", "solve", "study", "gui"}
 
 
 def test_every_area_registers_its_subcommands():

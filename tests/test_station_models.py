@@ -147,7 +147,6 @@ def test_scenario_read_outs():
     optical_axis = X_WC.rotation().col(2)
     assert np.arcsin(-optical_axis[2]) == pytest.approx(0.876, abs=1e-3)
     assert optical_axis[0] > 0  # looks ahead at the table
-    assert "A" not in scenario.reach["left"]
 
 
 def _objects(*lines: str) -> str:

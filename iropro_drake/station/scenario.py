@@ -15,7 +15,6 @@ beyond numpy arrays):
   the table top's outline too (from the table's model file).
 - ``camera_pose(scenario)`` (4x4 X_WC, Drake camera frame: +z out of the lens, +x right,
   +y down) and ``camera_intrinsics(scenario)``.
-- ``scenario.reach``: which arm reaches which position with its tool pointing down.
 """
 
 import dataclasses
@@ -94,8 +93,6 @@ class Scenario:
     initial_arm_positions: dict[str, list[float]] = field(default_factory=dict)
     # Initial claw opening between the finger pads (m).
     initial_claw_opening: float = 0.07
-    # Positions each arm reaches with its tool pointing straight down (IK-checked).
-    reach: dict[str, list[str]] = field(default_factory=dict)
     visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
 
 
