@@ -64,6 +64,7 @@ POOL = 6  # objects of each type in the one station built for all scenes
 PARKED = (-3.0, 0.0, 0.3)  # behind the robot, out of the camera's view
 GAP = 0.02  # at least this between footprints of separate stacks
 ON_BAND = (0.06, 0.08)  # centres this far from a position are ambiguous: not sampled
+TIE_M = 0.01  # ... and so are centres near two positions within this of each other
 # Stacks allowed by the stackable rules: (bottom, top, ...).
 STACK_KINDS = (("base", "cube"), ("cube", "roof"), ("base", "roof"), ("cube", "cube"),
                ("base", "base"), ("base", "cube", "roof"))
@@ -145,10 +146,13 @@ class SceneSampler:
             else:
                 local = rng.uniform(-0.5, 0.5, 2) * (np.asarray(self.table.size) + 0.02)
                 xy = self.table.corners().mean(axis=0) + self._to_world(local)
-            nearest = min(((float(np.linalg.norm(p - xy)), n) for n, p in self.positions),
-                          default=(np.inf, None))
+            distances = sorted((float(np.linalg.norm(p - xy)), n) for n, p in self.positions)
+            nearest = distances[0] if distances else (np.inf, None)
             if ON_BAND[0] <= nearest[0] <= ON_BAND[1]:
                 continue
+            if (len(distances) > 1 and nearest[0] <= ON_BAND[1]
+                    and distances[1][0] - nearest[0] < TIE_M):
+                continue  # as near one position as another: which it is on is a toss-up
             if any(np.linalg.norm(xy - c) < radius + r + GAP for c, r in footprints):
                 continue
             blocks = self._stack(rng, column, xy, first)

@@ -464,3 +464,19 @@ def test_a_base_seen_at_both_ends_of_a_cube_on_it_is_one_base(
     assert [lm.type for lm in objects] == ["base", "cube"]
     assert objects[0].dims == pytest.approx(SIZES["base"], abs=0.007)
 
+
+
+def test_a_low_box_inside_a_taller_one_is_a_sliver_of_it():
+    from iropro_drake.perception.segmentation import Box, without_overlapped
+
+    def box(xy, dims, top):
+        X = np.eye(4)
+        X[:2, 3] = xy
+        return Box(X_WB=X, dims=dims, bottom=0.0, top=top)
+
+    base = box((0.76, -0.27), (0.043, 0.115, 0.041), 0.041)
+    sliver = box((0.75, -0.28), (0.026, 0.095, 0.012), 0.012)  # its centre inside the base
+    disc = box((0.76, -0.18), (0.042, 0.042, 0.02), 0.02)  # beside it
+    stacked = Box(X_WB=base.X_WB, dims=(0.066, 0.066, 0.05), bottom=0.041, top=0.091)
+    kept = without_overlapped([base, sliver, disc, stacked], tolerance=0.015)
+    assert [b.top for b in kept] == [base.top, disc.top, stacked.top]

@@ -33,6 +33,7 @@ from iropro_drake.perception.segmentation import (
     grounded,
     merge_fragments,
     object_mask,
+    without_overlapped,
 )
 from iropro_drake.world import Landmark, WorldState
 
@@ -151,6 +152,7 @@ class Perception:
             boxes, plane, join_gap=seg.join_gap_m, tolerance=self.config.contact_tolerance_m
         )
         boxes = [box for box in boxes if box.dims[0] >= self.config.min_object_side_m]
+        boxes = without_overlapped(boxes, self.config.contact_tolerance_m)
         boxes = grounded(boxes, self.config.contact_tolerance_m)
         return [d for box in boxes for d in self._typed(box, X_WC[:3, 3])], plane
 

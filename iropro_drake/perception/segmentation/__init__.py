@@ -17,6 +17,7 @@ from iropro_drake.perception.segmentation.boxes import (
     holds_centre,
     merge_fragments,
     merged_box,
+    without_overlapped,
 )
 from iropro_drake.perception.segmentation.clusters import clusters, object_mask
 from iropro_drake.perception.segmentation.config import EIGHT_CONNECTED, SegmentationConfig
@@ -41,4 +42,5 @@ __all__ = [
     "min_area_rectangle",
     "object_mask",
     "split_stack",
+    "without_overlapped",
 ]

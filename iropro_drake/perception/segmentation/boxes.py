@@ -232,3 +232,17 @@ def grounded(boxes: list[Box], tolerance: float) -> list[Box]:
         dims = (box.dims[0], box.dims[1], box.top)
         out.append(replace(box, X_WB=X_WB, dims=dims, bottom=0.0))
     return out
+
+
+def without_overlapped(boxes: list[Box], tolerance: float) -> list[Box]:
+    """Without the boxes whose centre lies inside a taller box standing at the same
+    height: two blocks cannot share that space, so such a box is a sliver of the taller
+    one (its side seen apart by noise)."""
+    return [
+        box for box in boxes
+        if not any(
+            other is not box and abs(other.bottom - box.bottom) <= tolerance
+            and other.top > box.top + tolerance and holds_centre(other, box)
+            for other in boxes
+        )
+    ]
