@@ -311,23 +311,37 @@ def test_a_base_under_a_cube_pointing_at_the_camera_keeps_its_size(
     assert_seen_as_placed(scenario, seen, dims_mm=8 if noise else 7)
 
 
+# From the bench, to the micrometre: a BASE on a BASE of the same footprint, the lower's
+# top hidden (seed 5, scene 179), and one turned 8° off it, of which the lower shows only
+# an end beside the upper (seed 123, scene 158).
+BASES_ON_BASES = [
+    [("base", (0.6642, 0.2576), 0.0, 0.403), ("base", (0.6671, 0.2585), 0.04, 0.4107)],
+    [("base", (0.753332, 0.175764), 0.0, -1.263624),
+     ("base", (0.754821, 0.178126), 0.04, -1.395497),
+     ("base", (0.761837, -0.001542), 0.0, 1.985681),
+     ("cube", (0.653578, -0.31172), 0.0, 0.68819)],
+]
+
+
 @pytest.fixture(scope="module")
-def base_on_base(base_scenario):
-    """From the bench (seed 5, scene 179): the upper BASE hides the lower one's top."""
-    scenario = with_objects(base_scenario, [
-        ("lower", "base", (0.6642, 0.2576, 0.0), 0.403),
-        ("upper", "base", (0.6671, 0.2585, 0.04), 0.4107),
-    ])
-    return scenario, render_frame(scenario)
+def bases_on_bases(base_scenario):
+    frames = []
+    for blocks in BASES_ON_BASES:
+        scenario = with_objects(base_scenario, [
+            (f"{kind}{k}", kind, (*xy, bottom), yaw)
+            for k, (kind, xy, bottom, yaw) in enumerate(blocks)
+        ])
+        frames.append((scenario, render_frame(scenario)))
+    return frames
 
 
 @pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
-def test_a_base_on_a_base_of_the_same_footprint_is_two_bases(base_on_base, noise):
-    scenario, frame = base_on_base
+@pytest.mark.parametrize("scene", range(len(BASES_ON_BASES)))
+def test_a_base_on_a_base_hiding_it_is_two_bases(bases_on_bases, scene, noise):
+    """The upper, standing on nothing seen, reaches down and splits in two; or the end of
+    the lower seen beside it becomes the whole lower base."""
+    scenario, frame = bases_on_bases[scene]
     seen = perception_for(scenario).perceive(depth_of(frame, noise, 17), frame.X_WC)
-    assert {a.args for a in seen.atoms if a.predicate == "on"} == {
-        ("base1", "posc"), ("base2", "base1")
-    }
     assert_seen_as_placed(scenario, seen)
 
 

@@ -30,6 +30,7 @@ from iropro_drake.perception.segmentation import (
     Box,
     SegmentationConfig,
     boxes_in_frame,
+    completed_under,
     grounded,
     merge_fragments,
     object_mask,
@@ -153,6 +154,7 @@ class Perception:
         )
         boxes = [box for box in boxes if box.dims[0] >= self.config.min_object_side_m]
         boxes = without_overlapped(boxes, self.config.contact_tolerance_m)
+        boxes = completed_under(boxes, plane, self.config.contact_tolerance_m)
         boxes = grounded(boxes, self.config.contact_tolerance_m)
         return [d for box in boxes for d in self._typed(box, X_WC[:3, 3])], plane
 

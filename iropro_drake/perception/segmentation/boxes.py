@@ -246,3 +246,28 @@ def without_overlapped(boxes: list[Box], tolerance: float) -> list[Box]:
             for other in boxes
         )
     ]
+
+
+def completed_under(boxes: list[Box], plane: Plane, tolerance: float) -> list[Box]:
+    """A piece whose top meets the bottom of a raised box, touching it but off its middle
+    (centres more than a quarter of the raised box's length apart), is the end of a block
+    hidden under that box: it becomes that block, the raised box's footprint lengthened
+    to take in the piece (``extended_box``, else the box around both), and ``covered``."""
+    out = list(boxes)
+    for k, piece in enumerate(boxes):
+        for upper in boxes:
+            if (upper is piece or upper.bottom <= tolerance
+                    or abs(piece.top - upper.bottom) > tolerance
+                    or box_gap(piece, upper) > tolerance
+                    or np.linalg.norm(piece.X_WB[:2, 3] - upper.X_WB[:2, 3])
+                    <= upper.dims[1] / 4.0):
+                continue
+            X_WB = upper.X_WB.copy()
+            drop = (upper.bottom + upper.top - piece.bottom - piece.top) / 2.0
+            X_WB[:3, 3] -= X_WB[:3, 2] * drop
+            hidden = replace(upper, X_WB=X_WB, dims=(*upper.dims[:2], piece.top - piece.bottom),
+                             bottom=piece.bottom, top=piece.top, cut=False)
+            whole = extended_box(hidden, piece) or merged_box(hidden, piece, plane)
+            out[k] = replace(whole, covered=True, cut=piece.cut)
+            break
+    return out
