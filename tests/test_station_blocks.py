@@ -1,11 +1,14 @@
 """Block types read from their model files, checked against Drake's own reading of them."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from pydrake.geometry import Convex
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
+from iropro_drake.perception import knowledge as knowledge_module
 from iropro_drake.perception.knowledge import load_types
 from iropro_drake.station import blocks
 
@@ -48,13 +51,13 @@ def test_the_roof_has_no_flat_top_and_the_cube_a_full_one():
     assert top.contains(0.0329, -0.0329) and not top.contains(0.0331, 0.0)
 
 
-def test_perception_sizes_agree_with_the_models():
-    """types.yaml's sizes (sorted, as perception compares them) are the models' sizes."""
-    sizes = load_types().sizes
+def test_perception_types_every_block_model_by_its_size():
+    """Perception's reference sizes come from the model files: a box of each model's size
+    is typed as that model, and types.yaml holds no sizes of its own."""
+    knowledge = load_types()
+    assert "sizes:" not in (Path(knowledge_module.__file__).parent / "types.yaml").read_text()
     for block_type in blocks.block_types():
-        np.testing.assert_allclose(
-            sorted(sizes[block_type]), sorted(blocks.block_dims(block_type)), atol=1e-9
-        )
+        assert knowledge.classify(blocks.block_dims(block_type)).type == block_type
 
 
 def _at(x, y=0.0, z=0.0, yaw=0.0):

@@ -13,6 +13,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.station.blocks import block_dims, block_types
 
 DEFAULT_TYPES_FILE = Path(__file__).with_name("types.yaml")
 ROOT_TYPE = "element"
@@ -127,6 +128,12 @@ class TypeKnowledge(BaseModel):
         return Classification(type=names[best], confidence=confidence, distance_m=nearest)
 
 
+def model_sizes(hierarchy: dict) -> dict[str, tuple[float, float, float]]:
+    """Reference sizes of the known types that have a block model (the models are the one
+    source of sizes; a types file may still give its own ``sizes``, e.g. in tests)."""
+    return {t: block_dims(t) for t in block_types() if t in hierarchy}
+
+
 def load_types(path: str | Path = DEFAULT_TYPES_FILE) -> TypeKnowledge:
     """Read a types file; a missing or malformed one raises UserInputError naming it."""
     path = Path(path)
@@ -136,6 +143,8 @@ def load_types(path: str | Path = DEFAULT_TYPES_FILE) -> TypeKnowledge:
         raise UserInputError(f"{path}: cannot read ({error.strerror})") from error
     except yaml.YAMLError as error:
         raise UserInputError(f"{path}: not valid YAML ({error})".replace("\n", " ")) from error
+    if isinstance(data, dict) and "sizes" not in data:
+        data = {**data, "sizes": model_sizes(data.get("hierarchy") or {})}
     try:
         return TypeKnowledge.model_validate(data)
     except ValidationError as error:

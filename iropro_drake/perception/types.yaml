@@ -1,6 +1,7 @@
-# Object types the perception knows, their reference sizes (metres, any order: they are
-# compared sorted with sorted measured sizes) and the rules the state is built from.
-# Seeded with the seed system's values.
+# Object types the perception knows and the rules the state is built from. Each type's
+# reference size is read from its model file (models/blocks/<type>.sdf, through
+# iropro_drake.station.blocks): the one source of block sizes. Seeded with the seed
+# system's values.
 
 # Parent of each type; `element` is the root. `obj` is the generic object type (shown to
 # users as OBJECT; PDDL's built-in `object` is never used as a type name).
@@ -13,15 +14,6 @@ hierarchy:
   small_disc: obj
   medium_disc: obj
   large_disc: obj
-
-sizes:
-  cube: [0.066, 0.066, 0.05]
-  base: [0.04, 0.11, 0.04]
-  roof: [0.04, 0.067, 0.05]
-  # Tower-of-Hanoi discs: square plates of three sizes.
-  small_disc: [0.042, 0.042, 0.02]
-  medium_disc: [0.057, 0.057, 0.02]
-  large_disc: [0.07, 0.07, 0.02]
 
 # Typing: nearest reference size (Euclidean distance of sorted sizes) within
 # `cutoff_m`, else `obj`. `sigma_m` is the size measurement noise used to turn distances
