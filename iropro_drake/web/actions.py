@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 from typing import Any
 
 from iropro_drake.errors import UserInputError
@@ -38,6 +39,7 @@ from iropro_drake.planning.model import (
 )
 from iropro_drake.planning.pddl_io import parse_domain, write_domain
 from iropro_drake.planning.problems import load_partial_domain, problem_from_world
+from iropro_drake.planning.words import say, say_object
 from iropro_drake.world import WorldState
 
 # ----------------------------------------------------------------------- documents
@@ -110,30 +112,18 @@ def signature(doc: dict[str, Any]) -> str:
 def term_words(term: str, types: dict[str, str]) -> str:
     if is_variable(term):
         return f"{display_type(types.get(term, PDDL_ROOT_TYPE))} ({term[1:]})"
-    from iropro_drake.planning.hints import say_object
-
     return say_object(term)
 
 
+# A parameter as ``planning.words.say`` writes it (unchanged, e.g. ``?obj``).
+_VARIABLE = re.compile(r"\?[^\s(),]+")
+
+
 def sentence(literal: Literal, types: dict[str, str] | None = None) -> str:
-    """A condition in plain words: "CUBE (obj) is on POSITION (from)"."""
+    """A condition in plain words: "CUBE (obj) is on POSITION (from)" (the planner's
+    ``say``, each parameter named by its type)."""
     types = types or {}
-    args = [term_words(a, types) for a in literal.atom.args]
-    neg = "" if literal.positive else " not"
-    match literal.atom.predicate, len(args):
-        case "on", 2:
-            return f"{args[0]} is{neg} on {args[1]}"
-        case "clear", 1:
-            return f"nothing is on {args[0]}" if literal.positive else f"something is on {args[0]}"
-        case "stackable", 2:
-            return f"{args[0]} can{'' if literal.positive else 'not'} be stacked on {args[1]}"
-        case ("flat" | "thin") as word, 1:
-            return f"{args[0]} is{neg} {word}"
-        case ("reaches_left" | "reaches_right") as word, 1:
-            arm = word.removeprefix("reaches_")
-            return f"the {arm} arm {'reaches' if literal.positive else 'does not reach'} {args[0]}"
-    text = f"{literal.atom.predicate}({', '.join(args)})"
-    return text if literal.positive else f"not {text}"
+    return _VARIABLE.sub(lambda m: term_words(m.group(), types), say(literal))
 
 
 def conditions(doc: dict[str, Any]) -> dict[str, list[dict[str, Any]]]:

@@ -6,6 +6,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from iropro_drake.web.actions import EDIT_OPS
+
 Title = Annotated[str, Field(min_length=1, max_length=80, pattern=r"^[^\x00-\x1f]+$")]
 Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
 PddlText = Annotated[str, Field(min_length=1, max_length=200)]
@@ -96,15 +98,7 @@ class ActionDetail(ActionOut):
 
 
 class EditIn(Strict):
-    op: Literal[
-        "add_precondition",
-        "remove_precondition",
-        "negate_precondition",
-        "add_effect",
-        "remove_effect",
-        "set_type",
-        "rename",
-    ]
+    op: Literal[*EDIT_OPS]
     literal: PddlText | None = None
     positive: bool = True
     parameter: Annotated[str, Field(min_length=2, max_length=65)] | None = None

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from sqlalchemy import delete, func, insert, select, update
-from sqlalchemy.exc import IntegrityError
 
 from iropro_drake.web.store.schema import (
     Conflict,
@@ -16,7 +15,6 @@ from iropro_drake.web.store.schema import (
     action_versions,
     actions,
     check_name,
-    domains,
     log_activity,
     now,
 )
@@ -36,11 +34,8 @@ class ActionRecords(Database):
     # ------------------------------------------------------------------ actions
 
     def actions(self, domain_id: int) -> list[ActionRow]:
-        self.domain(domain_id)
         with self._read() as conn:
-            rows = conn.execute(
-                select(actions).where(actions.c.domain_id == domain_id).order_by(actions.c.name)
-            ).all()
+            rows = self._domain_rows(conn, actions, domain_id, actions.c.name)
             return [self._action_row(conn, r) for r in rows]
 
     def _action_row(self, conn, row) -> ActionRow:
@@ -72,16 +67,15 @@ class ActionRecords(Database):
         check_name(name)
         stamp = now()
         with self._write() as conn:
-            self._exists(conn, domains, domain_id, "domain")
-            try:
-                with conn.begin_nested():
-                    new_id = conn.execute(
-                        insert(actions).values(
-                            domain_id=domain_id, name=name, current=1, created_at=stamp
-                        )
-                    ).inserted_primary_key[0]
-            except IntegrityError:
-                raise Conflict(f"name: there is already an action called {name!r}") from None
+            new_id = self._insert_named(
+                conn,
+                actions,
+                "an action",
+                domain_id=domain_id,
+                name=name,
+                current=1,
+                created_at=stamp,
+            )
             conn.execute(
                 insert(action_versions).values(
                     action_id=new_id, version=1, data=data, note=note, created_at=stamp
@@ -161,7 +155,4 @@ class ActionRecords(Database):
             return [dict(r._mapping) for r in rows]
 
     def delete_action(self, action_id: int) -> None:
-        with self._write() as conn:
-            row = self._exists(conn, actions, action_id, "action")
-            conn.execute(delete(actions).where(actions.c.id == action_id))
-            log_activity(conn, "delete action", row.name, row.domain_id)
+        self._delete_named(actions, action_id, "action")

@@ -5,14 +5,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import delete, insert, select, update
-from sqlalchemy.exc import IntegrityError
+from sqlalchemy import insert, select, update
 
 from iropro_drake.web.store.schema import (
-    Conflict,
     Database,
     check_name,
-    domains,
     execution_events,
     executions,
     log_activity,
@@ -26,11 +23,8 @@ class ProblemRecords(Database):
     # ------------------------------------------------------------------ problems
 
     def problems(self, domain_id: int) -> list[dict]:
-        self.domain(domain_id)
         with self._read() as conn:
-            rows = conn.execute(
-                select(problems).where(problems.c.domain_id == domain_id).order_by(problems.c.id)
-            )
+            rows = self._domain_rows(conn, problems, domain_id, problems.c.id)
             return [dict(r._mapping) for r in rows]
 
     def problem(self, problem_id: int) -> dict:
@@ -41,21 +35,17 @@ class ProblemRecords(Database):
         check_name(name)
         stamp = now()
         with self._write() as conn:
-            self._exists(conn, domains, domain_id, "domain")
-            try:
-                with conn.begin_nested():
-                    new_id = conn.execute(
-                        insert(problems).values(
-                            domain_id=domain_id,
-                            name=name,
-                            world=world,
-                            goals=goals,
-                            created_at=stamp,
-                            updated_at=stamp,
-                        )
-                    ).inserted_primary_key[0]
-            except IntegrityError:
-                raise Conflict(f"name: there is already a problem called {name!r}") from None
+            new_id = self._insert_named(
+                conn,
+                problems,
+                "a problem",
+                domain_id=domain_id,
+                name=name,
+                world=world,
+                goals=goals,
+                created_at=stamp,
+                updated_at=stamp,
+            )
             log_activity(conn, "create problem", name, domain_id)
         return self.problem(new_id)
 
@@ -79,10 +69,7 @@ class ProblemRecords(Database):
         return self.problem(problem_id)
 
     def delete_problem(self, problem_id: int) -> None:
-        with self._write() as conn:
-            row = self._exists(conn, problems, problem_id, "problem")
-            conn.execute(delete(problems).where(problems.c.id == problem_id))
-            log_activity(conn, "delete problem", row.name, row.domain_id)
+        self._delete_named(problems, problem_id, "problem")
 
     # ------------------------------------------------------------------ plans, executions
 

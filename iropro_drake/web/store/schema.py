@@ -25,11 +25,13 @@ from sqlalchemy import (
     Text,
     UniqueConstraint,
     create_engine,
+    delete,
     event,
     insert,
     select,
     text,
 )
+from sqlalchemy.exc import IntegrityError
 
 from iropro_drake.errors import UserInputError
 
@@ -201,6 +203,29 @@ class Database:
         if row is None:
             raise NotFound(f"{what}_id: there is no {what} {row_id}")
         return row
+
+    def _domain_rows(self, conn, table: Table, domain_id: int, order_by) -> list:
+        """The rows of ``table`` in one domain (NotFound when there is no such domain)."""
+        self._exists(conn, domains, domain_id, "domain")
+        query = select(table).where(table.c.domain_id == domain_id).order_by(order_by)
+        return conn.execute(query).all()
+
+    def _insert_named(self, conn, table: Table, what: str, **values) -> int:
+        """Insert a row of an existing domain whose name is unique in it; ``what`` is "an
+        action" or "a problem" for the Conflict that a name already taken raises."""
+        self._exists(conn, domains, values["domain_id"], "domain")
+        try:
+            with conn.begin_nested():
+                return conn.execute(insert(table).values(**values)).inserted_primary_key[0]
+        except IntegrityError:
+            raise Conflict(f"name: there is already {what} called {values['name']!r}") from None
+
+    def _delete_named(self, table: Table, row_id: int, what: str) -> None:
+        """Delete an action or problem (its versions, plans... cascade) and log it."""
+        with self._write() as conn:
+            row = self._exists(conn, table, row_id, what)
+            conn.execute(delete(table).where(table.c.id == row_id))
+            log_activity(conn, f"delete {what}", row.name, row.domain_id)
 
 
 def _configure_sqlite(dbapi_connection, _record) -> None:
