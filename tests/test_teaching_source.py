@@ -69,12 +69,12 @@ def test_desired_starts_at_measured_and_ends_at_last_keyframe_ik(scenario, kinem
     assert np.linalg.norm(np.subtract(X_end.xyz, target.xyz)) < 5e-4
     assert X_end.rotation()[:, 2] @ np.array([0, 0, -1.0]) > np.cos(0.01)
 
-    # Within 0.8 x Baxter's velocity limits and the acceleration limit (4 rad/s^2).
+    # Within 0.9 x Baxter's velocity limits and the acceleration limit (5 rad/s^2).
     times = np.arange(0.0, plan.trajectory.end_time, 0.002)
     velocities = np.array([plan.trajectory.state(t)[1] for t in times])
-    assert np.all(np.abs(velocities) <= 0.8 * kinematics.velocity_limit + 1e-9)
+    assert np.all(np.abs(velocities) <= 0.9 * kinematics.velocity_limit + 1e-9)
     accelerations = np.diff(velocities, axis=0) / 0.002
-    assert np.max(np.abs(accelerations)) <= 4.0 * 1.02
+    assert np.max(np.abs(accelerations)) <= 5.0 * 1.02
 
     # The first retreat after the gripper step (keyframe 2) is a straight line up.
     retreat = next(s for s in plan.trajectory.segments if s.step_index == 2)

@@ -24,22 +24,18 @@ from iropro_drake.world import Landmark, Pose
 CLAW_OPEN_M = CLAW_FULL_OPENING
 CLAW_CLOSED_M = 0.0
 GRIPPER_COMMANDS = {"open": CLAW_OPEN_M, "close": CLAW_CLOSED_M, "on": 1.0, "off": 0.0}
-GRIPPER_DWELL_S = {"claw": 0.6, "suction": 0.35}
-SETTLE_BEFORE_GRIPPER_S = 0.15  # let the arm come to rest before grasping or releasing
+GRIPPER_DWELL_S = {"claw": 0.5, "suction": 0.25}
+SETTLE_BEFORE_GRIPPER_S = 0.1  # let the arm come to rest before grasping or releasing
 INITIAL_GRIPPER = {"claw": CLAW_OPEN_M, "suction": 0.0}
 STRAIGHT_TOLERANCE_M = 0.005  # how far the tool may stray from a straight approach line
 # (the grippers have 18 mm to spare each side of a block; the end poses are exact)
 STRAIGHT_SAMPLES = 9
 # Turns about the tool axis that grip the same: both grippers and a box block are
 # symmetric under a half turn; the round suction cup under any turn (quarter turns tried).
-TOOL_TURNS = {
-    "claw": tuple(Pose.from_xyz_rpy((0, 0, 0), (0, 0, a)) for a in (0.0, np.pi)),
-    "suction": tuple(Pose.from_xyz_rpy((0, 0, 0), (0, 0, a))
-                     for a in (0.0, np.pi, np.pi / 2, -np.pi / 2)),
-}
+TOOL_TURNS = {"claw": (0.0, np.pi), "suction": (0.0, np.pi, np.pi / 2, -np.pi / 2)}
 
 
-def default_limits(kinematics: ArmKinematics, acceleration: float = 4.0) -> Limits:
+def default_limits(kinematics: ArmKinematics, acceleration: float = 5.0) -> Limits:
     return Limits(velocity=kinematics.velocity_limit, acceleration=np.full(7, acceleration))
 
 
@@ -88,14 +84,17 @@ def straight_path(kinematics: ArmKinematics, q_start: np.ndarray, q_end: np.ndar
 
 
 def _solve_keyframe(
-    kinematics: ArmKinematics, target: Pose, seeds: list[np.ndarray], turns: list[Pose]
-) -> tuple[np.ndarray | None, float, Pose | None]:
-    """IK for the first turn of the tool that works (the caller puts the previous
-    keyframe's turn first, so a held block is not spun between keyframes)."""
+    kinematics: ArmKinematics, target: Pose, seeds: list[np.ndarray], turns: list[float]
+) -> tuple[np.ndarray | None, float, float | None]:
+    """IK for the first turn of the tool about its axis that works (the caller puts the
+    previous keyframe's turn first). A turn is mostly the last wrist joint's: each seed is
+    also tried with that joint turned as much."""
     seconds = 0.0
     for turn in turns:
-        for seed in seeds:
-            solution = kinematics.solve(target @ turn, seed)
+        X = target @ Pose.from_xyz_rpy((0.0, 0.0, 0.0), (0.0, 0.0, turn))
+        wrist_turned = [np.concatenate([q[:6], [q[6] + turn]]) for q in seeds] if turn else []
+        for seed in [*seeds, *wrist_turned]:
+            solution = kinematics.solve(X, seed)
             seconds += solution.seconds
             if solution.ok:
                 return solution.q, seconds, turn
@@ -112,14 +111,25 @@ def plan_replay(
     start_time: float = 0.0,
     gripper_start: float | None = None,
 ) -> ReplayPlan:
+    """Plan with one turn of the tool for every keyframe (a held block is never spun),
+    trying each turn the gripper allows; failing that, the keyframes' turns may differ."""
     started = time.perf_counter()
-    plan = _plan_replay(program, binding, q_start, kinematics, limits=limits,
-                        start_time=start_time, gripper_start=gripper_start)
+    all_turns = list(TOOL_TURNS[program.gripper])
+    first = None
+    for turns in [*([t] for t in all_turns), all_turns]:
+        plan = _plan_replay(program, binding, q_start, kinematics, turns, limits=limits,
+                            start_time=start_time, gripper_start=gripper_start)
+        first = first or plan
+        if plan.ok:
+            break
+    else:
+        plan = first  # the reason with the taught turn says best what is wrong
     plan.seconds = time.perf_counter() - started
     return plan
 
 
-def _plan_replay(program, binding, q_start, kinematics, *, limits, start_time, gripper_start):
+def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_time,
+                 gripper_start):
     limits = limits or default_limits(kinematics)
     gripper_start = INITIAL_GRIPPER[program.gripper] if gripper_start is None else gripper_start
     if program.arm != kinematics.arm:
@@ -130,7 +140,6 @@ def _plan_replay(program, binding, q_start, kinematics, *, limits, start_time, g
     q_start = np.asarray(q_start, dtype=float)
     plan = ReplayPlan(Trajectory(start_time, q_start, gripper_start))
     q_prev, first = q_start, True
-    turns = list(TOOL_TURNS[program.gripper])
     for index, step in enumerate(program.steps):
         if isinstance(step, GripperStep):
             command = GRIPPER_COMMANDS[step.action]
@@ -147,7 +156,7 @@ def _plan_replay(program, binding, q_start, kinematics, *, limits, start_time, g
             kinematics, target, [np.array(step.seed), q_prev], turns)
         plan.ik_seconds.append(seconds)
         if turn is not None:
-            turns = [turn, *(t for t in turns if t is not turn)]
+            turns = [turn, *(t for t in turns if t != turn)]
         if q_goal is None:
             return ReplayPlan(None, f"{label}: no IK solution within joint limits",
                               plan.ik_seconds)

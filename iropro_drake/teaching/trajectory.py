@@ -26,7 +26,7 @@ class Limits:
 
     velocity: np.ndarray
     acceleration: np.ndarray
-    velocity_scale: float = 0.8
+    velocity_scale: float = 0.9
     cartesian_speed: float = 0.3  # m/s along straight approach / retreat lines
     min_duration: float = 0.25
 

@@ -34,7 +34,7 @@ from iropro_drake.world import Landmark, WorldState
 log = logging.getLogger(__name__)
 
 PERIOD = 0.05
-SETTLE_S = 0.2  # after an arm's program ends, before the camera looks
+SETTLE_S = 0.15  # after an arm's program ends, before the camera looks
 MAX_EVENTS = 256  # kept in the state; the workcell drains them as they come
 
 

@@ -281,7 +281,17 @@ class Workcell:
     def jog(self, axis: str, step: float) -> Pose:
         """Move the demo arm's tool by ``step`` m along base x/y/z, or turn it by ``step``
         rad about the vertical (yaw); it holds there."""
-        return self.move_to(jogged(self.tool_pose(), axis, step))
+        arm = self._demo_arm()
+        self._set_mode(arm, relaxed=False)
+        return self.move_to(jogged(self._held_tool_pose(arm), axis, step))
+
+    def _held_tool_pose(self, arm: str) -> Pose:
+        """Where the arm is held (its source's target), not where it sags to: jogs from
+        here do not add up the small tracking error of each."""
+        source = self.diagram.GetSubsystemByName(f"{arm}_keyframes")
+        desired = source.GetOutputPort("arm.desired_state").Eval(
+            source.GetMyContextFromRoot(self.context))
+        return self.kinematics[arm].fk(desired[:7])
 
     def gripper(self, action: str) -> None:
         """Claw open/close or suction on/off: done now and recorded in the demo."""
