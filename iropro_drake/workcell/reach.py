@@ -39,7 +39,10 @@ def reaches(kinematics: ArmKinematics, landmark: Landmark, seed: np.ndarray) -> 
     point, yaw = reach_target(landmark, gripper)
     yaws = POSITION_YAWS if landmark.type == POSITION_TYPE else YAW_OFFSETS[gripper]
     for offset in yaws:
-        if kinematics.solve(tool_down_pose(point, yaw + offset), seed).ok:
+        pose = tool_down_pose(point, yaw + offset)
+        # A heading is mostly the last wrist joint's: try the seed turned that way too.
+        turned = np.concatenate([seed[:6], [seed[6] + yaw + offset]])
+        if any(kinematics.solve(pose, s).ok for s in (seed, turned)):
             return True
     return False
 
