@@ -67,6 +67,14 @@ def tool_down_pose(xyz, yaw: float) -> Pose:
     return Pose.from_matrix(X)
 
 
+def wrist_turned(q_arm: np.ndarray, angle: float) -> np.ndarray:
+    """An IK seed for the tool turned ``angle`` about its axis: mostly the last wrist
+    joint's turn, so that joint turned as much."""
+    q = np.asarray(q_arm, dtype=float).copy()
+    q[6] += angle
+    return q
+
+
 def to_rigid_transform(pose: Pose) -> RigidTransform:
     return RigidTransform(pose.matrix())
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from iropro_drake.station.drivers import CLAW_FULL_OPENING
-from iropro_drake.station.kinematics import ArmKinematics
+from iropro_drake.station.kinematics import ArmKinematics, wrist_turned
 from iropro_drake.teaching.anchoring import anchor_label, keyframe_target, missing_roles
 from iropro_drake.teaching.program import GripperStep, Program
 from iropro_drake.teaching.trajectory import JointPath, Limits, Trajectory, segment_duration
@@ -87,13 +87,12 @@ def _solve_keyframe(
     kinematics: ArmKinematics, target: Pose, seeds: list[np.ndarray], turns: list[float]
 ) -> tuple[np.ndarray | None, float, float | None]:
     """IK for the first turn of the tool about its axis that works (the caller puts the
-    previous keyframe's turn first). A turn is mostly the last wrist joint's: each seed is
-    also tried with that joint turned as much."""
+    previous keyframe's turn first); each seed is also tried wrist-turned."""
     seconds = 0.0
     for turn in turns:
         X = target @ Pose.from_xyz_rpy((0.0, 0.0, 0.0), (0.0, 0.0, turn))
-        wrist_turned = [np.concatenate([q[:6], [q[6] + turn]]) for q in seeds] if turn else []
-        for seed in [*seeds, *wrist_turned]:
+        turned = [wrist_turned(q, turn) for q in seeds] if turn else []
+        for seed in [*seeds, *turned]:
             solution = kinematics.solve(X, seed)
             seconds += solution.seconds
             if solution.ok:

@@ -12,16 +12,16 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from iropro_drake.station.kinematics import ArmKinematics, tool_down_pose
+from iropro_drake.station.kinematics import ArmKinematics, tool_down_pose, wrist_turned
+from iropro_drake.teaching.replay import TOOL_TURNS
 from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
 from iropro_drake.world import Landmark
 
 ABOVE_POSITION_M = 0.03  # tool tip above a marked position (where a block is let go)
 CLAW_BELOW_TOP_M = 0.02  # claw tips below a block's top at the grasp
-# The suction cup is round: any heading will do. The claw closes along its y axis:
-# across the block's narrow x side, either way round.
-YAW_OFFSETS = {"suction": (0.0, np.pi / 2, np.pi, -np.pi / 2), "claw": (0.0, np.pi)}
-POSITION_YAWS = (0.0, np.pi / 2, np.pi, -np.pi / 2)
+# Over a block: the turns of the tool that grip the same as the taught one (replay's);
+# over a position any heading will do (quarter turns tried).
+POSITION_YAWS = TOOL_TURNS["suction"]
 
 
 def reach_target(landmark: Landmark, gripper: str) -> tuple[tuple[float, float, float], float]:
@@ -37,11 +37,10 @@ def reach_target(landmark: Landmark, gripper: str) -> tuple[tuple[float, float, 
 def reaches(kinematics: ArmKinematics, landmark: Landmark, seed: np.ndarray) -> bool:
     gripper = GRIPPER_OF_ARM[kinematics.arm]
     point, yaw = reach_target(landmark, gripper)
-    yaws = POSITION_YAWS if landmark.type == POSITION_TYPE else YAW_OFFSETS[gripper]
+    yaws = POSITION_YAWS if landmark.type == POSITION_TYPE else TOOL_TURNS[gripper]
     for offset in yaws:
         pose = tool_down_pose(point, yaw + offset)
-        # A heading is mostly the last wrist joint's: try the seed turned that way too.
-        turned = np.concatenate([seed[:6], [seed[6] + yaw + offset]])
+        turned = wrist_turned(seed, yaw + offset)
         if any(kinematics.solve(pose, s).ok for s in (seed, turned)):
             return True
     return False
