@@ -78,6 +78,16 @@ positions:
 initial_arm_positions:
   left: [0.6, -0.55, 0.0, 1.3, 0.0, 0.8, 0.0]
   right: [-0.6, -0.55, 0.0, 1.3, 0.0, 0.8, 0.0]
+# Where an arm waits between plan steps and after a demonstration, so the head camera sees
+# the table: near the table's side, tool pointing down 0.22 m above the top (left: tool at
+# (0.6, 0.65, 1.0); right: (0.65, -0.55, 1.0)), and no part of the arm in the camera's
+# image even 10 cm nearer the table (tests/test_workcell_sim.py checks the label image). Nearer
+# the marked positions than the start, so each step's trips out and back are shorter.
+# Elbow up, wrist unflipped: replays keep the configuration they come from when they can
+# (teaching/replay.py), so a plan's steps stay in this one.
+clear_view_arm_positions:
+  left: [-0.145, -0.91, -0.013, 1.448, 0.007, 1.034, -0.942]
+  right: [0.34, -0.822, -0.025, 1.494, 0.024, 0.899, 1.091]
 initial_claw_opening: 0.07
 visualization:
   publish_contacts: false

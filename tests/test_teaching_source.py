@@ -11,7 +11,12 @@ from iropro_drake.station.kinematics import arm_kinematics_for
 from iropro_drake.station.scenario import load_scenario
 from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.replay import STRAIGHT_TOLERANCE_M
-from iropro_drake.teaching.source import HaltCommand, KeyframeCommand, KeyframeTrajectorySource
+from iropro_drake.teaching.source import (
+    HaltCommand,
+    JointMoveCommand,
+    KeyframeCommand,
+    KeyframeTrajectorySource,
+)
 from iropro_drake.world import BASE_HEIGHT_M, Landmark, Pose
 
 DOWN = (np.pi, 0.0, 0.0)
@@ -165,3 +170,25 @@ def test_halt_stops_a_running_trajectory_where_it_is(scenario, kinematics):
     assert np.allclose(desired.Eval(context)[7:], 0.0)
     assert np.max(np.abs(halted - moving)) < 0.05
     assert source.GetOutputPort("status").Eval(context) == "halted"
+
+
+def test_joint_move_goes_to_the_configuration_itself(scenario, kinematics):
+    """A joint move ends at its joint positions (not at some IK solution of the same tool
+    pose) and refuses positions outside the arm's limits."""
+    q0 = np.array(scenario.initial_arm_positions["left"])
+    goal = tuple(scenario.clear_view_arm_positions["left"])
+    source, context = make_source(kinematics, JointMoveCommand(q=goal, arm="left"), q0)
+    simulator = Simulator(source, context)
+    simulator.AdvanceTo(0.05)
+    assert source.GetOutputPort("status").Eval(context) == "running 1/1"
+    simulator.AdvanceTo(source.last_plan.trajectory.end_time + 0.05)
+    assert source.GetOutputPort("status").Eval(context) == "done"
+    assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context),
+                       np.concatenate([goal, np.zeros(7)]))
+    outside = (9.0,) * 7
+    source.GetInputPort("command").FixValue(
+        context, AbstractValue.Make(JointMoveCommand(q=outside, arm="left", sequence=1)))
+    simulator.AdvanceTo(simulator.get_context().get_time() + 0.05)
+    assert "not 7 values within the left arm's limits" in source.GetOutputPort(
+        "status").Eval(context)
+    assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context)[:7], goal)

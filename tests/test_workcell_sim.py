@@ -10,6 +10,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
 from iropro_drake.station.kinematics import tool_down_pose
+from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.workcell.execution import replay_step
 from iropro_drake.workcell.results import ReachError
 
@@ -29,6 +30,16 @@ def push(workcell, arm: str, force, seconds: float) -> None:
     port.FixValue(station_context, [applied])
     workcell.advance(seconds)
     port.FixValue(station_context, [])
+
+
+def arm_pixels(workcell, arm: str) -> int:
+    """Pixels of the head camera's label image that show ``arm`` or its gripper."""
+    plant = workcell.plant
+    bodies = [int(b) for name in (f"{arm}_arm", GRIPPER_OF_ARM[arm])
+              for b in plant.GetBodyIndices(plant.GetModelInstanceByName(name))]
+    label = workcell.station.GetOutputPort("camera.label_image").Eval(
+        workcell.station.GetMyContextFromRoot(workcell.context))
+    return int(np.isin(label.data, bodies).sum())
 
 
 def test_jogging_is_precise_and_keyframes_anchor_on_the_nearest_landmark(workcell):
@@ -80,14 +91,19 @@ def test_stop_halts_within_half_a_second_and_resume_replans(workcell, study):
     goals = ["(on cube1 base1)"]
     result = workcell.plan(library, goals)
     workcell.start_execution(library, result.steps, goals)
-    workcell.advance(2.0)
-    moving = workcell.station.GetOutputPort("right_arm.state_measured").Eval(
-        workcell.station.GetMyContextFromRoot(workcell.context))
-    assert np.max(np.abs(moving[7:])) > 0.05
+
+    def right_arm_state():
+        return workcell.station.GetOutputPort("right_arm.state_measured").Eval(
+            workcell.station.GetMyContextFromRoot(workcell.context))
+
+    for _ in range(100):  # stop it in full swing
+        workcell.advance(0.05)
+        if np.max(np.abs(right_arm_state()[7:])) > 0.3:
+            break
+    assert np.max(np.abs(right_arm_state()[7:])) > 0.3
     workcell.stop()
     workcell.advance(0.5)
-    state = workcell.station.GetOutputPort("right_arm.state_measured").Eval(
-        workcell.station.GetMyContextFromRoot(workcell.context))
+    state = right_arm_state()
     assert np.max(np.abs(state[7:])) < 0.02
     assert workcell.state.mode == "stopped"
     q_stopped = state[:7].copy()
@@ -112,3 +128,27 @@ def test_a_replay_is_done_only_when_the_camera_sees_it(workcell, study):
     assert "roof1 is on posc, but it should be on posb" in outcome.reason
     done = workcell.replay(move, {"obj": "cube1", "from": "posm", "to": "posb"})
     assert done.ok and done.status == "done"
+
+
+def test_between_steps_each_arm_waits_where_the_camera_cannot_see_it(workcell, study):
+    """After a step the arm goes to its clear-view pose (that configuration, not another
+    with the same tool pose) and no pixel of it is in the camera's image; over a block
+    it is in the image."""
+    _, library, _, _ = study
+    clear = workcell.scenario.clear_view_arm_positions
+    workcell.reset("task1")
+    outcome = workcell.replay(library.action("move"), {"obj": "base1", "from": "posc",
+                                                        "to": "posm"})
+    assert outcome.ok, outcome.reason
+    assert np.max(np.abs(workcell.joint_positions("right") - clear["right"])) < 0.01
+    assert arm_pixels(workcell, "right") == 0
+    workcell.reset("task6")
+    workcell.start_demo("left", "look")
+    workcell.move_to(tool_down_pose((*C, 0.95), 0.0))
+    assert arm_pixels(workcell, "left") > 1000
+    workcell.cancel_demo()
+    outcome = workcell.replay(library.action("claw_move"), {"obj": "roof1", "from": "posc",
+                                                             "to": "posm"})
+    assert outcome.ok, outcome.reason
+    assert np.max(np.abs(workcell.joint_positions("left") - clear["left"])) < 0.01
+    assert arm_pixels(workcell, "left") == 0

@@ -16,8 +16,7 @@ from workcell_scenes import base_on, teach_move, world
 from iropro_drake.planning.planner import Solved, Unsolvable
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.station.drivers import ArmMode
-from iropro_drake.teaching.program import TORSO, KeyframeStep, Program
-from iropro_drake.teaching.source import HaltCommand, KeyframeCommand
+from iropro_drake.teaching.source import HaltCommand, JointMoveCommand, KeyframeCommand
 from iropro_drake.workcell.execution import parse_goals
 from iropro_drake.workcell.supervisor import (
     ExecuteRequest,
@@ -27,7 +26,6 @@ from iropro_drake.workcell.supervisor import (
     TaskSupervisor,
 )
 from iropro_drake.workcell.taught import ActionLibrary
-from iropro_drake.world import Pose
 
 STEP = PlanStep("move", ("base1", "posc", "posm"))
 BEFORE = world({"posc": ("base1",)}, [base_on("base1", "posc")])
@@ -38,9 +36,7 @@ ELSEWHERE = world({"posb": ("base1",)}, [base_on("base1", "posb")])
 GOALS = parse_goals(["(on base1 posm)"])
 
 
-def park(arm: str) -> Program:
-    step = KeyframeStep(anchor=TORSO, pose=Pose(xyz=(0.5, 0.0, 0.2)), seed=(0.0,) * 7)
-    return Program(name="park", arm=arm, steps=(step,))
+PARK = {"left": (0.1,) * 7, "right": (-0.1,) * 7}
 
 
 class Rig:
@@ -51,7 +47,7 @@ class Rig:
             planner=self._plan, reach=lambda landmarks: {
                 "left": [], "right": [lm.name for lm in landmarks]},
             explain=lambda d, p: "because the test says so",
-            park={"left": park("left"), "right": park("right")})
+            park=PARK)
         self.context = self.system.CreateDefaultContext()
         self.library = ActionLibrary(actions=(taught,))
         self.sequence = 0
@@ -130,7 +126,9 @@ def test_a_step_is_bound_moved_parked_verified_and_done(rig):
     assert rig.run(0.2).mode == "moving"
     rig.set_status("done")
     rig.run(0.06)
-    assert rig.command().program.name == "park" and rig.state.parking
+    assert rig.command() == JointMoveCommand(q=PARK["right"], arm="right",
+                                             sequence=rig.command().sequence)
+    assert rig.state.parking
     rig.set_world(AFTER)
     rig.run(0.6)
     assert rig.state.mode == "done", rig.kinds()

@@ -91,6 +91,8 @@ class Scenario:
     objects: list[SceneObject] = field(default_factory=list)
     # Joint positions (s0 s1 e0 e1 w0 w1 w2) at the start, per arm "left"/"right".
     initial_arm_positions: dict[str, list[float]] = field(default_factory=dict)
+    # Joint positions where an arm waits out of the head camera's view between steps.
+    clear_view_arm_positions: dict[str, list[float]] = field(default_factory=dict)
     # Initial claw opening between the finger pads (m).
     initial_claw_opening: float = 0.07
     visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
@@ -194,11 +196,12 @@ def _validate(scenario, path: Path) -> None:
     for i, pos in enumerate(scenario.positions):
         if len(pos.xy) != 2 or not all(np.isfinite(pos.xy)):
             raise UserInputError(f"{path}: positions[{i}].xy: need two finite numbers")
-    for side, q in scenario.initial_arm_positions.items():
-        if side not in ("left", "right") or len(q) != 7:
-            raise UserInputError(
-                f"{path}: initial_arm_positions.{side}: need 'left'/'right' with 7 values"
-            )
+    for name in ("initial_arm_positions", "clear_view_arm_positions"):
+        for side, q in getattr(scenario, name).items():
+            if side not in ("left", "right") or len(q) != 7:
+                raise UserInputError(
+                    f"{path}: {name}.{side}: need 'left'/'right' with 7 values"
+                )
     for i, directive in enumerate(scenario.directives):
         model = directive.add_model
         if model is not None and not _model_file(model.file).is_file():

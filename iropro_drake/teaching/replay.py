@@ -1,8 +1,9 @@
 """Turn a program and a binding of its roles into a joint trajectory, or a reason it can't.
 
 Everything is solved before any motion: IK for every keyframe (seeded with the demo's
-joints), straight Cartesian lines for the last approach to and the first retreat from
-each gripper step, then timing within the limits. The first failure names the keyframe
+joints and with the previous keyframe's; the solution quicker to reach wins), straight
+Cartesian lines for the last approach to and the first retreat from each gripper step,
+then timing within the limits. The first failure names the keyframe
 and the landmark it is relative to.
 """
 
@@ -25,11 +26,12 @@ CLAW_OPEN_M = CLAW_FULL_OPENING
 CLAW_CLOSED_M = 0.0
 GRIPPER_COMMANDS = {"open": CLAW_OPEN_M, "close": CLAW_CLOSED_M, "on": 1.0, "off": 0.0}
 GRIPPER_DWELL_S = {"claw": 0.5, "suction": 0.25}
-SETTLE_BEFORE_GRIPPER_S = 0.1  # let the arm come to rest before grasping or releasing
+SETTLE_BEFORE_GRIPPER_S = 0.25  # the arm trails its path (PD): let it arrive before gripping
 INITIAL_GRIPPER = {"claw": CLAW_OPEN_M, "suction": 0.0}
 STRAIGHT_TOLERANCE_M = 0.005  # how far the tool may stray from a straight approach line
 # (the grippers have 18 mm to spare each side of a block; the end poses are exact)
-STRAIGHT_SAMPLES = 9
+STRAIGHT_SAMPLES = 17
+STRAIGHT_PIECES = (2, 4, 8)
 # Turns about the tool axis that grip the same: both grippers and a box block are
 # symmetric under a half turn; the round suction cup under any turn (quarter turns tried).
 TOOL_TURNS = {"claw": (0.0, np.pi), "suction": (0.0, np.pi, np.pi / 2, -np.pi / 2)}
@@ -63,41 +65,75 @@ def _straight_into(program: Program, step_index: int, first_keyframe: bool) -> b
 
 
 def straight_path(kinematics: ArmKinematics, q_start: np.ndarray, q_end: np.ndarray):
-    """A joint path whose tool moves on the straight line between the two poses: the
-    joint-space line itself when its tool stays within STRAIGHT_TOLERANCE_M of that line
-    (short approach and retreat moves: smooth and quick), else IK along the line."""
+    """A joint path whose tool stays within STRAIGHT_TOLERANCE_M of the straight line
+    between the two poses: the joint-space line itself when it does (short approach and
+    retreat moves), else a spline through IK points on the line, as few as keep it
+    within (2, 4 then 8 pieces): fewer points, a smoother spline, a quicker move."""
     p0, p1 = (np.asarray(kinematics.fk(q).xyz) for q in (q_start, q_end))
+    path = JointPath(np.vstack([q_start, q_end]))
+    length = float(np.linalg.norm(p1 - p0))
+    for pieces in STRAIGHT_PIECES:
+        if _straying(kinematics, path, p0, p1) <= STRAIGHT_TOLERANCE_M:
+            return path
+        waypoints = kinematics.cartesian_line(
+            q_start, kinematics.fk(q_end), step_m=max(length, 1e-6) / pieces)
+        if waypoints is None:
+            return None
+        path = JointPath(waypoints)
+    return path
+
+
+def _straying(kinematics: ArmKinematics, path: JointPath, p0, p1) -> float:
+    """How far the tool strays from the segment p0-p1 along ``path`` (sampled)."""
     line = p1 - p0
-    length = float(np.linalg.norm(line))
+    length_sq = float(line @ line)
     worst = 0.0
-    for fraction in np.linspace(0.0, 1.0, STRAIGHT_SAMPLES)[1:-1]:
-        p = np.asarray(kinematics.fk(q_start + fraction * (q_end - q_start)).xyz)
-        if length < 1e-9:
-            worst = max(worst, float(np.linalg.norm(p - p0)))
-        else:
-            along = np.clip(np.dot(p - p0, line) / length**2, 0.0, 1.0)
-            worst = max(worst, float(np.linalg.norm(p - (p0 + along * line))))
-    if worst <= STRAIGHT_TOLERANCE_M:
-        return JointPath(np.vstack([q_start, q_end]))
-    waypoints = kinematics.cartesian_line(q_start, kinematics.fk(q_end))
-    return None if waypoints is None else JointPath(waypoints)
+    for s in np.linspace(0.0, 1.0, STRAIGHT_SAMPLES)[1:-1]:
+        p = np.asarray(kinematics.fk(path.value(s)[0]).xyz)
+        along = 0.0 if length_sq < 1e-18 else np.clip((p - p0) @ line / length_sq, 0.0, 1.0)
+        worst = max(worst, float(np.linalg.norm(p - (p0 + along * line))))
+    return worst
 
 
 def _solve_keyframe(
-    kinematics: ArmKinematics, target: Pose, seeds: list[np.ndarray], turns: list[float]
+    kinematics: ArmKinematics, target: Pose, seeds: list[np.ndarray], turns: list[float],
+    travel,
 ) -> tuple[np.ndarray | None, float, float | None]:
     """IK for the first turn of the tool about its axis that works (the caller puts the
-    previous keyframe's turn first); each seed is also tried wrist-turned."""
+    previous keyframe's turn first). Of the solutions from the seeds (the demo's joints
+    and the previous keyframe's), the one ``travel`` says is quickest to reach: the arm
+    does not swing its wrist over when staying as it is also works. The seeds are tried
+    wrist-turned when none works as they are."""
     seconds = 0.0
     for turn in turns:
         X = target @ Pose.from_xyz_rpy((0.0, 0.0, 0.0), (0.0, 0.0, turn))
         turned = [wrist_turned(q, turn) for q in seeds] if turn else []
-        for seed in [*seeds, *turned]:
-            solution = kinematics.solve(X, seed)
-            seconds += solution.seconds
-            if solution.ok:
-                return solution.q, seconds, turn
+        for group in (seeds, turned):
+            found = []
+            for seed in group:
+                solution = kinematics.solve(X, seed)
+                seconds += solution.seconds
+                if solution.ok:
+                    found.append(solution.q)
+            if found:
+                return min(found, key=travel), seconds, turn
     return None, seconds, None
+
+
+def plan_joint_move(q_goal, q_start: np.ndarray, kinematics: ArmKinematics, *,
+                    limits: Limits | None = None, start_time: float = 0.0,
+                    gripper_start: float = 0.0) -> ReplayPlan:
+    """One joint-space motion from ``q_start`` to ``q_goal``, within the limits."""
+    started = time.perf_counter()
+    q_goal = np.asarray(q_goal, dtype=float)
+    if q_goal.shape != (7,) or not kinematics.within_limits(q_goal):
+        return ReplayPlan(None, f"joint positions {np.round(q_goal, 3).tolist()} are not 7 "
+                          f"values within the {kinematics.arm} arm's limits")
+    path = JointPath(np.vstack([np.asarray(q_start, dtype=float), q_goal]))
+    trajectory = Trajectory(start_time, path.start, gripper_start)
+    trajectory.append_path(path, segment_duration(path, limits or default_limits(kinematics)),
+                           0)
+    return ReplayPlan(trajectory, seconds=time.perf_counter() - started)
 
 
 def plan_replay(
@@ -152,7 +188,9 @@ def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_
         )
         target = keyframe_target(program, index, binding)
         q_goal, seconds, turn = _solve_keyframe(
-            kinematics, target, [np.array(step.seed), q_prev], turns)
+            kinematics, target, [np.array(step.seed), q_prev], turns,
+            travel=lambda q, q_from=q_prev: segment_duration(
+                JointPath(np.vstack([q_from, q])), limits))
         plan.ik_seconds.append(seconds)
         if turn is not None:
             turns = [turn, *(t for t in turns if t != turn)]

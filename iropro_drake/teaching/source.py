@@ -12,7 +12,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from iropro_drake.station.drivers import arm_is_relaxed
 from iropro_drake.station.kinematics import ArmKinematics
 from iropro_drake.teaching.program import Program
-from iropro_drake.teaching.replay import INITIAL_GRIPPER, plan_replay
+from iropro_drake.teaching.replay import INITIAL_GRIPPER, plan_joint_move, plan_replay
 from iropro_drake.teaching.trajectory import Limits, Trajectory
 from iropro_drake.world import Landmark
 
@@ -38,6 +38,19 @@ class KeyframeCommand:
 
 
 @dataclass(frozen=True)
+class JointMoveCommand:
+    """Move ``arm`` to the joint positions ``q`` (s0 s1 e0 e1 w0 w1 w2) in one joint-space
+    motion, the gripper as it is: a configuration, not a tool pose, is the goal."""
+
+    q: tuple[float, ...]
+    arm: str
+    sequence: int = 0
+
+    def __deepcopy__(self, memo):
+        return self
+
+
+@dataclass(frozen=True)
 class HaltCommand:
     """Stop where the arm is now (the desired state stops moving) and hold there."""
 
@@ -47,13 +60,16 @@ class HaltCommand:
         return self
 
 
+Command = KeyframeCommand | JointMoveCommand | HaltCommand
+
+
 @dataclass(frozen=True)
 class _Run:
     """What the source is doing; immutable, so cloning the abstract state is free."""
 
     q_hold: np.ndarray | None = None
     gripper_hold: float = 0.0
-    command: KeyframeCommand | None = None
+    command: Command | None = None
     trajectory: Trajectory | None = None
     failure: str | None = None
     step_count: int = 0
@@ -66,8 +82,8 @@ class KeyframeTrajectorySource(LeafSystem):
     """Plans a ``KeyframeCommand`` when it arrives and plays the trajectory.
 
     Input ports:
-      - ``command``: abstract ``KeyframeCommand`` or ``HaltCommand`` (unconnected or
-        unset = hold still).
+      - ``command``: abstract ``KeyframeCommand``, ``JointMoveCommand`` or ``HaltCommand``
+        (unconnected or unset = hold still).
       - ``arm.state_measured``: 14 (the arm's joint positions then velocities).
       - ``arm.mode``: 1, the station's arm mode (``ArmMode``); unconnected = HOLD. While
         RELAXED the arm is dragged by hand: the source follows the measured joints, so
@@ -115,7 +131,7 @@ class KeyframeTrajectorySource(LeafSystem):
         if not self._command.HasValue(context):
             return None
         value = self._command.Eval(context)
-        return value if isinstance(value, KeyframeCommand | HaltCommand) else None
+        return value if isinstance(value, Command) else None
 
     def _relaxed(self, context) -> bool:
         return self._mode.HasValue(context) and arm_is_relaxed(self._mode.Eval(context)[0])
@@ -148,17 +164,22 @@ class KeyframeTrajectorySource(LeafSystem):
             new_run = replace(run, q_hold=q_start)
         state.get_mutable_abstract_state(self._run_index).set_value(new_run)
 
-    def _plan(self, command: KeyframeCommand, q_start, gripper_start, now) -> _Run:
-        steps = len(command.program.steps)
+    def _plan(self, command: KeyframeCommand | JointMoveCommand, q_start, gripper_start,
+              now) -> _Run:
+        joints = isinstance(command, JointMoveCommand)
         base = _Run(q_hold=q_start, gripper_hold=gripper_start, command=command,
-                    step_count=steps)
+                    step_count=1 if joints else len(command.program.steps))
         if command.arm != self._kinematics.arm:
             return replace(base, failure=f"command for the {command.arm} arm; this source "
                             f"drives the {self._kinematics.arm} arm")
-        plan = plan_replay(
-            command.program, command.binding, q_start, self._kinematics,
-            limits=self._limits, start_time=now, gripper_start=gripper_start,
-        )
+        if joints:
+            plan = plan_joint_move(command.q, q_start, self._kinematics, limits=self._limits,
+                                   start_time=now, gripper_start=gripper_start)
+        else:
+            plan = plan_replay(
+                command.program, command.binding, q_start, self._kinematics,
+                limits=self._limits, start_time=now, gripper_start=gripper_start,
+            )
         self.last_plan = plan
         if not plan.ok:
             return replace(base, failure=plan.reason)

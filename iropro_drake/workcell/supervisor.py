@@ -24,7 +24,7 @@ from iropro_drake.planning.planner import Solved
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.station.drivers import ArmMode
 from iropro_drake.teaching.program import Program
-from iropro_drake.teaching.source import HaltCommand, KeyframeCommand
+from iropro_drake.teaching.source import HaltCommand, JointMoveCommand, KeyframeCommand
 from iropro_drake.vocabulary import ARMS
 from iropro_drake.workcell import execution
 from iropro_drake.workcell.execution import BoundStep, Event, StepError
@@ -73,11 +73,20 @@ class ExecuteRequest:
 
 
 @dataclass(frozen=True)
+class ParkRequest:
+    """Move ``arm`` to where it waits, out of the camera's view."""
+
+    sequence: int
+    arm: str
+
+
+@dataclass(frozen=True)
 class StopRequest:
     sequence: int
 
 
-Request = PerceiveRequest | ModeRequest | MotionRequest | ExecuteRequest | StopRequest
+Request = (PerceiveRequest | ModeRequest | MotionRequest | ParkRequest | ExecuteRequest
+           | StopRequest)
 BUSY_MODES = ("moving", "settling", "next", "looking")
 RELOOK_S = 0.3  # a surprise is checked with a second look this much later
 NO_COMMAND = "no command"  # what a command port carries before the first command
@@ -87,12 +96,12 @@ NO_COMMAND = "no command"  # what a command port carries before the first comman
 class SupervisorState:
     mode: str = "idle"  # idle moving settling next looking done failed stopped
     handled: int = -1
-    job: MotionRequest | ExecuteRequest | None = None
+    job: MotionRequest | ParkRequest | ExecuteRequest | None = None
     steps: tuple[PlanStep, ...] = ()
     step_index: int = 0
     replans: int = 0
     bound: BoundStep | None = None
-    parking: bool = False  # the arm is on its way back to its start after a step
+    parking: bool = False  # the arm is on its way out of the camera's view after a step
     relooked: bool = False  # a surprise was looked at twice already
     resume: str = "verify"  # after a second look: "verify" the step or go on to "next"
     commands: tuple = (NO_COMMAND, NO_COMMAND)  # per arm (left, right)
@@ -127,8 +136,8 @@ class TaskSupervisor(LeafSystem):
       camera render) only when the supervisor looks.
       ``left.status``, ``right.status`` (abstract str) from each arm's trajectory source.
     Output ports (from the state alone):
-      ``left.command``, ``right.command`` (abstract KeyframeCommand / HaltCommand, or the
-        string NO_COMMAND before the first).
+      ``left.command``, ``right.command`` (abstract KeyframeCommand / JointMoveCommand /
+        HaltCommand, or the string NO_COMMAND before the first).
       ``left.mode``, ``right.mode`` (1) the station's ``ArmMode`` for each arm.
       ``mental_model`` (abstract list of Landmark): what the supervisor believes, given to
       perception so a block keeps its name when it has moved.
@@ -136,10 +145,12 @@ class TaskSupervisor(LeafSystem):
     """
 
     def __init__(self, *, planner: Planner, reach: Reach, explain: Explain,
-                 park: Mapping[str, Program]):
+                 park: Mapping[str, Sequence[float]]):
+        """``park``: per arm, the joint positions where it waits out of the camera's view
+        (after each step, when a plan fails, on a ``ParkRequest``)."""
         super().__init__()
         self._planner, self._reach, self._explain = planner, reach, explain
-        self._park = dict(park)
+        self._park = {arm: tuple(float(x) for x in q) for arm, q in park.items()}
         self._state = self.DeclareAbstractState(AbstractValue.Make(SupervisorState()))
         ticket = {self.abstract_state_ticket(self._state)}
         self._request = self.DeclareAbstractInputPort("request", AbstractValue.Make(object()))
@@ -212,6 +223,9 @@ class TaskSupervisor(LeafSystem):
         if isinstance(request, MotionRequest):
             st = dataclasses.replace(st, job=request, reason=None)
             return self._send(st, request.program, request.binding, now)
+        if isinstance(request, ParkRequest):
+            return self._send_park(dataclasses.replace(st, job=request, reason=None),
+                                   request.arm, now)
         if isinstance(request, ExecuteRequest):
             st = dataclasses.replace(st, job=request, steps=request.steps, step_index=0,
                                      replans=0, reason=None, bound=None, mode="next")
@@ -225,7 +239,7 @@ class TaskSupervisor(LeafSystem):
         if st.mode == "moving":
             return self._after_status(st, now, look.status(self._job_arm(st)))
         if st.mode == "settling" and now >= st.settle_until:
-            if isinstance(st.job, MotionRequest):
+            if isinstance(st.job, MotionRequest | ParkRequest):
                 return _emit(dataclasses.replace(st, mode="idle"), "moved", now, "arm moved")
             return self._verify(st, now, look.world())
         if st.mode == "next":
@@ -245,10 +259,10 @@ class TaskSupervisor(LeafSystem):
         if status != "done":
             return st
         if st.bound is not None and not st.parking:
-            # The arm goes back to its start, out of the camera's view, before it looks.
+            # The arm goes to where it waits, out of the camera's view, before it looks.
             st = _emit(st, "step_done", now, f"step {st.step_index + 1} done: {st.bound.step}",
                        step=st.step_index)
-            st = self._send(st, self._park[st.bound.taught.arm], {}, now)
+            st = self._send_park(st, st.bound.taught.arm, now)
             return dataclasses.replace(st, parking=True)
         return dataclasses.replace(st, mode="settling", settle_until=now + SETTLE_S,
                                    parking=False)
@@ -330,7 +344,7 @@ class TaskSupervisor(LeafSystem):
         st = dataclasses.replace(st, mode="failed", reason=reason, bound=None, parking=False)
         st = _emit(st, "failed", now, f"failed: {reason}", step=st.step_index)
         if arm is not None and isinstance(st.job, ExecuteRequest):
-            st = self._send(st, self._park[arm], {}, now, mode="failed")
+            st = self._send_park(st, arm, now, mode="failed")
         return st
 
     # ---- helpers ------------------------------------------------------------------------
@@ -343,16 +357,18 @@ class TaskSupervisor(LeafSystem):
             return st.bound.taught.arm
         if isinstance(st.job, MotionRequest):
             return st.job.program.arm
+        if isinstance(st.job, ParkRequest):
+            return st.job.arm
         return None
 
     def _send(self, st, program: Program, binding, now, mode: str = "moving"):
-        count = st.command_count + 1
-        commands = list(st.commands)
-        commands[ARMS.index(program.arm)] = KeyframeCommand(
-            program=program, binding=dict(binding), sequence=count
-        )
-        return dataclasses.replace(st, commands=tuple(commands), command_count=count,
-                                   mode=mode, settle_until=now)
+        command = KeyframeCommand(program=program, binding=dict(binding),
+                                  sequence=st.command_count + 1)
+        return _commanded(st, program.arm, command, now, mode)
+
+    def _send_park(self, st, arm: str, now, mode: str = "moving"):
+        command = JointMoveCommand(q=self._park[arm], arm=arm, sequence=st.command_count + 1)
+        return _commanded(st, arm, command, now, mode)
 
 
 class _Look:
@@ -368,6 +384,13 @@ class _Look:
 
     def status(self, arm: str) -> str:
         return self._system._status[arm].Eval(self._context)
+
+
+def _commanded(st: SupervisorState, arm: str, command, now: float, mode: str):
+    commands = list(st.commands)
+    commands[ARMS.index(arm)] = command
+    return dataclasses.replace(st, commands=tuple(commands), command_count=command.sequence,
+                               mode=mode, settle_until=now)
 
 
 def _objects(world: WorldState) -> tuple[Landmark, ...]:

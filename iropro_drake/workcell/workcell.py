@@ -46,6 +46,7 @@ from iropro_drake.workcell.supervisor import (
     ExecuteRequest,
     ModeRequest,
     MotionRequest,
+    ParkRequest,
     PerceiveRequest,
     StopRequest,
     SupervisorState,
@@ -85,10 +86,10 @@ class Workcell:
         self.kinematics = {arm: arm_kinematics_for(self.scenario, arm, plant) for arm in ARMS}
         self._q0 = {arm: np.array(self.scenario.initial_arm_positions[arm]) for arm in ARMS}
         self._reach_cache = ReachCache(self.kinematics, self._q0)
-        self._park = self._park_programs()
         self.supervisor = TaskSupervisor(
             planner=lambda d, p: solve(d, p, timeout_s=PLANNER_TIMEOUT_S),
-            reach=self.reach, explain=_explain, park=self._park)
+            reach=self.reach, explain=_explain,
+            park=self.scenario.clear_view_arm_positions)
         self.diagram = make_workcell_diagram(
             scenario=self.scenario, stocked=stocked, supervisor=self.supervisor,
             kinematics=self.kinematics, meshcat=self._meshcat)
@@ -97,15 +98,6 @@ class Workcell:
         self.simulator = Simulator(self.diagram)
         if self._meshcat is not None:
             self.simulator.set_target_realtime_rate(1.0)
-
-    def _park_programs(self) -> dict[str, Program]:
-        programs = {}
-        for arm in ARMS:
-            X_WG = self.kinematics[arm].fk(self._q0[arm])
-            step = KeyframeStep(anchor=TORSO, pose=X_W_TORSO.inverse() @ X_WG,
-                                seed=tuple(self._q0[arm].tolist()))
-            programs[arm] = Program(name="park", arm=arm, steps=(step,))
-        return programs
 
     def reach(self, landmarks: Sequence[Landmark]) -> dict[str, list[str]]:
         """For each arm, the landmarks it reaches with its tool pointing down (IK)."""
@@ -275,7 +267,8 @@ class Workcell:
         q = self.joint_positions(arm)
         step = KeyframeStep(anchor=TORSO, pose=X_W_TORSO.inverse() @ pose, seed=tuple(q.tolist()))
         program = Program(name="move_to", arm=arm, steps=(step,))
-        self._run_motion(program, f"the {arm} arm cannot reach {_xyz(pose)}")
+        self._run_motion(lambda seq: MotionRequest(seq, program),
+                         f"the {arm} arm cannot reach {_xyz(pose)}")
         return self.tool_pose(arm)
 
     def jog(self, axis: str, step: float) -> Pose:
@@ -299,7 +292,8 @@ class Workcell:
         self._demo.add_gripper(action)
         self._set_mode(arm, relaxed=False)
         program = Program(name="gripper", arm=arm, steps=(GripperStep(action=action),))
-        self._run_motion(program, f"the {GRIPPER_OF_ARM[arm]} cannot {action}")
+        self._run_motion(lambda seq: MotionRequest(seq, program),
+                         f"the {GRIPPER_OF_ARM[arm]} cannot {action}")
 
     def save_pose(self) -> SavedPose:
         """Record a keyframe where the demo arm's tool is (relative to the nearest
@@ -315,8 +309,9 @@ class Workcell:
         """Perceive the table again (O2) and infer the action: the taught action."""
         arm = self._demo_arm()
         self._set_mode(arm, relaxed=False)
-        # The arm goes back to its start, out of the camera's view, before it looks.
-        self._run_motion(self._park[arm], f"the {arm} arm cannot get back to its start")
+        # The arm goes out of the camera's view before it looks.
+        self._run_motion(lambda seq: ParkRequest(seq, arm),
+                         f"the {arm} arm cannot get out of the camera's view")
         after = self.perceive()
         taught = self._demo.finish(after)
         self._demo = None
@@ -332,8 +327,9 @@ class Workcell:
             raise UserInputError("demo: no demonstration running: start one first")
         return self._demo.arm
 
-    def _run_motion(self, program: Program, what: str) -> None:
-        self._request(lambda seq: MotionRequest(seq, program))
+    def _run_motion(self, make: Callable[[int], object], what: str) -> None:
+        """Move an arm by the request ``make`` makes from a sequence number, and wait."""
+        self._request(make)
         st = self.run_until_idle(MOTION_TIMEOUT_S)
         if st.busy:
             self.stop()
