@@ -176,14 +176,13 @@ def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
     back = ok(client.post(f"{url}/undo"))
     assert [s["kind"] for s in back["steps"]][:2] == ["keyframe", "gripper"]
     roles = {a["label"]: a["value"] for a in back["anchors"]}  # landmark -> program role
-    assert {"base1", "posb", "posc"} <= set(roles)
-    anchored = ok(
-        client.post(f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": roles["posc"]})
-    )
+    assert {"base1", "position B", "position C"} <= set(roles)
+    anchored = ok(client.post(
+        f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": roles["position C"]}))
     assert anchored["steps"][2] == {
         "kind": "keyframe",
-        "text": "move relative to posc",
-        "anchor": roles["posc"],
+        "text": "move relative to position C",
+        "anchor": roles["position C"],
     }
     error(
         client.post(f"{url}/program", json={"op": "reanchor", "index": 1, "anchor": "torso"}),

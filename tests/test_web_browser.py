@@ -163,7 +163,7 @@ def teach_move(ui: Clicks, base: str, name: str = "move", shots: bool = True):
     jog(ui, "0.1", "z-")  # down onto its top
     ui.click("#save-pose")
     page.wait_for_selector("#demo-steps li")
-    assert f"relative to {base}" in page.inner_text("#demo-steps")
+    assert f"relative to BASE {base}" in page.inner_text("#demo-steps")
     ui.click("[data-grip='on']")
     page.wait_for_selector("#demo-steps li:nth-child(2)")
     jog(ui, "0.1", "z+")  # lift it
@@ -171,7 +171,7 @@ def teach_move(ui: Clicks, base: str, name: str = "move", shots: bool = True):
     jog(ui, "0.05", "z-")
     ui.click("#save-pose")
     page.wait_for_selector("#demo-steps li:nth-child(3)")
-    assert "relative to posb" in page.inner_text("#demo-steps")
+    assert "relative to position B" in page.inner_text("#demo-steps")
     ui.click("[data-grip='off']")
     page.wait_for_selector("#demo-steps li:nth-child(4)")
     if shots:

@@ -8,6 +8,7 @@ from typing import Any
 from iropro_drake.planning.edits import parse_literal
 from iropro_drake.planning.hints import say_object
 from iropro_drake.planning.model import PDDL_ROOT_TYPE, Domain, Literal, display_type
+from iropro_drake.positions import position_names
 from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.web import actions as docs
 from iropro_drake.web.store import ActionRow, Store
@@ -42,7 +43,7 @@ def action_out(domain: Domain, row: ActionRow, detail: bool = False, store=None)
         )
     program = doc.get("program") or {}
     taught_on = {r["name"]: r["taught_on"] for r in program.get("roles", [])}
-    anchors = [{"value": role, "label": name} for role, name in taught_on.items()]
+    anchors = [{"value": role, "label": anchor_words(name)} for role, name in taught_on.items()]
     anchors.append({"value": "torso", "label": "Baxter's torso"})
     out = {
         "id": row.id,
@@ -71,8 +72,13 @@ def step_out(step: dict[str, Any], taught_on: dict[str, str]) -> dict[str, Any]:
         return {"kind": "gripper", "text": f"gripper {step.get('action')}", "anchor": None}
     anchor = step.get("anchor", "torso")
     name = taught_on.get(anchor, anchor)
-    label = "Baxter's torso" if anchor == "torso" else name
+    label = "Baxter's torso" if anchor == "torso" else anchor_words(name)
     return {"kind": "keyframe", "text": f"move relative to {label}", "anchor": anchor}
+
+
+def anchor_words(name: str) -> str:
+    """A landmark a pose was taught on, as the page says it: "position C", "cube1"."""
+    return say_object(name) if name in position_names() else name
 
 
 def landmark_label(name: str, type_name: str) -> str:

@@ -446,9 +446,10 @@ async function newActionPage() {
       if (s.kind === "keyframe") {
         const anchor = el("select", { "aria-label": `Pose ${i + 1} is relative to`, "data-anchor": i });
         const names = new Set([s.anchor, "torso", ...seen.map((l) => l.name)]);
-        options(anchor, [...names].map((n) => [n, n === "torso" ? "Baxter's torso" : n]), s.anchor);
+        const words = (n) => (n === "torso" ? "Baxter's torso" : seen.find((l) => l.name === n)?.label || n);
+        options(anchor, [...names].map((n) => [n, words(n)]), s.anchor);
         anchor.addEventListener("change", (e) => edit({ op: "reanchor", index: i, anchor: anchor.value })(e));
-        what = el("span", { class: "text" }, `Pose ${i + 1}, relative to ${s.anchor === "torso" ? "Baxter's torso" : s.anchor} `, anchor);
+        what = el("span", { class: "text" }, `Pose ${i + 1}, relative to ${words(s.anchor)} `, anchor);
       } else {
         what = el("span", { class: "text" }, s.action === "on" ? "Suction on" : s.action === "off" ? "Suction off" : s.action === "close" ? "Close the claw" : "Open the claw");
       }
