@@ -323,16 +323,21 @@ BASES_ON_BASES = [
 ]
 
 
-@pytest.fixture(scope="module")
-def bases_on_bases(base_scenario):
+def rendered_scenes(base_scenario, scenes) -> list:
+    """(scenario, frame) for each list of (type, xy, bottom, yaw) blocks."""
     frames = []
-    for blocks in BASES_ON_BASES:
+    for blocks in scenes:
         scenario = with_objects(base_scenario, [
             (f"{kind}{k}", kind, (*xy, bottom), yaw)
             for k, (kind, xy, bottom, yaw) in enumerate(blocks)
         ])
         frames.append((scenario, render_frame(scenario)))
     return frames
+
+
+@pytest.fixture(scope="module")
+def bases_on_bases(base_scenario):
+    return rendered_scenes(base_scenario, BASES_ON_BASES)
 
 
 @pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
@@ -369,14 +374,7 @@ COVERED = [
 
 @pytest.fixture(scope="module")
 def covered(base_scenario):
-    frames = []
-    for blocks, _ in COVERED:
-        scenario = with_objects(base_scenario, [
-            (f"{kind}{k}", kind, (*xy, bottom), yaw)
-            for k, (kind, xy, bottom, yaw) in enumerate(blocks)
-        ])
-        frames.append((scenario, render_frame(scenario)))
-    return frames
+    return rendered_scenes(base_scenario, [blocks for blocks, _ in COVERED])
 
 
 @pytest.mark.parametrize("noise", [False, True], ids=["clean", "noisy"])
