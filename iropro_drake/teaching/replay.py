@@ -3,8 +3,8 @@
 Everything is solved before any motion: IK for every keyframe (seeded with the demo's
 joints and with the previous keyframe's; the solution quicker to reach wins), straight
 Cartesian lines for the last approach to and the first retreat from each gripper step,
-then timing within the limits. The first failure names the keyframe
-and the landmark it is relative to.
+then timing within the limits. The first failure names the keyframe and the landmark it
+is relative to.
 """
 
 from __future__ import annotations
@@ -69,14 +69,15 @@ def straight_path(kinematics: ArmKinematics, q_start: np.ndarray, q_end: np.ndar
     between the two poses: the joint-space line itself when it does (short approach and
     retreat moves), else a spline through IK points on the line, as few as keep it
     within (2, 4 then 8 pieces): fewer points, a smoother spline, a quicker move."""
-    p0, p1 = (np.asarray(kinematics.fk(q).xyz) for q in (q_start, q_end))
+    X_end = kinematics.fk(q_end)
+    p0, p1 = np.asarray(kinematics.fk(q_start).xyz), np.asarray(X_end.xyz)
     path = JointPath(np.vstack([q_start, q_end]))
     length = float(np.linalg.norm(p1 - p0))
     for pieces in STRAIGHT_PIECES:
         if _straying(kinematics, path, p0, p1) <= STRAIGHT_TOLERANCE_M:
             return path
         waypoints = kinematics.cartesian_line(
-            q_start, kinematics.fk(q_end), step_m=max(length, 1e-6) / pieces)
+            q_start, X_end, step_m=max(length, 1e-6) / pieces)
         if waypoints is None:
             return None
         path = JointPath(waypoints)
