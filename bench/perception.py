@@ -44,6 +44,7 @@ from iropro_drake.perception.knowledge import load_types  # noqa: E402
 from iropro_drake.perception.naming import Detection, assign_names  # noqa: E402
 from iropro_drake.perception.pipeline import add_depth_noise  # noqa: E402
 from iropro_drake.perception.scene import perception_for  # noqa: E402
+from iropro_drake.perception.sensor import KinectModel  # noqa: E402
 from iropro_drake.perception.segmentation import (  # noqa: E402
     EIGHT_CONNECTED,
     clusters,
@@ -57,6 +58,7 @@ from iropro_drake.station.scenario import (  # noqa: E402
 )
 from iropro_drake.station.station import fix_default_inputs, make_station  # noqa: E402
 from iropro_drake.world import Atom  # noqa: E402
+from perception_families import FAMILIES, FamilySampler  # noqa: E402
 
 TYPES = ("cube", "base", "roof")
 SIZES = load_types().sizes  # (x, y, z) of each type, from the one type file
@@ -144,22 +146,16 @@ class SceneSampler:
                 name, xy = self.positions[free[int(rng.integers(len(free)))]]
                 xy = xy + rng.uniform(-0.02, 0.02, 2)
             else:
-                local = rng.uniform(-0.5, 0.5, 2) * (np.asarray(self.table.size) + 0.02)
-                xy = self.table.corners().mean(axis=0) + self._to_world(local)
-            distances = sorted((float(np.linalg.norm(p - xy)), n) for n, p in self.positions)
-            nearest = distances[0] if distances else (np.inf, None)
-            if ON_BAND[0] <= nearest[0] <= ON_BAND[1]:
+                xy = self.random_xy(rng)
+            ok, under = self.support(xy)
+            if not ok:
                 continue
-            if (len(distances) > 1 and nearest[0] <= ON_BAND[1]
-                    and distances[1][0] - nearest[0] < TIE_M):
-                continue  # as near one position as another: which it is on is a toss-up
             if any(np.linalg.norm(xy - c) < radius + r + GAP for c, r in footprints):
                 continue
             blocks = self._stack(rng, column, xy, first)
             if not self._fits(place, blocks):
                 continue
             footprints.append((xy, radius))
-            under = nearest[1] if nearest[0] <= self.on_distance else None
             if under is not None:
                 taken.add(under)
             names = [f"{t}_{first + k}" for k, (t, _) in enumerate(blocks)]
@@ -167,6 +163,24 @@ class SceneSampler:
             return [Block(name, t, X, on, place == "cut")
                     for name, (t, X), on in zip(names, blocks, supports, strict=True)]
         return None
+
+    def random_xy(self, rng) -> np.ndarray:
+        """A point anywhere over the table top (up to 1 cm past its edges)."""
+        local = rng.uniform(-0.5, 0.5, 2) * (np.asarray(self.table.size) + 0.02)
+        return self.table.corners().mean(axis=0) + self._to_world(local)
+
+    def support(self, xy) -> tuple[bool, str | None]:
+        """Whether a column's foot at ``xy`` is unambiguous, and the position it stands
+        on (None: the table): not 0.06-0.08 m from a position (the ``on``
+        threshold makes it a toss-up), not as near two positions (within TIE_M)."""
+        distances = sorted((float(np.linalg.norm(p - xy)), n) for n, p in self.positions)
+        nearest = distances[0] if distances else (np.inf, None)
+        if ON_BAND[0] <= nearest[0] <= ON_BAND[1]:
+            return False, None
+        if (len(distances) > 1 and nearest[0] <= ON_BAND[1]
+                and distances[1][0] - nearest[0] < TIE_M):
+            return False, None
+        return True, (nearest[1] if nearest[0] <= self.on_distance else None)
 
     def _to_world(self, local):
         c, s = np.cos(self.table.yaw), np.sin(self.table.yaw)
@@ -438,56 +452,113 @@ def main() -> None:
     parser.add_argument("--only", type=int, nargs="*", help="run these scene indices only")
     parser.add_argument("--show-failures", action="store_true",
                         help="print each scene not seen exactly to stderr")
+    parser.add_argument("--families", nargs="*", default=[*FAMILIES], choices=[*FAMILIES],
+                        help="issue 20's scene families to run after the random scenes")
+    parser.add_argument("--family-scenes", type=int, default=200, help="scenes per family")
+    parser.add_argument("--no-random", action="store_true", help="skip the random scenes")
+    parser.add_argument("--worst", type=str, help="write each family's worst frame here (.npz)")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     scenario = load_scenario(DIAGRAMS_DIR / "task1.yaml")
     perception = perception_for(scenario)
     renderer = PoolRenderer(scenario)
     sampler = SceneSampler(perception, camera_pose(scenario), SIZES)
-    position_names = [p.name for p in perception.positions]
-    rng = np.random.default_rng(args.seed)
     pipelines = {"ours": perception}
     reference = None if args.no_open3d else open3d_reference(perception)
     if reference is not None:
         pipelines["open3d"] = reference
-    rows = {name: [] for name in (*pipelines, "ours_noisy")}
-    latency = {name: [] for name in rows}
-    cpu = {name: [] for name in rows}
-    frames, places = [], []
+    result = {"bench": "perception"}
     start = time.perf_counter()
-    for index in range(args.scenes):
-        blocks = sampler.scene(rng)
-        if args.only is not None and index not in args.only:
+    if not args.no_random:
+        rng = np.random.default_rng(args.seed)
+        scenes = (sampler.scene(rng) for _ in range(args.scenes))
+        result |= run_scenes("random", scenes, args, perception, pipelines, renderer)
+    families = FamilySampler(sampler, SIZES)
+    worst = {}
+    for k, family in enumerate(args.families):
+        rng = np.random.default_rng([args.seed, k + 1])
+        scenes = (FAMILIES[family](families, rng, i) for i in range(args.family_scenes))
+        result[family] = run_scenes(family, scenes, args, perception, pipelines, renderer,
+                                    worst=worst)
+    if args.worst and worst:
+        np.savez_compressed(args.worst, **{f"{name}_{key}": value for name, frame in
+                                           worst.items() for key, value in frame.items()})
+    result["machine"] = f"{platform.machine()} {os.cpu_count()} cpu, {platform.python_version()}"
+    result["load_average_1min"] = round(os.getloadavg()[0], 2)
+    result["wall_s"] = round(time.perf_counter() - start, 1)
+    print(json.dumps(result))
+
+
+def run_scenes(family, scenes, args, perception, pipelines, renderer, worst=None):
+    """Renders each scene once and runs every pipeline on it, on clean depth and on the
+    noisy frames: ``add_depth_noise`` for the random scenes (``ours_noisy``), the
+    Kinect-like model for the families (``*_kinect``). The summary of each pipeline."""
+    position_names = [p.name for p in perception.positions]
+    noisy = "ours_noisy" if family == "random" else "kinect"
+    kinect = KinectModel()
+    names = [*pipelines, "ours_noisy"] if family == "random" else [
+        *pipelines, *(f"{name}_kinect" for name in pipelines)]
+    rows = {name: [] for name in names}
+    latency = {name: [] for name in names}
+    cpu = {name: [] for name in names}
+    frames, cut = [], 0
+    for index, blocks in enumerate(scenes):
+        if blocks is None or (args.only is not None and index not in args.only):
             continue
-        places.append(sum(b.cut for b in blocks))
+        cut += sum(b.cut for b in blocks)
         truth = truth_atoms(blocks, position_names, perception.knowledge)
         depth, X_WC = renderer.render(blocks)
         frames.append((depth, X_WC))
-        inputs = {name: (pipe, depth) for name, pipe in pipelines.items()}
         noise_rng = np.random.default_rng([args.seed + 1, index])
-        inputs["ours_noisy"] = (perception, add_depth_noise(depth, noise_rng))
+        if noisy == "ours_noisy":
+            inputs = {name: (pipe, depth) for name, pipe in pipelines.items()}
+            inputs["ours_noisy"] = (perception, add_depth_noise(depth, noise_rng))
+        else:
+            noisy_depth = kinect.apply(depth, noise_rng)
+            inputs = {name: (pipe, depth) for name, pipe in pipelines.items()}
+            inputs |= {f"{name}_kinect": (pipe, noisy_depth) for name, pipe in pipelines.items()}
         for name, (pipe, frame_depth) in inputs.items():
             t0, c0 = time.perf_counter(), time.process_time()
             state = pipe.perceive(frame_depth, X_WC)
             latency[name].append(time.perf_counter() - t0)
             cpu[name].append(time.process_time() - c0)
             rows[name].append(score(state, blocks, truth))
-            if args.show_failures and name != "open3d" and not rows[name][-1][5]:
+            failed = not rows[name][-1][5]
+            if args.show_failures and not name.startswith("open3d") and failed:
                 show_failure(index, name, blocks, state, truth)
-    total_s = time.perf_counter() - start
-    result = {"bench": "perception", "scenes": len(frames), "seed": args.seed,
-              "objects": sum(r[1] for r in rows["ours"]), "cut_objects": int(sum(places))}
+            if worst is not None and not name.startswith("open3d"):
+                keep_worst(worst, f"{family}_{name}", rows[name][-1], frame_depth, X_WC,
+                           blocks, state)
+    result = {"scenes": len(frames), "seed": args.seed,
+              "objects": sum(r[1] for r in rows["ours"]), "cut_objects": int(cut)}
     for name in rows:
         result[name] = summary(rows[name], latency[name])
         result[name]["cpu_ms_median"] = round(float(np.median(cpu[name])) * 1000, 2)
-    if "open3d" in pipelines:
-        result["speedup_vs_open3d"] = round(
-            result["open3d"]["latency_ms_median"] / result["ours"]["latency_ms_median"], 2)
-    result["clustering"] = clustering_costs(perception, frames[:50])
-    result["machine"] = f"{platform.machine()} {os.cpu_count()} cpu, {platform.python_version()}"
-    result["load_average_1min"] = round(os.getloadavg()[0], 2)
-    result["wall_s"] = round(total_s, 1)
-    print(json.dumps(result))
+    for suffix in ("", "_kinect"):
+        if f"open3d{suffix}" in rows and f"ours{suffix}" in rows:
+            result[f"speedup_vs_open3d{suffix}"] = round(
+                result[f"open3d{suffix}"]["latency_ms_median"]
+                / result[f"ours{suffix}"]["latency_ms_median"], 2)
+    if family == "random":
+        result["clustering"] = clustering_costs(perception, frames[:50])
+    return result
+
+
+def keep_worst(worst, key, row, depth, X_WC, blocks, state):
+    """Keeps the frame with the most blocks typed wrong (then: state wrong) per run."""
+    badness = (row[1] - row[0], not row[5])
+    if key in worst and tuple(worst[key]["badness"]) >= badness:
+        return
+    seen = [lm for lm in state.landmarks if lm.type != "position"]
+    worst[key] = {
+        "badness": np.array(badness, dtype=int), "depth": depth, "X_WC": X_WC,
+        "true": np.array([[*b.X_WO[:2, 3], np.arctan2(b.X_WO[1, 0], b.X_WO[0, 0])]
+                          for b in blocks]),
+        "true_types": np.array([b.type for b in blocks]),
+        "seen_types": np.array([lm.type for lm in seen]),
+        "seen_poses": np.array([lm.pose.matrix() for lm in seen]).reshape(-1, 4, 4),
+        "seen_dims": np.array([lm.dims for lm in seen]).reshape(-1, 3),
+    }
 
 
 def show_failure(index, name, blocks, state, truth):
@@ -498,7 +569,8 @@ def show_failure(index, name, blocks, state, truth):
               f"{np.degrees(np.arctan2(b.X_WO[1, 0], b.X_WO[0, 0])):.0f}" for b in blocks]
     lines += [f"  seen {lm.name} {lm.type} {lm.type_confidence:.2f}"
               f"{' cut' if lm.partly_out_of_view else ''} at {np.round(lm.pose.xyz, 3).tolist()}"
-              f" dims {np.round(np.multiply(lm.dims, 1000)).tolist()}" for lm in seen]
+              f" dims {np.round(np.multiply(lm.dims, 1000)).tolist()}"
+              f"{' (' + lm.reason + ')' if lm.reason else ''}" for lm in seen]
     lines += [f"  on seen: {sorted(a.to_pddl() for a in state.atoms if a.predicate == 'on')}",
               f"  on true: {sorted(a.to_pddl() for a in truth if a.predicate == 'on')}"]
     print("\n".join(lines), file=sys.stderr)

@@ -108,6 +108,8 @@ class Landmark(BaseModel):
     ``dims`` is (x, y, z) with x <= y and z the height. ``partly_out_of_view``: the block
     runs past the edge of what the camera sees, so ``dims`` and ``pose`` describe only
     the part seen and the type is the generic one, with a low ``type_confidence``.
+    ``reason``: why a block is reported as the generic type (OBJECT), in plain words
+    (e.g. two explanations of what it is fit about as well); empty otherwise.
     """
 
     model_config = ConfigDict(frozen=True)
@@ -118,6 +120,7 @@ class Landmark(BaseModel):
     dims: Vec3
     type_confidence: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
     partly_out_of_view: bool = False
+    reason: Annotated[str, Field(max_length=200)] = ""
 
 
 class Atom(BaseModel):

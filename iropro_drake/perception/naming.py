@@ -22,6 +22,7 @@ class Detection:
     X_WB: np.ndarray
     dims: tuple[float, float, float]
     partly_out_of_view: bool = False
+    reason: str = ""
 
     def landmark(self, name: str) -> Landmark:
         return Landmark(
@@ -31,6 +32,7 @@ class Detection:
             dims=tuple(float(v) for v in self.dims),
             type_confidence=float(np.clip(self.confidence, 0.0, 1.0)),
             partly_out_of_view=self.partly_out_of_view,
+            reason=self.reason,
         )
 
 

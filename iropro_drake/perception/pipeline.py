@@ -10,6 +10,7 @@ reads it from the scenario): every block resting on it is searched for, wherever
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from itertools import permutations
 
 import numpy as np
@@ -28,9 +29,14 @@ from iropro_drake.perception.naming import Detection, assign_names
 from iropro_drake.perception.predicates import state_atoms
 from iropro_drake.perception.segmentation import (
     Box,
+    Explanation,
     SegmentationConfig,
-    boxes_in_frame,
+    Shape,
+    box_from_rectangle,
+    boxes_of_clusters,
+    clusters,
     completed_under,
+    explain_region,
     grounded,
     merge_fragments,
     object_mask,
@@ -46,6 +52,8 @@ IMAGE_EDGE_PX = 2
 UNSURE = 0.5
 # ... and its type, inferred from a size partly hidden, at most this confidence.
 INFERRED_CONFIDENCE = 0.7
+# A top that is not flat (a ROOF) rises this much from its eaves to its ridge.
+ROOF_RISE_M = 0.02
 
 
 class PerceptionConfig(BaseModel):
@@ -111,6 +119,7 @@ class Perception:
         self.table_z_prior = float(table.z)
         self._rays = pixel_rays(intrinsics)
         self._view_cache: tuple[bytes, tuple[slice, slice, np.ndarray]] | None = None
+        self._shape_cache: list[Shape] | None = None
 
     def detect(self, depth: np.ndarray, X_WC: np.ndarray) -> tuple[list[Detection], Plane]:
         """Typed boxes seen in one frame (unnamed) and the fitted table plane."""
@@ -148,7 +157,13 @@ class Perception:
         at_edge = self._image_edge(rows, cols)
         inner = margin - self.config.region_edge_m
         at_edge.flat[above] |= ~self.table.inside(above_xy, inner)
-        boxes = boxes_in_frame(points_at, heights, mask, plane, seg, occluded, at_edge)
+        basis = plane.basis()
+
+        def uv(pixels: np.ndarray) -> np.ndarray:
+            return points_at(pixels) @ basis[:2].T
+
+        groups = clusters(mask, heights, uv, seg, at_edge)
+        boxes = boxes_of_clusters(groups, uv, heights, plane, seg, occluded, at_edge)
         boxes = merge_fragments(
             boxes, plane, join_gap=seg.join_gap_m, tolerance=self.config.contact_tolerance_m
         )
@@ -156,7 +171,49 @@ class Perception:
         boxes = without_overlapped(boxes, self.config.contact_tolerance_m)
         boxes = completed_under(boxes, plane, self.config.contact_tolerance_m)
         boxes = grounded(boxes, self.config.contact_tolerance_m)
+        boxes = self._split_merged(boxes, groups, uv, heights, plane, occluded)
         return [d for box in boxes for d in self._typed(box, X_WC[:3, 3])], plane
+
+    def _explained(self, box: Box) -> bool:
+        """Whether one known block (or a stack of identical ones) explains the box."""
+        if box.cut or box.covered or box.reason:
+            return True
+        return self._typed(box, np.zeros(3))[0].type != OBJECT_TYPE
+
+    def _split_merged(self, boxes, groups, uv, heights, plane, occluded) -> list[Box]:
+        """Each cluster of blocks on the table that one known block cannot explain,
+        explained by several known blocks (``segmentation.explain``), or left as one
+        OBJECT with the reason. Clusters taller than the tallest known block (stacks)
+        are left as they are."""
+        tallest = max(size[2] for size in self.knowledge.sizes.values())
+        tol = self.config.contact_tolerance_m
+        out = list(boxes)
+        flat_heights = heights.ravel()
+        for index in sorted({b.cluster for b in boxes if not self._explained(b)} - {-1}):
+            own = [b for b in out if b.cluster == index]
+            if any(b.cut or b.bottom > tol or b.top > tallest + tol for b in own):
+                continue
+            pixels = groups[index]
+            verdict = explain_region(uv(pixels), flat_heights[pixels], self._shapes(), occluded)
+            if isinstance(verdict, Explanation):
+                found = [replace(box_from_rectangle(p.rectangle, 0.0, p.shape.height, plane),
+                                 cluster=index) for p in verdict.blocks]
+            else:
+                found = [replace(b, reason=verdict.reason) for b in own]
+            out = [b for b in out if b.cluster != index] + found
+        return out
+
+    def _shapes(self) -> list[Shape]:
+        """The catalogue as seen from above: each sized type's footprint, height, top."""
+        if self._shape_cache is None:
+            shapes = []
+            for name, dims in sorted(self.knowledge.sizes.items()):
+                x, y = sorted(dims[:2])
+                flat = self.knowledge.is_flat(name)
+                eave = dims[2] if flat else dims[2] - ROOF_RISE_M
+                shapes.append(Shape(name, (x, y), dims[2], flat, eave))
+            self._shape_cache = shapes
+        return self._shape_cache
 
     def _image_edge(self, rows: slice, cols: slice) -> np.ndarray:
         """Pixels of the searched window near the image border (where a block seen may
@@ -208,9 +265,9 @@ class Perception:
         (one top visible, e.g. a cube on a cube) is split into them, for types that may
         stand on their own kind. A cut box is the generic type: what is seen of it may
         match another type's size."""
-        if box.cut:
+        if box.cut or box.reason:
             confidence = self.knowledge.typing.object_confidence
-            return [Detection(OBJECT_TYPE, confidence, box.X_WB, box.dims, True)]
+            return [Detection(OBJECT_TYPE, confidence, box.X_WB, box.dims, box.cut, box.reason)]
         verdict = self.knowledge.classify(box.dims)
         if box.covered and verdict.confidence < UNSURE:
             refit = self._refit_hidden_side(box, p_WC)

@@ -12,6 +12,7 @@ from iropro_drake.perception.segmentation.boxes import (
     box_from_rectangle,
     box_gap,
     boxes_in_frame,
+    boxes_of_clusters,
     completed_under,
     footprint_corners,
     grounded,
@@ -21,6 +22,13 @@ from iropro_drake.perception.segmentation.boxes import (
     without_overlapped,
 )
 from iropro_drake.perception.segmentation.clusters import clusters, object_mask
+from iropro_drake.perception.segmentation.explain import (
+    Explanation,
+    Placed,
+    Refusal,
+    Shape,
+    explain_region,
+)
 from iropro_drake.perception.segmentation.config import EIGHT_CONNECTED, SegmentationConfig
 from iropro_drake.perception.segmentation.rectangles import Rectangle, min_area_rectangle
 from iropro_drake.perception.segmentation.stacks import Part, split_stack
@@ -28,14 +36,20 @@ from iropro_drake.perception.segmentation.stacks import Part, split_stack
 __all__ = [
     "EIGHT_CONNECTED",
     "Box",
+    "Explanation",
     "Part",
+    "Placed",
     "Rectangle",
+    "Refusal",
     "SegmentationConfig",
+    "Shape",
     "box_from_rectangle",
     "box_gap",
     "boxes_in_frame",
+    "boxes_of_clusters",
     "clusters",
     "completed_under",
+    "explain_region",
     "footprint_corners",
     "grounded",
     "holds_centre",

@@ -10,6 +10,7 @@ from iropro_drake.perception.geometry import Plane
 from iropro_drake.perception.segmentation.clusters import clusters
 from iropro_drake.perception.segmentation.config import (
     Occlusion,
+    PlaneCoordinates,
     PointsAt,
     SegmentationConfig,
 )
@@ -37,6 +38,8 @@ class Box:
     table plane. ``cut``: part of it may lie beyond what the camera sees (its cluster
     reaches the image's or the table region's edge), so ``dims`` are only what is seen.
     ``covered``: something stands on it, hiding part of it (see ``stacks.Part``).
+    ``cluster``: the index of the cluster it was seen in (-1: made of several).
+    ``reason``: why it is left as one unknown object (empty when it is not).
     """
 
     X_WB: np.ndarray
@@ -45,6 +48,8 @@ class Box:
     top: float
     cut: bool = False
     covered: bool = False
+    cluster: int = -1
+    reason: str = ""
 
 
 def boxes_in_frame(
@@ -64,18 +69,32 @@ def boxes_in_frame(
     that reaches one is ``cut``.
     """
     basis = plane.basis()
-    flat_heights = heights.ravel()
 
     def uv(pixels: np.ndarray) -> np.ndarray:
         return points_at(pixels) @ basis[:2].T
 
+    groups = clusters(mask, heights, uv, config, at_edge)
+    return boxes_of_clusters(groups, uv, heights, plane, config, occluded, at_edge)
+
+
+def boxes_of_clusters(
+    groups: list[np.ndarray],
+    uv: PlaneCoordinates,
+    heights: np.ndarray,
+    plane: Plane,
+    config: SegmentationConfig,
+    occluded: Occlusion | None = None,
+    at_edge: np.ndarray | None = None,
+) -> list[Box]:
+    """The boxes of each cluster (flat pixel indices), each knowing its cluster's index."""
+    flat_heights = heights.ravel()
     boxes: list[Box] = []
     edge = None if at_edge is None else at_edge.ravel()
-    for pixels in clusters(mask, heights, uv, config, at_edge):
+    for index, pixels in enumerate(groups):
         cut = edge is not None and bool(edge[pixels].any())
         for part in split_stack(uv(pixels), flat_heights[pixels], config, occluded):
             box = box_from_rectangle(part.rectangle, part.bottom, part.top, plane)
-            boxes.append(replace(box, cut=cut, covered=part.covered))
+            boxes.append(replace(box, cut=cut, covered=part.covered, cluster=index))
     return boxes
 
 
@@ -121,7 +140,7 @@ def merged_box(a: Box, b: Box, plane: Plane) -> Box:
     corners = np.vstack([footprint_corners(a), footprint_corners(b)]) @ basis[:2].T
     rectangle = min_area_rectangle(corners)
     box = box_from_rectangle(rectangle, min(a.bottom, b.bottom), max(a.top, b.top), plane)
-    return replace(box, cut=a.cut or b.cut)
+    return replace(box, cut=a.cut or b.cut, cluster=a.cluster if a.cluster == b.cluster else -1)
 
 
 def extended_box(larger: Box, piece: Box) -> Box | None:
@@ -195,7 +214,8 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
                                a.dims[0] * a.dims[1] + b.dims[0] * b.dims[1] + hidden)
                 fits = [u for u in unions if u is not None and u.dims[0] * u.dims[1] <= area]
                 if fits:
-                    boxes[i] = fits[0]
+                    boxes[i] = replace(
+                        fits[0], cluster=a.cluster if a.cluster == b.cluster else -1)
                     del boxes[j]
                     merged = True
                     break
