@@ -37,9 +37,16 @@ def rectangle_corners(r: Rectangle) -> np.ndarray:
 
 
 def gap(a: Rectangle, b: Rectangle) -> float:
-    """Distance between two rectangles (0 when they overlap)."""
-    return float(min(distance_to_rectangle(rectangle_corners(a), b).min(),
-                     distance_to_rectangle(rectangle_corners(b), a).min()))
+    """Distance between two rectangles (0 when they overlap: no side of either separates
+    them)."""
+    corners_a, corners_b = rectangle_corners(a), rectangle_corners(b)
+    for r in (a, b):
+        for axis in (r.axis, np.array([-r.axis[1], r.axis[0]])):
+            pa, pb = corners_a @ axis, corners_b @ axis
+            if pa.max() < pb.min() or pb.max() < pa.min():
+                return float(min(distance_to_rectangle(corners_a, b).min(),
+                                 distance_to_rectangle(corners_b, a).min()))
+    return 0.0
 
 
 def at_gap(fixed: Rectangle, size, yaw: float, direction: float, wanted: float) -> np.ndarray:

@@ -40,6 +40,7 @@ from iropro_drake.perception.segmentation import (
     grounded,
     merge_fragments,
     object_mask,
+    region_levels,
     without_overlapped,
 )
 from iropro_drake.world import Landmark, WorldState
@@ -171,33 +172,34 @@ class Perception:
         boxes = without_overlapped(boxes, self.config.contact_tolerance_m)
         boxes = completed_under(boxes, plane, self.config.contact_tolerance_m)
         boxes = grounded(boxes, self.config.contact_tolerance_m)
-        boxes = self._split_merged(boxes, groups, uv, heights, plane, occluded)
+        boxes = self._split_merged(boxes, groups, uv, heights, plane, occluded, X_WC[:3, 3])
         return [d for box in boxes for d in self._typed(box, X_WC[:3, 3])], plane
 
-    def _explained(self, box: Box) -> bool:
+    def _explained(self, box: Box, p_WC: np.ndarray) -> bool:
         """Whether one known block (or a stack of identical ones) explains the box."""
-        if box.cut or box.covered or box.reason:
+        if box.cut or box.reason:
             return True
-        return self._typed(box, np.zeros(3))[0].type != OBJECT_TYPE
+        return self._typed(box, p_WC)[0].type != OBJECT_TYPE
 
-    def _split_merged(self, boxes, groups, uv, heights, plane, occluded) -> list[Box]:
-        """Each cluster of blocks on the table that one known block cannot explain,
-        explained by several known blocks (``segmentation.explain``), or left as one
-        OBJECT with the reason. Clusters taller than the tallest known block (stacks)
-        are left as they are."""
-        tallest = max(size[2] for size in self.knowledge.sizes.values())
+    def _split_merged(self, boxes, groups, uv, heights, plane, occluded, p_WC) -> list[Box]:
+        """Each cluster that one known block per box cannot explain, explained by
+        several known blocks (``segmentation.explain``), or left as one OBJECT with the
+        reason. A cluster cut by the edge of the view is left as it is."""
         tol = self.config.contact_tolerance_m
         out = list(boxes)
         flat_heights = heights.ravel()
-        for index in sorted({b.cluster for b in boxes if not self._explained(b)} - {-1}):
+        seg = self.config.segmentation
+        for index in sorted({b.cluster for b in boxes if not self._explained(b, p_WC)} - {-1}):
             own = [b for b in out if b.cluster == index]
-            if any(b.cut or b.bottom > tol or b.top > tallest + tol for b in own):
+            if any(b.cut for b in own):
                 continue
-            pixels = groups[index]
-            verdict = explain_region(uv(pixels), flat_heights[pixels], self._shapes(), occluded)
+            uv_k, h_k = uv(groups[index]), flat_heights[groups[index]]
+            levels = region_levels(uv_k, h_k, seg)
+            verdict = explain_region(uv_k, h_k, self._shapes(), levels, occluded)
             if isinstance(verdict, Explanation):
-                found = [replace(box_from_rectangle(p.rectangle, 0.0, p.shape.height, plane),
+                found = [replace(box_from_rectangle(p.rectangle, p.bottom, p.top, plane),
                                  cluster=index) for p in verdict.blocks]
+                found = [replace(b, bottom=0.0) if b.bottom <= tol else b for b in found]
             else:
                 found = [replace(b, reason=verdict.reason) for b in own]
             out = [b for b in out if b.cluster != index] + found
@@ -211,7 +213,8 @@ class Perception:
                 x, y = sorted(dims[:2])
                 flat = self.knowledge.is_flat(name)
                 eave = dims[2] if flat else dims[2] - ROOF_RISE_M
-                shapes.append(Shape(name, (x, y), dims[2], flat, eave))
+                on_itself = self.knowledge.can_stack(name, name)
+                shapes.append(Shape(name, (x, y), dims[2], flat, eave, on_itself))
             self._shape_cache = shapes
         return self._shape_cache
 

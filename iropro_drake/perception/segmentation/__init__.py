@@ -31,7 +31,7 @@ from iropro_drake.perception.segmentation.explain import (
 )
 from iropro_drake.perception.segmentation.config import EIGHT_CONNECTED, SegmentationConfig
 from iropro_drake.perception.segmentation.rectangles import Rectangle, min_area_rectangle
-from iropro_drake.perception.segmentation.stacks import Part, split_stack
+from iropro_drake.perception.segmentation.stacks import Part, region_levels, split_stack
 
 __all__ = [
     "EIGHT_CONNECTED",
@@ -57,6 +57,7 @@ __all__ = [
     "merged_box",
     "min_area_rectangle",
     "object_mask",
+    "region_levels",
     "split_stack",
     "without_overlapped",
 ]

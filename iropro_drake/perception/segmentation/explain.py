@@ -24,21 +24,29 @@ import numpy as np
 from scipy import ndimage
 
 from iropro_drake.perception.segmentation.config import Occlusion
-from iropro_drake.perception.segmentation.rectangles import Rectangle
+from iropro_drake.perception.segmentation.rectangles import (
+    Rectangle,
+    distance_to_rectangle,
+    min_area_rectangle,
+)
 
 CELL_M = 0.004  # the height map's cell
 TOP_BELOW_M = 0.006  # a flat top's cells lie this far below its height at most
 TOP_ABOVE_M = 0.005  # ... and this far above it
-MIN_FILL = 0.6  # a window is a block when its consistent cells fill this share of it
+MIN_FILL = 0.5  # a window is a block when its fitting cells fill this share of it
 LEFT_CELLS = 24  # peeling stops when fewer cells than this are left unexplained
 ANGLE_PEAKS = 3  # orientations tried (strongest gradient directions) at most
-PEAK_SHARE = 0.35  # ... each at least this share of the strongest one
+PEAK_SHARE = 0.2  # ... each at least this share of the strongest one
+MAX_ANGLES = 4  # orientations tried in all (the levels' own first)
 MAX_BLOCKS = 4  # a region holds at most this many blocks
 CLOSE_RESIDUAL_M = 0.0008  # two explanations this close (mean residual) are a toss-up
 MAX_RESIDUAL_M = 0.012  # an explanation worse than this explains nothing
 RESIDUAL_CAP_M = 0.02  # a cell's residual counts at most this much
+MIN_EVIDENCE = 0.2  # ... and cells not under a placed block make this share of it
+COVERED = 0.4  # the score of a footprint cell under a block already placed on it
+UNSEEN = -0.5  # the score of a footprint cell the camera should have seen but did not
 RIVALS = 1  # other first blocks tried for a rival explanation
-PLAUSIBLE_SHARE = 0.5  # a shape is tried where its top could fill this share of it
+PLAUSIBLE_SHARE = 0.12  # a shape is tried where its top could fill this share of it
 
 
 @dataclass(frozen=True)
@@ -51,6 +59,7 @@ class Shape:
     height: float
     flat: bool = True
     eave: float = 0.0
+    on_itself: bool = False  # may stand on a block of its own type
 
     def profile(self, local: np.ndarray) -> np.ndarray:
         """Top heights at footprint-local points (N, 2) (x across, y along)."""
@@ -62,10 +71,16 @@ class Shape:
 
 @dataclass(frozen=True)
 class Placed:
-    """A catalogue block placed: its shape and footprint rectangle in plane coordinates."""
+    """A catalogue block placed: its shape, footprint rectangle in plane coordinates and
+    the height of its bottom above the table."""
 
     shape: Shape
     rectangle: Rectangle
+    bottom: float = 0.0
+
+    @property
+    def top(self) -> float:
+        return self.bottom + self.shape.height
 
 
 @dataclass(frozen=True)
@@ -112,7 +127,7 @@ def edge_angles(uv: np.ndarray, h: np.ndarray, peaks: int = ANGLE_PEAKS) -> list
     """The region's strongest edge directions modulo 90° (radians, in [0, π/2)): the
     gradient of its height map, histogrammed in 1° bins weighted by strength."""
     grid = height_grid(uv, h, 0.0)
-    heights = np.where(np.isfinite(grid.heights), np.clip(grid.heights, 0.0, 0.06), 0.0)
+    heights = np.where(np.isfinite(grid.heights), np.clip(grid.heights, 0.0, 0.2), 0.0)
     gx, gy = ndimage.sobel(heights, 0), ndimage.sobel(heights, 1)
     strength = np.hypot(gx, gy).ravel()
     angle = np.mod(np.arctan2(gy, gx).ravel(), np.pi / 2)
@@ -127,16 +142,48 @@ def edge_angles(uv: np.ndarray, h: np.ndarray, peaks: int = ANGLE_PEAKS) -> list
     return [np.radians(index + 0.5) for index in found]
 
 
-def _consistent(heights: np.ndarray, shape: Shape) -> np.ndarray:
-    """+1 where a cell may be on the shape's top, -1 where it cannot lie in its
-    footprint (something taller, or lower than any of its top but above the table),
-    0 where nothing was seen."""
+def _band_angles(uv, h, shapes: list[Shape], levels: list[float]) -> list[float]:
+    """The orientation of the points at each flat level and at the region's top (the
+    smallest rectangle around them), modulo 90°: one block's top gives its yaw."""
+    tops = [*levels, float(np.quantile(h, 0.99))]
+    angles = []
+    for top in sorted(tops, reverse=True):
+        band = uv[np.abs(h - top) <= TOP_ABOVE_M]
+        rectangle = min_area_rectangle(band) if len(band) >= 3 else None
+        if rectangle is not None:
+            angles.append(float(np.mod(np.arctan2(rectangle.axis[1], rectangle.axis[0]),
+                                       np.pi / 2)))
+    return angles
+
+
+def _distinct(angles: list[float], apart: float = np.radians(3.0)) -> list[float]:
+    """The angles (mod 90°) in order, without those within ``apart`` of an earlier one."""
+    out: list[float] = []
+    for angle in angles:
+        if all(min(abs(angle - a), np.pi / 2 - abs(angle - a)) > apart for a in out):
+            out.append(angle)
+    return out
+
+
+def _consistent(heights: np.ndarray, shape: Shape, top: float, below: np.ndarray,
+                beside: np.ndarray, lowest: float, in_view: np.ndarray) -> np.ndarray:
+    """Per cell, how well it fits the shape with its top at ``top``: +1 on its top; COVERED
+    under a block already placed that may stand on it (``below``: placed blocks'
+    bottoms reach no lower than this top); 0 where nothing was seen that the camera
+    cannot see at this top, or where something taller that could stand on it was seen;
+    -0.5 where the camera would have seen its top (``in_view``) but saw nothing; -0.3 lower than its top (its sides, seen at
+    its rim); -1 where another placed block stands beside it (``beside``) or something
+    taller that cannot stand on it is seen."""
     seen = np.isfinite(heights)
-    low = (shape.height if shape.flat else shape.eave) - TOP_BELOW_M
-    top = seen & (heights >= low) & (heights <= shape.height + TOP_ABOVE_M)
-    score = np.where(top, 1.0, np.where(seen, -1.0, 0.0))
-    # A block's sides are seen at its footprint's rim, below its top: a mild cost only.
-    score[seen & (heights < low)] = -0.3
+    low = top - shape.height + (shape.eave if not shape.flat else shape.height) - TOP_BELOW_M
+    with np.errstate(invalid="ignore"):
+        on_top = seen & (heights >= low) & (heights <= top + TOP_ABOVE_M)
+        taller = seen & (heights > top + TOP_ABOVE_M)
+    score = np.where(on_top, 1.0, np.where(seen, -0.3, np.where(in_view, UNSEEN, 0.0)))
+    with np.errstate(invalid="ignore"):
+        score[taller] = np.where(heights[taller] >= top + lowest - TOP_BELOW_M, 0.0, -1.0)
+    score[below] = COVERED
+    score[beside] = -1.0
     return score
 
 
@@ -145,7 +192,8 @@ def _integral(score: np.ndarray, pad: int) -> np.ndarray:
     rows, cols = score.shape
     integral = np.zeros((rows + 2 * pad + 1, cols + 2 * pad + 1))
     integral[pad + 1: pad + 1 + rows, pad + 1: pad + 1 + cols] = score.cumsum(0).cumsum(1)
-    integral[pad + 1 + rows:, pad + 1: pad + 1 + cols] = integral[pad + rows, pad + 1: pad + 1 + cols]
+    integral[pad + 1 + rows:, pad + 1: pad + 1 + cols] = integral[pad + rows,
+                                                                  pad + 1: pad + 1 + cols]
     integral[:, pad + 1 + cols:] = integral[:, pad + cols: pad + cols + 1]
     return integral
 
@@ -162,39 +210,101 @@ class _Candidate:
     placed: Placed
 
 
-def _best_windows(grids: list[_Grid], taken: list[np.ndarray], shapes: list[Shape]):
-    """For each grid and shape (both ways round), the window holding most consistent
-    cells, cells already explained (``taken``, per grid) counting against it."""
-    out = []
-    pad = max(round(max(shape.size) / CELL_M) for shape in shapes)
-    for grid, used in zip(grids, taken, strict=True):
-        frame = grid.frame()
-        for shape in shapes:
-            score = _consistent(grid.heights, shape)
-            score[used] = -1.0
-            integral = _integral(score, pad)
-            for turned in (False, True):
-                w, l = shape.size[::-1] if turned else shape.size
-                rows, cols = max(1, round(w / CELL_M)), max(1, round(l / CELL_M))
-                sums = _window_sums(integral, rows, cols)
-                index = np.unravel_index(int(np.argmax(sums)), sums.shape)
-                if sums[index] < MIN_FILL * rows * cols:
-                    continue
-                corner = (np.asarray(index) - pad) * CELL_M + grid.origin
-                centre = (corner + np.array([rows, cols]) * CELL_M / 2.0) @ frame
-                axis = frame[1] if turned else frame[0]
-                out.append(_Candidate(float(sums[index]),
-                                      Placed(shape, Rectangle(centre, axis, shape.size))))
-    return out
+@dataclass(frozen=True)
+class _Slot:
+    """A shape with its top at one height (a flat level, or a block's height above one)."""
+
+    shape: Shape
+    top: float
 
 
-def _mark(grids: list[_Grid], taken: list[np.ndarray], placed: Placed, grow: float) -> None:
-    """Marks the cells of each grid inside the placed footprint (grown by ``grow``)."""
-    for grid, used in zip(grids, taken, strict=True):
-        rows, cols = np.indices(grid.heights.shape)
-        centres = (np.stack([rows, cols], -1) + 0.5) * CELL_M + grid.origin
-        local = (centres @ grid.frame() - placed.rectangle.centre) @ _axes(placed.rectangle).T
-        used |= np.all(np.abs(local) <= np.asarray(placed.shape.size) / 2.0 + grow, axis=-1)
+class _Peeling:
+    """The region's grids and what the blocks placed so far cover on each."""
+
+    def __init__(self, grids: list[_Grid], slots: list[_Slot], lowest: float,
+                 occluded: Occlusion | None = None, in_view: dict | None = None):
+        self.grids, self.slots, self.lowest = grids, slots, lowest
+        self.occluded = occluded
+        # Shared by the peelings of one region: the camera's view does not change.
+        self._in_view: dict[tuple[int, float], np.ndarray] = {} if in_view is None else in_view
+        self.centres = [(np.stack(np.indices(g.heights.shape), -1) + 0.5) * CELL_M + g.origin
+                        for g in grids]
+        # Per grid: the lowest bottom and highest top of the placed blocks over each cell.
+        self.bottoms = [np.full(g.heights.shape, np.inf) for g in grids]
+        self.tops = [np.full(g.heights.shape, -np.inf) for g in grids]
+        self.blocks: list[Placed] = []
+
+    def place(self, placed: Placed) -> None:
+        self.blocks.append(placed)
+        for grid, centres, bottoms, tops in zip(self.grids, self.centres, self.bottoms,
+                                                self.tops, strict=True):
+            local = (centres @ grid.frame() - placed.rectangle.centre) @ _axes(placed.rectangle).T
+            inside = np.all(np.abs(local) <= np.asarray(placed.shape.size) / 2.0 + CELL_M / 2,
+                            axis=-1)
+            bottoms[inside] = np.minimum(bottoms[inside], placed.bottom)
+            tops[inside] = np.maximum(tops[inside], placed.top)
+
+    def in_view(self, k: int, top: float) -> np.ndarray:
+        """Cells of grid ``k`` not seen whose point at height ``top`` the camera sees
+        (nothing nearer hides it); none without an occlusion test."""
+        key = (k, top)
+        if key not in self._in_view:
+            grid = self.grids[k]
+            unseen = ~np.isfinite(grid.heights)
+            visible = np.zeros(unseen.shape, dtype=bool)
+            if self.occluded is not None and unseen.any():
+                uv = self.centres[k][unseen] @ grid.frame()
+                visible[unseen] = ~self.occluded(uv, np.full(len(uv), top))
+            self._in_view[key] = visible
+        return self._in_view[key]
+
+    def left(self) -> int:
+        """Cells seen that no placed block covers (the fewest over the grids)."""
+        return min(int((np.isfinite(g.heights) & ~np.isfinite(t)).sum())
+                   for g, t in zip(self.grids, self.tops, strict=True))
+
+    def candidates(self) -> list[_Candidate]:
+        """For each grid and slot (both ways round), the window holding most cells that
+        fit it, if they fill MIN_FILL of it."""
+        out = []
+        pad = max(round(max(slot.shape.size) / CELL_M) for slot in self.slots)
+        for k, (grid, bottoms, tops) in enumerate(
+                zip(self.grids, self.bottoms, self.tops, strict=True)):
+            frame = grid.frame()
+            for slot in self.slots:
+                covered = np.isfinite(tops)
+                below = covered & (bottoms >= slot.top - TOP_BELOW_M)
+                bottom = slot.top - slot.shape.height
+                under = covered & (tops <= bottom + TOP_BELOW_M)  # it may stand on them
+                score = _consistent(grid.heights, slot.shape, slot.top, below,
+                                    covered & ~below & ~under, self.lowest,
+                                    self.in_view(k, slot.top - slot.shape.height
+                                                 + slot.shape.eave if not slot.shape.flat
+                                                 else slot.top))
+                # Cells under a placed block say nothing of this one's top: its fill is
+                # taken over the others (the informative cells), its rank counts them.
+                evidence = np.where(below, 0.0, score)
+                integral = _integral(score, pad)
+                integral_evidence = _integral(evidence, pad)
+                integral_informative = _integral((evidence != 0).astype(float), pad)
+                for turned in (False, True):
+                    w, l = slot.shape.size[::-1] if turned else slot.shape.size
+                    rows, cols = max(1, round(w / CELL_M)), max(1, round(l / CELL_M))
+                    sums = _window_sums(integral, rows, cols)
+                    index = np.unravel_index(int(np.argmax(sums)), sums.shape)
+                    informative = _window_sums(integral_informative, rows, cols)[index]
+                    shown = _window_sums(integral_evidence, rows, cols)[index]
+                    if (informative < MIN_EVIDENCE * rows * cols
+                            or shown < MIN_FILL * informative):
+                        continue
+                    corner = (np.asarray(index) - pad) * CELL_M + grid.origin
+                    centre = (corner + np.array([rows, cols]) * CELL_M / 2.0) @ frame
+                    axis = frame[1] if turned else frame[0]
+                    bottom = slot.top - slot.shape.height
+                    rectangle = Rectangle(centre, axis, slot.shape.size)
+                    out.append(_Candidate(float(sums[index]),
+                                          Placed(slot.shape, rectangle, bottom)))
+        return out
 
 
 def _axes(rectangle: Rectangle) -> np.ndarray:
@@ -203,24 +313,53 @@ def _axes(rectangle: Rectangle) -> np.ndarray:
     return np.array([a, (-a[1], a[0])])
 
 
-def peel(grids: list[_Grid], shapes: list[Shape], first: Placed | None = None):
-    """Blocks placed greedily, largest consistent window first (``first`` forced)."""
-    taken = [np.zeros(g.heights.shape, dtype=bool) for g in grids]
-    blocks: list[Placed] = []
-    while len(blocks) < MAX_BLOCKS:
-        if first is not None and not blocks:
+def peel(grids: list[_Grid], slots: list[_Slot], first: Placed | None = None,
+         lowest: float = 0.02, occluded: Occlusion | None = None,
+         in_view: dict | None = None) -> list[Placed]:
+    """Blocks placed greedily, the window holding most fitting cells first (``first``
+    forced), until few cells are left."""
+    peeling = _Peeling(grids, slots, lowest, occluded, in_view)
+    while len(peeling.blocks) < MAX_BLOCKS:
+        if first is not None and not peeling.blocks:
             choice = first
         else:
-            candidates = _best_windows(grids, taken, shapes)
+            candidates = peeling.candidates()
             if not candidates:
                 break
             choice = max(candidates, key=lambda c: c.score).placed
-        blocks.append(choice)
-        _mark(grids, taken, choice, grow=CELL_M)
-        left = [np.isfinite(g.heights) & ~used for g, used in zip(grids, taken, strict=True)]
-        if min(int(x.sum()) for x in left) < LEFT_CELLS:
+        peeling.place(choice)
+        if peeling.left() < LEFT_CELLS:
             break
-    return blocks
+    return peeling.blocks
+
+
+def supported(blocks: list[Placed], tolerance: float = TOP_BELOW_M) -> bool:
+    """Whether every block stands on the table or on a block whose top meets its bottom
+    and whose footprint holds its centre."""
+    for block in blocks:
+        if block.bottom <= tolerance:
+            continue
+        if not any(abs(other.top - block.bottom) <= tolerance and distance_to_rectangle(
+                block.rectangle.centre[None], other.rectangle)[0] == 0.0
+                   for other in blocks if other is not block):
+            return False
+    return True
+
+
+def with_hidden(blocks: list[Placed]) -> list[Placed]:
+    """The blocks, and under each that stands on nothing seen at a height of whole
+    blocks of its own type (a type that may stand on its kind), those blocks: a block
+    on an identical one hides it but for its sides."""
+    out = list(blocks)
+    for block in blocks:
+        if supported([block, *[b for b in out if b is not block]]) or not block.shape.on_itself:
+            continue
+        count = block.bottom / block.shape.height
+        if abs(count - round(count)) * block.shape.height > TOP_BELOW_M / 2 or round(count) < 1:
+            continue
+        out += [Placed(block.shape, block.rectangle, k * block.shape.height)
+                for k in range(round(count))]
+    return out
 
 
 def residual(uv, h, blocks, occluded: Occlusion | None) -> float:
@@ -234,7 +373,8 @@ def residual(uv, h, blocks, occluded: Occlusion | None) -> float:
     for placed in blocks:
         local = (centres - placed.rectangle.centre) @ _axes(placed.rectangle).T
         inside = np.all(np.abs(local) <= np.asarray(placed.shape.size) / 2.0, axis=1)
-        predicted[inside] = np.maximum(predicted[inside], placed.shape.profile(local[inside]))
+        tops = placed.bottom + placed.shape.profile(local[inside])
+        predicted[inside] = np.maximum(predicted[inside], tops)
     observed = grid.heights.ravel()
     errors = np.full(len(centres), np.nan)
     both = seen.ravel() & np.isfinite(predicted)
@@ -250,54 +390,72 @@ def residual(uv, h, blocks, occluded: Occlusion | None) -> float:
     return float(np.nanmean(errors))
 
 
-def explain_region(uv, h, shapes: list[Shape], occluded: Occlusion | None = None):
+def explain_region(uv, h, shapes: list[Shape], levels: list[float],
+                   occluded: Occlusion | None = None):
     """The blocks that explain a region best, or a Refusal saying why none is chosen.
-    Only shapes no taller than the region's top (with a margin) are tried."""
-    grids = [height_grid(uv, h, angle) for angle in edge_angles(uv, h)]
-    shapes = _plausible(grids[0], shapes)
-    if not shapes:
+
+    ``levels`` are the heights of the flat tops seen in it. Explanations are peeled from
+    the best window and from the best windows of other types (RIVALS); of those whose
+    blocks all stand on something, the least residual wins, unless one with other types
+    comes within CLOSE_RESIDUAL_M of it."""
+    angles = _distinct([*_band_angles(uv, h, shapes, levels), *edge_angles(uv, h)])
+    grids = [height_grid(uv, h, angle) for angle in angles[:MAX_ANGLES]]
+    slots = _slots(grids[0], shapes, levels)
+    if not slots:
         return Refusal("no known block's top is seen in it")
-    best = peel(grids, shapes)
-    if not best:
-        return Refusal("no known block fits its shape")
-    best_residual = residual(uv, h, best, occluded)
-    if best_residual > MAX_RESIDUAL_M:
+    lowest = min(shape.height for shape in shapes)
+    in_view: dict = {}
+    first = sorted(_Peeling(grids, slots, lowest, occluded, in_view).candidates(),
+                   key=lambda c: -c.score)
+    starts, types = [], set()
+    for candidate in first:
+        if candidate.placed.shape.type not in types:
+            starts.append(candidate.placed)
+            types.add(candidate.placed.shape.type)
+        if len(starts) > RIVALS:
+            break
+    found = [with_hidden(peel(grids, slots, start, lowest, occluded, in_view))
+             for start in starts]
+    explained = sorted((Explanation(tuple(b), residual(uv, h, b, occluded))
+                        for b in found if b and supported(b)), key=lambda e: e.residual)
+    if not explained:
+        return Refusal("what it stands on cannot be made out" if found
+                       else "no known block fits its shape")
+    best = explained[0]
+    if best.residual > MAX_RESIDUAL_M:
         return Refusal(f"no set of known blocks fits its shape (best off by "
-                       f"{best_residual * 1000:.1f} mm)")
-    rival = _rival(uv, h, grids, shapes, best, occluded)
-    if rival is not None and rival.residual - best_residual < CLOSE_RESIDUAL_M:
-        return Refusal(f"it could be {_describe(best)} or {_describe(rival.blocks)}")
-    return Explanation(tuple(best), best_residual)
+                       f"{best.residual * 1000:.1f} mm)")
+    kinds = _kinds(best.blocks)
+    rival = next((e for e in explained[1:] if _kinds(e.blocks) != kinds), None)
+    if rival is not None and rival.residual - best.residual < CLOSE_RESIDUAL_M:
+        return Refusal(f"it could be {_describe(best.blocks)} or {_describe(rival.blocks)}")
+    return best
 
 
-def _plausible(grid: _Grid, shapes: list[Shape]) -> list[Shape]:
-    """The shapes whose top could cover at least half their footprint's cells here."""
+def _kinds(blocks) -> list[str]:
+    return sorted(b.shape.type for b in blocks)
+
+
+def _slots(grid: _Grid, shapes: list[Shape], levels: list[float]) -> list[_Slot]:
+    """Where each shape's top may be: its height above the table, above a flat level, or
+    (a type that stands on its own kind) above hidden blocks of its type; only where the
+    region shows enough cells at that top or above it."""
     out = []
+    seen = grid.heights[np.isfinite(grid.heights)]
+    highest = float(seen.max()) + TOP_ABOVE_M
     for shape in shapes:
+        bottoms = {0.0, *levels}
+        if shape.on_itself:
+            bottoms |= {k * shape.height for k in range(1, int(highest / shape.height))}
         cells = shape.size[0] * shape.size[1] / CELL_M**2
-        if (_consistent(grid.heights, shape) > 0).sum() >= PLAUSIBLE_SHARE * cells:
-            out.append(shape)
+        for top in sorted({round(shape.height + bottom, 3) for bottom in bottoms}):
+            if top > highest:
+                continue
+            low = top - shape.height + (shape.height if shape.flat else shape.eave)
+            at_top = (seen >= low - TOP_BELOW_M) & (seen <= top + TOP_ABOVE_M)
+            if at_top.sum() >= PLAUSIBLE_SHARE * cells:
+                out.append(_Slot(shape, top))
     return out
-
-
-def _rival(uv, h, grids, shapes, best, occluded) -> Explanation | None:
-    """The best explanation that starts from another block than ``best`` does (another
-    type, or the same one turned 90° or placed elsewhere), if any differs in its types."""
-    taken = [np.zeros(g.heights.shape, dtype=bool) for g in grids]
-    first = best[0]
-    others = [c for c in _best_windows(grids, taken, shapes) if not _same(c.placed, first)]
-    rivals = []
-    for candidate in sorted(others, key=lambda c: -c.score)[:RIVALS]:
-        blocks = peel(grids, shapes, first=candidate.placed)
-        if sorted(b.shape.type for b in blocks) != sorted(b.shape.type for b in best):
-            rivals.append(Explanation(tuple(blocks), residual(uv, h, blocks, occluded)))
-    return min(rivals, key=lambda e: e.residual, default=None)
-
-
-def _same(a: Placed, b: Placed, distance: float = 0.01) -> bool:
-    aligned = abs(float(a.rectangle.axis @ b.rectangle.axis)) > np.cos(np.radians(10))
-    near = np.linalg.norm(a.rectangle.centre - b.rectangle.centre) < distance
-    return a.shape.type == b.shape.type and aligned and near
 
 
 def _describe(blocks) -> str:

@@ -55,11 +55,7 @@ def split_stack(
     under another is partly hidden by it; with ``occluded`` (which plane points the
     camera cannot see) its hidden far side is completed (see ``_complete_hidden``).
     """
-    cells = np.floor((uv - uv.min(axis=0)) / config.cell_m).astype(np.int64)
-    shape = tuple(cells.max(axis=0) + 1)
-    height_map = np.full(shape, -np.inf)
-    order = np.argsort(h)  # later writes win: each cell keeps its highest point
-    height_map[cells[order, 0], cells[order, 1]] = h[order]
+    height_map, cells = top_down_heights(uv, h, config.cell_m)
     occupied = np.isfinite(height_map)
     flat = ~sloped_cells(height_map, config)[occupied]
     bounds, peaked = _height_bounds(height_map[occupied], flat, h, config)
@@ -209,6 +205,23 @@ def _complete_hidden(
     if size[0] <= size[1]:
         return Rectangle(centre, axes[0], (size[0], size[1]))
     return Rectangle(centre, axes[1], (size[1], size[0]))
+
+
+def region_levels(uv: np.ndarray, h: np.ndarray, config: SegmentationConfig) -> list[float]:
+    """Heights of the flat tops in a region's points (see ``flat_levels``)."""
+    height_map = top_down_heights(uv, h, config.cell_m)[0]
+    occupied = np.isfinite(height_map)
+    flat = ~sloped_cells(height_map, config)[occupied]
+    return flat_levels(height_map[occupied], config, flat)
+
+
+def top_down_heights(uv: np.ndarray, h: np.ndarray, cell: float):
+    """The highest point per cell of a grid over the points, and each point's cell."""
+    cells = np.floor((uv - uv.min(axis=0)) / cell).astype(np.int64)
+    height_map = np.full(tuple(cells.max(axis=0) + 1), -np.inf)
+    order = np.argsort(h)  # later writes win: each cell keeps its highest point
+    height_map[cells[order, 0], cells[order, 1]] = h[order]
+    return height_map, cells
 
 
 def sloped_cells(height_map: np.ndarray, config: SegmentationConfig) -> np.ndarray:
