@@ -166,7 +166,8 @@ class Perception:
         groups = clusters(mask, heights, uv, seg, at_edge)
         boxes = boxes_of_clusters(groups, uv, heights, plane, seg, occluded, at_edge)
         boxes = merge_fragments(
-            boxes, plane, join_gap=seg.join_gap_m, tolerance=self.config.contact_tolerance_m
+            boxes, plane, join_gap=seg.join_gap_m, tolerance=self.config.contact_tolerance_m,
+            whole=self._whole,
         )
         boxes = [box for box in boxes if box.dims[0] >= self.config.min_object_side_m]
         boxes = without_overlapped(boxes, self.config.contact_tolerance_m)
@@ -175,6 +176,11 @@ class Perception:
         boxes = self._split_merged(boxes, groups, uv, heights, plane, occluded, X_WC[:3, 3])
         return [d for box in boxes for d in self._typed(box, X_WC[:3, 3])], plane
 
+    def _whole(self, box: Box) -> bool:
+        """Whether a box is the size of a known block, sure of it (not a fragment)."""
+        verdict = self.knowledge.classify(box.dims)
+        return verdict.type != OBJECT_TYPE and verdict.confidence >= UNSURE
+
     def _explained(self, box: Box, p_WC: np.ndarray) -> bool:
         """Whether one known block (or a stack of identical ones) explains the box."""
         if box.cut or box.reason:
@@ -182,27 +188,30 @@ class Perception:
         return self._typed(box, p_WC)[0].type != OBJECT_TYPE
 
     def _split_merged(self, boxes, groups, uv, heights, plane, occluded, p_WC) -> list[Box]:
-        """Each cluster that one known block per box cannot explain, explained by
-        several known blocks (``segmentation.explain``), or left as one OBJECT with the
-        reason. A cluster cut by the edge of the view is left as it is."""
+        """The clusters of each box that one known block (or a stack of identical ones)
+        cannot explain, with the clusters joined to them by other boxes, explained by
+        several known blocks (``segmentation.explain``), or left as OBJECTs with the
+        reason. Clusters cut by the edge of the view are left as they are."""
         tol = self.config.contact_tolerance_m
-        out = list(boxes)
         flat_heights = heights.ravel()
         seg = self.config.segmentation
-        for index in sorted({b.cluster for b in boxes if not self._explained(b, p_WC)} - {-1}):
-            own = [b for b in out if b.cluster == index]
+        out = list(boxes)
+        for group in _joined([b.clusters for b in boxes if not self._explained(b, p_WC)],
+                             [b.clusters for b in boxes]):
+            own = [b for b in out if b.clusters & group]
             if any(b.cut for b in own):
                 continue
-            uv_k, h_k = uv(groups[index]), flat_heights[groups[index]]
+            pixels = np.concatenate([groups[k] for k in sorted(group)])
+            uv_k, h_k = uv(pixels), flat_heights[pixels]
             levels = region_levels(uv_k, h_k, seg)
             verdict = explain_region(uv_k, h_k, self._shapes(), levels, occluded)
             if isinstance(verdict, Explanation):
                 found = [replace(box_from_rectangle(p.rectangle, p.bottom, p.top, plane),
-                                 cluster=index) for p in verdict.blocks]
+                                 clusters=group) for p in verdict.blocks]
                 found = [replace(b, bottom=0.0) if b.bottom <= tol else b for b in found]
             else:
                 found = [replace(b, reason=verdict.reason) for b in own]
-            out = [b for b in out if b.cluster != index] + found
+            out = [b for b in out if not b.clusters & group] + found
         return out
 
     def _shapes(self) -> list[Shape]:
@@ -371,6 +380,24 @@ class Perception:
         rows = slice(int(np.clip(np.floor(v.min()), 0, K.height)),
                      int(np.clip(np.ceil(v.max()) + 1, 0, K.height)))
         return rows, cols
+
+
+def _joined(unexplained: list[frozenset[int]], every: list[frozenset[int]]):
+    """The sets of clusters to explain together: each unexplained box's clusters, with
+    those any box shares with them (transitively)."""
+    groups: list[frozenset[int]] = []
+    for seed in unexplained:
+        group = set(seed)
+        grown = True
+        while grown:
+            grown = False
+            for clusters in every:
+                if clusters & group and not clusters <= group:
+                    group |= clusters
+                    grown = True
+        if not any(group <= g for g in groups):
+            groups = [g for g in groups if not g <= group] + [frozenset(group)]
+    return groups
 
 
 def _occlusion_test(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -38,7 +39,7 @@ class Box:
     table plane. ``cut``: part of it may lie beyond what the camera sees (its cluster
     reaches the image's or the table region's edge), so ``dims`` are only what is seen.
     ``covered``: something stands on it, hiding part of it (see ``stacks.Part``).
-    ``cluster``: the index of the cluster it was seen in (-1: made of several).
+    ``clusters``: the indices of the clusters it was seen in (several once joined).
     ``reason``: why it is left as one unknown object (empty when it is not).
     """
 
@@ -48,7 +49,7 @@ class Box:
     top: float
     cut: bool = False
     covered: bool = False
-    cluster: int = -1
+    clusters: frozenset[int] = frozenset()
     reason: str = ""
 
 
@@ -94,7 +95,7 @@ def boxes_of_clusters(
         cut = edge is not None and bool(edge[pixels].any())
         for part in split_stack(uv(pixels), flat_heights[pixels], config, occluded):
             box = box_from_rectangle(part.rectangle, part.bottom, part.top, plane)
-            boxes.append(replace(box, cut=cut, covered=part.covered, cluster=index))
+            boxes.append(replace(box, cut=cut, covered=part.covered, clusters=frozenset([index])))
     return boxes
 
 
@@ -140,7 +141,7 @@ def merged_box(a: Box, b: Box, plane: Plane) -> Box:
     corners = np.vstack([footprint_corners(a), footprint_corners(b)]) @ basis[:2].T
     rectangle = min_area_rectangle(corners)
     box = box_from_rectangle(rectangle, min(a.bottom, b.bottom), max(a.top, b.top), plane)
-    return replace(box, cut=a.cut or b.cut, cluster=a.cluster if a.cluster == b.cluster else -1)
+    return replace(box, cut=a.cut or b.cut, clusters=a.clusters | b.clusters)
 
 
 def extended_box(larger: Box, piece: Box) -> Box | None:
@@ -171,7 +172,8 @@ def extended_box(larger: Box, piece: Box) -> Box | None:
     return replace(larger, X_WB=X_WB, dims=dims, cut=larger.cut or piece.cut)
 
 
-def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, tolerance: float):
+def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, tolerance: float,
+                    whole: Callable[[Box], bool] | None = None):
     """Joins pieces of one block that an object on it cut apart in the image.
 
     Two boxes spanning the same heights (within ``tolerance``), less than ``join_gap``
@@ -181,7 +183,8 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
     far more. When a box stands over the space between them, they may lie as far apart
     as that box is long, and grow by BRIDGED_GROWTH or to their areas and its together
     (both ends of a block seen, its middle hidden). A fragment
-    whose centre lies inside the larger box is absorbed by it unchanged.
+    whose centre lies inside the larger box is absorbed by it unchanged. Two boxes of
+    different clusters that are each a whole known block (``whole``) stay apart.
     """
     boxes = list(boxes)
     merged = True
@@ -191,6 +194,9 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
             for j in range(i + 1, len(boxes)):
                 a, b = boxes[i], boxes[j]
                 if abs(a.bottom - b.bottom) > tolerance or abs(a.top - b.top) > tolerance:
+                    continue
+                if (whole is not None and not a.clusters & b.clusters
+                        and whole(a) and whole(b)):
                     continue
                 larger, smaller = sorted((a, b), key=lambda x: x.dims[0] * x.dims[1])[::-1]
                 bridges = [
@@ -214,8 +220,7 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
                                a.dims[0] * a.dims[1] + b.dims[0] * b.dims[1] + hidden)
                 fits = [u for u in unions if u is not None and u.dims[0] * u.dims[1] <= area]
                 if fits:
-                    boxes[i] = replace(
-                        fits[0], cluster=a.cluster if a.cluster == b.cluster else -1)
+                    boxes[i] = replace(fits[0], clusters=a.clusters | b.clusters)
                     del boxes[j]
                     merged = True
                     break

@@ -37,7 +37,7 @@ MIN_FILL = 0.5  # a window is a block when its fitting cells fill this share of 
 LEFT_CELLS = 24  # peeling stops when fewer cells than this are left unexplained
 ANGLE_PEAKS = 3  # orientations tried (strongest gradient directions) at most
 PEAK_SHARE = 0.2  # ... each at least this share of the strongest one
-MAX_ANGLES = 4  # orientations tried in all (the levels' own first)
+MAX_ANGLES = 3  # orientations tried in all (the levels' own first)
 MAX_BLOCKS = 4  # a region holds at most this many blocks
 CLOSE_RESIDUAL_M = 0.0008  # two explanations this close (mean residual) are a toss-up
 MAX_RESIDUAL_M = 0.012  # an explanation worse than this explains nothing
@@ -45,6 +45,7 @@ RESIDUAL_CAP_M = 0.02  # a cell's residual counts at most this much
 MIN_EVIDENCE = 0.2  # ... and cells not under a placed block make this share of it
 COVERED = 0.4  # the score of a footprint cell under a block already placed on it
 UNSEEN = -0.5  # the score of a footprint cell the camera should have seen but did not
+RIVAL_SHARE = 0.7  # ... if its window scores at least this share of the best one
 RIVALS = 1  # other first blocks tried for a rival explanation
 PLAUSIBLE_SHARE = 0.12  # a shape is tried where its top could fill this share of it
 
@@ -165,36 +166,44 @@ def _distinct(angles: list[float], apart: float = np.radians(3.0)) -> list[float
     return out
 
 
-def _consistent(heights: np.ndarray, shape: Shape, top: float, below: np.ndarray,
-                beside: np.ndarray, lowest: float, in_view: np.ndarray) -> np.ndarray:
-    """Per cell, how well it fits the shape with its top at ``top``: +1 on its top; COVERED
-    under a block already placed that may stand on it (``below``: placed blocks'
-    bottoms reach no lower than this top); 0 where nothing was seen that the camera
-    cannot see at this top, or where something taller that could stand on it was seen;
-    -0.5 where the camera would have seen its top (``in_view``) but saw nothing; -0.3 lower than its top (its sides, seen at
-    its rim); -1 where another placed block stands beside it (``beside``) or something
-    taller that cannot stand on it is seen."""
-    seen = np.isfinite(heights)
-    low = top - shape.height + (shape.eave if not shape.flat else shape.height) - TOP_BELOW_M
+def _consistent(heights: np.ndarray, slots: list[_Slot], bottoms: np.ndarray,
+                tops: np.ndarray, lowest: float, in_view: np.ndarray) -> np.ndarray:
+    """Per slot and cell (S, R, C), how well the cell fits the slot's block: +1 on its
+    top; COVERED under a placed block that may stand on it (whose bottom is no lower
+    than this top: ``bottoms``/``tops`` are the lowest bottom and highest top of the
+    placed blocks over each cell); 0 where nothing was seen that the camera cannot see
+    at this top, or where something taller that could stand on it was seen; UNSEEN
+    where the camera would have seen its top (``in_view``, per slot) but saw nothing;
+    -0.3 lower than its top (its sides, seen at its rim); -1 where a placed block stands
+    beside it or something taller that cannot stand on it is seen."""
+    top = np.array([slot.top for slot in slots])[:, None, None]
+    height = np.array([slot.shape.height for slot in slots])[:, None, None]
+    rise = np.array([0.0 if slot.shape.flat else slot.shape.height - slot.shape.eave
+                     for slot in slots])[:, None, None]
+    seen = np.isfinite(heights)[None]
     with np.errstate(invalid="ignore"):
-        on_top = seen & (heights >= low) & (heights <= top + TOP_ABOVE_M)
+        on_top = seen & (heights >= top - rise - TOP_BELOW_M) & (heights <= top + TOP_ABOVE_M)
         taller = seen & (heights > top + TOP_ABOVE_M)
+        stands = heights >= top + lowest - TOP_BELOW_M
     score = np.where(on_top, 1.0, np.where(seen, -0.3, np.where(in_view, UNSEEN, 0.0)))
-    with np.errstate(invalid="ignore"):
-        score[taller] = np.where(heights[taller] >= top + lowest - TOP_BELOW_M, 0.0, -1.0)
+    score[taller] = np.where(stands, 0.0, -1.0)[taller]
+    covered = np.isfinite(tops)[None]
+    below = covered & (bottoms >= top - TOP_BELOW_M)
+    under = covered & (tops <= top - height + TOP_BELOW_M)  # it may stand on them
     score[below] = COVERED
-    score[beside] = -1.0
-    return score
+    score[covered & ~below & ~under] = -1.0
+    return score, below
 
 
-def _integral(score: np.ndarray, pad: int) -> np.ndarray:
-    """Summed-area table of ``score`` padded by ``pad`` zero cells on every side."""
-    rows, cols = score.shape
-    integral = np.zeros((rows + 2 * pad + 1, cols + 2 * pad + 1))
-    integral[pad + 1: pad + 1 + rows, pad + 1: pad + 1 + cols] = score.cumsum(0).cumsum(1)
-    integral[pad + 1 + rows:, pad + 1: pad + 1 + cols] = integral[pad + rows,
-                                                                  pad + 1: pad + 1 + cols]
-    integral[:, pad + 1 + cols:] = integral[:, pad + cols: pad + cols + 1]
+def _integrals(score: np.ndarray, pad: int) -> np.ndarray:
+    """Summed-area tables of each (R, C) layer of ``score`` padded by ``pad`` zero cells
+    on every side (index [k, a, b]: the sum of the padded layer's [:a, :b])."""
+    layers, rows, cols = score.shape
+    integral = np.zeros((layers, rows + 2 * pad + 1, cols + 2 * pad + 1))
+    inner = score.cumsum(1).cumsum(2)
+    integral[:, pad + 1: pad + 1 + rows, pad + 1: pad + 1 + cols] = inner
+    integral[:, pad + 1 + rows:, pad + 1: pad + 1 + cols] = inner[:, -1:, :]
+    integral[:, :, pad + 1 + cols:] = integral[:, :, pad + cols: pad + cols + 1]
     return integral
 
 
@@ -265,46 +274,47 @@ class _Peeling:
 
     def candidates(self) -> list[_Candidate]:
         """For each grid and slot (both ways round), the window holding most cells that
-        fit it, if they fill MIN_FILL of it."""
+        fit it (cells under a placed block count COVERED), if it has enough cells not
+        under one (MIN_EVIDENCE) and they fit it well enough (MIN_FILL)."""
         out = []
-        pad = max(round(max(slot.shape.size) / CELL_M) for slot in self.slots)
+        # A block's window holds at least half of it over the region's grid.
+        pad = int(np.ceil(max(max(slot.shape.size) for slot in self.slots) / 2.0 / CELL_M))
         for k, (grid, bottoms, tops) in enumerate(
                 zip(self.grids, self.bottoms, self.tops, strict=True)):
-            frame = grid.frame()
-            for slot in self.slots:
-                covered = np.isfinite(tops)
-                below = covered & (bottoms >= slot.top - TOP_BELOW_M)
-                bottom = slot.top - slot.shape.height
-                under = covered & (tops <= bottom + TOP_BELOW_M)  # it may stand on them
-                score = _consistent(grid.heights, slot.shape, slot.top, below,
-                                    covered & ~below & ~under, self.lowest,
-                                    self.in_view(k, slot.top - slot.shape.height
-                                                 + slot.shape.eave if not slot.shape.flat
-                                                 else slot.top))
-                # Cells under a placed block say nothing of this one's top: its fill is
-                # taken over the others (the informative cells), its rank counts them.
-                evidence = np.where(below, 0.0, score)
-                integral = _integral(score, pad)
-                integral_evidence = _integral(evidence, pad)
-                integral_informative = _integral((evidence != 0).astype(float), pad)
-                for turned in (False, True):
-                    w, l = slot.shape.size[::-1] if turned else slot.shape.size
-                    rows, cols = max(1, round(w / CELL_M)), max(1, round(l / CELL_M))
-                    sums = _window_sums(integral, rows, cols)
-                    index = np.unravel_index(int(np.argmax(sums)), sums.shape)
-                    informative = _window_sums(integral_informative, rows, cols)[index]
-                    shown = _window_sums(integral_evidence, rows, cols)[index]
-                    if (informative < MIN_EVIDENCE * rows * cols
-                            or shown < MIN_FILL * informative):
-                        continue
-                    corner = (np.asarray(index) - pad) * CELL_M + grid.origin
-                    centre = (corner + np.array([rows, cols]) * CELL_M / 2.0) @ frame
-                    axis = frame[1] if turned else frame[0]
-                    bottom = slot.top - slot.shape.height
-                    rectangle = Rectangle(centre, axis, slot.shape.size)
-                    out.append(_Candidate(float(sums[index]),
-                                          Placed(slot.shape, rectangle, bottom)))
+            in_view = np.stack([self.in_view(k, slot.top - (0.0 if slot.shape.flat else
+                                                            slot.shape.height - slot.shape.eave))
+                                for slot in self.slots])
+            score, below = _consistent(grid.heights, self.slots, bottoms, tops, self.lowest,
+                                       in_view)
+            evidence = np.zeros((len(self.slots), *(np.add(grid.heights.shape, 2 * pad))))
+            evidence[:, pad:-pad, pad:-pad] = np.where(below, 0.0, score)
+            integral = _integrals(score, pad)
+            for n, slot in enumerate(self.slots):
+                square = abs(slot.shape.size[0] - slot.shape.size[1]) < CELL_M
+                for turned in (False,) if square else (False, True):
+                    placed = self._window(grid, slot, turned, integral[n], evidence[n], pad)
+                    if placed is not None:
+                        out.append(placed)
         return out
+
+    @staticmethod
+    def _window(grid, slot, turned, integral, evidence, pad) -> _Candidate | None:
+        """The slot's best window on one grid, one way round, if it is a block."""
+        w, l = slot.shape.size[::-1] if turned else slot.shape.size
+        rows, cols = max(1, round(w / CELL_M)), max(1, round(l / CELL_M))
+        sums = _window_sums(integral, rows, cols)
+        index = np.unravel_index(int(np.argmax(sums)), sums.shape)
+        window = evidence[index[0]: index[0] + rows, index[1]: index[1] + cols]
+        informative, shown = np.count_nonzero(window), float(window.sum())
+        if informative < MIN_EVIDENCE * rows * cols or shown < MIN_FILL * informative:
+            return None
+        frame = grid.frame()
+        corner = (np.asarray(index) - pad) * CELL_M + grid.origin
+        centre = (corner + np.array([rows, cols]) * CELL_M / 2.0) @ frame
+        axis = frame[1] if turned else frame[0]
+        rectangle = Rectangle(centre, axis, slot.shape.size)
+        return _Candidate(float(sums[index]),
+                          Placed(slot.shape, rectangle, slot.top - slot.shape.height))
 
 
 def _axes(rectangle: Rectangle) -> np.ndarray:
@@ -346,19 +356,27 @@ def supported(blocks: list[Placed], tolerance: float = TOP_BELOW_M) -> bool:
     return True
 
 
-def with_hidden(blocks: list[Placed]) -> list[Placed]:
+def with_hidden(blocks: list[Placed], shapes: list[Shape]) -> list[Placed]:
     """The blocks, and under each that stands on nothing seen at a height of whole
-    blocks of its own type (a type that may stand on its kind), those blocks: a block
-    on an identical one hides it but for its sides."""
+    blocks of its own type (a type that may stand on its kind), those blocks (a block
+    on an identical one hides it but for its sides); else the one flat known block of
+    that height, under its centre."""
     out = list(blocks)
-    for block in blocks:
-        if supported([block, *[b for b in out if b is not block]]) or not block.shape.on_itself:
+    for block in sorted(blocks, key=lambda b: -b.bottom):
+        if supported([block, *[b for b in out if b is not block]]):
             continue
         count = block.bottom / block.shape.height
-        if abs(count - round(count)) * block.shape.height > TOP_BELOW_M / 2 or round(count) < 1:
+        if (block.shape.on_itself and round(count) >= 1
+                and abs(count - round(count)) * block.shape.height <= TOP_BELOW_M / 2):
+            out += [Placed(block.shape, block.rectangle, k * block.shape.height)
+                    for k in range(round(count))]
             continue
-        out += [Placed(block.shape, block.rectangle, k * block.shape.height)
-                for k in range(round(count))]
+        # Else one flat block of that height, if only one type has it.
+        under = [s for s in shapes if s.flat and abs(s.height - block.bottom) <= TOP_BELOW_M / 2]
+        if len(under) == 1:
+            shape = under[0]
+            out.append(Placed(shape, Rectangle(block.rectangle.centre, block.rectangle.axis,
+                                               shape.size), 0.0))
     return out
 
 
@@ -409,12 +427,12 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
                    key=lambda c: -c.score)
     starts, types = [], set()
     for candidate in first:
+        if len(starts) > RIVALS or candidate.score < RIVAL_SHARE * first[0].score:
+            break
         if candidate.placed.shape.type not in types:
             starts.append(candidate.placed)
             types.add(candidate.placed.shape.type)
-        if len(starts) > RIVALS:
-            break
-    found = [with_hidden(peel(grids, slots, start, lowest, occluded, in_view))
+    found = [with_hidden(peel(grids, slots, start, lowest, occluded, in_view), shapes)
              for start in starts]
     explained = sorted((Explanation(tuple(b), residual(uv, h, b, occluded))
                         for b in found if b and supported(b)), key=lambda e: e.residual)
@@ -443,8 +461,14 @@ def _slots(grid: _Grid, shapes: list[Shape], levels: list[float]) -> list[_Slot]
     out = []
     seen = grid.heights[np.isfinite(grid.heights)]
     highest = float(seen.max()) + TOP_ABOVE_M
+    # Blocks that others stand on and may hide (those that stand on their own kind).
+    known = sorted({shape.height for shape in shapes if shape.on_itself})
+    tops = [*levels, float(np.quantile(seen, 0.98))]
+    # What stands at a level (or at the top) may stand on one hidden block of any type.
+    hidden = {top - shape.height for top in tops for shape in shapes
+              if any(abs(top - shape.height - k) <= TOP_BELOW_M / 2 for k in known)}
     for shape in shapes:
-        bottoms = {0.0, *levels}
+        bottoms = {0.0, *levels, *hidden}
         if shape.on_itself:
             bottoms |= {k * shape.height for k in range(1, int(highest / shape.height))}
         cells = shape.size[0] * shape.size[1] / CELL_M**2
