@@ -184,7 +184,8 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
     as that box is long, and grow by BRIDGED_GROWTH or to their areas and its together
     (both ends of a block seen, its middle hidden). A fragment
     whose centre lies inside the larger box is absorbed by it unchanged. Two boxes of
-    different clusters that are each a whole known block (``whole``) stay apart.
+    different clusters that are each a whole known block (``whole``) stay apart unless
+    the box joining them is one too.
     """
     boxes = list(boxes)
     merged = True
@@ -194,9 +195,6 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
             for j in range(i + 1, len(boxes)):
                 a, b = boxes[i], boxes[j]
                 if abs(a.bottom - b.bottom) > tolerance or abs(a.top - b.top) > tolerance:
-                    continue
-                if (whole is not None and not a.clusters & b.clusters
-                        and whole(a) and whole(b)):
                     continue
                 larger, smaller = sorted((a, b), key=lambda x: x.dims[0] * x.dims[1])[::-1]
                 bridges = [
@@ -219,6 +217,8 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
                     area = max(BRIDGED_GROWTH * larger.dims[0] * larger.dims[1],
                                a.dims[0] * a.dims[1] + b.dims[0] * b.dims[1] + hidden)
                 fits = [u for u in unions if u is not None and u.dims[0] * u.dims[1] <= area]
+                if fits and _apart(a, b, fits[0], whole):
+                    continue
                 if fits:
                     boxes[i] = replace(fits[0], clusters=a.clusters | b.clusters)
                     del boxes[j]
@@ -227,6 +227,13 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
             if merged:
                 break
     return boxes
+
+
+def _apart(a: Box, b: Box, union: Box, whole: Callable[[Box], bool] | None) -> bool:
+    """Whether two boxes of different clusters are each a whole known block while the
+    box joining them is none: two blocks side by side, not two pieces of one."""
+    return (whole is not None and not a.clusters & b.clusters
+            and whole(a) and whole(b) and not whole(union))
 
 
 def over(upper: Box, a: Box, b: Box) -> bool:

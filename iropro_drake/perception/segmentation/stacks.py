@@ -59,55 +59,70 @@ def split_stack(
     occupied = np.isfinite(height_map)
     flat = ~sloped_cells(height_map, config)[occupied]
     bounds, peaked = _height_bounds(height_map[occupied], flat, h, config)
-    tol = config.level_tolerance_m
-    objects: list[Part] = []
-    step_over = config.band_step_m
-    bridge = max(1, int(np.ceil(config.join_gap_m / 2.0 / config.cell_m)))
+    stack = _Stack(uv, h, cells, config, occluded)
     last = len(bounds) - 2
     # Top down, so that a roof's rectangle, once its hidden side is completed, counts
     # (by its corners) as what stands on the object under it.
-    completed_above = np.empty((0, 2))
     bands = list(enumerate(zip(bounds[:-1], bounds[1:], strict=True)))
     for band, (bottom, top) in reversed(bands):
-        lower = -np.inf if band == 0 else bottom + step_over
-        upper = np.inf if band == last else top + step_over
+        lower = -np.inf if band == 0 else bottom + config.band_step_m
+        upper = np.inf if band == last else top + config.band_step_m
         ridged = peaked and band == last
         at_least = occupied & (height_map > lower)
         in_band = at_least & (height_map <= upper)
         if not ridged:
             # A flat top: only cells reaching it are its top (not cells holding just the
             # low part of the side of something standing on it).
-            in_band &= height_map >= top - tol
-        # Parts of one object can lie apart where what stands on it hides the gap.
-        bridged = ndimage.binary_dilation(at_least, EIGHT_CONNECTED, iterations=bridge)
+            in_band &= height_map >= top - config.level_tolerance_m
+        stack.band(at_least, in_band, bottom, top, ridged)
+    return stack.objects[::-1]
+
+
+class _Stack:
+    """The objects of one cluster found so far, band by band from the top (see
+    ``split_stack``), and the completed corners of those above the current band."""
+
+    def __init__(self, uv, h, cells, config: SegmentationConfig, occluded: Occlusion | None):
+        self.uv, self.h, self.cells, self.config, self.occluded = uv, h, cells, config, occluded
+        self.objects: list[Part] = []
+        self.completed_above = np.empty((0, 2))
+        self.bridge = max(1, int(np.ceil(config.join_gap_m / 2.0 / config.cell_m)))
+
+    def band(self, at_least, in_band, bottom: float, top: float, ridged: bool) -> None:
+        """One height band: an object per region of cells reaching it (parts of one
+        object can lie apart where what stands on it hides the gap between them)."""
+        bridged = ndimage.binary_dilation(at_least, EIGHT_CONNECTED, iterations=self.bridge)
         regions, count = ndimage.label(bridged, structure=EIGHT_CONNECTED)
         regions[~at_least] = 0
         completed_here = []
         for region in range(1, count + 1):
             in_region = regions == region
             top_cells = in_band & in_region
-            if top_cells.sum() < config.min_object_cells:
-                continue
-            # Its top cells, and its sides: points of its region below its top.
-            point_in_region = in_region[cells[:, 0], cells[:, 1]]
-            on_top = top_cells[cells[:, 0], cells[:, 1]]
-            own = on_top | (point_in_region & (h < top - tol) & (h > bottom + tol))
-            seen = min_area_rectangle(uv[own], config.edge_quantile)
-            if seen is None:
-                continue
-            rectangle = seen
-            above = uv[point_in_region & (h > top + step_over)]
-            if occluded is not None and ridged:
-                rectangle, _ = _complete_ridge(seen, uv[own], h[own], top, occluded, config)
-                completed_here.append(corners(rectangle))
-            elif occluded is not None and len(above) >= 3:
-                above = np.concatenate([above, _near(completed_above, above, config)])
-                rectangle = _complete_hidden(
-                    seen, uv[own], h[own], above, top, occluded, config
-                )
-            objects.append(Part(rectangle, bottom, top, covered=len(above) >= 3))
-        completed_above = np.concatenate([completed_above, *completed_here])
-    return objects[::-1]
+            if top_cells.sum() >= self.config.min_object_cells:
+                self._region(in_region, top_cells, bottom, top, ridged, completed_here)
+        self.completed_above = np.concatenate([self.completed_above, *completed_here])
+
+    def _region(self, in_region, top_cells, bottom, top, ridged, completed_here) -> None:
+        """The object of one region: its top cells, and its sides (points of the region
+        below its top), completed where hidden."""
+        uv, h, cells, config = self.uv, self.h, self.cells, self.config
+        tol = config.level_tolerance_m
+        point_in_region = in_region[cells[:, 0], cells[:, 1]]
+        on_top = top_cells[cells[:, 0], cells[:, 1]]
+        own = on_top | (point_in_region & (h < top - tol) & (h > bottom + tol))
+        seen = min_area_rectangle(uv[own], config.edge_quantile)
+        if seen is None:
+            return
+        rectangle = seen
+        above = uv[point_in_region & (h > top + config.band_step_m)]
+        if self.occluded is not None and ridged:
+            rectangle, _ = _complete_ridge(seen, uv[own], h[own], top, self.occluded, config)
+            completed_here.append(corners(rectangle))
+        elif self.occluded is not None and len(above) >= 3:
+            above = np.concatenate([above, _near(self.completed_above, above, config)])
+            rectangle = _complete_hidden(seen, uv[own], h[own], above, top, self.occluded,
+                                         config)
+        self.objects.append(Part(rectangle, bottom, top, covered=len(above) >= 3))
 
 
 def _near(points: np.ndarray, others: np.ndarray, config: SegmentationConfig) -> np.ndarray:
