@@ -1,4 +1,4 @@
-"""Perception subcommand: ``iropro perceive SCENE [--json] [--noise]``.
+"""Perception subcommand: ``iropro perceive SCENE [--json] [--noise] [--sensor KIND]``.
 
 Drake is imported inside the handler so that ``iropro --help`` stays fast.
 """
@@ -21,6 +21,12 @@ def register(subparsers) -> None:
     perceive.add_argument(
         "--noise", action="store_true", help="add depth noise (σ 2 mm, 1%% dropped pixels)"
     )
+    perceive.add_argument(
+        "--sensor", choices=("ideal", "kinect"), default="ideal",
+        help="the camera's errors: ideal (as rendered) or kinect (Kinect v1-like: depth "
+             "noise growing with distance, quantisation, edge dropout, flying pixels; "
+             "see iropro_drake/perception/sensor.py)",
+    )
     perceive.set_defaults(handler=perceive_handler)
 
 
@@ -32,7 +38,7 @@ def perceive_handler(args) -> int:
     from iropro_drake.station.scenario import load_scenario
 
     scenario = load_scenario(args.scene)
-    frame = render_frame(scenario)
+    frame = render_frame(scenario, sensor=args.sensor, seed=NOISE_SEED)
     depth = frame.depth
     if args.noise:
         depth = add_depth_noise(depth, np.random.default_rng(NOISE_SEED))
@@ -45,6 +51,7 @@ def perceive_handler(args) -> int:
         print(json.dumps({
             "scene": str(args.scene),
             "noise": bool(args.noise),
+            "sensor": args.sensor,
             "latency_ms": round(latency_ms, 2),
             "landmarks": [lm.model_dump(mode="json") for lm in state.landmarks],
             "atoms": [atom.to_pddl() for atom in state.atoms],
@@ -79,7 +86,8 @@ def landmark_table(landmarks) -> list[str]:
             f"{np.degrees(lm.pose.yaw()):.1f}",
             " x ".join(f"{1000 * d:.0f}" for d in lm.dims),
         )
-        rows.append((row, "  partly out of view" if lm.partly_out_of_view else ""))
+        note = "  partly out of view" if lm.partly_out_of_view else ""
+        rows.append((row, note + (f"  ({lm.reason})" if lm.reason else "")))
     widths = [max(len(r[k]) for r in (header, *(row for row, _ in rows))) for k in range(8)]
 
     def line(cells) -> str:

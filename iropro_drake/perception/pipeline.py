@@ -33,6 +33,7 @@ from iropro_drake.perception.segmentation import (
     SegmentationConfig,
     Shape,
     box_from_rectangle,
+    box_gap,
     boxes_of_clusters,
     clusters,
     completed_under,
@@ -182,10 +183,12 @@ class Perception:
         return verdict.type != OBJECT_TYPE and verdict.confidence >= UNSURE
 
     def _explained(self, box: Box, p_WC: np.ndarray) -> bool:
-        """Whether one known block (or a stack of identical ones) explains the box."""
+        """Whether one known block (or a stack of identical ones) explains the box, sure
+        of its type (a block under others may be less sure: part of it is hidden)."""
         if box.cut or box.reason:
             return True
-        return self._typed(box, p_WC)[0].type != OBJECT_TYPE
+        typed = self._typed(box, p_WC)[0]
+        return typed.type != OBJECT_TYPE and (box.covered or typed.confidence >= UNSURE)
 
     def _split_merged(self, boxes, groups, uv, heights, plane, occluded, p_WC) -> list[Box]:
         """The clusters of each box that one known block (or a stack of identical ones)
@@ -212,7 +215,7 @@ class Perception:
             else:
                 found = [replace(b, reason=verdict.reason) for b in own]
             out = [b for b in out if not b.clusters & group] + found
-        return out
+        return _without_pieces(out, seg.join_gap_m)
 
     def _shapes(self) -> list[Shape]:
         """The catalogue as seen from above: each sized type's footprint, height, top."""
@@ -380,6 +383,19 @@ class Perception:
         rows = slice(int(np.clip(np.floor(v.min()), 0, K.height)),
                      int(np.clip(np.ceil(v.max()) + 1, 0, K.height)))
         return rows, cols
+
+
+def _without_pieces(boxes: list[Box], join_gap: float) -> list[Box]:
+    """Without the refused boxes that are pieces of a block explained beside them
+    (smaller than it, at its height, within the join gap: its end seen apart)."""
+    explained = [b for b in boxes if not b.reason]
+    return [
+        box for box in boxes
+        if not box.reason or not any(
+            box_gap(box, other) <= join_gap and abs(box.bottom - other.bottom) <= join_gap
+            and box.dims[0] * box.dims[1] < other.dims[0] * other.dims[1]
+            for other in explained)
+    ]
 
 
 def _joined(unexplained: list[frozenset[int]], every: list[frozenset[int]]):

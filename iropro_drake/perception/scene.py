@@ -22,6 +22,7 @@ from iropro_drake.paths import PACKAGE_XML
 from iropro_drake.perception.geometry import Intrinsics, TableTop
 from iropro_drake.perception.naming import Detection, assign_names
 from iropro_drake.perception.pipeline import Perception, PerceptionConfig
+from iropro_drake.perception.sensor import SensorKind, sensor_model
 from iropro_drake.station.blocks import OBJECT_DIMS
 from iropro_drake.station.scenario import (
     TABLE_TOP_FRAME,
@@ -115,9 +116,17 @@ class Frame:
     X_WC: np.ndarray
 
 
-def render_frame(scenario, *, arm_positions: Mapping[str, Sequence[float]] | None = None):
+def render_frame(
+    scenario,
+    *,
+    arm_positions: Mapping[str, Sequence[float]] | None = None,
+    sensor: SensorKind | str = SensorKind.IDEAL,
+    seed: int = 0,
+):
     """Builds the scene's station and renders the head camera once, objects at their
-    initial poses; ``arm_positions`` ({"left"|"right": 7 joints}) poses the arms."""
+    initial poses; ``arm_positions`` ({"left"|"right": 7 joints}) poses the arms.
+    ``sensor`` adds that camera's errors to the rendered depth (``perception.sensor``),
+    drawn from ``seed``."""
     station = make_station(scenario=scenario)
     context = station.CreateDefaultContext()
     fix_default_inputs(station, context, scenario)
@@ -129,7 +138,11 @@ def render_frame(scenario, *, arm_positions: Mapping[str, Sequence[float]] | Non
             plant.SetPositions(plant_context, instance, np.asarray(q, dtype=float))
     image = station.GetOutputPort("camera.depth_image").Eval(context)
     X_WC = station.GetOutputPort("camera.X_WC").Eval(context).GetAsMatrix4()
-    return Frame(np.array(image.data, dtype=np.float32)[..., 0], X_WC)
+    depth = np.array(image.data, dtype=np.float32)[..., 0]
+    model = sensor_model(sensor)
+    if model is not None:
+        depth = model.apply(depth, np.random.default_rng(seed))
+    return Frame(depth, X_WC)
 
 
 def with_objects(scenario, objects: Sequence[tuple[str, str, Sequence[float], float]]):

@@ -43,9 +43,11 @@ CLOSE_RESIDUAL_M = 0.0008  # two explanations this close (mean residual) are a t
 MAX_RESIDUAL_M = 0.012  # an explanation worse than this explains nothing
 RESIDUAL_CAP_M = 0.02  # a cell's residual counts at most this much
 MIN_EVIDENCE = 0.2  # ... and cells not under a placed block make this share of it
+PROFILE_M = 0.007  # a peaked top's cells lie this near its slopes on average
+RIM_M = 0.003  # a placed block's rim reaches this far past its footprint
 COVERED = 0.4  # the score of a footprint cell under a block already placed on it
 UNSEEN = -0.5  # the score of a footprint cell the camera should have seen but did not
-RIVAL_SHARE = 0.7  # ... if its window scores at least this share of the best one
+RIVAL_FILL = 0.8  # ... if it fits its window this well
 RIVALS = 1  # other first blocks tried for a rival explanation
 PLAUSIBLE_SHARE = 0.12  # a shape is tried where its top could fill this share of it
 
@@ -187,11 +189,14 @@ def _consistent(heights: np.ndarray, slots: list[_Slot], bottoms: np.ndarray,
         stands = heights >= top + lowest - TOP_BELOW_M
     score = np.where(on_top, 1.0, np.where(seen, -0.3, np.where(in_view, UNSEEN, 0.0)))
     score[taller] = np.where(stands, 0.0, -1.0)[taller]
-    covered = np.isfinite(tops)[None]
-    below = covered & (bottoms >= top - TOP_BELOW_M)
-    under = covered & (tops <= top - height + TOP_BELOW_M)  # it may stand on them
+    below, beside = None, None
+    for k in (1, 0):  # the rim first: what covers a cell wins over what is beside it
+        covered = np.isfinite(tops[k])[None]
+        below = covered & (bottoms[k] >= top - TOP_BELOW_M)
+        under = covered & (tops[k] <= top - height + TOP_BELOW_M)  # it may stand on them
+        beside = covered & ~below & ~under if beside is None else beside
+    score[beside] = -1.0
     score[below] = COVERED
-    score[covered & ~below & ~under] = -1.0
     return score, below
 
 
@@ -217,6 +222,7 @@ def _window_sums(integral: np.ndarray, rows: int, cols: int) -> np.ndarray:
 class _Candidate:
     score: float
     placed: Placed
+    fill: float = 1.0  # the share of its window's informative cells that fit it
 
 
 @dataclass(frozen=True)
@@ -239,8 +245,9 @@ class _Peeling:
         self.centres = [(np.stack(np.indices(g.heights.shape), -1) + 0.5) * CELL_M + g.origin
                         for g in grids]
         # Per grid: the lowest bottom and highest top of the placed blocks over each cell.
-        self.bottoms = [np.full(g.heights.shape, np.inf) for g in grids]
-        self.tops = [np.full(g.heights.shape, -np.inf) for g in grids]
+        # [covered, within the rim] per grid.
+        self.bottoms = [np.full((2, *g.heights.shape), np.inf) for g in grids]
+        self.tops = [np.full((2, *g.heights.shape), -np.inf) for g in grids]
         self.blocks: list[Placed] = []
 
     def place(self, placed: Placed) -> None:
@@ -248,10 +255,14 @@ class _Peeling:
         for grid, centres, bottoms, tops in zip(self.grids, self.centres, self.bottoms,
                                                 self.tops, strict=True):
             local = (centres @ grid.frame() - placed.rectangle.centre) @ _axes(placed.rectangle).T
-            inside = np.all(np.abs(local) <= np.asarray(placed.shape.size) / 2.0 + CELL_M / 2,
-                            axis=-1)
-            bottoms[inside] = np.minimum(bottoms[inside], placed.bottom)
-            tops[inside] = np.maximum(tops[inside], placed.top)
+            reach = np.max(np.abs(local) - np.asarray(placed.shape.size) / 2.0, axis=-1)
+            # Cells it covers (for what stands on or under it), and those its rim may
+            # reach (a window quantised to cells, its sides seen at the rim): no other
+            # block beside it lies there.
+            for inside, low, high in ((reach <= CELL_M / 2, bottoms[0], tops[0]),
+                                      (reach <= RIM_M, bottoms[1], tops[1])):
+                low[inside] = np.minimum(low[inside], placed.bottom)
+                high[inside] = np.maximum(high[inside], placed.top)
 
     def in_view(self, k: int, top: float) -> np.ndarray:
         """Cells of grid ``k`` not seen whose point at height ``top`` the camera sees
@@ -269,7 +280,7 @@ class _Peeling:
 
     def left(self) -> int:
         """Cells seen that no placed block covers (the fewest over the grids)."""
-        return min(int((np.isfinite(g.heights) & ~np.isfinite(t)).sum())
+        return min(int((np.isfinite(g.heights) & ~np.isfinite(t[1])).sum())
                    for g, t in zip(self.grids, self.tops, strict=True))
 
     def candidates(self) -> list[_Candidate]:
@@ -299,7 +310,8 @@ class _Peeling:
 
     @staticmethod
     def _window(grid, slot, turned, integral, evidence, pad) -> _Candidate | None:
-        """The slot's best window on one grid, one way round, if it is a block."""
+        """The slot's best window on one grid, one way round, if it is a block (and, for
+        a peaked top, if its heights rise to a ridge as the shape's do)."""
         w, l = slot.shape.size[::-1] if turned else slot.shape.size
         rows, cols = max(1, round(w / CELL_M)), max(1, round(l / CELL_M))
         sums = _window_sums(integral, rows, cols)
@@ -308,13 +320,54 @@ class _Peeling:
         informative, shown = np.count_nonzero(window), float(window.sum())
         if informative < MIN_EVIDENCE * rows * cols or shown < MIN_FILL * informative:
             return None
+        if not slot.shape.flat and not _ridged(grid, slot, index, rows, cols, pad, turned):
+            return None
         frame = grid.frame()
-        corner = (np.asarray(index) - pad) * CELL_M + grid.origin
+        corner = (np.asarray(index) + _subcell(sums, index) - pad) * CELL_M + grid.origin
         centre = (corner + np.array([rows, cols]) * CELL_M / 2.0) @ frame
         axis = frame[1] if turned else frame[0]
         rectangle = Rectangle(centre, axis, slot.shape.size)
         return _Candidate(float(sums[index]),
-                          Placed(slot.shape, rectangle, slot.top - slot.shape.height))
+                          Placed(slot.shape, rectangle, slot.top - slot.shape.height),
+                          shown / informative)
+
+
+def _ridged(grid: _Grid, slot: _Slot, index, rows: int, cols: int, pad: int,
+            turned: bool) -> bool:
+    """Whether the window's top cells follow the shape's slopes (within PROFILE_M on
+    average): a flat top or a rim of sides seen is no roof."""
+    heights = np.full(np.add(grid.heights.shape, 2 * pad), -np.inf)
+    heights[pad:-pad, pad:-pad] = grid.heights
+    window = heights[index[0]: index[0] + rows, index[1]: index[1] + cols]
+    across_cells = cols if turned else rows  # the shape's x (shorter) side
+    across = np.abs((np.arange(across_cells) + 0.5) / across_cells * 2.0 - 1.0)
+    expected = slot.top - (slot.shape.height - slot.shape.eave) * across
+    expected = expected[None, :] if turned else expected[:, None]
+    low = slot.top - (slot.shape.height - slot.shape.eave) - TOP_BELOW_M
+    with np.errstate(invalid="ignore"):
+        on_top = (window >= low) & (window <= slot.top + TOP_ABOVE_M)
+    if on_top.sum() == 0:
+        return False
+    deviation = np.abs(window - expected)[on_top]
+    return float(deviation.mean()) <= PROFILE_M
+
+
+def _subcell(sums: np.ndarray, index) -> np.ndarray:
+    """The window's offset (cells, each axis within ±0.5) to the peak of a parabola
+    through its sum and its two neighbours' (the cells quantise where a block lies)."""
+    offset = np.zeros(2)
+    for axis in (0, 1):
+        at = list(index)
+        if not 0 < at[axis] < sums.shape[axis] - 1:
+            continue
+        at[axis] -= 1
+        before = sums[tuple(at)]
+        at[axis] += 2
+        after = sums[tuple(at)]
+        curve = before - 2.0 * sums[index] + after
+        if curve < 0:
+            offset[axis] = np.clip(0.5 * (before - after) / curve, -0.5, 0.5)
+    return offset
 
 
 def _axes(rectangle: Rectangle) -> np.ndarray:
@@ -427,9 +480,10 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
                    key=lambda c: -c.score)
     starts, types = [], set()
     for candidate in first:
-        if len(starts) > RIVALS or candidate.score < RIVAL_SHARE * first[0].score:
+        if len(starts) > RIVALS:
             break
-        if candidate.placed.shape.type not in types:
+        if candidate.placed.shape.type not in types and (
+                not starts or candidate.fill >= RIVAL_FILL):
             starts.append(candidate.placed)
             types.add(candidate.placed.shape.type)
     found = [with_hidden(peel(grids, slots, start, lowest, occluded, in_view), shapes)

@@ -1,0 +1,212 @@
+"""Blocks that touch, off-centre stacks, crowded tables and the Kinect-like sensor, on
+ray-cast synthetic frames and on numbers (no Drake): ``segmentation.explain`` and
+``perception.sensor``. Expected types and ``on`` atoms are written out by hand."""
+
+import numpy as np
+import pytest
+
+from iropro_drake.perception import synthetic
+from iropro_drake.perception.pipeline import Perception
+from iropro_drake.perception.segmentation import Explanation, Refusal, Shape, explain_region
+from iropro_drake.perception.sensor import KinectModel, depth_edges
+from iropro_drake.world import Atom, Landmark, Pose
+
+TABLE_Z = 0.78
+POSITIONS_XY = {"posa": (0.656, -0.33), "posb": (0.76, -0.01), "posc": (0.656, 0.25),
+                "posm": (0.656, -0.02)}
+SIZES = {"cube": (0.066, 0.066, 0.05), "base": (0.04, 0.11, 0.04), "roof": (0.04, 0.067, 0.05)}
+
+
+@pytest.fixture(scope="module")
+def perception():
+    positions = [Landmark(name=n, type="position", pose=Pose(xyz=(x, y, TABLE_Z)),
+                          dims=(0.05, 0.05, 0.001)) for n, (x, y) in POSITIONS_XY.items()]
+    return Perception(intrinsics=synthetic.HEAD_CAMERA, table=synthetic.table_top(TABLE_Z),
+                      positions=positions)
+
+
+def frame(blocks, sensor_seed=None):
+    """blocks: (type, xy, bottom above the table, yaw)."""
+    solids = []
+    for type_name, xy, bottom, yaw in blocks:
+        size = SIZES[type_name]
+        X = synthetic.block_pose(xy, yaw, TABLE_Z + bottom, size[2])
+        prism = synthetic.ROOF_PRISM_HEIGHT if type_name == "roof" else 0.0
+        solids.append(synthetic.box_solid(X, size, prism))
+    X_WC = synthetic.head_camera_pose()
+    depth = synthetic.render_depth(solids, X_WC, table_z=TABLE_Z)
+    if sensor_seed is not None:
+        depth = KinectModel().apply(depth, np.random.default_rng(sensor_seed))
+    return depth, X_WC
+
+
+def beside(xy, yaw, distance):
+    """A point ``distance`` from ``xy`` along the direction ``yaw``."""
+    return (xy[0] + distance * np.cos(yaw), xy[1] + distance * np.sin(yaw))
+
+
+def seen_as(perception, blocks, sensor_seed=None):
+    """Each block's seen landmark (of its type, within 2.5 cm: a block under others is placed less surely) and the state."""
+    state = perception.perceive(*frame(blocks, sensor_seed))
+    objects = [lm for lm in state.landmarks if lm.type != "position"]
+    assert sorted(lm.type for lm in objects) == sorted(t for t, *_ in blocks), objects
+    names = []
+    for type_name, xy, bottom, _ in blocks:
+        (match,) = [lm.name for lm in objects if lm.type == type_name
+                    and np.hypot(*np.subtract(lm.pose.xyz[:2], xy)) < 0.025
+                    and abs(lm.pose.xyz[2] - lm.dims[2] / 2 - TABLE_Z - bottom) < 0.01]
+        names.append(match)
+    return names, {a for a in state.atoms if a.predicate == "on"}
+
+
+def on(a, b):
+    return Atom(predicate="on", args=(a, b))
+
+
+# --- family 1: blocks that touch or nearly touch --------------------------------------
+# Two blocks side by side, their facing sides parallel, ``gap`` apart (x-sides of the
+# first's frame: the second's centre lies along the first's x axis).
+PAIRS = [
+    ("cube", "cube", 0.0, 0.3),
+    ("cube", "roof", 0.002, 1.1),
+    ("base", "roof", 0.0, -0.4),
+    ("base", "base", 0.005, 0.2),
+    ("roof", "roof", 0.008, 2.0),
+    ("base", "cube", 0.001, 0.9),
+]
+
+
+@pytest.mark.parametrize("sensor_seed", [None, 3])
+@pytest.mark.parametrize(("first", "second", "gap", "yaw"), PAIRS)
+def test_two_blocks_side_by_side_are_two_blocks(perception, first, second, gap, yaw,
+                                                sensor_seed):
+    xy = (0.86, 0.12)
+    distance = (SIZES[first][0] + SIZES[second][0]) / 2.0 + gap
+    blocks = [(first, xy, 0.0, yaw), (second, beside(xy, yaw, distance), 0.0, yaw)]
+    _, ons = seen_as(perception, blocks, sensor_seed)
+    assert ons == set()  # both on the table, away from the positions
+
+
+def test_a_cube_against_the_end_of_a_turned_base_is_a_cube_and_a_base(perception):
+    """The issue's case: a base turned 71° on B whose end comes within 3 mm of a cube
+    (which stands 4 cm from M)."""
+    base_xy, yaw = (0.76, -0.01), np.radians(71)
+    cube_xy = beside(base_xy, yaw + np.pi / 2, 0.055 + 0.033 + 0.003)
+    names, ons = seen_as(perception, [("base", base_xy, 0.0, yaw), ("cube", cube_xy, 0.0, 0.0)])
+    assert ons == {on(names[0], "posb"), on(names[1], "posm")}
+
+
+# --- family 2: off-centre stacks -------------------------------------------------------
+# Camera at x ≈ 0.19 m looking along +x: "towards the camera" is -x.
+STACKS = [
+    [("cube", (0.76, 0.11), 0.0, 0.0), ("roof", (0.748, 0.11), 0.05, np.radians(18))],
+    [("cube", (0.76, 0.11), 0.0, 0.0), ("roof", (0.774, 0.105), 0.05, np.radians(-20))],
+    [("base", (0.86, -0.2), 0.0, 0.3), ("cube", (0.85, -0.19), 0.04, 0.55),
+     ("roof", (0.845, -0.2), 0.09, 0.3)],
+    [("cube", (0.9, 0.3), 0.0, 0.0), ("cube", (0.888, 0.306), 0.05, 0.3),
+     ("roof", (0.884, 0.3), 0.1, 0.1)],
+]
+
+
+@pytest.mark.parametrize("sensor_seed", [None, 5])
+@pytest.mark.parametrize("stack", STACKS, ids=["roof-towards", "roof-away", "house", "tower"])
+def test_an_off_centre_stack_is_each_block_on_the_one_under_it(perception, stack, sensor_seed):
+    names, ons = seen_as(perception, stack, sensor_seed)
+    assert ons == {on(top, under) for under, top in zip(names, names[1:], strict=False)}
+
+
+# --- family 3: a crowded table ---------------------------------------------------------
+CROWD = [
+    ("cube", (0.62, 0.35), 0.0, 0.2), ("roof", (0.62 + 0.054, 0.35 + 0.011), 0.0, 0.2),
+    ("base", (0.86, 0.05), 0.0, 1.2), ("cube", (0.86, 0.05), 0.04, 1.0),
+    ("base", (0.95, 0.2), 0.0, 0.0), ("roof", (0.95 + 0.041, 0.2), 0.0, 0.0),
+    ("cube", (0.9, -0.3), 0.0, -0.5), ("roof", (0.7, -0.25), 0.0, 2.5),
+    ("cube", (1.0, -0.05), 0.0, 0.7),
+]
+
+
+def test_a_crowded_table_is_seen_block_by_block(perception):
+    names, ons = seen_as(perception, CROWD)
+    assert ons == {on(names[3], names[2])}
+
+
+# --- the explanation on numbers --------------------------------------------------------
+def flat_top(centre, size, height, cell=0.002):
+    """Points (uv, h) of a flat top seen from above: a rectangle on a grid."""
+    xs = np.arange(-size[0] / 2, size[0] / 2, cell) + cell / 2
+    ys = np.arange(-size[1] / 2, size[1] / 2, cell) + cell / 2
+    uv = np.stack(np.meshgrid(xs, ys, indexing="ij"), -1).reshape(-1, 2) + centre
+    return uv, np.full(len(uv), height)
+
+
+TILE = Shape("tile", (0.04, 0.04), 0.03)
+SLAB = Shape("slab", (0.04, 0.08), 0.03)
+
+
+def test_a_region_two_tiles_long_is_explained_as_two_tiles():
+    uv, h = flat_top((0.0, 0.0), (0.04, 0.08), 0.03)
+    verdict = explain_region(uv, h, [TILE], [0.03])
+    assert isinstance(verdict, Explanation)
+    centres = sorted(tuple(np.round(b.rectangle.centre, 3)) for b in verdict.blocks)
+    assert [b.shape.type for b in verdict.blocks] == ["tile", "tile"]
+    assert np.allclose(centres, [(0.0, -0.02), (0.0, 0.02)], atol=0.005)
+
+
+def test_two_explanations_as_good_are_refused_and_say_so():
+    """A slab is as long as two tiles: which of the two it is cannot be told."""
+    uv, h = flat_top((0.0, 0.0), (0.04, 0.08), 0.03)
+    verdict = explain_region(uv, h, [TILE, SLAB], [0.03])
+    assert isinstance(verdict, Refusal)
+    assert verdict.reason == "it could be SLAB or TILE and TILE"
+
+
+def test_a_region_no_known_block_fits_is_refused():
+    uv, h = flat_top((0.0, 0.0), (0.15, 0.15), 0.012)
+    verdict = explain_region(uv, h, [TILE, SLAB], [0.012])
+    assert isinstance(verdict, Refusal) and verdict.reason
+
+
+def test_a_refused_region_is_one_object_with_the_reason(perception, monkeypatch):
+    import iropro_drake.perception.pipeline as pipeline
+
+    monkeypatch.setattr(pipeline, "explain_region", lambda *a, **k: Refusal("it could be X"))
+    state = perception.perceive(*frame([("cube", (0.86, 0.12), 0.0, 0.0),
+                                        ("cube", (0.86, 0.12 + 0.067), 0.0, 0.0)]))
+    (seen,) = [lm for lm in state.landmarks if lm.type != "position"]
+    assert (seen.type, seen.reason) == ("obj", "it could be X")
+
+
+# --- the sensor model ------------------------------------------------------------------
+def test_kinect_depth_noise_grows_with_distance_as_measured():
+    model = KinectModel()
+    assert model.sigma(np.array([0.4]))[0] == pytest.approx(0.0012)
+    assert model.sigma(np.array([1.4]))[0] == pytest.approx(0.0012 + 0.0019)
+    rng = np.random.default_rng(0)
+    for z in (0.8, 1.5):
+        flat = np.full((200, 200), z, dtype=np.float32)
+        noisy = model.apply(flat, rng)
+        error = noisy[noisy > 0] - z
+        step = model.disparity_step * z**2
+        expected = np.hypot(model.sigma(np.array([z]))[0], step / np.sqrt(12))
+        assert np.std(error) == pytest.approx(expected, rel=0.15)
+        assert abs(np.mean(error)) < 0.001
+
+
+def test_kinect_depth_comes_in_steps_that_grow_with_distance():
+    model = KinectModel(sigma_at_near_m=0.0, sigma_growth_m=0.0, dropped=0.0)
+    ramp = np.linspace(0.99, 1.01, 400, dtype=np.float32)[None, :]
+    steps = np.diff(np.unique(model.apply(ramp, np.random.default_rng(0))))
+    assert np.allclose(steps, model.disparity_step * 1.0**2, rtol=0.05)
+
+
+def test_kinect_loses_and_mixes_depth_along_edges_only():
+    model = KinectModel(sigma_at_near_m=0.0, sigma_growth_m=0.0, disparity_step=0.0,
+                        dropped=0.0)
+    depth = np.full((60, 60), 1.0, dtype=np.float32)
+    depth[20:40, 20:40] = 0.8  # a block in front of the table
+    noisy = model.apply(depth, np.random.default_rng(1))
+    edge, _ = depth_edges(depth, model.edge_jump_m)
+    assert not np.any(noisy[~edge] != depth[~edge])  # away from edges: as rendered
+    assert 0.3 < np.mean(noisy[edge] == 0) < 0.7  # about half the edge is lost
+    flying = (noisy > 0.8 + 1e-4) & (noisy < 1.0 - 1e-4)
+    assert flying.any() and np.all(edge[flying])  # pixels floating between block and table
