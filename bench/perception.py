@@ -30,6 +30,7 @@ import time  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
 
 import numpy as np  # noqa: E402
+from perception_families import FAMILIES, FamilySampler  # noqa: E402
 from pydrake.common.schema import Transform  # noqa: E402
 from pydrake.math import RigidTransform, RollPitchYaw  # noqa: E402
 from scipy import ndimage  # noqa: E402
@@ -44,12 +45,12 @@ from iropro_drake.perception.knowledge import load_types  # noqa: E402
 from iropro_drake.perception.naming import Detection, assign_names  # noqa: E402
 from iropro_drake.perception.pipeline import add_depth_noise  # noqa: E402
 from iropro_drake.perception.scene import perception_for  # noqa: E402
-from iropro_drake.perception.sensor import KinectModel  # noqa: E402
 from iropro_drake.perception.segmentation import (  # noqa: E402
     EIGHT_CONNECTED,
     clusters,
     object_mask,
 )
+from iropro_drake.perception.sensor import KinectModel  # noqa: E402
 from iropro_drake.station.scenario import (  # noqa: E402
     SceneObject,
     camera_pose,
@@ -58,7 +59,6 @@ from iropro_drake.station.scenario import (  # noqa: E402
 )
 from iropro_drake.station.station import fix_default_inputs, make_station  # noqa: E402
 from iropro_drake.world import Atom  # noqa: E402
-from perception_families import FAMILIES, FamilySampler  # noqa: E402
 
 TYPES = ("cube", "base", "roof")
 SIZES = load_types().sizes  # (x, y, z) of each type, from the one type file

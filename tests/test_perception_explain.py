@@ -46,7 +46,8 @@ def beside(xy, yaw, distance):
 
 
 def seen_as(perception, blocks, sensor_seed=None):
-    """Each block's seen landmark (of its type, within 2.5 cm: a block under others is placed less surely) and the state."""
+    """Each block's seen landmark (of its type, within 2.5 cm: a block under others is
+    placed less surely) and the seen ``on`` atoms."""
     state = perception.perceive(*frame(blocks, sensor_seed))
     objects = [lm for lm in state.landmarks if lm.type != "position"]
     assert sorted(lm.type for lm in objects) == sorted(t for t, *_ in blocks), objects

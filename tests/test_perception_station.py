@@ -18,6 +18,7 @@ from pydrake.systems.sensors import ImageDepth32F
 from iropro_drake.cli import main
 from iropro_drake.perception.pipeline import add_depth_noise
 from iropro_drake.perception.scene import perception_for, render_frame, with_objects
+from iropro_drake.perception.sensor import KinectModel
 from iropro_drake.perception.system import PerceptionSystem
 from iropro_drake.station.kinematics import arm_kinematics_for, to_pose, tool_down_rotation
 from iropro_drake.station.scenario import (
@@ -557,3 +558,47 @@ def test_the_table_top_is_read_from_the_table_model_and_its_weld(base_scenario):
     assert table.centre == pytest.approx(p_WT[:2] + offset[:2])
     assert table.z == pytest.approx(p_WT[2] + offset[2] + size[2] / 2)
     assert table.yaw == pytest.approx(0.0)
+
+
+# --- issue 20: blocks that touch, off-centre stacks, a crowded table, a Kinect ----------
+# (type, xy, bottom, yaw). The camera looks along +x from x ≈ 0.19 m: "towards" it is -x.
+TOUCHING = [("cube", (0.86, 0.12), 0.0, 1.1),
+            ("roof", (0.86 + 0.054 * np.cos(1.1), 0.12 + 0.054 * np.sin(1.1)), 0.0, 1.1)]
+OFF_CENTRE = [("cube", (0.76, 0.11), 0.0, 0.0), ("roof", (0.748, 0.11), 0.05, 0.31)]
+CROWDED = [
+    ("cube", (0.62, 0.35), 0.0, 0.2), ("roof", (0.62 + 0.054, 0.35 + 0.011), 0.0, 0.2),
+    ("base", (0.86, 0.05), 0.0, 1.2), ("cube", (0.86, 0.05), 0.04, 1.0),
+    ("base", (0.95, 0.2), 0.0, 0.0), ("roof", (0.95 + 0.041, 0.2), 0.0, 0.0),
+    ("cube", (0.9, -0.3), 0.0, -0.5), ("roof", (0.7, -0.25), 0.0, 2.5),
+    ("cube", (1.0, -0.05), 0.0, 0.7),
+]
+FAMILIES = {"touching": TOUCHING, "off-centre": OFF_CENTRE, "crowded": CROWDED}
+
+
+@pytest.fixture(scope="module")
+def families(base_scenario):
+    return dict(zip(FAMILIES, rendered_scenes(base_scenario, FAMILIES.values()), strict=True))
+
+
+@pytest.mark.parametrize("sensor", ["ideal", "kinect"])
+@pytest.mark.parametrize("family", FAMILIES)
+def test_blocks_that_touch_or_stand_off_centre_are_each_seen(families, family, sensor):
+    """Touching blocks are split with the block catalogue, an off-centre stack (a roof
+    12 mm off its cube towards the camera, turned 18°) is a roof on a cube, and a crowded
+    table is seen block by block; also through the Kinect-like sensor model. Blocks
+    under others are placed less surely (their middle is hidden)."""
+    scenario, frame = families[family]
+    depth = frame.depth
+    if sensor == "kinect":
+        depth = KinectModel().apply(depth, np.random.default_rng(20))
+    seen = perception_for(scenario).perceive(depth, frame.X_WC)
+    assert_seen_as_placed(scenario, seen, pose_mm=16, dims_mm=8)
+
+
+def test_cli_perceive_with_the_kinect_sensor(capsys):
+    scene = next(p for p in TASKS if p.stem == "task8")
+    assert main(["perceive", str(scene), "--json", "--sensor", "kinect"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["sensor"] == "kinect"
+    assert frozenset(Atom(predicate=a[1:-1].split()[0], args=tuple(a[1:-1].split()[1:]))
+                     for a in out["atoms"]) == expected_state(load_scenario(scene))

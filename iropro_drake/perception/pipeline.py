@@ -407,9 +407,9 @@ def _joined(unexplained: list[frozenset[int]], every: list[frozenset[int]]):
         grown = True
         while grown:
             grown = False
-            for clusters in every:
-                if clusters & group and not clusters <= group:
-                    group |= clusters
+            for members in every:
+                if members & group and not members <= group:
+                    group |= members
                     grown = True
         if not any(group <= g for g in groups):
             groups = [g for g in groups if not g <= group] + [frozenset(group)]

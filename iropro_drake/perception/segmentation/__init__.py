@@ -22,6 +22,7 @@ from iropro_drake.perception.segmentation.boxes import (
     without_overlapped,
 )
 from iropro_drake.perception.segmentation.clusters import clusters, object_mask
+from iropro_drake.perception.segmentation.config import EIGHT_CONNECTED, SegmentationConfig
 from iropro_drake.perception.segmentation.explain import (
     Explanation,
     Placed,
@@ -29,7 +30,6 @@ from iropro_drake.perception.segmentation.explain import (
     Shape,
     explain_region,
 )
-from iropro_drake.perception.segmentation.config import EIGHT_CONNECTED, SegmentationConfig
 from iropro_drake.perception.segmentation.rectangles import Rectangle, min_area_rectangle
 from iropro_drake.perception.segmentation.stacks import Part, region_levels, split_stack
 

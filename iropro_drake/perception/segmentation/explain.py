@@ -312,8 +312,8 @@ class _Peeling:
     def _window(grid, slot, turned, integral, evidence, pad) -> _Candidate | None:
         """The slot's best window on one grid, one way round, if it is a block (and, for
         a peaked top, if its heights rise to a ridge as the shape's do)."""
-        w, l = slot.shape.size[::-1] if turned else slot.shape.size
-        rows, cols = max(1, round(w / CELL_M)), max(1, round(l / CELL_M))
+        across, along = slot.shape.size[::-1] if turned else slot.shape.size
+        rows, cols = max(1, round(across / CELL_M)), max(1, round(along / CELL_M))
         sums = _window_sums(integral, rows, cols)
         index = np.unravel_index(int(np.argmax(sums)), sums.shape)
         window = evidence[index[0]: index[0] + rows, index[1]: index[1] + cols]
