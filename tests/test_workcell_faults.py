@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from iropro_drake.paths import DIAGRAMS_DIR
 from iropro_drake.planning.study import study_tasks
 from iropro_drake.workcell.execution import replay_step
 from iropro_drake.world import Pose
@@ -107,3 +108,27 @@ def test_a_goal_out_of_reach_gets_no_plan_and_the_hint_names_the_arm(workcell, s
     assert outcome.status == "failed"
     assert "the left arm cannot reach roof1" in outcome.reason
     assert np.max(np.abs(workcell.joint_positions("left") - q_before)) < 0.01
+
+
+def test_a_block_nudged_against_another_is_still_seen_apart(workcell, study, tmp_path):
+    """Task 8 with a second ROOF 9 cm from the first: after the first step the ROOF on C
+    is pushed 2 cm, to 2.5 mm from the other. Perception still sees two ROOFs (not one
+    OBJECT), so the ROOF is found where it now is and the house is built."""
+    _, library, _, _ = study
+    scene = tmp_path / "house_and_a_roof.yaml"
+    scene.write_text((DIAGRAMS_DIR / f"{HOUSE.scene}.yaml").read_text()
+                     + "- {name: roof2, type: roof, X_WO: {translation: [0.656, 0.16, 0.805]}}\n")
+    world = workcell.reset(scene)
+    assert sorted(lm.name for lm in world.landmarks if lm.type == "roof") == ["roof1", "roof2"]
+    result = workcell.plan(library, GOALS)
+    assert result.ok and result.steps == HOUSE.plan
+    roof = workcell.true_pose("roof1")
+    fired = on_event(workcell, "verified", 0,
+                     lambda: workcell.place("roof1", moved(roof, dy=-0.0205)))
+    outcome = workcell.execute(library, result.steps, GOALS)
+    assert fired and outcome.ok, outcome.reason
+    cube, roof_after = workcell.true_pose("cube1"), workcell.true_pose("roof1")
+    assert np.linalg.norm(np.subtract(roof_after.xyz[:2], cube.xyz[:2])) < 0.015
+    assert roof_after.xyz[2] > cube.xyz[2] + 0.04
+    other = workcell.true_pose("roof2").xyz
+    assert np.linalg.norm(np.subtract(other[:2], (0.656, 0.16))) < 0.01  # left alone
