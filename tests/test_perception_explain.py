@@ -4,37 +4,24 @@ ray-cast synthetic frames and on numbers (no Drake): ``segmentation.explain`` an
 
 import numpy as np
 import pytest
+from test_perception_math import SIZES, TABLE_Z, on, positions, synthetic_frame
 
 from iropro_drake.perception import synthetic
 from iropro_drake.perception.pipeline import Perception
 from iropro_drake.perception.segmentation import Explanation, Refusal, Shape, explain_region
 from iropro_drake.perception.sensor import KinectModel, depth_edges
-from iropro_drake.world import Atom, Landmark, Pose
-
-TABLE_Z = 0.78
-POSITIONS_XY = {"posa": (0.656, -0.33), "posb": (0.76, -0.01), "posc": (0.656, 0.25),
-                "posm": (0.656, -0.02)}
-SIZES = {"cube": (0.066, 0.066, 0.05), "base": (0.04, 0.11, 0.04), "roof": (0.04, 0.067, 0.05)}
 
 
 @pytest.fixture(scope="module")
 def perception():
-    positions = [Landmark(name=n, type="position", pose=Pose(xyz=(x, y, TABLE_Z)),
-                          dims=(0.05, 0.05, 0.001)) for n, (x, y) in POSITIONS_XY.items()]
     return Perception(intrinsics=synthetic.HEAD_CAMERA, table=synthetic.table_top(TABLE_Z),
-                      positions=positions)
+                      positions=positions())
 
 
 def frame(blocks, sensor_seed=None):
-    """blocks: (type, xy, bottom above the table, yaw)."""
-    solids = []
-    for type_name, xy, bottom, yaw in blocks:
-        size = SIZES[type_name]
-        X = synthetic.block_pose(xy, yaw, TABLE_Z + bottom, size[2])
-        prism = synthetic.ROOF_PRISM_HEIGHT if type_name == "roof" else 0.0
-        solids.append(synthetic.box_solid(X, size, prism))
-    X_WC = synthetic.head_camera_pose()
-    depth = synthetic.render_depth(solids, X_WC, table_z=TABLE_Z)
+    """blocks: (type, xy, bottom above the table, yaw); through the Kinect-like model
+    when a seed is given."""
+    depth, X_WC = synthetic_frame(blocks)
     if sensor_seed is not None:
         depth = KinectModel().apply(depth, np.random.default_rng(sensor_seed))
     return depth, X_WC
@@ -58,10 +45,6 @@ def seen_as(perception, blocks, sensor_seed=None):
                     and abs(lm.pose.xyz[2] - lm.dims[2] / 2 - TABLE_Z - bottom) < 0.01]
         names.append(match)
     return names, {a for a in state.atoms if a.predicate == "on"}
-
-
-def on(a, b):
-    return Atom(predicate="on", args=(a, b))
 
 
 # --- family 1: blocks that touch or nearly touch --------------------------------------

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform
 from pydrake.systems.sensors import ImageDepth32F
+from test_perception_explain import CROWD
 
 from iropro_drake.cli import main
 from iropro_drake.perception.pipeline import add_depth_noise
@@ -565,13 +566,7 @@ def test_the_table_top_is_read_from_the_table_model_and_its_weld(base_scenario):
 TOUCHING = [("cube", (0.86, 0.12), 0.0, 1.1),
             ("roof", (0.86 + 0.054 * np.cos(1.1), 0.12 + 0.054 * np.sin(1.1)), 0.0, 1.1)]
 OFF_CENTRE = [("cube", (0.76, 0.11), 0.0, 0.0), ("roof", (0.748, 0.11), 0.05, 0.31)]
-CROWDED = [
-    ("cube", (0.62, 0.35), 0.0, 0.2), ("roof", (0.62 + 0.054, 0.35 + 0.011), 0.0, 0.2),
-    ("base", (0.86, 0.05), 0.0, 1.2), ("cube", (0.86, 0.05), 0.04, 1.0),
-    ("base", (0.95, 0.2), 0.0, 0.0), ("roof", (0.95 + 0.041, 0.2), 0.0, 0.0),
-    ("cube", (0.9, -0.3), 0.0, -0.5), ("roof", (0.7, -0.25), 0.0, 2.5),
-    ("cube", (1.0, -0.05), 0.0, 0.7),
-]
+CROWDED = CROWD  # the synthetic test's crowded table, rendered by the station
 FAMILIES = {"touching": TOUCHING, "off-centre": OFF_CENTRE, "crowded": CROWDED}
 
 
