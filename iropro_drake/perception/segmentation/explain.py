@@ -43,6 +43,7 @@ CLOSE_RESIDUAL_M = 0.0008  # two explanations this close (mean residual) are a t
 MAX_RESIDUAL_M = 0.012  # an explanation worse than this explains nothing
 RESIDUAL_CAP_M = 0.02  # a cell's residual counts at most this much
 MIN_EVIDENCE = 0.2  # ... and cells not under a placed block make this share of it
+RIDGE_SHARE = 0.2  # ... and its middle rises this share of its slopes above its eaves
 PROFILE_M = 0.007  # a peaked top's cells lie this near its slopes on average
 RIM_M = 0.003  # a placed block's rim reaches this far past its footprint
 COVERED = 0.4  # the score of a footprint cell under a block already placed on it
@@ -335,7 +336,8 @@ class _Peeling:
 def _ridged(grid: _Grid, slot: _Slot, index, rows: int, cols: int, pad: int,
             turned: bool) -> bool:
     """Whether the window's top cells follow the shape's slopes (within PROFILE_M on
-    average): a flat top or a rim of sides seen is no roof."""
+    average, the middle RIDGE_SHARE of the rise above the eaves): a flat top, even at
+    mid-slope height, or a rim of sides seen is no roof."""
     heights = np.full(np.add(grid.heights.shape, 2 * pad), -np.inf)
     heights[pad:-pad, pad:-pad] = grid.heights
     window = heights[index[0]: index[0] + rows, index[1]: index[1] + cols]
@@ -349,7 +351,14 @@ def _ridged(grid: _Grid, slot: _Slot, index, rows: int, cols: int, pad: int,
     if on_top.sum() == 0:
         return False
     deviation = np.abs(window - expected)[on_top]
-    return float(deviation.mean()) <= PROFILE_M
+    # Its middle rises above its eaves (a flat top at mid-slope height does not).
+    across = np.broadcast_to(across[None, :] if turned else across[:, None], window.shape)
+    middle, eaves = on_top & (across < 1 / 3), on_top & (across > 2 / 3)
+    if not middle.any() or not eaves.any():
+        return False
+    rise = float(window[middle].mean() - window[eaves].mean())
+    return (float(deviation.mean()) <= PROFILE_M
+            and rise >= RIDGE_SHARE * (slot.shape.height - slot.shape.eave))
 
 
 def _subcell(sums: np.ndarray, index) -> np.ndarray:
