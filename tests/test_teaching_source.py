@@ -12,6 +12,8 @@ from iropro_drake.station.scenario import load_scenario
 from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.replay import STRAIGHT_TOLERANCE_M
 from iropro_drake.teaching.source import (
+    ArmState,
+    ArmStatus,
     HaltCommand,
     JointMoveCommand,
     KeyframeCommand,
@@ -60,11 +62,11 @@ def test_desired_starts_at_measured_and_ends_at_last_keyframe_ik(scenario, kinem
     simulator = Simulator(source, context)
     simulator.Initialize()
     assert np.allclose(desired.Eval(context), np.concatenate([q0, np.zeros(7)]))
-    assert source.GetOutputPort("status").Eval(context) == "running 1/4"
+    assert source.GetOutputPort("status").Eval(context) == ArmStatus(ArmState.RUNNING, 1, 4)
     plan = source.last_plan
     assert plan.ok and plan.trajectory.end_time > 1.0
     simulator.AdvanceTo(plan.trajectory.end_time + 0.05)
-    assert source.GetOutputPort("status").Eval(context) == "done"
+    assert source.GetOutputPort("status").Eval(context) == ArmStatus(ArmState.DONE)
     last = program.steps[-1]
     target = Pose(xyz=(0, 0, BASE_HEIGHT_M)) @ last.pose
     assert np.allclose(desired.Eval(context)[7:], 0.0)
@@ -103,7 +105,8 @@ def test_unreachable_keyframe_fails_before_motion(scenario, kinematics):
     simulator = Simulator(source, context)
     simulator.AdvanceTo(0.5)
     status = source.GetOutputPort("status").Eval(context)
-    assert status == "failed: keyframe 2 relative to posfar: no IK solution within joint limits"
+    assert status.state is ArmState.FAILED
+    assert status.failure == "keyframe 2 relative to posfar: no IK solution within joint limits"
     assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context)[:7], q0)
 
 
@@ -126,7 +129,7 @@ def test_unbound_role_fails_with_its_name(scenario, kinematics):
     source, context = make_source(kinematics, KeyframeCommand(program=program), q0)
     Simulator(source, context).AdvanceTo(0.02)
     status = source.GetOutputPort("status").Eval(context)
-    assert status == "failed: no landmark bound to role(s) pos1"
+    assert status == ArmStatus(ArmState.FAILED, failure="no landmark bound to role(s) pos1")
 
 
 def test_relaxed_arm_is_followed_and_held_where_it_was_left(scenario, kinematics):
@@ -169,7 +172,7 @@ def test_halt_stops_a_running_trajectory_where_it_is(scenario, kinematics):
     assert np.allclose(desired.Eval(context)[:7], halted)
     assert np.allclose(desired.Eval(context)[7:], 0.0)
     assert np.max(np.abs(halted - moving)) < 0.05
-    assert source.GetOutputPort("status").Eval(context) == "halted"
+    assert source.GetOutputPort("status").Eval(context) == ArmStatus(ArmState.HALTED)
 
 
 def test_joint_move_goes_to_the_configuration_itself(scenario, kinematics):
@@ -180,9 +183,9 @@ def test_joint_move_goes_to_the_configuration_itself(scenario, kinematics):
     source, context = make_source(kinematics, JointMoveCommand(q=goal, arm="left"), q0)
     simulator = Simulator(source, context)
     simulator.AdvanceTo(0.05)
-    assert source.GetOutputPort("status").Eval(context) == "running 1/1"
+    assert source.GetOutputPort("status").Eval(context) == ArmStatus(ArmState.RUNNING, 1, 1)
     simulator.AdvanceTo(source.last_plan.trajectory.end_time + 0.05)
-    assert source.GetOutputPort("status").Eval(context) == "done"
+    assert source.GetOutputPort("status").Eval(context) == ArmStatus(ArmState.DONE)
     assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context),
                        np.concatenate([goal, np.zeros(7)]))
     outside = (9.0,) * 7
@@ -190,5 +193,5 @@ def test_joint_move_goes_to_the_configuration_itself(scenario, kinematics):
         context, AbstractValue.Make(JointMoveCommand(q=outside, arm="left", sequence=1)))
     simulator.AdvanceTo(simulator.get_context().get_time() + 0.05)
     assert "not 7 values within the left arm's limits" in source.GetOutputPort(
-        "status").Eval(context)
+        "status").Eval(context).failure
     assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context)[:7], goal)

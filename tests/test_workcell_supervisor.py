@@ -13,11 +13,18 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 from workcell_scenes import base_on, teach_move, world
 
-from iropro_drake.planning.planner import Solved, Unsolvable
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.station.drivers import ArmMode
-from iropro_drake.teaching.source import HaltCommand, JointMoveCommand, KeyframeCommand
+from iropro_drake.teaching.source import (
+    ArmState,
+    ArmStatus,
+    HaltCommand,
+    JointMoveCommand,
+    KeyframeCommand,
+)
 from iropro_drake.workcell.execution import parse_goals
+from iropro_drake.workcell.results import PlanResult
+from iropro_drake.workcell.states import EventKind, FailureKind, Mode
 from iropro_drake.workcell.supervisor import (
     ExecuteRequest,
     ModeRequest,
@@ -46,28 +53,27 @@ class Rig:
         self.system = TaskSupervisor(
             planner=self._plan, reach=lambda landmarks: {
                 "left": [], "right": [lm.name for lm in landmarks]},
-            explain=lambda d, p: "because the test says so",
             park=PARK)
         self.context = self.system.CreateDefaultContext()
         self.library = ActionLibrary(actions=(taught,))
         self.sequence = 0
         self.set_world(BEFORE)
-        self.set_status("idle")
+        self.set_status(ArmStatus(ArmState.IDLE))
         self.simulator = Simulator(self.system, self.context)
 
     def _plan(self, domain, problem):
         self.planned.append(problem)
         if not self.plans:
-            return Unsolvable("no plan", True, 0.0)
-        return Solved(self.plans.pop(0), True, 0.0)
+            return PlanResult(False, reason="because the test says so")
+        return PlanResult(True, self.plans.pop(0))
 
     def set_world(self, state):
         self.system.GetInputPort("world_state").FixValue(self.context, AbstractValue.Make(state))
 
-    def set_status(self, text, arm="right"):
+    def set_status(self, status: ArmStatus, arm="right"):
         for side in ("left", "right"):
             self.system.GetInputPort(f"{side}.status").FixValue(
-                self.context, AbstractValue.Make(text if side == arm else "idle"))
+                self.context, AbstractValue.Make(status if side == arm else ArmStatus()))
 
     def request(self, make):
         self.sequence += 1
@@ -121,18 +127,20 @@ def test_a_step_is_bound_moved_parked_verified_and_done(rig):
     assert isinstance(command, KeyframeCommand) and command.program.name == "move"
     bound = {role: lm.name for role, lm in command.binding.items()}
     assert sorted(bound.values()) == ["base1", "posc", "posm"]
-    assert rig.state.mode == "moving" and "step_started" in rig.kinds()
-    rig.set_status("running 3/10")
-    assert rig.run(0.2).mode == "moving"
-    rig.set_status("done")
+    assert rig.state.mode is Mode.MOVING and EventKind.STEP_STARTED in rig.kinds()
+    rig.set_status(ArmStatus(ArmState.RUNNING, 3, 10))
+    assert rig.run(0.2).mode is Mode.MOVING
+    rig.set_status(ArmStatus(ArmState.DONE))
     rig.run(0.06)
     assert rig.command() == JointMoveCommand(q=PARK["right"], arm="right",
                                              sequence=rig.command().sequence)
     assert rig.state.parking
     rig.set_world(AFTER)
     rig.run(0.6)
-    assert rig.state.mode == "done", rig.kinds()
-    assert rig.kinds()[-3:] == ["step_done", "verified", "done"]
+    assert rig.state.mode is Mode.DONE, rig.kinds()
+    assert rig.kinds()[0] is EventKind.STARTED
+    assert rig.kinds()[-3:] == [EventKind.STEP_DONE, EventKind.VERIFIED, EventKind.DONE]
+    assert rig.state.failure is None
 
 
 def test_a_mismatch_is_replanned_from_what_is_seen(rig):
@@ -140,7 +148,7 @@ def test_a_mismatch_is_replanned_from_what_is_seen(rig):
     rig.plans = [(second,)]
     rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
     rig.run(0.11)
-    rig.set_status("done")
+    rig.set_status(ArmStatus(ArmState.DONE))
     rig.set_world(ELSEWHERE)  # the block fell on B instead
     rig.run(0.6)
     state = rig.state
@@ -156,27 +164,29 @@ def test_replans_are_bounded_and_failure_says_why(rig):
     rig.plans = []  # the planner finds nothing from there
     rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
     rig.run(0.11)
-    rig.set_status("done")
+    rig.set_status(ArmStatus(ArmState.DONE))
     rig.set_world(ELSEWHERE)
     state = rig.run(0.6)
-    assert state.mode == "failed"
+    assert state.mode is Mode.FAILED and state.failure is FailureKind.NO_REPLAN
     assert "because the test says so" in state.reason
+    assert state.events[-1].data["failure"] is FailureKind.NO_REPLAN
 
 
 def test_a_goal_naming_a_block_no_longer_seen_fails_with_its_name(rig):
     rig.set_world(world({}, []))
     rig.request(lambda s: ExecuteRequest(s, rig.library, (), GOALS))
     state = rig.run(0.06)
-    assert state.mode == "failed"
+    assert state.mode is Mode.FAILED and state.failure is FailureKind.NO_REPLAN
     assert state.reason.startswith("goal (on base1 posm): base1 is not on the table")
 
 
 def test_unreachable_step_arm_failure_is_reported(rig):
     rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS, max_replans=0))
     rig.run(0.11)
-    rig.set_status("failed: keyframe 4 relative to posm: no IK solution within joint limits")
+    rig.set_status(ArmStatus(ArmState.FAILED, failure="keyframe 4 relative to posm: "
+                             "no IK solution within joint limits"))
     state = rig.run(0.06)
-    assert state.mode == "failed"
+    assert state.mode is Mode.FAILED and state.failure is FailureKind.UNREACHABLE
     assert "the right arm cannot do it: keyframe 4 relative to posm" in state.reason
 
 
@@ -185,6 +195,6 @@ def test_stop_halts_both_arms(rig):
     rig.run(0.11)
     rig.request(StopRequest)
     state = rig.run(0.06)
-    assert state.mode == "stopped" and rig.kinds()[-1] == "stopped"
+    assert state.mode is Mode.STOPPED and rig.kinds()[-1] is EventKind.STOPPED
     assert all(isinstance(rig.command(arm), HaltCommand) for arm in ("left", "right"))
     assert np.isfinite(state.settle_until)

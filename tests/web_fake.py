@@ -1,43 +1,53 @@
-"""A symbolic workcell for the web tests: the real ``Workcell``'s API over a scene file,
-with instant motion.
+"""A symbolic workcell for the web tests: ``WorkcellAPI`` over a scene file, with instant
+motion (``tests/test_workcell_contract.py`` holds it in step with the real one).
 
 For the API tests, the OpenAPI fuzz test and the browser test of task 3's fix (through
 ``tests/web_fake_server.py``). It keeps the scene's blocks as landmarks (their true
 poses, as perception reports them) and computes the atoms with perception's own
 predicate rules. What it shares with the real workcell is everything but the physics:
 the demonstration is recorded by the workcell's ``DemoRecorder`` (so a finished demo is a
-real ``TaughtAction``), planning and the binding and checking of plan steps are the
-workcell's ``execution`` functions, results are its ``Outcome`` / ``PlanResult`` /
-``Event``. The differences: a jog moves the tool point at once (a block the gripper
-closed on goes with it, and drops on what is under it when released); a plan step moves
-its block where the action model says (no keyframes are run), one step per ``STEP_S`` of
-simulated time; an arm reaches the positions of ``planning.study.STUDY_REACH`` (a block
-where its stack stands) instead of asking IK.
+real ``TaughtAction``), planning (and its explanation) and the binding and checking of
+plan steps are the workcell's own functions, events go through its ``EventHub`` (so the
+execution state and the ``Outcome`` are made as the real one's), and execution follows
+the supervisor's rules: a surprise is looked at twice, then replanned (at most
+``max_replans`` times). The differences: a jog moves the tool point at once (a block the
+gripper closed on goes with it, and drops on what is under it when released); a plan step
+moves its block where the action model says (no keyframes are run), one step per
+``STEP_S`` of simulated time; an arm reaches the positions of
+``planning.study.STUDY_REACH`` (a block where its stack stands) instead of asking IK.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+import dataclasses
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.planning.model import Literal
+from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.study import STUDY_REACH
-from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM, POSITION_TYPE
-from iropro_drake.workcell import ActionLibrary, Event, Outcome, PlanResult, ReachError, execution
-from iropro_drake.workcell.demo import DemoRecorder, SavedPose, jogged
+from iropro_drake.vocabulary import ARMS, POSITION_TYPE
+from iropro_drake.workcell import ActionLibrary, Outcome, PlanResult, ReachError, execution
+from iropro_drake.workcell.demo import DemoRecorder, DemoStep, SavedPose, jogged, seen_landmark
+from iropro_drake.workcell.execution import StepError
+from iropro_drake.workcell.plan_once import NO_PLAN, plan_and_explain, plan_from_world
+from iropro_drake.workcell.progress import EventHub, ExecutionState, Subscriber, outcome_of
+from iropro_drake.workcell.states import EventKind, FailureKind
 from iropro_drake.workcell.taught import TaughtAction
 from iropro_drake.world import Landmark, Pose, WorldState
 
 STEP_S = 0.6  # simulated seconds per executed plan step
+RELOOK_S = 0.3  # as the supervisor's: a surprise is looked at again this much later
 REACH_RADIUS_M = 0.35  # tool xy within this of a reached position counts as reachable
 STACK_RADIUS_M = 0.1  # a block this close (xy) to a position stands in its stack
 GRASP_XY_M = 0.04
 GRASP_Z_M = 0.04
 HOME = {"left": (0.6, 0.3, 0.95), "right": (0.6, -0.3, 0.95)}
-GRIPS = {"close": True, "on": True, "open": False, "off": False}
+GRIPS = {"close": True, "on": True, "open": False, "off": False}  # holds once done
 NO_JOINTS = np.zeros(7)
 
 
@@ -48,14 +58,31 @@ def _scene_path(scene: str | Path) -> Path:
     return path if path.suffix == ".yaml" else DIAGRAMS_DIR / f"{scene}.yaml"
 
 
+@dataclass
+class _Run:
+    """The execution in progress (the supervisor's state, symbolically)."""
+
+    library: ActionLibrary
+    steps: tuple[PlanStep, ...]
+    goals: tuple[Literal, ...]
+    max_replans: int
+    due: float
+    phase: str = "next"  # next: start the step; verify: look at what it did
+    index: int = 0
+    replans: int = 0
+    relooked: bool = False
+    expected: frozenset = frozenset()
+
+
 class SymbolicWorkcell:
-    def __init__(self, scene: str | Path = "task1", *, meshcat=None, max_replans: int = 3):
-        del meshcat
+    """``WorkcellAPI`` over a scene's blocks as landmarks (see the module docstring)."""
+
+    def __init__(self, scene: str | Path = "task1", *, max_replans: int = 3):
         self.max_replans = max_replans
         self.time = 0.0
-        self._listeners: list[Callable[[Event], None]] = []
-        self._execution: dict[str, Any] | None = None
-        self._ended: tuple[str, str | None] = ("done", None)
+        self.meshcat_url: str | None = None
+        self._hub = EventHub()
+        self._run: _Run | None = None
         self._demo: DemoRecorder | None = None
         self.reset(scene)
 
@@ -65,6 +92,8 @@ class SymbolicWorkcell:
         from iropro_drake.perception.scene import scene_truth
         from iropro_drake.station.scenario import load_scenario, position_landmarks, table_top_z
 
+        if self._run is not None:
+            raise UserInputError("scene: stop the execution before changing the scene")
         if scene is not None:
             self.scene = str(scene)
             self._scenario = load_scenario(_scene_path(scene))
@@ -73,8 +102,7 @@ class SymbolicWorkcell:
         self._table_z = table_top_z(self._scenario)
         self._knowledge = load_types()
         self._demo = None
-        self._execution = None
-        self._emit("world_changed", "scene set up")
+        self._emit(EventKind.WORLD_CHANGED, "scene set up")
         return self.perceive()
 
     def perceive(self) -> WorldState:
@@ -119,24 +147,35 @@ class SymbolicWorkcell:
     def place(self, name: str, pose: Pose) -> None:
         lm = self._objects[name]
         self._objects[name] = lm.model_copy(update={"pose": pose})
-        self._emit("world_changed", f"{name} moved by hand")
+        self._emit(EventKind.WORLD_CHANGED, f"{name} moved by hand")
 
     def remove(self, name: str) -> None:
         self._objects.pop(name, None)
-        self._emit("world_changed", f"{name} taken off the table")
+        self._emit(EventKind.WORLD_CHANGED, f"{name} taken off the table")
 
+    def true_pose(self, name: str) -> Pose:
+        return self._objects[name].pose
+
+    # ---------------------------------------------------------------- time and events
     def advance(self, seconds: float) -> None:
-        self.time += seconds
-        if self._execution is not None:
-            self._step_execution()
+        end = self.time + seconds
+        while self._run is not None and self._run.due <= end:
+            self.time = max(self.time, self._run.due)
+            self._tick(self._run)
+        self.time = end
 
-    def subscribe(self, callback: Callable[[Event], None]) -> None:
-        self._listeners.append(callback)
+    def subscribe(self, callback: Subscriber) -> None:
+        self._hub.subscribe(callback)
 
-    def _emit(self, kind: str, text: str, step: int | None = None, data=None) -> None:
-        event = Event(kind, self.time, text, step, dict(data or {}))
-        for callback in self._listeners:
-            callback(event)
+    def unsubscribe(self, callback: Subscriber) -> None:
+        self._hub.unsubscribe(callback)
+
+    @property
+    def execution(self) -> ExecutionState | None:
+        return self._hub.execution
+
+    def _emit(self, kind: EventKind, text: str, step: int | None = None, data=None) -> None:
+        self._hub.emit(kind, self.time, text, step, data)
 
     # ---------------------------------------------------------------- demonstration
     def start_demo(self, arm: str, name: str = "action") -> WorldState:
@@ -176,6 +215,12 @@ class SymbolicWorkcell:
     def jog(self, axis: str, step: float) -> Pose:
         return self.move_to(jogged(self.tool_pose(), axis, step))
 
+    def move_above(self, landmark: str, height: float) -> Pose:
+        from iropro_drake.workcell.scripted import pose_above
+
+        self._demo_arm()
+        return self.move_to(pose_above(seen_landmark(self.world, landmark), height))
+
     def move_to(self, pose: Pose) -> Pose:
         arm = self._demo_arm()
         self._check_reach(arm, np.array(pose.xyz))
@@ -199,18 +244,24 @@ class SymbolicWorkcell:
         self._demo_arm()
         saved = self._demo.add_keyframe(self._tool, NO_JOINTS)
         self._emit(
-            "pose_saved",
+            EventKind.POSE_SAVED,
             f"pose {saved.index + 1} saved relative to {saved.anchor}",
             data={"index": saved.index, "anchor": saved.anchor},
         )
         return saved
 
+    def demo_steps(self) -> tuple[DemoStep, ...]:
+        self._demo_arm()
+        return self._demo.steps()
+
+    def edit_demo(self, op: str, index: int, to: int | None,
+                  anchor: str | None) -> tuple[DemoStep, ...]:
+        self._demo_arm()
+        return self._demo.edit(op, index, to, anchor)
+
     def gripper(self, action: str) -> None:
-        gripper = GRIPPER_OF_ARM[self._demo_arm()]
-        allowed = ("open", "close") if gripper == "claw" else ("on", "off")
-        if action not in allowed:
-            raise UserInputError(f"action: the {gripper} does {' or '.join(allowed)}")
-        self._demo.add_gripper(action)
+        self._demo_arm()
+        self._demo.add_gripper(action)  # refuses a verb this gripper does not do
         if GRIPS[action]:
             self._held = self._block_at_tool(np.array(self._tool.xyz))
         elif self._held:
@@ -253,109 +304,137 @@ class SymbolicWorkcell:
     def plan(
         self, library: ActionLibrary, goals: Sequence[str], *, world: WorldState | None = None
     ) -> PlanResult:
-        from iropro_drake.planning.hints import review
-        from iropro_drake.planning.pddl_io import write_domain, write_problem
-        from iropro_drake.planning.planner import Solved, solve
-
         world = world or self.perceive()
-        parsed = execution.parse_goals(goals)
-        reach = self.reach(world.landmarks)
-        domain, problem = execution.planning_problem(library, world, parsed, reach)
-        texts = {
-            "domain_pddl": write_domain(domain),
-            "problem_pddl": write_problem(problem),
-            "world": world,
-            "reach": reach,
-        }
-        missing = execution.check_goals_name_seen_objects(parsed, world)
-        if missing:
-            return PlanResult(False, reason=missing, **texts)
-        outcome = solve(domain, problem)
-        seconds = float(getattr(outcome, "seconds", 0.0))
-        if isinstance(outcome, Solved):
-            return PlanResult(True, tuple(outcome.plan), seconds, **texts)
-        hints = tuple(h.message for h in review(domain, problem))
-        reason = getattr(outcome, "reason", None) or getattr(outcome, "message", "no plan")
-        return PlanResult(False, (), seconds, hints[0] if hints else reason, hints, **texts)
+        return plan_from_world(library, world, goals, self.reach(world.landmarks))
 
     # ---------------------------------------------------------------- execution
     @property
     def busy(self) -> bool:
-        return self._execution is not None
+        return self._run is not None
 
     def start_execution(
         self, library: ActionLibrary, steps, goals, *, max_replans: int | None = None
     ) -> None:
-        del max_replans  # a symbolic step does what its model says: nothing to replan
-        if self._execution is not None:
-            raise UserInputError("execution: the robot is already executing a plan")
-        parsed = [s if not isinstance(s, str) else execution.parse_step(s) for s in steps]
-        self._execution = {
-            "library": library,
-            "steps": parsed,
-            "goals": execution.parse_goals(goals) if goals else (),
-            "index": 0,
-            "due": self.time + STEP_S,
-        }
-        if parsed:
-            self._emit("step_started", f"step 1 of {len(parsed)}: {parsed[0]}", 0)
+        if self._run is not None:
+            raise UserInputError("plan: the robot is already executing a plan; wait or press Stop")
+        parsed = tuple(s if isinstance(s, PlanStep) else execution.parse_step(s) for s in steps)
+        replans = self.max_replans if max_replans is None else max_replans
+        goals = execution.parse_goals(goals) if goals else ()
+        self._run = _Run(library, parsed, goals, replans, due=self.time + STEP_S)
+        plan = execution.plan_text(parsed)
+        self._emit(EventKind.STARTED, f"executing {len(plan)} step(s)", data={"steps": plan})
+        if not parsed:
+            self._replan(self._run, self.perceive(), "planning from what the camera sees")
 
     def execute(
         self, library: ActionLibrary, steps, goals, *, max_replans: int | None = None
     ) -> Outcome:
-        started = self.time
         self.start_execution(library, steps, goals, max_replans=max_replans)
         while self.busy:
             self.advance(STEP_S)
-        status, reason = self._ended
-        return Outcome(status == "done", status, reason, sim_seconds=self.time - started)
+        return self.outcome()
+
+    def outcome(self) -> Outcome | None:
+        ex = self.execution
+        return None if ex is None or ex.running else outcome_of(ex, self.time)
 
     def stop(self) -> None:
-        if self._execution is not None:
-            index = self._execution["index"]
-            self._end("stopped", "stopped: the arms hold where they are")
-            self._emit("stopped", "stopped: the arms hold where they are", index)
+        index = self._run.index if self._run is not None else None
+        interrupted = " (execution interrupted)" if self._run is not None else ""
+        self._run = None
+        self._emit(EventKind.STOPPED, "stopped: the arms hold where they are" + interrupted, index)
 
-    def _end(self, status: str, reason: str | None) -> None:
-        self._execution = None
-        self._ended = (status, reason)
-
-    def _step_execution(self) -> None:
-        ex = self._execution
-        if ex is None or self.time < ex["due"]:
-            return
-        if ex["index"] >= len(ex["steps"]):
-            self._finish(ex)
-            return
-        index, step = ex["index"], ex["steps"][ex["index"]]
+    # ---- the supervisor's rules, symbolically ------------------------------------
+    def _tick(self, run: _Run) -> None:
+        run.due = self.time + STEP_S
         world = self.perceive()
-        domain, problem = execution.planning_problem(
-            ex["library"], world, ex["goals"], self.reach(world.landmarks)
-        )
-        try:
-            bound = execution.bind_step(ex["library"], domain, problem, world, step)
-        except UserInputError as error:
-            self._end("failed", str(error))
-            self._emit("failed", f"failed: {error}", index)
+        if run.phase == "verify":
+            self._verify(run, world)
+        elif run.index >= len(run.steps):
+            self._finish(run, world)
+        else:
+            self._start_step(run, world)
+
+    def _finish(self, run: _Run, world: WorldState) -> None:
+        if not run.goals or execution.goals_met(run.goals, world):
+            self._run = None
+            self._emit(EventKind.DONE, "done: the goal is seen to hold" if run.goals else "done")
             return
+        missing = [str(g) for g in run.goals if not execution.goals_met((g,), world)]
+        self._replan(run, world, f"goal {' '.join(missing)} does not hold", resume=True)
+
+    def _start_step(self, run: _Run, world: WorldState) -> None:
+        step = run.steps[run.index]
+        try:
+            domain, problem = self._problem(run, world)
+            bound = execution.bind_step(run.library, domain, problem, world, step)
+        except StepError as error:
+            self._replan(run, world, str(error), error.kind, resume=True)
+            return
+        except UserInputError as error:
+            self._fail(run, str(error), FailureKind.CANNOT_RUN)
+            return
+        run.relooked = False
+        total = len(run.steps)
+        self._emit(EventKind.STEP_STARTED, f"step {run.index + 1} of {total}: {step}",
+                   run.index, {"step": step.to_pddl()})
         for block, support in execution.supports(
             execution.dynamic(bound.expected) - world.atom_set()
         ).items():
             self._put_on(block, support)
-        self._emit("step_done", f"step {index + 1} done: {step}", index)
-        wrong = execution.differences(bound.expected, self.perceive())
-        if wrong:
-            self._emit("mismatch", f"step {index + 1} {step}: {wrong[0]}", index)
-            self._end("failed", wrong[0])
-            self._emit("failed", "failed: the step did not do what it should", index)
+        self._emit(EventKind.STEP_DONE, f"step {run.index + 1} done: {step}", run.index)
+        run.expected, run.phase = execution.dynamic(bound.expected), "verify"
+
+    def _verify(self, run: _Run, world: WorldState) -> None:
+        step = run.steps[run.index]
+        wrong = execution.differences(run.expected, world)
+        if wrong and not run.relooked:
+            run.relooked, run.due = True, self.time + RELOOK_S
+            self._emit(EventKind.RELOOK, f"looking again: {'; '.join(wrong)}", run.index)
             return
-        self._emit("verified", f"step {index + 1} verified: {step}", index)
-        ex["index"] += 1
-        ex["due"] = self.time + STEP_S
-        if ex["index"] < len(ex["steps"]):
-            following = ex["steps"][ex["index"]]
-            total = len(ex["steps"])
-            self._emit("step_started", f"step {index + 2} of {total}: {following}", index + 1)
+        if wrong:
+            self._emit(EventKind.MISMATCH, f"step {run.index + 1} {step}: {'; '.join(wrong)}",
+                       run.index, {"differences": wrong})
+            self._replan(run, world, "; ".join(wrong))
+            return
+        self._emit(EventKind.VERIFIED, f"step {run.index + 1} verified: {step}", run.index)
+        run.index, run.phase, run.relooked = run.index + 1, "next", False
+
+    def _replan(self, run: _Run, world: WorldState, why: str,
+                cause: FailureKind = FailureKind.NOT_AS_EXPECTED, resume: bool = False) -> None:
+        if resume and not run.relooked and run.steps:
+            run.relooked, run.due = True, self.time + RELOOK_S
+            self._emit(EventKind.RELOOK, f"looking again: {why}", run.index)
+            return
+        first = not run.steps
+        if not run.goals:
+            return self._fail(run, why, cause)
+        if not first and run.replans >= run.max_replans:
+            return self._fail(run, f"{why} (gave up after {run.replans} replan(s))", cause)
+        missing = execution.check_goals_name_seen_objects(run.goals, world)
+        if missing:
+            return self._fail(run, missing, FailureKind.NO_REPLAN)
+        result = plan_and_explain(*self._problem(run, world))
+        if not result.ok:
+            kind = FailureKind.UNSOLVABLE if first else FailureKind.NO_REPLAN
+            return self._fail(run, f"{NO_PLAN}: {result.reason}", kind)
+        replanned = dataclasses.replace(run, steps=result.steps, index=0, phase="next",
+                                        replans=run.replans + (0 if first else 1),
+                                        relooked=False)
+        self._run = replanned
+        kind = EventKind.PLANNED if first else EventKind.REPLANNED
+        plan = execution.plan_text(result.steps)
+        self._emit(kind, f"{kind} ({why}): {' '.join(plan) or 'nothing to do'}",
+                   data={"plan": plan, "why": why})
+
+    def _fail(self, run: _Run, reason: str, failure: FailureKind) -> None:
+        self._run = None
+        self._emit(EventKind.FAILED, f"failed: {reason}", run.index,
+                   {"failure": failure, "reason": reason})
+
+    def _problem(self, run: _Run, world: WorldState):
+        return execution.planning_problem(run.library, world, run.goals,
+                                          self.reach(world.landmarks))
 
     def _put_on(self, block: str, support: str) -> None:
         marks = {lm.name: lm for lm in (*self._positions, *self._objects.values())}
@@ -363,13 +442,3 @@ class SymbolicWorkcell:
         top = below.pose.xyz[2] + (below.dims[2] / 2 if below.type != POSITION_TYPE else 0.0)
         xyz = (below.pose.xyz[0], below.pose.xyz[1], top + lm.dims[2] / 2)
         self._objects[block] = lm.model_copy(update={"pose": Pose(xyz=xyz)})
-
-    def _finish(self, ex) -> None:
-        ok = execution.goals_met(ex["goals"], self.perceive())
-        self._emit("world_changed", "blocks moved")
-        if ok:
-            self._end("done", None)
-            self._emit("done", "done: the goal is seen to hold")
-        else:
-            self._end("failed", "the goal does not hold")
-            self._emit("failed", "failed: the goal does not hold")

@@ -223,3 +223,34 @@ class Program(BaseModel):
 
     def _with_steps(self, steps: tuple) -> Program:
         return Program(name=self.name, arm=self.arm, roles=self.roles, steps=steps)
+
+
+PROGRAM_EDITS = ("delete", "move", "reanchor")
+
+
+def edited(program: Program, op: str, index: int, to: int | None,
+           anchor: str | Landmark | None) -> Program:
+    """``program`` with step ``index`` deleted, moved to ``to`` or re-anchored on ``anchor``
+    (a role, "torso" or a landmark): the GUI's step edits, each refused with the field
+    (``index``, ``to``, ``anchor``) named when it cannot be done."""
+    from iropro_drake.errors import UserInputError
+
+    count = len(program.steps)
+    if op not in PROGRAM_EDITS:
+        raise UserInputError(f"op: {op!r} is not one of {', '.join(PROGRAM_EDITS)}")
+    if not 0 <= index < count:
+        raise UserInputError(f"index: there is no step {index + 1} ({count} so far)")
+    if op == "move" and (to is None or not 0 <= to < count):
+        raise UserInputError(f"to: choose a place from 1 to {count}")
+    if op == "reanchor" and not isinstance(program.steps[index], KeyframeStep):
+        raise UserInputError(f"index: step {index + 1} is a gripper step, not a pose")
+    if op == "reanchor" and not anchor:
+        raise UserInputError("anchor: choose the landmark the pose is relative to")
+    try:
+        if op == "delete":
+            return program.deleted(index)
+        if op == "move":
+            return program.moved(index, to)
+        return program.reanchored(index, anchor)
+    except (KeyError, ValueError) as error:
+        raise UserInputError(f"anchor: {error}") from None

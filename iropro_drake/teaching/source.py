@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -63,6 +64,34 @@ class HaltCommand:
 Command = KeyframeCommand | JointMoveCommand | HaltCommand
 
 
+class ArmState(StrEnum):
+    """What a trajectory source is doing with its arm."""
+
+    IDLE = "idle"
+    RUNNING = "running"
+    DONE = "done"
+    HALTED = "halted"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class ArmStatus:
+    """The ``status`` output: the state, the step running (from 1) of ``count``, and why
+    the last command failed (``failure``, only when FAILED; it moved nothing)."""
+
+    state: ArmState = ArmState.IDLE
+    step: int = 0
+    count: int = 0
+    failure: str | None = None
+
+    def __str__(self) -> str:
+        if self.state is ArmState.RUNNING:
+            return f"running {self.step}/{self.count}"
+        if self.state is ArmState.FAILED:
+            return f"failed: {self.failure}"
+        return str(self.state)
+
+
 @dataclass(frozen=True)
 class _Run:
     """What the source is doing; immutable, so cloning the abstract state is free."""
@@ -92,8 +121,8 @@ class KeyframeTrajectorySource(LeafSystem):
       - ``arm.desired_state``: 14. Before the first update, the measured state with zero
         velocity; when idle, done or failed, the configuration latched (held still).
       - ``gripper.command``: 1 (claw opening in m, or suction > 0.5 on).
-      - ``status``: abstract str: ``idle``, ``running k/n`` (step k of n), ``done``,
-        ``failed: <reason>``.
+      - ``status``: abstract ``ArmStatus``: idle, running (step k of n), done, halted,
+        or failed with the reason.
 
     A new command is noticed at the next periodic update (every ``period`` s) and at
     initialization; everything is solved before motion starts at that instant, from the
@@ -122,7 +151,8 @@ class KeyframeTrajectorySource(LeafSystem):
         self._mode = self.DeclareVectorInputPort("arm.mode", 1)
         self.DeclareVectorOutputPort("arm.desired_state", 14, self._calc_desired)
         self.DeclareVectorOutputPort("gripper.command", 1, self._calc_gripper)
-        self.DeclareAbstractOutputPort("status", lambda: AbstractValue.Make(""), self._calc_status)
+        self.DeclareAbstractOutputPort("status", lambda: AbstractValue.Make(ArmStatus()),
+                                       self._calc_status)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
 
@@ -210,17 +240,17 @@ class KeyframeTrajectorySource(LeafSystem):
 
     def _calc_status(self, context, output: AbstractValue):
         run = self._run(context)
-        output.set_value(status_text(run, context.get_time()))
+        output.set_value(arm_status(run, context.get_time()))
 
 
-def status_text(run: _Run, now: float) -> str:
+def arm_status(run: _Run, now: float) -> ArmStatus:
     if run.failure is not None:
-        return f"failed: {run.failure}"
+        return ArmStatus(ArmState.FAILED, failure=run.failure)
     if isinstance(run.command, HaltCommand):
-        return "halted"
+        return ArmStatus(ArmState.HALTED)
     if run.trajectory is None:
-        return "idle"
+        return ArmStatus(ArmState.IDLE)
     step = run.trajectory.active_step(now)
     if step is None:
-        return "done"
-    return f"running {step + 1}/{run.step_count}"
+        return ArmStatus(ArmState.DONE)
+    return ArmStatus(ArmState.RUNNING, step + 1, run.step_count)

@@ -286,31 +286,7 @@ def edit_program(doc: dict[str, Any], op: str, index: int, to: int | None, ancho
     program = doc.get("program")
     if not program:
         raise UserInputError("program: this action has no taught motion (it was imported)")
-    steps = list(program.get("steps", []))
-    if not 0 <= index < len(steps):
-        raise UserInputError(f"index: there is no step {index + 1} (the program has {len(steps)})")
-    from iropro_drake.teaching.program import Program
+    from iropro_drake.teaching.program import Program, edited
 
-    real = Program.model_validate(program)
-    try:
-        if op == "delete":
-            real = real.deleted(index)
-        elif op == "move":
-            real = real.moved(index, _target(to, len(steps)))
-        else:
-            real = real.reanchored(index, _anchor(anchor))
-    except (ValueError, KeyError) as error:
-        raise UserInputError(f"program: {error}") from None
+    real = edited(Program.model_validate(program), op, index, to, anchor)
     return {**doc, "program": json.loads(real.model_dump_json())}
-
-
-def _target(to: int | None, count: int) -> int:
-    if to is None or not 0 <= to < count:
-        raise UserInputError(f"to: choose a place from 1 to {count}")
-    return to
-
-
-def _anchor(anchor: str | None) -> str:
-    if not anchor:
-        raise UserInputError("anchor: choose the landmark the pose is relative to")
-    return anchor

@@ -1,8 +1,8 @@
-"""The web GUI's FastAPI application: ``create_app(workcell, store)``.
+"""The web GUI's FastAPI application: ``create_app(build_workcell, store)``.
 
-``workcell`` is a workcell, or a function that builds one (a workcell with Meshcat must
-be built in the simulation thread that will drive it, so pass the function then). The
-app starts that thread on startup and stops it on shutdown.
+``build_workcell()`` makes the workcell (a ``WorkcellAPI``) inside the simulation thread
+that will drive it (a workcell with Meshcat must be built and called from one thread).
+The app starts that thread on startup and stops it on shutdown.
 """
 
 from __future__ import annotations
@@ -11,7 +11,6 @@ import logging
 from collections.abc import Callable
 from contextlib import asynccontextmanager
 from pathlib import Path
-from typing import Any
 from urllib.parse import urlsplit
 
 from fastapi import FastAPI, Request
@@ -26,6 +25,7 @@ from iropro_drake.web.routes import actions, domains, events, executions, proble
 from iropro_drake.web.routes.executions import Recorder
 from iropro_drake.web.simthread import SimThread
 from iropro_drake.web.store import Store
+from iropro_drake.workcell.api import WorkcellAPI
 
 log = logging.getLogger(__name__)
 STATIC_DIR = Path(__file__).parent / "static"
@@ -59,14 +59,13 @@ class SameOriginOnly(BaseHTTPMiddleware):
 
 
 def create_app(
-    workcell: Any | Callable[[], Any],
+    build_workcell: Callable[[], WorkcellAPI],
     store: Store,
     *,
     rate: float = 1.0,
     on_ready: Callable[[FastAPI], None] | None = None,
 ) -> FastAPI:
-    factory = workcell if callable(workcell) and not hasattr(workcell, "perceive") else None
-    sim = SimThread(factory or (lambda: workcell), rate=rate)
+    sim = SimThread(build_workcell, rate=rate)
     sim.recorder = Recorder(store)
     sim.add_listener(sim.recorder)
 

@@ -51,6 +51,7 @@ def workcell_factory(scene: str, meshcat: bool = True):
     def build():
         from pydrake.geometry import Meshcat, MeshcatParams
 
+        from iropro_drake.web.views import TYPE_COLOURS
         from iropro_drake.workcell import Workcell
 
         view = Meshcat(MeshcatParams(host="localhost")) if meshcat else None
@@ -60,11 +61,8 @@ def workcell_factory(scene: str, meshcat: bool = True):
             from iropro_drake.station.cli import VIEW_EYE_W, VIEW_TARGET_W
 
             view.SetCameraPose(np.array(VIEW_EYE_W), np.array(VIEW_TARGET_W))
-        workcell = Workcell(scene, meshcat=view)
-        workcell.meshcat_url = view.web_url() if view is not None else None
-        workcell.meshcat_view = view  # the simulation thread draws the landmarks in it
-        workcell.scene = scene
-        return workcell
+        # the landmarks perceived are drawn in the 3D view in the page's legend colours
+        return Workcell(scene, meshcat=view, landmark_colours=TYPE_COLOURS)
 
     return build
 
@@ -94,7 +92,7 @@ def serve(factory, args) -> int:
     store = Store(args.data or default_data_dir())
 
     def announce(app):
-        meshcat = app.state.sim.state.get("meshcat_url")
+        meshcat = app.state.sim.snapshot().meshcat_url
         print(f"iRoPro GUI: http://{_url_host(args.host)}:{args.port}", flush=True)
         print(f"Meshcat 3D view: {meshcat or 'none (--no-meshcat)'}", flush=True)
         print(f"Data: {store.path}", flush=True)

@@ -29,7 +29,7 @@ def _page(request: Request, sim, name: str, title: str, **context) -> HTMLRespon
             "page": name,
             "title": title,
             "domain": domain,
-            "meshcat_url": sim.state.get("meshcat_url"),
+            "meshcat_url": sim.snapshot().meshcat_url,
             **context,
         },
     )

@@ -8,13 +8,14 @@ slices, runs the commands queued by request handlers; each command carries a
 workcell's own: step started/done/verified/replanned/failed; and this thread's: world
 state changed, demo pose saved, progress of a long command) reach SSE subscribers through
 ``loop.call_soon_threadsafe``; ``snapshot()`` gives a page that reconnects the current
-state. The commands themselves are ``web.simthread.SimThread``'s.
+state: an immutable ``Snapshot`` replaced as a whole under a lock, the execution as the
+workcell tracks it (each event of an execution carries it too, so the page only shows
+it). The commands themselves are ``web.simthread.SimThread``'s.
 """
 
 from __future__ import annotations
 
 import asyncio
-import collections
 import concurrent.futures
 import dataclasses
 import itertools
@@ -24,9 +25,17 @@ import queue
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
+from enum import StrEnum
 from typing import Any
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.workcell.api import WorkcellAPI
+from iropro_drake.workcell.demo import DemoStep
+from iropro_drake.workcell.execution import Event
+from iropro_drake.workcell.progress import ExecutionState
+from iropro_drake.workcell.states import EventKind
+from iropro_drake.world import Pose, WorldState
 
 log = logging.getLogger(__name__)
 
@@ -39,8 +48,32 @@ class SimulationStopped(UserInputError):
     status_code = 503
 
 
-RECENT_EVENTS = 200
 Listener = Callable[[dict[str, Any]], None]
+
+
+class PageEvent(StrEnum):
+    """The kinds of the events the page receives (the workcell's, in the GUI's words)."""
+
+    WORLD = "world"
+    PROGRESS = "progress"
+    DEMO = "demo"
+    ERROR = "error"
+    EXECUTION_STARTED = "execution_started"
+    STEP_STARTED = "step_started"
+    STEP_DONE = "step_done"
+    STEP_VERIFIED = "step_verified"
+    STEP_FAILED = "step_failed"
+    REPLANNED = "replanned"
+    EXECUTION_DONE = "execution_done"
+    STOPPED = "stopped"
+    RELOOK = "relook"
+    MOVED = "moved"
+    POSE_SAVED = "pose_saved"
+
+
+PASSED_ON = {EventKind.STEP_STARTED: PageEvent.STEP_STARTED,
+             EventKind.STEP_DONE: PageEvent.STEP_DONE, EventKind.RELOOK: PageEvent.RELOOK,
+             EventKind.MOVED: PageEvent.MOVED, EventKind.POSE_SAVED: PageEvent.POSE_SAVED}
 
 
 def as_dict(value: Any) -> Any:
@@ -55,11 +88,54 @@ def as_dict(value: Any) -> Any:
     return value
 
 
+@dataclass(frozen=True)
+class DemoState:
+    """The demonstration being recorded, as the page shows it."""
+
+    arm: str
+    name: str
+    steps: tuple[DemoStep, ...] = ()
+    pose: Pose | None = None
+    relaxed: bool = True
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"arm": self.arm, "name": self.name, "steps": [s.as_dict() for s in self.steps],
+                "pose": as_dict(self.pose), "relaxed": self.relaxed}
+
+
+@dataclass(frozen=True)
+class Busy:
+    what: str
+    started: float  # wall clock (s since the epoch)
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The simulation's state as a page needs it when it (re)connects; immutable."""
+
+    time: float = 0.0
+    busy: Busy | None = None  # the long command running now
+    world: WorldState | None = None
+    demo: DemoState | None = None
+    execution: ExecutionState | None = None
+    meshcat_url: str | None = None
+    scene: str | None = None
+    last_event: int = 0
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"time": self.time, "busy": as_dict(self.busy), "world": as_dict(self.world),
+                "demo": self.demo.as_dict() if self.demo else None,
+                "execution": self.execution.as_dict() if self.execution else None,
+                "meshcat_url": self.meshcat_url, "scene": self.scene,
+                "last_event": self.last_event}
+
+
 class SimulationLoop:
     """Owns a workcell built by ``factory()`` inside the thread (Meshcat must be made
     and called from one thread)."""
 
-    def __init__(self, factory: Callable[[], Any], *, slice_s: float = SLICE_S, rate: float = 1.0):
+    def __init__(self, factory: Callable[[], WorkcellAPI], *, slice_s: float = SLICE_S,
+                 rate: float = 1.0):
         self._factory = factory
         self._slice_s = slice_s
         self._rate = rate
@@ -71,17 +147,18 @@ class SimulationLoop:
         self._running = threading.Event()
         self._ready = concurrent.futures.Future()
         self._thread = threading.Thread(target=self._main, name="simulation", daemon=True)
-        self.recent: collections.deque = collections.deque(maxlen=RECENT_EVENTS)
-        self.state: dict[str, Any] = {
-            "time": 0.0,
-            "busy": None,  # what long command runs now: {"what", "started"}
-            "world": None,
-            "demo": None,
-            "execution": None,
-            "meshcat_url": None,
-            "scene": None,
-        }
-        self.wc: Any = None
+        self._snapshot = Snapshot()
+        self.wc: WorkcellAPI | None = None
+
+    # ------------------------------------------------------------------ state
+    def snapshot(self) -> Snapshot:
+        """The state now: an immutable copy, taken under the lock the thread writes under."""
+        with self._lock:
+            return self._snapshot
+
+    def _update(self, **changes) -> None:
+        with self._lock:
+            self._snapshot = dataclasses.replace(self._snapshot, **changes)
 
     # ------------------------------------------------------------------ lifecycle
     @property
@@ -111,8 +188,7 @@ class SimulationLoop:
         try:
             self.wc = self._factory()
             self.wc.subscribe(self._on_workcell_event)
-            self.state["meshcat_url"] = getattr(self.wc, "meshcat_url", None)
-            self.state["scene"] = getattr(self.wc, "scene", None)
+            self._update(meshcat_url=self.wc.meshcat_url, scene=self.wc.scene)
             self._ready.set_result(True)
         except BaseException as error:  # noqa: BLE001 - handed to start()
             self._ready.set_exception(error)
@@ -126,9 +202,9 @@ class SimulationLoop:
                 self.wc.advance(self._slice_s)
             except Exception as error:  # keep serving: the page shows what went wrong
                 log.exception("the simulation failed to advance")
-                self.publish("error", f"the simulation failed: {error}")
+                self.publish(PageEvent.ERROR, f"the simulation failed: {error}")
                 time.sleep(1.0)
-            self.state["time"] = float(self.wc.time)
+            self._update(time=float(self.wc.time))
             next_wall += self._slice_s / self._rate
             delay = next_wall - time.monotonic()
             if delay > 0:
@@ -157,23 +233,23 @@ class SimulationLoop:
         started = time.monotonic()
         long = what is not None
         if long:
-            self.state["busy"] = {"what": what, "started": time.time()}
-            self.publish("progress", what, data={"state": "started"})
+            self._update(busy=Busy(what, time.time()))
+            self.publish(PageEvent.PROGRESS, what, data={"state": "started"})
         try:
             future.set_result(fn(self.wc))
         except BaseException as error:  # noqa: BLE001 - handed to the awaiting handler
             future.set_exception(error)
         finally:
             if long:
-                self.state["busy"] = None
+                self._update(busy=None)
                 elapsed = time.monotonic() - started
                 self.publish(
-                    "progress", what, data={"state": "done", "elapsed_s": round(elapsed, 3)}
+                    PageEvent.PROGRESS, what, data={"state": "done", "elapsed_s": round(elapsed, 3)}
                 )
 
     # ------------------------------------------------------------------ commands
     def submit(
-        self, fn: Callable[[Any], Any], what: str | None = None
+        self, fn: Callable[[WorkcellAPI], Any], what: str | None = None
     ) -> concurrent.futures.Future:
         """Queue ``fn(workcell)``; ``what`` (e.g. "Detecting the table") marks a long
         command: the page shows it as progress."""
@@ -183,7 +259,7 @@ class SimulationLoop:
         self._commands.put((what, fn, future))
         return future
 
-    async def call(self, fn: Callable[[Any], Any], what: str | None = None) -> Any:
+    async def call(self, fn: Callable[[WorkcellAPI], Any], what: str | None = None) -> Any:
         return await asyncio.wrap_future(self.submit(fn, what))
 
     # ------------------------------------------------------------------ events
@@ -202,18 +278,22 @@ class SimulationLoop:
         """``listener(event)`` runs in the simulation thread (e.g. to record events)."""
         self._listeners.append(listener)
 
-    def publish(self, kind: str, text: str, step: int | None = None, data=None) -> dict:
+    def publish(self, kind: PageEvent, text: str, step: int | None = None, data=None,
+                execution: ExecutionState | None = None) -> dict:
+        """Send an event to the pages (and the listeners); ``execution``: where the
+        execution stands after it (the page shows that, it tracks nothing)."""
         event = {
             "id": next(self._seq),
-            "kind": kind,
-            "time": round(float(getattr(self.wc, "time", 0.0)), 4),
+            "kind": str(kind),
+            "time": round(float(self.wc.time if self.wc is not None else 0.0), 4),
             "text": text,
             "step": step,
             "data": as_dict(dict(data or {})),
             "wall": time.time(),
         }
-        self.recent.append(event)
-        self._track(event)
+        if execution is not None:
+            event["execution"] = execution.as_dict()
+        self._update(last_event=event["id"])
         for listener in list(self._listeners):
             try:
                 listener(event)
@@ -228,75 +308,40 @@ class SimulationLoop:
                 self.unsubscribe(q)
         return event
 
-    def _on_workcell_event(self, event) -> None:
+    def _on_workcell_event(self, event: Event) -> None:
         """The workcell's events in the GUI's words: steps counted from 1; ``verified`` /
         ``mismatch`` -> ``step_verified`` (ok or not); ``failed`` -> ``step_failed`` and,
         during an execution, ``execution_done`` (not ok); ``done`` -> ``execution_done``."""
-        data = dict(getattr(event, "data", {}) or {})
-        step = getattr(event, "step", None)
-        number = step + 1 if isinstance(step, int) else None
-        kind = event.kind
-        running = bool((self.state.get("execution") or {}).get("running"))
-        if kind in ("perceived", "world_changed"):
-            self.publish("world", event.text, data=data)
-        elif kind in ("step_started", "step_done"):
-            self.publish(kind, event.text, number, data)
-        elif kind in ("verified", "mismatch"):
-            self.publish("step_verified", event.text, number, {**data, "ok": kind == "verified"})
-        elif kind in ("planned", "replanned"):
-            self.publish("replanned", event.text, None, {**data, "steps": data.get("plan", [])})
-        elif kind == "failed":
-            self.publish("step_failed", event.text, number if running else None, data)
-            if running:
-                self.publish("execution_done", event.text, None, {"ok": False})
-        elif kind == "done":
-            if running:
-                self.publish("execution_done", event.text, None, {"ok": True})
-        elif kind == "stopped":
-            self.publish("stopped", event.text, number if running else None, data)
+        ex = self.wc.execution
+        ours = ex is not None and bool(ex.events) and ex.events[-1] is event
+        if ours:
+            self._update(execution=ex)
+        execution = ex if ours else None
+        data, kind = dict(event.data), event.kind
+        number = event.step + 1 if event.step is not None else None
+
+        def say(page: PageEvent, step: int | None = None, extra=None) -> None:
+            self.publish(page, event.text, step, {**data, **(extra or {})}, execution)
+
+        if kind in (EventKind.PERCEIVED, EventKind.WORLD_CHANGED):
+            self.publish(PageEvent.WORLD, event.text, data=data)
+        elif kind is EventKind.STARTED:
+            say(PageEvent.EXECUTION_STARTED)
+        elif kind in (EventKind.VERIFIED, EventKind.MISMATCH):
+            say(PageEvent.STEP_VERIFIED, number, {"ok": kind is EventKind.VERIFIED})
+        elif kind in (EventKind.PLANNED, EventKind.REPLANNED):
+            say(PageEvent.REPLANNED, extra={"steps": data.get("plan", [])})
+        elif kind is EventKind.FAILED:
+            say(PageEvent.STEP_FAILED, number if ours else None)
+            if ours:
+                self.publish(PageEvent.EXECUTION_DONE, event.text, None, {"ok": False}, ex)
+        elif kind is EventKind.DONE:
+            if ours:
+                self.publish(PageEvent.EXECUTION_DONE, event.text, None, {"ok": True}, ex)
+        elif kind is EventKind.STOPPED:
+            say(PageEvent.STOPPED, number if ours else None)
         else:
-            self.publish(kind, event.text, number, data)
-
-    def _track(self, event: dict) -> None:
-        """Keep the snapshot's execution state in step with the events."""
-        ex = self.state.get("execution")
-        kind = event["kind"]
-        if kind == "execution_started":
-            self.state["execution"] = {
-                "steps": event["data"].get("steps", []),
-                "current": 1,
-                "status": {},
-                "running": True,
-                "ok": None,
-                "text": event["text"],
-                "replans": 0,
-            }
-        elif ex is None:
-            return
-        elif kind == "step_started" and event["step"]:
-            ex["current"] = event["step"]
-            ex["status"][str(event["step"])] = "running"
-        elif kind == "step_done" and event["step"]:
-            ex["status"][str(event["step"])] = "done"
-        elif kind == "step_verified" and event["step"]:
-            ok = event["data"].get("ok", True)
-            ex["status"][str(event["step"])] = "verified" if ok else "not as expected"
-        elif kind == "step_failed" and event["step"]:
-            ex["status"][str(event["step"])] = "failed"
-        elif kind == "replanned":
-            ex["replans"] += 1
-            if "steps" in event["data"]:
-                ex["steps"] = event["data"]["steps"]
-                ex["status"] = {}
-        elif kind in ("execution_done", "stopped"):
-            ex["running"] = False
-            ex["ok"] = bool(event["data"].get("ok", False)) if kind == "execution_done" else False
-            ex["text"] = event["text"]
-
-    def snapshot(self) -> dict[str, Any]:
-        state = dict(self.state)
-        state["last_event"] = self.recent[-1]["id"] if self.recent else 0
-        return as_dict(state)
+            say(PASSED_ON[kind], number)
 
 
 def _offer(q: asyncio.Queue, event: dict) -> None:

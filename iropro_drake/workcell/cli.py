@@ -1,7 +1,8 @@
 """Workcell subcommands: teach, replay, solve and study, all in one simulated workcell.
 
-Exit codes: 0 done and seen done; 2 bad input; 3 no plan; 6 execution failed (the reason
-on stderr); 7 a pose or landmark out of the arm's reach. Drake is imported inside the
+Exit codes: 0 done and seen done; 2 bad input; otherwise the code of the outcome's
+failure kind (``workcell.states.EXIT_CODES``: 3 no plan, 6 execution failed, the reason on
+stderr, 7 a pose or landmark out of the arm's reach). Drake is imported inside the
 handlers so that ``iropro --help`` stays fast.
 """
 
@@ -13,9 +14,7 @@ import time
 from pathlib import Path
 
 from iropro_drake.errors import UserInputError
-
-EXECUTION_FAILED = 6
-UNSOLVABLE = 3
+from iropro_drake.workcell.states import EXECUTION_FAILED_EXIT, exit_code
 
 
 def register(subparsers) -> None:
@@ -122,7 +121,7 @@ def replay_handler(args) -> int:
     else:
         print(f"{outcome.status}: {' '.join(outcome.steps)}"
               + (f" ({outcome.reason})" if outcome.reason else ""))
-    return _exit_code(outcome)
+    return exit_code(outcome.failure)
 
 
 def solve_handler(args) -> int:
@@ -142,14 +141,14 @@ def solve_handler(args) -> int:
               file=sys.stderr)
         if args.json:
             print(json.dumps({"status": "unsolvable", "reason": result.reason}))
-        return UNSOLVABLE
+        return exit_code(result.failure)
     outcome = workcell.execute(library, result.steps, args.goal)
     if args.json:
         print(json.dumps({**_outcome_json(outcome),
                           "plan": [s.to_pddl() for s in result.steps]}))
     if not outcome.ok:
         print(f"iropro solve: {outcome.status}: {outcome.reason}", file=sys.stderr)
-    return _exit_code(outcome)
+    return exit_code(outcome.failure)
 
 
 def study_handler(args) -> int:
@@ -178,21 +177,14 @@ def study_handler(args) -> int:
     if not args.json:
         passed = sum(r.ok for r in results)
         print(f"{passed} of {len(results)} tasks done in {time.perf_counter() - started:.0f} s")
-    return 0 if all(r.ok for r in results) else EXECUTION_FAILED
+    return 0 if all(r.ok for r in results) else EXECUTION_FAILED_EXIT
 
 
 def _outcome_json(outcome) -> dict:
     return {"status": outcome.status, "ok": outcome.ok, "reason": outcome.reason,
+            "failure": outcome.failure,
             "steps": list(outcome.steps), "replans": outcome.replans,
             "sim_seconds": round(outcome.sim_seconds, 2),
             "wall_seconds": round(outcome.wall_seconds, 2),
             "events": [e.as_dict() for e in outcome.events]}
 
-
-def _exit_code(outcome) -> int:
-    if outcome.ok:
-        return 0
-    reason = outcome.reason or ""
-    if "cannot reach" in reason or "no IK solution" in reason:
-        return 7
-    return EXECUTION_FAILED

@@ -10,14 +10,23 @@ program role taught on the same landmark.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
 from iropro_drake.teaching.anchoring import nearest_landmark
-from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
-from iropro_drake.vocabulary import POSITION_TYPE
+from iropro_drake.teaching.program import (
+    GRIPPER_ACTIONS,
+    TORSO,
+    X_W_TORSO,
+    GripperStep,
+    KeyframeStep,
+    Program,
+    edited,
+)
+from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
 from iropro_drake.workcell.taught import ActionModel, TaughtAction
 from iropro_drake.world import Landmark, Pose, WorldState
 
@@ -28,6 +37,21 @@ START_POSITION_RADIUS_M = 0.03  # a block this close to a position's centre stan
 class SavedPose:
     index: int  # step index in the program
     anchor: str  # landmark name, or "torso"
+
+
+@dataclass(frozen=True)
+class DemoStep:
+    """A step of the demonstration as the user sees it: a pose (relative to the landmark
+    ``anchor`` names) or a gripper ``action``."""
+
+    kind: str  # "keyframe" or "gripper"
+    anchor: str | None = None
+    action: str | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        if self.kind == "gripper":
+            return {"kind": self.kind, "action": self.action}
+        return {"kind": self.kind, "anchor": self.anchor}
 
 
 @dataclass
@@ -65,7 +89,31 @@ class DemoRecorder:
         return SavedPose(index, anchor)
 
     def add_gripper(self, action: str) -> None:
+        """A gripper step; UserInputError (naming ``action``) for a verb this arm's
+        gripper does not do."""
+        gripper = GRIPPER_OF_ARM[self.arm]
+        allowed = GRIPPER_ACTIONS[gripper]
+        if action not in allowed:
+            raise UserInputError(f"action: the {gripper} does {' or '.join(allowed)}, "
+                                 f"not {action!r}")
         self.program = self.program.appended(GripperStep(action=action))
+
+    def steps(self) -> tuple[DemoStep, ...]:
+        """The steps so far, each pose named by the landmark it is relative to."""
+        out = []
+        for step in self.program.steps:
+            if isinstance(step, GripperStep):
+                out.append(DemoStep("gripper", action=step.action))
+            else:
+                anchor = TORSO if step.anchor == TORSO else self.program.role(step.anchor).taught_on
+                out.append(DemoStep("keyframe", anchor=anchor))
+        return tuple(out)
+
+    def edit(self, op: str, index: int, to: int | None, anchor: str | None) -> tuple[DemoStep, ...]:
+        """Delete, move or re-anchor (on a landmark seen at the start, or "torso") a step."""
+        landmark = None if anchor in (None, "", TORSO) else self._landmark(anchor)
+        self.set_program(edited(self.program, op, index, to, landmark or anchor))
+        return self.steps()
 
     def set_program(self, program: Program) -> None:
         """Reordered or pruned steps (the GUI's step list)."""
@@ -127,6 +175,15 @@ def _action_name(name: str) -> str:
     if not cleaned or not cleaned[0].isalpha():
         raise UserInputError(f"name: {name!r}: an action name starts with a letter")
     return cleaned[:64]
+
+
+def seen_landmark(world: WorldState, name: str) -> Landmark:
+    """The landmark ``name`` of ``world``; UserInputError listing those seen."""
+    try:
+        return world.landmark(name)
+    except KeyError:
+        names = ", ".join(m.name for m in world.landmarks) or "none: detect first"
+        raise UserInputError(f"landmark: no {name!r} seen (seen: {names})") from None
 
 
 MAX_JOG_STEP_M, MAX_JOG_TURN_RAD = 0.3, 1.6

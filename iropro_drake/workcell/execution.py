@@ -21,6 +21,7 @@ from iropro_drake.planning.problems import problem_from_world
 from iropro_drake.planning.reach import ARM_OF_PREDICATE, is_reach, reach_facts, with_reach
 from iropro_drake.teaching.anchoring import anchor_pose_for
 from iropro_drake.vocabulary import POSITION_TYPE
+from iropro_drake.workcell.states import EventKind, FailureKind
 from iropro_drake.workcell.taught import ActionLibrary, TaughtAction
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
 
@@ -28,23 +29,28 @@ DYNAMIC_PREDICATES = ("on", "clear")
 
 
 class StepError(UserInputError):
-    """A plan step that cannot be carried out as it stands (the message says why)."""
+    """A plan step that cannot be carried out as it stands (the message says why;
+    ``kind``: out of the arm's reach, or its conditions do not hold)."""
+
+    def __init__(self, message: str, kind: FailureKind = FailureKind.CANNOT_RUN):
+        super().__init__(message)
+        self.kind = kind
 
 
 @dataclass(frozen=True)
 class Event:
-    """What the robot did or found, for the GUI and the command line.
+    """What the robot did or found, for the GUI and the command line: ``kind`` (an
+    ``EventKind``; a string naming one is taken), ``text`` in plain words, ``step`` the
+    plan step (from 0) it is about."""
 
-    ``kind``: perceived, step_started, step_done, verified, relook, mismatch, planned,
-    replanned, failed,
-    done, stopped, moved, pose_saved, world_changed. ``text`` says it in plain words.
-    """
-
-    kind: str
+    kind: EventKind
     time: float
     text: str
     step: int | None = None
     data: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "kind", EventKind(self.kind))
 
     def as_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "time": round(self.time, 3), "text": self.text,
@@ -124,7 +130,7 @@ def bind_step(
         arm = ARM_OF_PREDICATE[out_of_reach[0].atom.predicate]
         where = ", ".join(ground(m.atom, binding).args[0] for m in out_of_reach)
         raise StepError(f"{step}: the {arm} arm cannot reach {where} with its gripper "
-                        "pointing down")
+                        "pointing down", FailureKind.UNREACHABLE)
     if missing:
         said = ", ".join(str(Literal(ground(m.atom, binding), m.positive)) for m in missing)
         raise StepError(f"{step}: {said} does not hold now")

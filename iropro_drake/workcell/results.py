@@ -8,24 +8,25 @@ from dataclasses import dataclass, field
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.workcell.execution import Event
+from iropro_drake.workcell.states import EXIT_CODES, FailureKind, OutcomeStatus
 from iropro_drake.world import WorldState
-
-REACH_EXIT_CODE = 7
 
 
 class ReachError(UserInputError):
-    """A pose or landmark the arm cannot reach (exit code 7)."""
+    """A pose or landmark the arm cannot reach (exit code: ``FailureKind.UNREACHABLE``'s)."""
 
-    exit_code = REACH_EXIT_CODE
+    exit_code = EXIT_CODES[FailureKind.UNREACHABLE]
 
 
 @dataclass(frozen=True)
 class Outcome:
-    """How a replay or an execution ended: ``ok`` only when the camera saw it done."""
+    """How a replay or an execution ended: ``ok`` only when the camera saw it done;
+    ``failure`` says why not (None when done)."""
 
     ok: bool
-    status: str  # done failed stopped
+    status: OutcomeStatus
     reason: str | None
+    failure: FailureKind | None = None
     events: tuple[Event, ...] = ()
     sim_seconds: float = 0.0
     wall_seconds: float = 0.0
@@ -35,6 +36,9 @@ class Outcome:
 
 @dataclass(frozen=True)
 class PlanResult:
+    """A plan from what the camera sees, or why there is none (``reason``, ``hints``;
+    ``failure`` is then ``FailureKind.UNSOLVABLE``)."""
+
     ok: bool
     steps: tuple[PlanStep, ...] = ()
     seconds: float = 0.0
@@ -44,3 +48,7 @@ class PlanResult:
     problem_pddl: str = ""
     world: WorldState | None = None
     reach: Mapping[str, Sequence[str]] = field(default_factory=dict)
+
+    @property
+    def failure(self) -> FailureKind | None:
+        return None if self.ok else FailureKind.UNSOLVABLE

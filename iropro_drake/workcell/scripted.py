@@ -13,7 +13,7 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.station.kinematics import tool_down_pose
 from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.workcell.taught import TaughtAction
-from iropro_drake.world import Landmark
+from iropro_drake.world import Landmark, Pose
 
 HOVER_M = 0.10  # pre-grasp / lift / pre-place height of the tool above its stop
 SUCTION_PRESS_M = 0.002  # the cup's face this far into the block's top at the grasp
@@ -32,6 +32,13 @@ def surface_z(landmark: Landmark) -> float:
     """Height of the surface a block is put on: a position's table top, a block's top."""
     z = landmark.pose.xyz[2]
     return z if landmark.type == "position" else z + landmark.dims[2] / 2.0
+
+
+def pose_above(landmark: Landmark, height: float) -> Pose:
+    """The tool pointing down, ``height`` m above the surface of ``landmark``, heading as
+    it does (the GUI's "move the gripper above")."""
+    x, y, _ = landmark.pose.xyz
+    return tool_down_pose((x, y, surface_z(landmark) + height), landmark.pose.yaw())
 
 
 def demonstrate_pick_and_place(workcell, arm: str, block: str, target: str,

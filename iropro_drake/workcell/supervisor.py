@@ -1,11 +1,11 @@
 """The task-planning supervisor: a discrete state machine in the workcell's diagram.
 
 idle -> (request) -> moving -> settling -> verify -> next step | look again -> replan
--> done | failed
-| stopped. Its mode, plan, current step and mental model live in one abstract state
-(an immutable ``SupervisorState``), updated every ``PERIOD`` s. The planner, the reach
-check and the explanation of a failure are plain functions injected at construction;
-everything it decides is in ``execution`` (no Drake there).
+-> done | failed | stopped (``states.Mode``). Its mode, plan, current step and mental
+model live in one abstract state (an immutable ``SupervisorState``), updated every
+``PERIOD`` s. The planner (which explains a failure) and the reach check are plain
+functions injected at construction; everything it decides is in ``execution`` (no Drake
+there).
 """
 
 from __future__ import annotations
@@ -20,14 +20,21 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import Domain, Literal, Problem
-from iropro_drake.planning.planner import Solved
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.station.drivers import ArmMode
 from iropro_drake.teaching.program import Program
-from iropro_drake.teaching.source import HaltCommand, JointMoveCommand, KeyframeCommand
+from iropro_drake.teaching.source import (
+    ArmState,
+    ArmStatus,
+    HaltCommand,
+    JointMoveCommand,
+    KeyframeCommand,
+)
 from iropro_drake.vocabulary import ARMS
 from iropro_drake.workcell import execution
 from iropro_drake.workcell.execution import BoundStep, Event, StepError
+from iropro_drake.workcell.results import PlanResult
+from iropro_drake.workcell.states import EventKind, FailureKind, Mode
 from iropro_drake.workcell.taught import ActionLibrary
 from iropro_drake.world import Landmark, WorldState
 
@@ -87,14 +94,13 @@ class StopRequest:
 
 Request = (PerceiveRequest | ModeRequest | MotionRequest | ParkRequest | ExecuteRequest
            | StopRequest)
-BUSY_MODES = ("moving", "settling", "next", "looking")
 RELOOK_S = 0.3  # a surprise is checked with a second look this much later
 NO_COMMAND = "no command"  # what a command port carries before the first command
 
 
 @dataclass(frozen=True)
 class SupervisorState:
-    mode: str = "idle"  # idle moving settling next looking done failed stopped
+    mode: Mode = Mode.IDLE
     handled: int = -1
     job: MotionRequest | ParkRequest | ExecuteRequest | None = None
     steps: tuple[PlanStep, ...] = ()
@@ -113,17 +119,17 @@ class SupervisorState:
     events: tuple[Event, ...] = ()
     event_count: int = 0
     reason: str | None = None
+    failure: FailureKind | None = None
 
     def __deepcopy__(self, memo):  # immutable: Drake clones state values often
         return self
 
     @property
     def busy(self) -> bool:
-        return self.mode in BUSY_MODES
+        return self.mode.busy
 
 
-Planner = Callable[[Domain, Problem], object]
-Explain = Callable[[Domain, Problem], str]
+Planner = Callable[[Domain, Problem], PlanResult]  # a failed result says why, plainly
 Reach = Callable[[Sequence[Landmark]], dict[str, list[str]]]
 
 
@@ -134,7 +140,8 @@ class TaskSupervisor(LeafSystem):
       ``request`` (abstract Request, fixed by the workcell; a new ``sequence`` is new work).
       ``world_state`` (abstract WorldState) from the perception system; evaluated (a
       camera render) only when the supervisor looks.
-      ``left.status``, ``right.status`` (abstract str) from each arm's trajectory source.
+      ``left.status``, ``right.status`` (abstract ``ArmStatus``) from each arm's
+      trajectory source.
     Output ports (from the state alone):
       ``left.command``, ``right.command`` (abstract KeyframeCommand / JointMoveCommand /
         HaltCommand, or the string NO_COMMAND before the first).
@@ -144,19 +151,19 @@ class TaskSupervisor(LeafSystem):
       ``state`` (abstract SupervisorState).
     """
 
-    def __init__(self, *, planner: Planner, reach: Reach, explain: Explain,
+    def __init__(self, *, planner: Planner, reach: Reach,
                  park: Mapping[str, Sequence[float]]):
         """``park``: per arm, the joint positions where it waits out of the camera's view
         (after each step, when a plan fails, on a ``ParkRequest``)."""
         super().__init__()
-        self._planner, self._reach, self._explain = planner, reach, explain
+        self._planner, self._reach = planner, reach
         self._park = {arm: tuple(float(x) for x in q) for arm, q in park.items()}
         self._state = self.DeclareAbstractState(AbstractValue.Make(SupervisorState()))
         ticket = {self.abstract_state_ticket(self._state)}
         self._request = self.DeclareAbstractInputPort("request", AbstractValue.Make(object()))
         self._world = self.DeclareAbstractInputPort("world_state", AbstractValue.Make(WorldState()))
         self._status = {
-            arm: self.DeclareAbstractInputPort(f"{arm}.status", AbstractValue.Make(""))
+            arm: self.DeclareAbstractInputPort(f"{arm}.status", AbstractValue.Make(ArmStatus()))
             for arm in ARMS
         }
         for index, arm in enumerate(ARMS):
@@ -208,27 +215,31 @@ class TaskSupervisor(LeafSystem):
             halt = tuple(HaltCommand(st.command_count + i + 1) for i in range(len(ARMS)))
             st = dataclasses.replace(st, commands=halt, command_count=st.command_count + 2)
             was = st.mode
-            st = dataclasses.replace(st, mode="stopped", bound=None, parking=False)
-            return _emit(st, "stopped", now, "stopped: the arms hold where they are"
-                         + (" (execution interrupted)" if was in BUSY_MODES else ""))
+            st = dataclasses.replace(st, mode=Mode.STOPPED, bound=None, parking=False)
+            return _emit(st, EventKind.STOPPED, now, "stopped: the arms hold where they are"
+                         + (" (execution interrupted)" if was.busy else ""))
         if isinstance(request, PerceiveRequest):
             world = look.world()
             st = dataclasses.replace(st, world=world, model=_objects(world))
-            return _emit(st, "perceived", now, _seen_text(world),
+            return _emit(st, EventKind.PERCEIVED, now, _seen_text(world),
                          data={"objects": [lm.name for lm in _objects(world)]})
         if isinstance(request, ModeRequest):
             relaxed = list(st.relaxed)
             relaxed[ARMS.index(request.arm)] = request.relaxed
             return dataclasses.replace(st, relaxed=tuple(relaxed))
         if isinstance(request, MotionRequest):
-            st = dataclasses.replace(st, job=request, reason=None)
+            st = dataclasses.replace(st, job=request, reason=None, failure=None)
             return self._send(st, request.program, request.binding, now)
         if isinstance(request, ParkRequest):
-            return self._send_park(dataclasses.replace(st, job=request, reason=None),
-                                   request.arm, now)
+            return self._send_park(dataclasses.replace(st, job=request, reason=None,
+                                                       failure=None), request.arm, now)
         if isinstance(request, ExecuteRequest):
             st = dataclasses.replace(st, job=request, steps=request.steps, step_index=0,
-                                     replans=0, reason=None, bound=None, mode="next")
+                                     replans=0, reason=None, failure=None, bound=None,
+                                     mode=Mode.NEXT)
+            plan = execution.plan_text(request.steps)
+            st = _emit(st, EventKind.STARTED, now, f"executing {len(plan)} step(s)",
+                       data={"steps": plan})
             if not request.steps:
                 return self._replan(st, look.world(), now, "planning from what the camera sees")
             return st
@@ -236,35 +247,36 @@ class TaskSupervisor(LeafSystem):
 
     # ---- the state machine ------------------------------------------------------------
     def _advance(self, st: SupervisorState, now: float, look) -> SupervisorState:
-        if st.mode == "moving":
+        if st.mode is Mode.MOVING:
             return self._after_status(st, now, look.status(self._job_arm(st)))
-        if st.mode == "settling" and now >= st.settle_until:
+        if st.mode is Mode.SETTLING and now >= st.settle_until:
             if isinstance(st.job, MotionRequest | ParkRequest):
-                return _emit(dataclasses.replace(st, mode="idle"), "moved", now, "arm moved")
+                return _emit(dataclasses.replace(st, mode=Mode.IDLE), EventKind.MOVED, now,
+                             "arm moved")
             return self._verify(st, now, look.world())
-        if st.mode == "next":
+        if st.mode is Mode.NEXT:
             return self._next_step(st, now, look.world())
-        if st.mode == "looking" and now >= st.settle_until:
+        if st.mode is Mode.LOOKING and now >= st.settle_until:
             if st.resume == "verify":
                 return self._verify(st, now, look.world())
             return self._next_step(st, now, look.world())
         return st
 
-    def _after_status(self, st, now, status: str) -> SupervisorState:
-        if status.startswith("failed"):
-            reason = status.removeprefix("failed: ")
+    def _after_status(self, st, now, status: ArmStatus) -> SupervisorState:
+        if status.state is ArmState.FAILED:
+            reason = status.failure
             if st.bound is not None:
                 reason = f"{st.bound.step}: the {st.bound.taught.arm} arm cannot do it: {reason}"
-            return self._fail(st, now, reason)
-        if status != "done":
+            return self._fail(st, now, reason, FailureKind.UNREACHABLE)
+        if status.state is not ArmState.DONE:
             return st
         if st.bound is not None and not st.parking:
             # The arm goes to where it waits, out of the camera's view, before it looks.
-            st = _emit(st, "step_done", now, f"step {st.step_index + 1} done: {st.bound.step}",
-                       step=st.step_index)
+            st = _emit(st, EventKind.STEP_DONE, now,
+                       f"step {st.step_index + 1} done: {st.bound.step}", step=st.step_index)
             st = self._send_park(st, st.bound.taught.arm, now)
             return dataclasses.replace(st, parking=True)
-        return dataclasses.replace(st, mode="settling", settle_until=now + SETTLE_S,
+        return dataclasses.replace(st, mode=Mode.SETTLING, settle_until=now + SETTLE_S,
                                    parking=False)
 
     def _next_step(self, st: SupervisorState, now: float, world: WorldState) -> SupervisorState:
@@ -273,21 +285,22 @@ class TaskSupervisor(LeafSystem):
         if st.step_index >= len(st.steps):
             if not job.goals or execution.goals_met(job.goals, world):
                 text = "done: the goal is seen to hold" if job.goals else "done"
-                return _emit(dataclasses.replace(st, mode="done", bound=None), "done", now, text)
+                return _emit(dataclasses.replace(st, mode=Mode.DONE, bound=None),
+                             EventKind.DONE, now, text)
             missing = [str(g) for g in job.goals if not execution.goals_met((g,), world)]
             return self._replan(st, world, now, f"goal {' '.join(missing)} does not hold",
-                                resume="next")
+                                FailureKind.NOT_AS_EXPECTED, resume="next")
         step = st.steps[st.step_index]
         try:
             domain, problem = self._problem(job, world)
             bound = execution.bind_step(job.library, domain, problem, world, step)
         except StepError as error:
-            return self._replan(st, world, now, str(error), resume="next")
+            return self._replan(st, world, now, str(error), error.kind, resume="next")
         except UserInputError as error:
-            return self._fail(st, now, str(error))
+            return self._fail(st, now, str(error), FailureKind.CANNOT_RUN)
         st = dataclasses.replace(st, bound=bound, model=execution.predicted_model(world, bound),
                                  relooked=False)
-        st = _emit(st, "step_started", now, f"step {st.step_index + 1} of {len(st.steps)}: "
+        st = _emit(st, EventKind.STEP_STARTED, now, f"step {st.step_index + 1} of {len(st.steps)}: "
                    f"{step}", step=st.step_index, data={"step": step.to_pddl()})
         return self._send(st, bound.taught.program, bound.roles, now)
 
@@ -298,53 +311,58 @@ class TaskSupervisor(LeafSystem):
         if wrong and not st.relooked:
             return self._look_again(st, now, "; ".join(wrong), "verify")
         if wrong:
-            st = _emit(st, "mismatch", now, f"step {st.step_index + 1} {bound.step}: "
+            st = _emit(st, EventKind.MISMATCH, now, f"step {st.step_index + 1} {bound.step}: "
                        + "; ".join(wrong), step=st.step_index, data={"differences": wrong})
-            return self._replan(st, world, now, "; ".join(wrong))
-        st = _emit(st, "verified", now, f"step {st.step_index + 1} verified: {bound.step}",
-                   step=st.step_index)
-        return dataclasses.replace(st, step_index=st.step_index + 1, mode="next", bound=None,
-                                   relooked=False)
+            return self._replan(st, world, now, "; ".join(wrong), FailureKind.NOT_AS_EXPECTED)
+        st = _emit(st, EventKind.VERIFIED, now,
+                   f"step {st.step_index + 1} verified: {bound.step}", step=st.step_index)
+        return dataclasses.replace(st, step_index=st.step_index + 1, mode=Mode.NEXT,
+                                   bound=None, relooked=False)
 
     def _look_again(self, st: SupervisorState, now: float, why: str, resume: str):
         """A surprise is looked at once more a moment later (a block still settling, a
         view spoilt by a shadow of doubt) before anything is replanned."""
-        st = dataclasses.replace(st, mode="looking", relooked=True, resume=resume,
+        st = dataclasses.replace(st, mode=Mode.LOOKING, relooked=True, resume=resume,
                                  settle_until=now + RELOOK_S)
-        return _emit(st, "relook", now, f"looking again: {why}", step=st.step_index)
+        return _emit(st, EventKind.RELOOK, now, f"looking again: {why}", step=st.step_index)
 
     def _replan(self, st: SupervisorState, world: WorldState, now: float, why: str,
-                resume: str | None = None):
+                cause: FailureKind = FailureKind.NOT_AS_EXPECTED, resume: str | None = None):
+        """Plan again from ``world`` because of ``why`` (a failure of kind ``cause`` when
+        there is nothing to plan for, or no replan left)."""
         job: ExecuteRequest = st.job
         if resume is not None and not st.relooked and st.steps:
             return self._look_again(st, now, why, resume)
         if not job.goals:
-            return self._fail(st, now, why)
+            return self._fail(st, now, why, cause)
         first = not st.steps
         if not first and st.replans >= job.max_replans:
-            return self._fail(st, now, f"{why} (gave up after {st.replans} replan(s))")
+            return self._fail(st, now, f"{why} (gave up after {st.replans} replan(s))", cause)
         missing = execution.check_goals_name_seen_objects(job.goals, world)
         if missing:
-            return self._fail(st, now, missing)
-        domain, problem = self._problem(job, world)
-        outcome = self._planner(domain, problem)
-        if not isinstance(outcome, Solved):
+            return self._fail(st, now, missing, FailureKind.NO_REPLAN)
+        result = self._planner(*self._problem(job, world))
+        if not result.ok:
+            kind = FailureKind.UNSOLVABLE if first else FailureKind.NO_REPLAN
             return self._fail(st, now, "no plan reaches the goal from what the camera sees: "
-                              + self._explain(domain, problem))
+                              + (result.reason or "the planner found none"), kind)
         replans = st.replans + (0 if first else 1)
-        st = dataclasses.replace(st, steps=outcome.plan, step_index=0, replans=replans,
-                                 mode="next", bound=None, relooked=False)
-        kind = "planned" if first else "replanned"
-        text = " ".join(execution.plan_text(outcome.plan)) or "nothing to do"
+        st = dataclasses.replace(st, steps=result.steps, step_index=0, replans=replans,
+                                 mode=Mode.NEXT, bound=None, relooked=False)
+        kind = EventKind.PLANNED if first else EventKind.REPLANNED
+        text = " ".join(execution.plan_text(result.steps)) or "nothing to do"
         return _emit(st, kind, now, f"{kind} ({why}): {text}",
-                     data={"plan": execution.plan_text(outcome.plan), "why": why})
+                     data={"plan": execution.plan_text(result.steps), "why": why})
 
-    def _fail(self, st: SupervisorState, now: float, reason: str) -> SupervisorState:
+    def _fail(self, st: SupervisorState, now: float, reason: str,
+              failure: FailureKind) -> SupervisorState:
         arm = self._job_arm(st)
-        st = dataclasses.replace(st, mode="failed", reason=reason, bound=None, parking=False)
-        st = _emit(st, "failed", now, f"failed: {reason}", step=st.step_index)
+        st = dataclasses.replace(st, mode=Mode.FAILED, reason=reason, failure=failure,
+                                 bound=None, parking=False)
+        st = _emit(st, EventKind.FAILED, now, f"failed: {reason}", step=st.step_index,
+                   data={"failure": failure, "reason": reason})
         if arm is not None and isinstance(st.job, ExecuteRequest):
-            st = self._send_park(st, arm, now, mode="failed")
+            st = self._send_park(st, arm, now, mode=Mode.FAILED)
         return st
 
     # ---- helpers ------------------------------------------------------------------------
@@ -361,12 +379,12 @@ class TaskSupervisor(LeafSystem):
             return st.job.arm
         return None
 
-    def _send(self, st, program: Program, binding, now, mode: str = "moving"):
+    def _send(self, st, program: Program, binding, now, mode: Mode = Mode.MOVING):
         command = KeyframeCommand(program=program, binding=dict(binding),
                                   sequence=st.command_count + 1)
         return _commanded(st, program.arm, command, now, mode)
 
-    def _send_park(self, st, arm: str, now, mode: str = "moving"):
+    def _send_park(self, st, arm: str, now, mode: Mode = Mode.MOVING):
         command = JointMoveCommand(q=self._park[arm], arm=arm, sequence=st.command_count + 1)
         return _commanded(st, arm, command, now, mode)
 
@@ -382,11 +400,11 @@ class _Look:
             self._world = self._system._world.Eval(self._context)
         return self._world
 
-    def status(self, arm: str) -> str:
+    def status(self, arm: str) -> ArmStatus:
         return self._system._status[arm].Eval(self._context)
 
 
-def _commanded(st: SupervisorState, arm: str, command, now: float, mode: str):
+def _commanded(st: SupervisorState, arm: str, command, now: float, mode: Mode):
     commands = list(st.commands)
     commands[ARMS.index(arm)] = command
     return dataclasses.replace(st, commands=tuple(commands), command_count=command.sequence,
@@ -404,7 +422,8 @@ def _seen_text(world: WorldState) -> str:
     return "the camera sees " + ", ".join(f"{lm.name} ({lm.type})" for lm in objects)
 
 
-def _emit(st: SupervisorState, kind: str, now: float, text: str, *, step=None, data=None):
+def _emit(st: SupervisorState, kind: EventKind, now: float, text: str, *, step=None,
+          data=None):
     log.info("%.2f %s: %s", now, kind, text)
     event = Event(kind, now, text, step, data or {})
     events = (*st.events, event)[-MAX_EVENTS:]

@@ -6,13 +6,15 @@ plant holds an inventory of blocks, enough of each type for every scene in ``dia
 a scene (``reset``) puts the blocks it names on the table and parks the rest out of the
 camera's view, locked, so every scene runs in the same simulation.
 
-The API is plain Python (no Drake types): one thread calls it (the web layer's
-simulation thread, or a script). Every motion goes through the supervisor and the arm's
-trajectory source; ``advance`` lets simulated time pass and delivers events.
+The API is ``workcell.api.WorkcellAPI``, plain Python (no Drake types): one thread calls
+it (the web layer's simulation thread, or a script). Every motion goes through the
+supervisor and the arm's trajectory source; ``advance`` lets simulated time pass and
+delivers events. With a Meshcat, each perception draws the landmarks it found there.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -23,9 +25,6 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.planning.hints import review
-from iropro_drake.planning.pddl_io import write_domain, write_problem
-from iropro_drake.planning.planner import Solved, solve
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.station.kinematics import arm_kinematics_for, kinematics_plant
 from iropro_drake.station.scenario import (
@@ -36,11 +35,16 @@ from iropro_drake.station.station import fix_default_inputs
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM
 from iropro_drake.workcell import execution
-from iropro_drake.workcell.demo import DemoRecorder, SavedPose, jogged
+from iropro_drake.workcell.demo import DemoRecorder, DemoStep, SavedPose, jogged, seen_landmark
 from iropro_drake.workcell.diagram import make_workcell_diagram
 from iropro_drake.workcell.execution import Event, replay_step
+from iropro_drake.workcell.landmark_view import LandmarkView
+from iropro_drake.workcell.plan_once import plan_and_explain, plan_from_world
+from iropro_drake.workcell.progress import EventHub, ExecutionState, Subscriber, outcome_of
 from iropro_drake.workcell.reach import ReachCache
 from iropro_drake.workcell.results import Outcome, PlanResult, ReachError
+from iropro_drake.workcell.scripted import pose_above
+from iropro_drake.workcell.states import EventKind, FailureKind, Mode
 from iropro_drake.workcell.stock import BlockStock, inventory, resolve_scene
 from iropro_drake.workcell.supervisor import (
     ExecuteRequest,
@@ -58,7 +62,6 @@ from iropro_drake.world import Landmark, Pose, WorldState
 log = logging.getLogger(__name__)
 
 SLICE_S = 0.05
-PLANNER_TIMEOUT_S = 60.0
 MOTION_TIMEOUT_S = 60.0
 EXECUTION_TIMEOUT_S = 600.0
 
@@ -66,15 +69,20 @@ EXECUTION_TIMEOUT_S = 600.0
 class Workcell:
     """Teach, replay, plan and execute on one simulated Baxter (see module docstring)."""
 
-    def __init__(self, scene: str | Path = "task8", *, meshcat=None, max_replans: int = 3):
+    def __init__(self, scene: str | Path = "task8", *, meshcat=None, max_replans: int = 3,
+                 landmark_colours: Mapping[str, str] | None = None):
+        """``meshcat``: a Meshcat to show the simulation in (made in the thread that will
+        call this workcell); ``landmark_colours``: type -> "#rrggbb" of the boxes drawn
+        there for the landmarks perceived (the page's legend)."""
         self.max_replans = int(max_replans)
         self.scenario = load_scenario(resolve_scene(scene))
         scenes = [load_scenario(p) for p in scene_files()] + [self.scenario]
         self._stock = BlockStock(inventory(scenes))
         self._meshcat = meshcat
+        self._view = LandmarkView(meshcat, landmark_colours or {})
         self._build(self._stock.stocked(self.scenario))
         self._stock.plant = self.plant
-        self._subscribers: list[Callable[[Event], None]] = []
+        self._hub = EventHub()
         self._seen_events = 0
         self._sequence = 0
         self._demo: DemoRecorder | None = None
@@ -87,8 +95,7 @@ class Workcell:
         self._q0 = {arm: np.array(self.scenario.initial_arm_positions[arm]) for arm in ARMS}
         self._reach_cache = ReachCache(self.kinematics, self._q0)
         self.supervisor = TaskSupervisor(
-            planner=lambda d, p: solve(d, p, timeout_s=PLANNER_TIMEOUT_S),
-            reach=self.reach, explain=_explain,
+            planner=plan_and_explain, reach=self.reach,
             park=self.scenario.clear_view_arm_positions)
         self.diagram = make_workcell_diagram(
             scenario=self.scenario, stocked=stocked, supervisor=self.supervisor,
@@ -112,9 +119,20 @@ class Workcell:
     def time(self) -> float:
         return self.context.get_time()
 
+    @property
+    def scene(self) -> str:
+        """The scene on the table: its name in ``diagrams/`` or its file."""
+        return self._scene
+
+    @property
+    def meshcat_url(self) -> str | None:
+        return self._meshcat.web_url() if self._meshcat is not None else None
+
     def reset(self, scene: str | Path | None = None) -> WorldState:
         """Put the table as a scene file describes it (arms at their start, blocks placed,
         the rest parked); the same diagram and simulator, time going on."""
+        if self.execution is not None and self.execution.running:
+            raise UserInputError("scene: stop the execution before changing the scene")
         scenario = load_scenario(resolve_scene(scene)) if scene is not None else self.scenario
         self._stock.check(scenario)
         context = self.diagram.CreateDefaultContext()
@@ -123,6 +141,8 @@ class Workcell:
                            scenario)
         self._stock.set_up(self.plant.GetMyMutableContextFromRoot(context), scenario)
         self.scenario = scenario
+        if scene is not None:
+            self._scene = str(scene)
         self._demo = None
         self._sequence += 1
         self.diagram.GetInputPort("request").FixValue(
@@ -131,8 +151,11 @@ class Workcell:
         self.simulator.Initialize()
         self._seen_events = 0
         self._wait_handled()
-        self._emit_local("world_changed", f"scene {Path(str(scene or 'current')).stem} set up")
-        return self.world
+        self._emit_local(EventKind.WORLD_CHANGED,
+                         f"scene {Path(str(scene or 'current')).stem} set up")
+        world = self.world
+        self._view.draw(world)
+        return world
 
     def _plant_context(self):
         return self.plant.GetMyMutableContextFromRoot(self.simulator.get_mutable_context())
@@ -140,12 +163,12 @@ class Workcell:
     def place(self, name: str, pose: Pose) -> None:
         """Move a block of the scene to ``pose`` (X_WO, box centre), at rest."""
         self._stock.place(self._plant_context(), name, pose)
-        self._emit_local("world_changed", f"{name} moved by hand")
+        self._emit_local(EventKind.WORLD_CHANGED, f"{name} moved by hand")
 
     def remove(self, name: str) -> None:
         """Take a block off the table (it is parked out of view)."""
         self._stock.remove(self._plant_context(), name)
-        self._emit_local("world_changed", f"{name} taken off the table")
+        self._emit_local(EventKind.WORLD_CHANGED, f"{name} taken off the table")
 
     def true_pose(self, name: str) -> Pose:
         """Ground truth X_WO of a scene block (a cheat for tests and benchmarks)."""
@@ -155,11 +178,16 @@ class Workcell:
         return self._stock.names()
 
     # ---- time and events ------------------------------------------------------------
-    def subscribe(self, callback: Callable[[Event], None]) -> None:
-        self._subscribers.append(callback)
+    def subscribe(self, callback: Subscriber) -> None:
+        self._hub.subscribe(callback)
 
-    def unsubscribe(self, callback: Callable[[Event], None]) -> None:
-        self._subscribers.remove(callback)
+    def unsubscribe(self, callback: Subscriber) -> None:
+        self._hub.unsubscribe(callback)
+
+    @property
+    def execution(self) -> ExecutionState | None:
+        """Where the latest execution (or replay) stands, from its events."""
+        return self._hub.execution
 
     def advance(self, seconds: float) -> None:
         """Let simulated time pass (dragging, motions and executions go on meanwhile)."""
@@ -189,13 +217,10 @@ class Workcell:
             return
         self._seen_events = st.event_count
         for event in st.events[-new:] if new <= len(st.events) else st.events:
-            for callback in self._subscribers:
-                callback(event)
+            self._hub.publish(event)
 
-    def _emit_local(self, kind: str, text: str, **data) -> None:
-        event = Event(kind, self.time, text, None, data)
-        for callback in self._subscribers:
-            callback(event)
+    def _emit_local(self, kind: EventKind, text: str, **data) -> None:
+        self._hub.publish(Event(kind, self.time, text, None, data))
 
     def _request(self, make) -> None:
         self._sequence += 1
@@ -215,10 +240,16 @@ class Workcell:
 
     # ---- perception -------------------------------------------------------------------
     def perceive(self) -> WorldState:
-        """What the head camera shows now: positions, blocks and the atoms true of them."""
+        """What the head camera shows now: positions, blocks and the atoms true of them.
+        While a plan executes, the supervisor's latest look (it looks after each step;
+        a request now would overwrite its mental model)."""
+        if self.busy:
+            return self.world
         self._request(PerceiveRequest)
         self._wait_handled()
-        return self.world
+        world = self.world
+        self._view.draw(world)
+        return world
 
     # ---- demonstration ------------------------------------------------------------------
     def start_demo(self, arm: str, name: str = "action") -> WorldState:
@@ -271,6 +302,12 @@ class Workcell:
                          f"the {arm} arm cannot reach {_xyz(pose)}")
         return self.tool_pose(arm)
 
+    def move_above(self, landmark: str, height: float) -> Pose:
+        """The demo arm's tool pointing down, ``height`` m above the top of ``landmark`` as
+        last perceived (a coarse move; jogs do the fine ones)."""
+        self._demo_arm()
+        return self.move_to(pose_above(seen_landmark(self.world, landmark), height))
+
     def jog(self, axis: str, step: float) -> Pose:
         """Move the demo arm's tool by ``step`` m along base x/y/z, or turn it by ``step``
         rad about the vertical (yaw); it holds there."""
@@ -301,9 +338,19 @@ class Workcell:
         arm = self._demo_arm()
         q = self.joint_positions(arm)
         saved = self._demo.add_keyframe(self.kinematics[arm].fk(q), q)
-        self._emit_local("pose_saved", f"pose {saved.index + 1} saved relative to "
+        self._emit_local(EventKind.POSE_SAVED, f"pose {saved.index + 1} saved relative to "
                          f"{saved.anchor}", index=saved.index, anchor=saved.anchor)
         return saved
+
+    def demo_steps(self) -> tuple[DemoStep, ...]:
+        self._demo_arm()
+        return self._demo.steps()
+
+    def edit_demo(self, op: str, index: int, to: int | None,
+                  anchor: str | None) -> tuple[DemoStep, ...]:
+        """Delete, move or re-anchor a step of the running demonstration."""
+        self._demo_arm()
+        return self._demo.edit(op, index, to, anchor)
 
     def finish_demo(self) -> TaughtAction:
         """Perceive the table again (O2) and infer the action: the taught action."""
@@ -334,7 +381,7 @@ class Workcell:
         if st.busy:
             self.stop()
             raise ReachError(f"{what}: the arm did not get there in {MOTION_TIMEOUT_S:.0f} s")
-        if st.mode == "failed":
+        if st.mode is Mode.FAILED:
             raise ReachError(f"{what}: {st.reason}")
 
     # ---- replay, planning, execution --------------------------------------------------
@@ -350,27 +397,17 @@ class Workcell:
              world: WorldState | None = None) -> PlanResult:
         """Plan from what the camera sees now (or ``world``) to ``goals``."""
         world = world or self.perceive()
-        parsed = execution.parse_goals(goals)
-        reach = self.reach(world.landmarks)
-        domain, problem = execution.planning_problem(library, world, parsed, reach)
-        texts = {"domain_pddl": write_domain(domain), "problem_pddl": write_problem(problem),
-                 "world": world, "reach": reach}
-        missing = execution.check_goals_name_seen_objects(parsed, world)
-        if missing:
-            return PlanResult(False, reason=missing, **texts)
         started = time.perf_counter()
-        outcome = solve(domain, problem, timeout_s=PLANNER_TIMEOUT_S)
-        seconds = time.perf_counter() - started
-        if isinstance(outcome, Solved):
-            return PlanResult(True, outcome.plan, seconds, **texts)
-        hints = tuple(h.message for h in review(domain, problem))
-        reason = getattr(outcome, "reason", None) or getattr(outcome, "message", None)
-        return PlanResult(False, (), seconds, _plain_unsolvable(hints, reason), hints, **texts)
+        result = plan_from_world(library, world, goals, self.reach(world.landmarks))
+        return dataclasses.replace(result, seconds=time.perf_counter() - started)
 
     def start_execution(self, library: ActionLibrary, steps: Sequence[PlanStep | str],
                         goals: Sequence[str], *, max_replans: int | None = None) -> None:
         """Begin carrying out ``steps`` (plan from the camera first when empty); drive it
-        with ``advance``; events say how it goes."""
+        with ``advance``; events say how it goes. One at a time: refused while busy."""
+        if self.busy:
+            raise UserInputError("plan: the robot is already executing a plan; "
+                                 "wait or press Stop")
         parsed_steps = tuple(s if isinstance(s, PlanStep) else execution.parse_step(s)
                              for s in steps)
         parsed_goals = execution.parse_goals(goals) if goals else ()
@@ -382,21 +419,18 @@ class Workcell:
                 goals: Sequence[str], *, max_replans: int | None = None,
                 timeout: float = EXECUTION_TIMEOUT_S) -> Outcome:
         """Carry out a plan and wait until it is done, failed or stopped."""
-        started_sim, started_wall = self.time, time.perf_counter()
-        first_event = self.state.event_count
         self.start_execution(library, steps, goals, max_replans=max_replans)
-        st = self.run_until_idle(timeout)
-        if st.busy:
+        if self.run_until_idle(timeout).busy:
             self.stop()
-            st = self.state
-            reason = f"took longer than {timeout:.0f} s of simulated time"
-        else:
-            reason = st.reason
-        events = st.events[-(st.event_count - first_event):] if st.event_count > first_event else ()
-        steps_done = tuple(e.data.get("step", "") for e in events if e.kind == "step_started")
-        return Outcome(st.mode == "done", st.mode, reason, tuple(events),
-                       self.time - started_sim, time.perf_counter() - started_wall,
-                       st.replans, steps_done)
+            return dataclasses.replace(
+                self.outcome(), failure=FailureKind.TIMEOUT,
+                reason=f"took longer than {timeout:.0f} s of simulated time")
+        return self.outcome()
+
+    def outcome(self) -> Outcome | None:
+        """How the latest execution (or replay) ended; None while it runs, or before any."""
+        ex = self.execution
+        return None if ex is None or ex.running else outcome_of(ex, self.time)
 
     def resume(self, library: ActionLibrary, goals: Sequence[str]) -> Outcome:
         """Go on after a stop: replan from what the camera sees and execute."""
@@ -406,18 +440,6 @@ class Workcell:
         """Halt both arms where they are (within 0.5 s of simulated time) and hold."""
         self._request(StopRequest)
         self._wait_handled()
-
-
-
-def _explain(domain, problem) -> str:
-    hints = review(domain, problem)
-    return hints[0].message if hints else "the planner proved there is none"
-
-
-def _plain_unsolvable(hints: Sequence[str], reason: str | None) -> str:
-    if hints:
-        return hints[0]
-    return "no plan reaches the goal from what the camera sees" + (f" ({reason})" if reason else "")
 
 
 def _xyz(pose: Pose) -> str:

@@ -129,7 +129,7 @@ async def start_demo(body: DemoStartIn, sim: SimDep, store: StoreDep):
     """Perceive the table (the world before) and start recording with ``arm``."""
     world = await sim.start_demo(body.arm, "action")
     store.log("start demonstration", f"{body.arm} arm")
-    return {**views.world_out(docs.world_json(world)), "relaxed": sim.state["demo"]["relaxed"]}
+    return {**views.world_out(docs.world_json(world)), "relaxed": sim.snapshot().demo.relaxed}
 
 
 @router.post("/demo/relax", tags=["demonstration"])

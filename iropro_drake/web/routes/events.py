@@ -20,14 +20,15 @@ KEEPALIVE_S = 5.0
 def snapshot(sim: SimDep) -> dict:
     """The simulation's state now: time, the long command running, the last perceived
     world, the demonstration, the execution (steps and their status)."""
-    return sim.snapshot()
+    return sim.snapshot().as_dict()
 
 
 @router.get("/events", response_class=EventSourceResponse)
 async def events(request: Request, sim: SimDep) -> AsyncIterable[ServerSentEvent]:
     queue = sim.subscribe()
     try:
-        yield ServerSentEvent(raw_data=json.dumps({"kind": "hello", "snapshot": sim.snapshot()}))
+        hello = {"kind": "hello", "snapshot": sim.snapshot().as_dict()}
+        yield ServerSentEvent(raw_data=json.dumps(hello))
         while not await request.is_disconnected():
             try:
                 event = await asyncio.wait_for(queue.get(), KEEPALIVE_S)

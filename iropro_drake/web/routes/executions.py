@@ -7,10 +7,13 @@ from fastapi import APIRouter, status
 from iropro_drake.errors import UserInputError
 from iropro_drake.web.deps import SimDep, StoreDep
 from iropro_drake.web.schemas import ERRORS, ExecutionOut, Id
+from iropro_drake.web.simloop import PageEvent
+from iropro_drake.workcell.states import OutcomeStatus
 
 router = APIRouter(prefix="/api", tags=["executions"], responses=ERRORS)
 
-FINAL_KINDS = {"execution_done": "done", "stopped": "stopped"}
+FINAL_KINDS = (PageEvent.EXECUTION_DONE, PageEvent.STOPPED)
+NOT_RECORDED = (PageEvent.PROGRESS, PageEvent.WORLD, PageEvent.DEMO)
 
 
 class Recorder:
@@ -22,13 +25,15 @@ class Recorder:
 
     def __call__(self, event: dict) -> None:
         eid = self.execution_id
-        if eid is None or event["kind"] in ("progress", "world", "demo"):
+        if eid is None or event["kind"] in NOT_RECORDED:
             return
         self.store.add_event(eid, event)
         if event["kind"] in FINAL_KINDS:
             ok = event["data"].get("ok", False)
-            state = "stopped" if event["kind"] == "stopped" else ("done" if ok else "failed")
-            self.store.finish_execution(eid, state, event["text"])
+            state = OutcomeStatus.DONE if ok else OutcomeStatus.FAILED
+            if event["kind"] == PageEvent.STOPPED:
+                state = OutcomeStatus.STOPPED
+            self.store.finish_execution(eid, str(state), event["text"])
             self.execution_id = None
 
 

@@ -117,25 +117,24 @@ function stopProgress(text = "") {
   $("#progress").textContent = text;
 }
 
+// The server tracks the execution; each of its events carries where it stands now.
 function track(event) {
-  const ex = live.snapshot && live.snapshot.execution;
+  if (event.execution && live.snapshot) live.snapshot.execution = event.execution;
+  const ex = event.execution;
   switch (event.kind) {
     case "progress":
       if (event.data.state === "started") startProgress(event.text);
       else stopProgress(`${event.text}: done in ${event.data.elapsed_s.toFixed(2)} s`);
       break;
     case "execution_started":
-      live.snapshot.execution = { steps: event.data.steps || [], status: {}, running: true, current: 1 };
       $("#stop").hidden = false;
       break;
     case "step_started":
-      if (ex) ex.current = event.step;
-      if (ex) $("#progress").textContent = `Executing: step ${event.step} of ${ex.steps.length}`;
+      if (ex) $("#progress").textContent = `Executing: step ${ex.current} of ${ex.steps.length}`;
       break;
     case "execution_done":
     case "stopped":
-      if (ex) ex.running = false;
-      $("#stop").hidden = true;
+      $("#stop").hidden = !(ex && ex.running);
       $("#progress").textContent = event.text;
       break;
     case "world":
