@@ -289,6 +289,9 @@ def test_plan_execute_and_the_goal_is_seen(client, domain):
     kinds = [e["kind"] for e in record["events"]]
     assert kinds[:1] == ["execution_started"] and "step_verified" in kinds
     assert kinds[-1] == "execution_done"
+    execution = ok(client.get("/api/snapshot"))["execution"]  # as the server tracked it
+    assert execution["steps"] == ["(move base1 posb posc)"] and execution["ok"] is True
+    assert execution["status"] == {"1": "verified"} and execution["running"] is False
     checked = ok(client.post(f"{url}/check"))
     assert checked["reached"] is True
 

@@ -1,5 +1,6 @@
 """The web API over the full simulation (the Drake workcell in the simulation thread):
-a pose the arm cannot reach is a 4xx naming it, and the demonstration goes on."""
+a pose the arm cannot reach, or a gripper verb the gripper lacks, is a 4xx naming it, and
+the demonstration goes on."""
 
 from __future__ import annotations
 
@@ -20,13 +21,15 @@ def client(tmp_path_factory):
     store.close()
 
 
-def test_an_unreachable_pose_is_a_4xx_and_the_demo_goes_on(client):
+def test_an_unreachable_pose_or_a_wrong_verb_is_a_4xx_and_the_demo_goes_on(client):
     assert client.post("/api/demo/start", json={"arm": "right"}).status_code == 200
     above = client.post("/api/demo/move_above", json={"landmark": "base1", "height": 0.1})
     assert above.status_code == 200, above.text
     refused = client.post("/api/demo/jog", json={"axis": "x", "step": 0.3})
     assert refused.status_code == 422
     assert "cannot reach" in refused.json()["detail"]
+    wrong = client.post("/api/demo/gripper", json={"action": "close"})  # a claw's verb
+    assert wrong.status_code == 422 and wrong.json()["field"] == "action", wrong.text
     saved = client.post("/api/demo/save_pose")
     assert saved.status_code == 200 and saved.json()["anchor"] == "base1"
     assert client.get("/api/demo/steps").json() == [{"kind": "keyframe", "anchor": "base1"}]

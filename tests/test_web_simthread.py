@@ -5,6 +5,7 @@ a failing slice does not stop it, and closing answers what was still queued."""
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import threading
 import time
 
@@ -15,9 +16,13 @@ from iropro_drake.web.simthread import SimThread, SimulationStopped
 
 
 class Ticking:
-    """A stand-in workcell: time advances; ``fail_once`` makes one slice raise."""
+    """A stand-in workcell (the parts of ``WorkcellAPI`` the thread itself uses): time
+    advances; ``fail_once`` makes one slice raise."""
 
     busy = False
+    meshcat_url = None
+    scene = "none"
+    execution = None
 
     def __init__(self):
         self.time = 0.0
@@ -79,7 +84,7 @@ def test_the_event_loop_runs_while_a_long_command_does(sim):
     ticks, kinds = asyncio.run(scenario())
     assert ticks > 5  # the loop was never blocked by the command
     assert kinds == [("progress", "started"), ("progress", "done")]
-    assert sim.snapshot()["busy"] is None
+    assert sim.snapshot().busy is None
 
 
 def test_a_failing_slice_is_reported_and_the_thread_goes_on(sim):
@@ -99,3 +104,16 @@ def test_after_close_commands_are_refused():
     sim.close()
     with pytest.raises(SimulationStopped):
         sim.submit(lambda wc: None)
+
+
+def test_a_snapshot_is_an_immutable_copy_the_thread_replaces(sim):
+    taken = sim.snapshot()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        taken.time = 99.0
+    then = taken.time
+    deadline = time.monotonic() + 10
+    while sim.snapshot().time <= then:
+        assert time.monotonic() < deadline
+        time.sleep(0.01)
+    assert taken.time == then  # what a handler holds does not change under it
+    assert sim.snapshot().as_dict()["time"] > then

@@ -4,10 +4,13 @@ gives one line and exit 2 before any simulation."""
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
 from iropro_drake.cli import main
+from iropro_drake.paths import PROJECT_ROOT
+from iropro_drake.workcell.states import EXIT_CODES, FailureKind
 from iropro_drake.workcell.taught import TaughtAction
 
 
@@ -81,3 +84,10 @@ def test_teach_then_replay_elsewhere_and_bad_bindings(capsys, tmp_path):
                         ("to", "PARAM=LANDMARK")):
         code, _, err = run(capsys, "replay", str(out_file), "task1", "--bind", bind)
         assert code == 2 and words in err, err
+
+
+def test_the_readme_prints_the_exit_code_table_of_the_failure_kinds():
+    text = (PROJECT_ROOT / "README.md").read_text()
+    printed = dict(re.findall(r"^\| `([a-z_]+)` \| (\d+) \|", text, flags=re.MULTILINE))
+    assert {FailureKind(k): int(v) for k, v in printed.items()} == EXIT_CODES
+    assert set(EXIT_CODES) == set(FailureKind)  # every kind has its code

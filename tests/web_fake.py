@@ -35,13 +35,14 @@ from iropro_drake.workcell import ActionLibrary, Outcome, PlanResult, ReachError
 from iropro_drake.workcell.demo import DemoRecorder, DemoStep, SavedPose, jogged, seen_landmark
 from iropro_drake.workcell.execution import StepError
 from iropro_drake.workcell.plan_once import NO_PLAN, plan_and_explain, plan_from_world
-from iropro_drake.workcell.progress import EventHub, ExecutionState, Subscriber, outcome_of
+from iropro_drake.workcell.progress import EventHub, Tracked
 from iropro_drake.workcell.states import EventKind, FailureKind
 from iropro_drake.workcell.taught import TaughtAction
 from iropro_drake.world import Landmark, Pose, WorldState
 
 STEP_S = 0.6  # simulated seconds per executed plan step
 RELOOK_S = 0.3  # as the supervisor's: a surprise is looked at again this much later
+SETTLE_S = 0.15  # as the supervisor's: after a motion, before the camera looks
 REACH_RADIUS_M = 0.35  # tool xy within this of a reached position counts as reachable
 STACK_RADIUS_M = 0.1  # a block this close (xy) to a position stands in its stack
 GRASP_XY_M = 0.04
@@ -67,14 +68,14 @@ class _Run:
     goals: tuple[Literal, ...]
     max_replans: int
     due: float
-    phase: str = "next"  # next: start the step; verify: look at what it did
+    phase: str = "next"  # next: start the step; moving; verify: look at what it did
     index: int = 0
     replans: int = 0
     relooked: bool = False
-    expected: frozenset = frozenset()
+    bound: execution.BoundStep | None = None
 
 
-class SymbolicWorkcell:
+class SymbolicWorkcell(Tracked):
     """``WorkcellAPI`` over a scene's blocks as landmarks (see the module docstring)."""
 
     def __init__(self, scene: str | Path = "task1", *, max_replans: int = 3):
@@ -163,16 +164,6 @@ class SymbolicWorkcell:
             self.time = max(self.time, self._run.due)
             self._tick(self._run)
         self.time = end
-
-    def subscribe(self, callback: Subscriber) -> None:
-        self._hub.subscribe(callback)
-
-    def unsubscribe(self, callback: Subscriber) -> None:
-        self._hub.unsubscribe(callback)
-
-    @property
-    def execution(self) -> ExecutionState | None:
-        return self._hub.execution
 
     def _emit(self, kind: EventKind, text: str, step: int | None = None, data=None) -> None:
         self._hub.emit(kind, self.time, text, step, data)
@@ -334,10 +325,6 @@ class SymbolicWorkcell:
             self.advance(STEP_S)
         return self.outcome()
 
-    def outcome(self) -> Outcome | None:
-        ex = self.execution
-        return None if ex is None or ex.running else outcome_of(ex, self.time)
-
     def stop(self) -> None:
         index = self._run.index if self._run is not None else None
         interrupted = " (execution interrupted)" if self._run is not None else ""
@@ -350,6 +337,8 @@ class SymbolicWorkcell:
         world = self.perceive()
         if run.phase == "verify":
             self._verify(run, world)
+        elif run.phase == "moving":
+            self._move(run, world)
         elif run.index >= len(run.steps):
             self._finish(run, world)
         else:
@@ -374,20 +363,22 @@ class SymbolicWorkcell:
         except UserInputError as error:
             self._fail(run, str(error), FailureKind.CANNOT_RUN)
             return
-        run.relooked = False
+        run.relooked, run.bound, run.phase = False, bound, "moving"
         total = len(run.steps)
         self._emit(EventKind.STEP_STARTED, f"step {run.index + 1} of {total}: {step}",
                    run.index, {"step": step.to_pddl()})
-        for block, support in execution.supports(
-            execution.dynamic(bound.expected) - world.atom_set()
-        ).items():
+
+    def _move(self, run: _Run, world: WorldState) -> None:
+        """The step's block goes where its action model says, at once."""
+        expected = execution.dynamic(run.bound.expected)
+        for block, support in execution.supports(expected - world.atom_set()).items():
             self._put_on(block, support)
-        self._emit(EventKind.STEP_DONE, f"step {run.index + 1} done: {step}", run.index)
-        run.expected, run.phase = execution.dynamic(bound.expected), "verify"
+        self._emit(EventKind.STEP_DONE, f"step {run.index + 1} done: {run.bound.step}", run.index)
+        run.phase, run.due = "verify", self.time + SETTLE_S
 
     def _verify(self, run: _Run, world: WorldState) -> None:
         step = run.steps[run.index]
-        wrong = execution.differences(run.expected, world)
+        wrong = execution.differences(execution.dynamic(run.bound.expected), world)
         if wrong and not run.relooked:
             run.relooked, run.due = True, self.time + RELOOK_S
             self._emit(EventKind.RELOOK, f"looking again: {'; '.join(wrong)}", run.index)

@@ -131,3 +131,27 @@ class EventHub:
         event = Event(kind, now, text, step, dict(data or {}))
         self.publish(event)
         return event
+
+
+class Tracked:
+    """A workcell's events, execution state and outcome, through its ``_hub`` (an
+    ``EventHub``): what both workcells share of ``WorkcellAPI``."""
+
+    _hub: EventHub
+    time: float
+
+    def subscribe(self, callback: Subscriber) -> None:
+        self._hub.subscribe(callback)
+
+    def unsubscribe(self, callback: Subscriber) -> None:
+        self._hub.unsubscribe(callback)
+
+    @property
+    def execution(self) -> ExecutionState | None:
+        """Where the latest execution (or replay) stands, from its events."""
+        return self._hub.execution
+
+    def outcome(self) -> Outcome | None:
+        """How the latest execution (or replay) ended; None while it runs, or before any."""
+        ex = self.execution
+        return None if ex is None or ex.running else outcome_of(ex, self.time)

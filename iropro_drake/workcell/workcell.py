@@ -40,7 +40,7 @@ from iropro_drake.workcell.diagram import make_workcell_diagram
 from iropro_drake.workcell.execution import Event, replay_step
 from iropro_drake.workcell.landmark_view import LandmarkView
 from iropro_drake.workcell.plan_once import plan_and_explain, plan_from_world
-from iropro_drake.workcell.progress import EventHub, ExecutionState, Subscriber, outcome_of
+from iropro_drake.workcell.progress import EventHub, Tracked
 from iropro_drake.workcell.reach import ReachCache
 from iropro_drake.workcell.results import Outcome, PlanResult, ReachError
 from iropro_drake.workcell.scripted import pose_above
@@ -66,8 +66,9 @@ MOTION_TIMEOUT_S = 60.0
 EXECUTION_TIMEOUT_S = 600.0
 
 
-class Workcell:
-    """Teach, replay, plan and execute on one simulated Baxter (see module docstring)."""
+class Workcell(Tracked):
+    """Teach, replay, plan and execute on one simulated Baxter (see module docstring);
+    events, the execution state and the outcome are ``Tracked``'s."""
 
     def __init__(self, scene: str | Path = "task8", *, meshcat=None, max_replans: int = 3,
                  landmark_colours: Mapping[str, str] | None = None):
@@ -86,7 +87,7 @@ class Workcell:
         self._seen_events = 0
         self._sequence = 0
         self._demo: DemoRecorder | None = None
-        self.reset(scene)
+        self._set_up(scene)
 
     # ---- the diagram -------------------------------------------------------------------
     def _build(self, stocked) -> None:
@@ -130,9 +131,13 @@ class Workcell:
 
     def reset(self, scene: str | Path | None = None) -> WorldState:
         """Put the table as a scene file describes it (arms at their start, blocks placed,
-        the rest parked); the same diagram and simulator, time going on."""
-        if self.execution is not None and self.execution.running:
+        the rest parked); the same diagram and simulator, time going on. Refused while
+        a plan executes."""
+        if self.busy:
             raise UserInputError("scene: stop the execution before changing the scene")
+        return self._set_up(scene)
+
+    def _set_up(self, scene: str | Path | None) -> WorldState:
         scenario = load_scenario(resolve_scene(scene)) if scene is not None else self.scenario
         self._stock.check(scenario)
         context = self.diagram.CreateDefaultContext()
@@ -178,17 +183,6 @@ class Workcell:
         return self._stock.names()
 
     # ---- time and events ------------------------------------------------------------
-    def subscribe(self, callback: Subscriber) -> None:
-        self._hub.subscribe(callback)
-
-    def unsubscribe(self, callback: Subscriber) -> None:
-        self._hub.unsubscribe(callback)
-
-    @property
-    def execution(self) -> ExecutionState | None:
-        """Where the latest execution (or replay) stands, from its events."""
-        return self._hub.execution
-
     def advance(self, seconds: float) -> None:
         """Let simulated time pass (dragging, motions and executions go on meanwhile)."""
         end = self.time + float(seconds)
@@ -426,11 +420,6 @@ class Workcell:
                 self.outcome(), failure=FailureKind.TIMEOUT,
                 reason=f"took longer than {timeout:.0f} s of simulated time")
         return self.outcome()
-
-    def outcome(self) -> Outcome | None:
-        """How the latest execution (or replay) ended; None while it runs, or before any."""
-        ex = self.execution
-        return None if ex is None or ex.running else outcome_of(ex, self.time)
 
     def resume(self, library: ActionLibrary, goals: Sequence[str]) -> Outcome:
         """Go on after a stop: replan from what the camera sees and execute."""
