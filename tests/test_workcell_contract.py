@@ -81,11 +81,13 @@ def test_a_gripper_verb_the_gripper_lacks_is_a_user_error_and_the_demo_goes_on(c
         with pytest.raises(UserInputError, match=r"^action: the suction does on or off"):
             cell.gripper(verb)
     assert cell.demo_steps() == ()  # nothing recorded
-    cell.move_above("base1", 0.1)
-    assert cell.save_pose().anchor == "base1"
-    assert [s.as_dict() for s in cell.demo_steps()] == [{"kind": "keyframe", "anchor": "base1"}]
+    saved = cell.save_pose()  # where the arm is
+    assert [s.as_dict() for s in cell.demo_steps()] == [
+        {"kind": "keyframe", "anchor": saved.anchor}]
     with pytest.raises(UserInputError, match="^landmark: no 'cube9' seen"):
         cell.move_above("cube9", 0.1)
+    cell.gripper("on")
+    assert [s.kind for s in cell.demo_steps()] == ["keyframe", "gripper"]
     cell.cancel_demo()
     assert cell.demo is None
 

@@ -29,6 +29,8 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
+from pydantic import BaseModel
+
 from iropro_drake.errors import UserInputError
 from iropro_drake.workcell.api import WorkcellAPI
 from iropro_drake.workcell.demo import DemoStep
@@ -77,7 +79,8 @@ PASSED_ON = {EventKind.STEP_STARTED: PageEvent.STEP_STARTED,
 
 
 def as_dict(value: Any) -> Any:
-    if hasattr(value, "model_dump"):
+    """Plain JSON-able data of a pydantic model, a dataclass or a container of them."""
+    if isinstance(value, BaseModel):
         return json.loads(value.model_dump_json())
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {k: as_dict(v) for k, v in dataclasses.asdict(value).items()}
