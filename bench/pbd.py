@@ -23,6 +23,7 @@ import numpy as np
 from iropro_drake.planning.study import STUDY_REACH
 from iropro_drake.positions import marked_positions
 from iropro_drake.station.blocks import block_dims
+from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.workcell.scripted import demonstrate_pick_and_place
 from iropro_drake.workcell.workcell import Workcell
 from iropro_drake.world import Pose
@@ -58,6 +59,7 @@ def run_gripper(workcell, gripper: str, trials: int, rng) -> dict:
     if kind != "base":  # task 4's scene has a BASE on M too: take it away
         workcell.remove("base1")
     taught = demonstrate_pick_and_place(workcell, arm, block, taught_to)
+    library = ActionLibrary(actions=(taught,))
     positions = {p.landmark: p.xy for p in marked_positions() if p.landmark in STUDY_REACH[arm]}
     successes, errors, walls, sims, failures = 0, [], [], [], []
     for trial in range(trials):
@@ -68,7 +70,7 @@ def run_gripper(workcell, gripper: str, trials: int, rng) -> dict:
         height = block_dims(kind)[2]
         workcell.place(block, Pose.from_xyz_rpy((x, y, TABLE_Z + height / 2), (0, 0, yaw)))
         workcell.advance(0.3)
-        outcome = workcell.replay(taught, {"from": start, "to": target})
+        outcome = workcell.replay(library, taught.name, {"from": start, "to": target})
         final = workcell.true_pose(block)
         goal = (*positions[target], TABLE_Z + height / 2)
         error = float(np.linalg.norm(np.subtract(final.xyz, goal)))

@@ -11,11 +11,15 @@ import sys
 import textwrap
 
 import pytest
+from sqlalchemy import select, update
+from workcell_scenes import teach_move
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.study import study_tasks
+from iropro_drake.teaching.taught import ActionModel, TaughtAction
 from iropro_drake.web import actions as docs
 from iropro_drake.web.store import Conflict, NotFound, Store
+from iropro_drake.web.store.schema import action_versions
 
 
 @pytest.fixture
@@ -41,8 +45,13 @@ def task_world(task):
     return docs.world_json(world)
 
 
-def move_doc():
-    """The move a demonstration of cube1 from C to B gives."""
+def taught_of(action) -> TaughtAction:
+    """An action as a plain PDDL import gives it: a model, no keyframe program."""
+    return TaughtAction(name=action.name, arm="right", model=ActionModel.of(action), program=None)
+
+
+def move_doc() -> TaughtAction:
+    """The move a demonstration of cube1 from C to B gives (without its motion)."""
     from iropro_drake.planning import infer_action
     from iropro_drake.planning.model import atom
 
@@ -50,7 +59,7 @@ def move_doc():
     after = {atom("on", "cube1", "posb"), atom("clear", "cube1"), atom("clear", "posc")}
     types = {"cube1": "cube", "posb": "position", "posc": "position"}
     action = infer_action("move", before, after, types, program_id="move")
-    return docs.document_of(action, arm="right", program=None, roles={})
+    return taught_of(action)
 
 
 def test_sqlite_is_wal_with_full_sync(store):
@@ -76,32 +85,56 @@ def test_domain_titles_are_unique_and_renames_are_logged(store):
 
 def test_action_versions_undo_redo_and_an_edit_after_undo_drops_redo(store):
     d = store.create_domain("D", docs.base_pddl())
-    row = store.add_action(d["id"], "move", move_doc())
-    domain = docs.domain_of(d["base_pddl"], [row.data])
-    edited, note = docs.apply_edit(domain, row.data, "add_precondition", literal="(clear ?obj)")
-    row2 = store.edit_action(row.id, edited, note)
-    assert row2.version == 2 and "(clear ?obj)" in row2.data["model"]["preconditions"]
+    row = store.add_action(d["id"], move_doc())
+    library = docs.library_of(d["base_pddl"], [row.action])
+    edited = library.add_precondition("move", "(clear ?obj)").action("move")
+    row2 = store.edit_action(row.id, edited, "added condition (clear ?obj)")
+    assert row2.version == 2 and "(clear ?obj)" in row2.action.model.preconditions
     undone = store.move_version(row.id, -1)
-    assert undone.data == row.data
-    assert store.move_version(row.id, +1).data == edited
+    assert undone.action == row.action
+    assert store.move_version(row.id, +1).action == edited
     store.move_version(row.id, -1)
-    other, note = docs.apply_edit(domain, row.data, "set_type", parameter="?obj", type="OBJECT")
-    store.edit_action(row.id, other, note)
+    other = library.set_parameter_type("move", "?obj", "OBJECT").action("move")
+    store.edit_action(row.id, other, "?obj is now OBJECT")
     with pytest.raises(Conflict, match="nothing to redo"):
         store.move_version(row.id, +1)
     assert [h["version"] for h in store.history(row.id)] == [1, 2]
     with pytest.raises(Conflict, match="already an action"):
-        store.add_action(d["id"], "move", move_doc())
+        store.add_action(d["id"], move_doc())
+
+
+def test_a_version_is_a_taught_actions_json_and_an_unreadable_one_is_refused(store):
+    d = store.create_domain("D", docs.base_pddl())
+    row = store.add_action(d["id"], move_doc())
+    with store.engine.connect() as conn:
+        data = conn.execute(select(action_versions.c.data)).scalar_one()
+    assert TaughtAction.model_validate(data) == move_doc()
+    with store.engine.begin() as conn:
+        conn.execute(update(action_versions).values(data={"name": "move", "steps": []}))
+    with pytest.raises(UserInputError, match="action 'move': a stored document of format None"):
+        store.action(row.id)
+
+
+def test_a_program_saved_under_another_name_is_read_named_after_its_action(store):
+    d = store.create_domain("D", docs.base_pddl())
+    taught = teach_move()
+    row = store.add_action(d["id"], taught.renamed("carry"))
+    old = {**taught.document(), "name": "carry"}  # what the GUI saved before: "move"
+    with store.engine.begin() as conn:
+        conn.execute(update(action_versions).values(data=old))
+    read = store.action(row.id).action
+    assert read.name == read.program.name == "carry"
+    assert read.program.steps == taught.program.steps
 
 
 def test_edits_are_checked_with_the_rules_plain_message(store):
-    domain = docs.domain_of(docs.base_pddl(), [move_doc()])
+    library = docs.library_of(docs.base_pddl(), [move_doc()])
     with pytest.raises(UserInputError, match="position, and a position cannot be on"):
-        docs.apply_edit(domain, move_doc(), "add_precondition", literal="(on ?from ?obj)")
+        library.add_precondition("move", "(on ?from ?obj)")
     with pytest.raises(UserInputError, match="unknown type PYRAMID"):
-        docs.apply_edit(domain, move_doc(), "set_type", parameter="?obj", type="pyramid")
+        library.set_parameter_type("move", "?obj", "pyramid")
     with pytest.raises(UserInputError, match="cannot read"):
-        docs.apply_edit(domain, move_doc(), "add_precondition", literal="on ?obj")
+        library.add_precondition("move", "on ?obj")
 
 
 def test_conditions_read_as_plain_sentences():
@@ -109,7 +142,7 @@ def test_conditions_read_as_plain_sentences():
     texts = [r["text"] for r in rows["preconditions"]]
     assert "CUBE (obj) is on POSITION (from)" in texts
     assert "nothing is on POSITION (to)" in texts
-    assert docs.signature(move_doc()) == "move(CUBE, POSITION, POSITION)"
+    assert move_doc().signature() == "move(CUBE, POSITION, POSITION)"
 
 
 def test_activity_log_exports_as_csv(store):
@@ -125,7 +158,7 @@ def test_export_import_round_trips_exactly(tmp_path):
     first = Store(tmp_path / "a")
     task = study_tasks()[2]
     d = first.create_domain("Swap", docs.base_pddl())
-    first.add_action(d["id"], "move", docs.document_of(task.domain.action("move"), arm="right"))
+    first.add_action(d["id"], taught_of(task.domain.action("move")))
     goals = [g.to_pddl() for g in task.problem.goals]
     first.create_problem(d["id"], "task3", task_world(task), goals)
     files = first.export_domain(d["id"])

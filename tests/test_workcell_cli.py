@@ -8,7 +8,7 @@ import json
 import pytest
 
 from iropro_drake.cli import main
-from iropro_drake.workcell.taught import TaughtAction
+from iropro_drake.teaching.taught import TaughtAction
 
 
 def run(capsys, *argv):

@@ -119,14 +119,14 @@ def test_a_replay_is_done_only_when_the_camera_sees_it(workcell, study):
     where the roof is."""
     _, library, _, _ = study
     world = workcell.reset("task7")
-    move = library.action("move")
-    unchecked = library.remove_precondition("move", "(flat ?obj)").action("move")
-    step = replay_step(unchecked, {"obj": "roof1", "from": "posc", "to": "posb"}, world)
+    unchecked = library.remove_precondition("move", "(flat ?obj)")
+    step = replay_step(unchecked.action("move"), {"obj": "roof1", "from": "posc", "to": "posb"},
+                       world)
     assert step.args == ("roof1", "posc", "posb")
-    outcome = workcell.replay(unchecked, {"obj": "roof1", "from": "posc", "to": "posb"})
+    outcome = workcell.replay(unchecked, "move", {"obj": "roof1", "from": "posc", "to": "posb"})
     assert not outcome.ok and outcome.status == "failed"
     assert "roof1 is on posc, but it should be on posb" in outcome.reason
-    done = workcell.replay(move, {"obj": "cube1", "from": "posm", "to": "posb"})
+    done = workcell.replay(library, "move", {"obj": "cube1", "from": "posm", "to": "posb"})
     assert done.ok and done.status == "done"
 
 
@@ -137,8 +137,7 @@ def test_between_steps_each_arm_waits_where_the_camera_cannot_see_it(workcell, s
     _, library, _, _ = study
     clear = workcell.scenario.clear_view_arm_positions
     workcell.reset("task1")
-    outcome = workcell.replay(library.action("move"), {"obj": "base1", "from": "posc",
-                                                        "to": "posm"})
+    outcome = workcell.replay(library, "move", {"obj": "base1", "from": "posc", "to": "posm"})
     assert outcome.ok, outcome.reason
     assert np.max(np.abs(workcell.joint_positions("right") - clear["right"])) < 0.01
     assert arm_pixels(workcell, "right") == 0
@@ -147,8 +146,8 @@ def test_between_steps_each_arm_waits_where_the_camera_cannot_see_it(workcell, s
     workcell.move_to(tool_down_pose((*C, 0.95), 0.0))
     assert arm_pixels(workcell, "left") > 1000
     workcell.cancel_demo()
-    outcome = workcell.replay(library.action("claw_move"), {"obj": "roof1", "from": "posc",
-                                                             "to": "posm"})
+    outcome = workcell.replay(library, "claw_move", {"obj": "roof1", "from": "posc",
+                                                      "to": "posm"})
     assert outcome.ok, outcome.reason
     assert np.max(np.abs(workcell.joint_positions("left") - clear["left"])) < 0.01
     assert arm_pixels(workcell, "left") == 0

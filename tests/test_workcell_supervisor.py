@@ -16,6 +16,7 @@ from workcell_scenes import base_on, teach_move, world
 from iropro_drake.planning.planner import Solved, Unsolvable
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.station.drivers import ArmMode
+from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.source import HaltCommand, JointMoveCommand, KeyframeCommand
 from iropro_drake.workcell.execution import parse_goals
 from iropro_drake.workcell.supervisor import (
@@ -25,7 +26,6 @@ from iropro_drake.workcell.supervisor import (
     StopRequest,
     TaskSupervisor,
 )
-from iropro_drake.workcell.taught import ActionLibrary
 
 STEP = PlanStep("move", ("base1", "posc", "posm"))
 BEFORE = world({"posc": ("base1",)}, [base_on("base1", "posc")])

@@ -15,10 +15,11 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.planning.edits import EditRejected
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.study import scene
+from iropro_drake.teaching.demo import jogged
+from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.workcell import execution
-from iropro_drake.workcell.demo import jogged
 from iropro_drake.workcell.execution import replay_step
-from iropro_drake.workcell.taught import ActionLibrary, TaughtAction
 
 
 @pytest.fixture(scope="module")

@@ -25,10 +25,11 @@ import numpy as np
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.study import STUDY_REACH
+from iropro_drake.teaching.demo import DemoRecorder, SavedPose, jogged
+from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM, POSITION_TYPE
-from iropro_drake.workcell import ActionLibrary, Event, Outcome, PlanResult, ReachError, execution
-from iropro_drake.workcell.demo import DemoRecorder, SavedPose, jogged
-from iropro_drake.workcell.taught import TaughtAction
+from iropro_drake.workcell import Event, Outcome, PlanResult, ReachError, execution
 from iropro_drake.world import Landmark, Pose, WorldState
 
 STEP_S = 0.6  # simulated seconds per executed plan step
@@ -245,9 +246,9 @@ class SymbolicWorkcell:
         self._demo = None
 
     # ---------------------------------------------------------------- replay, planning
-    def replay(self, action: TaughtAction, binding: Mapping[str, str] | None = None) -> Outcome:
-        step = execution.replay_step(action, binding, self.perceive())
-        library = ActionLibrary(actions=(action,))
+    def replay(self, library: ActionLibrary, action: str,
+               binding: Mapping[str, str] | None = None) -> Outcome:
+        step = execution.replay_step(library.action(action), binding, self.perceive())
         return self.execute(library, [step], goals=(), max_replans=0)
 
     def plan(

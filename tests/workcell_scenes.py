@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 
 from iropro_drake.planning.study import scene, static_facts
-from iropro_drake.workcell.demo import DemoRecorder
-from iropro_drake.workcell.taught import TaughtAction
+from iropro_drake.teaching.demo import DemoRecorder
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.world import Landmark, Pose, WorldState
 
 TABLE_Z = 0.78

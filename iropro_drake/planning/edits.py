@@ -251,6 +251,36 @@ def remove_precondition(domain: Domain, action_name: str, literal: Literal | str
     return _replace(domain, action, dataclasses.replace(action, preconditions=kept))
 
 
+def negate_precondition(domain: Domain, action_name: str, literal: Literal | str) -> Domain:
+    """Turn a precondition into its opposite: ``(clear ?to)`` <-> ``(not (clear ?to))``."""
+    old = _as_literal(literal)
+    flipped = Literal(old.atom, not old.positive)
+    return add_precondition(remove_precondition(domain, action_name, old), action_name, flipped)
+
+
+def set_parameter_type(domain: Domain, action_name: str, parameter: str, new_type: str) -> Domain:
+    """Any declared type for a parameter: widening is ``generalise_parameter``; another
+    type (e.g. narrowing back) is allowed when the conditions still fit it."""
+    action = _action(domain, action_name)
+    try:
+        param = action.parameter(parameter.lower())
+    except ModelError as error:
+        raise EditRejected(error.code, f"parameter: {error}") from None
+    type_name = _type_name(new_type)
+    if type_name not in domain.types or type_name == PDDL_ROOT_TYPE:
+        known = ", ".join(display_type(t) for t in sorted(dict(domain.types.parents)))
+        raise EditRejected(
+            "unknown-type", f"type: unknown type {new_type.upper()} (known: {known})"
+        )
+    if domain.types.is_subtype(param.type, type_name) and type_name != param.type:
+        return generalise_parameter(domain, action_name, param.name, type_name)
+    params = tuple(
+        dataclasses.replace(p, type=type_name) if p.name == param.name else p
+        for p in action.parameters
+    )
+    return _replace(domain, action, dataclasses.replace(action, parameters=params))
+
+
 def _effect_list(domain: Domain, action_name: str, effect: Atom | str, positive: bool):
     """The action, the effect as an Atom, and the name and value of the list it belongs in."""
     action = _action(domain, action_name)

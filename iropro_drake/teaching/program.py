@@ -14,6 +14,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from iropro_drake.errors import UserInputError
 from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
 from iropro_drake.world import BASE_HEIGHT_M, Landmark, Pose, Vec3
 
@@ -184,6 +185,32 @@ class Program(BaseModel):
         step = program._keyframe(step_index)
         moved = step.model_copy(update={"anchor": anchor, "pose": X_AG})
         return program._replace(step_index, moved)
+
+    def edited(self, op: str, index: int, *, to: int | None = None,
+               anchor: str | Landmark | None = None) -> Program:
+        """One step deleted, moved to ``to``, or re-anchored on ``anchor`` (a role,
+        "torso" or a landmark), as the user asks for it: UserInputError naming the field
+        (``index``, ``to``, ``anchor``, ``op``) when the request does not fit the program."""
+        count = len(self.steps)
+        if not 0 <= index < count:
+            raise UserInputError(f"index: there is no step {index + 1} (the program has {count})")
+        if op == "delete":
+            return self.deleted(index)
+        if op == "move":
+            if to is None or not 0 <= to < count:
+                raise UserInputError(f"to: choose a place from 1 to {count}")
+            return self.moved(index, to)
+        if op != "reanchor":
+            raise UserInputError(f"op: {op!r} is not one of delete, move, reanchor")
+        if not isinstance(self.steps[index], KeyframeStep):
+            raise UserInputError(f"index: step {index + 1} is a gripper step, not a pose")
+        if not anchor:
+            raise UserInputError("anchor: choose the landmark the pose is relative to")
+        try:
+            return self.reanchored(index, anchor)
+        except KeyError:
+            known = ", ".join((*(r.name for r in self.roles), TORSO))
+            raise UserInputError(f"anchor: {anchor!r} is not one of {known}") from None
 
     def renamed_role(self, old: str, new: str) -> Program:
         role = self.role(old).model_copy(update={"name": new})

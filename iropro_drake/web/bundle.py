@@ -10,10 +10,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.planning.model import Problem
+from iropro_drake.planning.model import Action, Problem
 from iropro_drake.planning.pddl_io import parse_domain, parse_problem, write_domain
+from iropro_drake.teaching.taught import FORMAT, ActionModel, TaughtAction
 from iropro_drake.vocabulary import ARMS
-from iropro_drake.web.actions import document_of, domain_of, world_json
+from iropro_drake.web.actions import library_of, world_json
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
 
 
@@ -21,7 +22,7 @@ from iropro_drake.world import Atom, Landmark, Pose, WorldState
 class Bundle:
     title: str
     base: str
-    actions: list[dict[str, Any]]
+    actions: list[TaughtAction]
     problems: list[dict[str, Any]]
 
 
@@ -43,18 +44,8 @@ def parse_bundle(files: dict[str, str]) -> Bundle:
             raise UserInputError("actions.json: expected an object")
     base = extra.get("base") or write_domain(dataclasses.replace(domain, actions=()))
     taught = {d.get("name"): d for d in extra.get("actions", []) if isinstance(d, dict)}
-    docs = []
-    for action in domain.actions:
-        old = taught.get(action.name, {})
-        docs.append(
-            document_of(
-                action,
-                arm=old.get("arm", "right") if old.get("arm") in ARMS else "right",
-                program=old.get("program"),
-                roles=old.get("roles"),
-            )
-        )
-    rebuilt = domain_of(base, docs)
+    docs = [_taught(action, taught.get(action.name, {})) for action in domain.actions]
+    rebuilt = library_of(base, docs).domain()
     if write_domain(rebuilt) != write_domain(domain):
         raise UserInputError("actions.json: its base does not match domain.pddl's types")
     poses = {p.get("name"): p.get("landmarks", []) for p in extra.get("problems", [])}
@@ -72,6 +63,24 @@ def parse_bundle(files: dict[str, str]) -> Bundle:
         )
     title = str(extra.get("title") or domain.name)
     return Bundle(title, base, docs, problems)
+
+
+def _taught(action: Action, saved: dict[str, Any]) -> TaughtAction:
+    """The taught action of ``action`` (its model is domain.pddl's) with the arm, program
+    and roles actions.json saved for it (none for a plain PDDL action)."""
+    program = saved.get("program")
+    document = {
+        "format": FORMAT,
+        "name": action.name,
+        "arm": saved.get("arm") if saved.get("arm") in ARMS else "right",
+        "model": ActionModel.of(action).model_dump(mode="json"),
+        "program": program,
+        "roles": (saved.get("roles") or {}) if program else {},
+    }
+    try:
+        return TaughtAction.from_document(document)
+    except UserInputError as error:
+        raise UserInputError(f"actions.json: {error}") from None
 
 
 def _world(problem: Problem, landmarks: list[dict]) -> WorldState:

@@ -6,8 +6,6 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from iropro_drake.web.actions import EDIT_OPS
-
 Title = Annotated[str, Field(min_length=1, max_length=80, pattern=r"^[^\x00-\x1f]+$")]
 Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
 PddlText = Annotated[str, Field(min_length=1, max_length=200)]
@@ -97,13 +95,26 @@ class ActionDetail(ActionOut):
     document: dict[str, Any]
 
 
+# The GUI's edits of an action, each an ActionLibrary edit (routes.actions maps them).
+EDIT_OPS = (
+    "add_precondition",
+    "remove_precondition",
+    "negate_precondition",
+    "add_effect",
+    "remove_effect",
+    "set_type",
+    "rename",
+    "rename_parameter",
+)
+
+
 class EditIn(Strict):
     op: Literal[*EDIT_OPS]
     literal: PddlText | None = None
     positive: bool = True
     parameter: Annotated[str, Field(min_length=2, max_length=65)] | None = None
     type: Annotated[str, Field(min_length=1, max_length=64)] | None = None
-    name: Name | None = None
+    name: Name | None = None  # the new name (of the action, or of ``parameter``)
 
 
 class CopyIn(Strict):

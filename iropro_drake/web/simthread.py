@@ -9,6 +9,8 @@ from __future__ import annotations
 import json
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.web.simloop import SLICE_S, SimulationLoop, SimulationStopped, as_dict
 from iropro_drake.world import WorldState
 
@@ -210,17 +212,17 @@ class SimThread(SimulationLoop):
 
         await self.call(run, f"Gripper {action}")
 
-    async def finish_demo(self, name: str) -> dict:
+    async def finish_demo(self, name: str) -> TaughtAction:
+        """The demonstration's taught action, named ``name`` (its program too)."""
+
         def run(wc):
             self._demo()
-            taught = wc.finish_demo()
+            taught = wc.finish_demo().renamed(name)
             self.state["demo"] = None
-            doc = as_dict(taught)
-            doc["name"] = name
             world = wc.perceive()
             self.state["world"] = json.loads(world.model_dump_json())
             self.publish("world", "demonstration finished")
-            return doc
+            return taught
 
         return await self.call(run, "Inferring the action from the demonstration")
 
@@ -231,42 +233,21 @@ class SimThread(SimulationLoop):
 
         await self.call(run)
 
-    def library(self, base_pddl: str, documents: list[dict]):
-        """What the workcell plans and executes with, from stored action documents."""
-        from iropro_drake.planning.problems import load_partial_domain
-        from iropro_drake.web.actions import base_domain
-        from iropro_drake.workcell import ActionLibrary, TaughtAction
+    async def replay(self, library: ActionLibrary, action: str,
+                     binding: dict[str, str] | None) -> dict:
+        """Run ``action`` of ``library`` (on the landmarks it was taught on by default)."""
 
-        base = base_domain(base_pddl)
-        known = dict(load_partial_domain().types.parents)
-        extra = {c: p for c, p in base.types.parents if known.get(c) != p}
-        try:
-            actions = tuple(TaughtAction.model_validate(d) for d in documents if d.get("program"))
-            return ActionLibrary(name=base.name, extra_types=extra, actions=actions)
-        except ValueError as error:
-            raise UserInputError(f"actions: {error}") from None
-
-    @staticmethod
-    def taught_binding(doc: dict) -> dict[str, str]:
-        """Parameter -> the landmark the action was taught on (the default for Try it)."""
-        program = doc.get("program") or {}
-        roles = {r["name"]: r["taught_on"] for r in program.get("roles", [])}
-        return {p: roles[r] for p, r in (doc.get("roles") or {}).items() if r in roles}
-
-    async def replay(self, library, doc: dict, binding: dict[str, str]) -> dict:
         def run(wc):
             self._idle(wc, "try")
-            from iropro_drake.workcell import TaughtAction
-
-            outcome = wc.replay(TaughtAction.model_validate(doc), binding or None)
+            outcome = wc.replay(library, action, binding)
             world = wc.perceive()
             self.state["world"] = json.loads(world.model_dump_json())
             self.publish("world", "tried the action")
             return as_dict(outcome)
 
-        return await self.call(run, f"Trying {doc['name']}")
+        return await self.call(run, f"Trying {action}")
 
-    async def plan(self, library, goals: list[str], world: WorldState) -> dict:
+    async def plan(self, library: ActionLibrary, goals: list[str], world: WorldState) -> dict:
         """Plan from ``world``: ok, steps (PDDL), seconds, reason, hints (plain words),
         and the PDDL the planner saw."""
 
@@ -284,7 +265,7 @@ class SimThread(SimulationLoop):
 
         return await self.call(run, "Planning")
 
-    async def execute(self, library, steps: list[str], goals: list[str]) -> None:
+    async def execute(self, library: ActionLibrary, steps: list[str], goals: list[str]) -> None:
         def run(wc):
             if wc.busy:
                 raise UserInputError("plan: the robot is already executing a plan")

@@ -9,6 +9,9 @@ from iropro_drake.planning.edits import parse_literal
 from iropro_drake.planning.hints import say_object
 from iropro_drake.planning.model import PDDL_ROOT_TYPE, Domain, Literal, display_type
 from iropro_drake.positions import position_names
+from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.web import actions as docs
 from iropro_drake.web.store import ActionRow, Store
@@ -25,55 +28,58 @@ TYPE_COLOURS = {
 }
 
 
-def domain_of(store: Store, domain_id: int) -> tuple[Domain, list[ActionRow]]:
+def library_of(store: Store, domain_id: int) -> tuple[ActionLibrary, list[ActionRow]]:
+    """The domain's library (what every edit goes through) and its stored rows."""
     row = store.domain(domain_id)
     rows = store.actions(domain_id)
-    return docs.domain_of(row["base_pddl"], [r.data for r in rows]), rows
+    return docs.library_of(row["base_pddl"], [r.action for r in rows]), rows
+
+
+def domain_of(store: Store, domain_id: int) -> tuple[Domain, list[ActionRow]]:
+    """The domain's planning Domain (its library's) and its stored rows."""
+    library, rows = library_of(store, domain_id)
+    return library.domain(), rows
 
 
 def action_out(domain: Domain, row: ActionRow, detail: bool = False, store=None) -> dict:
-    doc = row.data
-    action = docs.action_of(doc)
-    table = dict(domain.types.parents)
-    parameters = []
-    for p in action.parameters:
-        choices = [t for t in table if t != PDDL_ROOT_TYPE]
-        parameters.append(
-            {"name": p.name, "type": p.type, "label": display_type(p.type), "choices": choices}
-        )
-    program = doc.get("program") or {}
-    taught_on = {r["name"]: r["taught_on"] for r in program.get("roles", [])}
+    taught = row.action
+    choices = [t for t in dict(domain.types.parents) if t != PDDL_ROOT_TYPE]
+    parameters = [
+        {"name": p.name, "type": p.type, "label": display_type(p.type), "choices": choices}
+        for p in taught.model.parameters
+    ]
+    program = taught.program
+    taught_on = {r.name: r.taught_on for r in program.roles} if program else {}
     anchors = [{"value": role, "label": anchor_words(name)} for role, name in taught_on.items()]
-    anchors.append({"value": "torso", "label": "Baxter's torso"})
+    anchors.append({"value": TORSO, "label": "Baxter's torso"})
     out = {
         "id": row.id,
         "domain_id": row.domain_id,
         "name": row.name,
-        "arm": doc.get("arm", "right"),
-        "gripper": GRIPPER_OF_ARM.get(doc.get("arm", "right"), "suction"),
-        "signature": docs.signature(doc),
+        "arm": taught.arm,
+        "gripper": GRIPPER_OF_ARM[taught.arm],
+        "signature": taught.signature(),
         "version": row.version,
         "versions": row.versions,
         "parameters": parameters,
-        "conditions": docs.conditions(doc),
-        "steps": [step_out(s, taught_on) for s in program.get("steps", [])],
+        "conditions": docs.conditions(taught),
+        "steps": [step_out(s, taught_on) for s in program.steps] if program else [],
         "anchors": anchors,
-        "executable": bool(program),
+        "executable": taught.executable,
     }
     if detail:
         out["types"] = docs.type_choices(domain)
         out["history"] = store.history(row.id) if store else []
-        out["document"] = doc
+        out["document"] = taught.document()
     return out
 
 
-def step_out(step: dict[str, Any], taught_on: dict[str, str]) -> dict[str, Any]:
-    if step.get("kind") == "gripper":
-        return {"kind": "gripper", "text": f"gripper {step.get('action')}", "anchor": None}
-    anchor = step.get("anchor", "torso")
-    name = taught_on.get(anchor, anchor)
-    label = "Baxter's torso" if anchor == "torso" else anchor_words(name)
-    return {"kind": "keyframe", "text": f"move relative to {label}", "anchor": anchor}
+def step_out(step: KeyframeStep | GripperStep, taught_on: dict[str, str]) -> dict[str, Any]:
+    if isinstance(step, GripperStep):
+        return {"kind": "gripper", "text": f"gripper {step.action}", "anchor": None}
+    name = taught_on.get(step.anchor, step.anchor)
+    label = "Baxter's torso" if step.anchor == TORSO else anchor_words(name)
+    return {"kind": "keyframe", "text": f"move relative to {label}", "anchor": step.anchor}
 
 
 def anchor_words(name: str) -> str:
@@ -189,9 +195,9 @@ def problem_out(store: Store, domain: Domain, row: dict, arms: dict[str, str]) -
     }
 
 
-def domain_sentences(doc: dict) -> list[str]:
-    rows = docs.conditions(doc)
-    types = docs.action_of(doc).parameter_types()
+def domain_sentences(taught: TaughtAction) -> list[str]:
+    rows = docs.conditions(taught)
+    types = taught.action().parameter_types()
     pre = [r["text"] for r in rows["preconditions"]]
     adds = [r["text"] for r in rows["add_effects"]]
     dels = [

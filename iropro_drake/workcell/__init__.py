@@ -1,19 +1,17 @@
 """The workcell: one simulated Baxter for teaching, replay and executing whole plans.
 
 ``Workcell`` owns ONE diagram (station -> perception -> task-planning supervisor ->
-keyframe trajectory sources -> station) and ONE Simulator. ``TaughtAction`` and
-``ActionLibrary`` (plain pydantic) are what a demonstration produces and what the planner
-uses. Importing this package does not import Drake; ``Workcell`` does.
+keyframe trajectory sources -> station) and ONE Simulator; it teaches, replays and
+executes the taught actions of ``iropro_drake.teaching``. Importing this package does not
+import Drake; ``Workcell`` does.
 """
 
 from __future__ import annotations
 
 from iropro_drake.workcell.execution import Event
 from iropro_drake.workcell.results import Outcome, PlanResult, ReachError
-from iropro_drake.workcell.taught import ActionLibrary, ActionModel, TaughtAction
 
-__all__ = ["ActionLibrary", "ActionModel", "Event", "Outcome", "PlanResult", "ReachError",
-           "TaughtAction", "Workcell"]
+__all__ = ["Event", "Outcome", "PlanResult", "ReachError", "Workcell"]
 
 
 def __getattr__(name: str):

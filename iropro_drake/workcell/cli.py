@@ -110,13 +110,14 @@ def parse_binding(pairs: list[str]) -> dict[str, str]:
 
 
 def replay_handler(args) -> int:
-    from iropro_drake.workcell.taught import TaughtAction
+    from iropro_drake.teaching.library import ActionLibrary
+    from iropro_drake.teaching.taught import TaughtAction
     from iropro_drake.workcell.workcell import Workcell
 
     action = _load(args.action, TaughtAction, "taught action")
     binding = parse_binding(args.bind)
     workcell = Workcell(args.scene)
-    outcome = workcell.replay(action, binding)
+    outcome = workcell.replay(ActionLibrary(actions=(action,)), action.name, binding)
     if args.json:
         print(json.dumps(_outcome_json(outcome)))
     else:
@@ -126,7 +127,7 @@ def replay_handler(args) -> int:
 
 
 def solve_handler(args) -> int:
-    from iropro_drake.workcell.taught import ActionLibrary
+    from iropro_drake.teaching.library import ActionLibrary
     from iropro_drake.workcell.workcell import Workcell
 
     library = _load(args.actions, ActionLibrary, "actions")

@@ -20,8 +20,9 @@ from iropro_drake.planning.plans import PlanStep, apply, bind, ground, unmet
 from iropro_drake.planning.problems import problem_from_world
 from iropro_drake.planning.reach import ARM_OF_PREDICATE, is_reach, reach_facts, with_reach
 from iropro_drake.teaching.anchoring import anchor_pose_for
+from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import POSITION_TYPE
-from iropro_drake.workcell.taught import ActionLibrary, TaughtAction
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
 
 DYNAMIC_PREDICATES = ("on", "clear")
@@ -129,6 +130,8 @@ def bind_step(
         said = ", ".join(str(Literal(ground(m.atom, binding), m.positive)) for m in missing)
         raise StepError(f"{step}: {said} does not hold now")
     taught = library.action(step.action)
+    if not taught.executable:
+        raise StepError(f"{step}: {taught.name} has no taught motion (it was imported from PDDL)")
     landmarks = {lm.name: lm for lm in world.landmarks}
     roles = {}
     for parameter, role in taught.roles.items():
@@ -197,7 +200,7 @@ def plan_text(steps: Sequence[PlanStep]) -> list[str]:
 def replay_step(action: TaughtAction, binding: Mapping[str, str] | None,
                 world: WorldState) -> PlanStep:
     """The plan step that runs ``action`` with each parameter bound to a landmark."""
-    taught_on = {p: action.program.role(r).taught_on for p, r in action.roles.items()}
+    taught_on = action.taught_binding()
     names = {lm.name for lm in world.landmarks}
     chosen = dict(taught_on)
     for parameter, landmark in (binding or {}).items():

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.station.kinematics import tool_down_pose
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import GRIPPER_OF_ARM
-from iropro_drake.workcell.taught import TaughtAction
 from iropro_drake.world import Landmark
 
 HOVER_M = 0.10  # pre-grasp / lift / pre-place height of the tool above its stop

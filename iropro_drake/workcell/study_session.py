@@ -20,9 +20,9 @@ from iropro_drake.planning.study import (
     hanoi_types,
     study_tasks,
 )
+from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.workcell.execution import goals_met, parse_goals
 from iropro_drake.workcell.scripted import demonstrate_pick_and_place
-from iropro_drake.workcell.taught import ActionLibrary
 
 HANOI = "hanoi"
 TASK_IDS = (*(str(t.number) for t in study_tasks()), HANOI)

@@ -23,12 +23,12 @@ from iropro_drake.planning.model import Domain, Literal, Problem
 from iropro_drake.planning.planner import Solved
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.station.drivers import ArmMode
+from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.program import Program
 from iropro_drake.teaching.source import HaltCommand, JointMoveCommand, KeyframeCommand
 from iropro_drake.vocabulary import ARMS
 from iropro_drake.workcell import execution
 from iropro_drake.workcell.execution import BoundStep, Event, StepError
-from iropro_drake.workcell.taught import ActionLibrary
 from iropro_drake.world import Landmark, WorldState
 
 log = logging.getLogger(__name__)

@@ -33,10 +33,12 @@ from iropro_drake.station.scenario import (
     scene_files,
 )
 from iropro_drake.station.station import fix_default_inputs
+from iropro_drake.teaching.demo import DemoRecorder, SavedPose, jogged
+from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM
 from iropro_drake.workcell import execution
-from iropro_drake.workcell.demo import DemoRecorder, SavedPose, jogged
 from iropro_drake.workcell.diagram import make_workcell_diagram
 from iropro_drake.workcell.execution import Event, replay_step
 from iropro_drake.workcell.reach import ReachCache
@@ -52,7 +54,6 @@ from iropro_drake.workcell.supervisor import (
     SupervisorState,
     TaskSupervisor,
 )
-from iropro_drake.workcell.taught import ActionLibrary, TaughtAction
 from iropro_drake.world import Landmark, Pose, WorldState
 
 log = logging.getLogger(__name__)
@@ -338,12 +339,13 @@ class Workcell:
             raise ReachError(f"{what}: {st.reason}")
 
     # ---- replay, planning, execution --------------------------------------------------
-    def replay(self, action: TaughtAction, binding: Mapping[str, str] | None = None) -> Outcome:
-        """Run a taught action on landmarks the camera sees now (parameter -> landmark
-        name; by default the landmarks it was taught on); done only when seen done."""
+    def replay(self, library: ActionLibrary, action: str,
+               binding: Mapping[str, str] | None = None) -> Outcome:
+        """Run the library's ``action`` on landmarks the camera sees now (parameter ->
+        landmark name; by default the landmarks it was taught on); done only when seen
+        done."""
         world = self.perceive()
-        step = replay_step(action, binding, world)
-        library = ActionLibrary(actions=(action,))
+        step = replay_step(library.action(action), binding, world)
         return self.execute(library, [step], goals=(), max_replans=0)
 
     def plan(self, library: ActionLibrary, goals: Sequence[str], *,

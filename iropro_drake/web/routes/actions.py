@@ -1,11 +1,15 @@
-"""Taught actions: list, edit (conditions, types, name; undo/redo), copy, delete, the
-keyframe steps, "Try it"; and the demonstration that teaches a new one."""
+"""Taught actions: list, edit (conditions, types, names; undo/redo), copy, delete, the
+keyframe steps, "Try it"; and the demonstration that teaches a new one. Every edit is an
+``ActionLibrary`` edit of the domain's library; the edited action is saved as a new
+version."""
 
 from __future__ import annotations
 
 from fastapi import APIRouter, Response, status
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.planning.model import display_type
+from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.web import actions as docs
 from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
@@ -34,13 +38,14 @@ router = APIRouter(prefix="/api", tags=["actions"], responses=ERRORS)
 
 def _detail(store, action_id: int) -> dict:
     row = store.action(action_id)
-    domain, _ = views.domain_of(store, row.domain_id)
-    return views.action_out(domain, row, detail=True, store=store)
+    library, _ = views.library_of(store, row.domain_id)
+    return views.action_out(library.domain(), row, detail=True, store=store)
 
 
 @router.get("/domains/{domain_id}/actions", response_model=list[ActionOut])
 def list_actions(domain_id: Id, store: StoreDep):
-    domain, rows = views.domain_of(store, domain_id)
+    library, rows = views.library_of(store, domain_id)
+    domain = library.domain()
     return [views.action_out(domain, r) for r in rows]
 
 
@@ -52,20 +57,53 @@ def get_action(action_id: Id, store: StoreDep):
 @router.post("/actions/{action_id}/edits", response_model=ActionDetail)
 def edit_action(action_id: Id, body: EditIn, store: StoreDep):
     row = store.action(action_id)
-    domain, _ = views.domain_of(store, row.domain_id)
-    fields = body.model_dump(exclude={"op"})
-    if body.op in ("add_precondition", "remove_precondition", "negate_precondition") or (
-        body.op in ("add_effect", "remove_effect")
-    ):
-        if not body.literal:
-            raise UserInputError("literal: write the condition, e.g. (clear ?to)")
-    if body.op == "set_type" and not (body.parameter and body.type):
-        raise UserInputError("parameter: choose a parameter and its new type")
-    if body.op == "rename" and not body.name:
-        raise UserInputError("name: give the new name")
-    new, note = docs.apply_edit(domain, row.data, body.op, **fields)
-    store.edit_action(action_id, new, note, name=new["name"])
+    library, _ = views.library_of(store, row.domain_id)
+    edited, name, note = _edited(library, row.name, body)
+    store.edit_action(action_id, edited.action(name), note)
     return _detail(store, action_id)
+
+
+def _edited(library: ActionLibrary, name: str, body: EditIn) -> tuple[ActionLibrary, str, str]:
+    """The library after the edit ``body`` of action ``name``, the action's name after
+    it, and a note saying what changed (for the history)."""
+    if body.op in ("set_type", "rename", "rename_parameter"):
+        return _renamed_or_retyped(library, name, body)
+    literal = _required(body.literal, "literal: write the condition, e.g. (clear ?to)")
+    effect = literal if body.positive else f"(not {literal})"
+    match body.op:
+        case "add_precondition":
+            return library.add_precondition(name, literal), name, f"added condition {literal}"
+        case "remove_precondition":
+            return library.remove_precondition(name, literal), name, f"removed condition {literal}"
+        case "negate_precondition":
+            return library.negate_precondition(name, literal), name, f"negated {literal}"
+        case "add_effect":
+            edited = library.add_effect(name, literal, body.positive)
+            return edited, name, f"added effect {effect}"
+        case "remove_effect":
+            edited = library.remove_effect(name, literal, body.positive)
+            return edited, name, f"removed effect {effect}"
+    raise UserInputError(f"op: unknown edit {body.op!r}")
+
+
+def _renamed_or_retyped(library: ActionLibrary, name: str, body: EditIn):
+    if body.op == "set_type":
+        parameter = _required(body.parameter, "parameter: choose a parameter and its new type")
+        new_type = _required(body.type, "type: choose the parameter's new type")
+        edited = library.set_parameter_type(name, parameter, new_type)
+        return edited, name, f"{parameter} is now {display_type(new_type)}"
+    new_name = _required(body.name, "name: give the new name")
+    if body.op == "rename_parameter":
+        parameter = _required(body.parameter, "parameter: choose the parameter to rename")
+        edited = library.rename_parameter(name, parameter, new_name)
+        return edited, name, f"{parameter} is now called {new_name}"
+    return library.rename_action(name, new_name), new_name, f"renamed to {new_name}"
+
+
+def _required(value: str | None, message: str) -> str:
+    if not value:
+        raise UserInputError(message)
+    return value
 
 
 @router.post("/actions/{action_id}/undo", response_model=ActionDetail)
@@ -85,11 +123,9 @@ def redo(action_id: Id, store: StoreDep):
 )
 def copy_action(action_id: Id, body: CopyIn, store: StoreDep):
     row = store.action(action_id)
-    domain, _ = views.domain_of(store, row.domain_id)
-    from iropro_drake.planning import edits
-
-    copied = edits.copy_action(domain, row.name, body.name).action(body.name)
-    new = store.add_action(row.domain_id, body.name, docs.with_action(row.data, copied), "copied")
+    library, _ = views.library_of(store, row.domain_id)
+    copied = library.copy_action(row.name, body.name).action(body.name)
+    new = store.add_action(row.domain_id, copied, "copied")
     return _detail(store, new.id)
 
 
@@ -102,9 +138,10 @@ def delete_action(action_id: Id, store: StoreDep):
 @router.post("/actions/{action_id}/program", response_model=ActionDetail)
 def edit_program(action_id: Id, body: ProgramEditIn, store: StoreDep):
     row = store.action(action_id)
-    new = docs.edit_program(row.data, body.op, body.index, body.to, body.anchor)
+    library, _ = views.library_of(store, row.domain_id)
+    edited = library.edit_program(row.name, body.op, body.index, to=body.to, anchor=body.anchor)
     what = {"delete": "deleted", "move": "moved", "reanchor": "re-anchored"}[body.op]
-    store.edit_action(action_id, new, f"{what} step {body.index + 1}")
+    store.edit_action(action_id, edited.action(row.name), f"{what} step {body.index + 1}")
     return _detail(store, action_id)
 
 
@@ -112,11 +149,9 @@ def edit_program(action_id: Id, body: ProgramEditIn, store: StoreDep):
 async def try_action(action_id: Id, body: TryIn, store: StoreDep, sim: SimDep) -> dict:
     """Replay the action on the table as it is now (its taught landmarks by default)."""
     row = store.action(action_id)
-    if not row.data.get("program"):
-        raise UserInputError("program: this action has no taught motion to try")
-    base = store.domain(row.domain_id)["base_pddl"]
-    library = sim.library(base, [r.data for r in store.actions(row.domain_id)])
-    outcome = await sim.replay(library, row.data, body.binding or sim.taught_binding(row.data))
+    row.action.taught_program()  # an imported action has no motion to try
+    library, _ = views.library_of(store, row.domain_id)
+    outcome = await sim.replay(library, row.name, body.binding or None)
     store.log("try action", f"{row.name}: {'ok' if outcome.get('ok') else outcome}", row.domain_id)
     return outcome
 
@@ -198,11 +233,11 @@ async def cancel(sim: SimDep, store: StoreDep) -> dict:
 async def finish(body: FinishIn, sim: SimDep, store: StoreDep):
     """End the demonstration: the action is inferred from the world before and after,
     checked against the domain's rules and saved."""
-    domain, _ = views.domain_of(store, body.domain_id)
-    if any(a.name == body.name for a in domain.actions):
+    library, _ = views.library_of(store, body.domain_id)
+    if any(a.name == body.name for a in library.actions):
         raise UserInputError(f"name: there is already an action called {body.name}")
     taught = await sim.finish_demo(body.name)
     store.log("finish demonstration", body.name, body.domain_id)
-    docs.check_new_action(domain, taught)
-    row = store.add_action(body.domain_id, body.name, taught)
+    library.with_action(taught)  # the domain's rules check the new action
+    row = store.add_action(body.domain_id, taught)
     return _detail(store, row.id)

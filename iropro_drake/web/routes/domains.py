@@ -145,8 +145,8 @@ def review_domain(domain_id: Id, store: StoreDep, problem_id: Id | None = None):
             {
                 "id": r.id,
                 "name": r.name,
-                "signature": docs.signature(r.data),
-                "text": views.domain_sentences(r.data),
+                "signature": r.action.signature(),
+                "text": views.domain_sentences(r.action),
             }
             for r in rows
         ],

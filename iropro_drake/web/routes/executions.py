@@ -5,6 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, status
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
 from iropro_drake.web.schemas import ERRORS, ExecutionOut, Id
 
@@ -41,11 +42,11 @@ async def execute(plan_id: Id, store: StoreDep, sim: SimDep):
     if not plan["ok"] or not plan["steps"]:
         raise UserInputError("plan_id: this plan has no steps to execute")
     problem = store.problem(plan["problem_id"])
-    rows = store.actions(problem["domain_id"])
+    library, rows = views.library_of(store, problem["domain_id"])
     missing = sorted({s.strip("()").split()[0] for s in plan["steps"]} - {r.name for r in rows})
     if missing:
         raise UserInputError(f"plan_id: the plan uses actions no longer taught: {missing}")
-    unexecutable = [r.name for r in rows if not r.data.get("program")]
+    unexecutable = [r.name for r in rows if not r.action.executable]
     used = {s.strip("()").split()[0] for s in plan["steps"]}
     if used & set(unexecutable):
         raise UserInputError(
@@ -54,8 +55,6 @@ async def execute(plan_id: Id, store: StoreDep, sim: SimDep):
     recorder: Recorder = sim.recorder
     if recorder.execution_id is not None or await sim.busy():
         raise UserInputError("plan_id: the robot is already executing a plan; stop it first")
-    base = store.domain(problem["domain_id"])["base_pddl"]
-    library = sim.library(base, [r.data for r in rows])
     record = store.start_execution(plan_id)
     recorder.execution_id = record["id"]
     try:

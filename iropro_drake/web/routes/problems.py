@@ -18,7 +18,7 @@ EMPTY_WORLD = {"landmarks": [], "atoms": []}
 
 
 def arms_of(rows) -> dict[str, str]:
-    return {r.name: r.data.get("arm", "right") for r in rows}
+    return {r.name: r.action.arm for r in rows}
 
 
 def _out(store, problem_id: int) -> dict:
@@ -124,7 +124,8 @@ async def check(problem_id: Id, store: StoreDep, sim: SimDep) -> dict:
 )
 async def plan(problem_id: Id, store: StoreDep, sim: SimDep):
     row = store.problem(problem_id)
-    domain, rows = views.domain_of(store, row["domain_id"])
+    library, rows = views.library_of(store, row["domain_id"])
+    domain = library.domain()
     if not rows:
         raise UserInputError("actions: teach an action first: there is nothing to plan with")
     if not row["goals"]:
@@ -133,8 +134,6 @@ async def plan(problem_id: Id, store: StoreDep, sim: SimDep):
     if not world.landmarks:
         raise UserInputError("initial state: detect the table first")
     docs.check_goals(domain, world, row["goals"])
-    base = store.domain(row["domain_id"])["base_pddl"]
-    library = sim.library(base, [r.data for r in rows])
     result = await sim.plan(library, list(row["goals"]), world)
     hints = [views.hint_link(h, {r.name: r.id for r in rows}) for h in why(domain, row, result)]
     store.add_plan(

@@ -1,13 +1,15 @@
 """Taught actions with their versions: each edit a new version, undo/redo move
-``current``, an edit after an undo drops the versions it had stepped back over."""
+``current``, an edit after an undo drops the versions it had stepped back over. A
+version's document is the ``TaughtAction``'s JSON; rows are read back as TaughtActions
+(a document that cannot be read is refused with a message naming the action)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 from sqlalchemy import delete, func, insert, select, update
 
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.web.store.schema import (
     Conflict,
     Database,
@@ -27,7 +29,7 @@ class ActionRow:
     name: str
     version: int
     versions: int
-    data: dict[str, Any]
+    action: TaughtAction
 
 
 class ActionRecords(Database):
@@ -47,7 +49,8 @@ class ActionRecords(Database):
         count = conn.execute(
             select(func.max(action_versions.c.version)).where(action_versions.c.action_id == row.id)
         ).scalar_one()
-        return ActionRow(row.id, row.domain_id, row.name, row.current, count, data)
+        taught = TaughtAction.from_document(data)
+        return ActionRow(row.id, row.domain_id, row.name, row.current, count, taught)
 
     def action(self, action_id: int) -> ActionRow:
         with self._read() as conn:
@@ -63,8 +66,8 @@ class ActionRecords(Database):
                 raise NotFound(f"action: there is no action called {name!r}")
             return self._action_row(conn, row)
 
-    def add_action(self, domain_id: int, name: str, data: dict, note: str = "taught") -> ActionRow:
-        check_name(name)
+    def add_action(self, domain_id: int, action: TaughtAction, note: str = "taught") -> ActionRow:
+        name = check_name(action.name)
         stamp = now()
         with self._write() as conn:
             new_id = self._insert_named(
@@ -78,17 +81,23 @@ class ActionRecords(Database):
             )
             conn.execute(
                 insert(action_versions).values(
-                    action_id=new_id, version=1, data=data, note=note, created_at=stamp
+                    action_id=new_id,
+                    version=1,
+                    data=action.document(),
+                    note=note,
+                    created_at=stamp,
                 )
             )
             log_activity(conn, f"{note} action", name, domain_id)
         return self.action(new_id)
 
-    def edit_action(self, action_id: int, data: dict, note: str, name: str | None = None):
-        """Save a new version (dropping versions an undo had stepped back over)."""
+    def edit_action(self, action_id: int, action: TaughtAction, note: str):
+        """Save a new version (dropping versions an undo had stepped back over); the row
+        takes the action's name."""
+        name = action.name
         with self._write() as conn:
             row = self._exists(conn, actions, action_id, "action")
-            if name is not None and name != row.name:
+            if name != row.name:
                 check_name(name)
                 clash = conn.execute(
                     select(actions.c.id).where(
@@ -108,7 +117,7 @@ class ActionRecords(Database):
                 insert(action_versions).values(
                     action_id=action_id,
                     version=version,
-                    data=data,
+                    data=action.document(),
                     note=note[:200],
                     created_at=now(),
                 )
@@ -116,9 +125,9 @@ class ActionRecords(Database):
             conn.execute(
                 update(actions)
                 .where(actions.c.id == action_id)
-                .values(current=version, name=name or row.name)
+                .values(current=version, name=name)
             )
-            log_activity(conn, "edit action", f"{name or row.name}: {note}", row.domain_id)
+            log_activity(conn, "edit action", f"{name}: {note}", row.domain_id)
         return self.action(action_id)
 
     def move_version(self, action_id: int, delta: int) -> ActionRow:

@@ -26,12 +26,13 @@ class FileRecords(Database):
 
     def export_domain(self, domain_id: int) -> dict[str, str]:
         """Files of a domain: ``domain.pddl``, ``problems/<name>.pddl``, ``actions.json``."""
-        from iropro_drake.web.actions import domain_of, problem_of
+        from iropro_drake.web.actions import library_of, problem_of
 
         domain_row = self.domain(domain_id)
         action_rows = self.actions(domain_id)
         problem_rows = self.problems(domain_id)
-        domain = domain_of(domain_row["base_pddl"], [a.data for a in action_rows])
+        library = library_of(domain_row["base_pddl"], [a.action for a in action_rows])
+        domain = library.domain()
         from iropro_drake.planning import write_domain, write_problem
 
         files = {"domain.pddl": write_domain(domain)}
@@ -41,7 +42,7 @@ class FileRecords(Database):
             "format": EXPORT_FORMAT,
             "title": domain_row["title"],
             "base": domain_row["base_pddl"],
-            "actions": [a.data for a in action_rows],
+            "actions": [a.action.document() for a in action_rows],
             "problems": [
                 {"name": p["name"], "landmarks": p["world"].get("landmarks", [])}
                 for p in problem_rows
@@ -66,17 +67,17 @@ class FileRecords(Database):
                     title=title, base_pddl=bundle.base, created_at=stamp, updated_at=stamp
                 )
             ).inserted_primary_key[0]
-            for data in bundle.actions:
+            for taught in bundle.actions:
                 action_id = conn.execute(
                     insert(actions).values(
-                        domain_id=domain_id, name=data["name"], current=1, created_at=stamp
+                        domain_id=domain_id, name=taught.name, current=1, created_at=stamp
                     )
                 ).inserted_primary_key[0]
                 conn.execute(
                     insert(action_versions).values(
                         action_id=action_id,
                         version=1,
-                        data=data,
+                        data=taught.document(),
                         note="imported",
                         created_at=stamp,
                     )

@@ -1,125 +1,28 @@
-"""Taught actions: the inferred action model and its keyframe program, one object.
+"""A library of taught actions: the user's domain, and the one place it is edited.
 
-Plain pydantic and the symbolic core (no Drake). A ``TaughtAction`` is what a
-demonstration produces: the action model (parameters, preconditions, effects), the
-keyframe program, the arm, and which program role each parameter was taught on. An
-``ActionLibrary`` is a domain of taught actions; its edits are ``planning.edits``'s, so
-editing a model keeps its motion, and copying an action copies both levels.
+Plain pydantic and the symbolic core (no Drake). An ``ActionLibrary`` is a domain of
+taught actions over the partial iRoPro domain (plus the types the user added). Every
+edit the GUI, the CLI or the study offers is a method here; it returns a new library or
+raises ``EditRejected`` (a UserInputError) with the rule's plain message. Model edits are
+``planning.edits``'s, so editing a model keeps its motion, and copying an action copies
+both levels.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
-from typing import Annotated, Literal
+from collections.abc import Callable, Iterable
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning import edits
-from iropro_drake.planning.model import Action, Domain, ModelError, TypedName, display_type
+from iropro_drake.planning.model import Domain, ModelError, TypedName
 from iropro_drake.planning.problems import load_partial_domain
-from iropro_drake.teaching.program import TORSO, KeyframeStep, Program
+from iropro_drake.teaching.taught import ActionModel, Name, Parameter, TaughtAction
 
-Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
-MAX_CONDITIONS = 64
-
-
-class Parameter(BaseModel):
-    model_config = ConfigDict(frozen=True)
-
-    name: Annotated[str, Field(pattern=r"^\?[a-z][a-z0-9_\-]*$", max_length=64)]
-    type: Name
-
-
-class ActionModel(BaseModel):
-    """An action model as JSON: literals written in PDDL, e.g. ``(not (clear ?to))``."""
-
-    model_config = ConfigDict(frozen=True)
-
-    parameters: tuple[Parameter, ...] = Field((), max_length=16)
-    preconditions: tuple[str, ...] = Field((), max_length=MAX_CONDITIONS)
-    add_effects: tuple[str, ...] = Field((), max_length=MAX_CONDITIONS)
-    del_effects: tuple[str, ...] = Field((), max_length=MAX_CONDITIONS)
-
-    @classmethod
-    def of(cls, action: Action) -> ActionModel:
-        return cls(
-            parameters=tuple(Parameter(name=p.name, type=p.type) for p in action.parameters),
-            preconditions=tuple(lit.to_pddl() for lit in action.preconditions),
-            add_effects=tuple(a.to_pddl() for a in action.add_effects),
-            del_effects=tuple(a.to_pddl() for a in action.del_effects),
-        )
-
-    def action(self, name: str) -> Action:
-        try:
-            return Action(
-                name=name,
-                parameters=tuple(TypedName(p.name, p.type) for p in self.parameters),
-                preconditions=tuple(edits.parse_literal(t) for t in self.preconditions),
-                add_effects=tuple(edits.parse_literal(t).atom for t in self.add_effects),
-                del_effects=tuple(edits.parse_literal(t).atom for t in self.del_effects),
-                program_id=name,
-            )
-        except ModelError as error:
-            raise UserInputError(f"action {name}: {error}") from None
-
-
-class TaughtAction(BaseModel):
-    """One taught action: model, keyframe program, arm, and parameter -> program role."""
-
-    model_config = ConfigDict(frozen=True)
-
-    format: Literal["iropro-taught-action/1"] = "iropro-taught-action/1"
-    name: Name
-    arm: Literal["left", "right"]
-    model: ActionModel
-    program: Program
-    roles: dict[str, str] = Field(default_factory=dict, max_length=16)
-
-    @model_validator(mode="after")
-    def _consistent(self) -> TaughtAction:
-        parameters = {p.name for p in self.model.parameters}
-        role_names = {r.name for r in self.program.roles}
-        for parameter, role in self.roles.items():
-            if parameter not in parameters:
-                raise ValueError(f"roles: {parameter} is not a parameter of {self.name}")
-            if role not in role_names:
-                raise ValueError(f"roles: {role} is not a role of the keyframe program")
-        if self.program.arm != self.arm:
-            raise ValueError(f"program is for the {self.program.arm} arm, not {self.arm}")
-        unbound = sorted(self.anchor_roles() - set(self.roles.values()))
-        if unbound:
-            raise ValueError(f"keyframes relative to {', '.join(unbound)}: no parameter for it")
-        return self
-
-    # ---- reading ------------------------------------------------------------------------
-    def action(self) -> Action:
-        return self.model.action(self.name)
-
-    def anchor_roles(self) -> set[str]:
-        """Program roles some keyframe is relative to (the arm must reach them)."""
-        return {
-            s.anchor for s in self.program.steps if isinstance(s, KeyframeStep)
-        } - {TORSO}
-
-    def anchored_parameters(self) -> tuple[str, ...]:
-        """Parameters whose landmark some keyframe is relative to, sorted."""
-        anchors = self.anchor_roles()
-        return tuple(sorted(p for p, role in self.roles.items() if role in anchors))
-
-    def signature(self) -> str:
-        """``move(CUBE, POSITION, POSITION)``, as the action list shows it."""
-        types = ", ".join(display_type(p.type) for p in self.model.parameters)
-        return f"{self.name}({types})"
-
-    # ---- JSON ---------------------------------------------------------------------------
-    def to_json(self) -> str:
-        return self.model_dump_json(indent=2)
-
-    @classmethod
-    def from_json(cls, text: str) -> TaughtAction:
-        return cls.model_validate_json(text)
+ProgramEdit = Literal["delete", "move", "reanchor"]
 
 
 class ActionLibrary(BaseModel):
@@ -141,6 +44,26 @@ class ActionLibrary(BaseModel):
         self.domain()  # every model must fit the domain's types and predicates
         return self
 
+    @classmethod
+    def over(cls, base: Domain, actions: Iterable[TaughtAction]) -> ActionLibrary:
+        """The library of ``actions`` over a base domain (types and predicates, e.g. a
+        stored or imported one); UserInputError when the base is not the partial iRoPro
+        domain with added types (the robot perceives no other predicates)."""
+        partial = load_partial_domain()
+        if set(base.predicates) != set(partial.predicates) or base.constants:
+            known = {p.name for p in partial.predicates}
+            theirs = sorted({p.name for p in base.predicates} - known)
+            raise UserInputError(
+                f"domain {base.name}: its predicates are not the ones the robot perceives"
+                + (f" ({', '.join(theirs)} is not one of them)" if theirs else "")
+                + (" and it declares constants" if base.constants else "")
+            )
+        known = dict(partial.types.parents)
+        extra = {c: p for c, p in base.types.parents if known.get(c) != p}
+        try:
+            return cls(name=base.name, extra_types=extra, actions=tuple(actions))
+        except ValueError as error:
+            raise UserInputError(f"domain {base.name}: {error}") from None
     # ---- reading ------------------------------------------------------------------------
     def domain(self) -> Domain:
         """The user's domain (what is edited and exported; reach is added at plan time)."""
@@ -196,6 +119,12 @@ class ActionLibrary(BaseModel):
     def remove_effect(self, action: str, effect: str, positive: bool = True):
         return self._edited(edits.remove_effect, action, effect, positive)
 
+    def negate_precondition(self, action: str, literal: str):
+        return self._edited(edits.negate_precondition, action, literal)
+
+    def set_parameter_type(self, action: str, parameter: str, new_type: str):
+        return self._edited(edits.set_parameter_type, action, parameter, new_type)
+
     def add_types(self, parents: dict[str, str]) -> ActionLibrary:
         edits.add_types(self.domain(), parents)  # rejects clashes
         merged = {**self.extra_types, **{k.lower(): v.lower() for k, v in parents.items()}}
@@ -209,20 +138,16 @@ class ActionLibrary(BaseModel):
     def copy_action(self, name: str, new_name: str) -> ActionLibrary:
         """A copy of both levels: the model and the keyframe program."""
         domain = edits.copy_action(self.domain(), name, new_name)
-        source = self.action(name.lower())
-        copied = source.model_copy(update={
-            "name": new_name.strip().lower(),
-            "program": source.program.model_copy(update={"name": new_name.strip().lower()}),
-        })
+        copied = self.action(name.lower()).renamed(new_name.strip().lower())
         library = self.model_copy(update={"actions": (*self.actions, copied)})
         return library._synced(domain)
 
     def rename_action(self, name: str, new_name: str) -> ActionLibrary:
+        """The action and its program under a new name."""
         edits.rename_action(self.domain(), name, new_name)
         new_name = new_name.strip().lower()
         actions = tuple(
-            a.model_copy(update={"name": new_name}) if a.name == name.lower() else a
-            for a in self.actions
+            a.renamed(new_name) if a.name == name.lower() else a for a in self.actions
         )
         return ActionLibrary(name=self.name, extra_types=self.extra_types, actions=actions)
 
@@ -250,6 +175,14 @@ class ActionLibrary(BaseModel):
         )
         roles = {new_var if p == old_var else p: r for p, r in taught.roles.items()}
         return self.replaced(taught.model_copy(update={"model": renamed, "roles": roles}))
+
+    def edit_program(self, action: str, op: ProgramEdit, index: int, *,
+                     to: int | None = None, anchor: str | None = None) -> ActionLibrary:
+        """One keyframe-program step deleted, moved to ``to`` or re-anchored on ``anchor``
+        (a role of the program or "torso"); the program must still fit the roles."""
+        taught = self.action(action.lower())
+        program = taught.taught_program().edited(op, index, to=to, anchor=anchor)
+        return self.replaced(taught.with_program(program))
 
     # ---- JSON ---------------------------------------------------------------------------
     def to_json(self) -> str:

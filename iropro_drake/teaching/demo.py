@@ -2,9 +2,10 @@
 
 Plain Python (no Drake): the workcell feeds it measured tool poses and the perceived
 world before (O1) and after (O2). A keyframe is relative to the landmark nearest the
-tool within 0.4 m (seen in O1), else to the robot (torso). ``finish`` infers the action
-model (pre = O1 - O2, add = O2 - O1, del = O1 - O2) and links each parameter to the
-program role taught on the same landmark.
+tool within 0.4 m (seen in O1), else to the robot (torso). ``taught_action`` is the glue
+from a demonstration to a ``TaughtAction``: it infers the action model with
+``planning.inference`` (pre = O1 - O2, add = O2 - O1, del = O1 - O2) and links each
+parameter to the program role taught on the same landmark.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
 from iropro_drake.teaching.anchoring import nearest_landmark
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.teaching.taught import ActionModel, TaughtAction
 from iropro_drake.vocabulary import POSITION_TYPE
-from iropro_drake.workcell.taught import ActionModel, TaughtAction
 from iropro_drake.world import Landmark, Pose, WorldState
 
 START_POSITION_RADIUS_M = 0.03  # a block this close to a position's centre stands on it
@@ -76,16 +77,7 @@ class DemoRecorder:
     def finish(self, after: WorldState) -> TaughtAction:
         if not self.program.keyframe_indices():
             raise UserInputError("demo: save at least one pose before finishing")
-        model, lifted = infer_demonstration(self.program.name, self.before, after)
-        program = self._with_start_positions(self.program)
-        roles = {}
-        for parameter, landmark in lifted.items():
-            role = next((r for r in program.roles if r.taught_on == landmark), None)
-            if role is not None:
-                roles[parameter] = role.name
-        program = _unbound_anchors_to_torso(program, set(roles.values()))
-        return TaughtAction(name=program.name, arm=self.arm, model=ActionModel.of(model),
-                            program=program, roles=roles)
+        return taught_action(self._with_start_positions(self.program), self.before, after)
 
     # ---- helpers ------------------------------------------------------------------------
     def _anchor_landmark(self, X_WG: Pose, anchor: str | None) -> Landmark | None:
@@ -108,6 +100,21 @@ class DemoRecorder:
                 if np.linalg.norm(gap) <= START_POSITION_RADIUS_M:
                     program, _ = program.with_landmark_role(position)
         return program
+
+
+def taught_action(program: Program, before: WorldState, after: WorldState) -> TaughtAction:
+    """The action a demonstration shows: the model inferred from the worlds before and
+    after, named after ``program``, each parameter linked to the role taught on the
+    landmark it was lifted from; keyframes relative to anything else move to the torso."""
+    model, lifted = infer_demonstration(program.name, before, after)
+    roles = {}
+    for parameter, landmark in lifted.items():
+        role = next((r for r in program.roles if r.taught_on == landmark), None)
+        if role is not None:
+            roles[parameter] = role.name
+    program = _unbound_anchors_to_torso(program, set(roles.values()))
+    return TaughtAction(name=program.name, arm=program.arm, model=ActionModel.of(model),
+                        program=program, roles=roles)
 
 
 def _unbound_anchors_to_torso(program: Program, bound_roles: set[str]) -> Program:
