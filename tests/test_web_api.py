@@ -168,6 +168,49 @@ def test_edits_are_validated_and_nothing_saved_is_lost(client, domain):
     error(client.get(f"/api/actions/{copy['id']}"), 404, "action_id")
 
 
+def test_every_edit_is_the_librarys_and_a_program_is_named_after_its_action(client, domain):
+    action = teach(client, domain["id"], "place")
+    url = f"/api/actions/{action['id']}"
+    document = ok(client.get(url))["document"]
+    assert document["name"] == document["program"]["name"] == "place"
+    # renaming a parameter is the library's edit (the web had none): its rules answer
+    edit = {"op": "rename_parameter", "parameter": "to", "name": "target"}
+    renamed = ok(client.post(f"{url}/edits", json=edit))
+    assert [p["name"] for p in renamed["parameters"]] == ["?obj", "?from", "?target"]
+    assert "nothing is on POSITION (target)" in [
+        c["text"] for c in renamed["conditions"]["preconditions"]
+    ]
+    assert renamed["document"]["roles"]["?target"] == document["roles"]["?to"]
+    assert renamed["history"][-1]["note"] == "to is now called target"
+    clash = {"op": "rename_parameter", "parameter": "target", "name": "obj"}
+    error(client.post(f"{url}/edits", json=clash), 422, "name:", "already has obj")
+    missing = {"op": "rename_parameter", "parameter": "nothing", "name": "x"}
+    error(client.post(f"{url}/edits", json=missing), 422, "parameter:", "no nothing")
+    error(client.post(f"{url}/edits", json={"op": "rename_parameter", "name": "x"}), 422,
+          "parameter:")
+    error(client.post(f"{url}/edits", json={"op": "set_type", "parameter": "?obj"}), 422,
+          "type:")
+    assert ok(client.get(url))["document"] == renamed["document"]  # refused: nothing saved
+    # set_type and negate round-trip
+    wide = {"op": "set_type", "parameter": "?obj", "type": "OBJECT"}
+    assert ok(client.post(f"{url}/edits", json=wide))["signature"] == (
+        "place(OBJECT, POSITION, POSITION)")
+    narrow = {"op": "set_type", "parameter": "?obj", "type": "BASE"}
+    assert ok(client.post(f"{url}/edits", json=narrow))["document"] == renamed["document"]
+    flip = {"op": "negate_precondition", "literal": "(clear ?target)"}
+    ok(client.post(f"{url}/edits", json=flip))
+    back = {"op": "negate_precondition", "literal": "(not (clear ?target))"}
+    flipped_back = ok(client.post(f"{url}/edits", json=back))["document"]
+    assert set(flipped_back["model"]["preconditions"]) == set(
+        renamed["document"]["model"]["preconditions"])
+    # the program follows its action's name: rename, copy
+    carried = ok(client.post(f"{url}/edits", json={"op": "rename", "name": "carry"}))
+    assert carried["document"]["program"]["name"] == "carry"
+    copy = ok(client.post(f"{url}/copy", json={"name": "carry2"}), 201)
+    assert copy["document"]["name"] == copy["document"]["program"]["name"] == "carry2"
+    assert copy["document"]["program"]["steps"] == carried["document"]["program"]["steps"]
+
+
 def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
     action = teach(client, domain["id"])
     url = f"/api/actions/{action['id']}"

@@ -158,11 +158,11 @@ class ActionLibrary(BaseModel):
         model = taught.model
         if old_var not in {p.name for p in model.parameters}:
             raise edits.EditRejected(
-                "unknown-variable", f"action {taught.name} has no parameter {old_var[1:]}"
+                "unknown-variable", f"parameter: action {taught.name} has no {old_var[1:]}"
             )
         if new_var in {p.name for p in model.parameters}:
             raise edits.EditRejected(
-                "duplicate-parameter", f"action {taught.name} already has {new_var[1:]}"
+                "duplicate-parameter", f"name: action {taught.name} already has {new_var[1:]}"
             )
         renamed = ActionModel(
             parameters=tuple(
