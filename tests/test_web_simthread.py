@@ -99,3 +99,43 @@ def test_after_close_commands_are_refused():
     sim.close()
     with pytest.raises(SimulationStopped):
         sim.submit(lambda wc: None)
+
+
+class Replaying(Ticking):
+    """Records what a replay and a demonstration's end are asked with."""
+
+    def __init__(self):
+        super().__init__()
+        self.replayed = None
+
+    def replay(self, library, action, binding):
+        self.replayed = (library, action, binding)
+        return {"ok": True}
+
+    def finish_demo(self):
+        from workcell_scenes import teach_move
+
+        return teach_move()
+
+    def perceive(self):
+        from iropro_drake.world import WorldState
+
+        return WorldState()
+
+
+def test_replay_runs_the_action_of_the_library_it_is_given_and_a_demo_is_named():
+    from workcell_scenes import teach_move
+
+    from iropro_drake.teaching.library import ActionLibrary
+
+    sim = SimThread(Replaying, rate=10.0).start()
+    try:
+        library = ActionLibrary(name="mine", actions=(teach_move(),))
+        outcome = asyncio.run(sim.replay(library, "move", {"to": "posm"}))
+        assert outcome == {"ok": True}
+        assert sim.wc.replayed == (library, "move", {"to": "posm"})
+        sim.state["demo"] = {"steps": []}
+        taught = asyncio.run(sim.finish_demo("place"))
+        assert taught.name == taught.program.name == "place"
+    finally:
+        sim.close()

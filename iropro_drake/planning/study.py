@@ -13,8 +13,8 @@ As the paper lists them (task: main solution):
 
 Each task names its scene (``diagrams/<scene>.yaml``), what the user teaches (a
 demonstration: arm, block, target) and the edits they make (operations of
-``planning.edits``, which ``workcell.ActionLibrary`` offers under the same names), the
-goal and the plans that are right. ``study_domains()`` builds the domains symbolically
+``planning.edits``, which ``teaching.ActionLibrary`` offers under the same names), the goal
+and the plans that are right. ``study_domains()`` builds the domains symbolically
 (demonstrations inferred from the before/after states) for the planning tests; the
 workcell's study session does the same physically. Reach: the left arm's claw does not
 reach A pointing down (``STUDY_REACH``, checked by IK in the workcell's tests); the

@@ -6,8 +6,9 @@ undo/redo move ``current``; an edit after an undo drops the redone-able versions
 ``problems`` (perceived landmarks + initial atoms, goals), ``plans``, ``executions`` with
 ``execution_events``, and ``activity`` (what the user did, when; exportable as CSV).
 
-An action's data is a JSON document (see ``web.actions``): the PDDL model, the keyframe
-program and which landmark role each parameter is. The store does not interpret it.
+An action's version is a ``teaching.TaughtAction``'s JSON (the model, the keyframe program
+and which program role each parameter is); the store reads it back as a TaughtAction and
+refuses, naming the action, a document it cannot read.
 
 ``export_domain`` gives files (``domain.pddl``, ``problems/<name>.pddl``,
 ``actions.json``); ``import_domain`` reads them back; export -> import -> export is
