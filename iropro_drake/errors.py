@@ -14,3 +14,11 @@ class UserInputError(Exception):
         super().__init__(message)
         if exit_code is not None:
             self.exit_code = exit_code
+
+
+def invalid(error, source: str, whole: str = "document") -> UserInputError:
+    """The first problem of a pydantic ``ValidationError`` as one line naming ``source``
+    and the field (``whole`` when it is about the whole thing)."""
+    first = error.errors()[0]
+    field = ".".join(str(p) for p in first["loc"]) or whole
+    return UserInputError(f"{source}: {field}: {first['msg']}")

@@ -12,7 +12,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from iropro_drake.errors import UserInputError
+from iropro_drake.errors import UserInputError, invalid
 from iropro_drake.planning import edits
 from iropro_drake.planning.model import Action, ModelError, TypedName, display_type
 from iropro_drake.teaching.program import TORSO, KeyframeStep, Program
@@ -181,8 +181,6 @@ def _validated(data: dict[str, Any], name: Any) -> TaughtAction:
     try:
         return TaughtAction.model_validate(data)
     except ValidationError as error:
-        first = error.errors()[0]
-        where = ".".join(str(x) for x in first["loc"]) or "action"
-        raise UserInputError(f"action {name!r}: {where}: {first['msg']}") from None
+        raise invalid(error, f"action {name!r}", "action") from None
 
 

@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from iropro_drake.errors import UserInputError
+from iropro_drake.errors import UserInputError, invalid
 
 EXECUTION_FAILED = 6
 UNSOLVABLE = 3
@@ -94,9 +94,7 @@ def _load(path: Path, model, what: str):
     try:
         return model.from_json(path.read_text())
     except ValidationError as error:
-        first = error.errors()[0]
-        where = ".".join(str(p) for p in first["loc"]) or "document"
-        raise UserInputError(f"{path}: {where}: {first['msg']}") from None
+        raise invalid(error, str(path)) from None
 
 
 def parse_binding(pairs: list[str]) -> dict[str, str]:
