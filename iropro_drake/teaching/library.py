@@ -14,9 +14,9 @@ import dataclasses
 from collections.abc import Callable, Iterable
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from iropro_drake.errors import UserInputError
+from iropro_drake.errors import UserInputError, invalid
 from iropro_drake.planning import edits
 from iropro_drake.planning.model import Domain, ModelError, TypedName
 from iropro_drake.planning.problems import load_partial_domain
@@ -62,8 +62,9 @@ class ActionLibrary(BaseModel):
         extra = {c: p for c, p in base.types.parents if known.get(c) != p}
         try:
             return cls(name=base.name, extra_types=extra, actions=tuple(actions))
-        except ValueError as error:
-            raise UserInputError(f"domain {base.name}: {error}") from None
+        except ValidationError as error:
+            raise invalid(error, f"domain {base.name}", "library") from None
+
     # ---- reading ------------------------------------------------------------------------
     def domain(self) -> Domain:
         """The user's domain (what is edited and exported; reach is added at plan time)."""
