@@ -125,6 +125,8 @@ def test_a_program_saved_under_another_name_is_read_named_after_its_action(store
     read = store.action(row.id).action
     assert read.name == read.program.name == "carry"
     assert read.program.steps == taught.program.steps
+    imported = {**move_doc().document(), "roles": {"?obj": "obj1"}}  # an old PDDL import
+    assert TaughtAction.from_document(imported) == move_doc()
 
 
 def test_edits_are_checked_with_the_rules_plain_message(store):

@@ -161,9 +161,10 @@ class TaughtAction(BaseModel):
 
     @classmethod
     def from_document(cls, data: Any) -> TaughtAction:
-        """A stored document, or UserInputError saying it cannot be read. Documents the
-        GUI saved before programs were named after their action (every program was
-        "action") are read with the program renamed: the only older shape there is."""
+        """A stored document, or UserInputError saying it cannot be read. The older
+        shapes the GUI saved are read too: a program not named after its action (every
+        GUI program was "action") is renamed, and an action without a program (a PDDL
+        import) loses the roles it could not use."""
         name = data.get("name") if isinstance(data, dict) else None
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             found = data.get("format") if isinstance(data, dict) else type(data).__name__
@@ -174,6 +175,8 @@ class TaughtAction(BaseModel):
         program = data.get("program")
         if isinstance(program, dict) and program.get("name") != name:
             data = {**data, "program": {**program, "name": name}}
+        if program is None and data.get("roles"):
+            data = {**data, "roles": {}}
         return _validated(data, name)
 
 
