@@ -117,3 +117,49 @@ def test_a_snapshot_is_an_immutable_copy_the_thread_replaces(sim):
         time.sleep(0.01)
     assert taken.time == then  # what a handler holds does not change under it
     assert sim.snapshot().as_dict()["time"] > then
+
+
+class Replaying(Ticking):
+    """Records what a replay and a demonstration's end are asked with."""
+
+    def __init__(self):
+        super().__init__()
+        self.replayed = None
+
+    def replay(self, library, action, binding):
+        self.replayed = (library, action, binding)
+        return {"ok": True}
+
+    def finish_demo(self):
+        from workcell_scenes import teach_move
+
+        return teach_move()
+
+    def perceive(self):
+        from iropro_drake.world import WorldState
+
+        return WorldState()
+
+    def start_demo(self, arm, name):
+        return self.perceive()
+
+    def demo_steps(self):
+        return ()
+
+
+def test_replay_runs_the_action_of_the_library_it_is_given_and_a_demo_is_named():
+    from workcell_scenes import teach_move
+
+    from iropro_drake.teaching.library import ActionLibrary
+
+    sim = SimThread(Replaying, rate=10.0).start()
+    try:
+        library = ActionLibrary(name="mine", actions=(teach_move(),))
+        outcome = asyncio.run(sim.replay(library, "move", {"to": "posm"}))
+        assert outcome == {"ok": True}
+        assert sim.wc.replayed == (library, "move", {"to": "posm"})
+        asyncio.run(sim.start_demo("right", "action"))
+        taught = asyncio.run(sim.finish_demo("place"))
+        assert taught.name == taught.program.name == "place"
+    finally:
+        sim.close()

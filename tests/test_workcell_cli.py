@@ -10,8 +10,8 @@ import pytest
 
 from iropro_drake.cli import main
 from iropro_drake.paths import PROJECT_ROOT
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.workcell.states import EXIT_CODES, FailureKind
-from iropro_drake.workcell.taught import TaughtAction
 
 
 def run(capsys, *argv):

@@ -17,7 +17,8 @@ import pytest
 from web_fake import SymbolicWorkcell
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.workcell import ActionLibrary, EventKind, FailureKind, OutcomeStatus
+from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.workcell import EventKind, FailureKind, OutcomeStatus
 from iropro_drake.workcell.api import WorkcellAPI
 from iropro_drake.workcell.scripted import demonstrate_pick_and_place
 from iropro_drake.workcell.states import StepStatus, exit_code

@@ -30,14 +30,15 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import Literal
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.study import STUDY_REACH
+from iropro_drake.teaching.demo import DemoRecorder, DemoStep, SavedPose, jogged, seen_landmark
+from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import ARMS, POSITION_TYPE
-from iropro_drake.workcell import ActionLibrary, Outcome, PlanResult, ReachError, execution
-from iropro_drake.workcell.demo import DemoRecorder, DemoStep, SavedPose, jogged, seen_landmark
+from iropro_drake.workcell import Outcome, PlanResult, ReachError, execution
 from iropro_drake.workcell.execution import StepError
 from iropro_drake.workcell.plan_once import NO_PLAN, plan_and_explain, plan_from_world
 from iropro_drake.workcell.progress import EventHub, Tracked
 from iropro_drake.workcell.states import EventKind, FailureKind
-from iropro_drake.workcell.taught import TaughtAction
 from iropro_drake.world import Landmark, Pose, WorldState
 
 STEP_S = 0.6  # simulated seconds per executed plan step
@@ -287,9 +288,9 @@ class SymbolicWorkcell(Tracked):
         self._demo = None
 
     # ---------------------------------------------------------------- replay, planning
-    def replay(self, action: TaughtAction, binding: Mapping[str, str] | None = None) -> Outcome:
-        step = execution.replay_step(action, binding, self.perceive())
-        library = ActionLibrary(actions=(action,))
+    def replay(self, library: ActionLibrary, action: str,
+               binding: Mapping[str, str] | None = None) -> Outcome:
+        step = execution.replay_step(library.action(action), binding, self.perceive())
         return self.execute(library, [step], goals=(), max_replans=0)
 
     def plan(

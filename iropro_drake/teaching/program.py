@@ -14,6 +14,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from iropro_drake.errors import UserInputError
 from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
 from iropro_drake.world import BASE_HEIGHT_M, Landmark, Pose, Vec3
 
@@ -185,6 +186,32 @@ class Program(BaseModel):
         moved = step.model_copy(update={"anchor": anchor, "pose": X_AG})
         return program._replace(step_index, moved)
 
+    def edited(self, op: str, index: int, *, to: int | None = None,
+               anchor: str | Landmark | None = None) -> Program:
+        """One step deleted, moved to ``to``, or re-anchored on ``anchor`` (a role,
+        "torso" or a landmark), as the user asks for it: UserInputError naming the field
+        (``index``, ``to``, ``anchor``, ``op``) when the request does not fit the program."""
+        count = len(self.steps)
+        if not 0 <= index < count:
+            raise UserInputError(f"index: there is no step {index + 1} (the program has {count})")
+        if op == "delete":
+            return self.deleted(index)
+        if op == "move":
+            if to is None or not 0 <= to < count:
+                raise UserInputError(f"to: choose a place from 1 to {count}")
+            return self.moved(index, to)
+        if op != "reanchor":
+            raise UserInputError(f"op: {op!r} is not one of delete, move, reanchor")
+        if not isinstance(self.steps[index], KeyframeStep):
+            raise UserInputError(f"index: step {index + 1} is a gripper step, not a pose")
+        if not anchor:
+            raise UserInputError("anchor: choose the landmark the pose is relative to")
+        try:
+            return self.reanchored(index, anchor)
+        except KeyError:
+            known = ", ".join((*(r.name for r in self.roles), TORSO))
+            raise UserInputError(f"anchor: {anchor!r} is not one of {known}") from None
+
     def renamed_role(self, old: str, new: str) -> Program:
         role = self.role(old).model_copy(update={"name": new})
         roles = tuple(role if r.name == old else r for r in self.roles)
@@ -224,33 +251,3 @@ class Program(BaseModel):
     def _with_steps(self, steps: tuple) -> Program:
         return Program(name=self.name, arm=self.arm, roles=self.roles, steps=steps)
 
-
-PROGRAM_EDITS = ("delete", "move", "reanchor")
-
-
-def edited(program: Program, op: str, index: int, to: int | None,
-           anchor: str | Landmark | None) -> Program:
-    """``program`` with step ``index`` deleted, moved to ``to`` or re-anchored on ``anchor``
-    (a role, "torso" or a landmark): the GUI's step edits, each refused with the field
-    (``index``, ``to``, ``anchor``) named when it cannot be done."""
-    from iropro_drake.errors import UserInputError
-
-    count = len(program.steps)
-    if op not in PROGRAM_EDITS:
-        raise UserInputError(f"op: {op!r} is not one of {', '.join(PROGRAM_EDITS)}")
-    if not 0 <= index < count:
-        raise UserInputError(f"index: there is no step {index + 1} ({count} so far)")
-    if op == "move" and (to is None or not 0 <= to < count):
-        raise UserInputError(f"to: choose a place from 1 to {count}")
-    if op == "reanchor" and not isinstance(program.steps[index], KeyframeStep):
-        raise UserInputError(f"index: step {index + 1} is a gripper step, not a pose")
-    if op == "reanchor" and not anchor:
-        raise UserInputError("anchor: choose the landmark the pose is relative to")
-    try:
-        if op == "delete":
-            return program.deleted(index)
-        if op == "move":
-            return program.moved(index, to)
-        return program.reanchored(index, anchor)
-    except (KeyError, ValueError) as error:
-        raise UserInputError(f"anchor: {error}") from None

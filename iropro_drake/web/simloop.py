@@ -32,8 +32,8 @@ from typing import Any
 from pydantic import BaseModel
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.teaching.demo import DemoStep
 from iropro_drake.workcell.api import WorkcellAPI
-from iropro_drake.workcell.demo import DemoStep
 from iropro_drake.workcell.execution import Event
 from iropro_drake.workcell.progress import ExecutionState
 from iropro_drake.workcell.states import EventKind

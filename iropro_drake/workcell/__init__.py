@@ -1,11 +1,11 @@
 """The workcell: one simulated Baxter for teaching, replay and executing whole plans.
 
 ``Workcell`` owns ONE diagram (station -> perception -> task-planning supervisor ->
-keyframe trajectory sources -> station) and ONE Simulator; ``WorkcellAPI`` (``api``) is
-what a client may ask of it. ``TaughtAction`` and ``ActionLibrary`` (plain pydantic) are
-what a demonstration produces and what the planner uses; ``states`` holds the vocabulary
-(supervisor mode, event kind, step status, failure kind and its exit code). Importing
-this package does not import Drake; ``Workcell`` does.
+keyframe trajectory sources -> station) and ONE Simulator; it teaches, replays and
+executes the taught actions of ``iropro_drake.teaching``. ``WorkcellAPI`` (``api``) is
+what a client may ask of a workcell; ``states`` holds the vocabulary (supervisor mode,
+event kind, step status, failure kind and its exit code). Importing this package does not
+import Drake; ``Workcell`` does.
 """
 
 from __future__ import annotations
@@ -14,11 +14,9 @@ from iropro_drake.workcell.api import WorkcellAPI
 from iropro_drake.workcell.execution import Event
 from iropro_drake.workcell.results import Outcome, PlanResult, ReachError
 from iropro_drake.workcell.states import EventKind, FailureKind, OutcomeStatus
-from iropro_drake.workcell.taught import ActionLibrary, ActionModel, TaughtAction
 
-__all__ = ["ActionLibrary", "ActionModel", "Event", "EventKind", "FailureKind", "Outcome",
-           "OutcomeStatus", "PlanResult", "ReachError", "TaughtAction", "Workcell",
-           "WorkcellAPI"]
+__all__ = ["Event", "EventKind", "FailureKind", "Outcome", "OutcomeStatus", "PlanResult",
+           "ReachError", "Workcell", "WorkcellAPI"]
 
 
 def __getattr__(name: str):

@@ -16,10 +16,11 @@ from pathlib import Path
 from typing import Protocol
 
 from iropro_drake.planning.plans import PlanStep
-from iropro_drake.workcell.demo import DemoRecorder, DemoStep, SavedPose
+from iropro_drake.teaching.demo import DemoRecorder, DemoStep, SavedPose
+from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.workcell.progress import ExecutionState, Subscriber
 from iropro_drake.workcell.results import Outcome, PlanResult
-from iropro_drake.workcell.taught import ActionLibrary, TaughtAction
 from iropro_drake.world import Pose, WorldState
 
 
@@ -119,8 +120,11 @@ class WorkcellAPI(Protocol):
     def cancel_demo(self) -> None: ...
 
     # ---- replay, planning, execution ----------------------------------------------
-    def replay(self, action: TaughtAction,
-               binding: Mapping[str, str] | None = None) -> Outcome: ...
+    def replay(self, library: ActionLibrary, action: str,
+               binding: Mapping[str, str] | None = None) -> Outcome:
+        """Run ``action`` of ``library`` once (its parameters on the landmarks named, by
+        default those it was taught on); ok only when the camera sees it done."""
+        ...
 
     def plan(self, library: ActionLibrary, goals: Sequence[str], *,
              world: WorldState | None = None) -> PlanResult: ...

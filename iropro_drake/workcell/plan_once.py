@@ -18,9 +18,9 @@ from iropro_drake.planning.planner import (
     Unsolvable,
     solve,
 )
+from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.workcell import execution
 from iropro_drake.workcell.results import PlanResult
-from iropro_drake.workcell.taught import ActionLibrary
 from iropro_drake.world import WorldState
 
 PLANNER_TIMEOUT_S = 60.0
