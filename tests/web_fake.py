@@ -30,7 +30,13 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import Literal
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.study import STUDY_REACH
-from iropro_drake.teaching.demo import DemoRecorder, DemoStep, SavedPose, jogged, seen_landmark
+from iropro_drake.teaching.demo import (
+    Demonstrated,
+    DemoRecorder,
+    SavedPose,
+    jogged,
+    seen_landmark,
+)
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import ARMS, POSITION_TYPE
@@ -76,7 +82,7 @@ class _Run:
     bound: execution.BoundStep | None = None
 
 
-class SymbolicWorkcell(Tracked):
+class SymbolicWorkcell(Tracked, Demonstrated):
     """``WorkcellAPI`` over a scene's blocks as landmarks (see the module docstring)."""
 
     def __init__(self, scene: str | Path = "task1", *, max_replans: int = 3):
@@ -185,15 +191,6 @@ class SymbolicWorkcell(Tracked):
         self.relax()
         return before
 
-    @property
-    def demo(self) -> DemoRecorder | None:
-        return self._demo
-
-    def _demo_arm(self) -> str:
-        if self._demo is None:
-            raise UserInputError("demo: no demonstration running: start one first")
-        return self._demo.arm
-
     def relax(self) -> None:
         self._demo_arm()
 
@@ -241,15 +238,6 @@ class SymbolicWorkcell(Tracked):
             data={"index": saved.index, "anchor": saved.anchor},
         )
         return saved
-
-    def demo_steps(self) -> tuple[DemoStep, ...]:
-        self._demo_arm()
-        return self._demo.steps()
-
-    def edit_demo(self, op: str, index: int, to: int | None,
-                  anchor: str | None) -> tuple[DemoStep, ...]:
-        self._demo_arm()
-        return self._demo.edit(op, index, to, anchor)
 
     def gripper(self, action: str) -> None:
         self._demo_arm()

@@ -149,6 +149,32 @@ class DemoRecorder:
         return program
 
 
+class Demonstrated:
+    """What a workcell offers of the demonstration it records in ``_demo``: the recorder,
+    its steps and their edits (both workcells share it)."""
+
+    _demo: DemoRecorder | None
+
+    @property
+    def demo(self) -> DemoRecorder | None:
+        return self._demo
+
+    def _demo_arm(self) -> str:
+        if self._demo is None:
+            raise UserInputError("demo: no demonstration running: start one first")
+        return self._demo.arm
+
+    def demo_steps(self) -> tuple[DemoStep, ...]:
+        self._demo_arm()
+        return self._demo.steps()
+
+    def edit_demo(self, op: str, index: int, to: int | None,
+                  anchor: str | None) -> tuple[DemoStep, ...]:
+        """Delete, move or re-anchor a step of the running demonstration."""
+        self._demo_arm()
+        return self._demo.edit(op, index, to, anchor)
+
+
 def taught_action(program: Program, before: WorldState, after: WorldState) -> TaughtAction:
     """The action a demonstration shows: the model inferred from the worlds before and
     after, named after ``program``, each parameter linked to the role taught on the

@@ -32,7 +32,13 @@ from iropro_drake.station.scenario import (
     scene_files,
 )
 from iropro_drake.station.station import fix_default_inputs
-from iropro_drake.teaching.demo import DemoRecorder, DemoStep, SavedPose, jogged, seen_landmark
+from iropro_drake.teaching.demo import (
+    Demonstrated,
+    DemoRecorder,
+    SavedPose,
+    jogged,
+    seen_landmark,
+)
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.taught import TaughtAction
@@ -67,9 +73,10 @@ MOTION_TIMEOUT_S = 60.0
 EXECUTION_TIMEOUT_S = 600.0
 
 
-class Workcell(Tracked):
+class Workcell(Tracked, Demonstrated):
     """Teach, replay, plan and execute on one simulated Baxter (see module docstring);
-    events, the execution state and the outcome are ``Tracked``'s."""
+    events, the execution state and the outcome are ``Tracked``'s, the demonstration's
+    steps ``Demonstrated``'s."""
 
     def __init__(self, scene: str | Path = "task8", *, meshcat=None, max_replans: int = 3,
                  landmark_colours: Mapping[str, str] | None = None):
@@ -259,10 +266,6 @@ class Workcell(Tracked):
         self.relax()
         return before
 
-    @property
-    def demo(self) -> DemoRecorder | None:
-        return self._demo
-
     def relax(self) -> None:
         """The demo arm goes limp (gravity compensated): drag it, it stays where left."""
         self._set_mode(self._demo_arm(), relaxed=True)
@@ -337,16 +340,6 @@ class Workcell(Tracked):
                          f"{saved.anchor}", index=saved.index, anchor=saved.anchor)
         return saved
 
-    def demo_steps(self) -> tuple[DemoStep, ...]:
-        self._demo_arm()
-        return self._demo.steps()
-
-    def edit_demo(self, op: str, index: int, to: int | None,
-                  anchor: str | None) -> tuple[DemoStep, ...]:
-        """Delete, move or re-anchor a step of the running demonstration."""
-        self._demo_arm()
-        return self._demo.edit(op, index, to, anchor)
-
     def finish_demo(self) -> TaughtAction:
         """Perceive the table again (O2) and infer the action: the taught action."""
         arm = self._demo_arm()
@@ -363,11 +356,6 @@ class Workcell(Tracked):
         if self._demo is not None:
             self._set_mode(self._demo.arm, relaxed=False)
         self._demo = None
-
-    def _demo_arm(self) -> str:
-        if self._demo is None:
-            raise UserInputError("demo: no demonstration running: start one first")
-        return self._demo.arm
 
     def _run_motion(self, make: Callable[[int], object], what: str) -> None:
         """Move an arm by the request ``make`` makes from a sequence number, and wait."""
