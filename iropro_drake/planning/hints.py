@@ -7,8 +7,9 @@ exist, goals that contradict each other, goals already true, goals no action can
 true (with the parameter type that blocks it), actions whose parameter types match no
 object, actions that can never be applied (with the precondition that never holds),
 goals out of the arms' reach (naming arm and landmark), and goals unreachable even when
-delete effects are ignored (with the first missing fact). ``plan_review.review_plan``
-says why a given plan is physically wrong.
+delete effects are ignored (with the first missing fact): symptoms. ``explain`` is what
+users read: it puts excuses (``excuses``: the smallest changes that make a plan exist)
+before symptoms, and says what a plan breaks (``plan_review``).
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ import dataclasses
 import time
 
 from iropro_drake.planning.edits import state_problems
+from iropro_drake.planning.excuse_words import excuse_hint
+from iropro_drake.planning.excuses import find_excuses, relaxed_solvable
 from iropro_drake.planning.model import (
     PDDL_ROOT_TYPE,
     Action,
@@ -26,6 +29,7 @@ from iropro_drake.planning.model import (
     display_type,
     is_variable,
 )
+from iropro_drake.planning.plan_review import review_plan
 from iropro_drake.planning.plans import ground
 from iropro_drake.planning.reach import is_reach
 from iropro_drake.planning.reach_hints import out_of_reach
@@ -35,7 +39,7 @@ from iropro_drake.planning.relaxed import (
     relaxed_reachable,
     unify,
 )
-from iropro_drake.planning.words import Hint, ordinal, say, say_object
+from iropro_drake.planning.words import Hint, ordinal, say, say_differences, say_object
 from iropro_drake.world import Atom
 
 __all__ = ["Hint", "explain", "review", "say", "say_object"]
@@ -245,7 +249,7 @@ def _never_applicable(domain: Domain, grounding: Grounding, reached) -> list[Hin
                 Hint(
                     "never-applicable",
                     f"{action.name} can never be applied: its precondition '{say(never[0])}' "
-                    "is never true for any objects in the scene. Remove or change it.",
+                    "is never true for any objects in the scene.",
                     action=action.name,
                     predicate=never[0].atom.predicate,
                     fact=str(never[0]),
@@ -334,8 +338,10 @@ def review(domain: Domain, problem: Problem) -> tuple[Hint, ...]:
     return tuple(hints)
 
 
-NON_BLOCKING = {"goal-already-true", "no-matching-object"}
+INPUT_PROBLEMS = {"unknown-predicate", "wrong-arity", "unknown-object", "contradictory-goals"}
+NOT_A_REASON = {"goal-already-true"}  # a goal that holds never explains a missing plan
 MIN_PLANNER_S = 0.05  # below this a planner run cannot even start
+EXCUSE_S = 5.0  # the excuse search's share of the time, at most
 
 
 def _timeout_hint(timeout_s: float) -> Hint:
@@ -346,46 +352,99 @@ def _timeout_hint(timeout_s: float) -> Hint:
     )
 
 
-def explain(
-    domain: Domain,
-    problem: Problem,
-    *,
-    timeout_s: float = 30.0,
-    shown_timeout_s: float | None = None,
-) -> tuple[Hint, ...]:
-    """``review``'s hints; when none of them blocks planning, also the planner's verdict.
-
-    ``timeout_s`` bounds the whole call: the planner gets what the review left of it.
-    ``shown_timeout_s`` is the bound the time-out hint names (default ``timeout_s``)."""
-    from iropro_drake.planning.planner import Solved, TimedOut, Unsolvable, solve
-
-    started = time.monotonic()
-    shown = timeout_s if shown_timeout_s is None else shown_timeout_s
-    hints = review(domain, problem)
-    if any(h.code not in NON_BLOCKING for h in hints):
-        return hints
-    left = timeout_s - (time.monotonic() - started)
-    if left < MIN_PLANNER_S:
-        return (*hints, _timeout_hint(shown))
-    outcome = solve(domain, problem, timeout_s=left)
-    if isinstance(outcome, Solved):
-        steps = ", ".join(step.to_pddl() for step in outcome.plan[:5])
-        more = " ..." if outcome.length > 5 else ""
-        final = Hint(
-            "plan-found",
-            f"A plan of {outcome.length} step(s) exists: {steps}{more}. "
-            "If it is the wrong plan, add the precondition it ignores.",
+def _surprise(problem: Problem, expected) -> list[Hint]:
+    """What the camera sees (the problem's initial state) that was not expected."""
+    if expected is None:
+        return []
+    found = say_differences(expected, problem.init)
+    if not found:
+        return []
+    return [
+        Hint(
+            "camera-differs",
+            "The camera sees something other than what was expected: " + "; ".join(found) + ".",
+            predicate="on",
         )
-    elif isinstance(outcome, Unsolvable):
-        final = Hint(
+    ]
+
+
+def _plan_hints(domain, problem, plan, history) -> tuple[Hint, ...]:
+    broken = review_plan(domain, problem, plan, history=history)
+    if broken:
+        return broken
+    steps = ", ".join(step.to_pddl() for step in plan[:5]) + (" ..." if len(plan) > 5 else "")
+    return (
+        Hint("plan-found", f"A plan of {len(plan)} step(s) exists: {steps or 'nothing to do'}."),
+    )
+
+
+def _no_plan_hints(domain, problem, hints, history, left: float) -> tuple[Hint, ...]:
+    """Excuses when there are some; else the review's symptoms and the planner's verdict."""
+    excuses = find_excuses(domain, problem, history=history, timeout_s=min(EXCUSE_S, left))
+    if excuses:
+        return tuple(excuse_hint(domain, problem, e) for e in excuses)
+    if hints:
+        return tuple(hints)
+    return (
+        Hint(
             "no-plan",
             "Each goal can be reached on its own, but no sequence of actions reaches them "
             "all: the actions get in each other's way (for example, there is no free place "
             "to put a block down). Make an action more general (a parameter to ELEMENT), "
             "or free a position.",
-        )
-    elif isinstance(outcome, TimedOut):
-        final = _timeout_hint(shown)
-    else:
-        final = Hint("planner-error", f"The planner could not run: {outcome.message}")
-    return (*hints, final)
+        ),
+    )
+
+
+def explain(
+    domain: Domain,
+    problem: Problem,
+    *,
+    plan=None,
+    history=(),
+    expected=None,
+    timeout_s: float = 30.0,
+    shown_timeout_s: float | None = None,
+) -> tuple[Hint, ...]:
+    """The one explanation the CLI (``iropro explain``), the GUI's review and the
+    workcell give, most useful first:
+
+    1. ``expected`` (the state a plan expected; the problem's initial state is what the
+       camera sees): what differs, in words, before anything else;
+    2. goals that make no sense (unknown objects, contradictions): those alone;
+    3. a ``plan`` (given, or found by the planner): what it breaks, step by step
+       (``plan_review``), or that it exists;
+    4. no plan: the cheapest excuses (``excuses``), each with its edits, grouped by what
+       the user can do; failing those, the review's findings. Goals that already hold are
+       never given as a reason.
+
+    ``history``: the edits the user made (``excuses.EditLike``); none is undone.
+    ``timeout_s`` bounds the whole call; ``shown_timeout_s`` is the bound a time-out hint
+    names (default ``timeout_s``)."""
+    from iropro_drake.planning.planner import Solved, TimedOut, Unsolvable, solve
+
+    started = time.monotonic()
+    shown = timeout_s if shown_timeout_s is None else shown_timeout_s
+    history = tuple(history)
+    first = _surprise(problem, expected)
+    hints = [h for h in review(domain, problem) if h.code not in NOT_A_REASON]
+    bad_input = [h for h in hints if h.code in INPUT_PROBLEMS]
+    if bad_input:
+        return (*first, *bad_input)
+    if plan is not None:
+        return (*first, *_plan_hints(domain, problem, tuple(plan), history))
+    left = timeout_s - (time.monotonic() - started)
+    if left < MIN_PLANNER_S:
+        return (*first, _timeout_hint(shown))
+    if relaxed_solvable(domain, problem):
+        outcome = solve(domain, problem, timeout_s=left)
+    else:  # not even reachable when deletes are ignored: no need to ask the planner
+        outcome = Unsolvable("no relaxed plan", True, 0.0)
+    left = timeout_s - (time.monotonic() - started)
+    if isinstance(outcome, Solved):
+        return (*first, *_plan_hints(domain, problem, outcome.plan, history))
+    if isinstance(outcome, Unsolvable):
+        return (*first, *_no_plan_hints(domain, problem, hints, history, left))
+    if isinstance(outcome, TimedOut):
+        return (*first, _timeout_hint(shown))
+    return (*first, Hint("planner-error", f"The planner could not run: {outcome.message}"))

@@ -17,7 +17,8 @@ ARM_WORDS = {"reaches_left": "the left arm", "reaches_right": "the right arm"}
 class Hint:
     """One finding: ``code`` names the rule, ``message`` is what a non-programmer reads;
     the other fields name what is at fault so a GUI can highlight it (``step`` is the
-    1-based plan step, for plan reviews)."""
+    1-based plan step, for plan reviews); ``edits`` are the changes it suggests, each
+    as the payload of an apply button."""
 
     code: str
     message: str
@@ -27,6 +28,8 @@ class Hint:
     type: str | None = None
     fact: str | None = None
     step: int | None = None
+    edits: tuple[dict, ...] = ()  # what an apply button sends, one per edit
+    group: str | None = None  # what the user can do (``excuses.UserCan``)
 
     def __str__(self) -> str:
         return self.message
@@ -65,6 +68,34 @@ def say(literal: Literal | Atom) -> str:
             return f"{ARM_WORDS[predicate]} {verb} {args[0]}"
     text = f"{lit.atom.predicate}({', '.join(args)})"
     return text if lit.positive else f"not {text}"
+
+
+def _supports(atoms) -> dict[str, str]:
+    return {a.args[0]: a.args[1] for a in atoms if a.predicate == "on" and len(a.args) == 2}
+
+
+def say_differences(expected, seen) -> list[str]:
+    """Where the blocks stand in ``seen`` (what the camera sees) but not in ``expected``
+    (what a plan expected), one sentence each: "BASE1 is on position M, not on B"."""
+    want, have = _supports(expected), _supports(seen)
+    found = []
+    for block in sorted(set(want) | set(have)):
+        if want.get(block) == have.get(block):
+            continue
+        if block not in have:
+            found.append(
+                f"{say_object(block)} is not seen (it should be on {say_object(want[block])})"
+            )
+        elif block not in want:
+            found.append(
+                f"{say_object(block)} is on {say_object(have[block])}, which was not expected"
+            )
+        else:
+            found.append(
+                f"{say_object(block)} is on {say_object(have[block])}, but it "
+                f"should be on {say_object(want[block])}"
+            )
+    return found
 
 
 def ordinal(index: int) -> str:
