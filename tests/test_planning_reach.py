@@ -290,7 +290,7 @@ def test_a_plan_putting_two_things_on_one_support_is_wrong_and_the_hint_says_why
     hint = hints[0]
     first = shortcut.plan[0]
     assert hint.step == 1 and hint.action == "move" and hint.object == first.args[0]
-    assert hint.fact == "(clear ?to)" and hint.edits[0]["literal"] == "(clear ?to)"
+    assert hint.fact == "(clear ?to)" and hint.edits[-1]["literal"] == "(clear ?to)"
     assert "step 1" in hint.message and "two things cannot be on one support" in hint.message
     assert "(clear ?to)" in hint.message
     assert review_plan(task.domain, task.problem, task.plan) == ()

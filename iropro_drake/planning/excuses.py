@@ -33,7 +33,7 @@ from iropro_drake.planning import edits
 from iropro_drake.planning.model import Domain, Literal, Problem, display_type
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.reach import is_reach
-from iropro_drake.planning.relaxed import Grounding, relaxed_reachable
+from iropro_drake.planning.relaxed import Grounding, fact, ground_rules, reaches_all
 from iropro_drake.vocabulary import POSITION_TYPE
 from iropro_drake.world import Atom
 
@@ -261,29 +261,43 @@ def goal_changes(problem: Problem) -> list[Change]:
 
 # ------------------------------------------------------------------------- judges
 
-Judge = Callable[[Sequence[Change]], bool]
+Judge = Callable[[Sequence[Change]], bool]  # True: the changes may be enough
 
 
 def relaxed_solvable(domain: Domain, problem: Problem) -> bool:
     """Every positive goal reachable when what actions undo is ignored (necessary for a
     plan to exist, not sufficient)."""
-    grounding = Grounding(domain, problem)
-    reached = relaxed_reachable(grounding, problem.init, domain.actions)
-    return all(g.atom in reached for g in problem.goals if g.positive)
+    return RelaxedJudge(domain, problem)([])
 
 
-def judge_of(domain: Domain, problem: Problem, solvable) -> Judge:
-    """A judge of change sets: ``solvable(domain, problem)`` after the changes; a set an
-    edit rule rejects is no good."""
+class RelaxedJudge:
+    """Judges change sets by the delete relaxation; grounds the actions once for each
+    combination of type changes (facts and goals change no grounding)."""
 
-    def judge(changes: Sequence[Change]) -> bool:
-        try:
-            changed = apply_all(changes, domain, problem)
-        except edits.EditRejected:
+    def __init__(self, domain: Domain, problem: Problem):
+        self.domain, self.problem = domain, problem
+        self.init = {fact(a) for a in problem.init}
+        self.rules: dict[tuple, list | None] = {}
+
+    def _rules(self, type_changes: list[Change]):
+        key = tuple(sorted(map(repr, type_changes)))
+        if key not in self.rules:
+            try:
+                domain, _ = apply_all(type_changes, self.domain, self.problem)
+            except edits.EditRejected:
+                self.rules[key] = None
+            else:
+                self.rules[key] = ground_rules(Grounding(domain, self.problem), domain.actions)
+        return self.rules[key]
+
+    def __call__(self, changes: Sequence[Change]) -> bool:
+        rules = self._rules([c for c in changes if c.kind is ChangeKind.SET_TYPE])
+        if rules is None:
             return False
-        return solvable(*changed)
-
-    return judge
+        init = self.init | {fact(f) for c in changes for f in c.facts}
+        dropped = {c.goal for c in changes if c.kind is ChangeKind.DROP_GOAL}
+        goals = [fact(g.atom) for g in self.problem.goals if g.positive and g not in dropped]
+        return reaches_all(rules, init, goals)
 
 
 def minimal(items: list[Options], judge: Judge, deadline: float) -> list[Change] | None:
@@ -338,7 +352,7 @@ def candidate_pools(
 def relaxed_candidates(
     domain: Domain, problem: Problem, history: Iterable[EditLike], deadline: float
 ) -> list[Candidate]:
-    judge = judge_of(domain, problem, relaxed_solvable)
+    judge = RelaxedJudge(domain, problem)
     found: dict[tuple, Candidate] = {}
     pools = candidate_pools(domain, problem, history)
     for index, pool in enumerate(pools):
@@ -466,7 +480,7 @@ class _Planner:
 
 
 MIN_PLANNER_S = 0.1
-PLANNER_CALL_S = 2.0
+PLANNER_CALL_S = 10.0  # one call, at most (the deadline bounds them all)
 
 
 def rank_key(excuse: Excuse, best_meant: int | None):

@@ -341,7 +341,6 @@ def review(domain: Domain, problem: Problem) -> tuple[Hint, ...]:
 INPUT_PROBLEMS = {"unknown-predicate", "wrong-arity", "unknown-object", "contradictory-goals"}
 NOT_A_REASON = {"goal-already-true"}  # a goal that holds never explains a missing plan
 MIN_PLANNER_S = 0.05  # below this a planner run cannot even start
-EXCUSE_S = 5.0  # the excuse search's share of the time, at most
 
 
 def _timeout_hint(timeout_s: float) -> Hint:
@@ -380,7 +379,7 @@ def _plan_hints(domain, problem, plan, history) -> tuple[Hint, ...]:
 
 def _no_plan_hints(domain, problem, hints, history, left: float) -> tuple[Hint, ...]:
     """Excuses when there are some; else the review's symptoms and the planner's verdict."""
-    excuses = find_excuses(domain, problem, history=history, timeout_s=min(EXCUSE_S, left))
+    excuses = find_excuses(domain, problem, history=history, timeout_s=max(left, MIN_PLANNER_S))
     if excuses:
         return tuple(excuse_hint(domain, problem, e) for e in excuses)
     if hints:

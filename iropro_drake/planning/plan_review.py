@@ -97,6 +97,25 @@ def _removed_by_user(history) -> set[tuple[str, Literal]]:
     return removed
 
 
+def fix_edits(action: Action, condition: Literal) -> tuple[dict, ...]:
+    """The edits that add ``condition`` to ``action`` and keep it sane: a target that
+    must be clear also stops being clear once something is put on it."""
+    found = []
+    target = condition.atom.args[0] if condition.atom.predicate == "clear" else None
+    covers = any(e.predicate == "on" and e.args[1] == target for e in action.add_effects)
+    if target and covers and condition.atom not in action.del_effects:
+        found.append(
+            {
+                "op": "add_effect",
+                "action": action.name,
+                "literal": condition.to_pddl(),
+                "positive": False,
+            }
+        )
+    found.append({"op": "add_precondition", "action": action.name, "literal": condition.to_pddl()})
+    return tuple(found)
+
+
 def _breach_hint(index: int, step: PlanStep, action: Action, breach: Breach, allowed) -> Hint:
     condition = breach.condition
     fix, edits = "", ()
@@ -107,9 +126,7 @@ def _breach_hint(index: int, step: PlanStep, action: Action, breach: Breach, all
             fix = (
                 f" To forbid it, add the condition '{say(condition)}' {condition} to {action.name}."
             )
-            edits = (
-                {"op": "add_precondition", "action": action.name, "literal": condition.to_pddl()},
-            )
+            edits = fix_edits(action, condition)
     return Hint(
         breach.code,
         f"The plan is wrong at step {index} {step}: it {breach.words}, which no "
@@ -135,14 +152,14 @@ def _all_at_once(hints: list[Hint]) -> list[Hint]:
         Hint(
             "add-conditions",
             f"Add to {action}, all at once: "
-            + ", ".join(e["literal"] for e in found)
+            + ", ".join(e["literal"] for e in found if e["op"] == "add_precondition")
             + ". Then no step does what the plan above does wrong.",
             action=action,
             edits=tuple(found),
             group="edit-action",
         )
         for action, found in sorted(by_action.items())
-        if len(found) > 1
+        if sum(e["op"] == "add_precondition" for e in found) > 1
     ]
     return combined + hints
 

@@ -97,3 +97,55 @@ def unify(effect: Atom, goal: Atom, action: Action, grounding: Grounding):
             index = [p.name for p in action.parameters].index(term)
             return (index, obj)
     return None
+
+
+Fact = tuple[str, ...]  # (predicate, *args): cheaper than an Atom in the inner loops
+
+
+def fact(a: Atom) -> Fact:
+    return (a.predicate, *a.args)
+
+
+def ground_rules(grounding: Grounding, actions: Iterable[Action]) -> list[tuple[tuple, tuple]]:
+    """Every ground relaxed rule (preconditions, adds) of ``actions``, as Facts."""
+    rules = []
+    for action in actions:
+        lifted = [
+            ([fact(a) for a in pre], [fact(a) for a in add]) for pre, add in relaxed_rules(action)
+        ]
+        for binding in grounding.bindings(action):
+            for pre, add in lifted:
+                rules.append(
+                    (
+                        tuple((p[0], *(binding.get(t, t) for t in p[1:])) for p in pre),
+                        tuple((a[0], *(binding.get(t, t) for t in a[1:])) for a in add),
+                    )
+                )
+    return rules
+
+
+def reaches_all(rules: list[tuple[tuple, tuple]], init: Iterable[Fact], goals: Iterable[Fact]):
+    """Whether every goal is reachable under the delete relaxation (counting, linear in
+    the size of the rules)."""
+    waiting_on: dict[Fact, list[int]] = {}
+    missing = []
+    reached = set(init)
+    queue = list(reached)
+    for index, (pre, _) in enumerate(rules):
+        needed = set(pre) - reached
+        missing.append(len(needed))
+        for p in needed:
+            waiting_on.setdefault(p, []).append(index)
+        if not needed:
+            queue.extend(a for a in rules[index][1] if a not in reached)
+            reached.update(rules[index][1])
+    while queue:
+        new = queue.pop()
+        for index in waiting_on.pop(new, ()):
+            missing[index] -= 1
+            if missing[index] == 0:
+                for a in rules[index][1]:
+                    if a not in reached:
+                        reached.add(a)
+                        queue.append(a)
+    return all(g in reached for g in goals)

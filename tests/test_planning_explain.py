@@ -1,0 +1,207 @@
+"""Explanations that name the real cause: the cases of ``explain_cases.yaml``.
+
+Each case is a problem without a plan (or with a plan the user calls wrong) and the words
+its explanation must contain; the top suggestion, applied as a GUI would apply it (its
+``edits`` payloads), must make the problem solvable, or the planner's plan right.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import planning_domains
+import pytest
+import yaml
+
+from iropro_drake.planning import edits, study
+from iropro_drake.planning.excuses import find_excuses, open_goals
+from iropro_drake.planning.hints import explain
+from iropro_drake.planning.model import Literal
+from iropro_drake.planning.plan_review import review_plan
+from iropro_drake.planning.planner import Solved, solve
+from iropro_drake.planning.plans import PlanStep, validate_plan
+
+CASES = yaml.safe_load(Path(__file__).with_name("explain_cases.yaml").read_text())
+
+
+def _narrow(domain, action_name, parameter, new_type):
+    """Set a parameter's type by hand (the GUI allows narrowing; edits only widen)."""
+    action = domain.action(action_name)
+    params = tuple(
+        dataclasses.replace(p, type=new_type) if p.name == parameter else p
+        for p in action.parameters
+    )
+    return domain.replace_action(action_name, dataclasses.replace(action, parameters=params))
+
+
+def _edited(domain, steps):
+    for operation, *args in steps or ():
+        if operation == "narrow":
+            domain = _narrow(domain, *args)
+        elif operation == "add_types":
+            domain = edits.add_types(domain, study.hanoi_types())
+        else:
+            domain = getattr(edits, operation)(domain, *args)
+    return domain
+
+
+def build(case):
+    """(domain, problem, plan, history, expected) of a case."""
+    source, key = case["domain"].split(":")
+    goals = tuple(edits.parse_literal(g) for g in case["goals"])
+    stacks = {p: tuple(column) for p, column in case["stacks"].items()}
+    if source == "study":
+        user = _edited(study.study_tasks()[int(key) - 1].domain, case.get("edits"))
+        domain = study.study_planning_domain(user)
+        problem = study.scene_problem("case", stacks, goals)
+    else:
+        domain = _edited(planning_domains.stages()[key], case.get("edits"))
+        problem = planning_domains.scene_problem("case", stacks, goals)
+    plan = None
+    if "plan" in case:
+        plan = tuple(PlanStep(s.strip("()").split()[0], tuple(s.strip("()").split()[1:]))
+                     for s in case["plan"])
+    history = tuple(study.Edit(op, tuple(args)) for op, *args in case.get("history", ()))
+    expected = None
+    if "expected" in case:
+        expected = study.scene({p: tuple(c) for p, c in case["expected"].items()})
+    return domain, problem, plan, history, expected
+
+
+def apply_payloads(domain, problem, payloads):
+    """What the GUI's apply buttons do with a suggestion's edits."""
+    for edit in payloads:
+        match edit["op"]:
+            case "set_type":
+                domain = edits.generalise_parameter(
+                    domain, edit["action"], edit["parameter"], edit["type"]
+                )
+            case "add_precondition":
+                domain = edits.add_precondition(domain, edit["action"], edit["literal"])
+            case "add_effect":
+                domain = edits.add_effect(
+                    domain, edit["action"], edit["literal"], edit.get("positive", True)
+                )
+            case "add_fact":
+                facts = {edits.parse_literal(f).atom for f in edit["facts"]}
+                problem = dataclasses.replace(problem, init=problem.init | facts)
+            case "remove_goal":
+                goal = edits.parse_literal(edit["goal"])
+                problem = dataclasses.replace(
+                    problem, goals=tuple(g for g in problem.goals if g != goal)
+                )
+            case other:
+                raise AssertionError(f"unknown edit {other}")
+    return domain, problem
+
+
+def test_there_are_enough_cases():
+    assert len(CASES) >= 20
+    assert sum("plan" in c for c in CASES) >= 4
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
+def test_the_words_name_the_cause_and_the_top_suggestion_fixes_it(case):
+    domain, problem, plan, history, expected = build(case)
+    hints = explain(
+        domain, problem, plan=plan, history=history, expected=expected, timeout_s=30
+    )
+    assert hints, case["name"]
+    if "camera" in case:  # what the camera sees comes before any planning hint
+        assert hints[0].code == "camera-differs"
+        for words in case["camera"]:
+            assert words in hints[0].message
+        hints = hints[1:]
+    top = hints[0]
+    for words in case["cause"]:
+        assert words.lower() in top.message.lower(), (words, top.message)
+    for hint in hints:
+        for words in case.get("never", ()):
+            assert words.lower() not in hint.message.lower(), (words, hint.message)
+    _check_history_kept(hints, history)
+    if "group" not in case:
+        return
+    assert top.group == case["group"], top
+    if "edited" in case:
+        changed = sorted([e["action"], e["parameter"]] for e in top.edits if "parameter" in e)
+        assert changed == sorted(case["edited"])
+    fixed_domain, fixed_problem = apply_payloads(domain, problem, top.edits)
+    outcome = solve(fixed_domain, fixed_problem, timeout_s=20)
+    assert isinstance(outcome, Solved), outcome
+    if plan is not None:  # the plan the planner finds now breaks nothing
+        assert validate_plan(fixed_domain, fixed_problem, outcome.plan).valid
+        assert review_plan(fixed_domain, fixed_problem, outcome.plan) == ()
+
+
+def _check_history_kept(hints, history):
+    """No suggestion changes a parameter type the user set by hand."""
+    narrowed = {(e.args[0], e.args[1]) for e in history if e.operation == "set_type"}
+    for hint in hints:
+        for edit in hint.edits:
+            if edit["op"] == "set_type":
+                assert (edit["action"], edit["parameter"]) not in narrowed, hint
+
+
+def test_a_goal_that_already_holds_is_never_the_reason():
+    case = CASES[0]  # the house on A: two of its three goals already hold
+    domain, problem, *_ = build(case)
+    assert len(open_goals(problem)) == 1
+    for hint in explain(domain, problem, timeout_s=30):
+        assert hint.code != "goal-already-true"
+        assert "(on cube1 base1)" not in (hint.fact or "")
+
+
+def test_without_the_history_the_narrowed_parameter_would_be_offered():
+    """The history is what keeps the user's fix: without it, widening the suction's
+    ?obj back is one of the excuses."""
+    case = next(c for c in CASES if c["name"].startswith("the user narrowed"))
+    domain, problem, _, history, _ = build(case)
+    touched = {
+        (c.action, c.parameter)
+        for excuse in find_excuses(domain, problem, timeout_s=20, limit=5)
+        for c in excuse.changes
+    }
+    assert ("move", "?obj") in touched
+    kept = {
+        (c.action, c.parameter)
+        for excuse in find_excuses(domain, problem, history=history, timeout_s=20, limit=5)
+        for c in excuse.changes
+    }
+    assert ("move", "?obj") not in kept
+
+
+def test_excuses_are_ranked_by_the_action_meant_for_the_object():
+    """Both the claw (taught on the ROOF) and the suction could be edited to put the roof
+    on the cube; the claw's edit comes first."""
+    user = study.study_tasks()[5].domain
+    user = edits.remove_precondition(user, "move", "(flat ?obj)")
+    user = _narrow(user, "move", "?to", "position")
+    domain = study.study_planning_domain(user)
+    task7 = study.study_tasks()[6]
+    excuses = find_excuses(domain, task7.problem, timeout_s=20, limit=5)
+    actions = [e.action for e in excuses if e.action]
+    assert actions[:2] == ["claw_move", "move"]
+
+
+def test_the_cli_prints_the_same_explanation(tmp_path, capsys):
+    from iropro_drake.planning.cli import run_explain
+    from iropro_drake.planning.pddl_io import write_domain, write_problem
+
+    domain, problem, *_ = build(CASES[0])
+    (tmp_path / "d.pddl").write_text(write_domain(domain))
+    (tmp_path / "p.pddl").write_text(write_problem(problem))
+    args = type("Args", (), {"domain": str(tmp_path / "d.pddl"),
+                             "problem": str(tmp_path / "p.pddl"), "timeout": 30.0,
+                             "json": False})()
+    assert run_explain(args) == 0
+    printed = capsys.readouterr().out
+    expected = "".join(f"- {h.message}\n" for h in explain(domain, problem, timeout_s=30))
+    assert printed == expected
+
+
+def test_a_negative_goal_is_not_an_open_goal_when_it_holds():
+    domain, problem, *_ = build(CASES[0])
+    holds = Literal(edits.parse_literal("(on roof1 posb)").atom, False)
+    only = dataclasses.replace(problem, goals=(holds,))
+    assert open_goals(only) == [] and find_excuses(domain, only) == []
