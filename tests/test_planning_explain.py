@@ -8,12 +8,14 @@ its explanation must contain; the top suggestion, applied as a GUI would apply i
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 import planning_domains
 import pytest
 import yaml
 
+from iropro_drake.cli import main
 from iropro_drake.planning import edits, study
 from iropro_drake.planning.excuses import find_excuses, open_goals
 from iropro_drake.planning.hints import explain
@@ -60,8 +62,10 @@ def build(case):
         problem = planning_domains.scene_problem("case", stacks, goals)
     plan = None
     if "plan" in case:
-        plan = tuple(PlanStep(s.strip("()").split()[0], tuple(s.strip("()").split()[1:]))
-                     for s in case["plan"])
+        plan = tuple(
+            PlanStep(s.strip("()").split()[0], tuple(s.strip("()").split()[1:]))
+            for s in case["plan"]
+        )
     history = tuple(study.Edit(op, tuple(args)) for op, *args in case.get("history", ()))
     expected = None
     if "expected" in case:
@@ -104,9 +108,7 @@ def test_there_are_enough_cases():
 @pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
 def test_the_words_name_the_cause_and_the_top_suggestion_fixes_it(case):
     domain, problem, plan, history, expected = build(case)
-    hints = explain(
-        domain, problem, plan=plan, history=history, expected=expected, timeout_s=30
-    )
+    hints = explain(domain, problem, plan=plan, history=history, expected=expected, timeout_s=30)
     assert hints, case["name"]
     if "camera" in case:  # what the camera sees comes before any planning hint
         assert hints[0].code == "camera-differs"
@@ -184,20 +186,42 @@ def test_excuses_are_ranked_by_the_action_meant_for_the_object():
     assert actions[:2] == ["claw_move", "move"]
 
 
-def test_the_cli_prints_the_same_explanation(tmp_path, capsys):
-    from iropro_drake.planning.cli import run_explain
-    from iropro_drake.planning.pddl_io import write_domain, write_problem
+def _files(tmp_path, case) -> tuple[list[str], tuple]:
+    from iropro_drake.planning.pddl_io import write_domain, write_plan, write_problem
 
-    domain, problem, *_ = build(CASES[0])
+    domain, problem, plan, history, _ = build(case)
     (tmp_path / "d.pddl").write_text(write_domain(domain))
     (tmp_path / "p.pddl").write_text(write_problem(problem))
-    args = type("Args", (), {"domain": str(tmp_path / "d.pddl"),
-                             "problem": str(tmp_path / "p.pddl"), "timeout": 30.0,
-                             "json": False})()
-    assert run_explain(args) == 0
-    printed = capsys.readouterr().out
-    expected = "".join(f"- {h.message}\n" for h in explain(domain, problem, timeout_s=30))
-    assert printed == expected
+    args = [str(tmp_path / "d.pddl"), str(tmp_path / "p.pddl")]
+    if plan:
+        (tmp_path / "plan.txt").write_text(write_plan(plan))
+        args += ["--plan", str(tmp_path / "plan.txt")]
+    if history:
+        (tmp_path / "history.json").write_text(
+            json.dumps([[e.operation, *e.args] for e in history])
+        )
+        args += ["--history", str(tmp_path / "history.json")]
+    return args, (domain, problem, plan, history)
+
+
+@pytest.mark.parametrize("name", ["the user narrowed", "wrong plan - a BASE moved"])
+def test_iropro_explain_prints_the_same_explanation(tmp_path, capsys, name):
+    """The CLI and the GUI's review give the explanation of one function."""
+    case = next(c for c in CASES if c["name"].startswith(name))
+    args, (domain, problem, plan, history) = _files(tmp_path, case)
+    assert main(["explain", *args, "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    hints = explain(domain, problem, plan=plan, history=history, timeout_s=30)
+    assert [h["message"] for h in printed] == [h.message for h in hints]
+    assert printed[0]["edits"] == [dict(e) for e in hints[0].edits]
+
+
+def test_a_bad_history_file_exits_2_with_one_line(tmp_path, capsys):
+    args, _ = _files(tmp_path, CASES[0])
+    (tmp_path / "h.json").write_text('{"set_type": 1}')
+    assert main(["explain", *args, "--history", str(tmp_path / "h.json")]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "h.json: write a list of edits" in line
 
 
 def test_a_negative_goal_is_not_an_open_goal_when_it_holds():

@@ -4,8 +4,9 @@ plan:     exit 0 plan found (printed one action a line; an empty plan when the g
           already holds), 3 unsolvable, 4 time-out, 2 bad input (the message names file
           and line), 5 planner crash.
 validate: exit 0 valid, 1 with the first failure, 2 bad input.
-explain:  prints the review hints (and runs the planner when there are none); exit 0,
-          2 bad input. --timeout bounds the whole command.
+explain:  says why there is no plan (the cheapest changes that make one exist, each with
+          its edits) or what a plan breaks (--plan); exit 0, 2 bad input. --timeout
+          bounds the whole command; --history names the user's own edits (never undone).
 """
 
 from __future__ import annotations
@@ -45,8 +46,15 @@ def register(subparsers) -> None:
         type=float,
         default=30.0,
         metavar="S",
-        help="wall-time bound in seconds for the whole command (default 30); the planner "
-        "runs only when no hint is found",
+        help="wall-time bound in seconds for the whole command (default 30)",
+    )
+    explain.add_argument(
+        "--plan", metavar="FILE", help="a plan to review: what each of its steps breaks"
+    )
+    explain.add_argument(
+        "--history",
+        metavar="FILE",
+        help='the user\'s edits, JSON: [["set_type", "move", "?obj", "BASE"], ...]; none is undone',
     )
     explain.add_argument("--json", action="store_true", help="print the hints as JSON")
     explain.set_defaults(handler=run_explain)
@@ -167,17 +175,41 @@ def run_validate(args) -> int:
 
 def run_explain(args) -> int:
     from iropro_drake.planning.hints import explain
-    from iropro_drake.planning.pddl_io import read_domain, read_problem
+    from iropro_drake.planning.pddl_io import read_domain, read_plan, read_problem
 
     timeout = _timeout(args.timeout)
     domain = read_domain(args.domain)
     problem = read_problem(args.problem)  # goals naming unknown objects are hints here
+    plan = read_plan(args.plan) if getattr(args, "plan", None) else None
+    history = read_history(args.history) if getattr(args, "history", None) else ()
     # --timeout bounds the whole command, as for plan.
     budget = timeout - startup_seconds() - EXIT_RESERVE_S
-    hints = explain(domain, problem, timeout_s=budget, shown_timeout_s=timeout)
+    hints = explain(
+        domain, problem, plan=plan, history=history, timeout_s=budget, shown_timeout_s=timeout
+    )
     if args.json:
         print(json.dumps([hint.__dict__ for hint in hints]))
     else:
         for hint in hints:
             print(f"- {hint.message}")
     return 0
+
+
+def read_history(path: str) -> tuple:
+    """``[["set_type", "move", "?obj", "BASE"], ...]`` -> the edits, as ``UserEdit``."""
+    from iropro_drake.errors import UserInputError
+    from iropro_drake.planning.excuses import UserEdit
+
+    try:
+        data = json.loads(Path(path).read_text())
+    except OSError as error:
+        raise UserInputError(f"{path}: cannot read ({error.strerror})") from None
+    except json.JSONDecodeError as error:
+        raise UserInputError(f"{path}: not valid JSON ({error.msg}, line {error.lineno})") from None
+    if not isinstance(data, list) or not all(
+        isinstance(e, list) and e and all(isinstance(w, str) for w in e) for e in data
+    ):
+        raise UserInputError(
+            f'{path}: write a list of edits, like [["set_type", "move", "?obj", "BASE"]]'
+        )
+    return tuple(UserEdit(e[0], tuple(e[1:])) for e in data)

@@ -70,6 +70,14 @@ class EditLike(Protocol):
 
 
 @dataclass(frozen=True)
+class UserEdit:
+    """An ``EditLike`` read from a file (``iropro explain --history``)."""
+
+    operation: str
+    args: tuple = ()
+
+
+@dataclass(frozen=True)
 class Change:
     """One change to the model. ``facts`` of ADD_FACTS are added together (a position's
     reach comes with the reach of the blocks on it); ``label`` names their kind."""
