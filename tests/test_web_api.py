@@ -305,6 +305,16 @@ def test_an_unsolvable_problem_is_a_4xx_with_hints_and_is_recorded(client, domai
     error(client.post(f"/api/plans/{stored['id']}/execute"), 422, "no steps")
 
 
+def test_the_review_gives_the_plan_menus_explanation(client, domain):
+    """One explanation (planning.hints.explain): the review repeats the plan menu's."""
+    teach(client, domain["id"])
+    url, _ = problem_with_goals(client, domain, ["(on base1 posa)", "(on base1 posc)"])
+    body = error(client.post(f"{url}/plan"), 422, "no plan")
+    review = ok(client.get(f"/api/domains/{domain['id']}/review"))
+    assert [h["message"] for h in review["hints"]] == [h["message"] for h in body["hints"]]
+    assert all({"edits", "group"} <= set(h) for h in review["hints"])
+
+
 def test_plan_needs_actions_goals_and_a_detected_table(client, domain):
     problem = ok(client.post(f"/api/domains/{domain['id']}/problems", json={"name": "p2"}), 201)
     url = f"/api/problems/{problem['id']}"

@@ -46,7 +46,7 @@ class Rig:
         self.system = TaskSupervisor(
             planner=self._plan, reach=lambda landmarks: {
                 "left": [], "right": [lm.name for lm in landmarks]},
-            explain=lambda d, p: "because the test says so",
+            explain=lambda d, p, expected: "because the test says so",
             park=PARK)
         self.context = self.system.CreateDefaultContext()
         self.library = ActionLibrary(actions=(taught,))

@@ -253,7 +253,7 @@ class SymbolicWorkcell:
     def plan(
         self, library: ActionLibrary, goals: Sequence[str], *, world: WorldState | None = None
     ) -> PlanResult:
-        from iropro_drake.planning.hints import review
+        from iropro_drake.planning.hints import EXPLAIN_TIMEOUT_S, explain
         from iropro_drake.planning.pddl_io import write_domain, write_problem
         from iropro_drake.planning.planner import Solved, solve
 
@@ -274,9 +274,9 @@ class SymbolicWorkcell:
         seconds = float(getattr(outcome, "seconds", 0.0))
         if isinstance(outcome, Solved):
             return PlanResult(True, tuple(outcome.plan), seconds, **texts)
-        hints = tuple(h.message for h in review(domain, problem))
+        hints = explain(domain, problem, timeout_s=EXPLAIN_TIMEOUT_S)
         reason = getattr(outcome, "reason", None) or getattr(outcome, "message", "no plan")
-        return PlanResult(False, (), seconds, hints[0] if hints else reason, hints, **texts)
+        return PlanResult(False, (), seconds, hints[0].message if hints else reason, hints, **texts)
 
     # ---------------------------------------------------------------- execution
     @property

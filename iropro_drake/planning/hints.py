@@ -341,6 +341,9 @@ def review(domain: Domain, problem: Problem) -> tuple[Hint, ...]:
 INPUT_PROBLEMS = {"unknown-predicate", "wrong-arity", "unknown-object", "contradictory-goals"}
 NOT_A_REASON = {"goal-already-true"}  # a goal that holds never explains a missing plan
 MIN_PLANNER_S = 0.05  # below this a planner run cannot even start
+# What the GUI and the workcell give an explanation: excuses take a few planner calls
+# (bench/explain.py measures them).
+EXPLAIN_TIMEOUT_S = 10.0
 
 
 def _timeout_hint(timeout_s: float) -> Hint:

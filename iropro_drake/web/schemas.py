@@ -217,6 +217,8 @@ class HintOut(BaseModel):
     fact: str | None = None
     step: int | None = None
     link: str | None = None
+    edits: list[dict[str, Any]] = []  # what each apply button sends (planning.excuses)
+    group: str | None = None  # what the user can do: edit-action, move-blocks, change-goal
 
 
 class PlanOut(BaseModel):

@@ -6,6 +6,7 @@ Everything that touches the simulation is here and in ``web.simloop``.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 from iropro_drake.errors import UserInputError
@@ -277,7 +278,7 @@ class SimThread(SimulationLoop):
                 "steps": [getattr(s, "to_pddl", lambda s=s: str(s))() for s in result.steps],
                 "seconds": float(result.seconds),
                 "reason": result.reason or "",
-                "hints": [{"code": "planner", "message": str(h)} for h in result.hints],
+                "hints": [hint_json(h) for h in result.hints],
                 "domain_pddl": result.domain_pddl,
                 "problem_pddl": result.problem_pddl,
             }
@@ -300,3 +301,10 @@ class SimThread(SimulationLoop):
 
     async def busy(self) -> bool:
         return await self.call(lambda wc: bool(wc.busy))
+
+
+def hint_json(hint) -> dict:
+    """A workcell hint (``planning.words.Hint``) as the JSON the pages read."""
+    if dataclasses.is_dataclass(hint):
+        return dataclasses.asdict(hint)
+    return {"code": "planner", "message": str(hint)}

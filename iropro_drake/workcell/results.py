@@ -39,7 +39,7 @@ class PlanResult:
     steps: tuple[PlanStep, ...] = ()
     seconds: float = 0.0
     reason: str | None = None
-    hints: tuple[str, ...] = ()
+    hints: tuple = ()  # planning.words.Hint (str() is the message)
     domain_pddl: str = ""
     problem_pddl: str = ""
     world: WorldState | None = None

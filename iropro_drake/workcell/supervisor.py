@@ -123,7 +123,9 @@ class SupervisorState:
 
 
 Planner = Callable[[Domain, Problem], object]
-Explain = Callable[[Domain, Problem], str]
+# (domain, problem, the state the plan expected or None) -> words; the camera's
+# differences from what was expected come first.
+Explain = Callable[[Domain, Problem, frozenset | None], str]
 Reach = Callable[[Sequence[Landmark]], dict[str, list[str]]]
 
 
@@ -329,8 +331,9 @@ class TaskSupervisor(LeafSystem):
         domain, problem = self._problem(job, world)
         outcome = self._planner(domain, problem)
         if not isinstance(outcome, Solved):
+            expected = st.bound.expected if st.bound is not None else None
             return self._fail(st, now, "no plan reaches the goal from what the camera sees: "
-                              + self._explain(domain, problem))
+                              + self._explain(domain, problem, expected))
         replans = st.replans + (0 if first else 1)
         st = dataclasses.replace(st, steps=outcome.plan, step_index=0, replans=replans,
                                  mode="next", bound=None, relooked=False)

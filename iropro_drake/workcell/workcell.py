@@ -23,7 +23,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.planning.hints import review
+from iropro_drake.planning.hints import EXPLAIN_TIMEOUT_S, explain
 from iropro_drake.planning.pddl_io import write_domain, write_problem
 from iropro_drake.planning.planner import Solved, solve
 from iropro_drake.planning.plans import PlanStep
@@ -363,9 +363,10 @@ class Workcell:
         seconds = time.perf_counter() - started
         if isinstance(outcome, Solved):
             return PlanResult(True, outcome.plan, seconds, **texts)
-        hints = tuple(h.message for h in review(domain, problem))
+        hints = explain(domain, problem, timeout_s=EXPLAIN_TIMEOUT_S)
         reason = getattr(outcome, "reason", None) or getattr(outcome, "message", None)
-        return PlanResult(False, (), seconds, _plain_unsolvable(hints, reason), hints, **texts)
+        words = tuple(h.message for h in hints)
+        return PlanResult(False, (), seconds, _plain_unsolvable(words, reason), hints, **texts)
 
     def start_execution(self, library: ActionLibrary, steps: Sequence[PlanStep | str],
                         goals: Sequence[str], *, max_replans: int | None = None) -> None:
@@ -409,9 +410,11 @@ class Workcell:
 
 
 
-def _explain(domain, problem) -> str:
-    hints = review(domain, problem)
-    return hints[0].message if hints else "the planner proved there is none"
+def _explain(domain, problem, expected=None) -> str:
+    """What the camera sees differently (``expected``: the state the plan expected),
+    then the cheapest change that would make a plan exist (``planning.hints.explain``)."""
+    hints = explain(domain, problem, expected=expected, timeout_s=EXPLAIN_TIMEOUT_S)
+    return " ".join(h.message for h in hints[:2]) or "the planner proved there is none"
 
 
 def _plain_unsolvable(hints: Sequence[str], reason: str | None) -> str:

@@ -12,7 +12,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query, Response, status
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.planning import review
+from iropro_drake.planning.hints import EXPLAIN_TIMEOUT_S, explain
 from iropro_drake.web import actions as docs
 from iropro_drake.web import views
 from iropro_drake.web.deps import StoreDep
@@ -131,13 +131,14 @@ def review_domain(domain_id: Id, store: StoreDep, problem_id: Id | None = None):
         chosen = problems[-1]
     hints = []
     if chosen is not None:
-        problem = docs.problem_of(domain, chosen)
         ids = {r.name: r.id for r in rows}
-        hints = [views.hint_link(h, ids) for h in views.hints_of(review(domain, problem))]
         plan = store.latest_plan(chosen["id"])
-        if plan and plan["hints"]:
-            seen = {h["message"] for h in hints}
-            hints += [views.hint_link(h, ids) for h in plan["hints"] if h["message"] not in seen]
+        if plan and plan["hints"]:  # what the plan menu said (planning.hints.explain)
+            found = plan["hints"]
+        else:
+            problem = docs.problem_of(domain, chosen)
+            found = views.hints_of(explain(domain, problem, timeout_s=EXPLAIN_TIMEOUT_S))
+        hints = [views.hint_link(h, ids) for h in found]
     return {
         "domain_id": domain_id,
         "problem_id": chosen["id"] if chosen else None,

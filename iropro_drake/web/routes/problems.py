@@ -6,7 +6,7 @@ from fastapi import APIRouter, Response, status
 from fastapi.responses import JSONResponse
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.planning import edits, review
+from iropro_drake.planning import edits
 from iropro_drake.web import actions as docs
 from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
@@ -155,23 +155,23 @@ async def plan(problem_id: Id, store: StoreDep, sim: SimDep):
 
 
 def why(domain, row: dict, result: dict) -> list[dict]:
-    """Hints for the plan: what is physically wrong with a plan found (a move that puts
-    a block where another one is), or why there is none; the planner's own words last."""
-    from iropro_drake.planning.plan_review import review_plan
+    """Hints for the plan, from ``planning.hints.explain`` (the one explanation): what a
+    plan found breaks, or why there is none — the workcell's own explanation (it knows
+    the arms' reach) when it gave one, else this domain's."""
+    from iropro_drake.planning.hints import EXPLAIN_TIMEOUT_S, explain
     from iropro_drake.planning.plans import PlanStep
 
+    if not result["ok"] and result.get("hints"):
+        return list(result["hints"])
     try:
         problem = docs.problem_of(domain, row)
     except UserInputError:
-        problem = None
-    found: list[dict] = []
-    if problem is not None and result["ok"]:
-        steps = [
+        return list(result.get("hints", []))
+    plan = None
+    if result["ok"]:
+        plan = [
             PlanStep(s.strip("()").split()[0], tuple(s.strip("()").split()[1:]))
             for s in result["steps"]
         ]
-        found = views.hints_of(review_plan(domain, problem, steps))
-    elif problem is not None:
-        found = views.hints_of(review(domain, problem))
-    seen = {h["message"] for h in found}
-    return found + [h for h in result.get("hints", []) if h["message"] not in seen]
+    hints = explain(domain, problem, plan=plan, timeout_s=EXPLAIN_TIMEOUT_S)
+    return views.hints_of(h for h in hints if h.code != "plan-found")  # warnings only
