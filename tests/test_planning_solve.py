@@ -267,7 +267,7 @@ def test_cli_validate_exit_codes(task_files, tmp_path, capsys):
 
 def test_cli_explain_prints_the_hint(task_files, capsys):
     assert main(["explain", task_files[1][0], task_files[2][1]]) == 0
-    assert "Change its first parameter to OBJECT" in capsys.readouterr().out
+    assert "its first parameter (?obj) from CUBE to OBJECT" in capsys.readouterr().out
 
 
 def test_cli_time_out_exits_4_with_one_line_and_leaves_nothing(tmp_path):

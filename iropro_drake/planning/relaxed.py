@@ -6,7 +6,6 @@ import itertools
 from collections.abc import Iterable
 
 from iropro_drake.planning.model import Action, Domain, Problem, TypedName, is_variable
-from iropro_drake.planning.plans import ground
 from iropro_drake.world import Atom
 
 MAX_GROUND_ACTIONS = 50_000  # relaxed analysis is skipped beyond this
@@ -58,28 +57,8 @@ def relaxed_reachable(
     grounding: Grounding, init: Iterable[Atom], actions: Iterable[Action]
 ) -> frozenset[Atom]:
     """Facts reachable when delete effects (and negative preconditions) are ignored."""
-    pending = []
-    for action in actions:
-        rules = relaxed_rules(action)
-        for binding in grounding.bindings(action):
-            for pre, add in rules:
-                pending.append(
-                    ([ground(a, binding) for a in pre], [ground(a, binding) for a in add])
-                )
-    reached = set(init)
-    changed = True
-    while changed:
-        changed = False
-        waiting = []
-        for pre, add in pending:
-            if all(a in reached for a in pre):
-                if not reached.issuperset(add):
-                    reached.update(add)
-                    changed = True
-            else:
-                waiting.append((pre, add))
-        pending = waiting
-    return frozenset(reached)
+    reached = reachable_facts(ground_rules(grounding, actions), {fact(a) for a in init})
+    return frozenset(Atom(predicate=f[0], args=f[1:]) for f in reached)
 
 
 def unify(effect: Atom, goal: Atom, action: Action, grounding: Grounding):
@@ -124,28 +103,32 @@ def ground_rules(grounding: Grounding, actions: Iterable[Action]) -> list[tuple[
     return rules
 
 
-def reaches_all(rules: list[tuple[tuple, tuple]], init: Iterable[Fact], goals: Iterable[Fact]):
-    """Whether every goal is reachable under the delete relaxation (counting, linear in
-    the size of the rules)."""
+def reachable_facts(rules: list[tuple[tuple, tuple]], init: Iterable[Fact]) -> set[Fact]:
+    """Facts reachable under the delete relaxation: each rule counts its preconditions
+    not yet reached and fires at zero (linear in the size of the rules)."""
+    reached = set(init)
     waiting_on: dict[Fact, list[int]] = {}
     missing = []
-    reached = set(init)
-    queue = list(reached)
-    for index, (pre, _) in enumerate(rules):
+    queue = []
+    for index, (pre, add) in enumerate(rules):
         needed = set(pre) - reached
         missing.append(len(needed))
         for p in needed:
             waiting_on.setdefault(p, []).append(index)
         if not needed:
-            queue.extend(a for a in rules[index][1] if a not in reached)
-            reached.update(rules[index][1])
+            queue.extend(a for a in add if a not in reached)
+            reached.update(add)
     while queue:
-        new = queue.pop()
-        for index in waiting_on.pop(new, ()):
+        for index in waiting_on.pop(queue.pop(), ()):
             missing[index] -= 1
             if missing[index] == 0:
-                for a in rules[index][1]:
-                    if a not in reached:
-                        reached.add(a)
-                        queue.append(a)
+                new = [a for a in rules[index][1] if a not in reached]
+                reached.update(new)
+                queue.extend(new)
+    return reached
+
+
+def reaches_all(rules: list[tuple[tuple, tuple]], init: Iterable[Fact], goals: Iterable[Fact]):
+    """Whether every goal is reachable under the delete relaxation."""
+    reached = reachable_facts(rules, init)
     return all(g in reached for g in goals)
