@@ -98,7 +98,9 @@ def test_a_goal_out_of_reach_gets_no_plan_and_the_hint_names_the_arm(workcell, s
     assert [lm.name for lm in world.landmarks if lm.type == "roof"] == ["roof1"]
     result = workcell.plan(library, ["(on roof1 posm)"])
     assert not result.ok
-    assert "left arm (claw_move) cannot reach roof1" in result.reason.lower()
+    reason = result.reason.lower()
+    assert "only claw_move (the left arm) can lift roof1" in reason
+    assert "the left arm cannot reach position a" in reason
     assert "posa" not in result.reach["left"] and "posa" in result.reach["right"]
     # Forcing the claw there anyway fails before anything moves, saying why.
     q_before = workcell.joint_positions("left")

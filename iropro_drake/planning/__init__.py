@@ -9,7 +9,10 @@ Pure Python (no Drake). The main entry points::
     solve(domain, problem, fast=False, timeout_s=60)     -> Solved | Unsolvable | TimedOut
                                                             | InvalidInput | PlannerError
     validate_plan(domain, problem, plan)                 -> PlanCheck
-    review(domain, problem) / explain(...)               -> tuple[Hint, ...]
+    explain(domain, problem, plan=, history=, expected=) -> tuple[Hint, ...]  (the one
+        explanation: camera differences, excuses with their edits, what a plan breaks)
+    find_excuses(domain, problem, history=)              -> list[Excuse]
+    review(domain, problem)                              -> tuple[Hint, ...]  (symptoms)
     review_plan(domain, problem, plan)                   -> tuple[Hint, ...]
     with_reach(domain, arms, anchored) / without_reach(domain) / reach_facts(reach)
 """
@@ -60,6 +63,7 @@ _EXPORTS = {
     "plans": ("PlanCheck", "PlanStep", "validate_plan"),
     "problems": ("load_partial_domain", "problem_from_world"),
     "hints": ("Hint", "explain", "review"),
+    "excuses": ("Excuse", "find_excuses"),
     "plan_review": ("review_plan",),
     "reach": ("REACH_PREDICATES", "reach_facts", "with_reach", "without_reach"),
 }
