@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from iropro_drake.errors import UserInputError
+from iropro_drake.errors import UserInputError, invalid
 
 EXECUTION_FAILED = 6
 UNSOLVABLE = 3
@@ -94,9 +94,7 @@ def _load(path: Path, model, what: str):
     try:
         return model.from_json(path.read_text())
     except ValidationError as error:
-        first = error.errors()[0]
-        where = ".".join(str(p) for p in first["loc"]) or "document"
-        raise UserInputError(f"{path}: {where}: {first['msg']}") from None
+        raise invalid(error, str(path)) from None
 
 
 def parse_binding(pairs: list[str]) -> dict[str, str]:
@@ -110,13 +108,14 @@ def parse_binding(pairs: list[str]) -> dict[str, str]:
 
 
 def replay_handler(args) -> int:
-    from iropro_drake.workcell.taught import TaughtAction
+    from iropro_drake.teaching.library import ActionLibrary
+    from iropro_drake.teaching.taught import TaughtAction
     from iropro_drake.workcell.workcell import Workcell
 
     action = _load(args.action, TaughtAction, "taught action")
     binding = parse_binding(args.bind)
     workcell = Workcell(args.scene)
-    outcome = workcell.replay(action, binding)
+    outcome = workcell.replay(ActionLibrary(actions=(action,)), action.name, binding)
     if args.json:
         print(json.dumps(_outcome_json(outcome)))
     else:
@@ -126,7 +125,7 @@ def replay_handler(args) -> int:
 
 
 def solve_handler(args) -> int:
-    from iropro_drake.workcell.taught import ActionLibrary
+    from iropro_drake.teaching.library import ActionLibrary
     from iropro_drake.workcell.workcell import Workcell
 
     library = _load(args.actions, ActionLibrary, "actions")
