@@ -40,13 +40,13 @@ PARK = {"left": (0.1,) * 7, "right": (-0.1,) * 7}
 
 
 class Rig:
-    def __init__(self, taught, plans=()):
+    def __init__(self, taught, plans=(), explain=None):
         self.plans = list(plans)
         self.planned = []
         self.system = TaskSupervisor(
             planner=self._plan, reach=lambda landmarks: {
                 "left": [], "right": [lm.name for lm in landmarks]},
-            explain=lambda d, p, expected: "because the test says so",
+            explain=explain or (lambda d, p, expected: "because the test says so"),
             park=PARK)
         self.context = self.system.CreateDefaultContext()
         self.library = ActionLibrary(actions=(taught,))
@@ -161,6 +161,28 @@ def test_replans_are_bounded_and_failure_says_why(rig):
     state = rig.run(0.6)
     assert state.mode == "failed"
     assert "because the test says so" in state.reason
+
+
+def test_a_failure_after_a_surprise_names_what_the_camera_sees_first(taught):
+    from iropro_drake.workcell.workcell import _explain
+
+    asked = []
+
+    def explain(domain, problem, expected):
+        asked.append((domain, problem, expected))
+        return "the explanation"
+
+    rig = Rig(taught, explain=explain)
+    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
+    rig.run(0.11)
+    rig.set_status("done")
+    rig.set_world(ELSEWHERE)
+    assert rig.run(0.6).mode == "failed"
+    ((domain, problem, expected),) = asked
+    assert any(a.predicate == "on" and a.args == ("base1", "posm") for a in expected)
+    words = _explain(domain, problem, expected)
+    assert words.startswith("The camera sees something other than what was expected: "
+                            "BASE1 is on position B, but it should be on position M.")
 
 
 def test_a_goal_naming_a_block_no_longer_seen_fails_with_its_name(rig):
