@@ -106,7 +106,7 @@ def test_saved_poses_and_the_worlds_before_and_after_give_the_move(cell, taught)
 def test_an_unsolvable_goal_gets_no_plan_and_says_why(cell, library):
     result = cell.plan(library, ["(on base1 posa)", "(on base1 posc)"])
     assert not result.ok and not result.steps
-    assert result.reason and result.hints and result.reason == result.hints[0]
+    assert result.reason and result.hints and result.reason == result.hints[0].message
     assert result.failure is FailureKind.UNSOLVABLE and exit_code(result.failure) == 3
     assert "(:init" in result.problem_pddl
     unseen = cell.plan(library, ["(on cube9 posb)"])

@@ -50,6 +50,7 @@ class Rig:
     def __init__(self, taught, plans=()):
         self.plans = list(plans)
         self.planned = []
+        self.expected = []
         self.system = TaskSupervisor(
             planner=self._plan, reach=lambda landmarks: {
                 "left": [], "right": [lm.name for lm in landmarks]},
@@ -61,8 +62,9 @@ class Rig:
         self.set_status(ArmStatus(ArmState.IDLE))
         self.simulator = Simulator(self.system, self.context)
 
-    def _plan(self, domain, problem):
+    def _plan(self, domain, problem, expected):
         self.planned.append(problem)
+        self.expected.append(expected)
         if not self.plans:
             return PlanResult(False, reason="because the test says so")
         return PlanResult(True, self.plans.pop(0))
@@ -170,6 +172,24 @@ def test_replans_are_bounded_and_failure_says_why(rig):
     assert state.mode is Mode.FAILED and state.failure is FailureKind.NO_REPLAN
     assert "because the test says so" in state.reason
     assert state.events[-1].data["failure"] is FailureKind.NO_REPLAN
+
+
+def test_a_failure_after_a_surprise_names_what_the_camera_sees_first(rig):
+    from iropro_drake.workcell.execution import planning_problem
+    from iropro_drake.workcell.plan_once import plan_and_explain
+
+    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
+    rig.run(0.11)
+    rig.set_status(ArmStatus(ArmState.DONE))
+    rig.set_world(ELSEWHERE)
+    assert rig.run(0.6).mode is Mode.FAILED
+    (expected,) = rig.expected  # what the step should have left, given to the planner
+    assert any(a.predicate == "on" and a.args == ("base1", "posm") for a in expected)
+    reach = {"left": [], "right": [lm.name for lm in ELSEWHERE.landmarks]}
+    apart = parse_goals(["(on base1 posa)", "(on base1 posc)"])  # no plan: explained
+    result = plan_and_explain(*planning_problem(rig.library, ELSEWHERE, apart, reach), expected)
+    assert result.reason.startswith("The camera sees something other than what was expected: "
+                                    "BASE1 is on position B, but it should be on position M.")
 
 
 def test_a_goal_naming_a_block_no_longer_seen_fails_with_its_name(rig):

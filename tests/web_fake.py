@@ -42,7 +42,7 @@ from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import ARMS, POSITION_TYPE
 from iropro_drake.workcell import Outcome, PlanResult, ReachError, execution
 from iropro_drake.workcell.execution import StepError
-from iropro_drake.workcell.plan_once import NO_PLAN, plan_and_explain, plan_from_world
+from iropro_drake.workcell.plan_once import plan_and_explain, plan_from_world, replan_failed
 from iropro_drake.workcell.progress import EventHub, Tracked
 from iropro_drake.workcell.states import EventKind, FailureKind
 from iropro_drake.world import Landmark, Pose, WorldState
@@ -378,7 +378,7 @@ class SymbolicWorkcell(Tracked, Demonstrated):
             self._replan(run, world, "; ".join(wrong))
             return
         self._emit(EventKind.VERIFIED, f"step {run.index + 1} verified: {step}", run.index)
-        run.index, run.phase, run.relooked = run.index + 1, "next", False
+        run.index, run.phase, run.relooked, run.bound = run.index + 1, "next", False, None
 
     def _replan(self, run: _Run, world: WorldState, why: str,
                 cause: FailureKind = FailureKind.NOT_AS_EXPECTED, resume: bool = False) -> None:
@@ -394,10 +394,11 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         missing = execution.check_goals_name_seen_objects(run.goals, world)
         if missing:
             return self._fail(run, missing, FailureKind.NO_REPLAN)
-        result = plan_and_explain(*self._problem(run, world))
+        expected = run.bound.expected if run.bound is not None else None
+        result = plan_and_explain(*self._problem(run, world), expected)
         if not result.ok:
             kind = FailureKind.UNSOLVABLE if first else FailureKind.NO_REPLAN
-            return self._fail(run, f"{NO_PLAN}: {result.reason}", kind)
+            return self._fail(run, replan_failed(result), kind)
         replanned = dataclasses.replace(run, steps=result.steps, index=0, phase="next",
                                         replans=run.replans + (0 if first else 1),
                                         relooked=False)

@@ -197,7 +197,7 @@ class SimThread(SimulationLoop):
                 "steps": [s.to_pddl() for s in result.steps],
                 "seconds": float(result.seconds),
                 "reason": result.reason or "",
-                "hints": [{"code": "planner", "message": str(h)} for h in result.hints],
+                "hints": [hint_json(h) for h in result.hints],
                 "domain_pddl": result.domain_pddl,
                 "problem_pddl": result.problem_pddl,
             }
@@ -213,3 +213,10 @@ class SimThread(SimulationLoop):
 
     async def busy(self) -> bool:
         return await self.call(lambda wc: bool(wc.busy))
+
+
+def hint_json(hint) -> dict:
+    """A workcell hint (``planning.words.Hint``) as the JSON the pages read."""
+    if dataclasses.is_dataclass(hint):
+        return dataclasses.asdict(hint)
+    return {"code": "planner", "message": str(hint)}

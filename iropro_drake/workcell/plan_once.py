@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping, Sequence
 
-from iropro_drake.planning.hints import review
+from iropro_drake.planning.hints import EXPLAIN_TIMEOUT_S, explain
 from iropro_drake.planning.model import Domain, Problem
 from iropro_drake.planning.pddl_io import write_domain, write_problem
 from iropro_drake.planning.planner import (
@@ -27,17 +27,25 @@ PLANNER_TIMEOUT_S = 60.0
 NO_PLAN = "no plan reaches the goal from what the camera sees"
 
 
-def plan_and_explain(domain: Domain, problem: Problem, *,
+def plan_and_explain(domain: Domain, problem: Problem, expected: frozenset | None = None, *,
                      timeout_s: float = PLANNER_TIMEOUT_S) -> PlanResult:
-    """The plan, or the first hint of the review as the reason (all of them in ``hints``)."""
+    """The plan, or ``planning.hints.explain``'s hints (most useful first; the camera's
+    differences from ``expected``, the state a plan expected, first of all) and the first
+    one's words as the reason."""
     outcome = solve(domain, problem, timeout_s=timeout_s)
     if isinstance(outcome, Solved):
         return PlanResult(True, tuple(outcome.plan), outcome.seconds)
-    hints = tuple(h.message for h in review(domain, problem))
+    hints = explain(domain, problem, expected=expected, timeout_s=EXPLAIN_TIMEOUT_S)
     said = _planner_said(outcome)
-    reason = hints[0] if hints else NO_PLAN + (f" ({said})" if said else "")
+    reason = hints[0].message if hints else NO_PLAN + (f" ({said})" if said else "")
     seconds = outcome.seconds if isinstance(outcome, Unsolvable | TimedOut) else 0.0
     return PlanResult(False, (), seconds, reason, hints)
+
+
+def replan_failed(result: PlanResult) -> str:
+    """Why replanning during an execution found no plan: the first two hints' words."""
+    words = " ".join(h.message for h in result.hints[:2]) or result.reason
+    return f"{NO_PLAN}: {words or 'the planner found none'}"
 
 
 def _planner_said(outcome: PlanOutcome) -> str:

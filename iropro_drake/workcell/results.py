@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.plans import PlanStep
+from iropro_drake.planning.words import Hint
 from iropro_drake.workcell.execution import Event
 from iropro_drake.workcell.states import EXIT_CODES, FailureKind, OutcomeStatus
 from iropro_drake.world import WorldState
@@ -43,7 +44,7 @@ class PlanResult:
     steps: tuple[PlanStep, ...] = ()
     seconds: float = 0.0
     reason: str | None = None
-    hints: tuple[str, ...] = ()
+    hints: tuple[Hint, ...] = ()  # most useful first
     domain_pddl: str = ""
     problem_pddl: str = ""
     world: WorldState | None = None

@@ -34,6 +34,7 @@ from iropro_drake.teaching.source import (
 from iropro_drake.vocabulary import ARMS
 from iropro_drake.workcell import execution
 from iropro_drake.workcell.execution import BoundStep, Event, StepError
+from iropro_drake.workcell.plan_once import replan_failed
 from iropro_drake.workcell.results import PlanResult
 from iropro_drake.workcell.states import EventKind, FailureKind, Mode
 from iropro_drake.world import Landmark, WorldState
@@ -129,7 +130,9 @@ class SupervisorState:
         return self.mode.busy
 
 
-Planner = Callable[[Domain, Problem], PlanResult]  # a failed result says why, plainly
+# (domain, problem, the state the plan expected or None) -> the plan, or why there is
+# none in ``hints``: the camera's differences from what was expected come first.
+Planner = Callable[[Domain, Problem, frozenset | None], PlanResult]
 Reach = Callable[[Sequence[Landmark]], dict[str, list[str]]]
 
 
@@ -341,11 +344,11 @@ class TaskSupervisor(LeafSystem):
         missing = execution.check_goals_name_seen_objects(job.goals, world)
         if missing:
             return self._fail(st, now, missing, FailureKind.NO_REPLAN)
-        result = self._planner(*self._problem(job, world))
+        expected = st.bound.expected if st.bound is not None else None
+        result = self._planner(*self._problem(job, world), expected)
         if not result.ok:
             kind = FailureKind.UNSOLVABLE if first else FailureKind.NO_REPLAN
-            return self._fail(st, now, "no plan reaches the goal from what the camera sees: "
-                              + (result.reason or "the planner found none"), kind)
+            return self._fail(st, now, replan_failed(result), kind)
         replans = st.replans + (0 if first else 1)
         st = dataclasses.replace(st, steps=result.steps, step_index=0, replans=replans,
                                  mode=Mode.NEXT, bound=None, relooked=False)
