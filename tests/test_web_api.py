@@ -21,13 +21,14 @@ from iropro_drake.web.store import Store
 # Right arm from home (0.6, -0.3, 0.95) to base1 on C (0.656, 0.25; top 0.82), then B.
 TO_C = [("y", 0.3), ("y", 0.25), ("x", 0.055), ("z", -0.1)]
 TO_B = [("z", 0.1), ("y", -0.25), ("x", 0.1), ("z", -0.1)]
+BASE_URL = "http://127.0.0.1:8000"  # the server answers only to its own names
 
 
 @pytest.fixture(scope="module")
 def client(tmp_path_factory):
     store = Store(tmp_path_factory.mktemp("web"))
     app = create_app(lambda: SymbolicWorkcell("task1"), store, rate=4.0)
-    with TestClient(app) as c:
+    with TestClient(app, base_url=BASE_URL) as c:
         yield c
     store.close()
 
@@ -92,12 +93,10 @@ def test_foreign_origin_is_refused_and_own_origin_allowed(client):
     )
     error(refused, 403, "origin")
     assert "evil" not in [d["title"] for d in ok(client.get("/api/domains"))]
-    own = client.post(
-        "/api/domains", json={"title": "Own origin"}, headers={"Origin": "http://testserver"}
-    )
+    own = client.post("/api/domains", json={"title": "Own origin"}, headers={"Origin": BASE_URL})
     assert own.status_code == 201
-    # reading is allowed from anywhere (nothing changes)
-    assert client.get("/api/domains", headers={"Origin": "http://evil.example"}).status_code == 200
+    # another site's page cannot read either (its fetch sends its Origin)
+    assert client.get("/api/domains", headers={"Origin": "http://evil.example"}).status_code == 403
 
 
 # ------------------------------------------------------------------------- actions
@@ -113,7 +112,7 @@ def test_teach_by_demonstration_gives_the_move_with_its_conditions(client, domai
     assert [a["signature"] for a in listed] == ["move(BASE, POSITION, POSITION)"]
     error(
         client.post("/api/demo/finish", json={"domain_id": domain["id"], "name": "move"}),
-        422,
+        409,
         "already an action",
     )
 
@@ -278,7 +277,7 @@ def test_plan_execute_and_the_goal_is_seen(client, domain):
         "move BASE base1 from position B onto position C, with the suction gripper"
     )
     execution = ok(client.post(f"/api/plans/{planned['id']}/execute"), 202)
-    error(client.post(f"/api/plans/{planned['id']}/execute"), 422, "already executing")
+    error(client.post(f"/api/plans/{planned['id']}/execute"), 409, "already executing")
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         record = ok(client.get(f"/api/executions/{execution['id']}"))

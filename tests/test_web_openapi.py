@@ -34,7 +34,7 @@ def seeded(app):
     from fastapi.testclient import TestClient
     from test_web_api import problem_with_goals, teach
 
-    client = TestClient(app)
+    client = TestClient(app, base_url="http://127.0.0.1:8000")
     domain = client.post("/api/domains", json={"title": "Seed"}).json()
     teach(client, domain["id"])
     problem_with_goals(client, domain, ["(on base1 posc)"])

@@ -9,13 +9,15 @@ from fastapi.testclient import TestClient
 from iropro_drake.web.app import create_app
 from iropro_drake.web.store import Store
 
+LOCAL = "http://127.0.0.1:8000"  # the server answers only to its own names
+
 
 @pytest.fixture(scope="module")
 def client(tmp_path_factory):
     from iropro_drake.workcell import Workcell
 
     store = Store(tmp_path_factory.mktemp("websim"))
-    with TestClient(create_app(lambda: Workcell("task1"), store)) as c:
+    with TestClient(create_app(lambda: Workcell("task1"), store), base_url=LOCAL) as c:
         yield c
     store.close()
 

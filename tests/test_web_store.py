@@ -79,14 +79,16 @@ def test_action_versions_undo_redo_and_an_edit_after_undo_drops_redo(store):
     row = store.add_action(d["id"], "move", move_doc())
     domain = docs.domain_of(d["base_pddl"], [row.data])
     edited, note = docs.apply_edit(domain, row.data, "add_precondition", literal="(clear ?obj)")
-    row2 = store.edit_action(row.id, edited, note)
+    row2 = store.edit_action(row.id, edited, note, based_on=1)
     assert row2.version == 2 and "(clear ?obj)" in row2.data["model"]["preconditions"]
     undone = store.move_version(row.id, -1)
     assert undone.data == row.data
     assert store.move_version(row.id, +1).data == edited
     store.move_version(row.id, -1)
     other, note = docs.apply_edit(domain, row.data, "set_type", parameter="?obj", type="OBJECT")
-    store.edit_action(row.id, other, note)
+    with pytest.raises(Conflict, match="version"):  # an edit of a version no longer current
+        store.edit_action(row.id, other, note, based_on=2)
+    store.edit_action(row.id, other, note, based_on=1)
     with pytest.raises(Conflict, match="nothing to redo"):
         store.move_version(row.id, +1)
     assert [h["version"] for h in store.history(row.id)] == [1, 2]

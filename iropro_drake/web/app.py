@@ -2,7 +2,8 @@
 
 ``workcell`` is a workcell, or a function that builds one (a workcell with Meshcat must
 be built in the simulation thread that will drive it, so pass the function then). The
-app starts that thread on startup and stops it on shutdown.
+app starts that thread on startup and stops it on shutdown. ``settings``: the names the
+server answers to and the body limit (``web.guard``).
 """
 
 from __future__ import annotations
@@ -12,16 +13,15 @@ from collections.abc import Callable
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
-from urllib.parse import urlsplit
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
-from starlette.middleware.base import BaseHTTPMiddleware
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.web import pages
+from iropro_drake.web.guard import Guard, WebSettings
 from iropro_drake.web.routes import actions, domains, events, executions, problems, scene
 from iropro_drake.web.routes.executions import Recorder
 from iropro_drake.web.simthread import SimThread
@@ -29,7 +29,6 @@ from iropro_drake.web.store import Store
 
 log = logging.getLogger(__name__)
 STATIC_DIR = Path(__file__).parent / "static"
-SAFE_METHODS = {"GET", "HEAD", "OPTIONS"}
 
 
 def status_of(error: UserInputError) -> int:
@@ -41,27 +40,38 @@ def field_of(message: str) -> str | None:
     return head.strip() if sep and len(head) <= 40 and "\n" not in head else None
 
 
-class SameOriginOnly(BaseHTTPMiddleware):
-    """Refuse state-changing requests from another site's page (403): a page the user
-    visits must not drive the robot through localhost. No Origin (curl, scripts) is
-    allowed; an Origin must name this server's own host and port."""
+def add_error_handlers(app: FastAPI) -> None:
+    """Every refusal as ``{"detail", "field"}``: a UserInputError with its status, a
+    request the models refuse 422, a body that is not JSON 400."""
 
-    async def dispatch(self, request: Request, call_next):
-        origin = request.headers.get("origin")
-        if request.method not in SAFE_METHODS and origin is not None:
-            own = request.headers.get("host", "")
-            if origin == "null" or urlsplit(origin).netloc != own:
-                return JSONResponse(
-                    status_code=403,
-                    content={"detail": f"origin: requests from {origin} are not allowed"},
-                )
-        return await call_next(request)
+    @app.exception_handler(UserInputError)
+    async def user_error(request: Request, error: UserInputError):
+        message = str(error)
+        return JSONResponse(
+            status_code=status_of(error), content={"detail": message, "field": field_of(message)}
+        )
+
+    @app.exception_handler(RequestValidationError)
+    async def bad_request(request: Request, error: RequestValidationError):
+        problems = []
+        for item in error.errors():
+            where = ".".join(str(p) for p in item.get("loc", ()) if p != "body") or "body"
+            problems.append(f"{where}: {item.get('msg')}")
+        unreadable = any(item.get("type") == "json_invalid" for item in error.errors())
+        return JSONResponse(
+            status_code=400 if unreadable else 422,
+            content={
+                "detail": "; ".join(problems) or "bad request",
+                "field": field_of(problems[0]) if problems else None,
+            },
+        )
 
 
 def create_app(
     workcell: Any | Callable[[], Any],
     store: Store,
     *,
+    settings: WebSettings | None = None,
     rate: float = 1.0,
     on_ready: Callable[[FastAPI], None] | None = None,
 ) -> FastAPI:
@@ -92,29 +102,8 @@ def create_app(
     )
     app.state.store = store
     app.state.sim = sim
-    app.add_middleware(SameOriginOnly)
-
-    @app.exception_handler(UserInputError)
-    async def user_error(request: Request, error: UserInputError):
-        message = str(error)
-        return JSONResponse(
-            status_code=status_of(error), content={"detail": message, "field": field_of(message)}
-        )
-
-    @app.exception_handler(RequestValidationError)
-    async def bad_request(request: Request, error: RequestValidationError):
-        problems = []
-        for item in error.errors():
-            where = ".".join(str(p) for p in item.get("loc", ()) if p != "body")
-            problems.append(f"{where}: {item.get('msg')}")
-        return JSONResponse(
-            status_code=422,
-            content={
-                "detail": "; ".join(problems) or "bad request",
-                "field": field_of(problems[0]) if problems else None,
-            },
-        )
-
+    app.add_middleware(Guard, settings=settings or WebSettings())
+    add_error_handlers(app)
     for module in (domains, actions, problems, executions, scene, events):
         app.include_router(module.router)
     app.include_router(pages.router)

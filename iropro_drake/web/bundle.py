@@ -5,15 +5,17 @@ landmark poses from ``actions.json`` (a plain PDDL domain imports too); problems
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass
 from typing import Any
+
+from pydantic import ValidationError
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import Problem
 from iropro_drake.planning.pddl_io import parse_domain, parse_problem, write_domain
-from iropro_drake.vocabulary import ARMS
 from iropro_drake.web.actions import document_of, domain_of, world_json
+from iropro_drake.web.schemas import BundleAction, BundleDocument
+from iropro_drake.web.store.schema import Conflict, check_name
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
 
 
@@ -31,54 +33,71 @@ def parse_bundle(files: dict[str, str]) -> Bundle:
     if "domain.pddl" not in files:
         raise UserInputError("files: domain.pddl is missing")
     domain = parse_domain(files["domain.pddl"], source="domain.pddl")
-    extra: dict[str, Any] = {}
-    if "actions.json" in files:
-        try:
-            extra = json.loads(files["actions.json"])
-        except json.JSONDecodeError as error:
-            raise UserInputError(
-                f"actions.json: not JSON ({error.msg}, line {error.lineno})"
-            ) from None
-        if not isinstance(extra, dict):
-            raise UserInputError("actions.json: expected an object")
-    base = extra.get("base") or write_domain(dataclasses.replace(domain, actions=()))
-    taught = {d.get("name"): d for d in extra.get("actions", []) if isinstance(d, dict)}
+    extra = _document(files.get("actions.json"))
+    base = extra.base or write_domain(dataclasses.replace(domain, actions=()))
+    taught = {a.name: a for a in extra.actions}
     docs = []
     for action in domain.actions:
-        old = taught.get(action.name, {})
-        docs.append(
-            document_of(
-                action,
-                arm=old.get("arm", "right") if old.get("arm") in ARMS else "right",
-                program=old.get("program"),
-                roles=old.get("roles"),
-            )
-        )
+        check_name(action.name, "domain.pddl: action name")
+        old = taught.get(action.name) or BundleAction(name=action.name)
+        docs.append(document_of(action, arm=old.arm, program=_program(old), roles=old.roles))
     rebuilt = domain_of(base, docs)
-    if write_domain(rebuilt) != write_domain(domain):
+    if _vocabulary(rebuilt) != _vocabulary(domain):
         raise UserInputError("actions.json: its base does not match domain.pddl's types")
-    poses = {p.get("name"): p.get("landmarks", []) for p in extra.get("problems", [])}
-    problems = []
+    poses = {p.name: p.landmarks for p in extra.problems}
+    problems: dict[str, dict[str, Any]] = {}
     for path, text in sorted(files.items()):
         if not (path.startswith("problems/") and path.endswith(".pddl")):
             continue
         problem = parse_problem(text, source=path, domain=domain)
-        problems.append(
-            {
-                "name": problem.name,
-                "world": world_json(_world(problem, poses.get(problem.name, []))),
-                "goals": [g.to_pddl() for g in problem.goals],
-            }
-        )
-    title = str(extra.get("title") or domain.name)
-    return Bundle(title, base, docs, problems)
+        check_name(problem.name, f"{path}: problem name")
+        if problem.name in problems:
+            raise Conflict(f"{path}: there is already a problem called {problem.name!r}")
+        problems[problem.name] = {
+            "name": problem.name,
+            "world": world_json(_world(problem, poses.get(problem.name, []))),
+            "goals": [g.to_pddl() for g in problem.goals],
+        }
+    title = extra.title or domain.name
+    return Bundle(title, base, docs, list(problems.values()))
 
 
-def _world(problem: Problem, landmarks: list[dict]) -> WorldState:
+def _document(text: str | None) -> BundleDocument:
+    """``actions.json`` read with the API's own models (each mistake names its field)."""
+    if text is None:
+        return BundleDocument()
+    try:
+        return BundleDocument.model_validate_json(text)
+    except ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "document"
+        raise UserInputError(f"actions.json: {where}: {first['msg']}") from None
+
+
+def _program(action: BundleAction) -> dict[str, Any] | None:
+    if action.program is None:
+        return None
+    from iropro_drake.teaching.program import Program
+
+    try:
+        Program.model_validate(action.program)  # checked; kept as written (byte-identical)
+    except ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(str(p) for p in first["loc"])
+        raise UserInputError(
+            f"actions.json: action {action.name}: program.{where}: {first['msg']}"
+        ) from None
+    return action.program
+
+
+def _vocabulary(domain) -> str:
+    """The types, constants and predicates (what a base holds), as PDDL."""
+    return write_domain(dataclasses.replace(domain, actions=()))
+
+
+def _world(problem: Problem, landmarks: list[Landmark]) -> WorldState:
     objects = {o.name: o for o in problem.objects}
-    marks = [
-        Landmark.model_validate(lm) for lm in landmarks if lm.get("name") in objects
-    ]  # in the order they were perceived
+    marks = [lm for lm in landmarks if lm.name in objects]  # in the order they were perceived
     named = {lm.name for lm in marks}
     marks += [
         Landmark(name=o.name, type=o.type, pose=Pose(), dims=(0, 0, 0))

@@ -25,8 +25,11 @@ def register(subparsers) -> None:
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on (loopback)")
     parser.add_argument(
         "--allow-remote",
-        action="store_true",
-        help="allow a --host other than loopback (anyone on the network can drive the robot)",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="a host name or address browsers use to reach this server (repeatable); needed "
+        "for a --host other than loopback: anyone who reaches it can drive the robot",
     )
     parser.add_argument(
         "--no-meshcat",
@@ -80,7 +83,8 @@ def serve(factory, args) -> int:
     if not is_loopback(args.host):
         if not args.allow_remote:
             raise UserInputError(
-                f"--host {args.host}: not a loopback address; add --allow-remote to listen there"
+                f"--host {args.host}: not a loopback address; add --allow-remote NAME (the name "
+                "browsers will use for this server) to listen there"
             )
         print(
             f"WARNING: listening on {args.host}: anyone who reaches it can drive the robot",
@@ -99,7 +103,7 @@ def serve(factory, args) -> int:
         print(f"Meshcat 3D view: {meshcat or 'none (--no-meshcat)'}", flush=True)
         print(f"Data: {store.path}", flush=True)
 
-    app = create_app(factory, store, on_ready=announce)
+    app = create_app(factory, store, settings=settings_of(args), on_ready=announce)
     config = uvicorn.Config(
         app, host=args.host, port=args.port, log_level="warning", timeout_graceful_shutdown=2
     )
@@ -112,6 +116,17 @@ def serve(factory, args) -> int:
     store.close()
     print("iRoPro GUI stopped", flush=True)
     return 0
+
+
+def settings_of(args):
+    """The names the server answers to: loopback, the names given with --allow-remote,
+    and the --host address itself when it is one machine's (not 0.0.0.0 or ::)."""
+    from iropro_drake.web.guard import WebSettings
+
+    names = list(args.allow_remote)
+    if not is_loopback(args.host) and args.host not in ("0.0.0.0", "::"):
+        names.append(args.host)
+    return WebSettings(remote_names=tuple(names))
 
 
 def _url_host(host: str) -> str:

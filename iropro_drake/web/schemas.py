@@ -6,9 +6,12 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from iropro_drake.vocabulary import ARMS
 from iropro_drake.web.actions import EDIT_OPS
+from iropro_drake.web.store.schema import TITLE_PATTERN
+from iropro_drake.world import Landmark
 
-Title = Annotated[str, Field(min_length=1, max_length=80, pattern=r"^[^\x00-\x1f]+$")]
+Title = Annotated[str, Field(min_length=1, max_length=80, pattern=TITLE_PATTERN)]
 Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
 PddlText = Annotated[str, Field(min_length=1, max_length=200)]
 FileText = Annotated[str, Field(max_length=2_000_000)]
@@ -37,6 +40,33 @@ class Files(Strict):
     )
     zip_base64: Annotated[str, Field(max_length=4_000_000)] | None = None
     title: Title | None = None
+
+
+class BundleAction(BaseModel):
+    """An action in an exported ``actions.json``: what executes it (its model is read
+    from ``domain.pddl``); other fields of the stored document are ignored."""
+
+    name: Name
+    arm: Literal[*ARMS] = "right"
+    program: dict[str, Any] | None = None
+    roles: dict[Annotated[str, Field(max_length=65)], Annotated[str, Field(max_length=64)]] = (
+        Field(default_factory=dict, max_length=32)
+    )
+
+
+class BundleProblem(BaseModel):
+    name: Name
+    landmarks: list[Landmark] = Field(default_factory=list, max_length=500)
+
+
+class BundleDocument(BaseModel):
+    """``actions.json`` of an exported domain (the same field models as the API's)."""
+
+    format: Annotated[str, Field(max_length=64)] | None = None
+    title: Title | None = None
+    base: FileText | None = None
+    actions: list[BundleAction] = Field(default_factory=list, max_length=500)
+    problems: list[BundleProblem] = Field(default_factory=list, max_length=500)
 
 
 class Condition(BaseModel):
@@ -275,9 +305,11 @@ class ErrorOut(BaseModel):
 ERRORS: dict[int | str, dict[str, Any]] = {
     code: {"model": ErrorOut, "description": text}
     for code, text in (
+        (400, "a body that is not JSON, or a Host that is not this server's name"),
         (403, "a request from another site's page"),
         (404, "no such domain, action, problem, plan or execution"),
         (409, "the name is taken, or nothing to undo/redo"),
+        (413, "a request body larger than 8 MB"),
         (422, "bad input: the message names the field"),
     )
 }

@@ -204,7 +204,10 @@ class SimThread(SimulationLoop):
         def run(wc):
             demo = self._demo()
             self._idle(wc, "action")
-            wc.gripper(action)
+            try:
+                wc.gripper(action)
+            except ValueError as error:  # a verb this arm's gripper has not (pydantic's)
+                raise UserInputError(f"action: {error}") from None
             demo["steps"].append({"kind": "gripper", "action": action})
             self.publish("demo", f"gripper {action}")
 

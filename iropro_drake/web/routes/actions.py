@@ -28,8 +28,14 @@ from iropro_drake.web.schemas import (
     SavedPoseOut,
     TryIn,
 )
+from iropro_drake.web.store import Conflict
 
 router = APIRouter(prefix="/api", tags=["actions"], responses=ERRORS)
+
+
+def _require_free_name(domain, name: str) -> None:
+    if any(a.name == name for a in domain.actions):
+        raise Conflict(f"name: there is already an action called {name!r}")
 
 
 def _detail(store, action_id: int) -> dict:
@@ -63,8 +69,10 @@ def edit_action(action_id: Id, body: EditIn, store: StoreDep):
         raise UserInputError("parameter: choose a parameter and its new type")
     if body.op == "rename" and not body.name:
         raise UserInputError("name: give the new name")
+    if body.op == "rename" and body.name != row.name:
+        _require_free_name(domain, body.name)
     new, note = docs.apply_edit(domain, row.data, body.op, **fields)
-    store.edit_action(action_id, new, note, name=new["name"])
+    store.edit_action(action_id, new, note, name=new["name"], based_on=row.version)
     return _detail(store, action_id)
 
 
@@ -88,6 +96,7 @@ def copy_action(action_id: Id, body: CopyIn, store: StoreDep):
     domain, _ = views.domain_of(store, row.domain_id)
     from iropro_drake.planning import edits
 
+    _require_free_name(domain, body.name)
     copied = edits.copy_action(domain, row.name, body.name).action(body.name)
     new = store.add_action(row.domain_id, body.name, docs.with_action(row.data, copied), "copied")
     return _detail(store, new.id)
@@ -104,7 +113,7 @@ def edit_program(action_id: Id, body: ProgramEditIn, store: StoreDep):
     row = store.action(action_id)
     new = docs.edit_program(row.data, body.op, body.index, body.to, body.anchor)
     what = {"delete": "deleted", "move": "moved", "reanchor": "re-anchored"}[body.op]
-    store.edit_action(action_id, new, f"{what} step {body.index + 1}")
+    store.edit_action(action_id, new, f"{what} step {body.index + 1}", based_on=row.version)
     return _detail(store, action_id)
 
 
@@ -199,8 +208,7 @@ async def finish(body: FinishIn, sim: SimDep, store: StoreDep):
     """End the demonstration: the action is inferred from the world before and after,
     checked against the domain's rules and saved."""
     domain, _ = views.domain_of(store, body.domain_id)
-    if any(a.name == body.name for a in domain.actions):
-        raise UserInputError(f"name: there is already an action called {body.name}")
+    _require_free_name(domain, body.name)
     taught = await sim.finish_demo(body.name)
     store.log("finish demonstration", body.name, body.domain_id)
     docs.check_new_action(domain, taught)

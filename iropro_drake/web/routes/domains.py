@@ -56,9 +56,10 @@ def delete_domain(domain_id: Id, store: StoreDep):
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
+# Exports are GETs and write nothing (not even the activity log): a GET must not change
+# state, whoever makes the browser send it.
 @router.get("/domains/{domain_id}/export", response_model=Files)
 def export_domain(domain_id: Id, store: StoreDep):
-    store.log("export domain", store.domain(domain_id)["title"], domain_id)
     return {"files": store.export_domain(domain_id)}
 
 
@@ -67,7 +68,6 @@ def export_zip(domain_id: Id, store: StoreDep):
     """The exported files in one zip (what Import reads back)."""
     title = store.domain(domain_id)["title"]
     files = store.export_domain(domain_id)
-    store.log("export domain", title, domain_id)
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
         for path, text in sorted(files.items()):
@@ -90,20 +90,37 @@ def import_domain(body: Files, store: StoreDep):
     return get_domain(imported["id"], store)
 
 
+MAX_MEMBER_BYTES = 2_000_000
+MAX_MEMBERS = 500
+
+
 def unzip(data: str) -> dict[str, str]:
+    """The text files of an exported zip, each read at most ``MAX_MEMBER_BYTES`` far: a
+    member that declares more, or turns out longer than it declared, is refused (a zip
+    bomb never unpacks into memory)."""
     try:
         raw = base64.b64decode(data, validate=True)
         with zipfile.ZipFile(io.BytesIO(raw)) as archive:
-            names = [n for n in archive.namelist() if not n.endswith("/")][:500]
-            return {n.split("/", 1)[1] if n.count("/") > 1 else n: _text(archive, n) for n in names}
-    except (ValueError, zipfile.BadZipFile) as error:
+            members = [m for m in archive.infolist() if not m.is_dir()]
+            if len(members) > MAX_MEMBERS:
+                raise UserInputError(f"zip_base64: more than {MAX_MEMBERS} files")
+            return {_member_path(m.filename): _text(archive, m) for m in members}
+    except (ValueError, zipfile.BadZipFile, EOFError, NotImplementedError) as error:
         raise UserInputError(f"zip_base64: not a zip file ({error})") from None
 
 
-def _text(archive, name: str) -> str:
-    data = archive.read(name)
-    if len(data) > 2_000_000:
-        raise UserInputError(f"zip_base64: {name} is larger than 2 MB")
+def _member_path(name: str) -> str:
+    return name.split("/", 1)[1] if name.count("/") > 1 else name
+
+
+def _text(archive: zipfile.ZipFile, member: zipfile.ZipInfo) -> str:
+    too_big = f"zip_base64: {member.filename} is larger than 2 MB"
+    if member.file_size > MAX_MEMBER_BYTES:
+        raise UserInputError(too_big)
+    with archive.open(member) as stream:
+        data = stream.read(MAX_MEMBER_BYTES + 1)
+    if len(data) > MAX_MEMBER_BYTES:
+        raise UserInputError(too_big)
     return data.decode("utf-8", errors="replace")
 
 

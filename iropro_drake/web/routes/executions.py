@@ -2,68 +2,100 @@
 
 from __future__ import annotations
 
+import asyncio
+import logging
+
 from fastapi import APIRouter, status
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.web.deps import SimDep, StoreDep
 from iropro_drake.web.schemas import ERRORS, ExecutionOut, Id
+from iropro_drake.web.store import Conflict
 
 router = APIRouter(prefix="/api", tags=["executions"], responses=ERRORS)
+log = logging.getLogger(__name__)
 
 FINAL_KINDS = {"execution_done": "done", "stopped": "stopped"}
 
 
 class Recorder:
-    """Saves the events of the running execution (runs in the simulation thread)."""
+    """Saves the events of the running execution (runs in the simulation thread). It never
+    leaves an execution "running": a final event, or an event it cannot save, ends it.
+    ``starting`` lets one execute request at a time check and start (the other refused)."""
 
     def __init__(self, store):
         self.store = store
         self.execution_id: int | None = None
+        self.starting = asyncio.Lock()
 
     def __call__(self, event: dict) -> None:
         eid = self.execution_id
         if eid is None or event["kind"] in ("progress", "world", "demo"):
             return
-        self.store.add_event(eid, event)
-        if event["kind"] in FINAL_KINDS:
-            ok = event["data"].get("ok", False)
-            state = "stopped" if event["kind"] == "stopped" else ("done" if ok else "failed")
-            self.store.finish_execution(eid, state, event["text"])
+        final = event["kind"] in FINAL_KINDS
+        try:
+            self.store.add_event(eid, event)
+        except Exception:  # noqa: BLE001 - whatever failed, the flag must not stay set
+            log.exception("could not record event %s of execution %s", event["kind"], eid)
+            final = True
+        if final:
             self.execution_id = None
+            self._finish(eid, event)
+
+    def abandon(self) -> None:
+        """The robot is idle: an execution still recorded as running ended unseen."""
+        eid, self.execution_id = self.execution_id, None
+        if eid is not None:
+            self._finish(eid, {"kind": "stopped", "text": "ended without a last event"})
+
+    def _finish(self, eid: int, event: dict) -> None:
+        ok = (event.get("data") or {}).get("ok", False)
+        state = "stopped" if event["kind"] == "stopped" else ("done" if ok else "failed")
+        try:
+            self.store.finish_execution(eid, state, event.get("text", ""))
+        except Exception:  # noqa: BLE001 - the record may be gone; the robot is free
+            log.exception("could not finish execution %s", eid)
+
+
+def _check_plan(store, plan_id: int):
+    """The plan, its problem and the domain's actions, if it can be executed."""
+    plan = store.plan(plan_id)
+    if not plan["ok"] or not plan["steps"]:
+        raise UserInputError("plan_id: this plan has no steps to execute")
+    problem = store.problem(plan["problem_id"])
+    rows = store.actions(problem["domain_id"])
+    used = {s.strip("()").split()[0] for s in plan["steps"]}
+    missing = sorted(used - {r.name for r in rows})
+    if missing:
+        raise UserInputError(f"plan_id: the plan uses actions no longer taught: {missing}")
+    unexecutable = sorted(used & {r.name for r in rows if not r.data.get("program")})
+    if unexecutable:
+        raise UserInputError(f"plan_id: {', '.join(unexecutable)} has no taught motion")
+    return plan, problem, rows
 
 
 @router.post(
     "/plans/{plan_id}/execute", response_model=ExecutionOut, status_code=status.HTTP_202_ACCEPTED
 )
 async def execute(plan_id: Id, store: StoreDep, sim: SimDep):
-    """Start executing a plan; progress arrives as events (GET /api/events)."""
-    plan = store.plan(plan_id)
-    if not plan["ok"] or not plan["steps"]:
-        raise UserInputError("plan_id: this plan has no steps to execute")
-    problem = store.problem(plan["problem_id"])
-    rows = store.actions(problem["domain_id"])
-    missing = sorted({s.strip("()").split()[0] for s in plan["steps"]} - {r.name for r in rows})
-    if missing:
-        raise UserInputError(f"plan_id: the plan uses actions no longer taught: {missing}")
-    unexecutable = [r.name for r in rows if not r.data.get("program")]
-    used = {s.strip("()").split()[0] for s in plan["steps"]}
-    if used & set(unexecutable):
-        raise UserInputError(
-            f"plan_id: {', '.join(sorted(used & set(unexecutable)))} has no taught motion"
-        )
+    """Start executing a plan; progress arrives as events (GET /api/events). One at a
+    time: another execute while one runs is refused (409) before anything is written."""
+    plan, problem, rows = _check_plan(store, plan_id)
     recorder: Recorder = sim.recorder
-    if recorder.execution_id is not None or await sim.busy():
-        raise UserInputError("plan_id: the robot is already executing a plan; stop it first")
-    base = store.domain(problem["domain_id"])["base_pddl"]
-    library = sim.library(base, [r.data for r in rows])
-    record = store.start_execution(plan_id)
-    recorder.execution_id = record["id"]
-    try:
-        await sim.execute(library, list(plan["steps"]), list(problem["goals"]))
-    except Exception:
-        recorder.execution_id = None
-        store.finish_execution(record["id"], "failed", "could not start")
-        raise
+    async with recorder.starting:
+        if await sim.busy():
+            raise Conflict("plan_id: the robot is already executing a plan; stop it first")
+        recorder.abandon()
+        base = store.domain(problem["domain_id"])["base_pddl"]
+        library = sim.library(base, [r.data for r in rows])
+        record = store.start_execution(plan_id)
+        recorder.execution_id = record["id"]
+        try:
+            await sim.execute(library, list(plan["steps"]), list(problem["goals"]))
+        except Exception:
+            recorder.execution_id = None
+            store.finish_execution(record["id"], "failed", "could not start")
+            raise
     return store.execution(record["id"])
 
 

@@ -7,6 +7,7 @@ from fastapi.responses import JSONResponse
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning import edits, review
+from iropro_drake.planning.model import ModelError
 from iropro_drake.web import actions as docs
 from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
@@ -37,11 +38,23 @@ def list_problems(domain_id: Id, store: StoreDep):
     "/domains/{domain_id}/problems", response_model=ProblemOut, status_code=status.HTTP_201_CREATED
 )
 def create_problem(domain_id: Id, body: ProblemIn, store: StoreDep):
-    store.domain(domain_id)
-    for goal in body.goals:
-        docs.parse_goal(goal)
+    domain, _ = views.domain_of(store, domain_id)
+    check_goal_predicates(domain, list(body.goals))
     row = store.create_problem(domain_id, body.name, EMPTY_WORLD, list(body.goals))
     return _out(store, row["id"])
+
+
+def check_goal_predicates(domain, goals: list[str]) -> None:
+    """Goals before the table is detected: known predicates with their arity (the
+    objects are checked once they are seen)."""
+    for text in goals:
+        atom = docs.parse_goal(text).atom
+        try:
+            arity = domain.predicate(atom.predicate).arity
+        except ModelError as error:
+            raise UserInputError(f"goals: {error}") from None
+        if len(atom.args) != arity:
+            raise UserInputError(f"goals: {atom.predicate} takes {arity} argument(s): {text}")
 
 
 @router.get("/problems/{problem_id}", response_model=ProblemOut)

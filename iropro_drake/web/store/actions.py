@@ -84,19 +84,23 @@ class ActionRecords(Database):
             log_activity(conn, f"{note} action", name, domain_id)
         return self.action(new_id)
 
-    def edit_action(self, action_id: int, data: dict, note: str, name: str | None = None):
-        """Save a new version (dropping versions an undo had stepped back over)."""
+    def edit_action(
+        self, action_id: int, data: dict, note: str, name: str | None = None, *, based_on: int
+    ) -> ActionRow:
+        """Save ``data`` as the version after ``based_on`` (dropping versions an undo had
+        stepped back over) if ``based_on`` is still the current one, else Conflict: the
+        version read and the version written are one transaction (compare-and-swap), so two
+        edits of one version cannot both succeed and lose one."""
         with self._write() as conn:
             row = self._exists(conn, actions, action_id, "action")
+            if row.current != based_on:
+                raise Conflict(
+                    f"version: action {row.name} changed (version {row.current}, not "
+                    f"{based_on}) while this edit was made; reload it and edit again"
+                )
             if name is not None and name != row.name:
                 check_name(name)
-                clash = conn.execute(
-                    select(actions.c.id).where(
-                        actions.c.domain_id == row.domain_id, actions.c.name == name
-                    )
-                ).first()
-                if clash:
-                    raise Conflict(f"name: there is already an action called {name!r}")
+                self._require_free_name(conn, row, name)
             conn.execute(
                 delete(action_versions).where(
                     action_versions.c.action_id == action_id,
@@ -121,6 +125,16 @@ class ActionRecords(Database):
             log_activity(conn, "edit action", f"{name or row.name}: {note}", row.domain_id)
         return self.action(action_id)
 
+    @staticmethod
+    def _require_free_name(conn, row, name: str) -> None:
+        clash = conn.execute(
+            select(actions.c.id).where(
+                actions.c.domain_id == row.domain_id, actions.c.name == name, actions.c.id != row.id
+            )
+        ).first()
+        if clash:
+            raise Conflict(f"name: there is already an action called {name!r}")
+
     def move_version(self, action_id: int, delta: int) -> ActionRow:
         """Undo (-1) or redo (+1)."""
         word = "undo" if delta < 0 else "redo"
@@ -136,6 +150,8 @@ class ActionRecords(Database):
             if target < 1 or found is None:
                 raise Conflict(f"{word}: nothing to {word} for action {row.name}")
             name = found.data.get("name", row.name)
+            if name != row.name:  # the version undone to may have the name another now has
+                self._require_free_name(conn, row, name)
             conn.execute(
                 update(actions).where(actions.c.id == action_id).values(current=target, name=name)
             )

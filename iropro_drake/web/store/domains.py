@@ -17,7 +17,17 @@ from iropro_drake.web.store.schema import (
     domains,
     log_activity,
     now,
+    problems,
+    same_title,
 )
+
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+
+
+def csv_cell(value: str) -> str:
+    """A cell a spreadsheet shows as text: one that would start a formula gets a leading
+    quote (OWASP's "CSV injection")."""
+    return "'" + value if value.startswith(FORMULA_STARTS) else value
 
 
 class DomainRecords(Database):
@@ -38,7 +48,8 @@ class DomainRecords(Database):
         writer.writerow(["id", "at", "domain_id", "what", "detail"])
         with self._read() as conn:
             for r in conn.execute(select(activity).order_by(activity.c.id)):
-                writer.writerow([r.id, r.at, r.domain_id or "", r.what, r.detail])
+                row = [r.id, r.at, r.domain_id or "", csv_cell(r.what), csv_cell(r.detail)]
+                writer.writerow(row)
         return out.getvalue()
 
     # ------------------------------------------------------------------ domains
@@ -57,10 +68,9 @@ class DomainRecords(Database):
         return self.domain(new_id)
 
     def _require_free_title(self, conn, title: str, other_than: int | None = None) -> None:
-        query = select(domains.c.id).where(func.lower(domains.c.title) == title.lower())
-        found = conn.execute(query).scalar()
-        if found is not None and found != other_than:
-            raise Conflict(f"title: there is already a domain called {title!r}")
+        for found, taken in conn.execute(select(domains.c.id, domains.c.title)):
+            if same_title(taken, title) and found != other_than:
+                raise Conflict(f"title: there is already a domain called {taken!r}")
 
     def domains(self) -> list[dict]:
         counts = (
@@ -112,5 +122,6 @@ class DomainRecords(Database):
     def delete_domain(self, domain_id: int) -> None:
         with self._write() as conn:
             row = self._exists(conn, domains, domain_id, "domain")
+            self._refuse_while_executing(conn, problems.c.domain_id == domain_id, "domain_id")
             conn.execute(delete(domains).where(domains.c.id == domain_id))
             log_activity(conn, "delete domain", row.title, domain_id)

@@ -30,8 +30,9 @@ from sqlalchemy import (
     insert,
     select,
     text,
+    update,
 )
-from sqlalchemy.exc import IntegrityError
+from sqlalchemy.exc import DatabaseError, IntegrityError
 
 from iropro_drake.errors import UserInputError
 
@@ -47,6 +48,7 @@ domains = Table(
     Column("base_pddl", Text, nullable=False),
     Column("created_at", String(32), nullable=False),
     Column("updated_at", String(32), nullable=False),
+    sqlite_autoincrement=True,
 )
 actions = Table(
     "actions",
@@ -57,6 +59,7 @@ actions = Table(
     Column("current", Integer, nullable=False),
     Column("created_at", String(32), nullable=False),
     UniqueConstraint("domain_id", "name"),
+    sqlite_autoincrement=True,
 )
 action_versions = Table(
     "action_versions",
@@ -78,6 +81,7 @@ problems = Table(
     Column("created_at", String(32), nullable=False),
     Column("updated_at", String(32), nullable=False),
     UniqueConstraint("domain_id", "name"),
+    sqlite_autoincrement=True,
 )
 plans = Table(
     "plans",
@@ -90,6 +94,7 @@ plans = Table(
     Column("reason", Text, nullable=False, default=""),
     Column("hints", JSON, nullable=False),
     Column("created_at", String(32), nullable=False),
+    sqlite_autoincrement=True,
 )
 executions = Table(
     "executions",
@@ -100,6 +105,7 @@ executions = Table(
     Column("result", Text, nullable=False, default=""),
     Column("started_at", String(32), nullable=False),
     Column("finished_at", String(32)),
+    sqlite_autoincrement=True,
 )
 execution_events = Table(
     "execution_events",
@@ -111,6 +117,7 @@ execution_events = Table(
     Column("text", Text, nullable=False),
     Column("step", Integer),
     Column("data", JSON, nullable=False),
+    sqlite_autoincrement=True,
 )
 activity = Table(
     "activity",
@@ -120,9 +127,13 @@ activity = Table(
     Column("domain_id", Integer),  # no foreign key: the log outlives a deleted domain
     Column("what", String(64), nullable=False),
     Column("detail", Text, nullable=False, default=""),
+    sqlite_autoincrement=True,
 )
 
-TITLE_RE = re.compile(r"^[^\x00-\x1f]{1,80}$")
+# Control characters (C0, DEL, C1) and the bidi overrides/isolates that reorder what is
+# shown (U+202E makes "gpj.exe" read "exe.jpg"); one pattern for the API and the store.
+TITLE_PATTERN = r"^[^\u0000-\u001f\u007f-\u009f\u061c\u200e\u200f\u2028-\u202e\u2066-\u2069]+$"
+TITLE_RE = re.compile(TITLE_PATTERN)
 NAME_RE = re.compile(r"^[a-z][a-z0-9_\-]{0,63}$")
 
 
@@ -150,11 +161,22 @@ class Conflict(UserInputError):
     status_code = 409
 
 
+class DamagedDatabase(UserInputError):
+    """The SQLite file is not a database or fails ``PRAGMA quick_check``."""
+
+
 def check_title(title: str, field: str = "title") -> str:
-    title = title.strip()
-    if not TITLE_RE.match(title):
-        raise UserInputError(f"{field}: 1 to 80 characters, no control characters")
+    title = title.strip() if isinstance(title, str) else ""
+    if not (len(title) <= 80 and TITLE_RE.match(title)):
+        raise UserInputError(
+            f"{field}: 1 to 80 characters, no control characters or direction overrides"
+        )
     return title
+
+
+def same_title(a: str, b: str) -> bool:
+    """Titles equal but for case, in every script (SQLite's lower() folds ASCII only)."""
+    return a.casefold() == b.casefold()
 
 
 def check_name(name: str, field: str = "name") -> str:
@@ -179,8 +201,35 @@ class Database:
             connect_args={"check_same_thread": False, "timeout": 30},
         )
         event.listen(self.engine, "connect", _configure_sqlite)
+        event.listen(self.engine, "begin", _begin)
         self._write_lock = threading.Lock()
+        self._check_file()
         metadata.create_all(self.engine)
+        self._close_interrupted()
+
+    def _check_file(self) -> None:
+        """Refuse a damaged file before anything reads or writes it (a server that lists
+        nothing but saves everything would lose work)."""
+        try:
+            with self.engine.connect() as conn:
+                found = [str(r) for r in conn.exec_driver_sql("PRAGMA quick_check").scalars()]
+        except DatabaseError as error:
+            found = [str(error.orig)]
+        if found != ["ok"]:
+            self.engine.dispose()
+            raise DamagedDatabase(
+                f"{self.path}: the database is damaged ({'; '.join(found)[:160]}); move the "
+                "file away to start with an empty one, or put back a copy"
+            )
+
+    def _close_interrupted(self) -> None:
+        """Executions still "running" from a server that stopped: they are not."""
+        with self._write() as conn:
+            conn.execute(
+                update(executions)
+                .where(executions.c.status == "running")
+                .values(status="stopped", result="the server stopped", finished_at=now())
+            )
 
     def close(self) -> None:
         self.engine.dispose()
@@ -188,8 +237,10 @@ class Database:
     @contextmanager
     def _write(self) -> Iterator[Connection]:
         """One transaction: committed (and fsynced) on exit, rolled back on an error."""
-        with self._write_lock, self.engine.begin() as conn:
-            yield conn
+        with self._write_lock, self.engine.connect() as conn:
+            conn.execution_options(immediate=True)  # what it reads is what it writes over
+            with conn.begin():
+                yield conn
 
     def _read(self):
         return self.engine.connect()
@@ -224,16 +275,40 @@ class Database:
         """Delete an action or problem (its versions, plans... cascade) and log it."""
         with self._write() as conn:
             row = self._exists(conn, table, row_id, what)
+            if table is problems:
+                self._refuse_while_executing(conn, problems.c.id == row_id, "problem_id")
             conn.execute(delete(table).where(table.c.id == row_id))
             log_activity(conn, f"delete {what}", row.name, row.domain_id)
 
 
+    def _refuse_while_executing(self, conn, which, field: str) -> None:
+        """Deleting what a running execution records into would strand it (409)."""
+        query = (
+            select(executions.c.id)
+            .join(plans, plans.c.id == executions.c.plan_id)
+            .join(problems, problems.c.id == plans.c.problem_id)
+            .where(executions.c.status == "running", which)
+        )
+        if conn.execute(query).first() is not None:
+            raise Conflict(f"{field}: its plan is executing; stop the execution first")
+
+
 def _configure_sqlite(dbapi_connection, _record) -> None:
+    # The driver's own implicit BEGIN comes only before the first write, so the reads of a
+    # write transaction would see a state another writer can change: ``_begin`` decides.
+    dbapi_connection.isolation_level = None
     cursor = dbapi_connection.cursor()
     cursor.execute("PRAGMA journal_mode=WAL")
     cursor.execute("PRAGMA synchronous=FULL")
     cursor.execute("PRAGMA foreign_keys=ON")
     cursor.close()
+
+
+def _begin(conn) -> None:
+    """BEGIN IMMEDIATE for a write (it holds SQLite's write lock from its first read: a
+    compare-and-swap), a plain BEGIN for a read."""
+    immediate = conn.get_execution_options().get("immediate")
+    conn.exec_driver_sql("BEGIN IMMEDIATE" if immediate else "BEGIN")
 
 
 def log_activity(conn, what: str, detail: str, domain_id: int | None) -> None:
