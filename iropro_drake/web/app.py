@@ -18,6 +18,8 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.web import pages
@@ -40,6 +42,16 @@ def field_of(message: str) -> str | None:
     return head.strip() if sep and len(head) <= 40 and "\n" not in head else None
 
 
+def methods_of(app: FastAPI, scope) -> list[str]:
+    """The methods the routes of this request's path answer."""
+    found: set[str] = set()
+    for route in app.router.routes:
+        match, _ = route.matches(scope)
+        if match != Match.NONE:
+            found |= getattr(route, "methods", None) or set()
+    return sorted(found)
+
+
 def add_error_handlers(app: FastAPI) -> None:
     """Every refusal as ``{"detail", "field"}``: a UserInputError with its status, a
     request the models refuse 422, a body that is not JSON 400."""
@@ -51,13 +63,22 @@ def add_error_handlers(app: FastAPI) -> None:
             status_code=status_of(error), content={"detail": message, "field": field_of(message)}
         )
 
+    @app.exception_handler(StarletteHTTPException)
+    async def http_error(request: Request, error: StarletteHTTPException):
+        headers = dict(error.headers or {})
+        if error.status_code == 405:  # every method of the path, not the first route's
+            headers["Allow"] = ", ".join(methods_of(request.app, request.scope))
+        return JSONResponse(
+            status_code=error.status_code, content={"detail": error.detail}, headers=headers
+        )
+
     @app.exception_handler(RequestValidationError)
     async def bad_request(request: Request, error: RequestValidationError):
         problems = []
-        for item in error.errors():
-            where = ".".join(str(p) for p in item.get("loc", ()) if p != "body") or "body"
-            problems.append(f"{where}: {item.get('msg')}")
         unreadable = any(item.get("type") == "json_invalid" for item in error.errors())
+        for item in error.errors():
+            where = ".".join(str(p) for p in item.get("loc", ()) if p != "body")
+            problems.append(f"{'body' if unreadable else where}: {item.get('msg')}")
         return JSONResponse(
             status_code=400 if unreadable else 422,
             content={

@@ -19,7 +19,9 @@ Id = Annotated[int, Field(ge=1, le=2**53)]
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    """A request body: no unknown fields, no coercion (``false`` is not the index 0)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
 
 
 class DomainIn(Strict):

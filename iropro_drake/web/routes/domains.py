@@ -19,6 +19,7 @@ from iropro_drake.web.deps import StoreDep
 from iropro_drake.web.schemas import ERRORS, DomainIn, DomainOut, Files, Id, ReviewOut, Vocabulary
 
 router = APIRouter(prefix="/api", tags=["domains"], responses=ERRORS)
+# ``{domain_id:int}`` where a path could also read /domains/import: PATCH there is 405.
 
 
 @router.get("/domains", response_model=list[DomainOut])
@@ -31,12 +32,12 @@ def create_domain(body: DomainIn, store: StoreDep):
     return store.create_domain(body.title, docs.base_pddl())
 
 
-@router.get("/domains/{domain_id}", response_model=DomainOut)
+@router.get("/domains/{domain_id:int}", response_model=DomainOut)
 def get_domain(domain_id: Id, store: StoreDep):
     return {**store.domain(domain_id), "action_count": len(store.actions(domain_id))}
 
 
-@router.patch("/domains/{domain_id}", response_model=DomainOut)
+@router.patch("/domains/{domain_id:int}", response_model=DomainOut)
 def rename_domain(domain_id: Id, body: DomainIn, store: StoreDep):
     store.rename_domain(domain_id, body.title)
     return get_domain(domain_id, store)
@@ -50,7 +51,7 @@ def copy_domain(domain_id: Id, body: DomainIn, store: StoreDep):
     return get_domain(copy["id"], store)
 
 
-@router.delete("/domains/{domain_id}", status_code=status.HTTP_204_NO_CONTENT)
+@router.delete("/domains/{domain_id:int}", status_code=status.HTTP_204_NO_CONTENT)
 def delete_domain(domain_id: Id, store: StoreDep):
     store.delete_domain(domain_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)
