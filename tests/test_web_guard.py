@@ -25,7 +25,6 @@ from web_fake import SymbolicWorkcell
 
 from iropro_drake.web.app import create_app
 from iropro_drake.web.store import Store
-from iropro_drake.web.store.schema import DamagedDatabase
 
 EVIL = "http://evil.example:8000"
 
@@ -228,8 +227,8 @@ def test_bad_imports_are_4xx_naming_the_field(client, domain):
 
 
 def test_titles_differing_only_in_case_in_any_script_clash(client):
-    ok(client.post("/api/domains", json={"title": "école"}), 201)
-    for title in ("ÉCOLE", "École"):
+    ok(client.post("/api/domains", json={"title": "ÉCOLE"}), 201)  # SQLite: lower() is "École"
+    for title in ("école", "ÉCOLE", "École"):
         assert error(client.post("/api/domains", json={"title": title}), 409)["field"] == "title"
 
 
@@ -306,13 +305,23 @@ def understated(size: int = 3_000_000, declared: int = 1000) -> bytes:
     return bytes(raw)
 
 
-def test_zip_members_are_refused_on_declared_and_on_actual_size():
+def test_a_zip_member_declaring_too_much_is_refused_unread(monkeypatch):
     from iropro_drake.errors import UserInputError
     from iropro_drake.web.routes.domains import unzip
 
-    for archive in (bomb(3), understated()):
-        with pytest.raises(UserInputError, match="zip_base64"):
-            unzip(base64.b64encode(archive).decode())
+    big, lying = (base64.b64encode(z).decode() for z in (bomb(3), understated()))
+    opened, real_open = [], zipfile.ZipFile.open
+
+    def spy(self, name, *args, **kwargs):
+        opened.append(name)
+        return real_open(self, name, *args, **kwargs)
+
+    monkeypatch.setattr(zipfile.ZipFile, "open", spy)
+    with pytest.raises(UserInputError, match="larger than 2 MB"):
+        unzip(big)
+    assert opened == []  # refused on its declared size, never decompressed
+    with pytest.raises(UserInputError, match="zip_base64"):  # holds more than it declares
+        unzip(lying)
 
 
 def peak_rss_growth_mb(pid: int, send) -> float:
@@ -381,6 +390,8 @@ def damaged(tmp_path: Path, how: str) -> Path:
 
 @pytest.mark.parametrize("how", ["truncated", "corrupted"])
 def test_a_damaged_database_is_one_line_and_exit_2(tmp_path, how):
+    from iropro_drake.web.store.schema import DamagedDatabase
+
     path = damaged(tmp_path, how)
     with pytest.raises(DamagedDatabase, match="move the file away"):
         Store(tmp_path)
