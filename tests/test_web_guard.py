@@ -253,14 +253,16 @@ def test_ids_are_never_reused(client):
 
 
 def test_a_plain_pddl_domain_imports_without_actions_json(client):
-    text = """(define (domain bw) (:requirements :strips :typing) (:types block)
-      (:predicates (on ?x - block ?y - block) (clear ?x - block))
-      (:action unstack :parameters (?x - block ?y - block)
-        :precondition (and (on ?x ?y) (clear ?x))
-        :effect (and (clear ?y) (not (on ?x ?y)))))"""
-    imported = ok(client.post("/api/domains/import", json={"files": {"domain.pddl": text}}), 201)
+    from iropro_drake.web.actions import base_pddl
+
+    push = """(:action push :parameters (?obj - base ?from - position ?to - position)
+      :precondition (and (on ?obj ?from) (clear ?to))
+      :effect (and (on ?obj ?to) (clear ?from) (not (on ?obj ?from)) (not (clear ?to))))"""
+    text = base_pddl().rstrip()[:-1] + push + ")"  # written by hand: no "; program:" line
+    body = {"files": {"domain.pddl": text}, "title": "Plain PDDL"}
+    imported = ok(client.post("/api/domains/import", json=body), 201)
     actions = ok(client.get(f"/api/domains/{imported['id']}/actions"))
-    assert [a["name"] for a in actions] == ["unstack"] and not actions[0]["executable"]
+    assert [a["name"] for a in actions] == ["push"] and not actions[0]["executable"]
 
 
 def test_unparseable_json_is_a_documented_400(client, app):

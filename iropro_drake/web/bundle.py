@@ -11,9 +11,10 @@ from typing import Any
 from pydantic import ValidationError
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.planning.model import Problem
+from iropro_drake.planning.model import Action, Problem
 from iropro_drake.planning.pddl_io import parse_domain, parse_problem, write_domain
-from iropro_drake.web.actions import document_of, domain_of, world_json
+from iropro_drake.teaching.taught import FORMAT, ActionModel, TaughtAction
+from iropro_drake.web.actions import library_of, world_json
 from iropro_drake.web.schemas import BundleAction, BundleDocument
 from iropro_drake.web.store.schema import Conflict, check_name
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
@@ -23,7 +24,7 @@ from iropro_drake.world import Atom, Landmark, Pose, WorldState
 class Bundle:
     title: str
     base: str
-    actions: list[dict[str, Any]]
+    actions: list[TaughtAction]
     problems: list[dict[str, Any]]
 
 
@@ -39,9 +40,8 @@ def parse_bundle(files: dict[str, str]) -> Bundle:
     docs = []
     for action in domain.actions:
         check_name(action.name, "domain.pddl: action name")
-        old = taught.get(action.name) or BundleAction(name=action.name)
-        docs.append(document_of(action, arm=old.arm, program=_program(old), roles=old.roles))
-    rebuilt = domain_of(base, docs)
+        docs.append(_taught(action, taught.get(action.name) or BundleAction(name=action.name)))
+    rebuilt = library_of(base, docs).domain()
     if _vocabulary(rebuilt) != _vocabulary(domain):
         raise UserInputError("actions.json: its base does not match domain.pddl's types")
     poses = {p.name: p.landmarks for p in extra.problems}
@@ -74,20 +74,21 @@ def _document(text: str | None) -> BundleDocument:
         raise UserInputError(f"actions.json: {where}: {first['msg']}") from None
 
 
-def _program(action: BundleAction) -> dict[str, Any] | None:
-    if action.program is None:
-        return None
-    from iropro_drake.teaching.program import Program
-
+def _taught(action: Action, saved: BundleAction) -> TaughtAction:
+    """The taught action of ``action`` (its model is domain.pddl's) with the arm, program
+    and roles actions.json saved for it (none for a plain PDDL action)."""
+    document = {
+        "format": FORMAT,
+        "name": action.name,
+        "arm": saved.arm,
+        "model": ActionModel.of(action).model_dump(mode="json"),
+        "program": saved.program,
+        "roles": saved.roles if saved.program else {},
+    }
     try:
-        Program.model_validate(action.program)  # checked; kept as written (byte-identical)
-    except ValidationError as error:
-        first = error.errors()[0]
-        where = ".".join(str(p) for p in first["loc"])
-        raise UserInputError(
-            f"actions.json: action {action.name}: program.{where}: {first['msg']}"
-        ) from None
-    return action.program
+        return TaughtAction.from_document(document)
+    except UserInputError as error:
+        raise UserInputError(f"actions.json: {error}") from None
 
 
 def _vocabulary(domain) -> str:

@@ -7,7 +7,6 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from iropro_drake.vocabulary import ARMS
-from iropro_drake.web.actions import EDIT_OPS
 from iropro_drake.web.store.schema import TITLE_PATTERN
 from iropro_drake.world import Landmark
 
@@ -129,13 +128,26 @@ class ActionDetail(ActionOut):
     document: dict[str, Any]
 
 
+# The GUI's edits of an action, each an ActionLibrary edit (routes.actions maps them).
+EDIT_OPS = (
+    "add_precondition",
+    "remove_precondition",
+    "negate_precondition",
+    "add_effect",
+    "remove_effect",
+    "set_type",
+    "rename",
+    "rename_parameter",
+)
+
+
 class EditIn(Strict):
     op: Literal[*EDIT_OPS]
     literal: PddlText | None = None
     positive: bool = True
     parameter: Annotated[str, Field(min_length=2, max_length=65)] | None = None
     type: Annotated[str, Field(min_length=1, max_length=64)] | None = None
-    name: Name | None = None
+    name: Name | None = None  # the new name (of the action, or of ``parameter``)
 
 
 class CopyIn(Strict):

@@ -8,6 +8,7 @@ import logging
 from fastapi import APIRouter, status
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
 from iropro_drake.web.schemas import ERRORS, ExecutionOut, Id
 from iropro_drake.web.store import Conflict
@@ -58,20 +59,20 @@ class Recorder:
 
 
 def _check_plan(store, plan_id: int):
-    """The plan, its problem and the domain's actions, if it can be executed."""
+    """The plan, its problem and the domain's library, if the plan can be executed."""
     plan = store.plan(plan_id)
     if not plan["ok"] or not plan["steps"]:
         raise UserInputError("plan_id: this plan has no steps to execute")
     problem = store.problem(plan["problem_id"])
-    rows = store.actions(problem["domain_id"])
+    library, rows = views.library_of(store, problem["domain_id"])
     used = {s.strip("()").split()[0] for s in plan["steps"]}
     missing = sorted(used - {r.name for r in rows})
     if missing:
         raise UserInputError(f"plan_id: the plan uses actions no longer taught: {missing}")
-    unexecutable = sorted(used & {r.name for r in rows if not r.data.get("program")})
+    unexecutable = sorted(used & {r.name for r in rows if not r.action.executable})
     if unexecutable:
         raise UserInputError(f"plan_id: {', '.join(unexecutable)} has no taught motion")
-    return plan, problem, rows
+    return plan, problem, library
 
 
 @router.post(
@@ -80,14 +81,12 @@ def _check_plan(store, plan_id: int):
 async def execute(plan_id: Id, store: StoreDep, sim: SimDep):
     """Start executing a plan; progress arrives as events (GET /api/events). One at a
     time: another execute while one runs is refused (409) before anything is written."""
-    plan, problem, rows = _check_plan(store, plan_id)
+    plan, problem, library = _check_plan(store, plan_id)
     recorder: Recorder = sim.recorder
     async with recorder.starting:
         if await sim.busy():
             raise Conflict("plan_id: the robot is already executing a plan; stop it first")
         recorder.abandon()
-        base = store.domain(problem["domain_id"])["base_pddl"]
-        library = sim.library(base, [r.data for r in rows])
         record = store.start_execution(plan_id)
         recorder.execution_id = record["id"]
         try:
