@@ -13,6 +13,7 @@ from schemathesis.specs.openapi.checks import content_type_conformance, response
 from web_fake import SymbolicWorkcell
 
 from iropro_drake.web.app import create_app
+from iropro_drake.web.guard import WebSettings
 from iropro_drake.web.store import Store
 
 EXAMPLES_PER_OPERATION = 6
@@ -21,7 +22,9 @@ EXAMPLES_PER_OPERATION = 6
 @pytest.fixture(scope="module")
 def app(tmp_path_factory):
     store = Store(tmp_path_factory.mktemp("openapi"))
-    application = create_app(lambda: SymbolicWorkcell("task1"), store, rate=20.0)
+    # schemathesis's in-process client calls the server "testserver"
+    settings = WebSettings(remote_names=("testserver",))
+    application = create_app(lambda: SymbolicWorkcell("task1"), store, rate=20.0, settings=settings)
     application.state.sim.start()
     yield application
     application.state.sim.close()
@@ -34,7 +37,7 @@ def seeded(app):
     from fastapi.testclient import TestClient
     from test_web_api import problem_with_goals, teach
 
-    client = TestClient(app, base_url="http://127.0.0.1:8000")
+    client = TestClient(app)
     domain = client.post("/api/domains", json={"title": "Seed"}).json()
     teach(client, domain["id"])
     problem_with_goals(client, domain, ["(on base1 posc)"])
