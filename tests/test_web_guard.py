@@ -413,79 +413,82 @@ def test_a_damaged_database_is_one_line_and_exit_2(tmp_path, how):
 # ------------------------------------------------------------------ a real server, in parallel
 
 
+@pytest.fixture(scope="module")
+def served(tmp_path_factory):
+    """One server process for the parallel requests and schemathesis."""
+    server = serve(tmp_path_factory.mktemp("served"))
+    yield server
+    assert server.stop() == 0
+
+
 def served_action(http: httpx.Client) -> tuple[dict, dict]:
-    domain = ok(http.post("/api/domains", json={"title": "Parallel"}), 201)
+    ok(http.post("/api/scene/reset", json={"scene": "task1"}))  # base1 back on C
+    domain = ok(http.post("/api/domains", json={"title": f"P{time.monotonic_ns()}"}), 201)
     return domain, teach(http, domain["id"])
 
 
 LITERALS = [f"({p} {t})" for p in ("clear", "flat", "thin") for t in ("?to", "?from", "?obj")]
 
 
-def test_parallel_edits_on_a_real_server_lose_nothing_acknowledged(tmp_path):
-    server = serve(tmp_path)
-    try:
-        with httpx.Client(base_url=server.url, timeout=60) as http:
-            _, action = served_action(http)
-            url = f"/api/actions/{action['id']}"
-            start, codes, acked = threading.Barrier(len(LITERALS)), [], []
+def test_parallel_edits_on_a_real_server_lose_nothing_acknowledged(served):
+    server = served
+    with httpx.Client(base_url=server.url, timeout=60) as http:
+        _, action = served_action(http)
+        url = f"/api/actions/{action['id']}"
+        start, codes, acked = threading.Barrier(len(LITERALS)), [], []
 
-            def edit(literal: str) -> None:
-                with httpx.Client(base_url=server.url, timeout=60) as own:
-                    start.wait()
-                    body = {"op": "add_precondition", "literal": literal}
-                    response = own.post(f"{url}/edits", json=body)
-                codes.append(response.status_code)
-                if response.status_code == 200:
-                    acked.append(literal)
+        def edit(literal: str) -> None:
+            with httpx.Client(base_url=server.url, timeout=60) as own:
+                start.wait()
+                body = {"op": "add_precondition", "literal": literal}
+                response = own.post(f"{url}/edits", json=body)
+            codes.append(response.status_code)
+            if response.status_code == 200:
+                acked.append(literal)
 
-            threads = [threading.Thread(target=edit, args=(lit,)) for lit in LITERALS]
-            for thread in threads:
-                thread.start()
-            for thread in threads:
-                thread.join(60)
-            assert set(codes) <= {200, 409, 422} and acked, codes
-            final = ok(http.get(url))
-            pre = set(final["document"]["model"]["preconditions"])
-            assert set(acked) <= pre, (acked, pre)
-            versions = [h["version"] for h in final["history"]]
-            assert versions == list(range(1, len(acked) + 2))
-            notes = [h["note"] for h in final["history"][1:]]
-            assert sorted(notes) == sorted(f"added condition {lit}" for lit in acked)
-    finally:
-        assert server.stop() == 0
+        threads = [threading.Thread(target=edit, args=(lit,)) for lit in LITERALS]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join(60)
+        assert set(codes) <= {200, 409, 422} and acked, codes
+        final = ok(http.get(url))
+        pre = set(final["document"]["model"]["preconditions"])
+        assert set(acked) <= pre, (acked, pre)
+        versions = [h["version"] for h in final["history"]]
+        assert versions == list(range(1, len(acked) + 2))
+        notes = [h["note"] for h in final["history"][1:]]
+        assert sorted(notes) == sorted(f"added condition {lit}" for lit in acked)
 
 
-def test_two_executes_at_once_start_exactly_one(tmp_path):
-    server = serve(tmp_path)
-    try:
-        with httpx.Client(base_url=server.url, timeout=60) as http:
-            domain, _ = served_action(http)
-            url, _ = problem_with_goals(http, domain, ["(on base1 posc)"])
-            plan = ok(http.post(f"{url}/plan"))["plan"]
-            start, responses = threading.Barrier(2), []
+def test_two_executes_at_once_start_exactly_one(served):
+    server = served
+    with httpx.Client(base_url=server.url, timeout=60) as http:
+        domain, _ = served_action(http)
+        url, _ = problem_with_goals(http, domain, ["(on base1 posc)"])
+        plan = ok(http.post(f"{url}/plan"))["plan"]
+        start, responses = threading.Barrier(2), []
 
-            def execute() -> None:
-                with httpx.Client(base_url=server.url, timeout=60) as own:
-                    start.wait()
-                    responses.append(own.post(f"/api/plans/{plan['id']}/execute"))
+        def execute() -> None:
+            with httpx.Client(base_url=server.url, timeout=60) as own:
+                start.wait()
+                responses.append(own.post(f"/api/plans/{plan['id']}/execute"))
 
-            threads = [threading.Thread(target=execute) for _ in range(2)]
-            for thread in threads:
-                thread.start()
-            for thread in threads:
-                thread.join(60)
-            codes = sorted(r.status_code for r in responses)
-            assert codes == [202, 409], [r.text for r in responses]
-            started = next(r.json() for r in responses if r.status_code == 202)
-            record = wait_for_end(http, started["id"])
-            assert record["status"] == "done"
-            kinds = [e["kind"] for e in record["events"]]
-            assert kinds.count("execution_started") == 1 and kinds[-1] == "execution_done"
-            assert http.get(f"/api/executions/{started['id'] + 1}").status_code == 404
-            executes = [a for a in ok(http.get("/api/activity")) if a["what"] == "execute"]
-            assert len(executes) == 1
-    finally:
-        assert server.stop() == 0
+        threads = [threading.Thread(target=execute) for _ in range(2)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join(60)
+        codes = sorted(r.status_code for r in responses)
+        assert codes == [202, 409], [r.text for r in responses]
+        started = next(r.json() for r in responses if r.status_code == 202)
+        record = wait_for_end(http, started["id"])
+        assert record["status"] == "done"
+        kinds = [e["kind"] for e in record["events"]]
+        assert kinds.count("execution_started") == 1 and kinds[-1] == "execution_done"
+        assert http.get(f"/api/executions/{started['id'] + 1}").status_code == 404
+        executes = [a for a in ok(http.get("/api/activity")) if a["what"] == "execute"]
+        assert len(executes) == 1
 
 
 # ------------------------------------------------------------------ schemathesis, all checks
@@ -498,20 +501,17 @@ expected-statuses = ["2xx", "404", "409", "422"]
 """
 
 
-def test_schemathesis_all_checks_on_the_running_server(tmp_path):
-    server = serve(tmp_path / "data")
-    try:
-        with httpx.Client(base_url=server.url, timeout=60) as http:
-            domain, _ = served_action(http)
-            url, _ = problem_with_goals(http, domain, ["(on base1 posc)"])
-            ok(http.post(f"{url}/plan"))
-        (tmp_path / "schemathesis.toml").write_text(SCHEMATHESIS_CONFIG)
-        command = [Path(sys.executable).with_name("st"), "run", f"{server.url}/openapi.json"]
-        command += ["--checks", "all", "--exclude-path", "/api/events", "--max-examples", "5"]
-        command += ["--phases", "examples,coverage,fuzzing", "--generation-deterministic"]
-        command += ["--request-timeout", "30", "--no-color"]
-        run = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=600)
-        assert run.returncode == 0, run.stdout[-6000:]
-        assert "Server error" not in run.stdout
-    finally:
-        assert server.stop() == 0
+def test_schemathesis_all_checks_on_the_running_server(served, tmp_path):
+    server = served
+    with httpx.Client(base_url=server.url, timeout=60) as http:
+        domain, _ = served_action(http)
+        url, _ = problem_with_goals(http, domain, ["(on base1 posc)"])
+        ok(http.post(f"{url}/plan"))
+    (tmp_path / "schemathesis.toml").write_text(SCHEMATHESIS_CONFIG)
+    command = [Path(sys.executable).with_name("st"), "run", f"{server.url}/openapi.json"]
+    command += ["--checks", "all", "--exclude-path", "/api/events", "--max-examples", "5"]
+    command += ["--phases", "examples,coverage,fuzzing", "--generation-deterministic"]
+    command += ["--request-timeout", "30", "--no-color"]
+    run = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stdout[-6000:]
+    assert "Server error" not in run.stdout

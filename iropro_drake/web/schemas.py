@@ -50,8 +50,8 @@ class BundleAction(BaseModel):
     name: Name
     arm: Literal[*ARMS] = "right"
     program: dict[str, Any] | None = None
-    roles: dict[Annotated[str, Field(max_length=65)], Annotated[str, Field(max_length=64)]] = (
-        Field(default_factory=dict, max_length=32)
+    roles: dict[Annotated[str, Field(max_length=65)], Annotated[str, Field(max_length=64)]] = Field(
+        default_factory=dict, max_length=32
     )
 
 

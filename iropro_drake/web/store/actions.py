@@ -127,9 +127,7 @@ class ActionRecords(Database):
                 )
             )
             conn.execute(
-                update(actions)
-                .where(actions.c.id == action_id)
-                .values(current=version, name=name)
+                update(actions).where(actions.c.id == action_id).values(current=version, name=name)
             )
             log_activity(conn, "edit action", f"{name}: {note}", row.domain_id)
         return self.action(action_id)

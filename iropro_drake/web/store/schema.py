@@ -280,7 +280,6 @@ class Database:
             conn.execute(delete(table).where(table.c.id == row_id))
             log_activity(conn, f"delete {what}", row.name, row.domain_id)
 
-
     def _refuse_while_executing(self, conn, which, field: str) -> None:
         """Deleting what a running execution records into would strand it (409)."""
         query = (
