@@ -93,6 +93,7 @@ def import_domain(body: Files, store: StoreDep):
 
 MAX_MEMBER_BYTES = 2_000_000
 MAX_MEMBERS = 500
+MAX_UNZIPPED_BYTES = 8_000_000  # what the files of one import may hold together
 
 
 def unzip(data: str) -> dict[str, str]:
@@ -105,6 +106,8 @@ def unzip(data: str) -> dict[str, str]:
             members = [m for m in archive.infolist() if not m.is_dir()]
             if len(members) > MAX_MEMBERS:
                 raise UserInputError(f"zip_base64: more than {MAX_MEMBERS} files")
+            if sum(m.file_size for m in members) > MAX_UNZIPPED_BYTES:
+                raise UserInputError("zip_base64: its files hold more than 8 MB together")
             return {_member_path(m.filename): _text(archive, m) for m in members}
     except (ValueError, zipfile.BadZipFile, EOFError, NotImplementedError) as error:
         raise UserInputError(f"zip_base64: not a zip file ({error})") from None
