@@ -359,7 +359,7 @@ def test_a_zip_bomb_and_oversized_bodies_are_refused_with_bounded_memory(tmp_pat
 
     try:
         growth = peak_rss_growth_mb(server.process.pid, lambda: post(json=payload))
-        assert results[-1].status_code == 422 and "2 MB" in results[-1].json()["detail"]
+        assert results[-1].status_code == 422 and "zip_base64" in results[-1].json()["detail"]
         big = b'{"files": {"domain.pddl": "' + b" " * (9 << 20) + b'"}}'
         growth = max(growth, peak_rss_growth_mb(server.process.pid, lambda: post(content=big)))
         assert results[-1].status_code == 413, results[-1]
