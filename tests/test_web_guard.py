@@ -117,6 +117,20 @@ def test_allow_remote_adds_exactly_the_names_given(tmp_path):
     store.close()
 
 
+def test_gui_accepts_the_allow_remote_names_and_its_own_host_address():
+    from argparse import Namespace
+
+    from iropro_drake.web.cli import settings_of
+
+    named = settings_of(Namespace(host="192.168.1.5", allow_remote=["robot.lab"]))
+    assert named.remote_names == ("robot.lab", "192.168.1.5")
+    assert "robot.lab:8000" in named.hosts(8000) and "evil.example:8000" not in named.hosts(8000)
+    assert settings_of(Namespace(host="0.0.0.0", allow_remote=["fe80::1"])).hosts(80) >= {
+        "[fe80::1]:80",
+        "[fe80::1]",
+    }
+
+
 def test_exports_write_nothing(client, domain):
     before = ok(client.get("/api/activity?limit=1"))[0]["id"]
     ok(client.get(f"/api/domains/{domain['id']}/export"))
