@@ -21,13 +21,14 @@ from iropro_drake.web.store import Store
 # Right arm from home (0.6, -0.3, 0.95) to base1 on C (0.656, 0.25; top 0.82), then B.
 TO_C = [("y", 0.3), ("y", 0.25), ("x", 0.055), ("z", -0.1)]
 TO_B = [("z", 0.1), ("y", -0.25), ("x", 0.1), ("z", -0.1)]
+BASE_URL = "http://127.0.0.1:8000"  # the server answers only to its own names
 
 
 @pytest.fixture(scope="module")
 def client(tmp_path_factory):
     store = Store(tmp_path_factory.mktemp("web"))
     app = create_app(lambda: SymbolicWorkcell("task1"), store, rate=4.0)
-    with TestClient(app) as c:
+    with TestClient(app, base_url=BASE_URL) as c:
         yield c
     store.close()
 
@@ -92,12 +93,10 @@ def test_foreign_origin_is_refused_and_own_origin_allowed(client):
     )
     error(refused, 403, "origin")
     assert "evil" not in [d["title"] for d in ok(client.get("/api/domains"))]
-    own = client.post(
-        "/api/domains", json={"title": "Own origin"}, headers={"Origin": "http://testserver"}
-    )
+    own = client.post("/api/domains", json={"title": "Own origin"}, headers={"Origin": BASE_URL})
     assert own.status_code == 201
-    # reading is allowed from anywhere (nothing changes)
-    assert client.get("/api/domains", headers={"Origin": "http://evil.example"}).status_code == 200
+    # another site's page cannot read either (its fetch sends its Origin)
+    assert client.get("/api/domains", headers={"Origin": "http://evil.example"}).status_code == 403
 
 
 # ------------------------------------------------------------------------- actions
@@ -113,7 +112,7 @@ def test_teach_by_demonstration_gives_the_move_with_its_conditions(client, domai
     assert [a["signature"] for a in listed] == ["move(BASE, POSITION, POSITION)"]
     error(
         client.post("/api/demo/finish", json={"domain_id": domain["id"], "name": "move"}),
-        422,
+        409,
         "already an action",
     )
 
@@ -166,6 +165,49 @@ def test_edits_are_validated_and_nothing_saved_is_lost(client, domain):
     assert copy["signature"] == "carry2(OBJECT, POSITION, POSITION)"
     ok(client.delete(f"/api/actions/{copy['id']}"), 204)
     error(client.get(f"/api/actions/{copy['id']}"), 404, "action_id")
+
+
+def test_every_edit_is_the_librarys_and_a_program_is_named_after_its_action(client, domain):
+    action = teach(client, domain["id"], "place")
+    url = f"/api/actions/{action['id']}"
+    document = ok(client.get(url))["document"]
+    assert document["name"] == document["program"]["name"] == "place"
+    # renaming a parameter is the library's edit (the web had none): its rules answer
+    edit = {"op": "rename_parameter", "parameter": "to", "name": "target"}
+    renamed = ok(client.post(f"{url}/edits", json=edit))
+    assert [p["name"] for p in renamed["parameters"]] == ["?obj", "?from", "?target"]
+    assert "nothing is on POSITION (target)" in [
+        c["text"] for c in renamed["conditions"]["preconditions"]
+    ]
+    assert renamed["document"]["roles"]["?target"] == document["roles"]["?to"]
+    assert renamed["history"][-1]["note"] == "to is now called target"
+    clash = {"op": "rename_parameter", "parameter": "target", "name": "obj"}
+    error(client.post(f"{url}/edits", json=clash), 422, "name:", "already has obj")
+    missing = {"op": "rename_parameter", "parameter": "nothing", "name": "x"}
+    error(client.post(f"{url}/edits", json=missing), 422, "parameter:", "no nothing")
+    error(client.post(f"{url}/edits", json={"op": "rename_parameter", "name": "x"}), 422,
+          "parameter:")
+    error(client.post(f"{url}/edits", json={"op": "set_type", "parameter": "?obj"}), 422,
+          "type:")
+    assert ok(client.get(url))["document"] == renamed["document"]  # refused: nothing saved
+    # set_type and negate round-trip
+    wide = {"op": "set_type", "parameter": "?obj", "type": "OBJECT"}
+    assert ok(client.post(f"{url}/edits", json=wide))["signature"] == (
+        "place(OBJECT, POSITION, POSITION)")
+    narrow = {"op": "set_type", "parameter": "?obj", "type": "BASE"}
+    assert ok(client.post(f"{url}/edits", json=narrow))["document"] == renamed["document"]
+    flip = {"op": "negate_precondition", "literal": "(clear ?target)"}
+    ok(client.post(f"{url}/edits", json=flip))
+    back = {"op": "negate_precondition", "literal": "(not (clear ?target))"}
+    flipped_back = ok(client.post(f"{url}/edits", json=back))["document"]
+    assert set(flipped_back["model"]["preconditions"]) == set(
+        renamed["document"]["model"]["preconditions"])
+    # the program follows its action's name: rename, copy
+    carried = ok(client.post(f"{url}/edits", json={"op": "rename", "name": "carry"}))
+    assert carried["document"]["program"]["name"] == "carry"
+    copy = ok(client.post(f"{url}/copy", json={"name": "carry2"}), 201)
+    assert copy["document"]["name"] == copy["document"]["program"]["name"] == "carry2"
+    assert copy["document"]["program"]["steps"] == carried["document"]["program"]["steps"]
 
 
 def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
@@ -278,7 +320,7 @@ def test_plan_execute_and_the_goal_is_seen(client, domain):
         "move BASE base1 from position B onto position C, with the suction gripper"
     )
     execution = ok(client.post(f"/api/plans/{planned['id']}/execute"), 202)
-    error(client.post(f"/api/plans/{planned['id']}/execute"), 422, "already executing")
+    error(client.post(f"/api/plans/{planned['id']}/execute"), 409, "already executing")
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         record = ok(client.get(f"/api/executions/{execution['id']}"))
@@ -289,6 +331,9 @@ def test_plan_execute_and_the_goal_is_seen(client, domain):
     kinds = [e["kind"] for e in record["events"]]
     assert kinds[:1] == ["execution_started"] and "step_verified" in kinds
     assert kinds[-1] == "execution_done"
+    execution = ok(client.get("/api/snapshot"))["execution"]  # as the server tracked it
+    assert execution["steps"] == ["(move base1 posb posc)"] and execution["ok"] is True
+    assert execution["status"] == {"1": "verified"} and execution["running"] is False
     checked = ok(client.post(f"{url}/check"))
     assert checked["reached"] is True
 
@@ -303,6 +348,16 @@ def test_an_unsolvable_problem_is_a_4xx_with_hints_and_is_recorded(client, domai
     review = ok(client.get(f"/api/domains/{domain['id']}/review"))
     assert review["hints"] and review["actions"][0]["signature"].startswith("move(")
     error(client.post(f"/api/plans/{stored['id']}/execute"), 422, "no steps")
+
+
+def test_the_review_gives_the_plan_menus_explanation(client, domain):
+    """One explanation (planning.hints.explain): the review repeats the plan menu's."""
+    teach(client, domain["id"])
+    url, _ = problem_with_goals(client, domain, ["(on base1 posa)", "(on base1 posc)"])
+    body = error(client.post(f"{url}/plan"), 422, "no plan")
+    review = ok(client.get(f"/api/domains/{domain['id']}/review"))
+    assert [h["message"] for h in review["hints"]] == [h["message"] for h in body["hints"]]
+    assert all({"edits", "group"} <= set(h) for h in review["hints"])
 
 
 def test_plan_needs_actions_goals_and_a_detected_table(client, domain):

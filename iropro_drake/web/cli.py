@@ -25,8 +25,11 @@ def register(subparsers) -> None:
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on (loopback)")
     parser.add_argument(
         "--allow-remote",
-        action="store_true",
-        help="allow a --host other than loopback (anyone on the network can drive the robot)",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="a host name or address browsers use to reach this server (repeatable); needed "
+        "for a --host other than loopback: anyone who reaches it can drive the robot",
     )
     parser.add_argument(
         "--no-meshcat",
@@ -51,6 +54,7 @@ def workcell_factory(scene: str, meshcat: bool = True):
     def build():
         from pydrake.geometry import Meshcat, MeshcatParams
 
+        from iropro_drake.web.views import TYPE_COLOURS
         from iropro_drake.workcell import Workcell
 
         view = Meshcat(MeshcatParams(host="localhost")) if meshcat else None
@@ -60,11 +64,8 @@ def workcell_factory(scene: str, meshcat: bool = True):
             from iropro_drake.station.cli import VIEW_EYE_W, VIEW_TARGET_W
 
             view.SetCameraPose(np.array(VIEW_EYE_W), np.array(VIEW_TARGET_W))
-        workcell = Workcell(scene, meshcat=view)
-        workcell.meshcat_url = view.web_url() if view is not None else None
-        workcell.meshcat_view = view  # the simulation thread draws the landmarks in it
-        workcell.scene = scene
-        return workcell
+        # the landmarks perceived are drawn in the 3D view in the page's legend colours
+        return Workcell(scene, meshcat=view, landmark_colours=TYPE_COLOURS)
 
     return build
 
@@ -80,7 +81,8 @@ def serve(factory, args) -> int:
     if not is_loopback(args.host):
         if not args.allow_remote:
             raise UserInputError(
-                f"--host {args.host}: not a loopback address; add --allow-remote to listen there"
+                f"--host {args.host}: not a loopback address; add --allow-remote NAME (the name "
+                "browsers will use for this server) to listen there"
             )
         print(
             f"WARNING: listening on {args.host}: anyone who reaches it can drive the robot",
@@ -94,12 +96,12 @@ def serve(factory, args) -> int:
     store = Store(args.data or default_data_dir())
 
     def announce(app):
-        meshcat = app.state.sim.state.get("meshcat_url")
+        meshcat = app.state.sim.snapshot().meshcat_url
         print(f"iRoPro GUI: http://{_url_host(args.host)}:{args.port}", flush=True)
         print(f"Meshcat 3D view: {meshcat or 'none (--no-meshcat)'}", flush=True)
         print(f"Data: {store.path}", flush=True)
 
-    app = create_app(factory, store, on_ready=announce)
+    app = create_app(factory, store, settings=settings_of(args), on_ready=announce)
     config = uvicorn.Config(
         app, host=args.host, port=args.port, log_level="warning", timeout_graceful_shutdown=2
     )
@@ -112,6 +114,17 @@ def serve(factory, args) -> int:
     store.close()
     print("iRoPro GUI stopped", flush=True)
     return 0
+
+
+def settings_of(args):
+    """The names the server answers to: loopback, the names given with --allow-remote,
+    and the --host address itself when it is one machine's (not 0.0.0.0 or ::)."""
+    from iropro_drake.web.guard import WebSettings
+
+    names = list(args.allow_remote)
+    if not is_loopback(args.host) and args.host not in ("0.0.0.0", "::"):
+        names.append(args.host)
+    return WebSettings(remote_names=tuple(names))
 
 
 def _url_host(host: str) -> str:

@@ -1,13 +1,15 @@
 """Taught actions with their versions: each edit a new version, undo/redo move
-``current``, an edit after an undo drops the versions it had stepped back over."""
+``current``, an edit after an undo drops the versions it had stepped back over. A
+version's document is the ``TaughtAction``'s JSON; rows are read back as TaughtActions
+(a document that cannot be read is refused with a message naming the action)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 from sqlalchemy import delete, func, insert, select, update
 
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.web.store.schema import (
     Conflict,
     Database,
@@ -27,7 +29,7 @@ class ActionRow:
     name: str
     version: int
     versions: int
-    data: dict[str, Any]
+    action: TaughtAction
 
 
 class ActionRecords(Database):
@@ -47,7 +49,8 @@ class ActionRecords(Database):
         count = conn.execute(
             select(func.max(action_versions.c.version)).where(action_versions.c.action_id == row.id)
         ).scalar_one()
-        return ActionRow(row.id, row.domain_id, row.name, row.current, count, data)
+        taught = TaughtAction.from_document(data)
+        return ActionRow(row.id, row.domain_id, row.name, row.current, count, taught)
 
     def action(self, action_id: int) -> ActionRow:
         with self._read() as conn:
@@ -63,8 +66,8 @@ class ActionRecords(Database):
                 raise NotFound(f"action: there is no action called {name!r}")
             return self._action_row(conn, row)
 
-    def add_action(self, domain_id: int, name: str, data: dict, note: str = "taught") -> ActionRow:
-        check_name(name)
+    def add_action(self, domain_id: int, action: TaughtAction, note: str = "taught") -> ActionRow:
+        name = check_name(action.name)
         stamp = now()
         with self._write() as conn:
             new_id = self._insert_named(
@@ -78,25 +81,35 @@ class ActionRecords(Database):
             )
             conn.execute(
                 insert(action_versions).values(
-                    action_id=new_id, version=1, data=data, note=note, created_at=stamp
+                    action_id=new_id,
+                    version=1,
+                    data=action.document(),
+                    note=note,
+                    created_at=stamp,
                 )
             )
             log_activity(conn, f"{note} action", name, domain_id)
         return self.action(new_id)
 
-    def edit_action(self, action_id: int, data: dict, note: str, name: str | None = None):
-        """Save a new version (dropping versions an undo had stepped back over)."""
+    def edit_action(
+        self, action_id: int, action: TaughtAction, note: str, *, based_on: int
+    ) -> ActionRow:
+        """Save ``action`` as the version after ``based_on`` (dropping versions an undo had
+        stepped back over) if ``based_on`` is still the current one, else Conflict: the
+        version read and the version written are one transaction (compare-and-swap), so two
+        edits of one version cannot both succeed and lose one. The row takes the action's
+        name."""
+        name = action.name
         with self._write() as conn:
             row = self._exists(conn, actions, action_id, "action")
-            if name is not None and name != row.name:
+            if row.current != based_on:
+                raise Conflict(
+                    f"version: action {row.name} changed (version {row.current}, not "
+                    f"{based_on}) while this edit was made; reload it and edit again"
+                )
+            if name != row.name:
                 check_name(name)
-                clash = conn.execute(
-                    select(actions.c.id).where(
-                        actions.c.domain_id == row.domain_id, actions.c.name == name
-                    )
-                ).first()
-                if clash:
-                    raise Conflict(f"name: there is already an action called {name!r}")
+                self._require_free_name(conn, row, name)
             conn.execute(
                 delete(action_versions).where(
                     action_versions.c.action_id == action_id,
@@ -108,18 +121,26 @@ class ActionRecords(Database):
                 insert(action_versions).values(
                     action_id=action_id,
                     version=version,
-                    data=data,
+                    data=action.document(),
                     note=note[:200],
                     created_at=now(),
                 )
             )
             conn.execute(
-                update(actions)
-                .where(actions.c.id == action_id)
-                .values(current=version, name=name or row.name)
+                update(actions).where(actions.c.id == action_id).values(current=version, name=name)
             )
-            log_activity(conn, "edit action", f"{name or row.name}: {note}", row.domain_id)
+            log_activity(conn, "edit action", f"{name}: {note}", row.domain_id)
         return self.action(action_id)
+
+    @staticmethod
+    def _require_free_name(conn, row, name: str) -> None:
+        clash = conn.execute(
+            select(actions.c.id).where(
+                actions.c.domain_id == row.domain_id, actions.c.name == name, actions.c.id != row.id
+            )
+        ).first()
+        if clash:
+            raise Conflict(f"name: there is already an action called {name!r}")
 
     def move_version(self, action_id: int, delta: int) -> ActionRow:
         """Undo (-1) or redo (+1)."""
@@ -136,6 +157,8 @@ class ActionRecords(Database):
             if target < 1 or found is None:
                 raise Conflict(f"{word}: nothing to {word} for action {row.name}")
             name = found.data.get("name", row.name)
+            if name != row.name:  # the version undone to may have the name another now has
+                self._require_free_name(conn, row, name)
             conn.execute(
                 update(actions).where(actions.c.id == action_id).values(current=target, name=name)
             )

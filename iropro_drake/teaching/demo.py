@@ -2,23 +2,32 @@
 
 Plain Python (no Drake): the workcell feeds it measured tool poses and the perceived
 world before (O1) and after (O2). A keyframe is relative to the landmark nearest the
-tool within 0.4 m (seen in O1), else to the robot (torso). ``finish`` infers the action
-model (pre = O1 - O2, add = O2 - O1, del = O1 - O2) and links each parameter to the
-program role taught on the same landmark.
+tool within 0.4 m (seen in O1), else to the robot (torso). ``taught_action`` is the glue
+from a demonstration to a ``TaughtAction``: it infers the action model with
+``planning.inference`` (pre = O1 - O2, add = O2 - O1, del = O1 - O2) and links each
+parameter to the program role taught on the same landmark.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
 from iropro_drake.teaching.anchoring import nearest_landmark
-from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
-from iropro_drake.vocabulary import POSITION_TYPE
-from iropro_drake.workcell.taught import ActionModel, TaughtAction
+from iropro_drake.teaching.program import (
+    GRIPPER_ACTIONS,
+    TORSO,
+    X_W_TORSO,
+    GripperStep,
+    KeyframeStep,
+    Program,
+)
+from iropro_drake.teaching.taught import ActionModel, TaughtAction
+from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
 from iropro_drake.world import Landmark, Pose, WorldState
 
 START_POSITION_RADIUS_M = 0.03  # a block this close to a position's centre stands on it
@@ -28,6 +37,21 @@ START_POSITION_RADIUS_M = 0.03  # a block this close to a position's centre stan
 class SavedPose:
     index: int  # step index in the program
     anchor: str  # landmark name, or "torso"
+
+
+@dataclass(frozen=True)
+class DemoStep:
+    """A step of the demonstration as the user sees it: a pose (relative to the landmark
+    ``anchor`` names) or a gripper ``action``."""
+
+    kind: str  # "keyframe" or "gripper"
+    anchor: str | None = None
+    action: str | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        if self.kind == "gripper":
+            return {"kind": self.kind, "action": self.action}
+        return {"kind": self.kind, "anchor": self.anchor}
 
 
 @dataclass
@@ -65,7 +89,31 @@ class DemoRecorder:
         return SavedPose(index, anchor)
 
     def add_gripper(self, action: str) -> None:
+        """A gripper step; UserInputError (naming ``action``) for a verb this arm's
+        gripper does not do."""
+        gripper = GRIPPER_OF_ARM[self.arm]
+        allowed = GRIPPER_ACTIONS[gripper]
+        if action not in allowed:
+            raise UserInputError(f"action: the {gripper} does {' or '.join(allowed)}, "
+                                 f"not {action!r}")
         self.program = self.program.appended(GripperStep(action=action))
+
+    def steps(self) -> tuple[DemoStep, ...]:
+        """The steps so far, each pose named by the landmark it is relative to."""
+        out = []
+        for step in self.program.steps:
+            if isinstance(step, GripperStep):
+                out.append(DemoStep("gripper", action=step.action))
+            else:
+                anchor = TORSO if step.anchor == TORSO else self.program.role(step.anchor).taught_on
+                out.append(DemoStep("keyframe", anchor=anchor))
+        return tuple(out)
+
+    def edit(self, op: str, index: int, to: int | None, anchor: str | None) -> tuple[DemoStep, ...]:
+        """Delete, move or re-anchor (on a landmark seen at the start, or "torso") a step."""
+        landmark = None if anchor in (None, "", TORSO) else self._landmark(anchor)
+        self.set_program(self.program.edited(op, index, to=to, anchor=landmark or anchor))
+        return self.steps()
 
     def set_program(self, program: Program) -> None:
         """Reordered or pruned steps (the GUI's step list)."""
@@ -76,16 +124,7 @@ class DemoRecorder:
     def finish(self, after: WorldState) -> TaughtAction:
         if not self.program.keyframe_indices():
             raise UserInputError("demo: save at least one pose before finishing")
-        model, lifted = infer_demonstration(self.program.name, self.before, after)
-        program = self._with_start_positions(self.program)
-        roles = {}
-        for parameter, landmark in lifted.items():
-            role = next((r for r in program.roles if r.taught_on == landmark), None)
-            if role is not None:
-                roles[parameter] = role.name
-        program = _unbound_anchors_to_torso(program, set(roles.values()))
-        return TaughtAction(name=program.name, arm=self.arm, model=ActionModel.of(model),
-                            program=program, roles=roles)
+        return taught_action(self._with_start_positions(self.program), self.before, after)
 
     # ---- helpers ------------------------------------------------------------------------
     def _anchor_landmark(self, X_WG: Pose, anchor: str | None) -> Landmark | None:
@@ -110,6 +149,47 @@ class DemoRecorder:
         return program
 
 
+class Demonstrated:
+    """What a workcell offers of the demonstration it records in ``_demo``: the recorder,
+    its steps and their edits (both workcells share it)."""
+
+    _demo: DemoRecorder | None
+
+    @property
+    def demo(self) -> DemoRecorder | None:
+        return self._demo
+
+    def _demo_arm(self) -> str:
+        if self._demo is None:
+            raise UserInputError("demo: no demonstration running: start one first")
+        return self._demo.arm
+
+    def demo_steps(self) -> tuple[DemoStep, ...]:
+        self._demo_arm()
+        return self._demo.steps()
+
+    def edit_demo(self, op: str, index: int, to: int | None,
+                  anchor: str | None) -> tuple[DemoStep, ...]:
+        """Delete, move or re-anchor a step of the running demonstration."""
+        self._demo_arm()
+        return self._demo.edit(op, index, to, anchor)
+
+
+def taught_action(program: Program, before: WorldState, after: WorldState) -> TaughtAction:
+    """The action a demonstration shows: the model inferred from the worlds before and
+    after, named after ``program``, each parameter linked to the role taught on the
+    landmark it was lifted from; keyframes relative to anything else move to the torso."""
+    model, lifted = infer_demonstration(program.name, before, after)
+    roles = {}
+    for parameter, landmark in lifted.items():
+        role = next((r for r in program.roles if r.taught_on == landmark), None)
+        if role is not None:
+            roles[parameter] = role.name
+    program = _unbound_anchors_to_torso(program, set(roles.values()))
+    return TaughtAction(name=program.name, arm=program.arm, model=ActionModel.of(model),
+                        program=program, roles=roles)
+
+
 def _unbound_anchors_to_torso(program: Program, bound_roles: set[str]) -> Program:
     """Keyframes relative to a landmark the action model does not mention (it did not
     change) are kept where they were, relative to the robot."""
@@ -127,6 +207,15 @@ def _action_name(name: str) -> str:
     if not cleaned or not cleaned[0].isalpha():
         raise UserInputError(f"name: {name!r}: an action name starts with a letter")
     return cleaned[:64]
+
+
+def seen_landmark(world: WorldState, name: str) -> Landmark:
+    """The landmark ``name`` of ``world``; UserInputError listing those seen."""
+    try:
+        return world.landmark(name)
+    except KeyError:
+        names = ", ".join(m.name for m in world.landmarks) or "none: detect first"
+        raise UserInputError(f"landmark: no {name!r} seen (seen: {names})") from None
 
 
 MAX_JOG_STEP_M, MAX_JOG_TURN_RAD = 0.3, 1.6
