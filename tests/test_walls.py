@@ -25,6 +25,7 @@ MODULES = (
     "iropro_drake.perception.naming",
     "iropro_drake.perception.predicates",
     "iropro_drake.perception.pipeline",
+    "iropro_drake.workcell.collateral",
 )
 
 PROBE = textwrap.dedent(

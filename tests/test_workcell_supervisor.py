@@ -188,3 +188,39 @@ def test_stop_halts_both_arms(rig):
     assert state.mode == "stopped" and rig.kinds()[-1] == "stopped"
     assert all(isinstance(rig.command(arm), HaltCommand) for arm in ("left", "right"))
     assert np.isfinite(state.settle_until)
+
+
+# Task 5 as a user saw it: the step's own effect holds, but it knocked another block over.
+CROWDED = world({"posc": ("base1",), "posa": ("base2",)},
+                [base_on("base1", "posc"), base_on("base2", "posa")])
+KNOCKED = world({"posm": ("base1",)},
+                [base_on("base1", "posm"), base_on("base2", "posa", bottom=0.70)])
+
+
+def _run_step_that_knocks(rig, goals):
+    rig.set_world(CROWDED)
+    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), goals))
+    rig.run(0.11)
+    rig.set_status("done")
+    rig.set_world(KNOCKED)  # base2 fell off position A (below the table top: on nothing)
+    return rig.run(0.8)
+
+
+def test_collateral_damage_is_reported_and_done_says_what_else_changed(rig):
+    state = _run_step_that_knocks(rig, GOALS)
+    assert state.mode == "done", rig.kinds()
+    (event,) = [e for e in state.events if e.kind == "collateral"]
+    said = "while moving BASE1, BASE2 was knocked off position A"
+    assert said in event.text and event.data["disturbances"][0]["block"] == "base2"
+    assert state.collateral == (event.data["disturbances"][0]["text"],)
+    assert state.events[-1].text.startswith("done: the goal is seen to hold; but also: " + said)
+    assert rig.planned == []  # the goal holds: nothing to replan
+
+
+def test_collateral_damage_the_goal_still_needs_is_replanned(rig):
+    fix = PlanStep("move", ("base2", "posm", "posa"))
+    rig.plans = [(fix,)]
+    state = _run_step_that_knocks(rig, parse_goals(["(on base1 posm)", "(on base2 posa)"]))
+    replanned = next(e for e in state.events if e.kind == "replanned")
+    assert "BASE2 was knocked off position A" in replanned.data["why"]
+    assert state.steps == (fix,) and state.replans == 1

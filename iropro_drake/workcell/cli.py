@@ -122,6 +122,8 @@ def replay_handler(args) -> int:
     else:
         print(f"{outcome.status}: {' '.join(outcome.steps)}"
               + (f" ({outcome.reason})" if outcome.reason else ""))
+        for text in outcome.collateral:
+            print(f"also changed: {text}")
     return _exit_code(outcome)
 
 
@@ -184,6 +186,7 @@ def study_handler(args) -> int:
 def _outcome_json(outcome) -> dict:
     return {"status": outcome.status, "ok": outcome.ok, "reason": outcome.reason,
             "steps": list(outcome.steps), "replans": outcome.replans,
+            "collateral": list(outcome.collateral),
             "sim_seconds": round(outcome.sim_seconds, 2),
             "wall_seconds": round(outcome.wall_seconds, 2),
             "events": [e.as_dict() for e in outcome.events]}

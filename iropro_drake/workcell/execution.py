@@ -35,8 +35,8 @@ class StepError(UserInputError):
 class Event:
     """What the robot did or found, for the GUI and the command line.
 
-    ``kind``: perceived, step_started, step_done, verified, relook, mismatch, planned,
-    replanned, failed,
+    ``kind``: perceived, step_started, step_done, verified, relook, mismatch, collateral
+    (a block the step should not have touched moved), planned, replanned, failed,
     done, stopped, moved, pose_saved, world_changed. ``text`` says it in plain words.
     """
 
@@ -101,13 +101,15 @@ def check_goals_name_seen_objects(goals: Sequence[Literal], world: WorldState) -
 @dataclass(frozen=True)
 class BoundStep:
     """A plan step ready to run: the taught action, its binding to current landmarks by
-    program role, the parameter binding, and the state it should leave."""
+    program role, the parameter binding, the state it should leave, and the table as
+    seen before it (the whole of it is compared after the step)."""
 
     step: PlanStep
     taught: TaughtAction
     roles: Mapping[str, Landmark]
     parameters: Mapping[str, str]
     expected: frozenset[Atom]
+    before: WorldState = WorldState()
 
 
 def bind_step(
@@ -133,7 +135,7 @@ def bind_step(
     roles = {}
     for parameter, role in taught.roles.items():
         roles[role] = landmarks[binding[parameter]]
-    return BoundStep(step, taught, roles, binding, apply(action, binding, problem.init))
+    return BoundStep(step, taught, roles, binding, apply(action, binding, problem.init), world)
 
 
 def dynamic(atoms: Iterable[Atom]) -> frozenset[Atom]:
@@ -144,13 +146,15 @@ def supports(atoms: Iterable[Atom]) -> dict[str, str]:
     return {a.args[0]: a.args[1] for a in atoms if a.predicate == "on" and len(a.args) == 2}
 
 
-def differences(expected: Iterable[Atom], world: WorldState) -> list[str]:
-    """What the camera shows that the plan did not expect, one plain sentence each."""
+def differences(expected: Iterable[Atom], world: WorldState,
+                ignore: Iterable[str] = ()) -> list[str]:
+    """What the camera shows that the plan did not expect, one plain sentence each
+    (none about the blocks in ``ignore``: told otherwise, as collateral damage)."""
     expected_on = supports(expected)
     seen_on = supports(world.atoms)
     seen = {lm.name for lm in world.landmarks}
     found = []
-    for block in sorted(set(expected_on) | set(seen_on)):
+    for block in sorted((set(expected_on) | set(seen_on)) - set(ignore)):
         want, have = expected_on.get(block), seen_on.get(block)
         if want == have:
             continue

@@ -31,6 +31,7 @@ class Outcome:
     wall_seconds: float = 0.0
     replans: int = 0
     steps: tuple[str, ...] = ()
+    collateral: tuple[str, ...] = ()  # blocks moved that no step should have touched
 
 
 @dataclass(frozen=True)

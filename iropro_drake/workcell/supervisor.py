@@ -26,7 +26,7 @@ from iropro_drake.station.drivers import ArmMode
 from iropro_drake.teaching.program import Program
 from iropro_drake.teaching.source import HaltCommand, JointMoveCommand, KeyframeCommand
 from iropro_drake.vocabulary import ARMS
-from iropro_drake.workcell import execution
+from iropro_drake.workcell import collateral, execution
 from iropro_drake.workcell.execution import BoundStep, Event, StepError
 from iropro_drake.workcell.taught import ActionLibrary
 from iropro_drake.world import Landmark, WorldState
@@ -113,6 +113,7 @@ class SupervisorState:
     events: tuple[Event, ...] = ()
     event_count: int = 0
     reason: str | None = None
+    collateral: tuple[str, ...] = ()  # what steps moved that they should not have touched
 
     def __deepcopy__(self, memo):  # immutable: Drake clones state values often
         return self
@@ -228,7 +229,8 @@ class TaskSupervisor(LeafSystem):
                                    request.arm, now)
         if isinstance(request, ExecuteRequest):
             st = dataclasses.replace(st, job=request, steps=request.steps, step_index=0,
-                                     replans=0, reason=None, bound=None, mode="next")
+                                     replans=0, reason=None, bound=None, mode="next",
+                                     collateral=())
             if not request.steps:
                 return self._replan(st, look.world(), now, "planning from what the camera sees")
             return st
@@ -273,6 +275,7 @@ class TaskSupervisor(LeafSystem):
         if st.step_index >= len(st.steps):
             if not job.goals or execution.goals_met(job.goals, world):
                 text = "done: the goal is seen to hold" if job.goals else "done"
+                text += _also_changed(st.collateral)
                 return _emit(dataclasses.replace(st, mode="done", bound=None), "done", now, text)
             missing = [str(g) for g in job.goals if not execution.goals_met((g,), world)]
             return self._replan(st, world, now, f"goal {' '.join(missing)} does not hold",
@@ -293,18 +296,34 @@ class TaskSupervisor(LeafSystem):
 
     def _verify(self, st: SupervisorState, now: float, world: WorldState) -> SupervisorState:
         bound = st.bound
-        wrong = execution.differences(execution.dynamic(bound.expected), world)
+        # The whole table, not only the step's effects: what else did the step move?
+        damage = collateral.after_step(bound.before, bound.expected, world)
+        told = [name for d in damage for name in (d.block, d.renamed) if name]
+        wrong = execution.differences(execution.dynamic(bound.expected), world, ignore=told)
         st = dataclasses.replace(st, world=world, model=_objects(world))
-        if wrong and not st.relooked:
-            return self._look_again(st, now, "; ".join(wrong), "verify")
+        if (wrong or damage) and not st.relooked:
+            return self._look_again(st, now, "; ".join([*wrong, *(d.text for d in damage)]),
+                                    "verify")
+        if damage:
+            st = self._report_damage(st, now, damage)
         if wrong:
             st = _emit(st, "mismatch", now, f"step {st.step_index + 1} {bound.step}: "
                        + "; ".join(wrong), step=st.step_index, data={"differences": wrong})
             return self._replan(st, world, now, "; ".join(wrong))
         st = _emit(st, "verified", now, f"step {st.step_index + 1} verified: {bound.step}",
                    step=st.step_index)
-        return dataclasses.replace(st, step_index=st.step_index + 1, mode="next", bound=None,
-                                   relooked=False)
+        st = dataclasses.replace(st, step_index=st.step_index + 1, mode="next", bound=None,
+                                 relooked=False)
+        job: ExecuteRequest = st.job
+        if damage and job.goals and not execution.goals_met(job.goals, world):
+            return self._replan(st, world, now, "; ".join(d.text for d in damage))
+        return st
+
+    def _report_damage(self, st: SupervisorState, now: float, damage) -> SupervisorState:
+        texts = tuple(d.text for d in damage)
+        st = dataclasses.replace(st, collateral=(*st.collateral, *texts))
+        return _emit(st, "collateral", now, f"step {st.step_index + 1}: " + "; ".join(texts),
+                     step=st.step_index, data={"disturbances": [d.as_dict() for d in damage]})
 
     def _look_again(self, st: SupervisorState, now: float, why: str, resume: str):
         """A surprise is looked at once more a moment later (a block still settling, a
@@ -341,6 +360,7 @@ class TaskSupervisor(LeafSystem):
 
     def _fail(self, st: SupervisorState, now: float, reason: str) -> SupervisorState:
         arm = self._job_arm(st)
+        reason += _also_changed(st.collateral)
         st = dataclasses.replace(st, mode="failed", reason=reason, bound=None, parking=False)
         st = _emit(st, "failed", now, f"failed: {reason}", step=st.step_index)
         if arm is not None and isinstance(st.job, ExecuteRequest):
@@ -391,6 +411,11 @@ def _commanded(st: SupervisorState, arm: str, command, now: float, mode: str):
     commands[ARMS.index(arm)] = command
     return dataclasses.replace(st, commands=tuple(commands), command_count=command.sequence,
                                mode=mode, settle_until=now)
+
+
+def _also_changed(changed: Sequence[str]) -> str:
+    """"done" never hides collateral damage: the final message says what else changed."""
+    return "; but also: " + "; ".join(changed) if changed else ""
 
 
 def _objects(world: WorldState) -> tuple[Landmark, ...]:

@@ -396,7 +396,7 @@ class Workcell:
         steps_done = tuple(e.data.get("step", "") for e in events if e.kind == "step_started")
         return Outcome(st.mode == "done", st.mode, reason, tuple(events),
                        self.time - started_sim, time.perf_counter() - started_wall,
-                       st.replans, steps_done)
+                       st.replans, steps_done, st.collateral)
 
     def resume(self, library: ActionLibrary, goals: Sequence[str]) -> Outcome:
         """Go on after a stop: replan from what the camera sees and execute."""
