@@ -23,6 +23,7 @@ ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 CLAW_CLOSED_OPENING = 0.035
 CLAW_FINGER_TRAVEL = 0.0208
 CLAW_FULL_OPENING = CLAW_CLOSED_OPENING + 2 * CLAW_FINGER_TRAVEL  # 0.0766
+CLAW_HELD_GAP = 0.002  # pads stopped this far short of the command and of closed: a hold
 
 # Suction: the cup seals on a block's flat top (``blocks.TopFace``, read from the block's
 # collision shape; a ridge has none) if its face is within this band of it (m) when
@@ -52,6 +53,13 @@ def claw_finger_targets(opening: float) -> np.ndarray:
     """Finger joint targets (q_l, q_r) for a commanded opening between the pads (m)."""
     q = np.clip((float(opening) - CLAW_CLOSED_OPENING) / 2, 0.0, CLAW_FINGER_TRAVEL)
     return np.array([q, q])
+
+
+def claw_holds(command: float, opening: float) -> bool:
+    """The claw holds something: its pads stopped short of the commanded opening and are
+    apart by more than when closed on nothing."""
+    stopped_at = max(float(command), CLAW_CLOSED_OPENING) + CLAW_HELD_GAP
+    return float(opening) > stopped_at
 
 
 def claw_opening(finger_state) -> tuple[float, float]:
@@ -154,6 +162,7 @@ class ClawDriver(LeafSystem):
     Output ports:
       desired_state (4): to the plant's desired-state input of the claw.
       state_measured (2): [opening m, opening rate m/s].
+      holding (1): 1.0 while the pads are stopped on something (``claw_holds``).
     """
 
     def __init__(self):
@@ -162,6 +171,7 @@ class ClawDriver(LeafSystem):
         self._finger_state = self.DeclareVectorInputPort("finger_state", 4)
         self.DeclareVectorOutputPort("desired_state", 4, self._calc_desired_state)
         self.DeclareVectorOutputPort("state_measured", 2, self._calc_state_measured)
+        self.DeclareVectorOutputPort("holding", 1, self._calc_holding)
 
     def _calc_desired_state(self, context, output: BasicVector):
         q = claw_finger_targets(self._command.Eval(context)[0])
@@ -169,6 +179,10 @@ class ClawDriver(LeafSystem):
 
     def _calc_state_measured(self, context, output: BasicVector):
         output.SetFromVector(claw_opening(self._finger_state.Eval(context)))
+
+    def _calc_holding(self, context, output: BasicVector):
+        opening, _ = claw_opening(self._finger_state.Eval(context))
+        output.SetAtIndex(0, float(claw_holds(self._command.Eval(context)[0], opening)))
 
 
 class SuctionDriver(LeafSystem):

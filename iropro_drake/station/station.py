@@ -18,6 +18,7 @@ Inputs
 Outputs
   ``left_arm.state_measured``, ``right_arm.state_measured`` (14)  q then v.
   ``claw.state_measured`` (2)  [opening m, opening rate m/s].
+  ``claw.holding`` (1)  1.0 while the pads are stopped on something (not closed on air).
   ``suction.holding`` (1)  1.0 while the cup is sealed on an object.
   ``camera.rgb_image`` (ImageRgba8U), ``camera.depth_image`` (ImageDepth32F, metres),
   ``camera.label_image`` (cheat: ImageLabel16I, labels = plant body index),
@@ -211,6 +212,7 @@ def _add_claw_driver(builder, plant) -> None:
     builder.Connect(driver.GetOutputPort("desired_state"), plant.get_desired_state_input_port(claw))
     builder.ExportInput(driver.GetInputPort("command"), "claw.command")
     builder.ExportOutput(driver.GetOutputPort("state_measured"), "claw.state_measured")
+    builder.ExportOutput(driver.GetOutputPort("holding"), "claw.holding")
 
 
 def _add_suction_driver(builder, plant, scenario: Scenario) -> None:

@@ -9,9 +9,11 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from iropro_drake.perception.knowledge import load_types
 from iropro_drake.station.drivers import arm_is_relaxed
 from iropro_drake.station.kinematics import ArmKinematics
-from iropro_drake.teaching.program import Program
+from iropro_drake.teaching.grasp import GRASP_ACTIONS, missed_text
+from iropro_drake.teaching.program import GripperStep, Program
 from iropro_drake.teaching.replay import INITIAL_GRIPPER, plan_joint_move, plan_replay
 from iropro_drake.teaching.trajectory import Limits, Trajectory
 from iropro_drake.world import Landmark
@@ -73,6 +75,7 @@ class _Run:
     trajectory: Trajectory | None = None
     failure: str | None = None
     step_count: int = 0
+    grasp_checks: tuple[float, ...] = ()  # when each grasp of the program is checked
 
     def __deepcopy__(self, memo):
         return self
@@ -88,6 +91,10 @@ class KeyframeTrajectorySource(LeafSystem):
       - ``arm.mode``: 1, the station's arm mode (``ArmMode``); unconnected = HOLD. While
         RELAXED the arm is dragged by hand: the source follows the measured joints, so
         going back to HOLD holds the arm where it was left (no jump).
+      - ``gripper.holding``: 1, the station's ``claw.holding`` / ``suction.holding``;
+        unconnected = not checked. At the end of each grasp (claw close, cup on) it must
+        read 1: otherwise the program stops there, holding, ``failed: the claw closed on
+        nothing: ...`` (which block was where, from the binding's landmarks).
     Output ports:
       - ``arm.desired_state``: 14. Before the first update, the measured state with zero
         velocity; when idle, done or failed, the configuration latched (held still).
@@ -120,8 +127,14 @@ class KeyframeTrajectorySource(LeafSystem):
         self._command = self.DeclareAbstractInputPort("command", AbstractValue.Make(object()))
         self._measured = self.DeclareVectorInputPort("arm.state_measured", 14)
         self._mode = self.DeclareVectorInputPort("arm.mode", 1)
+        self._holding = self.DeclareVectorInputPort("gripper.holding", 1)
+        self._gripper = gripper
         self.DeclareVectorOutputPort("arm.desired_state", 14, self._calc_desired)
-        self.DeclareVectorOutputPort("gripper.command", 1, self._calc_gripper)
+        # From the state and time alone: the station's holding flag depends on it.
+        self.DeclareVectorOutputPort(
+            "gripper.command", 1, self._calc_gripper,
+            prerequisites_of_calc={self.time_ticket(),
+                                   self.abstract_state_ticket(self._run_index)})
         self.DeclareAbstractOutputPort("status", lambda: AbstractValue.Make(""), self._calc_status)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
@@ -149,6 +162,9 @@ class KeyframeTrajectorySource(LeafSystem):
             state.get_mutable_abstract_state(self._run_index).set_value(new_run)
             return
         if run.q_hold is not None and not changed:
+            if run.grasp_checks and now >= run.grasp_checks[0] - 1e-9:
+                state.get_mutable_abstract_state(self._run_index).set_value(
+                    self._check_grasp(context, run, now))
             return
         if run.trajectory is not None:  # start where the last run leaves the arm, no jump
             q_start, gripper_start = run.trajectory.state(now)[0], run.trajectory.gripper(now)
@@ -183,7 +199,22 @@ class KeyframeTrajectorySource(LeafSystem):
         self.last_plan = plan
         if not plan.ok:
             return replace(base, failure=plan.reason)
-        return replace(base, trajectory=plan.trajectory)
+        return replace(base, trajectory=plan.trajectory,
+                       grasp_checks=() if joints else _grasp_times(command.program, plan))
+
+    def _check_grasp(self, context, run: _Run, now: float) -> _Run:
+        """At the end of a grasp: go on if something is held, else stop there, saying why."""
+        run = replace(run, grasp_checks=run.grasp_checks[1:])
+        if not self._holding.HasValue(context) or self._holding.Eval(context)[0] > 0.5:
+            return run
+        q_now, _ = run.trajectory.state(now)
+        tool = self._kinematics.fk(q_now).xyz  # where the grasp was meant (the arm is there)
+        landmarks = list(run.command.binding.values())
+        knowledge = load_types()
+        flat = frozenset(lm.type for lm in landmarks if knowledge.is_flat(lm.type))
+        return replace(run, q_hold=q_now, gripper_hold=run.trajectory.gripper(now),
+                       trajectory=None, grasp_checks=(),
+                       failure=missed_text(self._gripper, tool, landmarks, flat))
 
     # ---- outputs -----------------------------------------------------------------------
     def _run(self, context) -> _Run:
@@ -211,6 +242,15 @@ class KeyframeTrajectorySource(LeafSystem):
     def _calc_status(self, context, output: AbstractValue):
         run = self._run(context)
         output.set_value(status_text(run, context.get_time()))
+
+
+def _grasp_times(program: Program, plan) -> tuple[float, ...]:
+    """The end of each grasping gripper segment (claw close, cup on), in time order."""
+    return tuple(
+        segment.end_time for segment in plan.trajectory.segments
+        if segment.gripper is not None
+        and isinstance(step := program.steps[segment.step_index], GripperStep)
+        and step.action in GRASP_ACTIONS)
 
 
 def status_text(run: _Run, now: float) -> str:

@@ -145,9 +145,11 @@ class SimThread(SimulationLoop):
 
         program = wc.demo.program if wc.demo is not None else None
         out = []
-        for step in program.steps if program else ():
+        marks = wc.demo.marks if wc.demo is not None else {}
+        for index, step in enumerate(program.steps if program else ()):
             if step.kind == "gripper":
-                out.append({"kind": "gripper", "action": step.action})
+                mark = {"mark": marks[index]} if index in marks else {}
+                out.append({"kind": "gripper", "action": step.action, **mark})
             else:
                 anchor = TORSO if step.anchor == TORSO else program.role(step.anchor).taught_on
                 out.append({"kind": "keyframe", "anchor": anchor})
@@ -204,9 +206,10 @@ class SimThread(SimulationLoop):
         def run(wc):
             demo = self._demo()
             self._idle(wc, "action")
-            wc.gripper(action)
-            demo["steps"].append({"kind": "gripper", "action": action})
-            self.publish("demo", f"gripper {action}")
+            missed = wc.gripper(action)
+            demo["steps"].append({"kind": "gripper", "action": action,
+                                  **({"mark": missed} if missed else {})})
+            self.publish("demo", missed or f"gripper {action}")
 
         await self.call(run, f"Gripper {action}")
 

@@ -36,6 +36,7 @@ class DemoRecorder:
     name: str
     before: WorldState
     program: Program = field(init=False)
+    marks: dict[int, str] = field(default_factory=dict)  # step index -> what went wrong
 
     def __post_init__(self):
         self.program = Program(name=_action_name(self.name), arm=self.arm)
@@ -64,14 +65,23 @@ class DemoRecorder:
         self.program = self.program.reanchored(index, landmark or TORSO)
         return SavedPose(index, anchor)
 
-    def add_gripper(self, action: str) -> None:
+    def add_gripper(self, action: str) -> int:
         self.program = self.program.appended(GripperStep(action=action))
+        return len(self.program.steps) - 1
+
+    def mark(self, index: int, text: str) -> None:
+        """Step ``index`` went wrong as ``text`` says (a grasp on nothing): shown with it."""
+        self.marks[index] = text
 
     def set_program(self, program: Program) -> None:
         """Reordered or pruned steps (the GUI's step list)."""
         if program.arm != self.arm:
             raise UserInputError(f"program: recorded with the {self.arm} arm")
+        old = self.program.steps
         self.program = program
+        # A mark stays with its step while that step stays where it was.
+        self.marks = {i: t for i, t in self.marks.items()
+                      if i < len(program.steps) and program.steps[i] == old[i]}
 
     def finish(self, after: WorldState) -> TaughtAction:
         if not self.program.keyframe_indices():

@@ -20,6 +20,7 @@ from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM
 from iropro_drake.workcell.supervisor import TaskSupervisor
 
 GRIPPER_PORT = {"claw": "claw.command", "suction": "suction.command"}
+HOLDING_PORT = {"claw": "claw.holding", "suction": "suction.holding"}
 
 
 def make_workcell_diagram(*, scenario, stocked, supervisor: TaskSupervisor,
@@ -68,3 +69,5 @@ def _add_trajectory_source(builder, station, supervisor, arm: str, kinematics) -
     builder.Connect(split.get_output_port(0), station.GetInputPort(f"{arm}_arm.position"))
     builder.Connect(source.GetOutputPort("gripper.command"),
                     station.GetInputPort(GRIPPER_PORT[gripper]))
+    builder.Connect(station.GetOutputPort(HOLDING_PORT[gripper]),
+                    source.GetInputPort("gripper.holding"))

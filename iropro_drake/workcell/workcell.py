@@ -286,14 +286,26 @@ class Workcell:
             source.GetMyContextFromRoot(self.context))
         return self.kinematics[arm].fk(desired[:7])
 
-    def gripper(self, action: str) -> None:
-        """Claw open/close or suction on/off: done now and recorded in the demo."""
+    def gripper(self, action: str) -> str | None:
+        """Claw open/close or suction on/off: done now and recorded in the demo. A grasp
+        that holds nothing is told at once (a ``grasp_missed`` event) and marked on its
+        step; the words are returned (None when all is well)."""
         arm = self._demo_arm()
-        self._demo.add_gripper(action)
+        index = self._demo.add_gripper(action)
         self._set_mode(arm, relaxed=False)
         program = Program(name="gripper", arm=arm, steps=(GripperStep(action=action),))
-        self._run_motion(lambda seq: MotionRequest(seq, program),
-                         f"the {GRIPPER_OF_ARM[arm]} cannot {action}")
+        seen = {lm.name: lm for lm in self._demo.before.landmarks}  # what the words name
+        self._request(lambda seq: MotionRequest(seq, program, seen))
+        st = self.run_until_idle(MOTION_TIMEOUT_S)
+        if st.busy:
+            self.stop()
+            raise ReachError(f"the {GRIPPER_OF_ARM[arm]} cannot {action}: it did not finish "
+                             f"in {MOTION_TIMEOUT_S:.0f} s")
+        if st.mode != "failed":
+            return None
+        self._demo.mark(index, st.reason)
+        self._emit_local("grasp_missed", st.reason, index=index)
+        return st.reason
 
     def save_pose(self) -> SavedPose:
         """Record a keyframe where the demo arm's tool is (relative to the nearest

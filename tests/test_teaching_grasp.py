@@ -1,0 +1,86 @@
+"""Grasp checks: the claw's gap and the words a user reads when a grasp holds nothing."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
+from workcell_scenes import TABLE_Z
+
+from iropro_drake.paths import DIAGRAMS_DIR
+from iropro_drake.station.drivers import CLAW_CLOSED_OPENING, CLAW_FULL_OPENING, claw_holds
+from iropro_drake.station.kinematics import arm_kinematics_for
+from iropro_drake.station.scenario import load_scenario
+from iropro_drake.teaching.grasp import missed_text
+from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.teaching.source import KeyframeCommand, KeyframeTrajectorySource
+from iropro_drake.world import Landmark, Pose
+
+ROOF = Landmark(name="roof1", type="roof", pose=Pose(xyz=(0.656, 0.25, TABLE_Z + 0.02)),
+                dims=(0.04, 0.11, 0.04))
+TOP = TABLE_Z + 0.04
+
+
+def test_the_claw_holds_only_when_its_pads_stop_on_something():
+    assert claw_holds(0.0, 0.040)  # closed on a 4 cm block
+    assert not claw_holds(0.0, CLAW_CLOSED_OPENING)  # closed on nothing
+    assert not claw_holds(CLAW_FULL_OPENING, CLAW_FULL_OPENING)  # open
+
+
+def test_a_claw_above_the_block_says_how_far_below_the_fingers_it_is():
+    assert (missed_text("claw", (0.656, 0.25, TOP + 0.02), [ROOF])
+            == "the claw closed on nothing: ROOF1 is 2 cm below the fingers")
+
+
+def test_a_grasp_beside_the_block_says_where_it_is():
+    assert (missed_text("claw", (0.656, 0.22, TOP - 0.02), [ROOF])
+            == "the claw closed on nothing: ROOF1 is 3 cm to the left of the fingers")
+    assert (missed_text("suction", (0.656, 0.25, TOP), [ROOF], flat=frozenset({"cube"}))
+            == "the suction cup sealed on nothing: ROOF1 has no flat top for it to seal on")
+    assert missed_text("claw", (0.3, 0.0, 1.0), [ROOF]).endswith("no block is within 15 cm of it")
+
+
+def test_the_source_stops_a_program_whose_grasp_holds_nothing():
+    scenario = load_scenario(DIAGRAMS_DIR / "task8.yaml")
+    kinematics = arm_kinematics_for(scenario, "left")
+    q0 = np.array(scenario.initial_arm_positions["left"])
+    seed = (-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8)
+    down = (np.pi, 0.0, 0.0)
+    program = Program(arm="left", steps=(
+        KeyframeStep(anchor=TORSO, pose=Pose.from_xyz_rpy((0.66, 0.25, -0.05), down), seed=seed),
+        GripperStep(action="close"),
+        KeyframeStep(anchor=TORSO, pose=Pose.from_xyz_rpy((0.66, 0.25, 0.0), down), seed=seed),
+    ))
+    source = KeyframeTrajectorySource(kinematics, gripper="claw")
+    context = source.CreateDefaultContext()
+    source.GetInputPort("arm.state_measured").FixValue(context, np.concatenate([q0, np.zeros(7)]))
+    source.GetInputPort("command").FixValue(
+        context, AbstractValue.Make(KeyframeCommand(program=program, binding={"r": ROOF})))
+    source.GetInputPort("gripper.holding").FixValue(context, [0.0])
+    simulator = Simulator(source, context)
+    simulator.Initialize()
+    plan = source.last_plan
+    grasp_end = next(s.end_time for s in plan.trajectory.segments if s.gripper is not None)
+    simulator.AdvanceTo(grasp_end + 0.02)
+    status = source.GetOutputPort("status").Eval(context)
+    assert status.startswith("failed: the claw closed on nothing: ROOF1 is ")
+    held = source.GetOutputPort("arm.desired_state").Eval(context).copy()
+    simulator.AdvanceTo(plan.trajectory.end_time + 0.1)
+    assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context), held)
+
+
+def test_a_grasp_that_holds_goes_on():
+    scenario = load_scenario(DIAGRAMS_DIR / "task8.yaml")
+    kinematics = arm_kinematics_for(scenario, "left")
+    q0 = np.array(scenario.initial_arm_positions["left"])
+    program = Program(arm="left", steps=(GripperStep(action="close"),))
+    source = KeyframeTrajectorySource(kinematics, gripper="claw")
+    context = source.CreateDefaultContext()
+    source.GetInputPort("arm.state_measured").FixValue(context, np.concatenate([q0, np.zeros(7)]))
+    source.GetInputPort("command").FixValue(context, AbstractValue.Make(
+        KeyframeCommand(program=program)))
+    source.GetInputPort("gripper.holding").FixValue(context, [1.0])
+    simulator = Simulator(source, context)
+    simulator.Initialize()
+    simulator.AdvanceTo(source.last_plan.trajectory.end_time + 0.05)
+    assert source.GetOutputPort("status").Eval(context) == "done"
