@@ -11,6 +11,7 @@ import pytest
 from iropro_drake.paths import DIAGRAMS_DIR
 from iropro_drake.perception.scene import perception_for, scene_truth
 from iropro_drake.planning import edits
+from iropro_drake.planning.hold import is_hold
 from iropro_drake.planning.planner import Solved, Unsolvable, solve
 from iropro_drake.planning.plans import PlanStep, validate_plan
 from iropro_drake.planning.problems import problem_from_world
@@ -50,7 +51,9 @@ def test_study_problem_is_the_perceived_ground_truth_of_its_scene(scenarios, tas
     truth = perception_for(scenario).state(scene_truth(scenario))
     perceived = problem_from_world(truth, task.goals, domain=task.domain)
     assert perceived.object_types == task.problem.object_types
-    statics = {a for a in task.problem.init if not a.predicate.startswith("reaches_")}
+    # The system's own facts (reach, what each gripper holds) are added by the workcell.
+    statics = {a for a in task.problem.init
+               if not (a.predicate.startswith("reaches_") or is_hold(a.predicate))}
     assert perceived.init == statics
 
 

@@ -7,8 +7,9 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 from workcell_scenes import TABLE_Z
 
+from iropro_drake.grippers import CLAW_CLOSED_OPENING, CLAW_FULL_OPENING
 from iropro_drake.paths import DIAGRAMS_DIR
-from iropro_drake.station.drivers import CLAW_CLOSED_OPENING, CLAW_FULL_OPENING, claw_holds
+from iropro_drake.station.drivers import claw_holds
 from iropro_drake.station.kinematics import arm_kinematics_for
 from iropro_drake.station.scenario import load_scenario
 from iropro_drake.teaching.grasp import missed_text

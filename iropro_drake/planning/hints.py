@@ -17,6 +17,7 @@ import dataclasses
 import time
 
 from iropro_drake.planning.edits import state_problems
+from iropro_drake.planning.hold_hints import cannot_hold
 from iropro_drake.planning.model import (
     PDDL_ROOT_TYPE,
     Action,
@@ -327,6 +328,7 @@ def review(domain: Domain, problem: Problem) -> tuple[Hint, ...]:
     if grounding.total() <= MAX_GROUND_ACTIONS:
         reached = relaxed_reachable(grounding, problem.init, domain.actions)
         reach_hints = out_of_reach(domain, problem, grounding, reached)
+        reach_hints += cannot_hold(domain, problem, grounding, reached)
         hints += reach_hints
         hints += _never_applicable(domain, grounding, reached)
         explained = {h.fact for h in (*achiever_hints, *reach_hints)}

@@ -27,8 +27,10 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cache
 
+from iropro_drake.grippers import holdable
 from iropro_drake.perception.knowledge import load_types
 from iropro_drake.planning import edits
+from iropro_drake.planning.hold import HOLD_PREDICATES, hold_facts, with_hold
 from iropro_drake.planning.inference import infer_action
 from iropro_drake.planning.model import Domain, Literal, Problem, TypedName, atom, lit
 from iropro_drake.planning.plans import PlanStep
@@ -95,7 +97,8 @@ def scene_problem(
     blocks = sorted({b for column in stacks.values() for b in column})
     objects = [TypedName(p, POSITION_TYPE) for p in position_names()]
     objects += [TypedName(b, object_type(b)) for b in blocks]
-    init = scene(stacks) | static_facts(blocks) | stack_reach(stacks)
+    holds = hold_facts(holdable(HOLD_PREDICATES, {b: object_type(b) for b in blocks}))
+    init = scene(stacks) | static_facts(blocks) | stack_reach(stacks) | holds
     return Problem(name, "iropro", tuple(objects), init, goals)
 
 
@@ -158,7 +161,7 @@ def study_planning_domain(domain: Domain) -> Domain:
         name: arm for name, arm in ACTION_ARMS.items() if name in {a.name for a in domain.actions}
     }
     anchored = {name: PICK_AND_PLACE_ANCHORS for name in arms}
-    return with_reach(domain, arms, anchored)
+    return with_hold(with_reach(domain, arms, anchored), arms)
 
 
 # The arm each study action was taught with.
@@ -239,7 +242,7 @@ _TASKS = (
         (_on("roof1", "posm"),),
         (_steps("claw_move roof1 posc posm"),),
         Demonstration("claw_move", "left", "roof1", "posm"),
-        (_edit("add_precondition", "move", "(flat ?obj)"),),
+        (),  # no "(flat ?obj)" on move: the system knows the cup cannot hold a roof
     ),
     (
         "stack a ROOF on a CUBE",

@@ -15,22 +15,22 @@ import numpy as np
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from iropro_drake.grippers import (  # the claw's geometry and the cup's pull: one source
+    CLAW_CLOSED_OPENING,
+    CLAW_FINGER_TRAVEL,
+    CLAW_HELD_GAP,
+    SUCTION_MAX_FORCE,
+)
 from iropro_drake.station.blocks import TopFace
 
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 
-# Claw geometry (models/baxter/claw.sdf): opening between the pads = CLOSED + q_l + q_r.
-CLAW_CLOSED_OPENING = 0.035
-CLAW_FINGER_TRAVEL = 0.0208
-CLAW_FULL_OPENING = CLAW_CLOSED_OPENING + 2 * CLAW_FINGER_TRAVEL  # 0.0766
-CLAW_HELD_GAP = 0.002  # pads stopped this far short of the command and of closed: a hold
 
 # Suction: the cup seals on a block's flat top (``blocks.TopFace``, read from the block's
 # collision shape; a ridge has none) if its face is within this band of it (m) when
 # switched on; the seal breaks when the gap grows past SUCTION_BREAK_GAP.
 SUCTION_SEAL_BAND = (-0.008, 0.004)
 SUCTION_BREAK_GAP = 0.008
-SUCTION_MAX_FORCE = 12.0  # N, pulling the sealed surface into the cup
 SUCTION_MAX_TILT = np.radians(25)  # largest angle between the cup's axis and the top's normal
 SUCTION_UPDATE_PERIOD = 0.01
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from iropro_drake.station.drivers import CLAW_FULL_OPENING
+from iropro_drake.grippers import CLAW_FULL_OPENING
 from iropro_drake.station.kinematics import ArmKinematics, wrist_turned
 from iropro_drake.teaching.anchoring import anchor_label, keyframe_target, missing_roles
 from iropro_drake.teaching.program import GripperStep, Program

@@ -14,7 +14,15 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.grippers import GRIPPER_WORDS, block_reason, holdable
 from iropro_drake.planning import edits
+from iropro_drake.planning.hold import (
+    GRIPPER_OF_PREDICATE,
+    HOLD_PREDICATES,
+    hold_facts,
+    is_hold,
+    with_hold,
+)
 from iropro_drake.planning.model import Domain, Literal, ModelError, Problem
 from iropro_drake.planning.plans import PlanStep, apply, bind, ground, unmet
 from iropro_drake.planning.problems import problem_from_world
@@ -68,8 +76,16 @@ def parse_step(text: str) -> PlanStep:
 
 
 def planning_domain(library: ActionLibrary) -> Domain:
-    """The user's domain with the reach facts the system adds to each taught action."""
-    return with_reach(library.domain(), library.arms(), library.anchored())
+    """The user's domain with what the system adds to each taught action: reach, and what
+    its arm's gripper can hold."""
+    reaching = with_reach(library.domain(), library.arms(), library.anchored())
+    return with_hold(reaching, library.arms())
+
+
+def what_grippers_hold(world: WorldState) -> frozenset[Atom]:
+    """Hold facts for the blocks seen, from the grippers' geometry and the block models."""
+    objects = {lm.name: lm.type for lm in world.landmarks if lm.type != POSITION_TYPE}
+    return hold_facts(holdable(HOLD_PREDICATES, objects))
 
 
 def planning_problem(
@@ -83,7 +99,7 @@ def planning_problem(
     """Domain and problem for planning from what the robot sees now."""
     domain = planning_domain(library)
     problem = problem_from_world(world, goals, domain=domain, name=name)
-    init = problem.init | reach_facts(reach)
+    init = problem.init | reach_facts(reach) | what_grippers_hold(world)
     return domain, dataclasses.replace(problem, init=frozenset(init))
 
 
@@ -127,6 +143,14 @@ def bind_step(
         where = ", ".join(ground(m.atom, binding).args[0] for m in out_of_reach)
         raise StepError(f"{step}: the {arm} arm cannot reach {where} with its gripper "
                         "pointing down")
+    cannot = [m for m in missing if is_hold(m.atom.predicate)]
+    if cannot:
+        gripper = GRIPPER_OF_PREDICATE[cannot[0].atom.predicate]
+        block = ground(cannot[0].atom, binding).args[0]
+        kinds = {lm.name: lm.type for lm in world.landmarks}
+        why = block_reason(gripper, kinds.get(block, "")) or "it does not fit"
+        raise StepError(f"{step}: {GRIPPER_WORDS[gripper]} cannot hold "
+                        f"{block.upper()}: {why}")
     if missing:
         said = ", ".join(str(Literal(ground(m.atom, binding), m.positive)) for m in missing)
         raise StepError(f"{step}: {said} does not hold now")

@@ -5,15 +5,17 @@
     obj position - element
     base cube roof - obj)
   (:predicates
+    (claw_can_hold ?o - obj)
     (clear ?x - element)
     (flat ?x - element)
     (on ?x ?y - element)
     (reaches_left ?e - element)
     (reaches_right ?e - element)
     (stackable ?x ?y - element)
+    (suction_can_hold ?o - obj)
     (thin ?x - element))
   ; program: move
   (:action move
     :parameters (?obj - base ?from ?to - position)
-    :precondition (and (clear ?to) (on ?obj ?from) (reaches_right ?obj) (reaches_right ?to))
+    :precondition (and (clear ?to) (on ?obj ?from) (reaches_right ?obj) (reaches_right ?to) (suction_can_hold ?obj))
     :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)) (when (reaches_left ?to) (reaches_left ?obj)) (when (reaches_right ?to) (reaches_right ?obj)) (when (not (reaches_left ?to)) (not (reaches_left ?obj))) (when (not (reaches_right ?to)) (not (reaches_right ?obj))))))

@@ -2,6 +2,7 @@
   (:domain iropro)
   (:objects base1 - base posa posb posc posm - position)
   (:init
+    (claw_can_hold base1)
     (clear base1)
     (clear posa)
     (clear posb)
@@ -24,5 +25,6 @@
     (stackable base1 posa)
     (stackable base1 posb)
     (stackable base1 posc)
-    (stackable base1 posm))
+    (stackable base1 posm)
+    (suction_can_hold base1))
   (:goal (on base1 posm)))

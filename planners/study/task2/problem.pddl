@@ -2,6 +2,8 @@
   (:domain iropro)
   (:objects base1 - base cube1 - cube posa posb posc posm - position)
   (:init
+    (claw_can_hold base1)
+    (claw_can_hold cube1)
     (clear base1)
     (clear cube1)
     (clear posa)
@@ -34,5 +36,7 @@
     (stackable cube1 posb)
     (stackable cube1 posc)
     (stackable cube1 posm)
+    (suction_can_hold base1)
+    (suction_can_hold cube1)
     (thin cube1))
   (:goal (on base1 posa)))

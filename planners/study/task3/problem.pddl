@@ -2,6 +2,9 @@
   (:domain iropro)
   (:objects base1 base2 - base posa posb posc posm - position roof1 - roof)
   (:init
+    (claw_can_hold base1)
+    (claw_can_hold base2)
+    (claw_can_hold roof1)
     (clear base1)
     (clear base2)
     (clear posm)
@@ -43,5 +46,7 @@
     (stackable roof1 posb)
     (stackable roof1 posc)
     (stackable roof1 posm)
+    (suction_can_hold base1)
+    (suction_can_hold base2)
     (thin roof1))
   (:goal (and (on base1 posa) (on base2 posb))))

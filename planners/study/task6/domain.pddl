@@ -5,20 +5,22 @@
     obj position - element
     base cube roof - obj)
   (:predicates
+    (claw_can_hold ?o - obj)
     (clear ?x - element)
     (flat ?x - element)
     (on ?x ?y - element)
     (reaches_left ?e - element)
     (reaches_right ?e - element)
     (stackable ?x ?y - element)
+    (suction_can_hold ?o - obj)
     (thin ?x - element))
   ; program: claw_move
   (:action claw_move
     :parameters (?obj - roof ?from ?to - position)
-    :precondition (and (clear ?to) (on ?obj ?from) (reaches_left ?obj) (reaches_left ?to))
+    :precondition (and (claw_can_hold ?obj) (clear ?to) (on ?obj ?from) (reaches_left ?obj) (reaches_left ?to))
     :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)) (when (reaches_left ?to) (reaches_left ?obj)) (when (reaches_right ?to) (reaches_right ?obj)) (when (not (reaches_left ?to)) (not (reaches_left ?obj))) (when (not (reaches_right ?to)) (not (reaches_right ?obj)))))
   ; program: move
   (:action move
     :parameters (?obj - obj ?from ?to - element)
-    :precondition (and (clear ?obj) (clear ?to) (flat ?obj) (on ?obj ?from) (reaches_right ?obj) (reaches_right ?to) (stackable ?obj ?to))
+    :precondition (and (clear ?obj) (clear ?to) (on ?obj ?from) (reaches_right ?obj) (reaches_right ?to) (stackable ?obj ?to) (suction_can_hold ?obj))
     :effect (and (clear ?from) (on ?obj ?to) (not (clear ?to)) (not (on ?obj ?from)) (when (reaches_left ?to) (reaches_left ?obj)) (when (reaches_right ?to) (reaches_right ?obj)) (when (not (reaches_left ?to)) (not (reaches_left ?obj))) (when (not (reaches_right ?to)) (not (reaches_right ?obj))))))

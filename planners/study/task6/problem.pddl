@@ -2,6 +2,8 @@
   (:domain iropro)
   (:objects base1 - base posa posb posc posm - position roof1 - roof)
   (:init
+    (claw_can_hold base1)
+    (claw_can_hold roof1)
     (clear base1)
     (clear posa)
     (clear posm)
@@ -33,5 +35,6 @@
     (stackable roof1 posb)
     (stackable roof1 posc)
     (stackable roof1 posm)
+    (suction_can_hold base1)
     (thin roof1))
   (:goal (on roof1 posm)))

@@ -2,6 +2,8 @@
   (:domain iropro)
   (:objects cube1 - cube posa posb posc posm - position roof1 - roof)
   (:init
+    (claw_can_hold cube1)
+    (claw_can_hold roof1)
     (clear cube1)
     (clear posa)
     (clear posb)
@@ -33,6 +35,7 @@
     (stackable roof1 posb)
     (stackable roof1 posc)
     (stackable roof1 posm)
+    (suction_can_hold cube1)
     (thin cube1)
     (thin roof1))
   (:goal (on roof1 cube1)))

@@ -2,6 +2,9 @@
   (:domain iropro)
   (:objects base1 - base cube1 - cube posa posb posc posm - position roof1 - roof)
   (:init
+    (claw_can_hold base1)
+    (claw_can_hold cube1)
+    (claw_can_hold roof1)
     (clear base1)
     (clear cube1)
     (clear posm)
@@ -42,6 +45,8 @@
     (stackable roof1 posb)
     (stackable roof1 posc)
     (stackable roof1 posm)
+    (suction_can_hold base1)
+    (suction_can_hold cube1)
     (thin cube1)
     (thin roof1))
   (:goal (and (on cube1 base1) (on roof1 cube1))))
