@@ -10,16 +10,23 @@ is relative to.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from iropro_drake.grippers import CLAW_FULL_OPENING
 from iropro_drake.station.kinematics import ArmKinematics, wrist_turned
-from iropro_drake.teaching.anchoring import anchor_label, keyframe_target, missing_roles
+from iropro_drake.teaching.anchoring import (
+    anchor_label,
+    held_roles,
+    keyframe_target,
+    missing_roles,
+)
 from iropro_drake.teaching.program import GripperStep, Program
 from iropro_drake.teaching.trajectory import JointPath, Limits, Trajectory, segment_duration
+from iropro_drake.teaching.transfer import SAMPLES as TRANSFER_SAMPLES
+from iropro_drake.teaching.transfer import Sweep, first_hit, safe_height
 from iropro_drake.world import Landmark, Pose
 
 CLAW_OPEN_M = CLAW_FULL_OPENING
@@ -146,15 +153,19 @@ def plan_replay(
     limits: Limits | None = None,
     start_time: float = 0.0,
     gripper_start: float | None = None,
+    obstacles: Sequence[Landmark] = (),
 ) -> ReplayPlan:
     """Plan with one turn of the tool for every keyframe (a held block is never spun),
-    trying each turn the gripper allows; failing that, the keyframes' turns may differ."""
+    trying each turn the gripper allows; failing that, the keyframes' turns may differ.
+    Transfers between keyframes keep the tool and its load clear of ``obstacles`` (the
+    blocks seen now)."""
     started = time.perf_counter()
     all_turns = list(TOOL_TURNS[program.gripper])
     first = None
     for turns in [*([t] for t in all_turns), all_turns]:
         plan = _plan_replay(program, binding, q_start, kinematics, turns, limits=limits,
-                            start_time=start_time, gripper_start=gripper_start)
+                            start_time=start_time, gripper_start=gripper_start,
+                            obstacles=obstacles)
         first = first or plan
         if plan.ok:
             break
@@ -165,7 +176,7 @@ def plan_replay(
 
 
 def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_time,
-                 gripper_start):
+                 gripper_start, obstacles):
     limits = limits or default_limits(kinematics)
     gripper_start = INITIAL_GRIPPER[program.gripper] if gripper_start is None else gripper_start
     if program.arm != kinematics.arm:
@@ -207,9 +218,62 @@ def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_
                 np.subtract(kinematics.fk(q_prev).xyz, target.xyz)))
             duration = segment_duration(path, limits, cartesian_length=length)
         else:
-            path = JointPath(np.vstack([q_prev, q_goal]))
+            legs = _transfer(kinematics, q_prev, q_goal, _clear_of(program, index, binding,
+                                                                   obstacles))
+            if isinstance(legs, str):
+                return ReplayPlan(None, f"{label}: {legs}", plan.ik_seconds)
+            for path in legs[:-1]:
+                plan.trajectory.append_path(path, segment_duration(path, limits), index)
+            path = legs[-1]
             duration = segment_duration(path, limits)
         plan.trajectory.append_path(path, duration, index)
         plan.keyframe_q[index] = path.end
         q_prev, first = path.end, False
     return plan
+
+
+def _clear_of(program: Program, index: int, binding: Mapping[str, Landmark],
+              obstacles: Sequence[Landmark]) -> tuple[list[Landmark], Sweep]:
+    """The boxes a transfer into keyframe ``index`` keeps clear of (all seen but the
+    block in the gripper) and what sweeps with the tool."""
+    held_role = held_roles(program).get(index)
+    held = binding.get(held_role) if held_role else None
+    others = [lm for lm in obstacles if held is None or lm.name != held.name]
+    return others, Sweep.holding(held)
+
+
+def _transfer(kinematics: ArmKinematics, q_start: np.ndarray, q_end: np.ndarray,
+              clear_of: tuple[list[Landmark], Sweep]) -> list[JointPath] | str:
+    """The joint-space move between two keyframes when the tool and its load keep clear
+    of the boxes on the way; else up, over at a safe height and down (straight lines),
+    or why not."""
+    obstacles, sweep = clear_of
+    direct = JointPath(np.vstack([q_start, q_end]))
+    hit = first_hit(_tool_points(kinematics, direct), obstacles, sweep)
+    if hit is None:
+        return [direct]
+    X0, X1 = kinematics.fk(q_start), kinematics.fk(q_end)
+    z = safe_height(X0.xyz, X1.xyz, obstacles, sweep)
+    q_up = kinematics.solve(_at_height(X0, z), q_start)
+    q_over = kinematics.solve(_at_height(X1, z), q_end)
+    if not (q_up.ok and q_over.ok):
+        return f"the way there passes through {hit.name.upper()} and the arm cannot go over it"
+    legs = [straight_path(kinematics, q_start, q_up.q)]
+    over = JointPath(np.vstack([q_up.q, q_over.q]))
+    if first_hit(_tool_points(kinematics, over), obstacles, sweep) is not None:
+        over = straight_path(kinematics, q_up.q, q_over.q)
+    legs += [over, straight_path(kinematics, q_over.q, q_end)]
+    if any(leg is None for leg in legs):
+        return f"the way over {hit.name.upper()} has no straight-line path within joint limits"
+    return legs
+
+
+def _tool_points(kinematics: ArmKinematics, path: JointPath) -> list:
+    """The tool tip along ``path``, its ends left out (they are the keyframes as taught)."""
+    return [kinematics.fk(path.value(s)[0]).xyz
+            for s in np.linspace(0.0, 1.0, TRANSFER_SAMPLES)[1:-1]]
+
+
+def _at_height(X: Pose, z: float) -> Pose:
+    x, y, _ = X.xyz
+    return Pose(xyz=(x, y, z), quat_wxyz=X.quat_wxyz)

@@ -30,6 +30,7 @@ class KeyframeCommand:
     binding: Mapping[str, Landmark] = field(default_factory=dict)
     arm: str = ""
     sequence: int = 0
+    obstacles: tuple[Landmark, ...] = ()  # blocks seen now: transfers keep clear of them
 
     def __post_init__(self):
         if not self.arm:
@@ -195,6 +196,7 @@ class KeyframeTrajectorySource(LeafSystem):
             plan = plan_replay(
                 command.program, command.binding, q_start, self._kinematics,
                 limits=self._limits, start_time=now, gripper_start=gripper_start,
+                obstacles=command.obstacles,
             )
         self.last_plan = plan
         if not plan.ok:

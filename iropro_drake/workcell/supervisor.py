@@ -292,7 +292,8 @@ class TaskSupervisor(LeafSystem):
                                  relooked=False)
         st = _emit(st, "step_started", now, f"step {st.step_index + 1} of {len(st.steps)}: "
                    f"{step}", step=st.step_index, data={"step": step.to_pddl()})
-        return self._send(st, bound.taught.program, bound.roles, now)
+        return self._send(st, bound.taught.program, bound.roles, now,
+                          obstacles=_objects(world))
 
     def _verify(self, st: SupervisorState, now: float, world: WorldState) -> SupervisorState:
         bound = st.bound
@@ -381,9 +382,9 @@ class TaskSupervisor(LeafSystem):
             return st.job.arm
         return None
 
-    def _send(self, st, program: Program, binding, now, mode: str = "moving"):
+    def _send(self, st, program: Program, binding, now, mode: str = "moving", obstacles=()):
         command = KeyframeCommand(program=program, binding=dict(binding),
-                                  sequence=st.command_count + 1)
+                                  sequence=st.command_count + 1, obstacles=tuple(obstacles))
         return _commanded(st, program.arm, command, now, mode)
 
     def _send_park(self, st, arm: str, now, mode: str = "moving"):
