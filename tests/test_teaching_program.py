@@ -139,3 +139,15 @@ def test_quintic_segment_within_limits():
         assert np.allclose(q[0], q0) and np.allclose(q[-1], q1)
         assert np.max(np.abs(v)) > 0.5 * limits.max_velocity()[0]  # not needlessly slow
     assert quintic(0.5)[0] == pytest.approx(0.5)
+
+
+def test_a_grasp_low_on_a_block_is_relative_to_the_block_not_the_position_under_it():
+    # The claw's tips 1 cm above the table around a ROOF on C: nearer C's centre than the
+    # roof's, but the gripper is around the roof (the user saw "relative to position C").
+    roof = Landmark(name="roof1", type="roof", pose=Pose(xyz=(0.656, 0.25, TABLE_Z + 0.025)),
+                    dims=(0.04, 0.067, 0.05))
+    posc = Landmark(name="posc", type="position", pose=Pose(xyz=(0.656, 0.25, TABLE_Z)),
+                    dims=(0.05, 0.05, 0.001))
+    assert nearest_landmark((0.656, 0.25, TABLE_Z + 0.01), [posc, roof]).name == "roof1"
+    assert nearest_landmark((0.656, 0.25, TABLE_Z + 0.06), [posc, roof]).name == "roof1"
+    assert nearest_landmark((0.656, 0.33, TABLE_Z + 0.01), [posc, roof]).name == "posc"

@@ -25,13 +25,30 @@ GRIPPING = ("close", "on")
 def nearest_landmark(
     p_WG: Sequence[float], landmarks: Sequence[Landmark], radius: float = ANCHOR_RADIUS_M
 ) -> Landmark | None:
-    """The landmark whose box centre is nearest to ``p_WG`` if within ``radius``."""
+    """The block the gripper is around or on (``p_WG`` over its footprint, between its
+    bottom and just above its top; the topmost), else the landmark whose box centre is
+    nearest to ``p_WG`` if within ``radius``: a grasp low on a block standing on a
+    position is relative to the block, not the position."""
+    around = [lm for lm in landmarks if lm.type != POSITION_TYPE and _gripping(p_WG, lm)]
+    if around:
+        return max(around, key=lambda lm: lm.pose.xyz[2])
     best, best_distance = None, radius
     for landmark in landmarks:
         distance = float(np.linalg.norm(np.subtract(landmark.pose.xyz, p_WG)))
         if distance <= best_distance:
             best, best_distance = landmark, distance
     return best
+
+
+GRIP_ABOVE_TOP_M = 0.02  # a tool tip this far over a block's top is still on it
+GRIP_SIDE_M = 0.01  # beyond the block's footprint, in xy
+
+
+def _gripping(p_WG: Sequence[float], block: Landmark) -> bool:
+    offset = block.pose.rotation().T @ np.subtract(p_WG, block.pose.xyz)
+    half = np.asarray(block.dims) / 2.0
+    within = np.all(np.abs(offset[:2]) <= half[:2] + GRIP_SIDE_M)
+    return bool(within and -half[2] <= offset[2] <= half[2] + GRIP_ABOVE_TOP_M)
 
 
 def anchor_pose_for(role_type: str, landmark: Landmark) -> Pose:
