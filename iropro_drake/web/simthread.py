@@ -152,7 +152,8 @@ class SimThread(SimulationLoop):
                 out.append({"kind": "gripper", "action": step.action, **mark})
             else:
                 anchor = TORSO if step.anchor == TORSO else program.role(step.anchor).taught_on
-                out.append({"kind": "keyframe", "anchor": anchor})
+                mark = {"mark": marks[index]} if index in marks else {}
+                out.append({"kind": "keyframe", "anchor": anchor, **mark})
         return out
 
     async def demo_steps(self) -> list[dict]:

@@ -15,8 +15,9 @@ import numpy as np
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
-from iropro_drake.teaching.anchoring import nearest_landmark
+from iropro_drake.teaching.anchoring import held_roles, nearest_landmark
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.teaching.transfer import Sweep, first_hit
 from iropro_drake.vocabulary import POSITION_TYPE
 from iropro_drake.workcell.taught import ActionModel, TaughtAction
 from iropro_drake.world import Landmark, Pose, WorldState
@@ -58,6 +59,47 @@ class DemoRecorder:
         step = KeyframeStep(anchor=role, pose=X_WA.inverse() @ X_WG, seed=tuple(q.tolist()))
         self.program = program.appended(step)
         return SavedPose(len(self.program.steps) - 1, landmark.name if landmark else TORSO)
+
+    def collision(self, index: int, X_WG: Pose) -> str | None:
+        """What keyframe ``index`` at ``X_WG`` puts the tool (and the block it holds) into,
+        in words, or None: a block seen at the start other than the one the pose is
+        relative to, what that stands on, and the blocks held so far."""
+        step = self.program.steps[index]
+        held = held_roles(self.program).get(index)
+        load = self.program.role(held).taught_landmark() if held else None
+        sweep = Sweep.holding(load)
+        if load is not None:  # the load reaches as far below the tool as it was gripped
+            sweep = Sweep(self._grip_depth(held, index, load), sweep.radius)
+        spared = set(self._held_so_far(index))
+        anchor = None if step.anchor == TORSO else self.program.role(step.anchor).taught_landmark()
+        if anchor is not None and _meant_for(anchor, X_WG, sweep):
+            spared |= _stack_under(anchor.name, self.before)
+        boxes = [lm for lm in self.landmarks
+                 if lm.type != POSITION_TYPE and lm.name not in spared]
+        hit = first_hit([X_WG.xyz], boxes, sweep)
+        if hit is None:
+            return None
+        what = "the gripper and the block it holds" if load else "the gripper"
+        return (f"pose {self.program.keyframe_number(index)} puts {what} into "
+                f"{hit.name.upper()}: the arm would push it there; move clear of it and save "
+                "the pose again (or delete this one)")
+
+    def _grip_depth(self, role: str, index: int, load: Landmark) -> float:
+        """How far below the tool the held block reaches: from the keyframe it was
+        gripped at (the last one before the grip)."""
+        roles = held_roles(self.program)
+        gripped = min(i for i, r in roles.items() if r == role and i <= index)
+        before = [i for i in self.program.keyframe_indices() if i < gripped]
+        if not before:
+            return float(load.dims[2])
+        step = self.program.steps[before[-1]]
+        X_WA = self.program.anchor_taught_pose(step.anchor)
+        bottom = load.pose.xyz[2] - load.dims[2] / 2.0
+        return max(0.0, (X_WA @ step.pose).xyz[2] - bottom)
+
+    def _held_so_far(self, index: int) -> list[str]:
+        roles = {r for i, r in held_roles(self.program).items() if r and i <= index}
+        return [self.program.role(r).taught_on for r in roles]
 
     def reanchor(self, index: int, anchor: str) -> SavedPose:
         """Express keyframe ``index`` relative to another landmark (or "torso")."""
@@ -118,6 +160,29 @@ class DemoRecorder:
                 if np.linalg.norm(gap) <= START_POSITION_RADIUS_M:
                     program, _ = program.with_landmark_role(position)
         return program
+
+
+PLACE_ABOVE_M = 0.02  # a held block's bottom this near over a block's top is put on it
+
+
+def _meant_for(block: Landmark, X_WG: Pose, sweep: Sweep) -> bool:
+    """A pose meant to touch ``block``: a grasp (empty gripper around or on it) or a
+    place (the held block's bottom just over its top)."""
+    if not sweep.held_below:
+        return block.type != POSITION_TYPE
+    foot = X_WG.xyz[2] - sweep.held_below
+    top = block.pose.xyz[2] + block.dims[2] / 2.0
+    return -PLACE_ABOVE_M <= foot - top <= PLACE_ABOVE_M
+
+
+def _stack_under(name: str, world: WorldState) -> set[str]:
+    """``name`` and everything it stands on, down to the table."""
+    below = {a.args[0]: a.args[1] for a in world.atoms if a.predicate == "on" and len(a.args) == 2}
+    found = {name}
+    while name in below and below[name] not in found:
+        name = below[name]
+        found.add(name)
+    return found
 
 
 def _unbound_anchors_to_torso(program: Program, bound_roles: set[str]) -> Program:

@@ -312,9 +312,14 @@ class Workcell:
         landmark within 0.4 m, else to the robot)."""
         arm = self._demo_arm()
         q = self.joint_positions(arm)
-        saved = self._demo.add_keyframe(self.kinematics[arm].fk(q), q)
+        X_WG = self.kinematics[arm].fk(q)
+        saved = self._demo.add_keyframe(X_WG, q)
         self._emit_local("pose_saved", f"pose {saved.index + 1} saved relative to "
                          f"{saved.anchor}", index=saved.index, anchor=saved.anchor)
+        collides = self._demo.collision(saved.index, X_WG)
+        if collides:  # a demonstration that swept through a block: said now, step marked
+            self._demo.mark(saved.index, collides)
+            self._emit_local("pose_collides", collides, index=saved.index)
         return saved
 
     def finish_demo(self) -> TaughtAction:
