@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from workcell_scenes import POSITIONS, TABLE_Z, Q, base_on, down, world
 
-from iropro_drake.workcell.demo import DemoRecorder
+from iropro_drake.teaching.demo import DemoRecorder
 
 TOP = TABLE_Z + 0.04  # a base's top
 
