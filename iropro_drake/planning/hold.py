@@ -16,17 +16,8 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Iterable, Mapping
 
-from iropro_drake.planning.model import (
-    PDDL_ROOT_TYPE,
-    Action,
-    Domain,
-    Literal,
-    ModelError,
-    PredicateSignature,
-    TypedName,
-    atom,
-    is_variable,
-)
+from iropro_drake.planning.model import Action, Domain, Literal, atom, is_variable
+from iropro_drake.planning.system_facts import declared, predicate_for, unary_facts
 from iropro_drake.vocabulary import ELEMENT_TYPE, GRIPPER_OF_ARM, OBJECT_TYPE
 from iropro_drake.world import Atom
 
@@ -40,29 +31,11 @@ def is_hold(predicate: str) -> bool:
 
 def hold_facts(holdable: Mapping[str, Iterable[str]]) -> frozenset[Atom]:
     """``{"claw": ["roof1"], ...}`` -> {(claw_can_hold roof1), ...}."""
-    facts = set()
-    for gripper, objects in holdable.items():
-        predicate = _predicate(gripper)
-        facts.update(atom(predicate, name.lower()) for name in objects)
-    return frozenset(facts)
-
-
-def _predicate(gripper: str) -> str:
-    try:
-        return HOLD_PREDICATES[gripper]
-    except KeyError:
-        known = ", ".join(HOLD_PREDICATES)
-        raise ModelError("unknown-gripper", f"unknown gripper {gripper!r} ({known})") from None
+    return unary_facts(HOLD_PREDICATES, holdable, "gripper")
 
 
 def _declared(domain: Domain) -> Domain:
-    missing = [p for p in HOLD_PREDICATES.values() if p not in domain.predicate_table]
-    if not missing:
-        return domain
-    type_name = next((t for t in (OBJECT_TYPE, ELEMENT_TYPE) if t in domain.types),
-                     PDDL_ROOT_TYPE)
-    added = tuple(PredicateSignature(p, (TypedName("?o", type_name),)) for p in missing)
-    return dataclasses.replace(domain, predicates=(*domain.predicates, *added))
+    return declared(domain, HOLD_PREDICATES.values(), "?o", (OBJECT_TYPE, ELEMENT_TYPE))
 
 
 def moved_parameters(action: Action) -> list[str]:
@@ -78,7 +51,7 @@ def with_hold(domain: Domain, arms: Mapping[str, str]) -> Domain:
     domain = _declared(domain)
     for name, arm in sorted(arms.items()):
         action = domain.action(name)
-        predicate = _predicate(GRIPPER_OF_ARM.get(arm, arm))
+        predicate = predicate_for(HOLD_PREDICATES, GRIPPER_OF_ARM.get(arm, arm), "gripper")
         needed = [Literal(atom(predicate, v)) for v in moved_parameters(action)]
         new_pre = tuple(dict.fromkeys((*action.preconditions, *needed)))
         new = dataclasses.replace(action, preconditions=new_pre)

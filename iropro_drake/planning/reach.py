@@ -19,18 +19,9 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Iterable, Mapping
 
-from iropro_drake.planning.model import (
-    PDDL_ROOT_TYPE,
-    Action,
-    ConditionalEffect,
-    Domain,
-    Literal,
-    ModelError,
-    PredicateSignature,
-    TypedName,
-    atom,
-)
-from iropro_drake.vocabulary import ARMS, ELEMENT_TYPE
+from iropro_drake.planning.model import Action, ConditionalEffect, Domain, Literal, atom
+from iropro_drake.planning.system_facts import declared, predicate_for, unary_facts
+from iropro_drake.vocabulary import ELEMENT_TYPE
 from iropro_drake.world import Atom
 
 REACH_PREDICATES = {"left": "reaches_left", "right": "reaches_right"}
@@ -43,28 +34,16 @@ def is_reach(predicate: str) -> bool:
 
 def reach_facts(reach: Mapping[str, Iterable[str]]) -> frozenset[Atom]:
     """``{"left": ["posb", "posc"], ...}`` -> {(reaches_left posb), (reaches_left posc), ...}."""
-    facts = set()
-    for arm, landmarks in reach.items():
-        predicate = _predicate(arm)
-        facts.update(atom(predicate, name.lower()) for name in landmarks)
-    return frozenset(facts)
+    return unary_facts(REACH_PREDICATES, reach, "arm")
 
 
 def _predicate(arm: str) -> str:
-    try:
-        return REACH_PREDICATES[arm]
-    except KeyError:
-        raise ModelError("unknown-arm", f"unknown arm {arm!r} (arms: {', '.join(ARMS)})") from None
+    return predicate_for(REACH_PREDICATES, arm, "arm")
 
 
 def _declared(domain: Domain) -> Domain:
     """The domain with both reach predicates declared (over ELEMENT where it exists)."""
-    missing = [p for p in REACH_PREDICATES.values() if p not in domain.predicate_table]
-    if not missing:
-        return domain
-    type_name = ELEMENT_TYPE if ELEMENT_TYPE in domain.types else PDDL_ROOT_TYPE
-    added = tuple(PredicateSignature(p, (TypedName("?e", type_name),)) for p in missing)
-    return dataclasses.replace(domain, predicates=(*domain.predicates, *added))
+    return declared(domain, REACH_PREDICATES.values(), "?e", (ELEMENT_TYPE,))
 
 
 def _reach_effects(action: Action) -> set[ConditionalEffect]:
