@@ -55,3 +55,11 @@ def test_the_hint_names_the_gripper_that_cannot_hold_the_block_and_the_one_that_
     assert messages == [
         "'ROOF1 is on position M' cannot be reached: the suction cup cannot hold ROOF1: its "
         "top has a ridge, no flat face for the cup to seal on; only the claw can."]
+
+
+def test_hold_facts_read_as_sentences():
+    from iropro_drake.planning.words import say
+
+    assert say(lit("suction_can_hold", "roof1", positive=False)) == (
+        "the suction cup cannot hold ROOF1")
+    assert say(atom("claw_can_hold", "roof1")) == "the claw can hold ROOF1"
