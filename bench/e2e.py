@@ -31,6 +31,7 @@ import time
 import numpy as np
 
 from iropro_drake.planning.study import study_tasks
+from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.workcell.study_session import run_study, solve_task
 from iropro_drake.workcell.workcell import Workcell
 from iropro_drake.world import Pose
@@ -166,7 +167,7 @@ def crowd_run(workcell, library, low_action, rng) -> list[dict]:
     workcell.place("base1", Pose.from_xyz_rpy(
         (c[0] + t * (m[0] - c[0]), c[1] + t * (m[1] - c[1]), base.xyz[2]),
         (0.0, 0.0, np.pi / 2 + rng.uniform(-0.3, 0.3))))
-    workcell.replay(low_action)
+    workcell.replay(ActionLibrary(actions=(low_action,)), low_action.name)
     watch.close()
     workcell.unsubscribe(watch)
     return watch.steps

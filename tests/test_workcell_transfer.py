@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from iropro_drake.station.kinematics import tool_down_pose
+from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.workcell.scripted import SUCTION_PRESS_M
 from iropro_drake.world import Pose
 
@@ -43,7 +44,7 @@ def test_a_low_transfer_replayed_over_a_standing_block_leaves_it_standing(workce
                                (0.0, 0.0, np.pi / 2))  # halfway, its long side across the way
     workcell.place("base1", across)
     before = workcell.true_pose("base1")
-    outcome = workcell.replay(taught)
+    outcome = workcell.replay(ActionLibrary(actions=(taught,)), taught.name)
     after = workcell.true_pose("base1")
     assert outcome.ok, (taught.signature(), outcome.reason)
     assert outcome.collateral == ()
