@@ -11,8 +11,8 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
 from iropro_drake.station.kinematics import tool_down_pose
 from iropro_drake.vocabulary import GRIPPER_OF_ARM
-from iropro_drake.workcell.execution import replay_step
 from iropro_drake.workcell.results import ReachError
+from iropro_drake.workcell.supervisor import MotionRequest
 
 C = (0.656, 0.25)
 
@@ -115,19 +115,30 @@ def test_stop_halts_within_half_a_second_and_resume_replans(workcell, study):
 
 
 def test_a_replay_is_done_only_when_the_camera_sees_it(workcell, study):
-    """The suction cup cannot hold a ROOF: the motion runs, but the replay fails and says
-    where the roof is."""
     _, library, _, _ = study
-    world = workcell.reset("task7")
-    unchecked = library.remove_precondition("move", "(flat ?obj)")
-    step = replay_step(unchecked.action("move"), {"obj": "roof1", "from": "posc", "to": "posb"},
-                       world)
-    assert step.args == ("roof1", "posc", "posb")
-    outcome = workcell.replay(unchecked, "move", {"obj": "roof1", "from": "posc", "to": "posb"})
-    assert not outcome.ok and outcome.status == "failed"
-    assert "roof1 is on posc, but it should be on posb" in outcome.reason
+    workcell.reset("task7")
     done = workcell.replay(library, "move", {"obj": "cube1", "from": "posm", "to": "posb"})
     assert done.ok and done.status == "done"
+
+
+def test_the_cup_is_never_sent_to_a_roof_and_the_physics_refuses_it_too(workcell, study):
+    """What the suction cup can hold is system knowledge (no "(flat ?obj)" edit): the
+    step is refused with why, nothing moves; sent to the arm anyway, the cup does not
+    seal on the ridge and the grasp check says so."""
+    _, library, _, _ = study
+    world = workcell.reset("task7")
+    roof = workcell.true_pose("roof1")
+    chosen = {"obj": "roof1", "from": "posc", "to": "posb"}
+    outcome = workcell.replay(library, "move", chosen)
+    assert not outcome.ok and outcome.status == "failed"
+    assert "the suction cup cannot hold ROOF1: its top has a ridge" in outcome.reason
+    assert np.allclose(workcell.true_pose("roof1").xyz, roof.xyz, atol=0.005)
+    move = library.action("move")
+    roles = {role: world.landmark(chosen[p.lstrip("?")]) for p, role in move.roles.items()}
+    with pytest.raises(ReachError, match="the suction cup sealed on nothing: ROOF1 has no "
+                       "flat top"):
+        workcell._run_motion(lambda seq: MotionRequest(seq, move.program, roles), "cup")
+    assert np.linalg.norm(np.subtract(workcell.true_pose("roof1").xyz[:2], roof.xyz[:2])) < 0.02
 
 
 def test_between_steps_each_arm_waits_where_the_camera_cannot_see_it(workcell, study):

@@ -40,8 +40,9 @@ def test_the_demonstrations_were_inferred_from_the_camera(study):
     # Task 1 taught move on a BASE from C to B; later tasks widened it.
     assert {(p.name, p.type) for p in move.model.parameters} == {
         ("?obj", "obj"), ("?from", "element"), ("?to", "element")}
-    assert {"(on ?obj ?from)", "(clear ?to)", "(clear ?obj)", "(stackable ?obj ?to)",
-            "(flat ?obj)"} == set(move.model.preconditions)
+    # No "(flat ?obj)" from task 6: what the cup can hold is the system's (suction_can_hold).
+    assert {"(on ?obj ?from)", "(clear ?to)", "(clear ?obj)", "(stackable ?obj ?to)"
+            } == set(move.model.preconditions)
     taught_on = {p: move.program.role(r).taught_on for p, r in move.roles.items()}
     assert taught_on == {"?obj": "base1", "?from": "posc", "?to": "posb"}
     claw_on = {p: claw_move.program.role(r).taught_on for p, r in claw_move.roles.items()}
