@@ -88,14 +88,16 @@ def test_action_versions_undo_redo_and_an_edit_after_undo_drops_redo(store):
     row = store.add_action(d["id"], move_doc())
     library = docs.library_of(d["base_pddl"], [row.action])
     edited = library.add_precondition("move", "(clear ?obj)").action("move")
-    row2 = store.edit_action(row.id, edited, "added condition (clear ?obj)")
+    row2 = store.edit_action(row.id, edited, "added condition (clear ?obj)", based_on=1)
     assert row2.version == 2 and "(clear ?obj)" in row2.action.model.preconditions
     undone = store.move_version(row.id, -1)
     assert undone.action == row.action
     assert store.move_version(row.id, +1).action == edited
     store.move_version(row.id, -1)
     other = library.set_parameter_type("move", "?obj", "OBJECT").action("move")
-    store.edit_action(row.id, other, "?obj is now OBJECT")
+    with pytest.raises(Conflict, match="version"):  # an edit of a version no longer current
+        store.edit_action(row.id, other, "?obj is now OBJECT", based_on=2)
+    store.edit_action(row.id, other, "?obj is now OBJECT", based_on=1)
     with pytest.raises(Conflict, match="nothing to redo"):
         store.move_version(row.id, +1)
     assert [h["version"] for h in store.history(row.id)] == [1, 2]

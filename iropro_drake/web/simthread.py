@@ -210,7 +210,10 @@ class SimThread(SimulationLoop):
         def run(wc):
             demo = self._demo()
             self._idle(wc, "action")
-            missed = wc.gripper(action)
+            try:
+                missed = wc.gripper(action)
+            except ValueError as error:  # a verb this arm's gripper has not (pydantic's)
+                raise UserInputError(f"action: {error}") from None
             demo["steps"].append({"kind": "gripper", "action": action,
                                   **({"mark": missed} if missed else {})})
             self.publish("demo", missed or f"gripper {action}")

@@ -32,8 +32,14 @@ from iropro_drake.web.schemas import (
     SavedPoseOut,
     TryIn,
 )
+from iropro_drake.web.store import Conflict
 
 router = APIRouter(prefix="/api", tags=["actions"], responses=ERRORS)
+
+
+def _require_free_name(library: ActionLibrary, name: str) -> None:
+    if any(a.name == name for a in library.actions):
+        raise Conflict(f"name: there is already an action called {name!r}")
 
 
 def _detail(store, action_id: int) -> dict:
@@ -58,8 +64,10 @@ def get_action(action_id: Id, store: StoreDep):
 def edit_action(action_id: Id, body: EditIn, store: StoreDep):
     row = store.action(action_id)
     library, _ = views.library_of(store, row.domain_id)
+    if body.op == "rename" and body.name and body.name != row.name:
+        _require_free_name(library, body.name)
     edited, name, note = _edited(library, row.name, body)
-    store.edit_action(action_id, edited.action(name), note)
+    store.edit_action(action_id, edited.action(name), note, based_on=row.version)
     return _detail(store, action_id)
 
 
@@ -124,6 +132,7 @@ def redo(action_id: Id, store: StoreDep):
 def copy_action(action_id: Id, body: CopyIn, store: StoreDep):
     row = store.action(action_id)
     library, _ = views.library_of(store, row.domain_id)
+    _require_free_name(library, body.name)
     copied = library.copy_action(row.name, body.name).action(body.name)
     new = store.add_action(row.domain_id, copied, "copied")
     return _detail(store, new.id)
@@ -141,7 +150,9 @@ def edit_program(action_id: Id, body: ProgramEditIn, store: StoreDep):
     library, _ = views.library_of(store, row.domain_id)
     edited = library.edit_program(row.name, body.op, body.index, to=body.to, anchor=body.anchor)
     what = {"delete": "deleted", "move": "moved", "reanchor": "re-anchored"}[body.op]
-    store.edit_action(action_id, edited.action(row.name), f"{what} step {body.index + 1}")
+    store.edit_action(
+        action_id, edited.action(row.name), f"{what} step {body.index + 1}", based_on=row.version
+    )
     return _detail(store, action_id)
 
 
@@ -234,8 +245,7 @@ async def finish(body: FinishIn, sim: SimDep, store: StoreDep):
     """End the demonstration: the action is inferred from the world before and after,
     checked against the domain's rules and saved."""
     library, _ = views.library_of(store, body.domain_id)
-    if any(a.name == body.name for a in library.actions):
-        raise UserInputError(f"name: there is already an action called {body.name}")
+    _require_free_name(library, body.name)
     taught = await sim.finish_demo(body.name)
     store.log("finish demonstration", body.name, body.domain_id)
     library.with_action(taught)  # the domain's rules check the new action
