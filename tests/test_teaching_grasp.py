@@ -64,7 +64,7 @@ def test_the_source_stops_a_program_whose_grasp_holds_nothing():
     grasp_end = next(s.end_time for s in plan.trajectory.segments if s.gripper is not None)
     simulator.AdvanceTo(grasp_end + 0.02)
     status = source.GetOutputPort("status").Eval(context)
-    assert status.startswith("failed: the claw closed on nothing: ROOF1 is ")
+    assert str(status).startswith("failed: the claw closed on nothing: ROOF1 is ")
     held = source.GetOutputPort("arm.desired_state").Eval(context).copy()
     simulator.AdvanceTo(plan.trajectory.end_time + 0.1)
     assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context), held)
@@ -84,4 +84,4 @@ def test_a_grasp_that_holds_goes_on():
     simulator = Simulator(source, context)
     simulator.Initialize()
     simulator.AdvanceTo(source.last_plan.trajectory.end_time + 0.05)
-    assert source.GetOutputPort("status").Eval(context) == "done"
+    assert str(source.GetOutputPort("status").Eval(context)) == "done"

@@ -11,16 +11,24 @@ parameter to the program role taught on the same landmark.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
 from iropro_drake.teaching.anchoring import held_roles, nearest_landmark
-from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.teaching.program import (
+    GRIPPER_ACTIONS,
+    TORSO,
+    X_W_TORSO,
+    GripperStep,
+    KeyframeStep,
+    Program,
+)
 from iropro_drake.teaching.taught import ActionModel, TaughtAction
 from iropro_drake.teaching.transfer import Sweep, first_hit
-from iropro_drake.vocabulary import POSITION_TYPE
+from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
 from iropro_drake.world import Landmark, Pose, WorldState
 
 START_POSITION_RADIUS_M = 0.03  # a block this close to a position's centre stands on it
@@ -30,6 +38,23 @@ START_POSITION_RADIUS_M = 0.03  # a block this close to a position's centre stan
 class SavedPose:
     index: int  # step index in the program
     anchor: str  # landmark name, or "torso"
+
+
+@dataclass(frozen=True)
+class DemoStep:
+    """A step of the demonstration as the user sees it: a pose (relative to the landmark
+    ``anchor`` names) or a gripper ``action``."""
+
+    kind: str  # "keyframe" or "gripper"
+    anchor: str | None = None
+    action: str | None = None
+    mark: str | None = None  # what went wrong there (a grasp on nothing, a pose in a block)
+
+    def as_dict(self) -> dict[str, Any]:
+        marked = {"mark": self.mark} if self.mark else {}
+        if self.kind == "gripper":
+            return {"kind": self.kind, "action": self.action, **marked}
+        return {"kind": self.kind, "anchor": self.anchor, **marked}
 
 
 @dataclass
@@ -109,12 +134,37 @@ class DemoRecorder:
         return SavedPose(index, anchor)
 
     def add_gripper(self, action: str) -> int:
+        """A gripper step; UserInputError (naming ``action``) for a verb this arm's
+        gripper does not do; returns the step's index."""
+        gripper = GRIPPER_OF_ARM[self.arm]
+        allowed = GRIPPER_ACTIONS[gripper]
+        if action not in allowed:
+            raise UserInputError(f"action: the {gripper} does {' or '.join(allowed)}, "
+                                 f"not {action!r}")
         self.program = self.program.appended(GripperStep(action=action))
         return len(self.program.steps) - 1
 
     def mark(self, index: int, text: str) -> None:
         """Step ``index`` went wrong as ``text`` says (a grasp on nothing): shown with it."""
         self.marks[index] = text
+
+    def steps(self) -> tuple[DemoStep, ...]:
+        """The steps so far, each pose named by the landmark it is relative to."""
+        out = []
+        for index, step in enumerate(self.program.steps):
+            mark = self.marks.get(index)
+            if isinstance(step, GripperStep):
+                out.append(DemoStep("gripper", action=step.action, mark=mark))
+            else:
+                anchor = TORSO if step.anchor == TORSO else self.program.role(step.anchor).taught_on
+                out.append(DemoStep("keyframe", anchor=anchor, mark=mark))
+        return tuple(out)
+
+    def edit(self, op: str, index: int, to: int | None, anchor: str | None) -> tuple[DemoStep, ...]:
+        """Delete, move or re-anchor (on a landmark seen at the start, or "torso") a step."""
+        landmark = None if anchor in (None, "", TORSO) else self._landmark(anchor)
+        self.set_program(self.program.edited(op, index, to=to, anchor=landmark or anchor))
+        return self.steps()
 
     def set_program(self, program: Program) -> None:
         """Reordered or pruned steps (the GUI's step list)."""
@@ -177,6 +227,32 @@ def _stack_under(name: str, world: WorldState) -> set[str]:
     return found
 
 
+class Demonstrated:
+    """What a workcell offers of the demonstration it records in ``_demo``: the recorder,
+    its steps and their edits (both workcells share it)."""
+
+    _demo: DemoRecorder | None
+
+    @property
+    def demo(self) -> DemoRecorder | None:
+        return self._demo
+
+    def _demo_arm(self) -> str:
+        if self._demo is None:
+            raise UserInputError("demo: no demonstration running: start one first")
+        return self._demo.arm
+
+    def demo_steps(self) -> tuple[DemoStep, ...]:
+        self._demo_arm()
+        return self._demo.steps()
+
+    def edit_demo(self, op: str, index: int, to: int | None,
+                  anchor: str | None) -> tuple[DemoStep, ...]:
+        """Delete, move or re-anchor a step of the running demonstration."""
+        self._demo_arm()
+        return self._demo.edit(op, index, to, anchor)
+
+
 def taught_action(program: Program, before: WorldState, after: WorldState) -> TaughtAction:
     """The action a demonstration shows: the model inferred from the worlds before and
     after, named after ``program``, each parameter linked to the role taught on the
@@ -209,6 +285,15 @@ def _action_name(name: str) -> str:
     if not cleaned or not cleaned[0].isalpha():
         raise UserInputError(f"name: {name!r}: an action name starts with a letter")
     return cleaned[:64]
+
+
+def seen_landmark(world: WorldState, name: str) -> Landmark:
+    """The landmark ``name`` of ``world``; UserInputError listing those seen."""
+    try:
+        return world.landmark(name)
+    except KeyError:
+        names = ", ".join(m.name for m in world.landmarks) or "none: detect first"
+        raise UserInputError(f"landmark: no {name!r} seen (seen: {names})") from None
 
 
 MAX_JOG_STEP_M, MAX_JOG_TURN_RAD = 0.3, 1.6

@@ -31,29 +31,35 @@ from iropro_drake.teaching.anchoring import anchor_pose_for
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import POSITION_TYPE
+from iropro_drake.workcell.states import EventKind, FailureKind
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
 
 DYNAMIC_PREDICATES = ("on", "clear")
 
 
 class StepError(UserInputError):
-    """A plan step that cannot be carried out as it stands (the message says why)."""
+    """A plan step that cannot be carried out as it stands (the message says why;
+    ``kind``: out of the arm's reach, or its conditions do not hold)."""
+
+    def __init__(self, message: str, kind: FailureKind = FailureKind.CANNOT_RUN):
+        super().__init__(message)
+        self.kind = kind
 
 
 @dataclass(frozen=True)
 class Event:
-    """What the robot did or found, for the GUI and the command line.
+    """What the robot did or found, for the GUI and the command line: ``kind`` (an
+    ``EventKind``; a string naming one is taken), ``text`` in plain words, ``step`` the
+    plan step (from 0) it is about."""
 
-    ``kind``: perceived, step_started, step_done, verified, relook, mismatch, collateral
-    (a block the step should not have touched moved), planned, replanned, failed,
-    done, stopped, moved, pose_saved, world_changed. ``text`` says it in plain words.
-    """
-
-    kind: str
+    kind: EventKind
     time: float
     text: str
     step: int | None = None
     data: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "kind", EventKind(self.kind))
 
     def as_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "time": round(self.time, 3), "text": self.text,
@@ -143,7 +149,7 @@ def bind_step(
         arm = ARM_OF_PREDICATE[out_of_reach[0].atom.predicate]
         where = ", ".join(ground(m.atom, binding).args[0] for m in out_of_reach)
         raise StepError(f"{step}: the {arm} arm cannot reach {where} with its gripper "
-                        "pointing down")
+                        "pointing down", FailureKind.UNREACHABLE)
     cannot = [m for m in missing if is_hold(m.atom.predicate)]
     if cannot:
         gripper = GRIPPER_OF_PREDICATE[cannot[0].atom.predicate]
@@ -151,7 +157,7 @@ def bind_step(
         kinds = {lm.name: lm.type for lm in world.landmarks}
         why = block_reason(gripper, kinds.get(block, "")) or "it does not fit"
         raise StepError(f"{step}: {GRIPPER_WORDS[gripper]} cannot hold "
-                        f"{block.upper()}: {why}")
+                        f"{block.upper()}: {why}", FailureKind.CANNOT_RUN)
     if missing:
         said = ", ".join(str(Literal(ground(m.atom, binding), m.positive)) for m in missing)
         raise StepError(f"{step}: {said} does not hold now")
