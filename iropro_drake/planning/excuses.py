@@ -30,6 +30,7 @@ from enum import StrEnum
 from typing import Protocol
 
 from iropro_drake.planning import edits
+from iropro_drake.planning.hold import is_hold
 from iropro_drake.planning.model import Domain, Literal, Problem, display_type
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.reach import is_reach
@@ -247,7 +248,7 @@ def fact_changes(domain: Domain, problem: Problem, grounding: Grounding) -> dict
     every fact of that kind the problem lacks, one change each."""
     found = reach_changes(domain, problem, grounding)
     for predicate in sorted(static_predicates(domain)):
-        if is_reach(predicate):
+        if is_reach(predicate) or is_hold(predicate):  # nothing makes a cup hold a ridge
             continue
         missing = [a for a in _ground_atoms(domain, grounding, predicate) if a not in problem.init]
         if missing:

@@ -11,8 +11,9 @@ from iropro_drake.planning.words import Hint, say, say_object
 
 def cannot_hold(domain: Domain, problem: Problem, grounding: Grounding,
                 reached: frozenset) -> list[Hint]:
-    """For each goal not reachable now: if the block it moves is one a taught action's
-    gripper cannot hold, and would be reachable if it could, say so and who can."""
+    """For each goal not reachable now: if the block it moves is one the taught actions'
+    grippers cannot hold (none is taught with one that can), and would be reachable if
+    they could, say so and who can."""
     hints = []
     for goal in problem.goals:
         if not goal.positive or goal.atom in reached or goal.atom.predicate != "on":
@@ -20,8 +21,9 @@ def cannot_hold(domain: Domain, problem: Problem, grounding: Grounding,
         block = goal.atom.args[0]
         missing = [atom(p, block) for p in HOLD_PREDICATES.values()
                    if atom(p, block) not in problem.init]
-        if not missing:
-            continue
+        refused = {GRIPPER_OF_PREDICATE[f.predicate] for f in missing}
+        if not missing or _grippers_used(domain) - refused:
+            continue  # an action whose gripper can hold it exists: the cause is elsewhere
         if goal.atom not in relaxed_reachable(grounding, reached | set(missing), domain.actions):
             continue
         hints.append(_hint(goal, block, missing, problem, domain))
