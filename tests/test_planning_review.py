@@ -90,7 +90,7 @@ def test_action_never_applicable_names_the_precondition(domains):
     hints = review(domains["claw"], problem)
     never = next(h for h in hints if h.code == "never-applicable")
     assert never.action == "claw_move" and never.predicate == "thin"
-    assert "'?obj is thin' is never true" in never.message
+    assert "'the claw can grip ?obj' is never true" in never.message
 
 
 def test_goal_no_action_can_reach_names_the_parameter_to_widen(domains):
@@ -115,7 +115,7 @@ def test_goal_unreachable_when_deletes_are_ignored_names_the_missing_fact(domain
     hints = review(domain, problem)
     hint = next(h for h in hints if h.code == "unreachable-goal")
     assert hint.fact == "(flat base1)"
-    assert "needs 'BASE1 is flat', which never becomes true" in hint.message
+    assert "needs 'BASE1 has a flat top to put things on', which never becomes true" in hint.message
 
 
 def test_goal_already_true(domains):

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import base64
 import json
+import re
 import signal
 import threading
 import time
@@ -177,8 +178,11 @@ def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
     assert [s["kind"] for s in back["steps"]][:2] == ["keyframe", "gripper"]
     roles = {a["label"]: a["value"] for a in back["anchors"]}  # landmark -> program role
     assert {"base1", "position B", "position C"} <= set(roles)
-    anchored = ok(client.post(
-        f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": roles["position C"]}))
+    anchored = ok(
+        client.post(
+            f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": roles["position C"]}
+        )
+    )
     assert anchored["steps"][2] == {
         "kind": "keyframe",
         "text": "move relative to position C",
@@ -293,13 +297,18 @@ def test_plan_execute_and_the_goal_is_seen(client, domain):
     assert checked["reached"] is True
 
 
-def test_an_unsolvable_problem_is_a_4xx_with_hints_and_is_recorded(client, domain):
+def test_an_unsolvable_problem_is_an_answer_with_hints_and_is_recorded(client, domain):
+    """ "No plan" is the planner's answer (200, plan.ok false), not a client error; its
+    reason is said once (no hint repeats it), in plain words (no landmark ids)."""
     teach(client, domain["id"])
     url, _ = problem_with_goals(client, domain, ["(on base1 posa)", "(on base1 posc)"])
-    body = error(client.post(f"{url}/plan"), 422, "no plan")
-    assert body["hints"], body
+    plan = ok(client.post(f"{url}/plan"))["plan"]
+    assert plan["ok"] is False and plan["reason"], plan
+    assert plan["reason"] not in [h["message"] for h in plan["hints"]]
+    for text in [plan["reason"], *(h["message"] for h in plan["hints"])]:
+        assert not re.search(r"\b(posa|posc|base1)\b", text), text
     stored = ok(client.get(url))["plan"]
-    assert stored["ok"] is False and stored["hints"]
+    assert stored["ok"] is False and stored["reason"] == plan["reason"]
     review = ok(client.get(f"/api/domains/{domain['id']}/review"))
     assert review["hints"] and review["actions"][0]["signature"].startswith("move(")
     error(client.post(f"/api/plans/{stored['id']}/execute"), 422, "no steps")

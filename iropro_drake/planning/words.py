@@ -58,8 +58,10 @@ def say(literal: Literal | Atom) -> str:
             return f"nothing is on {args[0]}" if lit.positive else f"something is on {args[0]}"
         case "stackable", 2:
             return f"{args[0]} can{'' if lit.positive else 'not'} be stacked on {args[1]}"
-        case ("flat" | "thin") as word, 1:
-            return f"{args[0]} is{neg} {word}"
+        case "flat", 1:  # what the fact means to the user: something can go on top
+            return f"{args[0]} has {'a' if lit.positive else 'no'} flat top to put things on"
+        case "thin", 1:  # thin enough for the claw's fingers
+            return f"the claw can{'' if lit.positive else 'not'} grip {args[0]}"
         case ("reaches_left" | "reaches_right") as predicate, 1:
             verb = "reaches" if lit.positive else "does not reach"
             return f"{ARM_WORDS[predicate]} {verb} {args[0]}"

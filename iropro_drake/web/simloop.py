@@ -31,6 +31,8 @@ from iropro_drake.errors import UserInputError
 log = logging.getLogger(__name__)
 
 SLICE_S = 0.02
+AWAKE_AFTER_S = 1.0  # wall time the simulation runs on after a command (settling)
+REST_CHECK_S = 0.5  # a resting loop looks this often whether it should run again
 
 
 class SimulationStopped(UserInputError):
@@ -80,8 +82,10 @@ class SimulationLoop:
             "execution": None,
             "meshcat_url": None,
             "scene": None,
+            "world_stale": False,  # the table changed since the camera last looked
         }
         self.wc: Any = None
+        self._awake_until = 0.0  # monotonic time until which the simulation runs on
 
     # ------------------------------------------------------------------ lifecycle
     @property
@@ -122,6 +126,10 @@ class SimulationLoop:
             self._drain()
             if not self._running.is_set():
                 break
+            if not self._should_advance():
+                self._rest()
+                next_wall = time.monotonic()
+                continue
             try:
                 self.wc.advance(self._slice_s)
             except Exception as error:  # keep serving: the page shows what went wrong
@@ -140,6 +148,30 @@ class SimulationLoop:
             else:
                 next_wall = time.monotonic()  # behind: don't try to catch up
 
+    # ------------------------------------------------------------------ resting
+    def _should_advance(self) -> bool:
+        """Simulated time passes only when something can move: a command ran a moment
+        ago (the arm settles, blocks come to rest), a plan executes, the demonstration's
+        arm is relaxed (it is dragged), or a page asked (``wake``)."""
+        if time.monotonic() < self._awake_until:
+            return True
+        demo = self.state.get("demo") or {}
+        return bool(demo.get("relaxed")) or bool(self.wc.busy)
+
+    def _rest(self) -> None:
+        """Sleep until a command comes (it wakes the loop at once: within one slice)."""
+        try:
+            command = self._commands.get(timeout=REST_CHECK_S)
+        except queue.Empty:
+            return
+        self._run(command)
+
+    def wake(self, seconds: float = AWAKE_AFTER_S) -> None:
+        """Let the simulation run for ``seconds`` of wall time (a page that asks, e.g.
+        the 3D view attaching and wanting the robot drawn as it is now)."""
+        self._awake_until = max(self._awake_until, time.monotonic() + seconds)
+        self._commands.put(("", lambda wc: None, concurrent.futures.Future()))
+
     def _drain(self) -> None:
         while True:
             try:
@@ -155,7 +187,7 @@ class SimulationLoop:
         if not future.set_running_or_notify_cancel():
             return
         started = time.monotonic()
-        long = what is not None
+        long = bool(what)
         if long:
             self.state["busy"] = {"what": what, "started": time.time()}
             self.publish("progress", what, data={"state": "started"})
@@ -164,6 +196,7 @@ class SimulationLoop:
         except BaseException as error:  # noqa: BLE001 - handed to the awaiting handler
             future.set_exception(error)
         finally:
+            self._awake_until = time.monotonic() + AWAKE_AFTER_S
             if long:
                 self.state["busy"] = None
                 elapsed = time.monotonic() - started
@@ -236,6 +269,7 @@ class SimulationLoop:
         step = getattr(event, "step", None)
         number = step + 1 if isinstance(step, int) else None
         kind = event.kind
+        self._note_world(kind)
         running = bool((self.state.get("execution") or {}).get("running"))
         if kind in ("perceived", "world_changed"):
             self.publish("world", event.text, data=data)
@@ -256,6 +290,21 @@ class SimulationLoop:
             self.publish("stopped", event.text, number if running else None, data)
         else:
             self.publish(kind, event.text, number, data)
+
+    def _note_world(self, kind: str) -> None:
+        """Keep the snapshot's world the latest perceived one (the supervisor looks after
+        each step), and say when the table changed after the last look."""
+        if kind in ("perceived", "verified", "mismatch", "done", "failed", "replanned"):
+            world = getattr(self.wc, "world", None)
+            if world is not None and getattr(world, "landmarks", None):
+                self.set_world(world)
+        elif kind == "world_changed":
+            self.state["world_stale"] = True
+
+    def set_world(self, world) -> None:
+        """``world`` (a WorldState) is what the camera saw last."""
+        self.state["world"] = json.loads(world.model_dump_json())
+        self.state["world_stale"] = False
 
     def _track(self, event: dict) -> None:
         """Keep the snapshot's execution state in step with the events."""

@@ -6,9 +6,8 @@ Everything that touches the simulation is here and in ``web.simloop``.
 
 from __future__ import annotations
 
-import json
-
 from iropro_drake.errors import UserInputError
+from iropro_drake.planning.words import say_object
 from iropro_drake.web.simloop import SLICE_S, SimulationLoop, SimulationStopped, as_dict
 from iropro_drake.world import WorldState
 
@@ -33,11 +32,11 @@ class SimThread(SimulationLoop):
         from pydrake.geometry import Box, Rgba
         from pydrake.math import RigidTransform
 
-        from iropro_drake.web.views import TYPE_COLOURS
+        from iropro_drake.web.views import colour_of
 
         view.Delete("/iropro/landmarks")
         for lm in world.landmarks:
-            colour = TYPE_COLOURS.get(lm.type, "#757575")
+            colour = colour_of(lm.type)
             r, g, b = (int(colour[i : i + 2], 16) / 255 for i in (1, 3, 5))
             path = f"/iropro/landmarks/{lm.name}"
             dx, dy, dz = (max(d, 0.002) + 0.01 for d in lm.dims)
@@ -51,7 +50,7 @@ class SimThread(SimulationLoop):
             busy_world = getattr(wc, "world", None) if wc.busy else None
             world = busy_world if busy_world is not None else wc.perceive()
             self._draw_landmarks(wc, world)
-            self.state["world"] = json.loads(world.model_dump_json())
+            self.set_world(world)
             self.publish("world", f"{len(world.landmarks)} landmarks seen", data={})
             return world
 
@@ -65,7 +64,7 @@ class SimThread(SimulationLoop):
                 wc.cancel_demo()
             world = wc.reset(scene)
             wc.scene = scene
-            self.state["world"] = json.loads(world.model_dump_json())
+            self.set_world(world)
             self.state["demo"] = None
             self.state["scene"] = scene
             self.publish("world", "scene reloaded")
@@ -77,7 +76,7 @@ class SimThread(SimulationLoop):
         def run(wc):
             self._idle(wc, "arm")
             world = wc.start_demo(arm, name)
-            self.state["world"] = json.loads(world.model_dump_json())
+            self.set_world(world)
             self.state["demo"] = {  # the workcell relaxes the demo arm at the start
                 "arm": arm,
                 "name": name,
@@ -105,6 +104,15 @@ class SimThread(SimulationLoop):
             self.publish("demo", "arm relaxed: drag it" if relaxed else "arm held")
 
         await self.call(run)
+
+    async def tool_pose(self) -> dict:
+        """Where the demonstration arm's tool is now (read while it is dragged)."""
+
+        def run(wc):
+            demo = self._demo()
+            return {**as_dict(wc.tool_pose()), "relaxed": bool(demo.get("relaxed"))}
+
+        return await self.call(run)
 
     async def jog(self, axis: str, step: float) -> dict:
         def run(wc):
@@ -137,7 +145,7 @@ class SimThread(SimulationLoop):
             demo.update(pose=pose, relaxed=False)
             return {**pose, "relaxed": False}
 
-        return await self.call(run, f"Moving the arm above {landmark}")
+        return await self.call(run, f"Moving the arm above {say_object(landmark)}")
 
     def _demo_steps(self, wc) -> list[dict]:
         """The demonstration's steps so far, anchors named by landmark."""
@@ -218,7 +226,7 @@ class SimThread(SimulationLoop):
             doc = as_dict(taught)
             doc["name"] = name
             world = wc.perceive()
-            self.state["world"] = json.loads(world.model_dump_json())
+            self.set_world(world)
             self.publish("world", "demonstration finished")
             return doc
 
@@ -260,7 +268,7 @@ class SimThread(SimulationLoop):
 
             outcome = wc.replay(TaughtAction.model_validate(doc), binding or None)
             world = wc.perceive()
-            self.state["world"] = json.loads(world.model_dump_json())
+            self.set_world(world)
             self.publish("world", "tried the action")
             return as_dict(outcome)
 

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import re
+import xml.etree.ElementTree as ET
+from functools import cache
 from typing import Any
 
+from iropro_drake.paths import MODELS_DIR
 from iropro_drake.planning.edits import parse_literal
 from iropro_drake.planning.hints import say_object
 from iropro_drake.planning.model import PDDL_ROOT_TYPE, Domain, Literal, display_type
@@ -14,15 +18,78 @@ from iropro_drake.web import actions as docs
 from iropro_drake.web.store import ActionRow, Store
 from iropro_drake.world import WorldState
 
-TYPE_COLOURS = {
-    "position": "#9e9e9e",
-    "cube": "#1e88e5",
-    "base": "#43a047",
-    "roof": "#e53935",
-    "small_disc": "#fb8c00",
-    "medium_disc": "#8e24aa",
-    "large_disc": "#6d4c41",
-}
+BLOCKS_DIR = MODELS_DIR / "blocks"
+
+POSITION_COLOUR = "#9e9e9e"  # a marked position: a dashed grey square on the map
+OTHER_COLOUR = "#757575"
+
+
+def _hex(rgba: str) -> str:
+    r, g, b = (round(float(v) * 255) for v in rgba.split()[:3])
+    return f"#{r:02x}{g:02x}{b:02x}"
+
+
+@cache
+def type_colours() -> dict[str, str]:
+    """Each block type's colour as its model file draws it in the 3D view (the visual's
+    diffuse colour in ``models/blocks/<type>.sdf``): the map, its legend and the boxes
+    drawn over perceived landmarks in Meshcat all use these, so the two views agree."""
+    colours = {"position": POSITION_COLOUR}
+    for path in sorted(BLOCKS_DIR.glob("*.sdf")):
+        diffuse = ET.parse(path).getroot().findtext("model/link/visual/material/diffuse")
+        if diffuse:
+            colours[path.stem] = _hex(diffuse)
+    return colours
+
+
+TYPE_COLOURS = type_colours()  # {type: "#rrggbb"}: the one palette (map, legend, 3D boxes)
+
+
+def colour_of(type_name: str) -> str:
+    return type_colours().get(type_name, OTHER_COLOUR)
+
+
+# Words of the machinery a user should not meet, and what they mean to the user.
+_JARGON = (
+    (re.compile(r"\bkeyframe (\d+)"), r"pose \1"),
+    (re.compile(r"\brelative to torso\b"), "relative to Baxter's torso"),
+    (re.compile(r"\bno IK solution within joint limits\b"), "the arm cannot get there"),
+    (re.compile(r"\bno IK solution\b"), "the arm cannot get there"),
+)
+
+
+@cache
+def _landmark_name() -> re.Pattern:
+    types = "|".join(sorted((t for t in type_colours() if t != "position"), key=len, reverse=True))
+    names = "|".join(sorted(position_names(), key=len, reverse=True))
+    return re.compile(rf"(?<![\w?-])(?:(?:{types})\d+|{names})(?![\w-])")
+
+
+def plain(text: str) -> str:
+    """A sentence for the page: landmark ids as the page names them ("posa" -> "position
+    A", "roof2" -> "ROOF2") and the machinery's words in the user's."""
+    if not text:
+        return text
+    out = _landmark_name().sub(lambda m: say_object(m.group()), text)
+    for pattern, words in _JARGON:
+        out = pattern.sub(words, out)
+    return out
+
+
+def event_out(event: dict[str, Any]) -> dict[str, Any]:
+    """An event as the page shows it: its text in plain words."""
+    return {**event, "text": plain(event.get("text") or "")}
+
+
+def snapshot_out(snapshot: dict[str, Any]) -> dict[str, Any]:
+    """The simulation's state for the page: the world labelled and coloured like every
+    other world the API returns, the execution's text in plain words."""
+    out = dict(snapshot)
+    if out.get("world"):
+        out["world"] = world_out(out["world"])
+    if out.get("execution"):
+        out["execution"] = {**out["execution"], "text": plain(out["execution"].get("text", ""))}
+    return out
 
 
 def domain_of(store: Store, domain_id: int) -> tuple[Domain, list[ActionRow]]:
@@ -97,7 +164,7 @@ def world_out(world_data: dict[str, Any]) -> dict:
                 "label": landmark_label(lm.name, lm.type),
                 "xyz": lm.pose.xyz,
                 "dims": lm.dims,
-                "colour": TYPE_COLOURS.get(lm.type, "#757575"),
+                "colour": colour_of(lm.type),
             }
             for lm in world.landmarks
         ],
@@ -178,6 +245,8 @@ def problem_out(store: Store, domain: Domain, row: dict, arms: dict[str, str]) -
     types = {lm["name"]: lm["type"] for lm in world.get("landmarks", [])}
     goals = [atom_row(parse_literal(g)) for g in row["goals"]]
     plan = store.latest_plan(row["id"])
+    if plan is not None and plan["created_at"] < row["updated_at"]:
+        plan = None  # planned for an initial state or goals since changed: not this problem's
     return {
         "id": row["id"],
         "domain_id": row["domain_id"],

@@ -9,6 +9,7 @@ from collections.abc import AsyncIterable
 from fastapi import APIRouter, Request
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 
+from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep
 from iropro_drake.web.schemas import ERRORS
 
@@ -20,20 +21,22 @@ KEEPALIVE_S = 5.0
 def snapshot(sim: SimDep) -> dict:
     """The simulation's state now: time, the long command running, the last perceived
     world, the demonstration, the execution (steps and their status)."""
-    return sim.snapshot()
+    return views.snapshot_out(sim.snapshot())
 
 
 @router.get("/events", response_class=EventSourceResponse)
 async def events(request: Request, sim: SimDep) -> AsyncIterable[ServerSentEvent]:
     queue = sim.subscribe()
     try:
-        yield ServerSentEvent(raw_data=json.dumps({"kind": "hello", "snapshot": sim.snapshot()}))
+        yield ServerSentEvent(
+            raw_data=json.dumps({"kind": "hello", "snapshot": views.snapshot_out(sim.snapshot())})
+        )
         while not await request.is_disconnected():
             try:
                 event = await asyncio.wait_for(queue.get(), KEEPALIVE_S)
             except TimeoutError:
                 yield ServerSentEvent(comment="keep-alive")
                 continue
-            yield ServerSentEvent(raw_data=json.dumps(event), id=str(event["id"]))
+            yield ServerSentEvent(raw_data=json.dumps(views.event_out(event)), id=str(event["id"]))
     finally:
         sim.unsubscribe(queue)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from fastapi import APIRouter, Response, status
-from fastapi.responses import JSONResponse
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning import edits, review
@@ -136,22 +135,20 @@ async def plan(problem_id: Id, store: StoreDep, sim: SimDep):
     base = store.domain(row["domain_id"])["base_pddl"]
     library = sim.library(base, [r.data for r in rows])
     result = await sim.plan(library, list(row["goals"]), world)
+    reason = views.plain(str(result.get("reason", "")))
     hints = [views.hint_link(h, {r.name: r.id for r in rows}) for h in why(domain, row, result)]
+    # one sentence once: the reason is the headline, a hint that only repeats it goes
+    hints = [{**h, "message": views.plain(h["message"])} for h in hints]
+    hints = [h for h in hints if h["message"] != reason]
     store.add_plan(
         problem_id,
         ok=bool(result["ok"]),
         steps=list(result.get("steps", [])),
         seconds=float(result.get("seconds", 0.0)),
-        reason=str(result.get("reason", "")),
+        reason=reason,
         hints=hints,
     )
-    out = _out(store, problem_id)
-    if not result["ok"]:
-        message = f"no plan: {result.get('reason') or 'the goal cannot be reached'}"
-        return JSONResponse(
-            status_code=422, content={"detail": message, "hints": hints, "problem": out}
-        )
-    return out
+    return _out(store, problem_id)  # "no plan" is an answer (plan.ok false), not an error
 
 
 def why(domain, row: dict, result: dict) -> list[dict]:
