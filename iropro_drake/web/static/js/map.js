@@ -6,7 +6,7 @@ import { $, el } from "./util.js";
 const SVG = "http://www.w3.org/2000/svg";
 const S = 400, X0 = 1.0, Y0 = 0.5; // metres shown: x 0.4..1.0, y -0.5..0.5
 const sx = (y) => (Y0 - y) * S, sy = (x) => (X0 - x) * S;
-const LINE = 14, CHAR_W = 7.4;
+const LINE = 14;
 let shown = null; // what the map draws now: { world, note }
 
 export const xyzOf = (lm) => lm.xyz || lm.pose.xyz;
@@ -26,10 +26,10 @@ export function drawMap(world, note = "") {
   add("text", { x: S / 2, y: 0.6 * S - 6, "text-anchor": "middle", "font-size": 11, fill: "#555" }, "Baxter ↓");
   const sorted = [...world.landmarks].sort((a, b) => xyzOf(a)[2] - xyzOf(b)[2]);
   for (const lm of sorted) drawBox(add, lm);
-  placeLabels(add, stacks);
   const parts = [root, legend(world.landmarks)];
   if (note) parts.push(el("p", { class: "small map-note", id: "map-note" }, note));
   map.replaceChildren(...parts);
+  placeLabels(add, stacks);
 }
 
 export function mapShown() { return shown; }
@@ -83,34 +83,71 @@ export function stacksOf(landmarks) {
 }
 
 const overlaps = (a, b) => a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1;
+const PAD = 2;
 
-function boxAt(cx, baseline, text) {
-  const w = text.length * CHAR_W;
-  const x = Math.min(Math.max(cx, w / 2 + 2), S - w / 2 - 2);
-  return { x, baseline, x0: x - w / 2, x1: x + w / 2, y0: baseline - 11, y1: baseline + 3 };
+function boxOf(node) {
+  const b = node.getBBox();
+  return { x0: b.x - PAD, x1: b.x + b.width + PAD, y0: b.y - PAD, y1: b.y + b.height + PAD };
 }
 
-// Each label where it is clear of the others: above (blocks) or below (positions) its
-// stack first, then further out; a label moved off its stack gets a line to it.
+// A label's text: a block stack reads top first, one line per block ("ROOF2", "on BASE1").
+function labelText(add, s) {
+  const lines = s.position ? [s.label] : [...s.items].reverse().map((l, i) => (i ? "on " : "") + blockWords(l));
+  const text = add("text", { "text-anchor": "middle", "font-size": 12, fill: "#111", "font-weight": s.position ? 400 : 700, "data-stack": s.name });
+  text.setAttribute("aria-label", s.label);
+  lines.forEach((line, i) => {
+    const span = document.createElementNS(SVG, "tspan");
+    span.setAttribute("dy", i ? LINE - 1 : 0);
+    span.textContent = line;
+    text.append(span);
+  });
+  return { text, lines: lines.length };
+}
+
+// Where a label may go around its stack, nearest first: above, right, left, below, then
+// further out (with a line back to the stack).
+function candidates(s, cx, cy, height) {
+  if (s.position) return [[cx, cy + s.half + 12], [cx + s.half + 10, cy + 4], [cx - s.half - 10, cy + 4]];
+  const above = cy - s.half - 4 - (height - LINE);
+  const out = [[cx, above], [cx + s.half + 40, cy], [cx - s.half - 40, cy], [cx, cy + s.half + 26]];
+  for (let i = 1; i <= 6; i++) out.push([cx + (i % 2 ? 24 : -24) * Math.ceil(i / 2), above - i * LINE]);
+  return out;
+}
+
+function moveText(t, x, y, inside = true) {
+  t.setAttribute("x", x);
+  t.setAttribute("y", y);
+  for (const span of t.children) span.setAttribute("x", x);
+  if (!inside) return;
+  const b = boxOf(t); // keep the label inside the map
+  const dx = b.x0 < 0 ? -b.x0 : b.x1 > S ? S - b.x1 : 0;
+  if (dx) moveText(t, x + dx, y, false);
+}
+
+// Each label where it is clear of the other labels and boxes; a label put away from its
+// stack gets a leader line to it. Labels are measured as drawn (the SVG is in the page).
 function placeLabels(add, stacks) {
-  const placed = [];
+  const taken = stacks.map((s) => ({ s, x0: sx(s.y) - s.half, x1: sx(s.y) + s.half, y0: sy(s.x) - s.half, y1: sy(s.x) + s.half }));
   const order = [...stacks.filter((s) => s.position), ...stacks.filter((s) => !s.position)];
   for (const s of order) {
     const cx = sx(s.y), cy = sy(s.x);
-    const dir = s.position ? 1 : -1;
-    const first = s.position ? cy + s.half + 12 : cy - s.half - 4;
-    let box = boxAt(cx, first, s.label);
-    for (let i = 1; i <= 8 && placed.some((p) => overlaps(p, box)); i++) {
-      box = boxAt(cx + (i % 2 ? 1 : -1) * Math.ceil(i / 2) * 10, first + dir * i * LINE, s.label);
+    const { text, lines } = labelText(add, s);
+    const others = taken.filter((b) => !b.s || (b.s !== s && Math.hypot(sx(b.s.y) - cx, sy(b.s.x) - cy) > 4));
+    const spots = candidates(s, cx, cy, lines * LINE);
+    let chosen = 0;
+    for (; chosen < spots.length; chosen++) {
+      moveText(text, ...spots[chosen]);
+      const box = boxOf(text);
+      if (!others.some((b) => overlaps(b, box))) break;
     }
-    placed.push(box);
-    if (box.baseline !== first) {
-      add("line", { x1: box.x, y1: dir < 0 ? box.y1 : box.y0, x2: cx, y2: cy, stroke: "#333", "stroke-width": 1, class: "leader" });
+    if (chosen === spots.length) moveText(text, ...spots[(chosen = spots.length - 1)]);
+    const box = boxOf(text);
+    taken.push({ s: null, ...box });
+    if (chosen > 0 && !s.position) {
+      const x = Math.min(Math.max(cx, box.x0), box.x1); // the label's point nearest the stack
+      const y = Math.min(Math.max(cy, box.y0), box.y1);
+      add("line", { x1: x, y1: y, x2: cx, y2: cy, stroke: "#333", "stroke-width": 1, class: "leader" });
     }
-    add("text", {
-      x: box.x, y: box.baseline, "text-anchor": "middle", "font-size": 12, fill: "#111",
-      "font-weight": s.position ? 400 : 700, "data-stack": s.name,
-    }, s.label);
   }
 }
 

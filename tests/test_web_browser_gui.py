@@ -1,0 +1,217 @@
+"""Issue 18 in a real browser (Playwright + Debian's chromium, DOM only: no 3D canvas),
+over the symbolic workcell's server: the moments that stopped or misled a novice.
+
+Each test sets up through the API and looks at what the page shows."""
+
+from __future__ import annotations
+
+import re
+
+import httpx
+import pytest
+from test_web_api import teach
+from test_web_browser import DOCS, Server, launch, ready
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    s = Server(tmp_path_factory.mktemp("gui18"), "task1", symbolic=True)
+    yield s
+    assert s.stop() == 0
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = launch(p)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def http(server):
+    with httpx.Client(base_url=server.url, timeout=60) as client:
+        client.post("/api/scene/reset", json={"scene": "task1"}).raise_for_status()
+        yield client
+
+
+class Watched:
+    """A page with what its console said and which requests failed."""
+
+    def __init__(self, browser, width=1280, height=900):
+        self.page = browser.new_page(viewport={"width": width, "height": height})
+        self.page.set_default_timeout(30_000)
+        self.page.on("dialog", lambda d: d.accept())
+        self.errors: list[str] = []
+        self.page.on("console", lambda m: m.type == "error" and self.errors.append(m.text))
+        self.page.on(
+            "response",
+            lambda r: r.status >= 400 and self.errors.append(f"{r.status} {r.url}"),
+        )
+
+    def open(self, url: str):
+        self.page.goto(url)
+        ready(self.page)
+        return self.page
+
+
+@pytest.fixture
+def watched(browser):
+    w = Watched(browser)
+    yield w
+    w.page.close()
+
+
+def domain_with_move(http) -> dict:
+    domain = http.post(
+        "/api/domains", json={"title": f"Blocks {len(http.get('/api/domains').json()) + 1}"}
+    )
+    domain.raise_for_status()
+    teach(http, domain.json()["id"])  # (the demonstration moved base1 from C to B)
+    http.post("/api/scene/reset", json={"scene": "task1"}).raise_for_status()
+    return domain.json()
+
+
+def problem(http, domain: dict, goals: list[str], name: str = "p") -> int:
+    made = http.post(f"/api/domains/{domain['id']}/problems", json={"name": name, "goals": []})
+    made.raise_for_status()
+    pid = made.json()["id"]
+    http.post(f"/api/problems/{pid}/detect").raise_for_status()
+    http.patch(f"/api/problems/{pid}", json={"goals": goals}).raise_for_status()
+    return pid
+
+
+def test_first_load_logs_no_error(server, watched):
+    """Item 5: no 404 (the icon) in the console on the first load."""
+    page = watched.open(server.url)
+    page.wait_for_timeout(300)
+    assert watched.errors == []
+
+
+def test_no_plan_is_said_once_as_an_answer_and_goes_after_load_scene_and_detect(
+    server, http, watched
+):
+    """Items 1, 2, 5: one sentence (no bullet repeating the headline), no 422 in the
+    console, and the old message clears once the table is loaded and detected again."""
+    pid = problem(http, domain_with_move(http), ["(on base1 posa)", "(on base1 posc)"])
+    page = watched.open(f"{server.url}/problems/{pid}")
+    page.click("#plan")
+    page.wait_for_selector("#no-plan")
+    headline = page.inner_text("#no-plan")
+    reason = headline.split(": ", 1)[1]
+    assert page.inner_text("#plan-out").count(reason) == 1
+    assert not re.search(r"\b(posa|posc|base1)\b", page.inner_text("#plan-out"))
+    assert watched.errors == []
+    page.click("#reset-scene")
+    page.wait_for_function("!document.querySelector('#reset-scene').disabled")
+    page.click("#detect")
+    page.wait_for_selector("#detect-result:has-text('Baxter sees')")
+    assert page.locator("#no-plan").count() == 0
+    page.reload()
+    ready(page)
+    assert page.locator("#no-plan").count() == 0  # not just hidden: that plan is gone
+
+
+def test_detect_again_after_an_execution_updates_the_initial_state(server, http, watched):
+    """Item 2: after the execution the initial-state panel says it is out of date;
+    Detect again makes what Baxter sees the initial state, and Plan starts from it."""
+    pid = problem(http, domain_with_move(http), ["(on base1 posm)"])
+    page = watched.open(f"{server.url}/problems/{pid}")
+    assert "BASE1 is on position C" in page.inner_text("#init")
+    page.click("#plan")
+    page.wait_for_selector("#plan-steps li")
+    page.click("#execute")
+    page.wait_for_selector("#goal-result")
+    page.wait_for_selector("#init-stale:not([hidden])")
+    page.click("#detect-again")
+    page.wait_for_selector("#init li:has-text('BASE1 is on position M')")
+    assert "BASE1 is on position C" not in page.inner_text("#init")
+    assert page.is_hidden("#init-stale")
+    page.click("#plan")
+    page.wait_for_selector("#plan-out:has-text('nothing to do')")
+    assert page.locator("#plan-steps li").count() == 0
+
+
+def test_the_map_follows_the_block_the_gripper_carries(server, http, watched):
+    """Item 2: during a demonstration the map shows the block where the arm takes it;
+    Detect says what it found; the relax button reads as a button (item 5)."""
+    domain = http.post("/api/domains", json={"title": "Carry"}).json()
+    page = watched.open(f"{server.url}/domains/{domain['id']}/actions/new")
+    page.click("#detect")
+    page.wait_for_selector("#detect-result:has-text('Baxter sees BASE1')")
+    page.click("#start-demo")
+    page.wait_for_selector("#demo-controls:not([hidden])")
+    assert page.inner_text("#relax") == "Hold the arm still"
+    assert "relaxed" in page.inner_text("#relax-state")
+    page.click("#relax")
+    page.wait_for_selector("#relax[aria-pressed='false']")
+    assert page.inner_text("#relax") == "Relax the arm"
+    where = "document.querySelector('#map rect[data-name=base1]').getAttribute('x')"
+    start = float(page.evaluate(where))
+    page.select_option("#above", "base1")
+    page.click("#go-above")
+    page.wait_for_function("!document.querySelector('#go-above').disabled")
+    page.select_option("#step-size", "0.1")
+    page.click("[data-jog='z'][data-sign='-1']")
+    page.wait_for_function("!document.querySelector('[data-jog]').disabled")
+    page.click("[data-grip='on']")
+    page.wait_for_selector("#demo-steps li")
+    page.click("[data-jog='z'][data-sign='1']")
+    page.wait_for_function("!document.querySelector('[data-jog]').disabled")
+    page.wait_for_selector("#map-note:has-text('moves with the gripper')")
+    page.select_option("#above", "posb")
+    page.click("#go-above")
+    page.wait_for_function("!document.querySelector('#go-above').disabled")
+    moved = float(page.evaluate(where))
+    assert abs(moved - start) > 50  # C to B is 0.26 m: about 100 px on the map
+    page.click("[data-grip='off']")
+    page.wait_for_selector("#map-note:has-text('Out of date')")
+    assert watched.errors == []
+
+
+def test_a_stack_is_one_label_and_no_labels_overlap(server, http, watched):
+    """Item 3: task 5's ROOF across a BASE on M is one label; no two labels overlap."""
+    http.post("/api/scene/reset", json={"scene": "task5"}).raise_for_status()
+    domain = http.post("/api/domains", json={"title": "Stacks"}).json()
+    page = watched.open(f"{server.url}/domains/{domain['id']}/actions/new")
+    page.click("#detect")
+    page.wait_for_selector("#detect-result:has-text('Baxter sees')")
+    texts = page.evaluate(
+        "[...document.querySelectorAll('#map svg text[data-stack]')]"
+        ".map((t) => t.getAttribute('aria-label'))"
+    )
+    stacked = [t for t in texts if " on " in t]
+    assert len(stacked) == 1 and re.fullmatch(r"ROOF\d on BASE\d", stacked[0]), texts
+    boxes = page.evaluate(
+        "[...document.querySelectorAll('#map svg text')].map((t) => {"
+        " const b = t.getBBox(); return [b.x, b.y, b.x + b.width, b.y + b.height]; })"
+    )
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1 :]:
+            assert not (a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]), (a, b)
+
+
+def test_the_view_column_stays_in_sight_at_the_plan_below_the_top_bar(server, http, watched):
+    """Item 4: at the plan section the 3D view and the map are on screen, below the
+    sticky bar (screenshot: docs/gui-problem-plan-column.png)."""
+    pid = problem(http, domain_with_move(http), ["(on base1 posm)"])
+    page = watched.open(f"{server.url}/problems/{pid}")
+    page.click("#plan")
+    page.wait_for_selector("#plan-steps li")
+    page.evaluate("document.querySelector('#p3').scrollIntoView()")
+    page.wait_for_timeout(200)
+    assert page.evaluate("window.scrollY") > 300  # the page did scroll
+    bar = page.evaluate("document.querySelector('.topbar').getBoundingClientRect().bottom")
+    column = page.evaluate(
+        "(() => { const r = document.querySelector('.view3d').getBoundingClientRect();"
+        " return [r.top, r.bottom]; })()"
+    )
+    map_box = page.evaluate(
+        "(() => { const r = document.querySelector('#map svg').getBoundingClientRect();"
+        " return [r.top, r.bottom]; })()"
+    )
+    assert column[0] >= bar, (column, bar)
+    assert 0 < map_box[0] and map_box[1] <= 900, map_box
+    page.screenshot(path=str(DOCS / "gui-problem-plan-column.png"))

@@ -1,0 +1,164 @@
+"""Issue 18 through the API (TestClient over the symbolic workcell): words without ids,
+one palette for the map and the 3D view, state that is never stale without saying so."""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+from test_web_api import TO_C, ok, problem_with_goals, teach
+from web_fake import SymbolicWorkcell
+
+from iropro_drake.paths import MODELS_DIR
+from iropro_drake.web import views
+from iropro_drake.web.app import create_app
+from iropro_drake.web.simthread import SimThread
+from iropro_drake.web.store import Store
+from iropro_drake.world import WorldState
+
+STATIC = Path(views.__file__).with_name("static")
+
+
+@pytest.fixture(scope="module")
+def client(tmp_path_factory):
+    store = Store(tmp_path_factory.mktemp("gui"))
+    app = create_app(lambda: SymbolicWorkcell("task1"), store, rate=4.0)
+    with TestClient(app) as c:
+        yield c
+    store.close()
+
+
+@pytest.fixture
+def domain(client):
+    ok(client.post("/api/scene/reset", json={"scene": "task1"}))
+    return ok(client.post("/api/domains", json={"title": f"G{id(object())}"}), 201)
+
+
+# ------------------------------------------------------------------------- words
+
+
+@pytest.mark.parametrize(
+    ("raw", "said"),
+    [
+        (
+            "replanned (roof2 is on nothing the camera can tell, but it should be on base1)",
+            "replanned (ROOF2 is on nothing the camera can tell, but it should be on BASE1)",
+        ),
+        (
+            "keyframe 1 relative to torso: no IK solution within joint limits",
+            "pose 1 relative to Baxter's torso: the arm cannot get there",
+        ),
+        ("Moving the arm above posa", "Moving the arm above position A"),
+        (
+            "small_disc1 onto posm; ?obj stays; cube12",
+            "SMALL_DISC1 onto position M; ?obj stays; CUBE12",
+        ),
+    ],
+)
+def test_plain_words_never_show_landmark_ids(raw, said):
+    assert views.plain(raw) == said
+
+
+def test_the_facts_say_what_thin_and_flat_mean(client, domain):
+    ok(client.post("/api/scene/reset", json={"scene": "task2"}))  # a CUBE: thin and flat
+    texts = [a["text"] for a in ok(client.post("/api/scene/detect"))["atoms"]]
+    assert "the claw can grip CUBE1" in texts
+    assert "CUBE1 has a flat top to put things on" in texts
+    assert not [t for t in texts if re.search(r"\bis (thin|flat)\b", t)]
+
+
+def test_the_status_line_names_the_landmark_as_the_page_does(client, domain):
+    ok(client.post("/api/demo/start", json={"arm": "right"}))
+    try:
+        for axis, step in TO_C:
+            ok(client.post("/api/demo/jog", json={"axis": axis, "step": step}))
+        ok(client.post("/api/demo/move_above", json={"landmark": "posb", "height": 0.1}))
+        sim = client.app.state.sim
+        said = [e["text"] for e in sim.recent if e["kind"] == "progress"]
+        assert "Moving the arm above position B" in said
+        assert not [t for t in said if "posb" in t]
+        # the dragged arm's position can be read (the page shows it while relaxed)
+        ok(client.post("/api/demo/relax", json={"relaxed": True}))
+        pose = ok(client.get("/api/demo/pose"))
+        assert pose["relaxed"] is True and len(pose["xyz"]) == 3
+    finally:
+        ok(client.post("/api/demo/cancel"))
+
+
+# ------------------------------------------------------------------------- palette
+
+
+def model_colour(block_type: str) -> str:
+    sdf = ET.parse(MODELS_DIR / "blocks" / f"{block_type}.sdf").getroot()
+    rgb = sdf.findtext("model/link/visual/material/diffuse").split()[:3]
+    return "#" + "".join(f"{round(float(v) * 255):02x}" for v in rgb)
+
+
+class RecordingView:
+    """Stands in for Meshcat: records the colour of each box drawn."""
+
+    def __init__(self):
+        self.colours: dict[str, tuple[float, float, float]] = {}
+
+    def Delete(self, path):  # noqa: N802 - Meshcat's names
+        pass
+
+    def SetObject(self, path, shape, rgba):  # noqa: N802
+        self.colours[path.rsplit("/", 1)[-1]] = (rgba.r(), rgba.g(), rgba.b())
+
+    def SetTransform(self, path, X):  # noqa: N802
+        pass
+
+
+def test_map_legend_and_3d_view_use_the_models_colours(client, domain):
+    """One palette: each block's map colour is its model's colour in the 3D view, and the
+    boxes drawn over perceived blocks in Meshcat have the same colour."""
+    ok(client.post("/api/scene/reset", json={"scene": "task5"}))  # cubes, roofs, a base
+    world = ok(client.post("/api/scene/detect"))
+    blocks = [lm for lm in world["landmarks"] if lm["type"] != "position"]
+    assert {lm["type"] for lm in blocks} >= {"cube", "roof", "base"}
+    for lm in blocks:
+        assert lm["colour"] == model_colour(lm["type"]), lm
+    wc = SymbolicWorkcell("task5")
+    wc.meshcat_view = RecordingView()
+    SimThread(lambda: wc)._draw_landmarks(wc, WorldState.model_validate(wc.perceive()))
+    for lm in blocks:
+        r, g, b = wc.meshcat_view.colours[lm["name"]]
+        assert lm["colour"] == "#" + "".join(f"{round(v * 255):02x}" for v in (r, g, b))
+    # and the page holds no colour table of its own
+    for path in (STATIC / "js").glob("*.js"):
+        assert not re.search(r"#[0-9a-fA-F]{6}\b", path.read_text()), path.name
+
+
+# ------------------------------------------------------------------------- stale state
+
+
+def test_an_old_plan_is_not_shown_once_the_initial_state_is_detected_again(client, domain):
+    teach(client, domain["id"])
+    url, _ = problem_with_goals(client, domain, ["(on base1 posa)", "(on base1 posc)"])
+    assert ok(client.post(f"{url}/plan"))["plan"]["ok"] is False
+    assert ok(client.get(url))["plan"] is not None
+    ok(client.post("/api/scene/reset", json={"scene": "task1"}))
+    assert ok(client.post(f"{url}/detect"))["plan"] is None  # planned for another table
+
+
+def test_the_snapshot_world_is_the_latest_seen_and_says_when_out_of_date(client, domain):
+    ok(client.post("/api/scene/reset", json={"scene": "task1"}))
+    ok(client.post("/api/scene/detect"))
+    snap = ok(client.get("/api/snapshot"))
+    assert snap["world_stale"] is False
+    base = next(lm for lm in snap["world"]["landmarks"] if lm["name"] == "base1")
+    assert base["label"] == "BASE base1" and base["colour"] == model_colour("base")
+    sim = client.app.state.sim
+    from iropro_drake.world import Pose
+
+    sim.submit(lambda wc: wc.place("base1", Pose(xyz=(0.76, -0.01, 0.80)))).result(5)
+    assert ok(client.get("/api/snapshot"))["world_stale"] is True
+    seen = ok(client.post("/api/scene/detect"))
+    moved = next(lm for lm in seen["landmarks"] if lm["name"] == "base1")
+    snap = ok(client.get("/api/snapshot"))
+    assert snap["world_stale"] is False
+    assert next(lm for lm in snap["world"]["landmarks"] if lm["name"] == "base1") == moved
