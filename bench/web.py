@@ -5,15 +5,18 @@ p50/p95 of the main API calls (reads, edits, goal rows, snapshot; the planner an
 robot's motion excluded), the detect round trip (render + perception, queued to the
 simulation thread), page load to interactive (``body[data-ready]``, set once the page
 has filled itself from the API), SSE latency (server emit -> the page's handler), and
-the clicks and wall time of the study-task-1 browser test (tests/test_web_browser.py).
+the clicks and wall time of the study-task-1 browser test (tests/test_web_browser.py),
+and the idle server's CPU (share of one core the server process uses while nothing
+happens, with no page open and with one page open; issue 18's targets: <= 1 % and <= 5 %).
 
-    .venv/bin/python bench/web.py [--rounds N]
+    .venv/bin/python bench/web.py [--rounds N] [--idle-only] [--idle-s S]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import sys
@@ -150,10 +153,57 @@ def page_and_sse(server: Server, ids: dict, rounds: int) -> dict:
     }
 
 
+def machine() -> str:
+    return f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores".strip()
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process (all its threads) so far."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def core_share(pid: int, seconds: float) -> float:
+    """Percent of one core the process used over ``seconds`` of wall time."""
+    cpu, wall = cpu_seconds(pid), time.monotonic()
+    time.sleep(seconds)
+    return round(100 * (cpu_seconds(pid) - cpu) / (time.monotonic() - wall), 2)
+
+
+def idle_cpu(server: Server, seconds: float) -> dict:
+    """The server at rest: first with no page open, then with the problem page open (its
+    event stream connected; DOM only, no 3D canvas), each after a settling moment."""
+    from playwright.sync_api import sync_playwright
+
+    pid = server.process.pid
+    time.sleep(3.0)  # the start-up's commands settle
+    alone = core_share(pid, seconds)
+    with sync_playwright() as p:
+        browser = launch(p)
+        page = browser.new_page()
+        page.goto(server.url + "/")
+        ready(page)
+        time.sleep(3.0)
+        with_page = core_share(pid, seconds)
+        browser.close()
+    return {"no_page_pct_core": alone, "one_page_pct_core": with_page, "window_s": seconds}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=20)
+    parser.add_argument("--idle-only", action="store_true", help="only the idle CPU figures")
+    parser.add_argument("--idle-s", type=float, default=10.0, help="each idle window (s)")
     args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as data:
+        server = Server(Path(data), "task1", symbolic=False)
+        try:
+            idle = idle_cpu(server, args.idle_s)
+        finally:
+            server.stop()
+    if args.idle_only:
+        print(json.dumps({"bench": "web", "machine": machine(), "idle_cpu": idle}))
+        return
     with tempfile.TemporaryDirectory() as data:
         server = Server(Path(data), "task1", symbolic=False)
         try:
@@ -169,11 +219,12 @@ def main() -> None:
         browser.close()
     result = {
         "bench": "web",
-        "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+        "machine": machine(),
         "workcell": "full simulation (Drake), no Meshcat",
         "api": {"all_main": api["all_main"], **api["calls"]},
         **browser_figures,
         "task1_browser": {"clicks": task1["clicks"], "wall_s": round(task1["wall_s"], 1)},
+        "idle_cpu": idle,
     }
     print(json.dumps(result))
 
