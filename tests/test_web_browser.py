@@ -124,6 +124,15 @@ def shot(page, name: str):
         page.screenshot(path=str(DOCS / f"gui-{name}.png"), full_page=True)
 
 
+def shot_at(page, name: str, selector: str):
+    """docs/gui-<name>.png of the window scrolled to ``selector`` (what the user sees
+    there, the sticky 3D view and map included), when IROPRO_WEB_SCREENSHOTS=1."""
+    if os.environ.get("IROPRO_WEB_SCREENSHOTS") == "1":
+        page.evaluate(f"document.querySelector({selector!r}).scrollIntoView()")
+        page.wait_for_timeout(3000 if MESHCAT else 200)
+        page.screenshot(path=str(DOCS / f"gui-{name}.png"))
+
+
 def no_message(page):
     box = page.locator("#message")
     if box.is_visible() and "info" not in (box.get_attribute("class") or ""):
@@ -276,6 +285,7 @@ def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
         ]
         assert "Planning took" in page.inner_text("#plan-time")
         shot(page, "problem-plan")
+        shot_at(page, "problem-plan-column", "#p3")
         ui.click("#execute")
         if FULL_SIM:  # (a symbolic step is over too soon to look at)
             page.wait_for_selector("#plan-steps li[aria-current='step']")

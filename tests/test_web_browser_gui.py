@@ -10,7 +10,7 @@ import re
 import httpx
 import pytest
 from test_web_api import teach
-from test_web_browser import DOCS, Server, launch, ready
+from test_web_browser import Server, launch, ready
 
 
 @pytest.fixture(scope="module")
@@ -195,7 +195,8 @@ def test_a_stack_is_one_label_and_no_labels_overlap(server, http, watched):
 
 def test_the_view_column_stays_in_sight_at_the_plan_below_the_top_bar(server, http, watched):
     """Item 4: at the plan section the 3D view and the map are on screen, below the
-    sticky bar (screenshot: docs/gui-problem-plan-column.png)."""
+    sticky bar (docs/gui-problem-plan-column.png: the same place in the full-simulation
+    browser test, with the 3D view)."""
     pid = problem(http, domain_with_move(http), ["(on base1 posm)"])
     page = watched.open(f"{server.url}/problems/{pid}")
     page.click("#plan")
@@ -214,4 +215,3 @@ def test_the_view_column_stays_in_sight_at_the_plan_below_the_top_bar(server, ht
     )
     assert column[0] >= bar, (column, bar)
     assert 0 < map_box[0] and map_box[1] <= 900, map_box
-    page.screenshot(path=str(DOCS / "gui-problem-plan-column.png"))

@@ -162,3 +162,20 @@ def test_the_snapshot_world_is_the_latest_seen_and_says_when_out_of_date(client,
     snap = ok(client.get("/api/snapshot"))
     assert snap["world_stale"] is False
     assert next(lm for lm in snap["world"]["landmarks"] if lm["name"] == "base1") == moved
+
+
+def test_every_page_attaches_the_3d_view_afresh(client, domain):
+    """Item 4: each page carries the Meshcat address for its script to attach (the view
+    is re-attached on every page, also one restored from the browser's cache) and may
+    ask the resting simulation to draw the robot as it is now."""
+    sim = client.app.state.sim
+    sim.state["meshcat_url"] = "http://localhost:7000"
+    try:
+        for url in ("/", f"/domains/{domain['id']}/actions", f"/domains/{domain['id']}/review"):
+            html = client.get(url).text
+            assert 'id="meshcat"' in html and 'data-src="http://localhost:7000"' in html, url
+    finally:
+        sim.state["meshcat_url"] = None
+    assert client.post("/api/view/wake").status_code == 204
+    script = (STATIC / "js" / "view3d.js").read_text()
+    assert "frame.src = frame.dataset.src" in script and "pageshow" in script

@@ -31,3 +31,22 @@ def test_an_unreachable_pose_is_a_4xx_and_the_demo_goes_on(client):
     assert saved.status_code == 200 and saved.json()["anchor"] == "base1"
     assert client.get("/api/demo/steps").json() == [{"kind": "keyframe", "anchor": "base1"}]
     assert client.post("/api/demo/cancel").status_code == 200
+
+
+def test_jog_up_ten_centimetres_with_the_block_held_moves_ten(client):
+    """Issue 18: "+z 10 cm" once moved the tool 8 cm (z 0.819 -> 0.900) with a block on
+    the suction cup. Jogs start from where the arm is held, not where it sags to; the
+    measured tool moves the full step. The dragged arm's position can be read."""
+    assert client.post("/api/demo/start", json={"arm": "right"}).status_code == 200
+    try:
+        above = client.post("/api/demo/move_above", json={"landmark": "base1", "height": 0.1})
+        assert above.status_code == 200, above.text
+        down = client.post("/api/demo/jog", json={"axis": "z", "step": -0.1}).json()
+        assert client.post("/api/demo/gripper", json={"action": "on"}).status_code == 200
+        up = client.post("/api/demo/jog", json={"axis": "z", "step": 0.1}).json()
+        assert up["xyz"][2] - down["xyz"][2] == pytest.approx(0.1, abs=0.003)
+        assert client.post("/api/demo/relax", json={"relaxed": True}).status_code == 200
+        pose = client.get("/api/demo/pose").json()
+        assert pose["relaxed"] is True and pose["xyz"][2] > down["xyz"][2]
+    finally:
+        assert client.post("/api/demo/cancel").status_code == 200

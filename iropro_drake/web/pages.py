@@ -1,4 +1,5 @@
-"""The HTML pages (server-rendered skeletons; ``static/app.js`` fills them from the API).
+"""The HTML pages (server-rendered skeletons; ``static/app.js`` loads the page's own ES
+module, ``static/js/<page>.js``, which fills it from the API).
 
 The paper's menus, each one click from the top bar: Home (domains), Actions (list, new,
 edit), Problems (initial state, goal, plan, execute), Review. Meshcat's 3D view sits

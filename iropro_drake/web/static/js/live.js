@@ -24,9 +24,12 @@ export function connect() {
   source.onopen = () => { if ($("#progress").textContent === "Reconnecting…") $("#progress").textContent = ""; };
 }
 
+const STALE = "Out of date: the table changed since Baxter last looked. Press Detect to look again.";
+const drawSeen = (s) => { if (s.world) drawMap(s.world, s.world_stale ? STALE : ""); };
+
 function applySnapshot(snapshot) {
   live.snapshot = snapshot;
-  if (snapshot.world) drawMap(snapshot.world);
+  drawSeen(snapshot);
   const ex = snapshot.execution;
   $("#stop").hidden = !(ex && ex.running);
   if (snapshot.busy) startProgress(snapshot.busy.what, snapshot.busy.started * 1000);
@@ -55,7 +58,7 @@ export function stopProgress(text = "") {
 function refreshWorld() {
   quiet(api("GET", "/api/snapshot").then((s) => {
     live.snapshot = s;
-    if (s.world) drawMap(s.world);
+    drawSeen(s);
     for (const handler of live.handlers) handler({ kind: "seen", world: s.world });
   }));
 }

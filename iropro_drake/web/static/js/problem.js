@@ -53,7 +53,8 @@ function staleNote() {
 
 function render() {
   const { world, goals } = P.problem;
-  if (world.landmarks.length) drawMap(world);
+  // the map shows what Baxter saw last (the live snapshot's); this problem's rows may be older
+  if (world.landmarks.length && !(live.snapshot && live.snapshot.world)) drawMap(world);
   const atoms = world.atoms.map((a) => a.pddl);
   rows($("#init"), world.atoms, "Press Detect to read the table.", "Remove fact",
     (a, e) => patch({ atoms: atoms.filter((x) => x !== a.pddl) }, { submitter: e.target }));
