@@ -193,12 +193,25 @@ def test_a_stack_is_one_label_and_no_labels_overlap(server, http, watched):
             assert not (a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]), (a, b)
 
 
+GIVE_A_3D_VIEW = """(() => {
+  const column = document.querySelector('.view3d');
+  column.querySelector('p').remove();
+  const frame = document.createElement('iframe');
+  frame.id = 'meshcat';
+  const line = document.createElement('p');
+  line.className = 'small';
+  line.textContent = '3D view: open Meshcat in its own tab. Names of things are on the map below.';
+  column.prepend(frame, line);
+})()"""
+
+
 def test_the_view_column_stays_in_sight_at_the_plan_below_the_top_bar(server, http, watched):
     """Item 4: at the plan section the 3D view and the map are on screen, below the
     sticky bar (docs/gui-problem-plan-column.png: the same place in the full-simulation
     browser test, with the 3D view)."""
     pid = problem(http, domain_with_move(http), ["(on base1 posm)"])
     page = watched.open(f"{server.url}/problems/{pid}")
+    page.evaluate(GIVE_A_3D_VIEW)  # as the template has it when Meshcat runs (not here)
     page.click("#plan")
     page.wait_for_selector("#plan-steps li")
     page.evaluate("document.querySelector('#p3').scrollIntoView()")
@@ -214,4 +227,7 @@ def test_the_view_column_stays_in_sight_at_the_plan_below_the_top_bar(server, ht
         " return [r.top, r.bottom]; })()"
     )
     assert column[0] >= bar, (column, bar)
+    assert column[1] <= 900, column  # all of the column in the window
     assert 0 < map_box[0] and map_box[1] <= 900, map_box
+    legend = page.evaluate("document.querySelector('.legend').getBoundingClientRect().bottom")
+    assert legend <= 900
