@@ -116,7 +116,7 @@ function onEvent(event) {
   switch (event.kind) {
     case "snapshot": resume(event.snapshot.execution); staleNote(); break;
     case "seen": staleNote(); break;
-    case "execution_started": if (state) state.textContent = event.text; break;
+    case "execution_started": if (state) state.textContent = sentence(event.text); break;
     case "step_started":
       current(event.step);
       mark(event.step, "running…", "");
@@ -132,7 +132,7 @@ function onEvent(event) {
     case "execution_done":
     case "stopped":
       current(null);
-      if (state) state.textContent = event.text;
+      if (state) state.textContent = sentence(event.text);
       if (event.kind === "execution_done") quiet(check());
       break;
     default:
