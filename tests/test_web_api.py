@@ -357,6 +357,17 @@ def test_an_unsolvable_problem_is_an_answer_with_hints_and_is_recorded(client, d
     error(client.post(f"/api/plans/{stored['id']}/execute"), 422, "no steps")
 
 
+def test_the_review_gives_the_plan_menus_explanation(client, domain):
+    """One explanation (planning.hints.explain): the review repeats the plan menu's."""
+    teach(client, domain["id"])
+    url, _ = problem_with_goals(client, domain, ["(on base1 posa)", "(on base1 posc)"])
+    plan = ok(client.post(f"{url}/plan"))["plan"]  # "no plan" is an answer (issue 18)
+    said = [plan["reason"], *(h["message"] for h in plan["hints"])]  # the reason said once
+    review = ok(client.get(f"/api/domains/{domain['id']}/review"))
+    assert sorted(h["message"] for h in review["hints"]) == sorted(said)
+    assert all({"edits", "group"} <= set(h) for h in review["hints"])
+
+
 def test_plan_needs_actions_goals_and_a_detected_table(client, domain):
     problem = ok(client.post(f"/api/domains/{domain['id']}/problems", json={"name": "p2"}), 201)
     url = f"/api/problems/{problem['id']}"

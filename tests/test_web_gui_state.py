@@ -4,6 +4,7 @@ one palette for the map and the 3D view, state that is never stale without sayin
 from __future__ import annotations
 
 import re
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -34,7 +35,7 @@ def client(tmp_path_factory):
 @pytest.fixture
 def domain(client):
     ok(client.post("/api/scene/reset", json={"scene": "task1"}))
-    return ok(client.post("/api/domains", json={"title": f"G{id(object())}"}), 201)
+    return ok(client.post("/api/domains", json={"title": f"G{time.monotonic_ns()}"}), 201)
 
 
 # ------------------------------------------------------------------------- words
