@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
-from test_web_api import TO_C, ok, problem_with_goals, teach
+from test_web_api import BASE_URL, TO_C, ok, problem_with_goals, teach
 from web_fake import SymbolicWorkcell
 
 from iropro_drake.paths import MODELS_DIR
@@ -27,7 +27,7 @@ STATIC = Path(views.__file__).with_name("static")
 def client(tmp_path_factory):
     store = Store(tmp_path_factory.mktemp("gui"))
     app = create_app(lambda: SymbolicWorkcell("task1"), store, rate=4.0)
-    with TestClient(app) as c:
+    with TestClient(app, base_url=BASE_URL) as c:
         yield c
     store.close()
 
