@@ -16,9 +16,8 @@ from web_fake import SymbolicWorkcell
 from iropro_drake.paths import MODELS_DIR
 from iropro_drake.web import views
 from iropro_drake.web.app import create_app
-from iropro_drake.web.simthread import SimThread
 from iropro_drake.web.store import Store
-from iropro_drake.world import WorldState
+from iropro_drake.workcell.landmark_view import LandmarkView
 
 STATIC = Path(views.__file__).with_name("static")
 
@@ -72,13 +71,14 @@ def test_the_facts_say_what_thin_and_flat_mean(client, domain):
 
 
 def test_the_status_line_names_the_landmark_as_the_page_does(client, domain):
+    heard: list[dict] = []
+    client.app.state.sim.add_listener(heard.append)
     ok(client.post("/api/demo/start", json={"arm": "right"}))
     try:
         for axis, step in TO_C:
             ok(client.post("/api/demo/jog", json={"axis": axis, "step": step}))
         ok(client.post("/api/demo/move_above", json={"landmark": "posb", "height": 0.1}))
-        sim = client.app.state.sim
-        said = [e["text"] for e in sim.recent if e["kind"] == "progress"]
+        said = [e["text"] for e in heard if e["kind"] == "progress"]
         assert "Moving the arm above position B" in said
         assert not [t for t in said if "posb" in t]
         # the dragged arm's position can be read (the page shows it while relaxed)
@@ -123,11 +123,10 @@ def test_map_legend_and_3d_view_use_the_models_colours(client, domain):
     assert {lm["type"] for lm in blocks} >= {"cube", "roof", "base"}
     for lm in blocks:
         assert lm["colour"] == model_colour(lm["type"]), lm
-    wc = SymbolicWorkcell("task5")
-    wc.meshcat_view = RecordingView()
-    SimThread(lambda: wc)._draw_landmarks(wc, WorldState.model_validate(wc.perceive()))
+    view = RecordingView()  # what the workcell draws with the colours the GUI gives it
+    LandmarkView(view, views.TYPE_COLOURS).draw(SymbolicWorkcell("task5").perceive())
     for lm in blocks:
-        r, g, b = wc.meshcat_view.colours[lm["name"]]
+        r, g, b = view.colours[lm["name"]]
         assert lm["colour"] == "#" + "".join(f"{round(v * 255):02x}" for v in (r, g, b))
     # and the page holds no colour table of its own
     for path in (STATIC / "js").glob("*.js"):
@@ -170,13 +169,13 @@ def test_every_page_attaches_the_3d_view_afresh(client, domain):
     is re-attached on every page, also one restored from the browser's cache) and may
     ask the resting simulation to draw the robot as it is now."""
     sim = client.app.state.sim
-    sim.state["meshcat_url"] = "http://localhost:7000"
+    sim._update(meshcat_url="http://localhost:7000")
     try:
         for url in ("/", f"/domains/{domain['id']}/actions", f"/domains/{domain['id']}/review"):
             html = client.get(url).text
             assert 'id="meshcat"' in html and 'data-src="http://localhost:7000"' in html, url
     finally:
-        sim.state["meshcat_url"] = None
+        sim._update(meshcat_url=None)
     assert client.post("/api/view/wake").status_code == 204
     script = (STATIC / "js" / "view3d.js").read_text()
     assert "frame.src = frame.dataset.src" in script and "pageshow" in script

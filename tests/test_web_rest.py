@@ -11,7 +11,7 @@ import time
 import pytest
 
 from iropro_drake.web import simloop
-from iropro_drake.web.simloop import SimulationLoop
+from iropro_drake.web.simloop import DemoState, SimulationLoop
 
 SLICE_S = 0.02
 
@@ -24,6 +24,9 @@ class CountingWorkcell:
         self.first_advance_after: float | None = None
         self.busy = False
         self.time = 0.0
+        self.meshcat_url = None
+        self.scene = "task1"
+        self.execution = None
         self.lock = threading.Lock()
 
     def subscribe(self, callback) -> None:
@@ -84,7 +87,7 @@ def test_it_runs_while_executing_while_relaxed_and_when_a_page_asks(loop, why):
     if why == "busy":
         wc.busy = True
     elif why == "relaxed":
-        sim.state["demo"] = {"relaxed": True}
+        sim._update(demo=DemoState(arm="right", name="shown", relaxed=True))
     else:
         sim.wake(1.0)
     # at real-time rate about 0.4 / SLICE_S slices; leave room for a loaded machine

@@ -90,8 +90,8 @@ def snapshot_out(snapshot: dict[str, Any]) -> dict[str, Any]:
     out = dict(snapshot)
     if out.get("world"):
         out["world"] = world_out(out["world"])
-    if out.get("execution"):
-        out["execution"] = {**out["execution"], "text": plain(out["execution"].get("text", ""))}
+    if out.get("execution") and out["execution"].get("text"):
+        out["execution"] = {**out["execution"], "text": plain(out["execution"]["text"])}
     return out
 
 

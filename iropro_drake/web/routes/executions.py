@@ -11,12 +11,15 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
 from iropro_drake.web.schemas import ERRORS, ExecutionOut, Id
+from iropro_drake.web.simloop import PageEvent
 from iropro_drake.web.store import Conflict
+from iropro_drake.workcell.states import OutcomeStatus
 
 router = APIRouter(prefix="/api", tags=["executions"], responses=ERRORS)
 log = logging.getLogger(__name__)
 
-FINAL_KINDS = {"execution_done": "done", "stopped": "stopped"}
+FINAL_KINDS = (PageEvent.EXECUTION_DONE, PageEvent.STOPPED)
+NOT_RECORDED = (PageEvent.PROGRESS, PageEvent.WORLD, PageEvent.DEMO)
 
 
 class Recorder:
@@ -31,7 +34,7 @@ class Recorder:
 
     def __call__(self, event: dict) -> None:
         eid = self.execution_id
-        if eid is None or event["kind"] in ("progress", "world", "demo"):
+        if eid is None or event["kind"] in NOT_RECORDED:
             return
         final = event["kind"] in FINAL_KINDS
         try:
@@ -51,9 +54,11 @@ class Recorder:
 
     def _finish(self, eid: int, event: dict) -> None:
         ok = (event.get("data") or {}).get("ok", False)
-        state = "stopped" if event["kind"] == "stopped" else ("done" if ok else "failed")
+        state = OutcomeStatus.DONE if ok else OutcomeStatus.FAILED
+        if event["kind"] == PageEvent.STOPPED:
+            state = OutcomeStatus.STOPPED
         try:
-            self.store.finish_execution(eid, state, event.get("text", ""))
+            self.store.finish_execution(eid, str(state), event.get("text", ""))
         except Exception:  # noqa: BLE001 - the record may be gone; the robot is free
             log.exception("could not finish execution %s", eid)
 
