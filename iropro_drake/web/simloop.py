@@ -42,6 +42,8 @@ from iropro_drake.world import Pose, WorldState
 log = logging.getLogger(__name__)
 
 SLICE_S = 0.02
+AWAKE_AFTER_S = 1.0  # wall time the simulation runs on after a command (settling)
+REST_CHECK_S = 0.5  # a resting loop looks this often whether it should run again
 
 
 class SimulationStopped(UserInputError):
@@ -73,6 +75,9 @@ class PageEvent(StrEnum):
     POSE_SAVED = "pose_saved"
 
 
+# the workcell events after which its world is a fresh look at the table
+SEEN_KINDS = frozenset({EventKind.PERCEIVED, EventKind.VERIFIED, EventKind.MISMATCH,
+                        EventKind.DONE, EventKind.FAILED, EventKind.REPLANNED})
 PASSED_ON = {EventKind.STEP_STARTED: PageEvent.STEP_STARTED,
              EventKind.STEP_DONE: PageEvent.STEP_DONE, EventKind.RELOOK: PageEvent.RELOOK,
              EventKind.MOVED: PageEvent.MOVED, EventKind.POSE_SAVED: PageEvent.POSE_SAVED}
@@ -119,6 +124,7 @@ class Snapshot:
     time: float = 0.0
     busy: Busy | None = None  # the long command running now
     world: WorldState | None = None
+    world_stale: bool = False  # the table changed since the camera last looked
     demo: DemoState | None = None
     execution: ExecutionState | None = None
     meshcat_url: str | None = None
@@ -127,6 +133,7 @@ class Snapshot:
 
     def as_dict(self) -> dict[str, Any]:
         return {"time": self.time, "busy": as_dict(self.busy), "world": as_dict(self.world),
+                "world_stale": self.world_stale,
                 "demo": self.demo.as_dict() if self.demo else None,
                 "execution": self.execution.as_dict() if self.execution else None,
                 "meshcat_url": self.meshcat_url, "scene": self.scene,
@@ -152,6 +159,7 @@ class SimulationLoop:
         self._thread = threading.Thread(target=self._main, name="simulation", daemon=True)
         self._snapshot = Snapshot()
         self.wc: WorkcellAPI | None = None
+        self._awake_until = 0.0  # monotonic time until which the simulation runs on
 
     # ------------------------------------------------------------------ state
     def snapshot(self) -> Snapshot:
@@ -201,6 +209,10 @@ class SimulationLoop:
             self._drain()
             if not self._running.is_set():
                 break
+            if not self._should_advance():
+                self._rest()
+                next_wall = time.monotonic()
+                continue
             try:
                 self.wc.advance(self._slice_s)
             except Exception as error:  # keep serving: the page shows what went wrong
@@ -219,6 +231,44 @@ class SimulationLoop:
             else:
                 next_wall = time.monotonic()  # behind: don't try to catch up
 
+    # ------------------------------------------------------------------ resting
+    def _should_advance(self) -> bool:
+        """Simulated time passes only when something can move: a command ran a moment
+        ago (the arm settles, blocks come to rest), a plan executes, the demonstration's
+        arm is relaxed (it is dragged), or a page asked (``wake``)."""
+        if time.monotonic() < self._awake_until:
+            return True
+        demo = self.snapshot().demo
+        return bool(demo is not None and demo.relaxed) or bool(self.wc.busy)
+
+    def _rest(self) -> None:
+        """Sleep until a command comes (it wakes the loop at once: within one slice)."""
+        try:
+            command = self._commands.get(timeout=REST_CHECK_S)
+        except queue.Empty:
+            return
+        self._run(command)
+
+    def wake(self, seconds: float = AWAKE_AFTER_S) -> None:
+        """Let the simulation run for ``seconds`` of wall time (a page that asks, e.g.
+        the 3D view attaching and wanting the robot drawn as it is now)."""
+        self._awake_until = max(self._awake_until, time.monotonic() + seconds)
+        self._commands.put(("", lambda wc: None, concurrent.futures.Future()))
+
+    def set_world(self, world: WorldState) -> None:
+        """``world`` is what the camera saw last."""
+        self._update(world=world, world_stale=False)
+
+    def _note_world(self, kind) -> None:
+        """Keep the snapshot's world the latest perceived one (the supervisor looks after
+        each step), and say when the table changed after the last look."""
+        if kind in SEEN_KINDS:
+            world = self.wc.world
+            if world is not None and world.landmarks:
+                self.set_world(world)
+        elif kind is EventKind.WORLD_CHANGED:
+            self._update(world_stale=True)
+
     def _drain(self) -> None:
         while True:
             try:
@@ -234,7 +284,7 @@ class SimulationLoop:
         if not future.set_running_or_notify_cancel():
             return
         started = time.monotonic()
-        long = what is not None
+        long = bool(what)
         if long:
             self._update(busy=Busy(what, time.time()))
             self.publish(PageEvent.PROGRESS, what, data={"state": "started"})
@@ -243,6 +293,7 @@ class SimulationLoop:
         except BaseException as error:  # noqa: BLE001 - handed to the awaiting handler
             future.set_exception(error)
         finally:
+            self._awake_until = time.monotonic() + AWAKE_AFTER_S
             if long:
                 self._update(busy=None)
                 elapsed = time.monotonic() - started
@@ -321,6 +372,7 @@ class SimulationLoop:
             self._update(execution=ex)
         execution = ex if ours else None
         data, kind = dict(event.data), event.kind
+        self._note_world(kind)
         number = event.step + 1 if event.step is not None else None
 
         def say(page: PageEvent, step: int | None = None, extra=None) -> None:
