@@ -20,9 +20,9 @@ import time
 
 import numpy as np
 
+from iropro_drake.knowledge.blocks import block_dims
 from iropro_drake.planning.study import STUDY_REACH
 from iropro_drake.positions import marked_positions
-from iropro_drake.station.blocks import block_dims
 from iropro_drake.workcell.scripted import demonstrate_pick_and_place
 from iropro_drake.workcell.workcell import Workcell
 from iropro_drake.world import Pose

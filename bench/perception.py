@@ -38,9 +38,9 @@ from scipy.sparse import coo_matrix  # noqa: E402
 from scipy.sparse.csgraph import connected_components  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
+from iropro_drake.knowledge.rules import load_types, static_atoms  # noqa: E402
 from iropro_drake.paths import DIAGRAMS_DIR  # noqa: E402
 from iropro_drake.perception.geometry import depth_to_world, fit_plane  # noqa: E402
-from iropro_drake.perception.knowledge import load_types  # noqa: E402
 from iropro_drake.perception.naming import Detection, assign_names  # noqa: E402
 from iropro_drake.perception.pipeline import add_depth_noise  # noqa: E402
 from iropro_drake.perception.scene import perception_for  # noqa: E402
@@ -210,18 +210,8 @@ def truth_atoms(blocks: list[Block], position_names, knowledge) -> frozenset[Ato
     types = {b.name: seen_type(b) for b in blocks} | {n: "position" for n in position_names}
     atoms = {Atom(predicate="on", args=(b.name, b.on)) for b in blocks if b.on is not None}
     under = {b.on for b in blocks}
-    for name, type_name in types.items():
-        if name not in under:
-            atoms.add(Atom(predicate="clear", args=(name,)))
-        if knowledge.is_flat(type_name):
-            atoms.add(Atom(predicate="flat", args=(name,)))
-        if type_name != "position" and knowledge.is_thin(type_name):
-            atoms.add(Atom(predicate="thin", args=(name,)))
-    for b in blocks:
-        for other, type_name in types.items():
-            if other != b.name and knowledge.can_stack(types[b.name], type_name):
-                atoms.add(Atom(predicate="stackable", args=(b.name, other)))
-    return frozenset(atoms)
+    atoms |= {Atom(predicate="clear", args=(name,)) for name in types if name not in under}
+    return frozenset(atoms | static_atoms(types, knowledge))
 
 
 def seen_type(block: Block) -> str:

@@ -14,6 +14,8 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from iropro_drake.vocabulary import POSITION_TYPE
+
 BASE_HEIGHT_M = 0.93
 
 
@@ -118,6 +120,13 @@ class Landmark(BaseModel):
     dims: Vec3
     type_confidence: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
     partly_out_of_view: bool = False
+
+    @property
+    def top_z(self) -> float:
+        """World z of the surface a block is put on: a marked position's own z (the table
+        top; the marker's thickness is not counted), a block's centre plus half its height."""
+        z = self.pose.xyz[2]
+        return z if self.type == POSITION_TYPE else z + self.dims[2] / 2.0
 
 
 class Atom(BaseModel):

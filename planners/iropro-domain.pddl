@@ -2,6 +2,8 @@
 ; are added to it. The generic object type is written obj (PDDL's own root type is
 ; called object); users see it as OBJECT. reaches_left / reaches_right are worked out by
 ; the robot (inverse kinematics) for each landmark; the system adds them to taught actions.
+; Generated (python -m iropro_drake.planning.benchmarks): the types from
+; iropro_drake/knowledge/types.yaml, the predicates from iropro_drake/planning/problems.py.
 (define (domain iropro)
   (:requirements :strips :typing :negative-preconditions)
   (:types
@@ -11,8 +13,8 @@
   (:predicates
     (clear ?x - element)
     (flat ?x - element)
-    (on ?x - element ?y - element)
+    (on ?x ?y - element)
     (reaches_left ?e - element)
     (reaches_right ?e - element)
-    (stackable ?x - element ?y - element)
+    (stackable ?x ?y - element)
     (thin ?x - element)))

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
-from iropro_drake.perception.knowledge import load_types
+from iropro_drake.knowledge.rules import static_atoms
 from iropro_drake.planning import edits
 from iropro_drake.planning.inference import infer_action
 from iropro_drake.planning.model import Action, Domain, Literal, Problem, TypedName, atom, lit
@@ -53,17 +53,7 @@ def scene(stacks: Stacks) -> frozenset[Atom]:
 
 def static_facts(blocks: list[str]) -> frozenset[Atom]:
     """flat, thin and stackable, by perception's type rules."""
-    knowledge = load_types()
-    elements = [*POSITIONS, *blocks]
-    facts = {
-        atom("stackable", x, y)
-        for x in blocks
-        for y in elements
-        if y != x and knowledge.can_stack(object_type(x), object_type(y))
-    }
-    facts |= {atom("flat", e) for e in elements if knowledge.is_flat(object_type(e))}
-    facts |= {atom("thin", x) for x in blocks if knowledge.is_thin(object_type(x))}
-    return frozenset(facts)
+    return static_atoms({e: object_type(e) for e in (*POSITIONS, *blocks)})
 
 
 def scene_problem(name: str, stacks: Stacks, goals: tuple[Literal, ...]) -> Problem:

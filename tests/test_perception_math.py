@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.knowledge.rules import load_types
 from iropro_drake.perception import synthetic
 from iropro_drake.perception.geometry import TableTop, depth_to_world, fit_plane, world_rays
-from iropro_drake.perception.knowledge import load_types
 from iropro_drake.perception.naming import Detection, assign_names
 from iropro_drake.perception.pipeline import Perception, add_depth_noise
 from iropro_drake.perception.predicates import state_atoms

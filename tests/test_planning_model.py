@@ -6,6 +6,7 @@ import pytest
 from planning_domains import stages, tasks
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.knowledge import default_types
 from iropro_drake.paths import PLANNERS_DIR
 from iropro_drake.planning import edits
 from iropro_drake.planning.benchmarks import benchmark_files
@@ -74,8 +75,9 @@ def test_partial_domain_is_loaded_from_its_file(partial):
         "roof",
     }
     assert display_type("obj") == "OBJECT"
-    text = (PLANNERS_DIR / "iropro-domain.pddl").read_text()
-    assert "obj position - element" in text and "object -" not in text
+    # the types are the world knowledge's, the file is this domain written out
+    assert dict(partial.types.parents) == {"element": "object"} | default_types().domain_parents()
+    assert read_domain(PLANNERS_DIR / "iropro-domain.pddl") == partial
 
 
 def test_type_hierarchy_rejects_object_as_a_declared_type_and_cycles():
@@ -422,7 +424,6 @@ def test_package_exports_the_api():
 
 def test_one_vocabulary_for_the_shared_type_names(partial):
     from iropro_drake import vocabulary
-    from iropro_drake.perception import knowledge
     from iropro_drake.planning.model import PDDL_ROOT_TYPE
 
     assert partial.types.ancestors(vocabulary.OBJECT_TYPE) == (
@@ -431,11 +432,11 @@ def test_one_vocabulary_for_the_shared_type_names(partial):
         PDDL_ROOT_TYPE,
     )
     assert partial.types.is_subtype(vocabulary.POSITION_TYPE, vocabulary.ELEMENT_TYPE)
-    # perception's root is ELEMENT, planning's is PDDL's built-in object above it
-    assert knowledge.ROOT_TYPE == vocabulary.ELEMENT_TYPE != PDDL_ROOT_TYPE
-    assert (knowledge.OBJECT_TYPE, knowledge.POSITION_TYPE) == (
+    # the type rules' root is ELEMENT, planning's is PDDL's built-in object above it
+    assert vocabulary.ELEMENT_TYPE != PDDL_ROOT_TYPE
+    assert default_types().ancestors(vocabulary.OBJECT_TYPE) == [
         vocabulary.OBJECT_TYPE,
-        vocabulary.POSITION_TYPE,
-    )
+        vocabulary.ELEMENT_TYPE,
+    ]
     assert display_type(vocabulary.OBJECT_TYPE) == "OBJECT"
     assert set(vocabulary.GRIPPER_OF_ARM) == set(vocabulary.ARMS)

@@ -1,6 +1,5 @@
 """Block types read from their model files, checked against Drake's own reading of them."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,9 +7,8 @@ from pydrake.geometry import Convex
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from iropro_drake.perception import knowledge as knowledge_module
-from iropro_drake.perception.knowledge import load_types
-from iropro_drake.station import blocks
+from iropro_drake.knowledge import blocks
+from iropro_drake.knowledge.rules import DEFAULT_TYPES_FILE, load_types
 
 
 def test_every_model_file_is_a_block_type():
@@ -55,7 +53,7 @@ def test_perception_types_every_block_model_by_its_size():
     """Perception's reference sizes come from the model files: a box of each model's size
     is typed as that model, and types.yaml holds no sizes of its own."""
     knowledge = load_types()
-    assert "sizes:" not in (Path(knowledge_module.__file__).parent / "types.yaml").read_text()
+    assert "sizes:" not in DEFAULT_TYPES_FILE.read_text()
     for block_type in blocks.block_types():
         assert knowledge.classify(blocks.block_dims(block_type)).type == block_type
 

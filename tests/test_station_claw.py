@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from station_rig import Rig, scene
 
-from iropro_drake.station.blocks import block_dims
+from iropro_drake.knowledge.blocks import block_dims
 from iropro_drake.station.drivers import CLAW_FULL_OPENING
 
 TIP_HEIGHT = 0.012  # finger tips above the cube's bottom when closing

@@ -6,9 +6,9 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
+from iropro_drake.knowledge.blocks import block_model
 from iropro_drake.paths import MODELS_DIR
 from iropro_drake.station import drivers as d
-from iropro_drake.station.blocks import block_model
 from iropro_drake.station.scenario import load_scenario, scene_files
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from station_rig import Rig, scene
 
-from iropro_drake.station.blocks import block_dims
+from iropro_drake.knowledge.blocks import block_dims
 from iropro_drake.station.drivers import CLAW_FULL_OPENING
 from iropro_drake.station.kinematics import tool_down_rotation
 from iropro_drake.station.scenario import position_xy, table_top_z

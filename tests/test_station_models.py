@@ -8,9 +8,9 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JointActuatorIndex
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.knowledge.blocks import block_dims
 from iropro_drake.paths import MODELS_DIR
 from iropro_drake.station import scenario as sc
-from iropro_drake.station.blocks import block_dims
 
 PI = np.pi
 # joint: origin xyz, origin rpy, lower, upper, velocity, effort (issue 2's table)

@@ -8,7 +8,7 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RotationMatrix
 from station_rig import Rig, scene
 
-from iropro_drake.station.blocks import block_model
+from iropro_drake.knowledge.blocks import block_model
 from iropro_drake.station.drivers import SUCTION_MAX_TILT, SUCTION_SEAL_BAND
 from iropro_drake.station.scenario import SceneObject, position_xy, replace, table_top_z
 

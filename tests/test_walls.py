@@ -21,7 +21,7 @@ MODULES = (
     "iropro_drake.vocabulary",
     "iropro_drake.world",
     "iropro_drake.perception.geometry",
-    "iropro_drake.perception.knowledge",
+    "iropro_drake.knowledge.rules",
     "iropro_drake.perception.naming",
     "iropro_drake.perception.predicates",
     "iropro_drake.perception.pipeline",

@@ -61,7 +61,7 @@ class SymbolicWorkcell:
 
     # ---------------------------------------------------------------- scene
     def reset(self, scene: str | Path | None = None) -> WorldState:
-        from iropro_drake.perception.knowledge import load_types
+        from iropro_drake.knowledge.rules import load_types
         from iropro_drake.perception.scene import scene_truth
         from iropro_drake.station.scenario import load_scenario, position_landmarks, table_top_z
 
@@ -219,7 +219,7 @@ class SymbolicWorkcell:
 
     def _block_at_tool(self, xyz: np.ndarray) -> str | None:
         for lm in self._objects.values():
-            top = lm.pose.xyz[2] + lm.dims[2] / 2
+            top = lm.top_z
             near = np.hypot(*(xyz[:2] - lm.pose.xyz[:2])) <= GRASP_XY_M
             if near and abs(xyz[2] - top) <= GRASP_Z_M:
                 return lm.name
@@ -231,7 +231,7 @@ class SymbolicWorkcell:
         for other in self._objects.values():
             gap = np.subtract(lm.pose.xyz[:2], other.pose.xyz[:2])
             if other.name != name and np.hypot(*gap) < 0.05:
-                floor = max(floor, other.pose.xyz[2] + other.dims[2] / 2)
+                floor = max(floor, other.top_z)
         xyz = (lm.pose.xyz[0], lm.pose.xyz[1], floor + lm.dims[2] / 2)
         self._objects[name] = lm.model_copy(update={"pose": Pose(xyz=xyz)})
 
@@ -360,8 +360,7 @@ class SymbolicWorkcell:
     def _put_on(self, block: str, support: str) -> None:
         marks = {lm.name: lm for lm in (*self._positions, *self._objects.values())}
         below, lm = marks[support], self._objects[block]
-        top = below.pose.xyz[2] + (below.dims[2] / 2 if below.type != POSITION_TYPE else 0.0)
-        xyz = (below.pose.xyz[0], below.pose.xyz[1], top + lm.dims[2] / 2)
+        xyz = (below.pose.xyz[0], below.pose.xyz[1], below.top_z + lm.dims[2] / 2)
         self._objects[block] = lm.model_copy(update={"pose": Pose(xyz=xyz)})
 
     def _finish(self, ex) -> None:

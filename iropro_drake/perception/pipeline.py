@@ -15,6 +15,7 @@ from itertools import permutations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from iropro_drake.knowledge.rules import TypeKnowledge, load_types
 from iropro_drake.perception.geometry import (
     Intrinsics,
     Plane,
@@ -23,7 +24,6 @@ from iropro_drake.perception.geometry import (
     fit_plane,
     pixel_rays,
 )
-from iropro_drake.perception.knowledge import OBJECT_TYPE, TypeKnowledge, load_types
 from iropro_drake.perception.naming import Detection, assign_names
 from iropro_drake.perception.predicates import state_atoms
 from iropro_drake.perception.segmentation import (
@@ -36,6 +36,7 @@ from iropro_drake.perception.segmentation import (
     object_mask,
     without_overlapped,
 )
+from iropro_drake.vocabulary import OBJECT_TYPE
 from iropro_drake.world import Landmark, WorldState
 
 # A block can stand this much above the table at most (a three-high stack is ~0.15 m).

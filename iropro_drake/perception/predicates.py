@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from iropro_drake.perception.knowledge import POSITION_TYPE, TypeKnowledge
+from iropro_drake.knowledge.rules import TypeKnowledge, static_atoms
 from iropro_drake.world import Atom, Landmark
 
 
@@ -19,20 +19,16 @@ def bottom_z(landmark: Landmark) -> float:
     return landmark.pose.xyz[2] - landmark.dims[2] / 2.0
 
 
-def top_z(landmark: Landmark) -> float:
-    return landmark.pose.xyz[2] + landmark.dims[2] / 2.0
-
-
 def support_of(obj: Landmark, others: Sequence[Landmark], tolerance: float) -> Landmark | None:
     """The object ``obj`` stands on: its top meets obj's bottom (within ``tolerance``)
     and obj's centre lies over its footprint (grown by ``tolerance``); the highest such."""
     best = None
     for under in others:
-        if under is obj or abs(top_z(under) - bottom_z(obj)) > tolerance:
+        if under is obj or abs(under.top_z - bottom_z(obj)) > tolerance:
             continue
         offset = under.pose.rotation().T @ (np.subtract(obj.pose.xyz, under.pose.xyz))
         half = np.asarray(under.dims[:2]) / 2.0 + tolerance
-        if np.all(np.abs(offset[:2]) <= half) and (best is None or top_z(under) > top_z(best)):
+        if np.all(np.abs(offset[:2]) <= half) and (best is None or under.top_z > best.top_z):
             best = under
     return best
 
@@ -69,15 +65,6 @@ def state_atoms(
             atoms.add(Atom(predicate="on", args=(obj.name, under.name)))
     covered = {atom.args[1] for atom in atoms}
     elements = [*objects, *positions]
-    for element in elements:
-        if element.name not in covered:
-            atoms.add(Atom(predicate="clear", args=(element.name,)))
-        if knowledge.is_flat(element.type):
-            atoms.add(Atom(predicate="flat", args=(element.name,)))
-        if element.type != POSITION_TYPE and knowledge.is_thin(element.type):
-            atoms.add(Atom(predicate="thin", args=(element.name,)))
-    for obj in objects:
-        for under in elements:
-            if under is not obj and knowledge.can_stack(obj.type, under.type):
-                atoms.add(Atom(predicate="stackable", args=(obj.name, under.name)))
+    atoms |= {Atom(predicate="clear", args=(e.name,)) for e in elements if e.name not in covered}
+    atoms |= static_atoms({e.name: e.type for e in elements}, knowledge)
     return tuple(sorted(atoms, key=lambda a: (a.predicate, a.args)))

@@ -18,11 +18,11 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.knowledge.blocks import OBJECT_DIMS
 from iropro_drake.paths import PACKAGE_XML
 from iropro_drake.perception.geometry import Intrinsics, TableTop
 from iropro_drake.perception.naming import Detection, assign_names
 from iropro_drake.perception.pipeline import Perception, PerceptionConfig
-from iropro_drake.station.blocks import OBJECT_DIMS
 from iropro_drake.station.scenario import (
     TABLE_TOP_FRAME,
     PlacedObject,

@@ -8,10 +8,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from iropro_drake.knowledge.rules import static_atoms
 from iropro_drake.paths import PLANNERS_DIR
-from iropro_drake.perception.knowledge import load_types
 from iropro_drake.planning.model import Problem, TypedName, atom, lit
 from iropro_drake.planning.pddl_io import write_domain, write_plan, write_problem
+from iropro_drake.planning.problems import PARTIAL_DOMAIN_FILE, partial_domain_text
 from iropro_drake.planning.reach import reach_facts
 from iropro_drake.planning.study import study_domains, study_planning_domain, study_tasks
 from iropro_drake.vocabulary import ARMS, POSITION_TYPE
@@ -59,29 +60,15 @@ def house_problem(objects: int) -> Problem:
     types = {p: POSITION_TYPE for p in positions} | {b: b.rstrip("0123456789") for b in blocks}
     init = {atom("on", top, below) for c in columns for below, top in zip(c, c[1:], strict=False)}
     init |= {atom("clear", c[-1]) for c in columns}
-    init |= _type_facts(types, blocks)
+    init |= static_atoms(types)
     init |= reach_facts({arm: list(types) for arm in ARMS})
     objects_ = tuple(TypedName(name, t) for name, t in types.items())
     return Problem(f"house-{objects}", "iropro", objects_, frozenset(init), tuple(goals))
 
 
-def _type_facts(types: dict[str, str], blocks: list[str]) -> set:
-    """stackable, flat and thin, by perception's rules (``types.yaml``)."""
-    knowledge = load_types()
-    facts = {
-        atom("stackable", x, y)
-        for x in blocks
-        for y in types
-        if y != x and knowledge.can_stack(types[x], types[y])
-    }
-    facts |= {atom("flat", e) for e in types if knowledge.is_flat(types[e])}
-    facts |= {atom("thin", x) for x in blocks if knowledge.is_thin(types[x])}
-    return facts
-
-
 def benchmark_files() -> dict[Path, str]:
     """Every generated file under planners/ and its text."""
-    files = {}
+    files = {PARTIAL_DOMAIN_FILE: partial_domain_text()}
     for n in HANOI_DISCS:
         files[PLANNERS_DIR / "hanoi" / f"hanoi-{n}.pddl"] = write_problem(hanoi_problem(n))
     files[PLANNERS_DIR / "house" / "domain.pddl"] = write_domain(

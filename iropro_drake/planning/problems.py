@@ -7,18 +7,64 @@ from collections.abc import Iterable
 from functools import cache
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.knowledge import default_types
 from iropro_drake.paths import PLANNERS_DIR
-from iropro_drake.planning.model import Domain, Literal, ModelError, Problem, TypedName
-from iropro_drake.planning.pddl_io import read_domain
+from iropro_drake.planning.model import (
+    PDDL_ROOT_TYPE,
+    Domain,
+    Literal,
+    ModelError,
+    PredicateSignature,
+    Problem,
+    TypedName,
+    TypeHierarchy,
+)
+from iropro_drake.planning.pddl_write import write_domain
+from iropro_drake.planning.reach import REACH_PREDICATES
+from iropro_drake.vocabulary import ELEMENT_TYPE
 from iropro_drake.world import WorldState
 
 PARTIAL_DOMAIN_FILE = PLANNERS_DIR / "iropro-domain.pddl"
+# The state perception reports (``perception.predicates``; flat, thin and stackable from
+# ``knowledge.static_atoms``): each predicate's parameters, every one an element.
+STATE_PREDICATES = {
+    "clear": ("?x",),
+    "flat": ("?x",),
+    "on": ("?x", "?y"),
+    "stackable": ("?x", "?y"),
+    "thin": ("?x",),
+}
+PARTIAL_DOMAIN_HEADER = """\
+; The partial iRoPro domain: the types and predicates perception reports. Taught actions
+; are added to it. The generic object type is written obj (PDDL's own root type is
+; called object); users see it as OBJECT. reaches_left / reaches_right are worked out by
+; the robot (inverse kinematics) for each landmark; the system adds them to taught actions.
+; Generated (python -m iropro_drake.planning.benchmarks): the types from
+; iropro_drake/knowledge/types.yaml, the predicates from iropro_drake/planning/problems.py.
+"""
 
 
 @cache
 def load_partial_domain() -> Domain:
-    """Types and the predicates clear, on, stackable, flat, thin; no actions yet."""
-    return read_domain(PARTIAL_DOMAIN_FILE)
+    """Types and the predicates clear, on, stackable, flat, thin and reach; no actions yet.
+
+    The types are the world knowledge's ``domain_types`` under ``element``, itself under
+    PDDL's ``object``; ``PARTIAL_DOMAIN_FILE`` is this domain written out."""
+    parents = {ELEMENT_TYPE: PDDL_ROOT_TYPE} | default_types().domain_parents()
+    predicates = [
+        PredicateSignature(name, tuple(TypedName(v, ELEMENT_TYPE) for v in params))
+        for name, params in STATE_PREDICATES.items()
+    ]
+    predicates += [
+        PredicateSignature(name, (TypedName("?e", ELEMENT_TYPE),))
+        for name in REACH_PREDICATES.values()
+    ]
+    return Domain("iropro", TypeHierarchy.of(parents), tuple(predicates))
+
+
+def partial_domain_text() -> str:
+    """``PARTIAL_DOMAIN_FILE``'s text: the partial domain in PDDL, with a header."""
+    return PARTIAL_DOMAIN_HEADER + write_domain(load_partial_domain())
 
 
 def problem_from_world(

@@ -27,7 +27,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cache
 
-from iropro_drake.perception.knowledge import load_types
+from iropro_drake.knowledge.rules import default_types, static_atoms
 from iropro_drake.planning import edits
 from iropro_drake.planning.inference import infer_action
 from iropro_drake.planning.model import Domain, Literal, Problem, TypedName, atom, lit
@@ -64,17 +64,7 @@ def scene(stacks: Mapping[str, tuple[str, ...]]) -> frozenset[Atom]:
 
 def static_facts(objects: list[str]) -> frozenset[Atom]:
     """flat, thin and stackable facts, from the same type rules perception uses."""
-    knowledge = load_types()
-    elements = [*position_names(), *objects]
-    facts = {
-        atom("stackable", x, y)
-        for x in objects
-        for y in elements
-        if y != x and knowledge.can_stack(object_type(x), object_type(y))
-    }
-    facts |= {atom("flat", e) for e in elements if knowledge.is_flat(object_type(e))}
-    facts |= {atom("thin", x) for x in objects if knowledge.is_thin(object_type(x))}
-    return frozenset(facts)
+    return static_atoms({e: object_type(e) for e in (*position_names(), *objects)})
 
 
 def stack_reach(
@@ -327,7 +317,7 @@ HANOI_MOVES = 7
 
 def hanoi_types() -> dict[str, str]:
     """The disc types perception knows, for ``add_types`` on the study's final domain."""
-    return {t: p for t, p in load_types().hierarchy.items() if t.endswith("_disc")}
+    return {t: p for t, p in default_types().hierarchy.items() if t.endswith("_disc")}
 
 
 def hanoi_problem() -> Problem:

@@ -15,7 +15,7 @@ import numpy as np
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from iropro_drake.station.blocks import TopFace
+from iropro_drake.knowledge.blocks import TopFace
 
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 

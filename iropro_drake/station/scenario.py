@@ -33,8 +33,8 @@ from pydrake.systems.sensors import CameraConfig
 from pydrake.visualization import VisualizationConfig
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.knowledge.blocks import block_dims, block_types, box_overlap
 from iropro_drake.paths import DIAGRAMS_DIR, MODELS_DIR
-from iropro_drake.station.blocks import block_dims, block_types, box_overlap
 from iropro_drake.world import BASE_HEIGHT_M, Intrinsics, Landmark, Pose
 
 STATION_DEFAULTS = DIAGRAMS_DIR / "_station.yaml"

@@ -12,7 +12,7 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.sensors import CameraConfig, ConvertDepth32FTo16U, ImageDepth16U, ImageIo
 
-from iropro_drake.station.blocks import OBJECT_DIMS
+from iropro_drake.knowledge.blocks import OBJECT_DIMS
 from iropro_drake.station.scenario import camera_intrinsics
 from iropro_drake.station.station import fix_default_inputs, make_station
 from iropro_drake.world import Pose

@@ -49,8 +49,8 @@ from pydrake.systems.sensors import ApplyCameraConfig
 from pydrake.visualization import ApplyVisualizationConfig
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.knowledge.blocks import BLOCKS_DIR, block_model
 from iropro_drake.paths import PACKAGE_XML
-from iropro_drake.station.blocks import BLOCKS_DIR, block_model
 from iropro_drake.station.drivers import (
     ARM_JOINTS,
     ArmDriver,

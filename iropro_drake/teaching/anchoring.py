@@ -37,8 +37,8 @@ def nearest_landmark(
 def anchor_pose_for(role_type: str, landmark: Landmark) -> Pose:
     """X_WA of the anchor frame for a role of ``role_type`` bound to ``landmark``."""
     if role_type == POSITION_TYPE and landmark.type != POSITION_TYPE:
-        x, y, z = landmark.pose.xyz
-        return Pose(xyz=(x, y, z + landmark.dims[2] / 2.0))
+        x, y, _ = landmark.pose.xyz
+        return Pose(xyz=(x, y, landmark.top_z))
     return landmark.pose
 
 

@@ -131,9 +131,8 @@ class SimThread(SimulationLoop):
             except KeyError:
                 names = ", ".join(m.name for m in world.landmarks) or "none: detect first"
                 raise UserInputError(f"landmark: no {landmark!r} seen (seen: {names})") from None
-            x, y, z = lm.pose.xyz
-            top = z if lm.type == "position" else z + lm.dims[2] / 2.0
-            pose = as_dict(wc.move_to(tool_down_pose((x, y, top + height), lm.pose.yaw())))
+            x, y, _ = lm.pose.xyz
+            pose = as_dict(wc.move_to(tool_down_pose((x, y, lm.top_z + height), lm.pose.yaw())))
             demo.update(pose=pose, relaxed=False)
             return {**pose, "relaxed": False}
 

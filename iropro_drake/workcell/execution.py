@@ -19,7 +19,6 @@ from iropro_drake.planning.model import Domain, Literal, ModelError, Problem
 from iropro_drake.planning.plans import PlanStep, apply, bind, ground, unmet
 from iropro_drake.planning.problems import problem_from_world
 from iropro_drake.planning.reach import ARM_OF_PREDICATE, is_reach, reach_facts, with_reach
-from iropro_drake.teaching.anchoring import anchor_pose_for
 from iropro_drake.vocabulary import POSITION_TYPE
 from iropro_drake.workcell.taught import ActionLibrary, TaughtAction
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
@@ -182,9 +181,9 @@ def predicted_model(world: WorldState, bound: BoundStep) -> tuple[Landmark, ...]
             continue
         target = by_name.get(moved.get(landmark.name, ""))
         if target is not None:
-            top = anchor_pose_for(POSITION_TYPE, target)
-            x, y, z = top.xyz
-            pose = Pose(xyz=(x, y, z + landmark.dims[2] / 2.0), quat_wxyz=landmark.pose.quat_wxyz)
+            x, y, _ = target.pose.xyz
+            z = target.top_z + landmark.dims[2] / 2.0
+            pose = Pose(xyz=(x, y, z), quat_wxyz=landmark.pose.quat_wxyz)
             landmark = landmark.model_copy(update={"pose": pose})
         objects.append(landmark)
     return tuple(objects)

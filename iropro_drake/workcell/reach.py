@@ -29,7 +29,7 @@ def reach_target(landmark: Landmark, gripper: str) -> tuple[tuple[float, float, 
     x, y, z = landmark.pose.xyz
     if landmark.type == POSITION_TYPE:
         return (x, y, z + ABOVE_POSITION_M), 0.0
-    top = z + landmark.dims[2] / 2.0
+    top = landmark.top_z
     tip_z = top if gripper == "suction" else top - CLAW_BELOW_TOP_M
     return (x, y, tip_z), landmark.pose.yaw()
 

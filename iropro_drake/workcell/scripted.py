@@ -13,7 +13,6 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.station.kinematics import tool_down_pose
 from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.workcell.taught import TaughtAction
-from iropro_drake.world import Landmark
 
 HOVER_M = 0.10  # pre-grasp / lift / pre-place height of the tool above its stop
 SUCTION_PRESS_M = 0.002  # the cup's face this far into the block's top at the grasp
@@ -26,12 +25,6 @@ GRIP = {"claw": ("close", "open"), "suction": ("on", "off")}
 def grasp_height(gripper: str, height: float) -> float:
     """Tool tip above the block's bottom at the grasp."""
     return height - SUCTION_PRESS_M if gripper == "suction" else CLAW_TIP_ABOVE_BOTTOM_M
-
-
-def surface_z(landmark: Landmark) -> float:
-    """Height of the surface a block is put on: a position's table top, a block's top."""
-    z = landmark.pose.xyz[2]
-    return z if landmark.type == "position" else z + landmark.dims[2] / 2.0
 
 
 def demonstrate_pick_and_place(workcell, arm: str, block: str, target: str,
@@ -55,7 +48,7 @@ def demonstrate_pick_and_place(workcell, arm: str, block: str, target: str,
     # The claw closes along its y axis: across the block's narrow x side.
     yaw = item.pose.yaw()
     gx, gy, _ = goal.pose.xyz
-    place_z = surface_z(goal) + PLACE_GAP_M + grasp_height(gripper, height)
+    place_z = goal.top_z + PLACE_GAP_M + grasp_height(gripper, height)
     place_yaw = goal.pose.yaw() if goal.type != "position" else yaw
     for xyz, heading, then in (
         ((x, y, grasp_z + HOVER_M), yaw, None),

@@ -1,6 +1,7 @@
-# Object types the perception knows and the rules the state is built from. Each type's
-# reference size is read from its model file (models/blocks/<type>.sdf, through
-# iropro_drake.station.blocks): the one source of block sizes. Seeded with the seed
+# Object types the system knows and the rules the state is built from (perception types
+# what it sees with them; planning's static facts and domain types come from them). Each
+# type's reference size is read from its model file (models/blocks/<type>.sdf, through
+# iropro_drake.knowledge.blocks): the one source of block sizes. Seeded with the seed
 # system's values.
 
 # Parent of each type; `element` is the root. `obj` is the generic object type (shown to
@@ -14,6 +15,11 @@ hierarchy:
   small_disc: obj
   medium_disc: obj
   large_disc: obj
+
+# The types the iRoPro planning domain declares from the start (its PDDL :types, written
+# to planners/iropro-domain.pddl, is generated from these); the Tower of Hanoi adds the
+# discs when it needs them.
+domain_types: [position, obj, cube, base, roof]
 
 # Typing: nearest reference size (Euclidean distance of sorted sizes) within
 # `cutoff_m`, else `obj`. `sigma_m` is the size measurement noise used to turn distances

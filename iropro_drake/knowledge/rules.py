@@ -1,11 +1,14 @@
-"""What perception knows about object types, as data: sizes, hierarchy, predicate rules.
+"""The object types as data: hierarchy, reference sizes, typing and predicate rules.
 
 Loaded from ``types.yaml`` (or a file of the same shape); nothing here is hard-coded.
+Perception types what it sees with it; ``static_atoms`` gives the static facts (flat,
+thin, stackable) of any set of typed names, for perception and planning alike.
 """
 
 from __future__ import annotations
 
-from functools import cached_property
+from collections.abc import Mapping
+from functools import cache, cached_property
 from pathlib import Path
 
 import numpy as np
@@ -13,12 +16,11 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.station.blocks import block_dims, block_types
+from iropro_drake.knowledge.blocks import block_dims, block_types
+from iropro_drake.vocabulary import ELEMENT_TYPE, OBJECT_TYPE, POSITION_TYPE
+from iropro_drake.world import Atom
 
 DEFAULT_TYPES_FILE = Path(__file__).with_name("types.yaml")
-ROOT_TYPE = "element"
-OBJECT_TYPE = "obj"
-POSITION_TYPE = "position"
 
 
 class TypingRule(BaseModel):
@@ -46,11 +48,17 @@ class Classification(BaseModel):
 
 
 class TypeKnowledge(BaseModel):
-    """Type hierarchy, reference sizes and the rules for flat/thin/stackable."""
+    """Type hierarchy, reference sizes and the rules for flat/thin/stackable.
+
+    ``domain_types`` are the types the iRoPro planning domain declares from the start
+    (``planning.problems.load_partial_domain``); the others (the Tower of Hanoi's discs)
+    are added to a domain by the task that needs them.
+    """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     hierarchy: dict[str, str]
+    domain_types: tuple[str, ...]
     sizes: dict[str, tuple[float, float, float]]
     typing: TypingRule
     flat: tuple[str, ...]
@@ -59,11 +67,11 @@ class TypeKnowledge(BaseModel):
 
     @model_validator(mode="after")
     def _names_known(self):
-        known = set(self.hierarchy) | {ROOT_TYPE}
+        known = set(self.hierarchy) | {ELEMENT_TYPE}
         for child, parent in self.hierarchy.items():
             if parent not in known:
                 raise ValueError(f"hierarchy: parent {parent!r} of {child!r} is not a type")
-        named = [*self.sizes, *self.flat, *self.thin]
+        named = [*self.domain_types, *self.sizes, *self.flat, *self.thin]
         for rule in self.stackable:
             named += [*rule.top, *rule.under, *rule.except_]
         unknown = sorted(set(named) - known)
@@ -72,13 +80,21 @@ class TypeKnowledge(BaseModel):
         for name in self.sizes:
             if not self.is_a(name, OBJECT_TYPE):
                 raise ValueError(f"sizes: {name!r} is not a kind of {OBJECT_TYPE!r}")
+        for name in self.domain_types:
+            parent = self.hierarchy[name]
+            if parent != ELEMENT_TYPE and parent not in self.domain_types:
+                raise ValueError(f"domain_types: {name!r} needs its parent {parent!r} too")
         return self
+
+    def domain_parents(self) -> dict[str, str]:
+        """Parent of each of the domain's types (``element`` is the root, not listed)."""
+        return {name: self.hierarchy[name] for name in self.domain_types}
 
     def ancestors(self, type_name: str) -> list[str]:
         """``type_name`` and every type above it, nearest first."""
         chain = [type_name]
-        while chain[-1] != ROOT_TYPE and len(chain) <= len(self.hierarchy) + 1:
-            chain.append(self.hierarchy.get(chain[-1], ROOT_TYPE))
+        while chain[-1] != ELEMENT_TYPE and len(chain) <= len(self.hierarchy) + 1:
+            chain.append(self.hierarchy.get(chain[-1], ELEMENT_TYPE))
         return chain
 
     def is_a(self, type_name: str, ancestor: str) -> bool:
@@ -151,3 +167,29 @@ def load_types(path: str | Path = DEFAULT_TYPES_FILE) -> TypeKnowledge:
         first = error.errors()[0]
         field = ".".join(str(p) for p in first["loc"]) or "(top level)"
         raise UserInputError(f"{path}: field {field}: {first['msg']}") from error
+
+
+@cache
+def default_types() -> TypeKnowledge:
+    """The project's own ``types.yaml``, read once."""
+    return load_types()
+
+
+def static_atoms(
+    types: Mapping[str, str], knowledge: TypeKnowledge | None = None
+) -> frozenset[Atom]:
+    """The static facts of the elements ``{name: type}`` by the type rules: ``(flat e)``
+    for each flat element; for each object ``o`` (an element that is no position)
+    ``(thin o)`` if thin and ``(stackable o e)`` for every other element ``e`` it may be
+    put on. Perception (a perceived state) and planning (symbolic scenes) both use it."""
+    knowledge = knowledge or default_types()
+    objects = [n for n, t in types.items() if not knowledge.is_a(t, POSITION_TYPE)]
+    facts = {Atom(predicate="flat", args=(e,)) for e, t in types.items() if knowledge.is_flat(t)}
+    facts |= {Atom(predicate="thin", args=(o,)) for o in objects if knowledge.is_thin(types[o])}
+    facts |= {
+        Atom(predicate="stackable", args=(o, e))
+        for o in objects
+        for e in types
+        if e != o and knowledge.can_stack(types[o], types[e])
+    }
+    return frozenset(facts)
