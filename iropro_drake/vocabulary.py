@@ -7,9 +7,19 @@ PDDL type names as written in files; users see them upper-cased (``obj`` as OBJE
 
 from __future__ import annotations
 
+import re
+
 POSITION_TYPE = "position"
 OBJECT_TYPE = "obj"
 ELEMENT_TYPE = "element"
+
+# The one rule for a name the user gives or the system makes (action, type, predicate,
+# object, landmark, role, domain): a lowercase letter, then lowercase letters, digits,
+# '-' and '_' -- a PDDL name that is also safe in a file name and a URL. Names stored and
+# sent have at most NAME_MAX_LENGTH characters; a PDDL variable is "?" and a name.
+NAME_PATTERN = r"^[a-z][a-z0-9_\-]*$"
+VARIABLE_PATTERN = r"^\?" + NAME_PATTERN[1:]
+NAME_MAX_LENGTH = 64
 
 ARMS = ("left", "right")
 GRIPPER_OF_ARM = {"left": "claw", "right": "suction"}
@@ -18,3 +28,8 @@ GRIPPER_OF_ARM = {"left": "claw", "right": "suction"}
 def position_landmark(scene_name: str) -> str:
     """The landmark name of a marked position: scene name ``B`` -> ``posb``."""
     return "pos" + scene_name.lower()
+
+
+def is_name(text: str) -> bool:
+    """True if ``text`` follows ``NAME_PATTERN`` (all of it: no trailing newline)."""
+    return re.fullmatch(NAME_PATTERN, text) is not None

@@ -14,9 +14,11 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from iropro_drake.vocabulary import POSITION_TYPE
+from iropro_drake.vocabulary import NAME_MAX_LENGTH, NAME_PATTERN, POSITION_TYPE
 
 BASE_HEIGHT_M = 0.93
+# A name by the one rule (``vocabulary.NAME_PATTERN``), as a pydantic field type.
+Name = Annotated[str, Field(min_length=1, max_length=NAME_MAX_LENGTH, pattern=NAME_PATTERN)]
 
 
 def _rotation():

@@ -17,11 +17,10 @@ import re
 from dataclasses import dataclass, field
 from functools import cached_property
 
-from iropro_drake.vocabulary import OBJECT_TYPE
+from iropro_drake.vocabulary import OBJECT_TYPE, is_name
 from iropro_drake.world import Atom
 
 PDDL_ROOT_TYPE = "object"  # PDDL's built-in root type, never declared
-NAME_RE = re.compile(r"^[a-z][a-z0-9_\-]*$")
 DISPLAY_NAMES = {OBJECT_TYPE: "OBJECT", PDDL_ROOT_TYPE: "ANYTHING"}
 
 
@@ -39,7 +38,7 @@ class ModelError(ValueError):
 
 
 def check_name(name: str, what: str) -> str:
-    if not NAME_RE.match(name):
+    if not is_name(name):
         raise ModelError(
             "bad-name",
             f"{what} name {name!r} must start with a letter and use only "

@@ -15,14 +15,13 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
-from iropro_drake.world import BASE_HEIGHT_M, Landmark, Pose, Vec3
+from iropro_drake.world import BASE_HEIGHT_M, Landmark, Name, Pose, Vec3
 
 TORSO = "torso"
 GRIPPER_ACTIONS = {"claw": ("open", "close"), "suction": ("on", "off")}
 
 X_W_TORSO = Pose(xyz=(0.0, 0.0, BASE_HEIGHT_M))
 
-Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_\-]+$")]
 
 
 class Role(BaseModel):

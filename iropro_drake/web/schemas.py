@@ -7,9 +7,9 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from iropro_drake.web.actions import EDIT_OPS
+from iropro_drake.world import Name
 
 Title = Annotated[str, Field(min_length=1, max_length=80, pattern=r"^[^\x00-\x1f]+$")]
-Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
 PddlText = Annotated[str, Field(min_length=1, max_length=200)]
 FileText = Annotated[str, Field(max_length=2_000_000)]
 Id = Annotated[int, Field(ge=1, le=2**53)]
@@ -137,7 +137,7 @@ class JogIn(Strict):
 
 
 class MoveAboveIn(Strict):
-    landmark: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
+    landmark: Name
     height: Annotated[float, Field(ge=0.0, le=0.4)] = 0.10
 
 

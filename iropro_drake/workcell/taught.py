@@ -20,15 +20,16 @@ from iropro_drake.planning import edits
 from iropro_drake.planning.model import Action, Domain, ModelError, TypedName, display_type
 from iropro_drake.planning.problems import load_partial_domain
 from iropro_drake.teaching.program import TORSO, KeyframeStep, Program
+from iropro_drake.vocabulary import NAME_MAX_LENGTH, VARIABLE_PATTERN
+from iropro_drake.world import Name
 
-Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
 MAX_CONDITIONS = 64
 
 
 class Parameter(BaseModel):
     model_config = ConfigDict(frozen=True)
 
-    name: Annotated[str, Field(pattern=r"^\?[a-z][a-z0-9_\-]*$", max_length=64)]
+    name: Annotated[str, Field(pattern=VARIABLE_PATTERN, max_length=NAME_MAX_LENGTH + 1)]
     type: Name
 
 

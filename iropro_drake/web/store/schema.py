@@ -34,6 +34,7 @@ from sqlalchemy import (
 from sqlalchemy.exc import IntegrityError
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.vocabulary import NAME_MAX_LENGTH, is_name
 
 DB_FILE = "iropro.sqlite3"
 
@@ -123,7 +124,6 @@ activity = Table(
 )
 
 TITLE_RE = re.compile(r"^[^\x00-\x1f]{1,80}$")
-NAME_RE = re.compile(r"^[a-z][a-z0-9_\-]{0,63}$")
 
 
 def now() -> str:
@@ -158,7 +158,7 @@ def check_title(title: str, field: str = "title") -> str:
 
 
 def check_name(name: str, field: str = "name") -> str:
-    if not NAME_RE.match(name):
+    if len(name) > NAME_MAX_LENGTH or not is_name(name):
         raise UserInputError(
             f"{field}: {name!r} must start with a lowercase letter and use only lowercase "
             "letters, digits, '-' and '_' (at most 64)"
