@@ -8,6 +8,7 @@ PDDL type names as written in files; users see them upper-cased (``obj`` as OBJE
 from __future__ import annotations
 
 import re
+from typing import Literal
 
 POSITION_TYPE = "position"
 OBJECT_TYPE = "obj"
@@ -23,6 +24,11 @@ NAME_MAX_LENGTH = 64
 
 ARMS = ("left", "right")
 GRIPPER_OF_ARM = {"left": "claw", "right": "suction"}
+# What a program tells each gripper: its verb to take hold of a block, then to let go.
+GRIP_AND_RELEASE = {"claw": ("close", "open"), "suction": ("on", "off")}
+GRIPPER_VERBS = tuple(verb for pair in GRIP_AND_RELEASE.values() for verb in pair)
+GRIPPING_VERBS = tuple(grip for grip, _ in GRIP_AND_RELEASE.values())
+GripperVerb = Literal[GRIPPER_VERBS]  # the same verbs as a field type
 
 
 def position_landmark(scene_name: str) -> str:

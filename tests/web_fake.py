@@ -25,7 +25,13 @@ import numpy as np
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.study import STUDY_REACH
-from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM, POSITION_TYPE
+from iropro_drake.vocabulary import (
+    ARMS,
+    GRIP_AND_RELEASE,
+    GRIPPER_OF_ARM,
+    GRIPPING_VERBS,
+    POSITION_TYPE,
+)
 from iropro_drake.workcell import ActionLibrary, Event, Outcome, PlanResult, ReachError, execution
 from iropro_drake.workcell.demo import DemoRecorder, SavedPose, jogged
 from iropro_drake.workcell.taught import TaughtAction
@@ -37,7 +43,6 @@ STACK_RADIUS_M = 0.1  # a block this close (xy) to a position stands in its stac
 GRASP_XY_M = 0.04
 GRASP_Z_M = 0.04
 HOME = {"left": (0.6, 0.3, 0.95), "right": (0.6, -0.3, 0.95)}
-GRIPS = {"close": True, "on": True, "open": False, "off": False}
 NO_JOINTS = np.zeros(7)
 
 
@@ -207,11 +212,11 @@ class SymbolicWorkcell:
 
     def gripper(self, action: str) -> None:
         gripper = GRIPPER_OF_ARM[self._demo_arm()]
-        allowed = ("open", "close") if gripper == "claw" else ("on", "off")
+        allowed = GRIP_AND_RELEASE[gripper]
         if action not in allowed:
             raise UserInputError(f"action: the {gripper} does {' or '.join(allowed)}")
         self._demo.add_gripper(action)
-        if GRIPS[action]:
+        if action in GRIPPING_VERBS:
             self._held = self._block_at_tool(np.array(self._tool.xyz))
         elif self._held:
             self._drop(self._held)

@@ -15,11 +15,10 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, KeyframeStep, Program
-from iropro_drake.vocabulary import POSITION_TYPE
+from iropro_drake.vocabulary import GRIPPING_VERBS, POSITION_TYPE
 from iropro_drake.world import Landmark, Pose
 
 ANCHOR_RADIUS_M = 0.4
-GRIPPING = ("close", "on")
 
 
 def nearest_landmark(
@@ -54,7 +53,7 @@ def held_roles(program: Program) -> dict[int, str | None]:
     for index, step in enumerate(program.steps):
         if isinstance(step, KeyframeStep):
             last_anchor = step.anchor
-        elif step.action in GRIPPING:
+        elif step.action in GRIPPING_VERBS:
             on_object = last_anchor not in (None, TORSO)
             held = last_anchor if on_object and not program.role(last_anchor).is_position else None
         else:

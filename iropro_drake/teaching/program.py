@@ -14,11 +14,10 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
+from iropro_drake.vocabulary import GRIP_AND_RELEASE, GRIPPER_OF_ARM, POSITION_TYPE, GripperVerb
 from iropro_drake.world import BASE_HEIGHT_M, Landmark, Name, Pose, Vec3
 
 TORSO = "torso"
-GRIPPER_ACTIONS = {"claw": ("open", "close"), "suction": ("on", "off")}
 
 X_W_TORSO = Pose(xyz=(0.0, 0.0, BASE_HEIGHT_M))
 
@@ -63,7 +62,7 @@ class GripperStep(BaseModel):
     model_config = ConfigDict(frozen=True)
 
     kind: Literal["gripper"] = "gripper"
-    action: Literal["open", "close", "on", "off"]
+    action: GripperVerb
 
 
 Step = Annotated[KeyframeStep | GripperStep, Field(discriminator="kind")]
@@ -84,7 +83,7 @@ class Program(BaseModel):
         names = [r.name for r in self.roles]
         if len(set(names)) != len(names) or TORSO in names:
             raise ValueError(f"role names must be unique and not {TORSO!r}: {names}")
-        allowed = GRIPPER_ACTIONS[self.gripper]
+        allowed = GRIP_AND_RELEASE[self.gripper]
         for number, step in enumerate(self.steps, start=1):
             if isinstance(step, KeyframeStep) and step.anchor not in (TORSO, *names):
                 raise ValueError(f"step {number}: anchor {step.anchor!r} is not a role")

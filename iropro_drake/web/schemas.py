@@ -6,6 +6,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from iropro_drake.vocabulary import GripperVerb
 from iropro_drake.web.actions import EDIT_OPS
 from iropro_drake.world import Name
 
@@ -142,7 +143,7 @@ class MoveAboveIn(Strict):
 
 
 class GripperIn(Strict):
-    action: Literal["open", "close", "on", "off"]
+    action: GripperVerb
 
 
 class FinishIn(Strict):

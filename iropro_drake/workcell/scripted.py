@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.station.kinematics import tool_down_pose
-from iropro_drake.vocabulary import GRIPPER_OF_ARM
+from iropro_drake.vocabulary import GRIP_AND_RELEASE, GRIPPER_OF_ARM
 from iropro_drake.workcell.taught import TaughtAction
 
 HOVER_M = 0.10  # pre-grasp / lift / pre-place height of the tool above its stop
@@ -19,7 +19,6 @@ SUCTION_PRESS_M = 0.002  # the cup's face this far into the block's top at the g
 CLAW_TIP_ABOVE_BOTTOM_M = 0.016  # finger tips above the block's bottom at the grasp; keeps
 # the tips nearer to the block's centre than to the position under it (anchor rule)
 PLACE_GAP_M = 0.003  # the block's bottom above the surface when it is let go
-GRIP = {"claw": ("close", "open"), "suction": ("on", "off")}
 
 
 def grasp_height(gripper: str, height: float) -> float:
@@ -31,7 +30,7 @@ def demonstrate_pick_and_place(workcell, arm: str, block: str, target: str,
                                name: str = "move") -> TaughtAction:
     """Show the robot ``block`` moved onto ``target`` (landmark names) with ``arm``."""
     gripper = GRIPPER_OF_ARM[arm]
-    grip, release = GRIP[gripper]
+    grip, release = GRIP_AND_RELEASE[gripper]
     before = workcell.start_demo(arm, name)
     seen = {lm.name: lm for lm in before.landmarks}
     for wanted in (block, target):
