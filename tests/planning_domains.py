@@ -74,7 +74,7 @@ def demonstrate(name: str, before: Stacks, after: Stacks) -> Action:
 
 
 def steps(*texts: str) -> tuple[PlanStep, ...]:
-    return tuple(PlanStep(t.split()[0], tuple(t.split()[1:])) for t in texts)
+    return tuple(PlanStep.parse(t) for t in texts)
 
 
 def _generalise(domain: Domain, action: str, parameters, new_type: str) -> Domain:

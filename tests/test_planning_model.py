@@ -32,6 +32,7 @@ from iropro_drake.planning.pddl_io import (
     write_domain,
     write_problem,
 )
+from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.problems import load_partial_domain, problem_from_world
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
 
@@ -412,6 +413,23 @@ def test_plan_reader_skips_comments_and_reports_bad_lines():
     assert [s.to_pddl() for s in steps] == ["(move a posa posb)"]
     with pytest.raises(UserInputError, match=r"^plan.txt:2: expected"):
         parse_plan("(move a b c)\nmove a b\n", "plan.txt")
+    with pytest.raises(UserInputError, match=r"^plan.txt:1: expected"):
+        parse_plan("(move (a) b)\n", "plan.txt")
+
+
+@pytest.mark.parametrize("text", ["(move cube1 posc posb)", "  (MOVE Cube1 posc posb) ",
+                                  "move cube1 posc posb", "( move  cube1 posc posb )"])
+def test_a_plan_step_reads_the_same_however_it_is_written(text):
+    step = PlanStep.parse(text)
+    assert step == PlanStep("move", ("cube1", "posc", "posb"))
+    assert PlanStep.parse(step.to_pddl()) == step
+
+
+@pytest.mark.parametrize("text", ["", "()", "  ", "((move a))", "(move (a) b)", "(move a"])
+def test_a_plan_step_that_is_none_is_refused(text):
+    with pytest.raises(ModelError) as error:
+        PlanStep.parse(text)
+    assert error.value.code == "bad-step"
 
 
 def test_package_exports_the_api():

@@ -48,7 +48,7 @@ REACH = {"left": ("posb", "posc", "posm"), "right": ("posa", "posb", "posm")}
 
 
 def steps(*texts: str) -> tuple[PlanStep, ...]:
-    return tuple(PlanStep(t.split()[0], tuple(t.split()[1:])) for t in texts)
+    return tuple(PlanStep.parse(t) for t in texts)
 
 
 @pytest.fixture(scope="module")

@@ -350,10 +350,12 @@ def parse_plan(text: str, source: str = "<plan>") -> tuple[PlanStep, ...]:
         line = raw.split(";", 1)[0].strip()
         if not line:
             continue
-        match = re.fullmatch(r"\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)", line)
-        if not match:
-            raise _error(source, number, f"expected '(action arg ...)', got {line!r}")
-        steps.append(PlanStep(match.group(1).lower(), tuple(match.group(2).lower().split())))
+        try:
+            if not line.startswith("("):
+                raise ModelError("bad-step", "no parenthesis")
+            steps.append(PlanStep.parse(line))
+        except ModelError:
+            raise _error(source, number, f"expected '(action arg ...)', got {line!r}") from None
     return tuple(steps)
 
 

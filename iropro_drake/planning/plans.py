@@ -15,6 +15,20 @@ class PlanStep:
     action: str
     args: tuple[str, ...] = ()
 
+    @classmethod
+    def parse(cls, text: str) -> PlanStep:
+        """A step as a plan writes it, ``(move cube1 posc posb)``: any letter case (PDDL's
+        is none), the parentheses may be left out; ModelError "bad-step" if it is none."""
+        inner = text.strip()
+        if inner.startswith("(") and inner.endswith(")"):
+            inner = inner[1:-1]
+        words = inner.lower().split()
+        if not words or "(" in inner or ")" in inner:
+            raise ModelError(
+                "bad-step", f"cannot read {text!r}: write a step like (move cube1 posc posb)"
+            )
+        return cls(words[0], tuple(words[1:]))
+
     def to_pddl(self) -> str:
         return "(" + " ".join((self.action, *self.args)) + ")"
 

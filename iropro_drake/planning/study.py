@@ -156,7 +156,7 @@ ACTION_ARMS = {"move": "right", "claw_move": "left"}
 
 
 def _steps(*texts: str) -> tuple[PlanStep, ...]:
-    return tuple(PlanStep(t.split()[0], tuple(t.split()[1:])) for t in texts)
+    return tuple(PlanStep.parse(t) for t in texts)
 
 
 def _edit(operation: str, *args) -> Edit:

@@ -8,6 +8,7 @@ from typing import Any
 from iropro_drake.planning.edits import parse_literal
 from iropro_drake.planning.hints import say_object
 from iropro_drake.planning.model import PDDL_ROOT_TYPE, Domain, Literal, display_type
+from iropro_drake.planning.plans import PlanStep
 from iropro_drake.positions import position_names
 from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.web import actions as docs
@@ -111,14 +112,12 @@ def atom_row(literal: Literal) -> dict:
 
 def step_sentence(domain: Domain, step: str, types: dict[str, str], arms: dict[str, str]) -> str:
     """ "move CUBE cube1 from position C onto position B, with the suction gripper"."""
-    words = step.strip("() ").split()
-    if not words:
-        return step
-    name, args = words[0], words[1:]
     try:
-        action = domain.action(name)
-    except ValueError:
+        parsed = PlanStep.parse(step)
+        action = domain.action(parsed.action)
+    except ValueError:  # ModelError: not a step, or no such action
         return step
+    name, args = parsed.action, parsed.args
     binding = {p.name: a for p, a in zip(action.parameters, args, strict=False)}
 
     def thing(arg: str) -> str:

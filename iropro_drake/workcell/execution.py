@@ -58,12 +58,11 @@ def parse_goals(goals: Iterable[str | Literal]) -> tuple[Literal, ...]:
 
 
 def parse_step(text: str) -> PlanStep:
-    words = text.strip().strip("()").split()
-    if not words:
-        raise UserInputError(
-            f"plan step: cannot read {text!r}: write it like (move cube1 posc posb)"
-        )
-    return PlanStep(words[0].lower(), tuple(w.lower() for w in words[1:]))
+    """``PlanStep.parse`` for a step the user gave: its error is a UserInputError."""
+    try:
+        return PlanStep.parse(text)
+    except ModelError as error:
+        raise UserInputError(f"plan step: {error}") from None
 
 
 def planning_domain(library: ActionLibrary) -> Domain:

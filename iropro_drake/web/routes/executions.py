@@ -5,6 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, status
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.planning.plans import PlanStep
 from iropro_drake.web.deps import SimDep, StoreDep
 from iropro_drake.web.schemas import ERRORS, ExecutionOut, Id
 
@@ -42,11 +43,11 @@ async def execute(plan_id: Id, store: StoreDep, sim: SimDep):
         raise UserInputError("plan_id: this plan has no steps to execute")
     problem = store.problem(plan["problem_id"])
     rows = store.actions(problem["domain_id"])
-    missing = sorted({s.strip("()").split()[0] for s in plan["steps"]} - {r.name for r in rows})
+    used = {PlanStep.parse(s).action for s in plan["steps"]}
+    missing = sorted(used - {r.name for r in rows})
     if missing:
         raise UserInputError(f"plan_id: the plan uses actions no longer taught: {missing}")
     unexecutable = [r.name for r in rows if not r.data.get("program")]
-    used = {s.strip("()").split()[0] for s in plan["steps"]}
     if used & set(unexecutable):
         raise UserInputError(
             f"plan_id: {', '.join(sorted(used & set(unexecutable)))} has no taught motion"

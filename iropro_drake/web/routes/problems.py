@@ -166,10 +166,7 @@ def why(domain, row: dict, result: dict) -> list[dict]:
         problem = None
     found: list[dict] = []
     if problem is not None and result["ok"]:
-        steps = [
-            PlanStep(s.strip("()").split()[0], tuple(s.strip("()").split()[1:]))
-            for s in result["steps"]
-        ]
+        steps = [PlanStep.parse(s) for s in result["steps"]]
         found = views.hints_of(review_plan(domain, problem, steps))
     elif problem is not None:
         found = views.hints_of(review(domain, problem))
