@@ -8,6 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from iropro_drake.vocabulary import GripperVerb
 from iropro_drake.web.actions import EDIT_OPS
+from iropro_drake.workcell.demo import MAX_JOG_STEP_M
 from iropro_drake.world import Name
 
 Title = Annotated[str, Field(min_length=1, max_length=80, pattern=r"^[^\x00-\x1f]+$")]
@@ -134,7 +135,7 @@ class RelaxIn(Strict):
 
 class JogIn(Strict):
     axis: Literal["x", "y", "z", "yaw"]
-    step: Annotated[float, Field(ge=-0.3, le=0.3)]  # the workcell jogs at most 0.3 m
+    step: Annotated[float, Field(ge=-MAX_JOG_STEP_M, le=MAX_JOG_STEP_M)]
 
 
 class MoveAboveIn(Strict):

@@ -1,7 +1,7 @@
 """The one thread that owns the workcell (Simulator and Meshcat) for the web server: its
 loop, its command queue and its events.
 
-The thread advances the workcell in ``SLICE_S`` slices at real-time rate and, between
+The thread advances the workcell in ``COMMAND_SLICE_S`` slices at real-time rate and, between
 slices, runs the commands queued by request handlers; each command carries a
 ``concurrent.futures.Future`` that an ``async`` handler awaits with
 ``asyncio.wrap_future`` (the event loop never waits on the simulation). Events (the
@@ -30,7 +30,9 @@ from iropro_drake.errors import UserInputError
 
 log = logging.getLogger(__name__)
 
-SLICE_S = 0.02
+# Simulated time between two looks at the command queue (real time at rate 1): how long
+# a queued request waits, at most, while nothing else is queued before it.
+COMMAND_SLICE_S = 0.02
 
 
 class SimulationStopped(UserInputError):
@@ -59,7 +61,9 @@ class SimulationLoop:
     """Owns a workcell built by ``factory()`` inside the thread (Meshcat must be made
     and called from one thread)."""
 
-    def __init__(self, factory: Callable[[], Any], *, slice_s: float = SLICE_S, rate: float = 1.0):
+    def __init__(
+        self, factory: Callable[[], Any], *, slice_s: float = COMMAND_SLICE_S, rate: float = 1.0
+    ):
         self._factory = factory
         self._slice_s = slice_s
         self._rate = rate

@@ -9,10 +9,10 @@ from __future__ import annotations
 import json
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.web.simloop import SLICE_S, SimulationLoop, SimulationStopped, as_dict
+from iropro_drake.web.simloop import COMMAND_SLICE_S, SimulationLoop, SimulationStopped, as_dict
 from iropro_drake.world import WorldState
 
-__all__ = ["SLICE_S", "SimThread", "SimulationStopped"]
+__all__ = ["COMMAND_SLICE_S", "SimThread", "SimulationStopped"]
 
 
 class SimThread(SimulationLoop):

@@ -17,7 +17,7 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
 from iropro_drake.teaching.anchoring import nearest_landmark
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
-from iropro_drake.vocabulary import POSITION_TYPE
+from iropro_drake.vocabulary import NAME_MAX_LENGTH, POSITION_TYPE
 from iropro_drake.workcell.taught import ActionModel, TaughtAction
 from iropro_drake.world import Landmark, Pose, WorldState
 
@@ -126,7 +126,7 @@ def _action_name(name: str) -> str:
     cleaned = "".join(c if c.isalnum() else "_" for c in name.strip().lower()).strip("_")
     if not cleaned or not cleaned[0].isalpha():
         raise UserInputError(f"name: {name!r}: an action name starts with a letter")
-    return cleaned[:64]
+    return cleaned[:NAME_MAX_LENGTH]
 
 
 MAX_JOG_STEP_M, MAX_JOG_TURN_RAD = 0.3, 1.6

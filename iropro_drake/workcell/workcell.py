@@ -57,7 +57,9 @@ from iropro_drake.world import Landmark, Pose, WorldState
 
 log = logging.getLogger(__name__)
 
-SLICE_S = 0.05
+# Simulated time advanced at most at once before the supervisor's new events are
+# delivered to subscribers (the web thread has its own, shorter COMMAND_EVENT_SLICE_S).
+EVENT_SLICE_S = 0.05
 PLANNER_TIMEOUT_S = 60.0
 MOTION_TIMEOUT_S = 60.0
 EXECUTION_TIMEOUT_S = 600.0
@@ -165,7 +167,7 @@ class Workcell:
         """Let simulated time pass (dragging, motions and executions go on meanwhile)."""
         end = self.time + float(seconds)
         while self.time < end - 1e-9:
-            self.simulator.AdvanceTo(min(end, self.time + SLICE_S))
+            self.simulator.AdvanceTo(min(end, self.time + EVENT_SLICE_S))
             self._deliver()
 
     @property
@@ -205,7 +207,7 @@ class Workcell:
     def _wait_handled(self, timeout: float = 1.0) -> None:
         end = self.time + timeout
         while self.state.handled != self._sequence and self.time < end:
-            self.advance(SLICE_S)
+            self.advance(EVENT_SLICE_S)
 
     def run_until_idle(self, timeout: float = EXECUTION_TIMEOUT_S) -> SupervisorState:
         end = self.time + timeout
