@@ -1,9 +1,10 @@
 """Perception: the head camera's depth image to typed, named landmarks and the state.
 
 Plain functions (numpy/scipy, no Drake) in ``geometry`` (pixels to world points, the
-table plane), ``segmentation`` (clusters, stacks, oriented rectangles), ``knowledge``
-(types, sizes and rules from ``types.yaml``), ``naming`` (stable names) and
-``predicates`` (on, clear, flat, thin, stackable); ``pipeline.Perception`` runs them on
-a frame. ``system.PerceptionSystem`` wraps it as a Drake LeafSystem; ``scene`` adapts the
-station's scenes (rendering, ground truth); ``synthetic`` ray-casts test frames.
+table plane), ``segmentation`` (clusters, stacks, oriented rectangles), ``naming``
+(stable names) and ``predicates`` (on, clear, flat, thin, stackable);
+``pipeline.Perception`` runs them on a frame, typing boxes by the world knowledge
+(``iropro_drake.knowledge``). ``system.PerceptionSystem`` wraps it as a Drake LeafSystem;
+``scene`` adapts the station's scenes (rendering, ground truth); ``synthetic`` ray-casts
+test frames.
 """

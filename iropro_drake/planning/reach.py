@@ -136,11 +136,3 @@ def without_reach(domain: Domain) -> Domain:
             )
         )
     return dataclasses.replace(domain, actions=tuple(actions))
-
-
-def reach_arm(action: Action) -> str | None:
-    """The arm whose reach an action's preconditions ask for (None if they ask none)."""
-    for literal in action.preconditions:
-        if literal.positive and is_reach(literal.atom.predicate):
-            return ARM_OF_PREDICATE[literal.atom.predicate]
-    return None

@@ -1,9 +1,9 @@
 """The station: Baxter at the table as one Drake diagram (see ``station.station``).
 
-Modules: ``scenario`` (scene files and plain read-outs), ``blocks`` (block types' sizes,
-masses and flat tops, read from their model files), ``station`` (``make_station``, the
+Modules: ``scenario`` (scene files and plain read-outs; block sizes come from
+``iropro_drake.knowledge.blocks``), ``station`` (``make_station``, the
 port contract), ``drivers`` (arms, claw, suction), ``kinematics`` (one arm's FK, IK,
-differential IK, Cartesian lines; teaching and the workcell use it too), ``snapshot``
+Cartesian lines; teaching and the workcell use it too), ``snapshot``
 (images + ground truth), ``cli`` (subcommands). Arms are moved by the workcell's
 trajectory source (``iropro_drake.workcell``).
 """

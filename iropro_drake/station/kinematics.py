@@ -1,4 +1,4 @@
-"""Kinematics of one Baxter arm on a MultibodyPlant: FK, IK, differential IK, Cartesian lines.
+"""Kinematics of one Baxter arm on a MultibodyPlant: FK, IK, Cartesian lines.
 
 Works on any plant holding the joints ``<arm>_s0 .. <arm>_w2`` and the end-effector frame
 ``<arm>_gripper`` (the station's plant does, and so does ``kinematics_plant``, the robot
@@ -13,15 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.inverse_kinematics import (
-    DifferentialInverseKinematicsParameters,
-    DifferentialInverseKinematicsStatus,
-    DoDifferentialInverseKinematics,
-    InverseKinematics,
-)
+from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.solvers import Solve
 from scipy.spatial.transform import Rotation, Slerp
 
@@ -75,10 +69,6 @@ def wrist_turned(q_arm: np.ndarray, angle: float) -> np.ndarray:
     return q
 
 
-def to_rigid_transform(pose: Pose) -> RigidTransform:
-    return RigidTransform(pose.matrix())
-
-
 def to_pose(X: RigidTransform) -> Pose:
     return Pose.from_matrix(X.GetAsMatrix4())
 
@@ -130,19 +120,6 @@ class ArmKinematics:
     def fk(self, q_arm: np.ndarray) -> Pose:
         self.plant.SetPositions(self._context, self._full(q_arm))
         return to_pose(self.frame_G.CalcPoseInWorld(self._context))
-
-    def jacobian(self, q_arm: np.ndarray) -> np.ndarray:
-        """6×7 Jacobian of the tool's spatial velocity in W (angular rows first)."""
-        self.plant.SetPositions(self._context, self._full(q_arm))
-        J = self.plant.CalcJacobianSpatialVelocity(
-            self._context,
-            JacobianWrtVariable.kV,
-            self.frame_G,
-            np.zeros(3),
-            self.plant.world_frame(),
-            self.plant.world_frame(),
-        )
-        return J[:, self.v_indices]
 
     # ---- inverse kinematics ----------------------------------------------------------
     def solve(self, X_WG: Pose, seed: np.ndarray, *, stay_near: np.ndarray | None = None):
@@ -203,58 +180,9 @@ class ArmKinematics:
             waypoints.append(solution.q)
         return np.array(waypoints)
 
-    def differential_path(
-        self,
-        q_start: np.ndarray,
-        X_WG_end: Pose,
-        *,
-        velocity_scale: float = 0.7,
-        dt: float = 0.02,
-        max_iterations: int = 400,
-    ) -> np.ndarray:
-        """Joint waypoints from differential IK driving the tool to ``X_WG_end`` within
-        joint position and (scaled) velocity limits; stops early if stuck."""
-        params = DifferentialInverseKinematicsParameters(7, 7)
-        params.set_time_step(dt)
-        params.set_joint_position_limits((self.lower, self.upper))
-        v_max = velocity_scale * self.velocity_limit
-        params.set_joint_velocity_limits((-v_max, v_max))
-        target = X_WG_end.matrix()
-        q = np.asarray(q_start, dtype=float).copy()
-        path = [q.copy()]
-        for _ in range(max_iterations):
-            X = self.fk(q).matrix()
-            V = _pose_error(X, target)
-            if np.linalg.norm(V[3:]) < 1e-4 and np.linalg.norm(V[:3]) < 1e-3:
-                break
-            # At most 5 mm / 0.05 rad per iteration keeps the path close to a line.
-            scale = min(1.0, 0.005 / max(np.linalg.norm(V[3:]), 1e-12),
-                        0.05 / max(np.linalg.norm(V[:3]), 1e-12))
-            result = DoDifferentialInverseKinematics(
-                q, np.zeros(7), scale * V / dt, self.jacobian(q), params
-            )
-            if result.status != DifferentialInverseKinematicsStatus.kSolutionFound:
-                break
-            q = np.clip(q + result.joint_velocities.reshape(-1) * dt, self.lower, self.upper)
-            path.append(q.copy())
-        return np.array(path)
-
 
 def _rotation_angle(R: np.ndarray) -> float:
     return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
-
-
-def _pose_error(X: np.ndarray, X_target: np.ndarray) -> np.ndarray:
-    """Spatial displacement (angular; translational) from X to X_target, in W."""
-    R_err = X_target[:3, :3] @ X[:3, :3].T
-    angle = _rotation_angle(R_err)
-    if angle < 1e-9:
-        w = np.zeros(3)
-    else:
-        axis = np.array([R_err[2, 1] - R_err[1, 2], R_err[0, 2] - R_err[2, 0],
-                         R_err[1, 0] - R_err[0, 1]]) / (2 * np.sin(angle))
-        w = axis * angle
-    return np.concatenate([w, X_target[:3, 3] - X[:3, 3]])
 
 
 def _interpolate(X0: np.ndarray, X1: np.ndarray, fraction: float) -> np.ndarray:

@@ -108,18 +108,3 @@ def anchor_label(program: Program, step_index: int, binding: Mapping[str, Landma
 def taught_binding(program: Program) -> dict[str, Landmark]:
     """Each role bound to the landmark it was taught on (replay on the demo's scene)."""
     return {role.name: role.taught_landmark() for role in program.roles}
-
-
-def bind_by_name(
-    program: Program, landmarks: Sequence[Landmark], renames: Mapping[str, str] | None = None
-) -> dict[str, Landmark]:
-    """Bind each role to the current landmark named as the one it was taught on, or as
-    ``renames[taught_on]`` (e.g. ``{"posb": "posm"}`` to place on M instead of B)."""
-    renames = renames or {}
-    by_name = {lm.name: lm for lm in landmarks}
-    binding = {}
-    for role in program.roles:
-        name = renames.get(role.taught_on, role.taught_on)
-        if name in by_name:
-            binding[role.name] = by_name[name]
-    return binding

@@ -11,7 +11,6 @@ from sqlalchemy import delete, func, insert, select, update
 from iropro_drake.web.store.schema import (
     Conflict,
     Database,
-    NotFound,
     action_versions,
     actions,
     check_name,
@@ -52,15 +51,6 @@ class ActionRecords(Database):
     def action(self, action_id: int) -> ActionRow:
         with self._read() as conn:
             row = self._exists(conn, actions, action_id, "action")
-            return self._action_row(conn, row)
-
-    def action_by_name(self, domain_id: int, name: str) -> ActionRow:
-        with self._read() as conn:
-            row = conn.execute(
-                select(actions).where(actions.c.domain_id == domain_id, actions.c.name == name)
-            ).first()
-            if row is None:
-                raise NotFound(f"action: there is no action called {name!r}")
             return self._action_row(conn, row)
 
     def add_action(self, domain_id: int, name: str, data: dict, note: str = "taught") -> ActionRow:

@@ -96,15 +96,6 @@ class DomainRecords(Database):
             log_activity(conn, "rename domain", title, domain_id)
         return self.domain(domain_id)
 
-    def set_base(self, domain_id: int, base_pddl: str) -> None:
-        with self._write() as conn:
-            self._exists(conn, domains, domain_id, "domain")
-            conn.execute(
-                update(domains)
-                .where(domains.c.id == domain_id)
-                .values(base_pddl=base_pddl, updated_at=now())
-            )
-
     def copy_domain(self, domain_id: int, title: str) -> dict:
         bundle = self.export_domain(domain_id)
         return self.import_domain(bundle, title=title, what="copy domain")
