@@ -54,12 +54,6 @@ def workcell_factory(scene: str, meshcat: bool = True):
         from iropro_drake.workcell import Workcell
 
         view = Meshcat(MeshcatParams(host="localhost")) if meshcat else None
-        if view is not None:  # looking at the table, as ``iropro run`` does
-            import numpy as np
-
-            from iropro_drake.station.cli import VIEW_EYE_W, VIEW_TARGET_W
-
-            view.SetCameraPose(np.array(VIEW_EYE_W), np.array(VIEW_TARGET_W))
         workcell = Workcell(scene, meshcat=view)
         workcell.meshcat_url = view.web_url() if view is not None else None
         workcell.meshcat_view = view  # the simulation thread draws the landmarks in it

@@ -27,6 +27,7 @@ from iropro_drake.planning.hints import review
 from iropro_drake.planning.pddl_io import write_domain, write_problem
 from iropro_drake.planning.planner import Solved, solve
 from iropro_drake.planning.plans import PlanStep
+from iropro_drake.station.cli import VIEW_EYE_W, VIEW_TARGET_W
 from iropro_drake.station.kinematics import arm_kinematics_for, kinematics_plant
 from iropro_drake.station.scenario import (
     load_scenario,
@@ -74,6 +75,8 @@ class Workcell:
         scenes = [load_scenario(p) for p in scene_files()] + [self.scenario]
         self._stock = BlockStock(inventory(scenes))
         self._meshcat = meshcat
+        if meshcat is not None:  # looking at the table, as ``iropro run`` does
+            meshcat.SetCameraPose(np.array(VIEW_EYE_W), np.array(VIEW_TARGET_W))
         self._build(self._stock.stocked(self.scenario))
         self._stock.plant = self.plant
         self._subscribers: list[Callable[[Event], None]] = []
