@@ -40,3 +40,13 @@ def test_world_state_prints_sorted_pddl_and_round_trips_json():
     assert state.landmark("cube1") == cube
     with pytest.raises(KeyError):
         state.landmark("roof9")
+
+
+def test_top_of_a_block_is_its_top_face_and_of_a_position_the_table():
+    cube = Landmark(name="cube1", type="cube", pose=Pose(xyz=(0.6, 0.0, 0.805)),
+                    dims=(0.066, 0.066, 0.05))
+    position = Landmark(name="posa", type="position", pose=Pose(xyz=(0.6, 0.0, 0.78)),
+                        dims=(0.05, 0.05, 0.001))
+    assert cube.top_z == pytest.approx(0.83)
+    assert position.top_z == 0.78  # the marker's thickness is not a step to stand on
+    assert "top_z" not in cube.model_dump()

@@ -1,4 +1,5 @@
-"""One rule for names (``vocabulary.NAME_PATTERN``), the same wherever a name is checked."""
+"""The shared vocabulary, one definition each: the rule for names
+(``vocabulary.NAME_PATTERN``), the same wherever a name is checked, and the gripper verbs."""
 
 import pytest
 from pydantic import TypeAdapter, ValidationError
@@ -6,7 +7,14 @@ from pydantic import TypeAdapter, ValidationError
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import ModelError, check_name
 from iropro_drake.teaching.program import Program
-from iropro_drake.vocabulary import NAME_MAX_LENGTH, is_name
+from iropro_drake.vocabulary import (
+    GRIP_AND_RELEASE,
+    GRIPPER_OF_ARM,
+    GRIPPER_VERBS,
+    GRIPPING_VERBS,
+    NAME_MAX_LENGTH,
+    is_name,
+)
 from iropro_drake.web.store.schema import check_name as check_stored_name
 from iropro_drake.workcell.taught import Parameter
 from iropro_drake.world import Name
@@ -53,3 +61,22 @@ def test_every_checker_refuses_a_bad_name(name):
     if len(name) <= NAME_MAX_LENGTH:  # PDDL read from files has no length limit
         with pytest.raises(ModelError):
             check_name(name, "type")
+
+
+def test_each_gripper_has_a_grip_and_a_release_verb_and_every_place_takes_them():
+    from iropro_drake.teaching.program import GripperStep
+    from iropro_drake.teaching.replay import GRIPPER_COMMANDS
+    from iropro_drake.web.schemas import GripperIn
+
+    assert set(GRIP_AND_RELEASE) == set(GRIPPER_OF_ARM.values())
+    assert set(GRIPPING_VERBS) == {"close", "on"}
+    assert sorted(GRIPPER_VERBS) == sorted(v for pair in GRIP_AND_RELEASE.values() for v in pair)
+    assert set(GRIPPER_COMMANDS) == set(GRIPPER_VERBS)  # the drivers command each verb
+    for model in (GripperStep, GripperIn):
+        assert model.model_json_schema()["properties"]["action"]["enum"] == list(GRIPPER_VERBS)
+    for arm, gripper in GRIPPER_OF_ARM.items():
+        grip, release = GRIP_AND_RELEASE[gripper]
+        Program(name="p", arm=arm, steps=(GripperStep(action=grip), GripperStep(action=release)))
+        other = next(g for g in GRIP_AND_RELEASE if g != gripper)
+        with pytest.raises(ValidationError, match="not a"):
+            Program(name="p", arm=arm, steps=(GripperStep(action=GRIP_AND_RELEASE[other][0]),))
