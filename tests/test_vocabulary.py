@@ -7,6 +7,7 @@ from pydantic import TypeAdapter, ValidationError
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import ModelError, check_name
 from iropro_drake.teaching.program import Program
+from iropro_drake.teaching.taught import Parameter
 from iropro_drake.vocabulary import (
     GRIP_AND_RELEASE,
     GRIPPER_OF_ARM,
@@ -16,7 +17,6 @@ from iropro_drake.vocabulary import (
     is_name,
 )
 from iropro_drake.web.store.schema import check_name as check_stored_name
-from iropro_drake.workcell.taught import Parameter
 from iropro_drake.world import Name
 
 GOOD = ("move", "claw_move", "pick-up", "cube1", "small_disc_1", "a" * NAME_MAX_LENGTH)

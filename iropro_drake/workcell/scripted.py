@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.station.kinematics import tool_down_pose
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import GRIP_AND_RELEASE, GRIPPER_OF_ARM
-from iropro_drake.workcell.taught import TaughtAction
 
 HOVER_M = 0.10  # pre-grasp / lift / pre-place height of the tool above its stop
 SUCTION_PRESS_M = 0.002  # the cup's face this far into the block's top at the grasp
