@@ -6,7 +6,8 @@ from fastapi import APIRouter, Response, status
 from fastapi.responses import JSONResponse
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.planning import edits, review
+from iropro_drake.planning import edits
+from iropro_drake.planning.model import ModelError
 from iropro_drake.web import actions as docs
 from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
@@ -37,11 +38,23 @@ def list_problems(domain_id: Id, store: StoreDep):
     "/domains/{domain_id}/problems", response_model=ProblemOut, status_code=status.HTTP_201_CREATED
 )
 def create_problem(domain_id: Id, body: ProblemIn, store: StoreDep):
-    store.domain(domain_id)
-    for goal in body.goals:
-        docs.parse_goal(goal)
+    domain, _ = views.domain_of(store, domain_id)
+    check_goal_predicates(domain, list(body.goals))
     row = store.create_problem(domain_id, body.name, EMPTY_WORLD, list(body.goals))
     return _out(store, row["id"])
+
+
+def check_goal_predicates(domain, goals: list[str]) -> None:
+    """Goals before the table is detected: known predicates with their arity (the
+    objects are checked once they are seen)."""
+    for text in goals:
+        atom = docs.parse_goal(text).atom
+        try:
+            arity = domain.predicate(atom.predicate).arity
+        except ModelError as error:
+            raise UserInputError(f"goals: {error}") from None
+        if len(atom.args) != arity:
+            raise UserInputError(f"goals: {atom.predicate} takes {arity} argument(s): {text}")
 
 
 @router.get("/problems/{problem_id}", response_model=ProblemOut)
@@ -154,20 +167,20 @@ async def plan(problem_id: Id, store: StoreDep, sim: SimDep):
 
 
 def why(domain, row: dict, result: dict) -> list[dict]:
-    """Hints for the plan: what is physically wrong with a plan found (a move that puts
-    a block where another one is), or why there is none; the planner's own words last."""
-    from iropro_drake.planning.plan_review import review_plan
+    """Hints for the plan, from ``planning.hints.explain`` (the one explanation): what a
+    plan found breaks, or why there is none — the workcell's own explanation (it knows
+    the arms' reach) when it gave one, else this domain's."""
+    from iropro_drake.planning.hints import EXPLAIN_TIMEOUT_S, explain
     from iropro_drake.planning.plans import PlanStep
 
+    if not result["ok"] and result.get("hints"):
+        return list(result["hints"])
     try:
         problem = docs.problem_of(domain, row)
     except UserInputError:
-        problem = None
-    found: list[dict] = []
-    if problem is not None and result["ok"]:
-        steps = [PlanStep.parse(s) for s in result["steps"]]
-        found = views.hints_of(review_plan(domain, problem, steps))
-    elif problem is not None:
-        found = views.hints_of(review(domain, problem))
-    seen = {h["message"] for h in found}
-    return found + [h for h in result.get("hints", []) if h["message"] not in seen]
+        return list(result.get("hints", []))
+    plan = None
+    if result["ok"]:
+        plan = [PlanStep.parse(s) for s in result["steps"]]
+    hints = explain(domain, problem, plan=plan, timeout_s=EXPLAIN_TIMEOUT_S)
+    return views.hints_of(h for h in hints if h.code != "plan-found")  # warnings only
