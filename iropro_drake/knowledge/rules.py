@@ -15,7 +15,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from iropro_drake.errors import UserInputError
+from iropro_drake.errors import UserInputError, invalid
 from iropro_drake.knowledge.blocks import block_dims, block_types
 from iropro_drake.vocabulary import ELEMENT_TYPE, OBJECT_TYPE, POSITION_TYPE
 from iropro_drake.world import Atom
@@ -164,9 +164,7 @@ def load_types(path: str | Path = DEFAULT_TYPES_FILE) -> TypeKnowledge:
     try:
         return TypeKnowledge.model_validate(data)
     except ValidationError as error:
-        first = error.errors()[0]
-        field = ".".join(str(p) for p in first["loc"]) or "(top level)"
-        raise UserInputError(f"{path}: field {field}: {first['msg']}") from error
+        raise invalid(error, str(path), whole="(top level)") from error
 
 
 @cache
