@@ -107,9 +107,6 @@ WALLS = {
 # Modules that stand on both sides of a wall by design: perception's adapters of the
 # station's scenes (rendering and ground truth) and its command line.
 ADAPTERS = {"perception/scene.py", "perception/cli.py"}
-# Known crossings being removed by other work, each with where it goes; a crossing not
-# listed here fails. (Issue 15: move-above moves into the workcell with the WorkcellAPI.)
-PENDING = {("web/simthread.py", "iropro_drake.station.kinematics")}
 
 
 def imported_modules(path: Path) -> set[str]:
@@ -144,13 +141,9 @@ def crossings(package: str) -> set[tuple[str, str]]:
     return found
 
 
-def pending(where: str, name: str) -> bool:
-    return any(where == w and (name == m or name.startswith(m + ".")) for w, m in PENDING)
-
-
 @pytest.mark.parametrize("package", sorted(WALLS))
 def test_no_import_crosses_a_wall(package):
-    crossing = sorted(c for c in crossings(package) if not pending(*c))
+    crossing = sorted(crossings(package))
     assert crossing == [], f"{package} imports over its walls: {crossing}"
 
 

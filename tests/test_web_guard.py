@@ -186,15 +186,13 @@ def test_the_recorder_never_leaves_an_execution_running(tmp_path):
 
 
 def test_a_demo_step_with_a_verb_the_gripper_has_not_is_a_4xx(client):
-    class Strict(SymbolicWorkcell):  # as the real workcell: pydantic's ValueError
-        def gripper(self, action):
-            raise ValueError("suction does on or off, not open")
-
-    store = Store(client.app.state.store.data_dir / "strict")
-    with TestClient(create_app(lambda: Strict("task1"), store), base_url=BASE_URL) as strict:
-        ok(strict.post("/api/demo/start", json={"arm": "right"}))
-        error(strict.post("/api/demo/gripper", json={"action": "open"}), 422, "action")
-    store.close()
+    # Both workcells refuse it in the DemoRecorder they share, before anything moves
+    # (tests/test_workcell_contract.py; tests/test_web_sim.py through the real one).
+    ok(client.post("/api/demo/start", json={"arm": "right"}))
+    body = error(client.post("/api/demo/gripper", json={"action": "open"}), 422, "action")
+    assert body["field"] == "action" and "suction does on or off" in body["detail"]
+    assert ok(client.get("/api/demo/steps")) == []  # nothing recorded
+    ok(client.post("/api/demo/cancel"))
 
 
 # ------------------------------------------------------------------ each former 500

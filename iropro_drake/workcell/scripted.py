@@ -13,6 +13,7 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.station.kinematics import tool_down_pose
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import GRIP_AND_RELEASE, GRIPPER_OF_ARM
+from iropro_drake.world import Landmark, Pose
 
 HOVER_M = 0.10  # pre-grasp / lift / pre-place height of the tool above its stop
 SUCTION_PRESS_M = 0.002  # the cup's face this far into the block's top at the grasp
@@ -24,6 +25,13 @@ PLACE_GAP_M = 0.003  # the block's bottom above the surface when it is let go
 def grasp_height(gripper: str, height: float) -> float:
     """Tool tip above the block's bottom at the grasp."""
     return height - SUCTION_PRESS_M if gripper == "suction" else CLAW_TIP_ABOVE_BOTTOM_M
+
+
+def pose_above(landmark: Landmark, height: float) -> Pose:
+    """The tool pointing down, ``height`` m above the surface of ``landmark``, heading as
+    it does (the GUI's "move the gripper above")."""
+    x, y, _ = landmark.pose.xyz
+    return tool_down_pose((x, y, landmark.top_z + height), landmark.pose.yaw())
 
 
 def demonstrate_pick_and_place(workcell, arm: str, block: str, target: str,
