@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.planning.words import say_object
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.web.simloop import (
@@ -37,7 +38,7 @@ class SimThread(SimulationLoop):
             raise UserInputError(f"{what}: the robot is executing a plan; wait or press Stop")
 
     def _seen(self, world: WorldState, text: str) -> WorldState:
-        self._update(world=world)
+        self.set_world(world)
         self.publish(PageEvent.WORLD, text)
         return world
 
@@ -100,6 +101,15 @@ class SimThread(SimulationLoop):
         self._demo_changed(wc, pose=pose, relaxed=False)  # a move holds the arm there
         return {**as_dict(pose), "relaxed": False}
 
+    async def tool_pose(self) -> dict:
+        """Where the demonstration arm's tool is now (read while it is dragged)."""
+
+        def run(wc: WorkcellAPI):
+            demo = self._demo()
+            return {**as_dict(wc.tool_pose()), "relaxed": demo.relaxed}
+
+        return await self.call(run)
+
     async def jog(self, axis: str, step: float) -> dict:
         def run(wc: WorkcellAPI):
             self._demo()
@@ -117,7 +127,7 @@ class SimThread(SimulationLoop):
             self._idle(wc, "landmark")
             return self._moved(wc, wc.move_above(landmark, height))
 
-        return await self.call(run, f"Moving the arm above {landmark}")
+        return await self.call(run, f"Moving the arm above {say_object(landmark)}")
 
     async def demo_steps(self) -> list[dict]:
         def run(wc: WorkcellAPI):

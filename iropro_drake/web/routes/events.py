@@ -9,6 +9,7 @@ from collections.abc import AsyncIterable
 from fastapi import APIRouter, Request
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 
+from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep
 from iropro_drake.web.schemas import ERRORS
 
@@ -20,14 +21,14 @@ KEEPALIVE_S = 5.0
 def snapshot(sim: SimDep) -> dict:
     """The simulation's state now: time, the long command running, the last perceived
     world, the demonstration, the execution (steps and their status)."""
-    return sim.snapshot().as_dict()
+    return views.snapshot_out(sim.snapshot().as_dict())
 
 
 @router.get("/events", response_class=EventSourceResponse)
 async def events(request: Request, sim: SimDep) -> AsyncIterable[ServerSentEvent]:
     queue = sim.subscribe()
     try:
-        hello = {"kind": "hello", "snapshot": sim.snapshot().as_dict()}
+        hello = {"kind": "hello", "snapshot": views.snapshot_out(sim.snapshot().as_dict())}
         yield ServerSentEvent(raw_data=json.dumps(hello))
         while not await request.is_disconnected():
             try:
@@ -35,6 +36,6 @@ async def events(request: Request, sim: SimDep) -> AsyncIterable[ServerSentEvent
             except TimeoutError:
                 yield ServerSentEvent(comment="keep-alive")
                 continue
-            yield ServerSentEvent(raw_data=json.dumps(event), id=str(event["id"]))
+            yield ServerSentEvent(raw_data=json.dumps(views.event_out(event)), id=str(event["id"]))
     finally:
         sim.unsubscribe(queue)
