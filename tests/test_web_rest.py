@@ -11,9 +11,7 @@ import time
 import pytest
 
 from iropro_drake.web import simloop
-from iropro_drake.web.simloop import DemoState, SimulationLoop
-
-SLICE_S = 0.02
+from iropro_drake.web.simloop import COMMAND_SLICE_S, DemoState, SimulationLoop
 
 
 class CountingWorkcell:
@@ -48,7 +46,7 @@ class CountingWorkcell:
 def loop(monkeypatch):
     monkeypatch.setattr(simloop, "AWAKE_AFTER_S", 0.3, raising=False)
     wc = CountingWorkcell()
-    sim = SimulationLoop(lambda: wc, slice_s=SLICE_S).start()
+    sim = SimulationLoop(lambda: wc, slice_s=COMMAND_SLICE_S).start()
     yield sim, wc
     sim.close()
 
@@ -75,7 +73,7 @@ def test_a_command_wakes_it_within_a_slice_then_it_rests_again(loop):
     while wc.first_advance_after is not None and wc.first_advance_after < 0:
         assert time.monotonic() < deadline, "the command did not wake the simulation"
         time.sleep(0.002)
-    assert wc.first_advance_after - asked < 2 * SLICE_S
+    assert wc.first_advance_after - asked < 2 * COMMAND_SLICE_S
     time.sleep(0.4)  # the settling moment is over
     assert advances_during(wc, 0.4) == 0
 
@@ -90,5 +88,5 @@ def test_it_runs_while_executing_while_relaxed_and_when_a_page_asks(loop, why):
         sim._update(demo=DemoState(arm="right", name="shown", relaxed=True))
     else:
         sim.wake(1.0)
-    # at real-time rate about 0.4 / SLICE_S slices; leave room for a loaded machine
+    # at real-time rate about 0.4 / COMMAND_SLICE_S slices; leave room for a loaded machine
     assert advances_during(wc, 0.4) >= 5
