@@ -3,7 +3,7 @@ added by the system to every taught action and problem (study task 6 needs no ed
 
 from __future__ import annotations
 
-from iropro_drake.grippers import block_reason, holdable, holders
+from iropro_drake.knowledge.grippers import block_reason, holdable, holders
 from iropro_drake.planning import edits
 from iropro_drake.planning.hints import review
 from iropro_drake.planning.hold import hold_facts, with_hold, without_hold

@@ -6,6 +6,7 @@ import pytest
 from planning_domains import stages, tasks
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.knowledge import default_types
 from iropro_drake.paths import PLANNERS_DIR
 from iropro_drake.planning import edits
 from iropro_drake.planning.benchmarks import benchmark_files
@@ -31,6 +32,7 @@ from iropro_drake.planning.pddl_io import (
     write_domain,
     write_problem,
 )
+from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.problems import load_partial_domain, problem_from_world
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
 
@@ -74,8 +76,9 @@ def test_partial_domain_is_loaded_from_its_file(partial):
         "roof",
     }
     assert display_type("obj") == "OBJECT"
-    text = (PLANNERS_DIR / "iropro-domain.pddl").read_text()
-    assert "obj position - element" in text and "object -" not in text
+    # the types are the world knowledge's, the file is this domain written out
+    assert dict(partial.types.parents) == {"element": "object"} | default_types().domain_parents()
+    assert read_domain(PLANNERS_DIR / "iropro-domain.pddl") == partial
 
 
 def test_type_hierarchy_rejects_object_as_a_declared_type_and_cycles():
@@ -410,6 +413,23 @@ def test_plan_reader_skips_comments_and_reports_bad_lines():
     assert [s.to_pddl() for s in steps] == ["(move a posa posb)"]
     with pytest.raises(UserInputError, match=r"^plan.txt:2: expected"):
         parse_plan("(move a b c)\nmove a b\n", "plan.txt")
+    with pytest.raises(UserInputError, match=r"^plan.txt:1: expected"):
+        parse_plan("(move (a) b)\n", "plan.txt")
+
+
+@pytest.mark.parametrize("text", ["(move cube1 posc posb)", "  (MOVE Cube1 posc posb) ",
+                                  "move cube1 posc posb", "( move  cube1 posc posb )"])
+def test_a_plan_step_reads_the_same_however_it_is_written(text):
+    step = PlanStep.parse(text)
+    assert step == PlanStep("move", ("cube1", "posc", "posb"))
+    assert PlanStep.parse(step.to_pddl()) == step
+
+
+@pytest.mark.parametrize("text", ["", "()", "  ", "((move a))", "(move (a) b)", "(move a"])
+def test_a_plan_step_that_is_none_is_refused(text):
+    with pytest.raises(ModelError) as error:
+        PlanStep.parse(text)
+    assert error.value.code == "bad-step"
 
 
 def test_package_exports_the_api():
@@ -422,7 +442,6 @@ def test_package_exports_the_api():
 
 def test_one_vocabulary_for_the_shared_type_names(partial):
     from iropro_drake import vocabulary
-    from iropro_drake.perception import knowledge
     from iropro_drake.planning.model import PDDL_ROOT_TYPE
 
     assert partial.types.ancestors(vocabulary.OBJECT_TYPE) == (
@@ -431,11 +450,11 @@ def test_one_vocabulary_for_the_shared_type_names(partial):
         PDDL_ROOT_TYPE,
     )
     assert partial.types.is_subtype(vocabulary.POSITION_TYPE, vocabulary.ELEMENT_TYPE)
-    # perception's root is ELEMENT, planning's is PDDL's built-in object above it
-    assert knowledge.ROOT_TYPE == vocabulary.ELEMENT_TYPE != PDDL_ROOT_TYPE
-    assert (knowledge.OBJECT_TYPE, knowledge.POSITION_TYPE) == (
+    # the type rules' root is ELEMENT, planning's is PDDL's built-in object above it
+    assert vocabulary.ELEMENT_TYPE != PDDL_ROOT_TYPE
+    assert default_types().ancestors(vocabulary.OBJECT_TYPE) == [
         vocabulary.OBJECT_TYPE,
-        vocabulary.POSITION_TYPE,
-    )
+        vocabulary.ELEMENT_TYPE,
+    ]
     assert display_type(vocabulary.OBJECT_TYPE) == "OBJECT"
     assert set(vocabulary.GRIPPER_OF_ARM) == set(vocabulary.ARMS)

@@ -1,7 +1,7 @@
 """What each gripper can hold, as PDDL facts the system adds to taught actions.
 
 ``(claw_can_hold ?o)`` / ``(suction_can_hold ?o)`` come from the gripper's geometry and
-the block models (``iropro_drake.grippers``), like reach from IK: added to the problem
+the block models (``iropro_drake.knowledge.grippers``), like reach from IK: added to the problem
 for each object, never edited by the user. A taught action needs its arm's gripper to
 hold every block it moves (the first argument of each ``on`` it adds)::
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from iropro_drake.grippers import GRIPPER_WORDS, block_reason
+from iropro_drake.knowledge.grippers import GRIPPER_WORDS, block_reason
 from iropro_drake.planning.hold import GRIPPER_OF_PREDICATE, HOLD_PREDICATES, is_hold
 from iropro_drake.planning.model import Domain, Literal, Problem, atom
 from iropro_drake.planning.relaxed import Grounding, relaxed_reachable

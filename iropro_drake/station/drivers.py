@@ -15,13 +15,13 @@ import numpy as np
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from iropro_drake.grippers import (  # the claw's geometry and the cup's pull: one source
+from iropro_drake.knowledge.blocks import TopFace
+from iropro_drake.knowledge.grippers import (  # the claw's geometry and the cup's pull: one source
     CLAW_CLOSED_OPENING,
     CLAW_FINGER_TRAVEL,
     CLAW_HELD_GAP,
     SUCTION_MAX_FORCE,
 )
-from iropro_drake.station.blocks import TopFace
 
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 

@@ -18,17 +18,10 @@ import numpy as np
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
 from iropro_drake.teaching.anchoring import held_roles, nearest_landmark
-from iropro_drake.teaching.program import (
-    GRIPPER_ACTIONS,
-    TORSO,
-    X_W_TORSO,
-    GripperStep,
-    KeyframeStep,
-    Program,
-)
+from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.taught import ActionModel, TaughtAction
 from iropro_drake.teaching.transfer import Sweep, first_hit
-from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
+from iropro_drake.vocabulary import GRIP_AND_RELEASE, GRIPPER_OF_ARM, NAME_MAX_LENGTH, POSITION_TYPE
 from iropro_drake.world import Landmark, Pose, WorldState
 
 START_POSITION_RADIUS_M = 0.03  # a block this close to a position's centre stands on it
@@ -137,7 +130,7 @@ class DemoRecorder:
         """A gripper step; UserInputError (naming ``action``) for a verb this arm's
         gripper does not do; returns the step's index."""
         gripper = GRIPPER_OF_ARM[self.arm]
-        allowed = GRIPPER_ACTIONS[gripper]
+        allowed = GRIP_AND_RELEASE[gripper]
         if action not in allowed:
             raise UserInputError(f"action: the {gripper} does {' or '.join(allowed)}, "
                                  f"not {action!r}")
@@ -284,7 +277,7 @@ def _action_name(name: str) -> str:
     cleaned = "".join(c if c.isalnum() else "_" for c in name.strip().lower()).strip("_")
     if not cleaned or not cleaned[0].isalpha():
         raise UserInputError(f"name: {name!r}: an action name starts with a letter")
-    return cleaned[:64]
+    return cleaned[:NAME_MAX_LENGTH]
 
 
 def seen_landmark(world: WorldState, name: str) -> Landmark:

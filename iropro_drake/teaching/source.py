@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from iropro_drake.perception.knowledge import load_types
+from iropro_drake.knowledge.rules import load_types
 from iropro_drake.station.drivers import arm_is_relaxed
 from iropro_drake.station.kinematics import ArmKinematics
 from iropro_drake.teaching.grasp import GRASP_ACTIONS, missed_text

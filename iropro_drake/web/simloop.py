@@ -1,7 +1,7 @@
 """The one thread that owns the workcell (Simulator and Meshcat) for the web server: its
 loop, its command queue and its events.
 
-The thread advances the workcell in ``SLICE_S`` slices at real-time rate and, between
+The thread advances the workcell in ``COMMAND_SLICE_S`` slices at real-time rate and, between
 slices, runs the commands queued by request handlers; each command carries a
 ``concurrent.futures.Future`` that an ``async`` handler awaits with
 ``asyncio.wrap_future`` (the event loop never waits on the simulation). Events (the
@@ -41,7 +41,9 @@ from iropro_drake.world import Pose, WorldState
 
 log = logging.getLogger(__name__)
 
-SLICE_S = 0.02
+# Simulated time between two looks at the command queue (real time at rate 1): how long
+# a queued request waits, at most, while nothing else is queued before it.
+COMMAND_SLICE_S = 0.02
 AWAKE_AFTER_S = 1.0  # wall time the simulation runs on after a command (settling)
 REST_CHECK_S = 0.5  # a resting loop looks this often whether it should run again
 
@@ -144,7 +146,7 @@ class SimulationLoop:
     """Owns a workcell built by ``factory()`` inside the thread (Meshcat must be made
     and called from one thread)."""
 
-    def __init__(self, factory: Callable[[], WorkcellAPI], *, slice_s: float = SLICE_S,
+    def __init__(self, factory: Callable[[], WorkcellAPI], *, slice_s: float = COMMAND_SLICE_S,
                  rate: float = 1.0):
         self._factory = factory
         self._slice_s = slice_s

@@ -15,7 +15,7 @@ from iropro_drake.planning.words import say_object
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.web.simloop import (
-    SLICE_S,
+    COMMAND_SLICE_S,
     DemoState,
     PageEvent,
     SimulationLoop,
@@ -25,7 +25,7 @@ from iropro_drake.web.simloop import (
 from iropro_drake.workcell.api import WorkcellAPI
 from iropro_drake.world import Pose, WorldState
 
-__all__ = ["SLICE_S", "SimThread", "SimulationStopped"]
+__all__ = ["COMMAND_SLICE_S", "SimThread", "SimulationStopped"]
 
 
 class SimThread(SimulationLoop):

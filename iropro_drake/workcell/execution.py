@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.grippers import GRIPPER_WORDS, block_reason, holdable
+from iropro_drake.knowledge.grippers import GRIPPER_WORDS, block_reason, holdable
 from iropro_drake.planning import edits
 from iropro_drake.planning.hold import (
     GRIPPER_OF_PREDICATE,
@@ -27,7 +27,6 @@ from iropro_drake.planning.model import Domain, Literal, ModelError, Problem
 from iropro_drake.planning.plans import PlanStep, apply, bind, ground, unmet
 from iropro_drake.planning.problems import problem_from_world
 from iropro_drake.planning.reach import ARM_OF_PREDICATE, is_reach, reach_facts, with_reach
-from iropro_drake.teaching.anchoring import anchor_pose_for
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import POSITION_TYPE
@@ -74,12 +73,11 @@ def parse_goals(goals: Iterable[str | Literal]) -> tuple[Literal, ...]:
 
 
 def parse_step(text: str) -> PlanStep:
-    words = text.strip().strip("()").split()
-    if not words:
-        raise UserInputError(
-            f"plan step: cannot read {text!r}: write it like (move cube1 posc posb)"
-        )
-    return PlanStep(words[0].lower(), tuple(w.lower() for w in words[1:]))
+    """``PlanStep.parse`` for a step the user gave: its error is a UserInputError."""
+    try:
+        return PlanStep.parse(text)
+    except ModelError as error:
+        raise UserInputError(f"plan step: {error}") from None
 
 
 def planning_domain(library: ActionLibrary) -> Domain:
@@ -219,9 +217,9 @@ def predicted_model(world: WorldState, bound: BoundStep) -> tuple[Landmark, ...]
             continue
         target = by_name.get(moved.get(landmark.name, ""))
         if target is not None:
-            top = anchor_pose_for(POSITION_TYPE, target)
-            x, y, z = top.xyz
-            pose = Pose(xyz=(x, y, z + landmark.dims[2] / 2.0), quat_wxyz=landmark.pose.quat_wxyz)
+            x, y, _ = target.pose.xyz
+            z = target.top_z + landmark.dims[2] / 2.0
+            pose = Pose(xyz=(x, y, z), quat_wxyz=landmark.pose.quat_wxyz)
             landmark = landmark.model_copy(update={"pose": pose})
         objects.append(landmark)
     return tuple(objects)

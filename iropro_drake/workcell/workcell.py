@@ -26,6 +26,7 @@ from pydrake.systems.analysis import Simulator
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.plans import PlanStep
+from iropro_drake.station.cli import VIEW_EYE_W, VIEW_TARGET_W
 from iropro_drake.station.kinematics import arm_kinematics_for, kinematics_plant
 from iropro_drake.station.scenario import (
     load_scenario,
@@ -68,7 +69,9 @@ from iropro_drake.world import Landmark, Pose, WorldState
 
 log = logging.getLogger(__name__)
 
-SLICE_S = 0.05
+# Simulated time advanced at most at once before the supervisor's new events are
+# delivered to subscribers (the web thread has its own, shorter COMMAND_SLICE_S).
+EVENT_SLICE_S = 0.05
 MOTION_TIMEOUT_S = 60.0
 EXECUTION_TIMEOUT_S = 600.0
 
@@ -88,6 +91,8 @@ class Workcell(Tracked, Demonstrated):
         scenes = [load_scenario(p) for p in scene_files()] + [self.scenario]
         self._stock = BlockStock(inventory(scenes))
         self._meshcat = meshcat
+        if meshcat is not None:  # looking at the table, as ``iropro run`` does
+            meshcat.SetCameraPose(np.array(VIEW_EYE_W), np.array(VIEW_TARGET_W))
         self._view = LandmarkView(meshcat, landmark_colours or {})
         self._build(self._stock.stocked(self.scenario))
         self._stock.plant = self.plant
@@ -195,7 +200,7 @@ class Workcell(Tracked, Demonstrated):
         """Let simulated time pass (dragging, motions and executions go on meanwhile)."""
         end = self.time + float(seconds)
         while self.time < end - 1e-9:
-            self.simulator.AdvanceTo(min(end, self.time + SLICE_S))
+            self.simulator.AdvanceTo(min(end, self.time + EVENT_SLICE_S))
             self._deliver()
 
     @property
@@ -232,7 +237,7 @@ class Workcell(Tracked, Demonstrated):
     def _wait_handled(self, timeout: float = 1.0) -> None:
         end = self.time + timeout
         while self.state.handled != self._sequence and self.time < end:
-            self.advance(SLICE_S)
+            self.advance(EVENT_SLICE_S)
 
     def run_until_idle(self, timeout: float = EXECUTION_TIMEOUT_S) -> SupervisorState:
         end = self.time + timeout

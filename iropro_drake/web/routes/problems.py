@@ -178,9 +178,6 @@ def why(domain, row: dict, result: dict) -> list[dict]:
         return list(result.get("hints", []))
     plan = None
     if result["ok"]:
-        plan = [
-            PlanStep(s.strip("()").split()[0], tuple(s.strip("()").split()[1:]))
-            for s in result["steps"]
-        ]
+        plan = [PlanStep.parse(s) for s in result["steps"]]
     hints = explain(domain, problem, plan=plan, timeout_s=EXPLAIN_TIMEOUT_S)
     return views.hints_of(h for h in hints if h.code != "plan-found")  # warnings only

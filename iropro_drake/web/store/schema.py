@@ -35,6 +35,7 @@ from sqlalchemy import (
 from sqlalchemy.exc import DatabaseError, IntegrityError
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.vocabulary import NAME_MAX_LENGTH, is_name
 
 DB_FILE = "iropro.sqlite3"
 
@@ -134,7 +135,6 @@ activity = Table(
 # shown (U+202E makes "gpj.exe" read "exe.jpg"); one pattern for the API and the store.
 TITLE_PATTERN = r"^[^\u0000-\u001f\u007f-\u009f\u061c\u200e\u200f\u2028-\u202e\u2066-\u2069]+$"
 TITLE_RE = re.compile(TITLE_PATTERN)
-NAME_RE = re.compile(r"^[a-z][a-z0-9_\-]{0,63}$")
 
 
 def now() -> str:
@@ -180,7 +180,7 @@ def same_title(a: str, b: str) -> bool:
 
 
 def check_name(name: str, field: str = "name") -> str:
-    if not NAME_RE.match(name):
+    if len(name) > NAME_MAX_LENGTH or not is_name(name):
         raise UserInputError(
             f"{field}: {name!r} must start with a lowercase letter and use only lowercase "
             "letters, digits, '-' and '_' (at most 64)"

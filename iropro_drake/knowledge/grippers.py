@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 
-from iropro_drake.station.blocks import BlockModel, block_model
+from iropro_drake.knowledge.blocks import BlockModel, block_model
 
 # Claw geometry (models/baxter/claw.sdf): opening between the pads = CLOSED + q_l + q_r.
 CLAW_CLOSED_OPENING = 0.035
