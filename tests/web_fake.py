@@ -39,7 +39,7 @@ from iropro_drake.teaching.demo import (
 )
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.taught import TaughtAction
-from iropro_drake.vocabulary import ARMS, POSITION_TYPE
+from iropro_drake.vocabulary import ARMS, GRIPPING_VERBS, POSITION_TYPE
 from iropro_drake.workcell import Outcome, PlanResult, ReachError, execution
 from iropro_drake.workcell.execution import StepError
 from iropro_drake.workcell.plan_once import plan_and_explain, plan_from_world, replan_failed
@@ -55,7 +55,6 @@ STACK_RADIUS_M = 0.1  # a block this close (xy) to a position stands in its stac
 GRASP_XY_M = 0.04
 GRASP_Z_M = 0.04
 HOME = {"left": (0.6, 0.3, 0.95), "right": (0.6, -0.3, 0.95)}
-GRIPS = {"close": True, "on": True, "open": False, "off": False}  # holds once done
 NO_JOINTS = np.zeros(7)
 
 
@@ -96,7 +95,7 @@ class SymbolicWorkcell(Tracked, Demonstrated):
 
     # ---------------------------------------------------------------- scene
     def reset(self, scene: str | Path | None = None) -> WorldState:
-        from iropro_drake.perception.knowledge import load_types
+        from iropro_drake.knowledge.rules import load_types
         from iropro_drake.perception.scene import scene_truth
         from iropro_drake.station.scenario import load_scenario, position_landmarks, table_top_z
 
@@ -242,7 +241,7 @@ class SymbolicWorkcell(Tracked, Demonstrated):
     def gripper(self, action: str) -> None:
         self._demo_arm()
         self._demo.add_gripper(action)  # refuses a verb this gripper does not do
-        if GRIPS[action]:
+        if action in GRIPPING_VERBS:  # holds once done
             self._held = self._block_at_tool(np.array(self._tool.xyz))
         elif self._held:
             self._drop(self._held)
@@ -250,7 +249,7 @@ class SymbolicWorkcell(Tracked, Demonstrated):
 
     def _block_at_tool(self, xyz: np.ndarray) -> str | None:
         for lm in self._objects.values():
-            top = lm.pose.xyz[2] + lm.dims[2] / 2
+            top = lm.top_z
             near = np.hypot(*(xyz[:2] - lm.pose.xyz[:2])) <= GRASP_XY_M
             if near and abs(xyz[2] - top) <= GRASP_Z_M:
                 return lm.name
@@ -262,7 +261,7 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         for other in self._objects.values():
             gap = np.subtract(lm.pose.xyz[:2], other.pose.xyz[:2])
             if other.name != name and np.hypot(*gap) < 0.05:
-                floor = max(floor, other.pose.xyz[2] + other.dims[2] / 2)
+                floor = max(floor, other.top_z)
         xyz = (lm.pose.xyz[0], lm.pose.xyz[1], floor + lm.dims[2] / 2)
         self._objects[name] = lm.model_copy(update={"pose": Pose(xyz=xyz)})
 
@@ -420,6 +419,5 @@ class SymbolicWorkcell(Tracked, Demonstrated):
     def _put_on(self, block: str, support: str) -> None:
         marks = {lm.name: lm for lm in (*self._positions, *self._objects.values())}
         below, lm = marks[support], self._objects[block]
-        top = below.pose.xyz[2] + (below.dims[2] / 2 if below.type != POSITION_TYPE else 0.0)
-        xyz = (below.pose.xyz[0], below.pose.xyz[1], top + lm.dims[2] / 2)
+        xyz = (below.pose.xyz[0], below.pose.xyz[1], below.top_z + lm.dims[2] / 2)
         self._objects[block] = lm.model_copy(update={"pose": Pose(xyz=xyz)})

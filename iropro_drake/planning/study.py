@@ -27,8 +27,10 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cache
 
-from iropro_drake.perception.knowledge import load_types
+from iropro_drake.knowledge.grippers import holdable
+from iropro_drake.knowledge.rules import default_types, static_atoms
 from iropro_drake.planning import edits
+from iropro_drake.planning.hold import HOLD_PREDICATES, hold_facts, with_hold
 from iropro_drake.planning.inference import infer_action
 from iropro_drake.planning.model import Domain, Literal, Problem, TypedName, atom, lit
 from iropro_drake.planning.plans import PlanStep
@@ -64,17 +66,7 @@ def scene(stacks: Mapping[str, tuple[str, ...]]) -> frozenset[Atom]:
 
 def static_facts(objects: list[str]) -> frozenset[Atom]:
     """flat, thin and stackable facts, from the same type rules perception uses."""
-    knowledge = load_types()
-    elements = [*position_names(), *objects]
-    facts = {
-        atom("stackable", x, y)
-        for x in objects
-        for y in elements
-        if y != x and knowledge.can_stack(object_type(x), object_type(y))
-    }
-    facts |= {atom("flat", e) for e in elements if knowledge.is_flat(object_type(e))}
-    facts |= {atom("thin", x) for x in objects if knowledge.is_thin(object_type(x))}
-    return frozenset(facts)
+    return static_atoms({e: object_type(e) for e in (*position_names(), *objects)})
 
 
 def stack_reach(
@@ -95,7 +87,8 @@ def scene_problem(
     blocks = sorted({b for column in stacks.values() for b in column})
     objects = [TypedName(p, POSITION_TYPE) for p in position_names()]
     objects += [TypedName(b, object_type(b)) for b in blocks]
-    init = scene(stacks) | static_facts(blocks) | stack_reach(stacks)
+    holds = hold_facts(holdable(HOLD_PREDICATES, {b: object_type(b) for b in blocks}))
+    init = scene(stacks) | static_facts(blocks) | stack_reach(stacks) | holds
     return Problem(name, "iropro", tuple(objects), init, goals)
 
 
@@ -158,7 +151,7 @@ def study_planning_domain(domain: Domain) -> Domain:
         name: arm for name, arm in ACTION_ARMS.items() if name in {a.name for a in domain.actions}
     }
     anchored = {name: PICK_AND_PLACE_ANCHORS for name in arms}
-    return with_reach(domain, arms, anchored)
+    return with_hold(with_reach(domain, arms, anchored), arms)
 
 
 # The arm each study action was taught with.
@@ -166,7 +159,7 @@ ACTION_ARMS = {"move": "right", "claw_move": "left"}
 
 
 def _steps(*texts: str) -> tuple[PlanStep, ...]:
-    return tuple(PlanStep(t.split()[0], tuple(t.split()[1:])) for t in texts)
+    return tuple(PlanStep.parse(t) for t in texts)
 
 
 def _edit(operation: str, *args) -> Edit:
@@ -239,7 +232,7 @@ _TASKS = (
         (_on("roof1", "posm"),),
         (_steps("claw_move roof1 posc posm"),),
         Demonstration("claw_move", "left", "roof1", "posm"),
-        (_edit("add_precondition", "move", "(flat ?obj)"),),
+        (),  # no "(flat ?obj)" on move: the system knows the cup cannot hold a roof
     ),
     (
         "stack a ROOF on a CUBE",
@@ -327,7 +320,7 @@ HANOI_MOVES = 7
 
 def hanoi_types() -> dict[str, str]:
     """The disc types perception knows, for ``add_types`` on the study's final domain."""
-    return {t: p for t, p in load_types().hierarchy.items() if t.endswith("_disc")}
+    return {t: p for t, p in default_types().hierarchy.items() if t.endswith("_disc")}
 
 
 def hanoi_problem() -> Problem:

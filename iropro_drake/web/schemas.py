@@ -6,12 +6,12 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from iropro_drake.vocabulary import ARMS
+from iropro_drake.teaching.demo import MAX_JOG_STEP_M
+from iropro_drake.vocabulary import ARMS, GripperVerb
 from iropro_drake.web.store.schema import TITLE_PATTERN
-from iropro_drake.world import Landmark
+from iropro_drake.world import Landmark, Name
 
 Title = Annotated[str, Field(min_length=1, max_length=80, pattern=TITLE_PATTERN)]
-Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
 PddlText = Annotated[str, Field(min_length=1, max_length=200)]
 FileText = Annotated[str, Field(max_length=2_000_000)]
 Id = Annotated[int, Field(ge=1, le=2**53)]
@@ -177,16 +177,16 @@ class RelaxIn(Strict):
 
 class JogIn(Strict):
     axis: Literal["x", "y", "z", "yaw"]
-    step: Annotated[float, Field(ge=-0.3, le=0.3)]  # the workcell jogs at most 0.3 m
+    step: Annotated[float, Field(ge=-MAX_JOG_STEP_M, le=MAX_JOG_STEP_M)]
 
 
 class MoveAboveIn(Strict):
-    landmark: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
+    landmark: Name
     height: Annotated[float, Field(ge=0.0, le=0.4)] = 0.10
 
 
 class GripperIn(Strict):
-    action: Literal["open", "close", "on", "off"]
+    action: GripperVerb
 
 
 class FinishIn(Strict):

@@ -40,6 +40,7 @@ class EventKind(StrEnum):
     VERIFIED = "verified"
     RELOOK = "relook"
     MISMATCH = "mismatch"
+    COLLATERAL = "collateral"  # a block the step should not have touched moved
     PLANNED = "planned"
     REPLANNED = "replanned"
     FAILED = "failed"
@@ -47,6 +48,8 @@ class EventKind(StrEnum):
     STOPPED = "stopped"
     MOVED = "moved"
     POSE_SAVED = "pose_saved"
+    POSE_COLLIDES = "pose_collides"  # a demo's keyframe puts the gripper into a block
+    GRASP_MISSED = "grasp_missed"  # a demo's close/on held nothing
     WORLD_CHANGED = "world_changed"
 
 

@@ -26,6 +26,7 @@ from pydrake.systems.analysis import Simulator
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.plans import PlanStep
+from iropro_drake.station.cli import VIEW_EYE_W, VIEW_TARGET_W
 from iropro_drake.station.kinematics import arm_kinematics_for, kinematics_plant
 from iropro_drake.station.scenario import (
     load_scenario,
@@ -68,7 +69,9 @@ from iropro_drake.world import Landmark, Pose, WorldState
 
 log = logging.getLogger(__name__)
 
-SLICE_S = 0.05
+# Simulated time advanced at most at once before the supervisor's new events are
+# delivered to subscribers (the web thread has its own, shorter COMMAND_SLICE_S).
+EVENT_SLICE_S = 0.05
 MOTION_TIMEOUT_S = 60.0
 EXECUTION_TIMEOUT_S = 600.0
 
@@ -88,6 +91,8 @@ class Workcell(Tracked, Demonstrated):
         scenes = [load_scenario(p) for p in scene_files()] + [self.scenario]
         self._stock = BlockStock(inventory(scenes))
         self._meshcat = meshcat
+        if meshcat is not None:  # looking at the table, as ``iropro run`` does
+            meshcat.SetCameraPose(np.array(VIEW_EYE_W), np.array(VIEW_TARGET_W))
         self._view = LandmarkView(meshcat, landmark_colours or {})
         self._build(self._stock.stocked(self.scenario))
         self._stock.plant = self.plant
@@ -195,7 +200,7 @@ class Workcell(Tracked, Demonstrated):
         """Let simulated time pass (dragging, motions and executions go on meanwhile)."""
         end = self.time + float(seconds)
         while self.time < end - 1e-9:
-            self.simulator.AdvanceTo(min(end, self.time + SLICE_S))
+            self.simulator.AdvanceTo(min(end, self.time + EVENT_SLICE_S))
             self._deliver()
 
     @property
@@ -232,7 +237,7 @@ class Workcell(Tracked, Demonstrated):
     def _wait_handled(self, timeout: float = 1.0) -> None:
         end = self.time + timeout
         while self.state.handled != self._sequence and self.time < end:
-            self.advance(SLICE_S)
+            self.advance(EVENT_SLICE_S)
 
     def run_until_idle(self, timeout: float = EXECUTION_TIMEOUT_S) -> SupervisorState:
         end = self.time + timeout
@@ -321,23 +326,40 @@ class Workcell(Tracked, Demonstrated):
             source.GetMyContextFromRoot(self.context))
         return self.kinematics[arm].fk(desired[:7])
 
-    def gripper(self, action: str) -> None:
-        """Claw open/close or suction on/off: done now and recorded in the demo."""
+    def gripper(self, action: str) -> str | None:
+        """Claw open/close or suction on/off: done now and recorded in the demo. A grasp
+        that holds nothing is told at once (a ``grasp_missed`` event) and marked on its
+        step; the words are returned (None when all is well)."""
         arm = self._demo_arm()
-        self._demo.add_gripper(action)
+        index = self._demo.add_gripper(action)
         self._set_mode(arm, relaxed=False)
         program = Program(name="gripper", arm=arm, steps=(GripperStep(action=action),))
-        self._run_motion(lambda seq: MotionRequest(seq, program),
-                         f"the {GRIPPER_OF_ARM[arm]} cannot {action}")
+        seen = {lm.name: lm for lm in self._demo.before.landmarks}  # what the words name
+        self._request(lambda seq: MotionRequest(seq, program, seen))
+        st = self.run_until_idle(MOTION_TIMEOUT_S)
+        if st.busy:
+            self.stop()
+            raise ReachError(f"the {GRIPPER_OF_ARM[arm]} cannot {action}: it did not finish "
+                             f"in {MOTION_TIMEOUT_S:.0f} s")
+        if st.mode is not Mode.FAILED:
+            return None
+        self._demo.mark(index, st.reason)
+        self._emit_local(EventKind.GRASP_MISSED, st.reason, index=index)
+        return st.reason
 
     def save_pose(self) -> SavedPose:
         """Record a keyframe where the demo arm's tool is (relative to the nearest
         landmark within 0.4 m, else to the robot)."""
         arm = self._demo_arm()
         q = self.joint_positions(arm)
-        saved = self._demo.add_keyframe(self.kinematics[arm].fk(q), q)
+        X_WG = self.kinematics[arm].fk(q)
+        saved = self._demo.add_keyframe(X_WG, q)
         self._emit_local(EventKind.POSE_SAVED, f"pose {saved.index + 1} saved relative to "
                          f"{saved.anchor}", index=saved.index, anchor=saved.anchor)
+        collides = self._demo.collision(saved.index, X_WG)
+        if collides:  # a demonstration that swept through a block: said now, step marked
+            self._demo.mark(saved.index, collides)
+            self._emit_local(EventKind.POSE_COLLIDES, collides, index=saved.index)
         return saved
 
     def finish_demo(self) -> TaughtAction:

@@ -8,6 +8,7 @@ import logging
 from fastapi import APIRouter, status
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.planning.plans import PlanStep
 from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
 from iropro_drake.web.schemas import ERRORS, ExecutionOut, Id
@@ -70,7 +71,7 @@ def _check_plan(store, plan_id: int):
         raise UserInputError("plan_id: this plan has no steps to execute")
     problem = store.problem(plan["problem_id"])
     library, rows = views.library_of(store, problem["domain_id"])
-    used = {s.strip("()").split()[0] for s in plan["steps"]}
+    used = {PlanStep.parse(s).action for s in plan["steps"]}
     missing = sorted(used - {r.name for r in rows})
     if missing:
         raise UserInputError(f"plan_id: the plan uses actions no longer taught: {missing}")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from fastapi import APIRouter, Response, status
-from fastapi.responses import JSONResponse
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning import edits
@@ -148,22 +147,20 @@ async def plan(problem_id: Id, store: StoreDep, sim: SimDep):
         raise UserInputError("initial state: detect the table first")
     docs.check_goals(domain, world, row["goals"])
     result = await sim.plan(library, list(row["goals"]), world)
+    reason = views.plain(str(result.get("reason", "")))
     hints = [views.hint_link(h, {r.name: r.id for r in rows}) for h in why(domain, row, result)]
+    # one sentence once: the reason is the headline, a hint that only repeats it goes
+    hints = [{**h, "message": views.plain(h["message"])} for h in hints]
+    hints = [h for h in hints if h["message"] != reason]
     store.add_plan(
         problem_id,
         ok=bool(result["ok"]),
         steps=list(result.get("steps", [])),
         seconds=float(result.get("seconds", 0.0)),
-        reason=str(result.get("reason", "")),
+        reason=reason,
         hints=hints,
     )
-    out = _out(store, problem_id)
-    if not result["ok"]:
-        message = f"no plan: {result.get('reason') or 'the goal cannot be reached'}"
-        return JSONResponse(
-            status_code=422, content={"detail": message, "hints": hints, "problem": out}
-        )
-    return out
+    return _out(store, problem_id)  # "no plan" is an answer (plan.ok false), not an error
 
 
 def why(domain, row: dict, result: dict) -> list[dict]:
@@ -181,9 +178,6 @@ def why(domain, row: dict, result: dict) -> list[dict]:
         return list(result.get("hints", []))
     plan = None
     if result["ok"]:
-        plan = [
-            PlanStep(s.strip("()").split()[0], tuple(s.strip("()").split()[1:]))
-            for s in result["steps"]
-        ]
+        plan = [PlanStep.parse(s) for s in result["steps"]]
     hints = explain(domain, problem, plan=plan, timeout_s=EXPLAIN_TIMEOUT_S)
     return views.hints_of(h for h in hints if h.code != "plan-found")  # warnings only
