@@ -73,11 +73,18 @@
   domain: study:6
   stacks: {posc: [roof1], posm: [cube1]}
   goals: ["(on roof1 cube1)"]
-  history: [[add_precondition, move, "(flat ?obj)"]]
+  history: [[set_type, move, "?obj", OBJECT, BASE], [set_type, move, "?to", ELEMENT, POSITION], [add_precondition, move, "(stackable ?obj ?to)"]]
   cause: [Change claw_move, "third parameter (?to)", POSITION to ELEMENT]
-  never: [flat]
+  never: [flat, suction cup can hold]
   group: edit-action
   edited: [[claw_move, "?to"]]
+
+- name: "a roof with only the suction taught (the cup cannot hold it)"
+  domain: study:5
+  stacks: {posc: [roof1], posb: [base1]}
+  goals: ["(on roof1 posm)"]
+  cause: ["the suction cup cannot hold ROOF1: its top has a ridge", "only the claw can"]
+  never: [ROOF1 is flat, Remove or change]
 
 - name: "task 4 after task 3 (two edits on move, one suggestion)"
   domain: study:3
@@ -146,13 +153,13 @@
 
 - name: "the user narrowed the suction's ?obj; the claw is offered instead"
   domain: study:6
-  edits: [[remove_precondition, move, "(flat ?obj)"], [narrow, move, "?obj", base]]
-  stacks: {posc: [roof1], posm: [cube1]}
-  goals: ["(on roof1 cube1)"]
+  edits: [[narrow, move, "?obj", base]]
+  stacks: {posc: [cube1]}
+  goals: ["(on cube1 posb)"]
   history: [[set_type, move, "?obj", BASE]]
-  cause: [Change claw_move, "(?to) from POSITION to ELEMENT"]
+  cause: [Change claw_move, "(?obj) from ROOF to OBJECT"]
   group: edit-action
-  edited: [[claw_move, "?to"]]
+  edited: [[claw_move, "?obj"]]
 
 - name: "knocked aside onto A, the camera's words first, then the reach"
   domain: study:8

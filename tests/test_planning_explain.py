@@ -17,8 +17,8 @@ import yaml
 
 from iropro_drake.cli import main
 from iropro_drake.planning import edits, study
-from iropro_drake.planning.excuses import find_excuses, open_goals
-from iropro_drake.planning.hints import explain
+from iropro_drake.planning.excuses import find_excuses, meant_distance, open_goals
+from iropro_drake.planning.hints import explain, review
 from iropro_drake.planning.model import Literal
 from iropro_drake.planning.plan_review import review_plan
 from iropro_drake.planning.planner import Solved, solve
@@ -171,16 +171,40 @@ def test_without_the_history_the_narrowed_parameter_would_be_offered():
 
 
 def test_excuses_are_ranked_by_the_action_meant_for_the_object():
-    """Both the claw (taught on the ROOF) and the suction could be edited to put the roof
-    on the cube; the claw's edit comes first."""
-    user = study.study_tasks()[5].domain
-    user = edits.remove_precondition(user, "move", "(flat ?obj)")
-    user = _narrow(user, "move", "?to", "position")
+    """For the roof on the cube, the claw (taught on the ROOF, and it can hold one) is the
+    action meant; the suction, whose ?to is as narrow, is not: its cup cannot hold a roof,
+    so it is neither ranked as meant nor offered."""
+    user = _narrow(study.study_tasks()[5].domain, "move", "?to", "position")
     domain = study.study_planning_domain(user)
-    task7 = study.study_tasks()[6]
-    excuses = find_excuses(domain, task7.problem, timeout_s=20, limit=5)
-    actions = [e.action for e in excuses if e.action]
-    assert actions[:2] == ["claw_move", "move"]
+    task7 = study.study_tasks()[6].problem
+    assert meant_distance(domain, task7, "claw_move") == 0
+    assert meant_distance(domain, task7, "move") is None
+    excuses = find_excuses(domain, task7, timeout_s=20, limit=5)
+    assert [e.action for e in excuses] == ["claw_move"]
+
+
+def test_of_two_equal_edits_the_nearest_taught_type_comes_first():
+    """A cube on a base: the claw (narrowed to CUBE) and the suction (OBJECT) each need
+    ?to widened; both grippers hold a cube, the claw's taught type is the nearer."""
+    user = _narrow(study.study_tasks()[5].domain, "move", "?to", "position")
+    user = _narrow(user, "claw_move", "?obj", "cube")
+    domain = study.study_planning_domain(user)
+    goal = edits.parse_literal("(on cube1 base1)")
+    problem = study.scene_problem("c", {"posc": ("cube1",), "posm": ("base1",)}, (goal,))
+    excuses = find_excuses(domain, problem, timeout_s=20, limit=5)
+    assert [(e.action, e.cost) for e in excuses][:2] == [("claw_move", 1), ("move", 1)]
+
+
+def test_a_hold_fact_is_never_the_symptom_named_when_another_gripper_can():
+    """Without excuses (the review alone), task 7 after task 6 names the claw's ?to, not
+    'the suction cup can hold ROOF1' (system knowledge, nothing the user can add)."""
+    case = next(c for c in CASES if c["name"].startswith("task 7 after task 6"))
+    domain, problem, *_ = build(case)
+    hints = review(domain, problem)
+    assert hints[0].code == "no-achiever" and hints[0].action == "claw_move"
+    assert "third parameter (?to)" in hints[0].message
+    assert not any("can hold" in h.message for h in hints)
+    assert not any(e.changes[0].label.endswith("_can_hold") for e in find_excuses(domain, problem))
 
 
 def _files(tmp_path, case) -> tuple[list[str], tuple]:

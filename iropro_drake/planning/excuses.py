@@ -7,8 +7,10 @@ for the cheapest set of changes after which the real planner finds one:
 - change a parameter's type to a more general one (one step up the type hierarchy costs
   ``TYPE_STEP_COST``); every change one action needs comes as one excuse;
 - add a static fact the system or the rules withhold: an arm's reach of a position
-  (with the blocks stacked on it), a stacking rule's pair, what a gripper can hold (any
-  predicate no action changes, except the shape facts perception measures);
+  (with the blocks stacked on it), a stacking rule's pair (any predicate no action
+  changes, except the shape facts perception measures and what a gripper can hold:
+  nothing makes a cup hold a ridge, so an action whose gripper cannot hold a block is
+  no way to move it, nor the action meant for it);
 - drop a goal.
 
 Preconditions are never removed: they held in every demonstration or the user added
@@ -151,15 +153,29 @@ def narrowed_by_user(history: Iterable[EditLike]) -> set[tuple[str, str]]:
     return fixed
 
 
+def allowed_wider(domain: Domain, action: str, param) -> list[str]:
+    """The declared types more general than ``param``'s that the edit rules accept for it
+    (a ``(claw_can_hold ?obj)`` the system added keeps ?obj an OBJECT: offering ELEMENT
+    would be refused, and would spoil every change set it is tried in)."""
+    wider = []
+    for new in domain.types.ancestors(param.type)[1:-1]:  # not itself, not PDDL's root
+        try:
+            edits.generalise_parameter(domain, action, param.name, new)
+        except edits.EditRejected:
+            continue
+        wider.append(new)
+    return wider
+
+
 def type_options(domain: Domain, protected: set[tuple[str, str]]) -> dict[str, list[Options]]:
-    """Per action, per parameter: no change, then each more general declared type."""
+    """Per action, per parameter: no change, then each more general type it may take."""
     found = {}
     for action in domain.actions:
         items = []
         for param in action.parameters:
             if (action.name, param.name) in protected:
                 continue
-            wider = domain.types.ancestors(param.type)[1:-1]  # not itself, not PDDL's root
+            wider = allowed_wider(domain, action.name, param)
             if wider:
                 items.append(
                     [None]
@@ -426,8 +442,8 @@ def type_distance(domain: Domain, param_type: str, obj_type: str) -> int:
 
 
 def holds_against(domain: Domain, action, variable: str, obj: str, init) -> int:
-    """How many of the action's one-argument static conditions on ``variable`` (what its
-    gripper can hold, the shape it expects) ``obj`` fails."""
+    """How many of the action's one-argument static conditions on ``variable`` (the shape
+    it expects) ``obj`` fails."""
     changed = {a.predicate for act in domain.actions for a in (*act.add_effects, *act.del_effects)}
     failed = 0
     for lit in action.preconditions:
@@ -437,10 +453,25 @@ def holds_against(domain: Domain, action, variable: str, obj: str, init) -> int:
     return failed
 
 
+def gripper_refuses(action, effect: Atom, goal: Atom, facts) -> bool:
+    """The action's gripper cannot hold the block ``goal`` puts somewhere (through
+    ``effect``): a hold fact the system withholds (not in ``facts``), so the action is not
+    one that can bring the goal about, nor the one meant for that block."""
+    bound = dict(zip(effect.args, goal.args, strict=True))
+    return any(
+        lit.positive
+        and is_hold(lit.atom.predicate)
+        and lit.atom.args[0] in bound
+        and Atom(predicate=lit.atom.predicate, args=(bound[lit.atom.args[0]],)) not in facts
+        for lit in action.preconditions
+    )
+
+
 def meant_distance(domain: Domain, problem: Problem, action_name: str) -> int | None:
     """How far ``action_name`` is from the action meant to move the goals' objects: its
     taught type's distance from the object's type, plus the conditions on what it holds
-    that the object fails. None if it cannot produce any open goal's predicate."""
+    that the object fails. None if it cannot produce any open goal's predicate for an
+    object its gripper can hold."""
     action = domain.action(action_name)
     types = {**domain.constant_types, **problem.object_types}
     best = None
@@ -451,6 +482,10 @@ def meant_distance(domain: Domain, problem: Problem, action_name: str) -> int | 
         for effect in action.add_effects:
             if effect.predicate != goal.atom.predicate or not effect.args[0].startswith("?"):
                 continue
+            if len(effect.args) != len(goal.atom.args) or gripper_refuses(
+                action, effect, goal.atom, problem.init
+            ):
+                continue  # its gripper cannot hold the block: not the action meant for it
             param = action.parameter(effect.args[0])
             distance = type_distance(domain, param.type, types[obj])
             distance += holds_against(domain, action, param.name, obj, problem.init)

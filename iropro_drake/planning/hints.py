@@ -19,7 +19,8 @@ import time
 
 from iropro_drake.planning.edits import state_problems
 from iropro_drake.planning.excuse_words import excuse_hint
-from iropro_drake.planning.excuses import find_excuses, relaxed_solvable
+from iropro_drake.planning.excuses import find_excuses, gripper_refuses, relaxed_solvable
+from iropro_drake.planning.hold import is_hold
 from iropro_drake.planning.hold_hints import cannot_hold
 from iropro_drake.planning.model import (
     PDDL_ROOT_TYPE,
@@ -152,7 +153,7 @@ def _no_achiever(domain: Domain, problem: Problem, grounding: Grounding) -> list
         if (goal.atom in problem.init) == goal.positive:
             continue
         blocked = []
-        achievable = False
+        achievable = refused = False
         for action in domain.actions:
             effects = [
                 *(action.add_effects if goal.positive else action.del_effects),
@@ -166,15 +167,21 @@ def _no_achiever(domain: Domain, problem: Problem, grounding: Grounding) -> list
                 if effect.predicate != goal.atom.predicate:
                     continue
                 failure = unify(effect, goal.atom, action, grounding)
-                if failure is None:
+                if (
+                    failure is None
+                    and goal.positive
+                    and gripper_refuses(action, effect, goal.atom, problem.init)
+                ):
+                    refused = True
+                elif failure is None:
                     achievable = True
                     break
-                if failure[0] >= 0:
+                elif failure[0] >= 0:
                     blocked.append((action, failure))
             if achievable:
                 break
-        if achievable:
-            continue
+        if achievable or (refused and not blocked):
+            continue  # a gripper that cannot hold it: the cannot-hold hint says so
         hints.append(_no_achiever_hint(domain, goal, blocked, grounding))
     return hints
 
@@ -243,8 +250,8 @@ def _never_applicable(domain: Domain, grounding: Grounding, reached) -> list[Hin
             for lit in positive
             if not any(ground(lit.atom, b) in reached for b in grounding.bindings(action))
         ]
-        if any(is_reach(lit.atom.predicate) for lit in never):
-            continue  # no arm reach: the out-of-reach hint says it in the user's words
+        if any(is_reach(lit.atom.predicate) or is_hold(lit.atom.predicate) for lit in never):
+            continue  # no reach or grip: the out-of-reach / cannot-hold hints say it
         if never:
             hints.append(
                 Hint(
@@ -274,6 +281,8 @@ def _missing_fact(domain, grounding, reached, goal: Atom) -> tuple[Action, Liter
         for effect in action.add_effects:
             if effect.predicate != goal.predicate or unify(effect, goal, action, grounding):
                 continue
+            if gripper_refuses(action, effect, goal, reached):
+                continue  # not an achiever: its gripper cannot hold the block
             fixed = {t: o for t, o in zip(effect.args, goal.args, strict=True) if is_variable(t)}
             for lit in action.preconditions:
                 if lit.positive and all(t in fixed or not is_variable(t) for t in lit.atom.args):

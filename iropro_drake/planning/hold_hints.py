@@ -9,8 +9,9 @@ from iropro_drake.planning.relaxed import Grounding, relaxed_reachable
 from iropro_drake.planning.words import Hint, say, say_object
 
 
-def cannot_hold(domain: Domain, problem: Problem, grounding: Grounding,
-                reached: frozenset) -> list[Hint]:
+def cannot_hold(
+    domain: Domain, problem: Problem, grounding: Grounding, reached: frozenset
+) -> list[Hint]:
     """For each goal not reachable now: if the block it moves is one the taught actions'
     grippers cannot hold (none is taught with one that can), and would be reachable if
     they could, say so and who can."""
@@ -19,8 +20,9 @@ def cannot_hold(domain: Domain, problem: Problem, grounding: Grounding,
         if not goal.positive or goal.atom in reached or goal.atom.predicate != "on":
             continue
         block = goal.atom.args[0]
-        missing = [atom(p, block) for p in HOLD_PREDICATES.values()
-                   if atom(p, block) not in problem.init]
+        missing = [
+            atom(p, block) for p in HOLD_PREDICATES.values() if atom(p, block) not in problem.init
+        ]
         refused = {GRIPPER_OF_PREDICATE[f.predicate] for f in missing}
         if not missing or _grippers_used(domain) - refused:
             continue  # an action whose gripper can hold it exists: the cause is elsewhere
@@ -36,15 +38,21 @@ def _hint(goal: Literal, block: str, missing, problem: Problem, domain: Domain) 
     gripper = next((g for g in refused if g in used), refused[0])
     kind = problem.object_types.get(block, "")
     why = block_reason(gripper, kind) or "it does not fit it"
-    others = [GRIPPER_WORDS[g].removeprefix("the ") for g in HOLD_PREDICATES
-              if g not in refused]
+    others = [GRIPPER_WORDS[g].removeprefix("the ") for g in HOLD_PREDICATES if g not in refused]
     who = f"only the {' and the '.join(others)} can" if others else "no gripper can"
-    message = (f"'{say(goal)}' cannot be reached: {GRIPPER_WORDS[gripper]} cannot hold "
-               f"{say_object(block)}: {why}; {who}.")
-    return Hint("cannot-hold", message, predicate=HOLD_PREDICATES[gripper], object=block,
-                fact=str(goal))
+    message = (
+        f"'{say(goal)}' cannot be reached: {GRIPPER_WORDS[gripper]} cannot hold "
+        f"{say_object(block)}: {why}; {who}."
+    )
+    return Hint(
+        "cannot-hold", message, predicate=HOLD_PREDICATES[gripper], object=block, fact=str(goal)
+    )
 
 
 def _grippers_used(domain: Domain) -> set[str]:
-    return {GRIPPER_OF_PREDICATE[p.atom.predicate] for a in domain.actions
-            for p in a.preconditions if is_hold(p.atom.predicate)}
+    return {
+        GRIPPER_OF_PREDICATE[p.atom.predicate]
+        for a in domain.actions
+        for p in a.preconditions
+        if is_hold(p.atom.predicate)
+    }
