@@ -8,8 +8,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from iropro_drake.knowledge.grippers import holdable
 from iropro_drake.knowledge.rules import static_atoms
 from iropro_drake.paths import PLANNERS_DIR
+from iropro_drake.planning.hold import HOLD_PREDICATES, hold_facts
 from iropro_drake.planning.model import Problem, TypedName, atom, lit
 from iropro_drake.planning.pddl_io import write_domain, write_plan, write_problem
 from iropro_drake.planning.problems import PARTIAL_DOMAIN_FILE, partial_domain_text
@@ -62,6 +64,7 @@ def house_problem(objects: int) -> Problem:
     init |= {atom("clear", c[-1]) for c in columns}
     init |= static_atoms(types)
     init |= reach_facts({arm: list(types) for arm in ARMS})
+    init |= hold_facts(holdable(HOLD_PREDICATES, {b: types[b] for b in blocks}))
     objects_ = tuple(TypedName(name, t) for name, t in types.items())
     return Problem(f"house-{objects}", "iropro", objects_, frozenset(init), tuple(goals))
 

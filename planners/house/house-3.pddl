@@ -2,6 +2,9 @@
   (:domain iropro)
   (:objects base1 - base cube1 - cube pos1 pos2 pos3 - position roof1 - roof)
   (:init
+    (claw_can_hold base1)
+    (claw_can_hold cube1)
+    (claw_can_hold roof1)
     (clear base1)
     (clear pos2)
     (clear pos3)
@@ -37,6 +40,8 @@
     (stackable roof1 pos1)
     (stackable roof1 pos2)
     (stackable roof1 pos3)
+    (suction_can_hold base1)
+    (suction_can_hold cube1)
     (thin cube1)
     (thin roof1))
   (:goal (and (on cube1 base1) (on roof1 cube1))))
