@@ -17,6 +17,7 @@ import numpy as np
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
 from iropro_drake.teaching.anchoring import nearest_landmark
+from iropro_drake.teaching.demonstration import Demonstration
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.taught import ActionModel, TaughtAction
 from iropro_drake.vocabulary import POSITION_TYPE
@@ -105,7 +106,8 @@ class DemoRecorder:
 def taught_action(program: Program, before: WorldState, after: WorldState) -> TaughtAction:
     """The action a demonstration shows: the model inferred from the worlds before and
     after, named after ``program``, each parameter linked to the role taught on the
-    landmark it was lifted from; keyframes relative to anything else move to the torso."""
+    landmark it was lifted from; keyframes relative to anything else move to the torso.
+    The demonstration itself is kept with it (``Demonstration``)."""
     model, lifted = infer_demonstration(program.name, before, after)
     roles = {}
     for parameter, landmark in lifted.items():
@@ -113,8 +115,12 @@ def taught_action(program: Program, before: WorldState, after: WorldState) -> Ta
         if role is not None:
             roles[parameter] = role.name
     program = _unbound_anchors_to_torso(program, set(roles.values()))
+    types = {lm.name: lm.type for lm in (*before.landmarks, *after.landmarks)}
+    shown = Demonstration.seen(arm=program.arm, binding=lifted, types=types,
+                               before=before.atoms, after=after.atoms, program=program,
+                               roles=roles)
     return TaughtAction(name=program.name, arm=program.arm, model=ActionModel.of(model),
-                        program=program, roles=roles)
+                        program=program, roles=roles, demonstrations=(shown,))
 
 
 def _unbound_anchors_to_torso(program: Program, bound_roles: set[str]) -> Program:

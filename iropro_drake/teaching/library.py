@@ -20,6 +20,7 @@ from iropro_drake.errors import UserInputError, invalid
 from iropro_drake.planning import edits
 from iropro_drake.planning.model import Domain, ModelError, TypedName
 from iropro_drake.planning.problems import load_partial_domain
+from iropro_drake.teaching.refine import Question, Refinement, refine
 from iropro_drake.teaching.taught import ActionModel, Name, Parameter, TaughtAction
 
 ProgramEdit = Literal["delete", "move", "reanchor"]
@@ -175,7 +176,28 @@ class ActionLibrary(BaseModel):
             del_effects=tuple(_rename_term(t, old_var, new_var) for t in model.del_effects),
         )
         roles = {new_var if p == old_var else p: r for p, r in taught.roles.items()}
-        return self.replaced(taught.model_copy(update={"model": renamed, "roles": roles}))
+        shown = tuple(d.with_parameter_renamed(old_var, new_var) for d in taught.demonstrations)
+        return self.replaced(taught.model_copy(
+            update={"model": renamed, "roles": roles, "demonstrations": shown}))
+
+    def refined(self, action: str, shown: TaughtAction) -> tuple[ActionLibrary, Refinement]:
+        """``action`` refined by another demonstration (``teaching.refine``): the new
+        library (one new version) and what changed; DemonstrationMismatch (a
+        UserInputError) when it is another kind of move, and nothing is merged."""
+        taught = self.action(action.lower())
+        refinement = refine(taught, shown, self.domain().types)
+        return self.replaced(refinement.taught), refinement
+
+    def answered(self, action: str, question: Question) -> ActionLibrary:
+        """Yes to a refinement's question: its edit made."""
+        edit = QUESTION_EDITS.get(question.edit)
+        if edit is None:
+            raise UserInputError(f"question: {question.edit!r} is not an edit it can make")
+        return edit(self, action, *question.args)
+
+    def choose_demonstration(self, action: str, index: int) -> ActionLibrary:
+        """Replay demonstration ``index``'s keyframe program (0 = the first shown)."""
+        return self.replaced(self.action(action.lower()).with_chosen(index))
 
     def edit_program(self, action: str, op: ProgramEdit, index: int, *,
                      to: int | None = None, anchor: str | None = None) -> ActionLibrary:
@@ -206,6 +228,11 @@ class ActionLibrary(BaseModel):
             if t.name in by_name
         )
         return ActionLibrary(name=self.name, extra_types=self.extra_types, actions=actions)
+
+
+QUESTION_EDITS = {"set_parameter_type": ActionLibrary.set_parameter_type,
+                  "remove_precondition": ActionLibrary.remove_precondition,
+                  "remove_effect": ActionLibrary.remove_effect}
 
 
 def _variable(name: str) -> str:

@@ -15,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from iropro_drake.errors import UserInputError, invalid
 from iropro_drake.planning import edits
 from iropro_drake.planning.model import Action, ModelError, TypedName, display_type
+from iropro_drake.teaching.demonstration import Demonstration
 from iropro_drake.teaching.program import TORSO, KeyframeStep, Program
 
 Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_\-]*$")]
@@ -68,7 +69,9 @@ class TaughtAction(BaseModel):
     """One taught action: model, keyframe program, arm, and parameter -> program role.
 
     ``program`` is None for an action imported from a plain PDDL file: it can be planned
-    with, not executed. A program is named after its action."""
+    with, not executed. A program is named after its action. ``demonstrations`` are the
+    showings it was taught and refined from (``teaching.refine``); ``program`` and
+    ``roles`` are those of the ``chosen`` one (the first by default)."""
 
     model_config = ConfigDict(frozen=True)
 
@@ -78,9 +81,15 @@ class TaughtAction(BaseModel):
     model: ActionModel
     program: Program | None
     roles: dict[str, str] = Field(default_factory=dict, max_length=16)
+    demonstrations: tuple[Demonstration, ...] = Field((), max_length=16)
+    chosen: int = Field(0, ge=0)
 
     @model_validator(mode="after")
     def _consistent(self) -> TaughtAction:
+        if self.demonstrations and self.chosen >= len(self.demonstrations):
+            raise ValueError(f"chosen: there are {len(self.demonstrations)} demonstrations")
+        if any(d.arm != self.arm for d in self.demonstrations):
+            raise ValueError(f"demonstrations: each must be with the {self.arm} arm")
         if self.program is None:
             if self.roles:
                 raise ValueError("roles: an action without a keyframe program has no roles")
@@ -144,8 +153,26 @@ class TaughtAction(BaseModel):
         return _validated({**self.model_dump(), "name": name, "program": program}, name)
 
     def with_program(self, program: Program) -> TaughtAction:
-        """The action with an edited keyframe program (checked against its roles)."""
-        return _validated({**self.model_dump(), "program": program}, self.name)
+        """The action with an edited keyframe program (checked against its roles); the
+        chosen demonstration keeps the edited program too."""
+        return _validated({**self.model_dump(), "program": program,
+                           "demonstrations": self._chosen_updated(program=program)}, self.name)
+
+    def with_chosen(self, index: int) -> TaughtAction:
+        """The action replaying demonstration ``index``'s keyframe program (0 = first)."""
+        if not 0 <= index < len(self.demonstrations):
+            raise UserInputError(f"demonstration: {index + 1} is not one of the "
+                                 f"{len(self.demonstrations)} shown for {self.name}")
+        shown = self.demonstrations[index]
+        if shown.program is None:
+            raise UserInputError(f"demonstration: {index + 1} has no keyframe program")
+        program = shown.program.model_copy(update={"name": self.name})
+        return _validated({**self.model_dump(), "program": program, "roles": shown.roles,
+                           "chosen": index}, self.name)
+
+    def _chosen_updated(self, **update) -> tuple[Demonstration, ...]:
+        return tuple(d.model_copy(update=update) if i == self.chosen else d
+                     for i, d in enumerate(self.demonstrations))
 
     # ---- JSON ---------------------------------------------------------------------------
     def to_json(self) -> str:
