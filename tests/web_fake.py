@@ -27,6 +27,7 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.planning.study import STUDY_REACH
 from iropro_drake.teaching.demo import DemoRecorder, SavedPose, jogged
 from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM, POSITION_TYPE
 from iropro_drake.workcell import Event, Outcome, PlanResult, ReachError, execution
@@ -241,6 +242,11 @@ class SymbolicWorkcell:
         taught = self._demo.finish(self.perceive())
         self._demo = None
         return taught
+
+    def finish_refinement(self, library: ActionLibrary,
+                          action: str) -> tuple[ActionLibrary, Refinement]:
+        library.action(action.lower())
+        return library.refined(action, self.finish_demo())
 
     def cancel_demo(self) -> None:
         self._demo = None

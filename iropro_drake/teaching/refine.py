@@ -198,15 +198,14 @@ def _effects_differ(learned: _Model, shown: _Model, objects: Mapping[str, str]) 
 
 
 # ---- refining -----------------------------------------------------------------------------
-def check_same_arm(taught: TaughtAction, shown: TaughtAction) -> None:
+def check_same_arm(taught: TaughtAction, arm: str, moved: str | None = None) -> None:
     """Words for a showing with the other gripper: "you moved ROOF1 with the claw; this
     action uses the suction cup"."""
-    if shown.arm == taught.arm:
+    if arm == taught.arm:
         return
-    moved = _shown_objects(shown).get("obj")
     what = f"you moved {say_object(moved)}" if moved else "you showed it"
     raise DemonstrationMismatch(
-        f"{what} with {GRIPPER_WORDS[GRIPPER_OF_ARM[shown.arm]]}; {taught.name} uses "
+        f"{what} with {GRIPPER_WORDS[GRIPPER_OF_ARM[arm]]}; {taught.name} uses "
         f"{GRIPPER_WORDS[GRIPPER_OF_ARM[taught.arm]]}: show it again with that arm, or "
         "teach a new action")
 
@@ -222,7 +221,7 @@ def _shown_objects(shown: TaughtAction) -> dict[str, str]:
 def refine(taught: TaughtAction, shown: TaughtAction, hierarchy: TypeHierarchy) -> Refinement:
     """``taught`` refined by ``shown`` (a showing taught on its own by ``taught_action``):
     see the module docstring. DemonstrationMismatch when it is another kind of move."""
-    check_same_arm(taught, shown)
+    check_same_arm(taught, shown.arm, _shown_objects(shown).get("obj"))
     if not shown.demonstrations:
         raise UserInputError("demonstration: the new showing kept no record of what it saw")
     learned = learned_model(taught, hierarchy)

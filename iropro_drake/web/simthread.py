@@ -226,6 +226,23 @@ class SimThread(SimulationLoop):
 
         return await self.call(run, "Inferring the action from the demonstration")
 
+    async def finish_refinement(self, library: ActionLibrary, action: str):
+        """The running demonstration finished as another showing of ``action``: the
+        refined library and what changed (``Workcell.finish_refinement``). The
+        demonstration ends either way; a showing of another kind is refused in words."""
+
+        def run(wc):
+            self._demo()
+            try:
+                return wc.finish_refinement(library, action)
+            finally:
+                self.state["demo"] = None
+                world = wc.perceive()
+                self.state["world"] = json.loads(world.model_dump_json())
+                self.publish("world", "demonstration finished")
+
+        return await self.call(run, f"Comparing the demonstration with {action}")
+
     async def cancel_demo(self) -> None:
         def run(wc):
             wc.cancel_demo()

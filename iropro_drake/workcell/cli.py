@@ -23,12 +23,15 @@ def register(subparsers) -> None:
         "teach", help="scripted demonstration: move one block onto a landmark; write the "
         "taught action (model + keyframes) as JSON")
     teach.add_argument("scene", help="scene name (task1) or YAML file")
-    teach.add_argument("--arm", choices=("left", "right"), required=True,
-                       help="left = claw, right = suction")
+    teach.add_argument("--arm", choices=("left", "right"),
+                       help="left = claw, right = suction (with --refine: the action's)")
     teach.add_argument("--block", required=True, help="block as the camera names it, e.g. base1")
     teach.add_argument("--goal", required=True, help="where to put it: A, B, C, M or a landmark")
     teach.add_argument("--name", default="move", help="action name (default move)")
     teach.add_argument("--out", type=Path, required=True, help="taught action JSON file")
+    teach.add_argument("--refine", type=Path, metavar="ACTION.json",
+                       help="show this taught action once more: it is refined by the new "
+                       "demonstration (matched by role) and written to --out")
     teach.set_defaults(handler=teach_handler)
 
     replay = subparsers.add_parser(
@@ -73,6 +76,10 @@ def _goal_landmark(text: str) -> str:
 
 def teach_handler(args) -> int:
     out = _writable(args.out)
+    if args.refine is not None:
+        return refine_handler(args, out)
+    if args.arm is None:
+        raise UserInputError("--arm: say which arm shows it (left = claw, right = suction)")
     from iropro_drake.workcell.scripted import demonstrate_pick_and_place
     from iropro_drake.workcell.workcell import Workcell
 
@@ -83,6 +90,32 @@ def teach_handler(args) -> int:
     print(f"taught {taught.signature()} with the {taught.arm} arm: "
           f"{len(taught.program.steps)} steps; pre {' '.join(taught.model.preconditions)}; "
           f"wrote {out}")
+    return 0
+
+
+def refine_handler(args, out: Path) -> int:
+    """``iropro teach --refine``: the action shown once more, refined, written to --out;
+    the changes (and questions about hand edits) on stdout."""
+    from iropro_drake.teaching.library import ActionLibrary
+    from iropro_drake.teaching.refine import check_same_arm
+    from iropro_drake.teaching.taught import TaughtAction
+    from iropro_drake.workcell.scripted import show_again
+    from iropro_drake.workcell.workcell import Workcell
+
+    taught = _load(args.refine, TaughtAction, "taught action")
+    if args.arm is not None:  # say so before the long demonstration
+        check_same_arm(taught, args.arm, args.block)
+    library, refinement = show_again(Workcell(args.scene), ActionLibrary(actions=(taught,)),
+                                     taught.name, args.block, _goal_landmark(args.goal),
+                                     arm=args.arm)
+    refined = library.action(taught.name)
+    out.write_text(refined.to_json())
+    for line in refinement.changes:
+        print(line)
+    for question in refinement.questions:
+        print(f"question: {question.text}")
+    print(f"refined {refined.signature()} from {len(refined.demonstrations)} "
+          f"demonstrations; wrote {out}")
     return 0
 
 

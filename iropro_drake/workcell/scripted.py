@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.station.kinematics import tool_down_pose
+from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.world import Landmark
@@ -37,6 +39,20 @@ def surface_z(landmark: Landmark) -> float:
 def demonstrate_pick_and_place(workcell, arm: str, block: str, target: str,
                                name: str = "move") -> TaughtAction:
     """Show the robot ``block`` moved onto ``target`` (landmark names) with ``arm``."""
+    _pick_and_place(workcell, arm, block, target, name)
+    return workcell.finish_demo()
+
+
+def show_again(workcell, library: ActionLibrary, action: str, block: str, target: str,
+               arm: str | None = None) -> tuple[ActionLibrary, Refinement]:
+    """Show ``action`` of ``library`` once more, ``block`` onto ``target`` (with the
+    action's arm unless ``arm`` says otherwise): the refined library and what changed."""
+    _pick_and_place(workcell, arm or library.action(action).arm, block, target, action)
+    return workcell.finish_refinement(library, action)
+
+
+def _pick_and_place(workcell, arm: str, block: str, target: str, name: str) -> None:
+    """The motions of a pick-and-place shown through the demo API (not finished)."""
     gripper = GRIPPER_OF_ARM[arm]
     grip, release = GRIP[gripper]
     before = workcell.start_demo(arm, name)
@@ -69,4 +85,3 @@ def demonstrate_pick_and_place(workcell, arm: str, block: str, target: str,
         workcell.save_pose()
         if then is not None:
             workcell.gripper(then)
-    return workcell.finish_demo()

@@ -36,6 +36,7 @@ from iropro_drake.station.station import fix_default_inputs
 from iropro_drake.teaching.demo import DemoRecorder, SavedPose, jogged
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM
 from iropro_drake.workcell import execution
@@ -317,6 +318,15 @@ class Workcell:
         taught = self._demo.finish(after)
         self._demo = None
         return taught
+
+    def finish_refinement(self, library: ActionLibrary,
+                          action: str) -> tuple[ActionLibrary, Refinement]:
+        """Finish the running demonstration as another showing of ``action``: perceive
+        (O2), and refine the action with it (``teaching.refine``). Returns the new library
+        (one new version) and what changed; DemonstrationMismatch (a UserInputError) in
+        words when it is another kind of move, and nothing is merged."""
+        library.action(action.lower())
+        return library.refined(action, self.finish_demo())
 
     def cancel_demo(self) -> None:
         if self._demo is not None:
