@@ -10,7 +10,6 @@ from workcell_scenes import teach_move
 from iropro_drake.cli import main
 from iropro_drake.planning.study import study_tasks
 from iropro_drake.teaching.library import ActionLibrary
-from iropro_drake.teaching.refine import DemonstrationMismatch
 from iropro_drake.workcell.scripted import demonstrate_pick_and_place, show_again
 from iropro_drake.workcell.study_session import solve_task
 
@@ -23,9 +22,7 @@ def test_task_4_by_showing_move_once_more(workcell):
         demonstrate_pick_and_place(workcell, teach.arm, teach.block, teach.target))
     assert library.action("move").signature() == "move(BASE, POSITION, POSITION)"
 
-    workcell.reset(task4.scene)
-    with pytest.raises(DemonstrationMismatch, match="with the claw; move uses the suction"):
-        show_again(workcell, library, "move", "cube1", "base1", arm="left")
+    # (a showing with the other gripper is refused in words: tests/test_web_refine.py)
     workcell.reset(task4.scene)
     library, refinement = show_again(workcell, library, "move", "cube1", "base1")
     move = library.action("move")
