@@ -5,38 +5,22 @@ refused in words and nothing saved is lost."""
 
 from __future__ import annotations
 
-import pytest
-from fastapi.testclient import TestClient
-from test_web_api import domain, error, ok, teach  # noqa: F401 (fixture)
-from web_fake import SymbolicWorkcell
-
-from iropro_drake.web.app import create_app
-from iropro_drake.web.store import Store
+from test_web_api import client, domain, error, ok, teach  # noqa: F401 (fixtures)
 
 
-
-@pytest.fixture(scope="module")
-def client(tmp_path_factory):
-    store = Store(tmp_path_factory.mktemp("web"))
-    app = create_app(lambda: SymbolicWorkcell("task1"), store, rate=4.0)
-    with TestClient(app) as c:
-        yield c
-    store.close()
-
-
-def show_cube_onto_base(client, arm="right"):
-    ok(client.post("/api/scene/reset", json={"scene": "task4"}))
-    ok(client.post("/api/demo/start", json={"arm": arm}))
+def show_cube_onto_base(api, arm="right"):
+    ok(api.post("/api/scene/reset", json={"scene": "task4"}))
+    ok(api.post("/api/demo/start", json={"arm": arm}))
     above = {"landmark": "cube1", "height": 0.0}
-    ok(client.post("/api/demo/move_above", json=above))
-    ok(client.post("/api/demo/save_pose"))
-    ok(client.post("/api/demo/gripper", json={"action": "on" if arm == "right" else "close"}))
-    ok(client.post("/api/demo/move_above", json={"landmark": "base1", "height": 0.045}))
-    ok(client.post("/api/demo/save_pose"))
-    ok(client.post("/api/demo/gripper", json={"action": "off" if arm == "right" else "open"}))
+    ok(api.post("/api/demo/move_above", json=above))
+    ok(api.post("/api/demo/save_pose"))
+    ok(api.post("/api/demo/gripper", json={"action": "on" if arm == "right" else "close"}))
+    ok(api.post("/api/demo/move_above", json={"landmark": "base1", "height": 0.045}))
+    ok(api.post("/api/demo/save_pose"))
+    ok(api.post("/api/demo/gripper", json={"action": "off" if arm == "right" else "open"}))
 
 
-def test_show_it_again_refines_as_one_version_with_undo(client, domain):
+def test_show_it_again_refines_as_one_version_with_undo(client, domain):  # noqa: F811
     action = teach(client, domain["id"])
     url = f"/api/actions/{action['id']}"
     show_cube_onto_base(client)
@@ -59,7 +43,7 @@ def test_show_it_again_refines_as_one_version_with_undo(client, domain):
     assert len(ok(client.get(f"{url}/demonstrations"))) == 1
 
 
-def test_a_question_answers_with_an_edit_and_another_gripper_is_refused(client, domain):
+def test_a_question_answers_with_an_edit_and_another_gripper_is_refused(client, domain):  # noqa: F811, E501
     action = teach(client, domain["id"])
     url = f"/api/actions/{action['id']}"
     ok(client.post(f"{url}/edits", json={"op": "add_precondition", "literal": "(thin ?to)"}))

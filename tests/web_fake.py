@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.planning.shown_goal import ShownGoal
 from iropro_drake.planning.study import STUDY_REACH
 from iropro_drake.teaching.demo import DemoRecorder, SavedPose, jogged
 from iropro_drake.teaching.library import ActionLibrary
@@ -31,6 +32,7 @@ from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM, POSITION_TYPE
 from iropro_drake.workcell import Event, Outcome, PlanResult, ReachError, execution
+from iropro_drake.workcell.goal_showing import GoalShowing, showing
 from iropro_drake.world import Landmark, Pose, WorldState
 
 STEP_S = 0.6  # simulated seconds per executed plan step
@@ -59,6 +61,7 @@ class SymbolicWorkcell:
         self._execution: dict[str, Any] | None = None
         self._ended: tuple[str, str | None] = ("done", None)
         self._demo: DemoRecorder | None = None
+        self._goal: GoalShowing | None = None
         self.reset(scene)
 
     # ---------------------------------------------------------------- scene
@@ -75,6 +78,7 @@ class SymbolicWorkcell:
         self._table_z = table_top_z(self._scenario)
         self._knowledge = load_types()
         self._demo = None
+        self._goal = None  # a new table ends a goal being shown
         self._execution = None
         self._emit("world_changed", "scene set up")
         return self.perceive()
@@ -126,6 +130,39 @@ class SymbolicWorkcell:
     def remove(self, name: str) -> None:
         self._objects.pop(name, None)
         self._emit("world_changed", f"{name} taken off the table")
+
+    # ---------------------------------------------------------------- a goal shown by hand
+    def start_showing_goal(self) -> WorldState:
+        start = self.perceive()
+        self._goal = GoalShowing(start, {n: lm.pose for n, lm in self._objects.items()})
+        return start
+
+    def put_on(self, block: str, support: str) -> WorldState:
+        goal = showing(self._goal)
+        self.place(block, goal.on_top(self.perceive(), block, support))
+        return self.perceive()
+
+    def arrange(self, scene: str | Path) -> WorldState:
+        from iropro_drake.perception.scene import scene_truth
+        from iropro_drake.station.scenario import load_scenario
+
+        showing(self._goal)
+        for lm in scene_truth(load_scenario(_scene_path(scene))):
+            if lm.name not in self._objects:
+                raise UserInputError(f"goal scene: {lm.name} is not on the table at the start")
+            self.place(lm.name, lm.pose)
+        return self.perceive()
+
+    def use_as_goal(self, *, all_on: bool = False) -> ShownGoal:
+        proposal = showing(self._goal).proposal(self.perceive(), all_on=all_on)
+        self.cancel_showing_goal()
+        return proposal
+
+    def cancel_showing_goal(self) -> WorldState:
+        goal, self._goal = self._goal, None
+        for name, pose in (goal.start_poses.items() if goal else ()):
+            self.place(name, pose)
+        return self.perceive()
 
     def advance(self, seconds: float) -> None:
         self.time += seconds

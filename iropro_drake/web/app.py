@@ -22,7 +22,16 @@ from starlette.middleware.base import BaseHTTPMiddleware
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.web import pages
-from iropro_drake.web.routes import actions, domains, events, executions, problems, refine, scene
+from iropro_drake.web.routes import (
+    actions,
+    domains,
+    events,
+    executions,
+    goal,
+    problems,
+    refine,
+    scene,
+)
 from iropro_drake.web.routes.executions import Recorder
 from iropro_drake.web.simthread import SimThread
 from iropro_drake.web.store import Store
@@ -115,7 +124,7 @@ def create_app(
             },
         )
 
-    for module in (domains, actions, refine, problems, executions, scene, events):
+    for module in (domains, actions, refine, problems, goal, executions, scene, events):
         app.include_router(module.router)
     app.include_router(pages.router)
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")

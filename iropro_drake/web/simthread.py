@@ -243,6 +243,26 @@ class SimThread(SimulationLoop):
 
         return await self.call(run, f"Comparing the demonstration with {action}")
 
+    async def show_goal(self, op: str, **args):
+        """A goal shown by hand: ``start``, ``put_on`` (block, support), ``use``
+        (all_on) or ``cancel`` (``Workcell.start_showing_goal`` and the rest). ``use``
+        returns the proposal; the others what the camera sees after."""
+        calls = {"start": "start_showing_goal", "put_on": "put_on", "use": "use_as_goal",
+                 "cancel": "cancel_showing_goal"}
+
+        def run(wc):
+            self._idle(wc, "goal")
+            if self.state.get("demo") is not None:
+                raise UserInputError("goal: finish or cancel the demonstration first")
+            result = getattr(wc, calls[op])(**args)
+            world = wc.perceive()
+            self._draw_landmarks(wc, world)
+            self.state["world"] = json.loads(world.model_dump_json())
+            self.publish("world", "goal shown" if op == "use" else "blocks set by hand")
+            return result
+
+        return await self.call(run, "Setting the blocks by hand")
+
     async def cancel_demo(self) -> None:
         def run(wc):
             wc.cancel_demo()

@@ -49,8 +49,15 @@ def register(subparsers) -> None:
     solve.add_argument("scene", help="scene name (task8) or YAML file")
     solve.add_argument("--actions", type=Path, required=True,
                        help="taught actions JSON (iropro study --save-actions)")
-    solve.add_argument("--goal", action="append", required=True,
-                       help="a goal such as (on cube1 base1); repeat for more")
+    goal = solve.add_mutually_exclusive_group(required=True)
+    goal.add_argument("--goal", action="append",
+                      help="a goal such as (on cube1 base1); repeat for more")
+    goal.add_argument("--goal-scene", metavar="GOAL.yaml",
+                      help="a scene file of the end arrangement (or a scene name): the "
+                      "blocks are set so by hand, perceived, and the on relations that "
+                      "changed become the goal; then the table goes back to the start")
+    solve.add_argument("--all-on", action="store_true",
+                       help="with --goal-scene: every on relation shown, not only the changed")
     solve.add_argument("--max-replans", type=int, default=3)
     solve.add_argument("--json", action="store_true", help="print one JSON line at the end")
     solve.set_defaults(handler=solve_handler)
@@ -158,13 +165,21 @@ def replay_handler(args) -> int:
 
 
 def solve_handler(args) -> int:
+    from iropro_drake.station.scenario import load_scenario
     from iropro_drake.teaching.library import ActionLibrary
+    from iropro_drake.workcell.stock import resolve_scene
     from iropro_drake.workcell.workcell import Workcell
 
     library = _load(args.actions, ActionLibrary, "actions")
     if args.max_replans < 0:
         raise UserInputError("--max-replans: must be 0 or more")
+    if args.all_on and not args.goal_scene:
+        raise UserInputError("--all-on: only with --goal-scene")
+    if args.goal_scene:
+        load_scenario(resolve_scene(args.goal_scene))  # a bad file says so before simulating
     workcell = Workcell(args.scene, max_replans=args.max_replans)
+    if args.goal_scene:
+        args.goal = list(_shown_goal(workcell, args.goal_scene, args.all_on, args.json))
     if not args.json:
         workcell.subscribe(lambda event: print(f"{event.time:7.2f}  {event.text}", flush=True)
                            if event.kind not in ("perceived", "world_changed") else None)
@@ -177,11 +192,24 @@ def solve_handler(args) -> int:
         return UNSOLVABLE
     outcome = workcell.execute(library, result.steps, args.goal)
     if args.json:
-        print(json.dumps({**_outcome_json(outcome),
+        print(json.dumps({**_outcome_json(outcome), "goals": list(args.goal),
                           "plan": [s.to_pddl() for s in result.steps]}))
     if not outcome.ok:
         print(f"iropro solve: {outcome.status}: {outcome.reason}", file=sys.stderr)
     return _exit_code(outcome)
+
+
+def _shown_goal(workcell, goal_scene: str, all_on: bool, quiet: bool) -> tuple[str, ...]:
+    """The goal rows a goal scene shows (set by hand, perceived, table put back)."""
+    workcell.start_showing_goal()
+    try:
+        workcell.arrange(goal_scene)
+        shown = workcell.use_as_goal(all_on=all_on)
+    finally:
+        workcell.cancel_showing_goal()
+    if not quiet:
+        print("goal shown: " + "; ".join(shown.words()), flush=True)
+    return shown.texts()
 
 
 def study_handler(args) -> int:

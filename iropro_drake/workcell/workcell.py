@@ -27,6 +27,7 @@ from iropro_drake.planning.hints import review
 from iropro_drake.planning.pddl_io import write_domain, write_problem
 from iropro_drake.planning.planner import Solved, solve
 from iropro_drake.planning.plans import PlanStep
+from iropro_drake.planning.shown_goal import ShownGoal
 from iropro_drake.station.kinematics import arm_kinematics_for, kinematics_plant
 from iropro_drake.station.scenario import (
     load_scenario,
@@ -42,6 +43,7 @@ from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM
 from iropro_drake.workcell import execution
 from iropro_drake.workcell.diagram import make_workcell_diagram
 from iropro_drake.workcell.execution import Event, replay_step
+from iropro_drake.workcell.goal_showing import GoalShowing, showing
 from iropro_drake.workcell.reach import ReachCache
 from iropro_drake.workcell.results import Outcome, PlanResult, ReachError
 from iropro_drake.workcell.stock import BlockStock, inventory, resolve_scene
@@ -80,6 +82,7 @@ class Workcell:
         self._seen_events = 0
         self._sequence = 0
         self._demo: DemoRecorder | None = None
+        self._goal: GoalShowing | None = None
         self.reset(scene)
 
     # ---- the diagram -------------------------------------------------------------------
@@ -126,6 +129,7 @@ class Workcell:
         self._stock.set_up(self.plant.GetMyMutableContextFromRoot(context), scenario)
         self.scenario = scenario
         self._demo = None
+        self._goal = None  # a new table ends a goal being shown
         self._sequence += 1
         self.diagram.GetInputPort("request").FixValue(
             context, AbstractValue.Make(PerceiveRequest(self._sequence)))
@@ -347,6 +351,55 @@ class Workcell:
             raise ReachError(f"{what}: the arm did not get there in {MOTION_TIMEOUT_S:.0f} s")
         if st.mode == "failed":
             raise ReachError(f"{what}: {st.reason}")
+
+    # ---- a goal shown by hand ------------------------------------------------------------
+    def start_showing_goal(self) -> WorldState:
+        """Perceive the start and remember where each block stands; then set blocks where
+        they should end (``put_on``, ``place``, or drag them in the 3D view)."""
+        start = self.perceive()
+        self._goal = GoalShowing(start, {n: self.true_pose(n) for n in self.block_names()})
+        return start
+
+    def put_on(self, block: str, support: str) -> WorldState:
+        """Set ``block`` down on ``support`` by hand (not by the robot); what the camera
+        sees then."""
+        goal = showing(self._goal)
+        self.place(block, goal.on_top(self.perceive(), block, support))
+        self.advance(0.2)  # it settles
+        return self.perceive()
+
+    def arrange(self, scene: str | Path) -> WorldState:
+        """Set the blocks a scene file names where it puts them, by hand (a goal shown
+        from a file); blocks it does not name stay where they are."""
+        showing(self._goal)
+        scenario = load_scenario(resolve_scene(scene))
+        on_table = set(self.block_names())
+        for obj in scenario.objects:
+            if obj.name not in on_table:
+                raise UserInputError(f"goal scene: {obj.name} is not on the table at the start "
+                                     f"(blocks: {', '.join(sorted(on_table))})")
+        for obj in scenario.objects:
+            self.place(obj.name, Pose.from_matrix(obj.X_WO.GetDeterministicValue().GetAsMatrix4()))
+        self.advance(0.2)
+        return self.perceive()
+
+    def use_as_goal(self, *, all_on: bool = False) -> ShownGoal:
+        """Perceive the shown arrangement and propose its goal rows (the ``on`` relations
+        that changed, or all); then the table goes back to the start. UserInputError in
+        words when it cannot be a goal (the showing goes on, to fix it)."""
+        goal = showing(self._goal)
+        proposal = goal.proposal(self.perceive(), all_on=all_on)
+        self.cancel_showing_goal()
+        return proposal
+
+    def cancel_showing_goal(self) -> WorldState:
+        """Every block back where it stood at the start."""
+        goal, self._goal = self._goal, None
+        if goal is not None:
+            for name, pose in goal.start_poses.items():
+                self.place(name, pose)
+            self.advance(0.2)
+        return self.perceive()
 
     # ---- replay, planning, execution --------------------------------------------------
     def replay(self, library: ActionLibrary, action: str,
