@@ -1,13 +1,26 @@
-"""Show it again, in a real browser over the symbolic workcell (``web_fake_server.py``):
-study task 4's second path. ``move`` is taught (base1 C -> B), then shown once more from
-its page (cube1 onto base1 on task 4's table); the page lists what changed in plain
-words, the motion of either demonstration can be chosen, and Undo steps back."""
+"""Teach by showing more, in a real browser over the symbolic workcell
+(``web_fake_server.py``). Study task 4's second path: ``move`` is taught (base1 C -> B),
+then shown once more from its page (cube1 onto base1 on task 4's table); the page lists
+what changed in plain words, the motion of either demonstration can be chosen. Then
+task 8's goal (the house) is shown, not typed: blocks set by hand, the goal rows
+proposed, planned, executed, the goal seen. Undo steps back over the refinement."""
 
 from __future__ import annotations
 
 import re
 
-from test_web_browser import Clicks, Server, above, browser, jog, no_message, ready, teach_move  # noqa: F401
+from test_web_browser import (  # noqa: F401 (browser is a fixture)
+    Clicks,
+    Server,
+    above,
+    browser,
+    jog,
+    new_problem,
+    no_message,
+    plan,
+    ready,
+    teach_move,
+)
 
 
 def test_task4_by_showing_move_again(browser, tmp_path):  # noqa: F811 (fixture)
@@ -60,6 +73,10 @@ def test_task4_by_showing_move_again(browser, tmp_path):  # noqa: F811 (fixture)
         assert "CUBE1 from position C onto BASE1" in page.inner_text("#demonstrations")
         ui.click("button[aria-label='Use the motion of demonstration 2']")
         page.wait_for_selector("#demonstrations li:nth-child(2):has-text('the motion it replays')")
+        action_url = page.url
+        show_the_house(ui)
+        page.goto(action_url)
+        ready(page)
         ui.click("#undo")  # the editor's undo: back to the first motion
         page.wait_for_selector("#version:has-text('shown again')")
         ui.click("#undo")
@@ -67,3 +84,30 @@ def test_task4_by_showing_move_again(browser, tmp_path):  # noqa: F811 (fixture)
         page.close()
     finally:
         assert server.stop() == 0
+
+
+def show_the_house(ui: Clicks):
+    """Task 8's goal shown on the table by hand, used, planned, executed, seen."""
+    page = ui.page
+    new_problem(ui, "task8", [], scene="task8")
+    ui.click("#show-goal-start")
+    page.wait_for_selector("#goal-use")
+    ui.click("#goal-use")  # nothing moved yet: refused in words
+    page.wait_for_selector("#message:has-text('no block is anywhere other than at the start')")
+    for block, onto in (("cube1", "base1"), ("roof1", "cube1")):
+        ui.select("#goal-block", block)
+        ui.select("#goal-onto", onto)
+        ui.click("#goal-put")
+        said = f"{block.rstrip('1').upper()} {block} is now on {onto.rstrip('1').upper()} {onto}"
+        page.wait_for_selector(f"#message:has-text('{said}')")
+    ui.click("#goal-use")
+    page.wait_for_selector("#goal-proposed")
+    ready(page)
+    page.wait_for_selector("#goals li:has-text('ROOF1 is on CUBE1')")
+    assert "CUBE1 is on BASE1" in page.inner_text("#goals")
+    assert "CUBE1 is on position A" in page.inner_text("#init")  # the table is back
+    steps = plan(ui)
+    assert len(steps) == 2 and "BASE base1" in steps[0]
+    ui.click("#execute")
+    page.wait_for_selector("#goal-result", timeout=120_000)
+    assert "The goal is reached" in page.inner_text("#goal-result")
