@@ -1,6 +1,10 @@
-"""Study task 4's second path, physically in one workcell: instead of editing types, the
-user shows ``move`` once more (a cube onto a base); the plan for task 4 is then found and
-executed, and its goal seen."""
+"""Teach by showing more, physically in one workcell (the session's shared one).
+
+Study task 4's second path: instead of editing types, the user shows ``move`` once more
+(a cube onto a base); the plan for task 4 is then found and executed, its goal seen.
+Study task 8's goal shown, not typed: the house set on the table by hand (from a scene
+file, as ``iropro solve --goal-scene`` does), perceived, its changed ``on`` relations
+proposed, the table put back; then planned, executed, and the goal seen."""
 
 from __future__ import annotations
 
@@ -10,18 +14,25 @@ from workcell_scenes import teach_move
 from iropro_drake.cli import main
 from iropro_drake.planning.study import study_tasks
 from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.workcell.cli import _shown_goal
+from iropro_drake.workcell.execution import goals_met, parse_goals
 from iropro_drake.workcell.scripted import demonstrate_pick_and_place, show_again
 from iropro_drake.workcell.study_session import solve_task
 
 
-def test_task_4_by_showing_move_once_more(workcell):
-    task1, task4 = study_tasks()[0], study_tasks()[3]
+@pytest.fixture(scope="module")
+def taught_move(workcell):
+    """Task 1's demonstration (suction: base1 from C onto B), shown in the workcell."""
+    task1 = study_tasks()[0]
     workcell.reset(task1.scene)
     teach = task1.teach
-    library = ActionLibrary().with_action(
-        demonstrate_pick_and_place(workcell, teach.arm, teach.block, teach.target))
-    assert library.action("move").signature() == "move(BASE, POSITION, POSITION)"
+    return demonstrate_pick_and_place(workcell, teach.arm, teach.block, teach.target)
 
+
+def test_task_4_by_showing_move_once_more(workcell, taught_move):
+    task4 = study_tasks()[3]
+    library = ActionLibrary().with_action(taught_move)
+    assert library.action("move").signature() == "move(BASE, POSITION, POSITION)"
     # (a showing with the other gripper is refused in words: tests/test_web_refine.py)
     workcell.reset(task4.scene)
     library, refinement = show_again(workcell, library, "move", "cube1", "base1")
@@ -38,6 +49,45 @@ def test_task_4_by_showing_move_once_more(workcell):
     assert is_expected and plan == ("(move cube1 posc base1)",)
 
 
+def study_library(workcell, taught_move) -> ActionLibrary:
+    """The study's actions after task 8's edits (task 6's claw_move shown here)."""
+    library = ActionLibrary()
+    for task in study_tasks():
+        if task.teach is not None and task.teach.action == "move":
+            library = library.with_action(taught_move)
+        elif task.teach is not None:
+            workcell.reset(task.scene)
+            demo = task.teach
+            library = library.with_action(demonstrate_pick_and_place(
+                workcell, demo.arm, demo.block, demo.target, name=demo.action))
+        for edit in task.edits:
+            library = edit.apply(library)
+    return library
+
+
+def test_task_8_goal_shown_not_typed(workcell, taught_move):
+    library = study_library(workcell, taught_move)
+    task8 = study_tasks()[7]
+    start = workcell.reset(task8.scene)
+    goals = _shown_goal(workcell, "task8_goal", all_on=False, quiet=True)
+    assert goals == ("(on cube1 base1)", "(on roof1 cube1)") == task8.goal_texts
+    back = workcell.perceive()  # the table went back to the start
+    on = {a for a in back.atoms if a.predicate == "on"}
+    assert on == {a for a in start.atoms if a.predicate == "on"}
+    workcell.start_showing_goal()
+    with pytest.raises(Exception, match="no block is anywhere other than at the start"):
+        workcell.use_as_goal()
+    workcell.cancel_showing_goal()
+
+    result = workcell.plan(library, goals, world=back)
+    assert result.ok, result.reason
+    assert tuple(s.to_pddl() for s in result.steps) == tuple(
+        s.to_pddl() for s in task8.plan)
+    outcome = workcell.execute(library, result.steps, goals)
+    assert outcome.ok, outcome.reason
+    assert goals_met(parse_goals(goals), workcell.perceive())
+
+
 @pytest.mark.parametrize("argv, words", [
     (["--refine", "/nonexistent.json"], "no such taught action file"),
     (["--refine", "{action}", "--arm", "left"],
@@ -50,6 +100,19 @@ def test_teach_refine_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, w
     argv = [a.replace("{action}", str(action)) for a in argv]
     code = main(["teach", "task4", "--block", "cube1", "--goal", "base1",
                  "--out", str(tmp_path / "out.json"), *argv])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert words in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--goal-scene", "nosuchscene"], "no such scene file"),
+    (["--goal", "(on cube1 base1)", "--all-on"], "--all-on: only with --goal-scene"),
+])
+def test_solve_goal_scene_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, words):
+    actions = tmp_path / "actions.json"
+    actions.write_text(ActionLibrary(actions=(teach_move(),)).to_json())
+    code = main(["solve", "task8", "--actions", str(actions), *argv])
     err = capsys.readouterr().err
     assert code == 2, err
     assert words in err and len(err.strip().splitlines()) == 1
