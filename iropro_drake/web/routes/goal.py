@@ -34,22 +34,25 @@ class ShownGoalOut(BaseModel):
     world: WorldOut  # the table back at the start
 
 
+async def _table(problem_id: int, store, sim, op: str, what: str, **args) -> dict:
+    """Run ``op`` of the goal showing; the table as the camera sees it then."""
+    store.problem(problem_id)
+    world = await sim.show_goal(op, **args)
+    store.log("show the goal", what)
+    return views.world_out(docs.world_json(world))
+
+
 @router.post("/problems/{problem_id}/show_goal/start", response_model=WorldOut)
 async def start(problem_id: Id, store: StoreDep, sim: SimDep):
     """Remember the table as it is (the start); then set the blocks as they should end."""
-    store.problem(problem_id)
-    world = await sim.show_goal("start")
-    store.log("show the goal", "started")
-    return views.world_out(docs.world_json(world))
+    return await _table(problem_id, store, sim, "start", "started")
 
 
 @router.post("/problems/{problem_id}/show_goal/put", response_model=WorldOut)
 async def put(problem_id: Id, body: PutOnIn, store: StoreDep, sim: SimDep):
     """Set a block down on a position or another block, by hand (not by the robot)."""
-    store.problem(problem_id)
-    world = await sim.show_goal("put_on", block=body.block, support=body.on)
-    store.log("set by hand", f"{body.block} on {body.on}")
-    return views.world_out(docs.world_json(world))
+    return await _table(problem_id, store, sim, "put_on", f"{body.block} on {body.on} by hand",
+                        block=body.block, support=body.on)
 
 
 @router.post("/problems/{problem_id}/show_goal/use", response_model=ShownGoalOut)
@@ -70,7 +73,4 @@ async def use(problem_id: Id, body: UseGoalIn, store: StoreDep, sim: SimDep):
 @router.post("/problems/{problem_id}/show_goal/cancel", response_model=WorldOut)
 async def cancel(problem_id: Id, store: StoreDep, sim: SimDep):
     """Every block back where it stood at the start."""
-    store.problem(problem_id)
-    world = await sim.show_goal("cancel")
-    store.log("show the goal", "cancelled")
-    return views.world_out(docs.world_json(world))
+    return await _table(problem_id, store, sim, "cancel", "cancelled")

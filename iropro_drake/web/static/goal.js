@@ -5,35 +5,12 @@
 // the table goes back to the start.
 
 import { api } from "/static/app.js";
+import { $, el, run, say } from "/static/showing.js";
 
 const body = document.body;
-const $ = (sel) => document.querySelector(sel);
 const problemId = Number(body.dataset.problemId);
 const url = (what) => `/api/problems/${problemId}/show_goal/${what}`;
 const NOTE_KEY = `iropro-shown-goal-${problemId}`;
-
-function el(tag, attrs = {}, ...children) {
-  const node = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (v === null || v === undefined || v === false) continue;
-    if (k.startsWith("on")) node.addEventListener(k.slice(2), v);
-    else node.setAttribute(k, v === true ? "" : v);
-  }
-  node.append(...children.flat().filter((c) => c !== null && c !== undefined));
-  return node;
-}
-
-function say(text, kind = "error") {
-  const box = $("#message");
-  box.textContent = text;
-  box.className = kind === "info" ? "info" : "";
-  box.hidden = !text;
-}
-
-async function run(button, fn) {
-  button.disabled = true;
-  try { say(""); await fn(); } catch (error) { say(error.message); } finally { button.disabled = false; }
-}
 
 function choices(select, landmarks, selected) {
   select.replaceChildren(...landmarks.map((l) => el("option", { value: l.name, selected: l.name === selected }, l.label)));

@@ -5,33 +5,10 @@
 // whose "Finish" this module turns into "compare with the action".
 
 import { api } from "/static/app.js";
+import { $, el, run, say } from "/static/showing.js";
 
 const body = document.body;
-const $ = (sel) => document.querySelector(sel);
 const STORE_KEY = (id) => `iropro-refinement-${id}`;
-
-function el(tag, attrs = {}, ...children) {
-  const node = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (v === null || v === undefined || v === false) continue;
-    if (k.startsWith("on")) node.addEventListener(k.slice(2), v);
-    else node.setAttribute(k, v === true ? "" : v);
-  }
-  node.append(...children.flat().filter((c) => c !== null && c !== undefined));
-  return node;
-}
-
-function say(text, kind = "error") {
-  const box = $("#message");
-  box.textContent = text;
-  box.className = kind === "info" ? "info" : "";
-  box.hidden = !text;
-}
-
-async function run(button, fn) {
-  button.disabled = true;
-  try { say(""); await fn(); } catch (error) { say(error.message); } finally { button.disabled = false; }
-}
 
 // ------------------------------------------------------------------ the action's page
 async function actionPage() {
