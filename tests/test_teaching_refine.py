@@ -229,3 +229,18 @@ def test_program_edits_follow_the_chosen_demonstration(library):
     assert move.demonstrations[0].program == move.program
     assert move.demonstrations[1].program == refined.action("move").demonstrations[1].program
     assert len(move.program.steps) == len(refined.action("move").program.steps) - 1
+
+
+def test_study_task_7_by_showing_claw_move_once_more():
+    claw = show({"posc": ("roof1",), "posb": ("base1",)}, {"posm": ("roof1",), "posb": ("base1",)},
+                "roof1", "posm", arm="left").renamed("claw_move")
+    library = ActionLibrary(actions=(claw,))
+    refined, _ = library.refined("claw_move", show(
+        {"posc": ("roof1",), "posm": ("cube1",)}, {"posm": ("cube1", "roof1")}, "roof1", "cube1",
+        arm="left"))
+    assert types_of(refined.action("claw_move")) == {
+        "?obj": "roof", "?from": "position", "?to": "element"}
+    task7 = study_tasks()[6]
+    outcome = solve(study_planning_domain(refined.domain()), task7.problem, timeout_s=30)
+    assert isinstance(outcome, Solved)
+    assert outcome.plan == (PlanStep("claw_move", ("roof1", "posc", "cube1")),)
