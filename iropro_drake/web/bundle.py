@@ -5,16 +5,18 @@ landmark poses from ``actions.json`` (a plain PDDL domain imports too); problems
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass
 from typing import Any
+
+from pydantic import ValidationError
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import Action, Problem
 from iropro_drake.planning.pddl_io import parse_domain, parse_problem, write_domain
 from iropro_drake.teaching.taught import FORMAT, ActionModel, TaughtAction
-from iropro_drake.vocabulary import ARMS
 from iropro_drake.web.actions import library_of, world_json
+from iropro_drake.web.schemas import BundleAction, BundleDocument
+from iropro_drake.web.store.schema import Conflict, check_name
 from iropro_drake.world import Atom, Landmark, Pose, WorldState
 
 
@@ -32,50 +34,56 @@ def parse_bundle(files: dict[str, str]) -> Bundle:
     if "domain.pddl" not in files:
         raise UserInputError("files: domain.pddl is missing")
     domain = parse_domain(files["domain.pddl"], source="domain.pddl")
-    extra: dict[str, Any] = {}
-    if "actions.json" in files:
-        try:
-            extra = json.loads(files["actions.json"])
-        except json.JSONDecodeError as error:
-            raise UserInputError(
-                f"actions.json: not JSON ({error.msg}, line {error.lineno})"
-            ) from None
-        if not isinstance(extra, dict):
-            raise UserInputError("actions.json: expected an object")
-    base = extra.get("base") or write_domain(dataclasses.replace(domain, actions=()))
-    taught = {d.get("name"): d for d in extra.get("actions", []) if isinstance(d, dict)}
-    docs = [_taught(action, taught.get(action.name, {})) for action in domain.actions]
+    extra = _document(files.get("actions.json"))
+    base = extra.base or write_domain(dataclasses.replace(domain, actions=()))
+    taught = {a.name: a for a in extra.actions}
+    docs = []
+    for action in domain.actions:
+        check_name(action.name, "domain.pddl: action name")
+        docs.append(_taught(action, taught.get(action.name) or BundleAction(name=action.name)))
     rebuilt = library_of(base, docs).domain()
-    if write_domain(rebuilt) != write_domain(domain):
+    if _vocabulary(rebuilt) != _vocabulary(domain):
         raise UserInputError("actions.json: its base does not match domain.pddl's types")
-    poses = {p.get("name"): p.get("landmarks", []) for p in extra.get("problems", [])}
-    problems = []
+    poses = {p.name: p.landmarks for p in extra.problems}
+    problems: dict[str, dict[str, Any]] = {}
     for path, text in sorted(files.items()):
         if not (path.startswith("problems/") and path.endswith(".pddl")):
             continue
         problem = parse_problem(text, source=path, domain=domain)
-        problems.append(
-            {
-                "name": problem.name,
-                "world": world_json(_world(problem, poses.get(problem.name, []))),
-                "goals": [g.to_pddl() for g in problem.goals],
-            }
-        )
-    title = str(extra.get("title") or domain.name)
-    return Bundle(title, base, docs, problems)
+        check_name(problem.name, f"{path}: problem name")
+        if problem.name in problems:
+            raise Conflict(f"{path}: there is already a problem called {problem.name!r}")
+        problems[problem.name] = {
+            "name": problem.name,
+            "world": world_json(_world(problem, poses.get(problem.name, []))),
+            "goals": [g.to_pddl() for g in problem.goals],
+        }
+    title = extra.title or domain.name
+    return Bundle(title, base, docs, list(problems.values()))
 
 
-def _taught(action: Action, saved: dict[str, Any]) -> TaughtAction:
+def _document(text: str | None) -> BundleDocument:
+    """``actions.json`` read with the API's own models (each mistake names its field)."""
+    if text is None:
+        return BundleDocument()
+    try:
+        return BundleDocument.model_validate_json(text)
+    except ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "document"
+        raise UserInputError(f"actions.json: {where}: {first['msg']}") from None
+
+
+def _taught(action: Action, saved: BundleAction) -> TaughtAction:
     """The taught action of ``action`` (its model is domain.pddl's) with the arm, program
     and roles actions.json saved for it (none for a plain PDDL action)."""
-    program = saved.get("program")
     document = {
         "format": FORMAT,
         "name": action.name,
-        "arm": saved.get("arm") if saved.get("arm") in ARMS else "right",
+        "arm": saved.arm,
         "model": ActionModel.of(action).model_dump(mode="json"),
-        "program": program,
-        "roles": (saved.get("roles") or {}) if program else {},
+        "program": saved.program,
+        "roles": saved.roles if saved.program else {},
     }
     try:
         return TaughtAction.from_document(document)
@@ -83,11 +91,14 @@ def _taught(action: Action, saved: dict[str, Any]) -> TaughtAction:
         raise UserInputError(f"actions.json: {error}") from None
 
 
-def _world(problem: Problem, landmarks: list[dict]) -> WorldState:
+def _vocabulary(domain) -> str:
+    """The types, constants and predicates (what a base holds), as PDDL."""
+    return write_domain(dataclasses.replace(domain, actions=()))
+
+
+def _world(problem: Problem, landmarks: list[Landmark]) -> WorldState:
     objects = {o.name: o for o in problem.objects}
-    marks = [
-        Landmark.model_validate(lm) for lm in landmarks if lm.get("name") in objects
-    ]  # in the order they were perceived
+    marks = [lm for lm in landmarks if lm.name in objects]  # in the order they were perceived
     named = {lm.name for lm in marks}
     marks += [
         Landmark(name=o.name, type=o.type, pose=Pose(), dims=(0, 0, 0))

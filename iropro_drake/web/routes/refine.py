@@ -65,7 +65,7 @@ async def refine(action_id: Id, store: StoreDep, sim: SimDep):
     library, _ = views.library_of(store, row.domain_id)
     refined, refinement = await sim.finish_refinement(library, row.name)
     note = ("shown again: " + "; ".join(refinement.changes))[:NOTE_CHARS]
-    store.edit_action(action_id, refined.action(row.name), note)
+    store.edit_action(action_id, refined.action(row.name), note, based_on=row.version)
     store.log("show again", f"{row.name}: {'; '.join(refinement.changes)}", row.domain_id)
     return {"action": _detail(store, action_id), "changes": list(refinement.changes),
             "questions": [question_out(q) for q in refinement.questions]}
@@ -97,5 +97,6 @@ def choose(action_id: Id, index: Annotated[int, Path(ge=0, le=15)], store: Store
     row = store.action(action_id)
     library, _ = views.library_of(store, row.domain_id)
     chosen = library.choose_demonstration(row.name, index).action(row.name)
-    store.edit_action(action_id, chosen, f"moves as in demonstration {index + 1}")
+    store.edit_action(action_id, chosen, f"moves as in demonstration {index + 1}",
+                      based_on=row.version)
     return _detail(store, action_id)
