@@ -39,6 +39,7 @@ def test_task4_by_showing_move_again(browser, tmp_path):  # noqa: F811 (fixture)
         page.reload()  # the action's own page
         ready(page)
         page.wait_for_selector("#demonstrations li")
+        before = ui.count
         ui.click("#show-it-again")
         page.wait_for_url(re.compile(r"/actions/new\?refine=\d+$"))
         ready(page)
@@ -63,6 +64,7 @@ def test_task4_by_showing_move_again(browser, tmp_path):  # noqa: F811 (fixture)
         ui.click("[data-grip='off']")
         page.wait_for_selector("#demo-steps li:nth-child(4)")
         ui.click("#finish-demo button[type=submit]")
+        shown_again = ui.count - before  # the show path of task 4, in clicks and choices
         page.wait_for_url(re.compile(r"/actions/\d+$"))
         page.wait_for_selector("#changes li")
         no_message(page)
@@ -74,7 +76,9 @@ def test_task4_by_showing_move_again(browser, tmp_path):  # noqa: F811 (fixture)
         ui.click("button[aria-label='Use the motion of demonstration 2']")
         page.wait_for_selector("#demonstrations li:nth-child(2):has-text('the motion it replays')")
         action_url = page.url
-        show_the_house(ui)
+        house = show_the_house(ui)
+        # The show paths stay short (docs/study-tasks.md gives the counts of one run).
+        assert shown_again <= 22 and house <= 10, (shown_again, house)
         page.goto(action_url)
         ready(page)
         ui.click("#undo")  # the editor's undo: back to the first motion
@@ -87,9 +91,11 @@ def test_task4_by_showing_move_again(browser, tmp_path):  # noqa: F811 (fixture)
 
 
 def show_the_house(ui: Clicks):
-    """Task 8's goal shown on the table by hand, used, planned, executed, seen."""
+    """Task 8's goal shown on the table by hand, used, planned, executed, seen; the
+    clicks and choices from Show the goal to Use this as the goal."""
     page = ui.page
     new_problem(ui, "task8", [], scene="task8")
+    before = ui.count
     ui.click("#show-goal-start")
     page.wait_for_selector("#goal-use")
     ui.click("#goal-use")  # nothing moved yet: refused in words
@@ -101,6 +107,7 @@ def show_the_house(ui: Clicks):
         said = f"{block.rstrip('1').upper()} {block} is now on {onto.rstrip('1').upper()} {onto}"
         page.wait_for_selector(f"#message:has-text('{said}')")
     ui.click("#goal-use")
+    clicks = ui.count - before - 1  # (less the refused first try)
     page.wait_for_selector("#goal-proposed")
     ready(page)
     page.wait_for_selector("#goals li:has-text('ROOF1 is on CUBE1')")
@@ -111,3 +118,4 @@ def show_the_house(ui: Clicks):
     ui.click("#execute")
     page.wait_for_selector("#goal-result", timeout=120_000)
     assert "The goal is reached" in page.inner_text("#goal-result")
+    return clicks
