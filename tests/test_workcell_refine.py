@@ -12,6 +12,7 @@ import pytest
 from workcell_scenes import teach_move
 
 from iropro_drake.cli import main
+from iropro_drake.errors import UserInputError
 from iropro_drake.planning.study import study_tasks
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.workcell.cli import _shown_goal
@@ -72,12 +73,7 @@ def test_task_8_goal_shown_not_typed(workcell, taught_move):
     goals = _shown_goal(workcell, "task8_goal", all_on=False, quiet=True)
     assert goals == ("(on cube1 base1)", "(on roof1 cube1)") == task8.goal_texts
     back = workcell.perceive()  # the table went back to the start
-    on = {a for a in back.atoms if a.predicate == "on"}
-    assert on == {a for a in start.atoms if a.predicate == "on"}
-    workcell.start_showing_goal()
-    with pytest.raises(Exception, match="no block is anywhere other than at the start"):
-        workcell.use_as_goal()
-    workcell.cancel_showing_goal()
+    assert on_relations(back) == on_relations(start)
 
     result = workcell.plan(library, goals, world=back)
     assert result.ok, result.reason
@@ -86,6 +82,26 @@ def test_task_8_goal_shown_not_typed(workcell, taught_move):
     outcome = workcell.execute(library, result.steps, goals)
     assert outcome.ok, outcome.reason
     assert goals_met(parse_goals(goals), workcell.perceive())
+
+
+def on_relations(world) -> set[str]:
+    return {a.to_pddl() for a in world.atoms if a.predicate == "on"}
+
+
+def test_blocks_set_by_hand_on_the_map_are_the_goal(workcell):
+    """The GUI's way: each block put on a landmark by hand (no robot, no library)."""
+    start = workcell.reset("task8")
+    workcell.start_showing_goal()
+    with pytest.raises(UserInputError, match="no block is anywhere other than at the start"):
+        workcell.use_as_goal()
+    workcell.put_on("cube1", "base1")
+    seen = workcell.put_on("roof1", "cube1")
+    assert {"(on cube1 base1)", "(on roof1 cube1)"} <= on_relations(seen)
+    shown = workcell.use_as_goal(all_on=True)
+    assert shown.texts() == ("(on base1 posb)", "(on cube1 base1)", "(on roof1 cube1)")
+    assert on_relations(workcell.perceive()) == on_relations(start)
+    with pytest.raises(UserInputError, match="press Show the goal first"):
+        workcell.put_on("cube1", "base1")
 
 
 @pytest.mark.parametrize("argv, words", [
