@@ -33,5 +33,8 @@ def test_a_goal_that_changed_nothing_or_cannot_be_read_is_refused_in_words():
         propose_goals(seen(HOUSE_START), cut)
     with pytest.raises(UserInputError, match="does not see ROOF1"):
         propose_goals(seen(HOUSE_START), seen({"posb": ("base1", "cube1")}))
+    renamed = seen({"posb": ("base1", "cube2", "roof1")})
+    with pytest.raises(UserInputError, match="cannot tell that CUBE2 is CUBE1 moved"):
+        propose_goals(seen(HOUSE_START), renamed)
     with pytest.raises(UserInputError, match="CUBE2 was not on the table at the start"):
         propose_goals(seen(HOUSE_START), seen({**HOUSE, "posm": ("cube2",)}))

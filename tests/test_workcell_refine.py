@@ -19,6 +19,7 @@ from iropro_drake.workcell.cli import _shown_goal
 from iropro_drake.workcell.execution import goals_met, parse_goals
 from iropro_drake.workcell.scripted import demonstrate_pick_and_place, show_again
 from iropro_drake.workcell.study_session import solve_task
+from iropro_drake.world import Pose
 
 
 @pytest.fixture(scope="module")
@@ -102,6 +103,12 @@ def test_blocks_set_by_hand_on_the_map_are_the_goal(workcell):
     assert on_relations(workcell.perceive()) == on_relations(start)
     with pytest.raises(UserInputError, match="press Show the goal first"):
         workcell.put_on("cube1", "base1")
+    # A block set down at the table's edge, partly out of the camera's view: refused.
+    workcell.start_showing_goal()
+    workcell.place("cube1", Pose(xyz=(0.656, 0.55, 0.806)))
+    with pytest.raises(UserInputError, match="partly out of the camera's view"):
+        workcell.use_as_goal()
+    assert on_relations(workcell.cancel_showing_goal()) == on_relations(start)
 
 
 @pytest.mark.parametrize("argv, words", [

@@ -49,6 +49,11 @@ def check_readable(start: WorldState, shown: WorldState) -> None:
             "cannot read where it stands: put it where the camera sees all of it")
     before, after = _blocks(start), _blocks(shown)
     missing, new = set(before) - set(after), set(after) - set(before)
+    if missing and sorted(before[m].type for m in missing) == sorted(
+            after[n].type for n in new):
+        raise UserInputError(
+            f"goal: the camera cannot tell that {_names(new)} is {_names(missing)} moved "
+            "(it went too far at once): set the blocks down nearer, one at a time")
     if missing:
         raise UserInputError(f"goal: the camera does not see {_names(missing)} in the shown "
                              "arrangement: every block must stay on the table")
