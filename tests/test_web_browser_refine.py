@@ -101,8 +101,14 @@ def show_the_house(ui: Clicks):
     ui.click("#goal-use")  # nothing moved yet: refused in words
     page.wait_for_selector("#message:has-text('no block is anywhere other than at the start')")
     for block, onto in (("cube1", "base1"), ("roof1", "cube1")):
-        ui.select("#goal-block", block)
-        ui.select("#goal-onto", onto)
+        if block == "cube1":  # chosen in the lists
+            ui.select("#goal-block", block)
+            ui.select("#goal-onto", onto)
+        else:  # or picked on the top-view map: the block, then where it goes
+            ui.click(f"#map svg text:text-is('{block}')")
+            ui.click(f"#map svg text:text-is('{onto}')")
+            assert page.input_value("#goal-block") == block
+            assert page.input_value("#goal-onto") == onto
         ui.click("#goal-put")
         said = f"{block.rstrip('1').upper()} {block} is now on {onto.rstrip('1').upper()} {onto}"
         page.wait_for_selector(f"#message:has-text('{said}')")
