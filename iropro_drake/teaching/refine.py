@@ -248,8 +248,8 @@ def refine(taught: TaughtAction, shown: TaughtAction, hierarchy: TypeHierarchy) 
         add_effects=taught.model.add_effects, del_effects=taught.model.del_effects)
     changes = (*type_lines, *pre_lines) or (
         f"nothing changed: this demonstration agrees with {taught.name} ({story})",)
-    return Refinement(refined.model_copy(update={"model": model}), changes,
-                      (*type_questions, *pre_questions, *effect_questions))
+    checked = TaughtAction.model_validate({**refined.model_dump(), "model": model})
+    return Refinement(checked, changes, (*type_questions, *pre_questions, *effect_questions))
 
 
 def _story(demo: Demonstration, roles: Mapping[str, str]) -> str:
