@@ -1,9 +1,9 @@
-"""The web GUI's FastAPI application: ``create_app(workcell, store)``.
+"""The web GUI's FastAPI application: ``create_app(build_workcell, store)``.
 
-``workcell`` is a workcell, or a function that builds one (a workcell with Meshcat must
-be built in the simulation thread that will drive it, so pass the function then). The
-app starts that thread on startup and stops it on shutdown. ``settings``: the names the
-server answers to and the body limit (``web.guard``).
+``build_workcell()`` makes the workcell (a ``WorkcellAPI``) inside the simulation thread
+that will drive it (a workcell with Meshcat must be built and called from one thread).
+The app starts that thread on startup and stops it on shutdown. ``settings``: the names
+the server answers to and the body limit (``web.guard``).
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ import logging
 from collections.abc import Callable
 from contextlib import asynccontextmanager
 from pathlib import Path
-from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -37,6 +36,7 @@ from iropro_drake.web.routes import (
 from iropro_drake.web.routes.executions import Recorder
 from iropro_drake.web.simthread import SimThread
 from iropro_drake.web.store import Store
+from iropro_drake.workcell.api import WorkcellAPI
 
 log = logging.getLogger(__name__)
 STATIC_DIR = Path(__file__).parent / "static"
@@ -98,15 +98,14 @@ def add_error_handlers(app: FastAPI) -> None:
 
 
 def create_app(
-    workcell: Any | Callable[[], Any],
+    build_workcell: Callable[[], WorkcellAPI],
     store: Store,
     *,
     settings: WebSettings | None = None,
     rate: float = 1.0,
     on_ready: Callable[[FastAPI], None] | None = None,
 ) -> FastAPI:
-    factory = workcell if callable(workcell) and not hasattr(workcell, "perceive") else None
-    sim = SimThread(factory or (lambda: workcell), rate=rate)
+    sim = SimThread(build_workcell, rate=rate)
     sim.recorder = Recorder(store)
     sim.add_listener(sim.recorder)
 
