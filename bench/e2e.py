@@ -7,10 +7,16 @@
    runs with a random block nudged 2-4 cm in a random direction before each step, and
    ``--move-runs`` runs with base1 moved to M while the cube is carried to it. The share
    that reaches the goal (seen by the camera) is reported.
+3. ``--crowd-runs`` crowded tables: task 5's scene (blocks beside and across each
+   step's way) shifted at random, and a demonstration with a low transfer replayed with
+   a base across its way. ``collateral_free_step_rate``: the share of steps after which
+   no block the step did not carry moved more than 1.5 cm (ground truth), and how many
+   of the others the workcell reported (``--crowd-only`` runs just these).
 
 Targets (BENCHMARKS.md): every task succeeds; a pick-and-place step <= 6 s wall; task 8
 from solve to goal perceived <= 30 s wall; Hanoi-3 <= 60 s wall; >= 95 % of fault runs
-reach the goal. Prints one JSON line.
+reach the goal; collateral_free_step_rate >= 0.98, every disturbance reported. Prints one
+JSON line.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ import time
 import numpy as np
 
 from iropro_drake.planning.study import study_tasks
+from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.workcell.study_session import run_study, solve_task
 from iropro_drake.workcell.workcell import Workcell
 from iropro_drake.world import Pose
@@ -106,15 +113,112 @@ def fault_run(workcell, library, kind: str, rng) -> bool:
     return state.mode == "done"
 
 
+CROWDED = study_tasks()[4]  # task 5: a cube carried from A past BASE1 with ROOF2 on M
+MOVED_M = 0.015  # a block the step should not touch that moved farther was disturbed
+
+
+class StepWatch:
+    """Ground truth around each step: which blocks the step did not carry moved, and
+    whether the workcell reported it (a ``collateral`` event)."""
+
+    def __init__(self, workcell):
+        self.workcell, self.steps, self._open = workcell, [], None
+
+    def __call__(self, event):
+        if event.kind == "step_started":
+            self.close()
+            carried = event.data.get("step", "()").strip("()").split()[1:2]
+            self._open = (set(carried), self._poses(), event.step, False)
+        elif event.kind == "collateral" and self._open is not None:
+            self._open = (*self._open[:3], True)
+
+    def _poses(self):
+        return {n: self.workcell.true_pose(n).xyz for n in self.workcell.block_names()}
+
+    def close(self):
+        if self._open is None:
+            return
+        carried, before, _, reported = self._open
+        after = self._poses()
+        moved = sorted(n for n in before if n not in carried
+                       and np.linalg.norm(np.subtract(after[n], before[n])) > MOVED_M)
+        self.steps.append({"disturbed": moved, "reported": reported})
+        self._open = None
+
+
+def crowd_run(workcell, library, low_action, rng) -> list[dict]:
+    """One crowded table: task 5's scene with its blocks shifted up to 1 cm (a block
+    beside the way and one across it), solved with the study's actions; then the
+    low-transfer demonstration replayed with a base standing across its way."""
+    watch = StepWatch(workcell)
+    workcell.reset(CROWDED.scene)
+    for name in workcell.block_names():
+        pose = workcell.true_pose(name)
+        dx, dy = rng.uniform(-0.01, 0.01, 2)
+        workcell.place(name, Pose(xyz=(pose.xyz[0] + dx, pose.xyz[1] + dy, pose.xyz[2]),
+                                  quat_wxyz=pose.quat_wxyz))
+    workcell.subscribe(watch)
+    workcell.execute(library, (), CROWDED.goal_texts)
+    watch.close()
+    workcell.reset("task2")
+    c, m = (workcell.perceive().landmark(p).pose.xyz for p in ("posc", "posm"))
+    t = rng.uniform(0.4, 0.6)
+    base = workcell.true_pose("base1")
+    workcell.place("base1", Pose.from_xyz_rpy(
+        (c[0] + t * (m[0] - c[0]), c[1] + t * (m[1] - c[1]), base.xyz[2]),
+        (0.0, 0.0, np.pi / 2 + rng.uniform(-0.3, 0.3))))
+    workcell.replay(ActionLibrary(actions=(low_action,)), low_action.name)
+    watch.close()
+    workcell.unsubscribe(watch)
+    return watch.steps
+
+
+def teach_low_transfer(workcell):
+    """The suction shown carrying CUBE1 from C to M only 2 cm above the table."""
+    from iropro_drake.station.kinematics import tool_down_pose
+
+    workcell.reset("task2")
+    workcell.remove("base1")
+    before = workcell.start_demo("right", "low_move")
+    cube, target = before.landmark("cube1"), before.landmark("posm")
+    x, y, z = cube.pose.xyz
+    grasp_z = z + cube.dims[2] / 2 - 0.002
+    gx, gy, gz = target.pose.xyz
+    place_z = gz + 0.003 + cube.dims[2] - 0.002
+    for xyz, then in (((x, y, grasp_z + 0.08), None), ((x, y, grasp_z), "on"),
+                      ((x, y, grasp_z + 0.02), None), ((gx, gy, place_z + 0.02), None),
+                      ((gx, gy, place_z), "off"), ((gx, gy, place_z + 0.08), None)):
+        workcell.move_to(tool_down_pose(xyz, cube.pose.yaw()))
+        workcell.save_pose()
+        if then:
+            workcell.gripper(then)
+    return workcell.finish_demo()
+
+
+def crowd_figures(steps: list[dict]) -> dict:
+    disturbed = [s for s in steps if s["disturbed"]]
+    return {"steps": len(steps),
+            "collateral_free_step_rate": round(1 - len(disturbed) / len(steps), 3)
+            if steps else None,
+            "disturbed_steps_reported": sum(s["reported"] for s in disturbed),
+            "disturbed_steps": len(disturbed)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--nudge-runs", type=int, default=20)
     parser.add_argument("--move-runs", type=int, default=10)
+    parser.add_argument("--crowd-runs", type=int, default=5)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--crowd-only", action="store_true",
+                        help="skip the study's timings and the other faults")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
 
     workcell = Workcell("task1")
+    if args.crowd_only:
+        print(json.dumps(crowd_only(workcell, args)))
+        return
     clock = StepClock()
     workcell.subscribe(clock)
     started = time.perf_counter()
@@ -132,6 +236,8 @@ def main() -> None:
     nudged = [fault_run(workcell, library, "nudge", rng) for _ in range(args.nudge_runs)]
     moved = [fault_run(workcell, library, "move", rng) for _ in range(args.move_runs)]
     runs = nudged + moved
+    low = teach_low_transfer(workcell)
+    crowd = [s for _ in range(args.crowd_runs) for s in crowd_run(workcell, library, low, rng)]
     figures = {
         "bench": "e2e",
         "machine": f"{platform.machine()}, {platform.processor() or 'cpu'}",
@@ -147,8 +253,19 @@ def main() -> None:
         "faults": {"nudge_runs": len(nudged), "nudge_ok": sum(nudged),
                    "move_runs": len(moved), "move_ok": sum(moved),
                    "goal_reached_share": round(sum(runs) / len(runs), 3) if runs else None},
+        "crowd": {"runs": args.crowd_runs, **crowd_figures(crowd)},
     }
     print(json.dumps(figures))
+
+
+def crowd_only(workcell, args) -> dict:
+    """Only the crowd runs, with the study's actions taught first (quicker to measure)."""
+    _, library = run_study(workcell, ("1", "2", "3", "4", "5", "6", "7", "8"))
+    low = teach_low_transfer(workcell)
+    rng = np.random.default_rng(args.seed)
+    crowd = [s for _ in range(args.crowd_runs) for s in crowd_run(workcell, library, low, rng)]
+    return {"bench": "e2e", "crowd": {"runs": args.crowd_runs, **crowd_figures(crowd)},
+            "machine": f"{platform.machine()}, {platform.processor() or 'cpu'}"}
 
 
 if __name__ == "__main__":

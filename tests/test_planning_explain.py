@@ -62,10 +62,7 @@ def build(case):
         problem = planning_domains.scene_problem("case", stacks, goals)
     plan = None
     if "plan" in case:
-        plan = tuple(
-            PlanStep(s.strip("()").split()[0], tuple(s.strip("()").split()[1:]))
-            for s in case["plan"]
-        )
+        plan = tuple(PlanStep.parse(s) for s in case["plan"])
     history = tuple(study.Edit(op, tuple(args)) for op, *args in case.get("history", ()))
     expected = None
     if "expected" in case:

@@ -22,6 +22,7 @@ from iropro_drake.planning.study import (
     study_planning_domain,
     study_tasks,
 )
+from iropro_drake.planning.words import say
 from iropro_drake.teaching.demo import DemoRecorder
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.refine import DemonstrationMismatch, least_common_supertype
@@ -61,6 +62,7 @@ def show(before: dict, after: dict, moved: str, onto: str, arm: str = "right") -
     return demo.finish(o2)
 
 
+THIN_TO = edits.parse_literal("(thin ?to)")  # a hand-made condition
 CUBE_ONTO_BASE = ({"posc": ("cube1",), "posm": ("base1",)}, {"posm": ("base1", "cube1")},
                   "cube1", "base1")
 
@@ -176,7 +178,7 @@ def test_hand_edits_are_kept_and_asked_about_when_contradicted(library):
     move = refined.action("move")
     assert types_of(move)["?obj"] == "obj" and "(thin ?to)" in move.model.preconditions
     (question,) = refinement.questions
-    assert question.text.startswith('you added "?to is thin" by hand, but it did not hold')
+    assert question.text.startswith(f"you added \"{say(THIN_TO)}\" by hand, but it did not hold")
     answered = refined.answered("move", question)
     assert "(thin ?to)" not in answered.action("move").model.preconditions
     narrowed = library.set_parameter_type("move", "?obj", "base")
@@ -199,7 +201,7 @@ def test_an_action_without_its_showings_counts_its_model_as_learned(library):
     legacy_library = ActionLibrary(actions=(legacy,)).add_precondition("move", "(thin ?to)")
     refined, refinement = legacy_library.refined("move", show(*CUBE_ONTO_BASE))
     assert "(thin ?to)" not in refined.action("move").model.preconditions
-    assert "no longer needed: ?to is thin" in refinement.changes[-1]
+    assert f"no longer needed: {say(THIN_TO)}" in refinement.changes[-1]
 
 
 def test_another_gripper_or_another_kind_of_move_is_refused_in_words(library):

@@ -5,7 +5,10 @@ refused in words and nothing saved is lost."""
 
 from __future__ import annotations
 
+from test_teaching_refine import THIN_TO
 from test_web_api import client, domain, error, ok, teach  # noqa: F401 (fixtures)
+
+from iropro_drake.planning.words import say
 
 
 def show_cube_onto_base(api, arm="right"):
@@ -55,7 +58,7 @@ def test_a_question_answers_with_an_edit_and_another_gripper_is_refused(client, 
     show_cube_onto_base(client)
     out = ok(client.post(f"{url}/refine"))
     (question,) = out["questions"]
-    assert question["text"].startswith('you added "?to is thin" by hand')
+    assert question["text"].startswith(f'you added "{say(THIN_TO)}" by hand')
     assert question["edit"] == {"op": "remove_precondition", "literal": "(thin ?to)"}
     answered = ok(client.post(f"{url}/edits", json=question["edit"]))
     assert "(thin ?to)" not in [c["pddl"] for c in answered["conditions"]["preconditions"]]

@@ -111,6 +111,7 @@ def test_a_snapshot_is_an_immutable_copy_the_thread_replaces(sim):
     with pytest.raises(dataclasses.FrozenInstanceError):
         taken.time = 99.0
     then = taken.time
+    sim.wake(5.0)  # the simulation rests when nothing moves (issue 18): let it run
     deadline = time.monotonic() + 10
     while sim.snapshot().time <= then:
         assert time.monotonic() < deadline

@@ -15,17 +15,22 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, KeyframeStep, Program
-from iropro_drake.vocabulary import POSITION_TYPE
+from iropro_drake.vocabulary import GRIPPING_VERBS, POSITION_TYPE
 from iropro_drake.world import Landmark, Pose
 
 ANCHOR_RADIUS_M = 0.4
-GRIPPING = ("close", "on")
 
 
 def nearest_landmark(
     p_WG: Sequence[float], landmarks: Sequence[Landmark], radius: float = ANCHOR_RADIUS_M
 ) -> Landmark | None:
-    """The landmark whose box centre is nearest to ``p_WG`` if within ``radius``."""
+    """The block the gripper is around or on (``p_WG`` over its footprint, between its
+    bottom and just above its top; the topmost), else the landmark whose box centre is
+    nearest to ``p_WG`` if within ``radius``: a grasp low on a block standing on a
+    position is relative to the block, not the position."""
+    around = [lm for lm in landmarks if lm.type != POSITION_TYPE and _gripping(p_WG, lm)]
+    if around:
+        return max(around, key=lambda lm: lm.pose.xyz[2])
     best, best_distance = None, radius
     for landmark in landmarks:
         distance = float(np.linalg.norm(np.subtract(landmark.pose.xyz, p_WG)))
@@ -34,11 +39,22 @@ def nearest_landmark(
     return best
 
 
+GRIP_ABOVE_TOP_M = 0.02  # a tool tip this far over a block's top is still on it
+GRIP_SIDE_M = 0.01  # beyond the block's footprint, in xy
+
+
+def _gripping(p_WG: Sequence[float], block: Landmark) -> bool:
+    offset = block.pose.rotation().T @ np.subtract(p_WG, block.pose.xyz)
+    half = np.asarray(block.dims) / 2.0
+    within = np.all(np.abs(offset[:2]) <= half[:2] + GRIP_SIDE_M)
+    return bool(within and -half[2] <= offset[2] <= half[2] + GRIP_ABOVE_TOP_M)
+
+
 def anchor_pose_for(role_type: str, landmark: Landmark) -> Pose:
     """X_WA of the anchor frame for a role of ``role_type`` bound to ``landmark``."""
     if role_type == POSITION_TYPE and landmark.type != POSITION_TYPE:
-        x, y, z = landmark.pose.xyz
-        return Pose(xyz=(x, y, z + landmark.dims[2] / 2.0))
+        x, y, _ = landmark.pose.xyz
+        return Pose(xyz=(x, y, landmark.top_z))
     return landmark.pose
 
 
@@ -54,7 +70,7 @@ def held_roles(program: Program) -> dict[int, str | None]:
     for index, step in enumerate(program.steps):
         if isinstance(step, KeyframeStep):
             last_anchor = step.anchor
-        elif step.action in GRIPPING:
+        elif step.action in GRIPPING_VERBS:
             on_object = last_anchor not in (None, TORSO)
             held = last_anchor if on_object and not program.role(last_anchor).is_position else None
         else:
@@ -109,18 +125,3 @@ def anchor_label(program: Program, step_index: int, binding: Mapping[str, Landma
 def taught_binding(program: Program) -> dict[str, Landmark]:
     """Each role bound to the landmark it was taught on (replay on the demo's scene)."""
     return {role.name: role.taught_landmark() for role in program.roles}
-
-
-def bind_by_name(
-    program: Program, landmarks: Sequence[Landmark], renames: Mapping[str, str] | None = None
-) -> dict[str, Landmark]:
-    """Bind each role to the current landmark named as the one it was taught on, or as
-    ``renames[taught_on]`` (e.g. ``{"posb": "posm"}`` to place on M instead of B)."""
-    renames = renames or {}
-    by_name = {lm.name: lm for lm in landmarks}
-    binding = {}
-    for role in program.roles:
-        name = renames.get(role.taught_on, role.taught_on)
-        if name in by_name:
-            binding[role.name] = by_name[name]
-    return binding

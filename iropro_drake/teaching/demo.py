@@ -17,18 +17,12 @@ import numpy as np
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
-from iropro_drake.teaching.anchoring import nearest_landmark
+from iropro_drake.teaching.anchoring import held_roles, nearest_landmark
 from iropro_drake.teaching.demonstration import Demonstration
-from iropro_drake.teaching.program import (
-    GRIPPER_ACTIONS,
-    TORSO,
-    X_W_TORSO,
-    GripperStep,
-    KeyframeStep,
-    Program,
-)
+from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.taught import ActionModel, TaughtAction
-from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
+from iropro_drake.teaching.transfer import Sweep, first_hit
+from iropro_drake.vocabulary import GRIP_AND_RELEASE, GRIPPER_OF_ARM, NAME_MAX_LENGTH, POSITION_TYPE
 from iropro_drake.world import Landmark, Pose, WorldState
 
 START_POSITION_RADIUS_M = 0.03  # a block this close to a position's centre stands on it
@@ -48,11 +42,13 @@ class DemoStep:
     kind: str  # "keyframe" or "gripper"
     anchor: str | None = None
     action: str | None = None
+    mark: str | None = None  # what went wrong there (a grasp on nothing, a pose in a block)
 
     def as_dict(self) -> dict[str, Any]:
+        marked = {"mark": self.mark} if self.mark else {}
         if self.kind == "gripper":
-            return {"kind": self.kind, "action": self.action}
-        return {"kind": self.kind, "anchor": self.anchor}
+            return {"kind": self.kind, "action": self.action, **marked}
+        return {"kind": self.kind, "anchor": self.anchor, **marked}
 
 
 @dataclass
@@ -61,6 +57,7 @@ class DemoRecorder:
     name: str
     before: WorldState
     program: Program = field(init=False)
+    marks: dict[int, str] = field(default_factory=dict)  # step index -> what went wrong
 
     def __post_init__(self):
         self.program = Program(name=_action_name(self.name), arm=self.arm)
@@ -83,31 +80,78 @@ class DemoRecorder:
         self.program = program.appended(step)
         return SavedPose(len(self.program.steps) - 1, landmark.name if landmark else TORSO)
 
+    def collision(self, index: int, X_WG: Pose) -> str | None:
+        """What keyframe ``index`` at ``X_WG`` puts the tool (and the block it holds) into,
+        in words, or None: a block seen at the start other than the one the pose is
+        relative to, what that stands on, and the blocks held so far."""
+        step = self.program.steps[index]
+        held = held_roles(self.program).get(index)
+        load = self.program.role(held).taught_landmark() if held else None
+        sweep = Sweep.holding(load)
+        if load is not None:  # the load reaches as far below the tool as it was gripped
+            sweep = Sweep(self._grip_depth(held, index, load), sweep.radius)
+        spared = set(self._held_so_far(index))
+        anchor = None if step.anchor == TORSO else self.program.role(step.anchor).taught_landmark()
+        if anchor is not None and _meant_for(anchor, X_WG, sweep):
+            spared |= _stack_under(anchor.name, self.before)
+        boxes = [lm for lm in self.landmarks
+                 if lm.type != POSITION_TYPE and lm.name not in spared]
+        hit = first_hit([X_WG.xyz], boxes, sweep)
+        if hit is None:
+            return None
+        what = "the gripper and the block it holds" if load else "the gripper"
+        return (f"pose {self.program.keyframe_number(index)} puts {what} into "
+                f"{hit.name.upper()}: the arm would push it there; move clear of it and save "
+                "the pose again (or delete this one)")
+
+    def _grip_depth(self, role: str, index: int, load: Landmark) -> float:
+        """How far below the tool the held block reaches: from the keyframe it was
+        gripped at (the last one before the grip)."""
+        roles = held_roles(self.program)
+        gripped = min(i for i, r in roles.items() if r == role and i <= index)
+        before = [i for i in self.program.keyframe_indices() if i < gripped]
+        if not before:
+            return float(load.dims[2])
+        step = self.program.steps[before[-1]]
+        X_WA = self.program.anchor_taught_pose(step.anchor)
+        bottom = load.pose.xyz[2] - load.dims[2] / 2.0
+        return max(0.0, (X_WA @ step.pose).xyz[2] - bottom)
+
+    def _held_so_far(self, index: int) -> list[str]:
+        roles = {r for i, r in held_roles(self.program).items() if r and i <= index}
+        return [self.program.role(r).taught_on for r in roles]
+
     def reanchor(self, index: int, anchor: str) -> SavedPose:
         """Express keyframe ``index`` relative to another landmark (or "torso")."""
         landmark = None if anchor == TORSO else self._landmark(anchor)
         self.program = self.program.reanchored(index, landmark or TORSO)
         return SavedPose(index, anchor)
 
-    def add_gripper(self, action: str) -> None:
+    def add_gripper(self, action: str) -> int:
         """A gripper step; UserInputError (naming ``action``) for a verb this arm's
-        gripper does not do."""
+        gripper does not do; returns the step's index."""
         gripper = GRIPPER_OF_ARM[self.arm]
-        allowed = GRIPPER_ACTIONS[gripper]
+        allowed = GRIP_AND_RELEASE[gripper]
         if action not in allowed:
             raise UserInputError(f"action: the {gripper} does {' or '.join(allowed)}, "
                                  f"not {action!r}")
         self.program = self.program.appended(GripperStep(action=action))
+        return len(self.program.steps) - 1
+
+    def mark(self, index: int, text: str) -> None:
+        """Step ``index`` went wrong as ``text`` says (a grasp on nothing): shown with it."""
+        self.marks[index] = text
 
     def steps(self) -> tuple[DemoStep, ...]:
         """The steps so far, each pose named by the landmark it is relative to."""
         out = []
-        for step in self.program.steps:
+        for index, step in enumerate(self.program.steps):
+            mark = self.marks.get(index)
             if isinstance(step, GripperStep):
-                out.append(DemoStep("gripper", action=step.action))
+                out.append(DemoStep("gripper", action=step.action, mark=mark))
             else:
                 anchor = TORSO if step.anchor == TORSO else self.program.role(step.anchor).taught_on
-                out.append(DemoStep("keyframe", anchor=anchor))
+                out.append(DemoStep("keyframe", anchor=anchor, mark=mark))
         return tuple(out)
 
     def edit(self, op: str, index: int, to: int | None, anchor: str | None) -> tuple[DemoStep, ...]:
@@ -120,7 +164,11 @@ class DemoRecorder:
         """Reordered or pruned steps (the GUI's step list)."""
         if program.arm != self.arm:
             raise UserInputError(f"program: recorded with the {self.arm} arm")
+        old = self.program.steps
         self.program = program
+        # A mark stays with its step while that step stays where it was.
+        self.marks = {i: t for i, t in self.marks.items()
+                      if i < len(program.steps) and program.steps[i] == old[i]}
 
     def finish(self, after: WorldState) -> TaughtAction:
         if not self.program.keyframe_indices():
@@ -148,6 +196,29 @@ class DemoRecorder:
                 if np.linalg.norm(gap) <= START_POSITION_RADIUS_M:
                     program, _ = program.with_landmark_role(position)
         return program
+
+
+PLACE_ABOVE_M = 0.02  # a held block's bottom this near over a block's top is put on it
+
+
+def _meant_for(block: Landmark, X_WG: Pose, sweep: Sweep) -> bool:
+    """A pose meant to touch ``block``: a grasp (empty gripper around or on it) or a
+    place (the held block's bottom just over its top)."""
+    if not sweep.held_below:
+        return block.type != POSITION_TYPE
+    foot = X_WG.xyz[2] - sweep.held_below
+    top = block.pose.xyz[2] + block.dims[2] / 2.0
+    return -PLACE_ABOVE_M <= foot - top <= PLACE_ABOVE_M
+
+
+def _stack_under(name: str, world: WorldState) -> set[str]:
+    """``name`` and everything it stands on, down to the table."""
+    below = {a.args[0]: a.args[1] for a in world.atoms if a.predicate == "on" and len(a.args) == 2}
+    found = {name}
+    while name in below and below[name] not in found:
+        name = below[name]
+        found.add(name)
+    return found
 
 
 class Demonstrated:
@@ -212,7 +283,7 @@ def _action_name(name: str) -> str:
     cleaned = "".join(c if c.isalnum() else "_" for c in name.strip().lower()).strip("_")
     if not cleaned or not cleaned[0].isalpha():
         raise UserInputError(f"name: {name!r}: an action name starts with a letter")
-    return cleaned[:64]
+    return cleaned[:NAME_MAX_LENGTH]
 
 
 def seen_landmark(world: WorldState, name: str) -> Landmark:

@@ -21,7 +21,8 @@ from iropro_drake.planning import edits
 from iropro_drake.planning.model import Domain, ModelError, TypedName
 from iropro_drake.planning.problems import load_partial_domain
 from iropro_drake.teaching.refine import Question, Refinement, refine
-from iropro_drake.teaching.taught import ActionModel, Name, Parameter, TaughtAction
+from iropro_drake.teaching.taught import ActionModel, Parameter, TaughtAction
+from iropro_drake.world import Name
 
 ProgramEdit = Literal["delete", "move", "reanchor"]
 

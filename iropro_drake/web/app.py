@@ -32,6 +32,7 @@ from iropro_drake.web.routes import (
     problems,
     refine,
     scene,
+    view,
 )
 from iropro_drake.web.routes.executions import Recorder
 from iropro_drake.web.simthread import SimThread
@@ -133,7 +134,7 @@ def create_app(
     app.state.sim = sim
     app.add_middleware(Guard, settings=settings or WebSettings())
     add_error_handlers(app)
-    for module in (domains, actions, refine, problems, goal, executions, scene, events):
+    for module in (domains, actions, refine, problems, goal, executions, scene, events, view):
         app.include_router(module.router)
     app.include_router(pages.router)
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")

@@ -14,12 +14,19 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.knowledge.grippers import GRIPPER_WORDS, block_reason, holdable
 from iropro_drake.planning import edits
+from iropro_drake.planning.hold import (
+    GRIPPER_OF_PREDICATE,
+    HOLD_PREDICATES,
+    hold_facts,
+    is_hold,
+    with_hold,
+)
 from iropro_drake.planning.model import Domain, Literal, ModelError, Problem
 from iropro_drake.planning.plans import PlanStep, apply, bind, ground, unmet
 from iropro_drake.planning.problems import problem_from_world
 from iropro_drake.planning.reach import ARM_OF_PREDICATE, is_reach, reach_facts, with_reach
-from iropro_drake.teaching.anchoring import anchor_pose_for
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import POSITION_TYPE
@@ -66,17 +73,24 @@ def parse_goals(goals: Iterable[str | Literal]) -> tuple[Literal, ...]:
 
 
 def parse_step(text: str) -> PlanStep:
-    words = text.strip().strip("()").split()
-    if not words:
-        raise UserInputError(
-            f"plan step: cannot read {text!r}: write it like (move cube1 posc posb)"
-        )
-    return PlanStep(words[0].lower(), tuple(w.lower() for w in words[1:]))
+    """``PlanStep.parse`` for a step the user gave: its error is a UserInputError."""
+    try:
+        return PlanStep.parse(text)
+    except ModelError as error:
+        raise UserInputError(f"plan step: {error}") from None
 
 
 def planning_domain(library: ActionLibrary) -> Domain:
-    """The user's domain with the reach facts the system adds to each taught action."""
-    return with_reach(library.domain(), library.arms(), library.anchored())
+    """The user's domain with what the system adds to each taught action: reach, and what
+    its arm's gripper can hold."""
+    reaching = with_reach(library.domain(), library.arms(), library.anchored())
+    return with_hold(reaching, library.arms())
+
+
+def what_grippers_hold(world: WorldState) -> frozenset[Atom]:
+    """Hold facts for the blocks seen, from the grippers' geometry and the block models."""
+    objects = {lm.name: lm.type for lm in world.landmarks if lm.type != POSITION_TYPE}
+    return hold_facts(holdable(HOLD_PREDICATES, objects))
 
 
 def planning_problem(
@@ -90,7 +104,7 @@ def planning_problem(
     """Domain and problem for planning from what the robot sees now."""
     domain = planning_domain(library)
     problem = problem_from_world(world, goals, domain=domain, name=name)
-    init = problem.init | reach_facts(reach)
+    init = problem.init | reach_facts(reach) | what_grippers_hold(world)
     return domain, dataclasses.replace(problem, init=frozenset(init))
 
 
@@ -108,13 +122,15 @@ def check_goals_name_seen_objects(goals: Sequence[Literal], world: WorldState) -
 @dataclass(frozen=True)
 class BoundStep:
     """A plan step ready to run: the taught action, its binding to current landmarks by
-    program role, the parameter binding, and the state it should leave."""
+    program role, the parameter binding, the state it should leave, and the table as
+    seen before it (the whole of it is compared after the step)."""
 
     step: PlanStep
     taught: TaughtAction
     roles: Mapping[str, Landmark]
     parameters: Mapping[str, str]
     expected: frozenset[Atom]
+    before: WorldState = WorldState()
 
 
 def bind_step(
@@ -132,6 +148,14 @@ def bind_step(
         where = ", ".join(ground(m.atom, binding).args[0] for m in out_of_reach)
         raise StepError(f"{step}: the {arm} arm cannot reach {where} with its gripper "
                         "pointing down", FailureKind.UNREACHABLE)
+    cannot = [m for m in missing if is_hold(m.atom.predicate)]
+    if cannot:
+        gripper = GRIPPER_OF_PREDICATE[cannot[0].atom.predicate]
+        block = ground(cannot[0].atom, binding).args[0]
+        kinds = {lm.name: lm.type for lm in world.landmarks}
+        why = block_reason(gripper, kinds.get(block, "")) or "it does not fit"
+        raise StepError(f"{step}: {GRIPPER_WORDS[gripper]} cannot hold "
+                        f"{block.upper()}: {why}", FailureKind.CANNOT_RUN)
     if missing:
         said = ", ".join(str(Literal(ground(m.atom, binding), m.positive)) for m in missing)
         raise StepError(f"{step}: {said} does not hold now")
@@ -142,7 +166,7 @@ def bind_step(
     roles = {}
     for parameter, role in taught.roles.items():
         roles[role] = landmarks[binding[parameter]]
-    return BoundStep(step, taught, roles, binding, apply(action, binding, problem.init))
+    return BoundStep(step, taught, roles, binding, apply(action, binding, problem.init), world)
 
 
 def dynamic(atoms: Iterable[Atom]) -> frozenset[Atom]:
@@ -153,13 +177,15 @@ def supports(atoms: Iterable[Atom]) -> dict[str, str]:
     return {a.args[0]: a.args[1] for a in atoms if a.predicate == "on" and len(a.args) == 2}
 
 
-def differences(expected: Iterable[Atom], world: WorldState) -> list[str]:
-    """What the camera shows that the plan did not expect, one plain sentence each."""
+def differences(expected: Iterable[Atom], world: WorldState,
+                ignore: Iterable[str] = ()) -> list[str]:
+    """What the camera shows that the plan did not expect, one plain sentence each
+    (none about the blocks in ``ignore``: told otherwise, as collateral damage)."""
     expected_on = supports(expected)
     seen_on = supports(world.atoms)
     seen = {lm.name for lm in world.landmarks}
     found = []
-    for block in sorted(set(expected_on) | set(seen_on)):
+    for block in sorted((set(expected_on) | set(seen_on)) - set(ignore)):
         want, have = expected_on.get(block), seen_on.get(block)
         if want == have:
             continue
@@ -191,9 +217,9 @@ def predicted_model(world: WorldState, bound: BoundStep) -> tuple[Landmark, ...]
             continue
         target = by_name.get(moved.get(landmark.name, ""))
         if target is not None:
-            top = anchor_pose_for(POSITION_TYPE, target)
-            x, y, z = top.xyz
-            pose = Pose(xyz=(x, y, z + landmark.dims[2] / 2.0), quat_wxyz=landmark.pose.quat_wxyz)
+            x, y, _ = target.pose.xyz
+            z = target.top_z + landmark.dims[2] / 2.0
+            pose = Pose(xyz=(x, y, z), quat_wxyz=landmark.pose.quat_wxyz)
             landmark = landmark.model_copy(update={"pose": pose})
         objects.append(landmark)
     return tuple(objects)

@@ -100,9 +100,11 @@ def outcome_of(state: ExecutionState, now: float) -> Outcome:
     """The ``Outcome`` of an execution that has ended."""
     steps = tuple(e.data.get("step", "") for e in state.events
                   if e.kind is EventKind.STEP_STARTED)
+    collateral = tuple(d["text"] for e in state.events if e.kind is EventKind.COLLATERAL
+                       for d in e.data.get("disturbances", ()))
     return Outcome(bool(state.ok), state.outcome or OutcomeStatus.FAILED, state.reason,
                    state.failure, state.events, now - state.started_at,
-                   time.perf_counter() - state.started_wall, state.replans, steps)
+                   time.perf_counter() - state.started_wall, state.replans, steps, collateral)
 
 
 Subscriber = Callable[[Event], None]

@@ -14,7 +14,7 @@ from iropro_drake.station.kinematics import tool_down_pose
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
-from iropro_drake.vocabulary import GRIPPER_OF_ARM
+from iropro_drake.vocabulary import GRIP_AND_RELEASE, GRIPPER_OF_ARM
 from iropro_drake.world import Landmark, Pose
 
 HOVER_M = 0.10  # pre-grasp / lift / pre-place height of the tool above its stop
@@ -22,7 +22,6 @@ SUCTION_PRESS_M = 0.002  # the cup's face this far into the block's top at the g
 CLAW_TIP_ABOVE_BOTTOM_M = 0.016  # finger tips above the block's bottom at the grasp; keeps
 # the tips nearer to the block's centre than to the position under it (anchor rule)
 PLACE_GAP_M = 0.003  # the block's bottom above the surface when it is let go
-GRIP = {"claw": ("close", "open"), "suction": ("on", "off")}
 
 
 def grasp_height(gripper: str, height: float) -> float:
@@ -30,17 +29,11 @@ def grasp_height(gripper: str, height: float) -> float:
     return height - SUCTION_PRESS_M if gripper == "suction" else CLAW_TIP_ABOVE_BOTTOM_M
 
 
-def surface_z(landmark: Landmark) -> float:
-    """Height of the surface a block is put on: a position's table top, a block's top."""
-    z = landmark.pose.xyz[2]
-    return z if landmark.type == "position" else z + landmark.dims[2] / 2.0
-
-
 def pose_above(landmark: Landmark, height: float) -> Pose:
     """The tool pointing down, ``height`` m above the surface of ``landmark``, heading as
     it does (the GUI's "move the gripper above")."""
     x, y, _ = landmark.pose.xyz
-    return tool_down_pose((x, y, surface_z(landmark) + height), landmark.pose.yaw())
+    return tool_down_pose((x, y, landmark.top_z + height), landmark.pose.yaw())
 
 
 def demonstrate_pick_and_place(workcell, arm: str, block: str, target: str,
@@ -61,7 +54,7 @@ def show_again(workcell, library: ActionLibrary, action: str, block: str, target
 def _pick_and_place(workcell, arm: str, block: str, target: str, name: str) -> None:
     """The motions of a pick-and-place shown through the demo API (not finished)."""
     gripper = GRIPPER_OF_ARM[arm]
-    grip, release = GRIP[gripper]
+    grip, release = GRIP_AND_RELEASE[gripper]
     before = workcell.start_demo(arm, name)
     seen = {lm.name: lm for lm in before.landmarks}
     for wanted in (block, target):
@@ -78,7 +71,7 @@ def _pick_and_place(workcell, arm: str, block: str, target: str, name: str) -> N
     # The claw closes along its y axis: across the block's narrow x side.
     yaw = item.pose.yaw()
     gx, gy, _ = goal.pose.xyz
-    place_z = surface_z(goal) + PLACE_GAP_M + grasp_height(gripper, height)
+    place_z = goal.top_z + PLACE_GAP_M + grasp_height(gripper, height)
     place_yaw = goal.pose.yaw() if goal.type != "position" else yaw
     for xyz, heading, then in (
         ((x, y, grasp_z + HOVER_M), yaw, None),

@@ -32,7 +32,7 @@ from iropro_drake.teaching.source import (
     KeyframeCommand,
 )
 from iropro_drake.vocabulary import ARMS
-from iropro_drake.workcell import execution
+from iropro_drake.workcell import collateral, execution
 from iropro_drake.workcell.execution import BoundStep, Event, StepError
 from iropro_drake.workcell.plan_once import replan_failed
 from iropro_drake.workcell.results import PlanResult
@@ -120,6 +120,7 @@ class SupervisorState:
     events: tuple[Event, ...] = ()
     event_count: int = 0
     reason: str | None = None
+    collateral: tuple[str, ...] = ()  # what steps moved that they should not have touched
     failure: FailureKind | None = None
 
     def __deepcopy__(self, memo):  # immutable: Drake clones state values often
@@ -239,7 +240,7 @@ class TaskSupervisor(LeafSystem):
         if isinstance(request, ExecuteRequest):
             st = dataclasses.replace(st, job=request, steps=request.steps, step_index=0,
                                      replans=0, reason=None, failure=None, bound=None,
-                                     mode=Mode.NEXT)
+                                     mode=Mode.NEXT, collateral=())
             plan = execution.plan_text(request.steps)
             st = _emit(st, EventKind.STARTED, now, f"executing {len(plan)} step(s)",
                        data={"steps": plan})
@@ -288,6 +289,7 @@ class TaskSupervisor(LeafSystem):
         if st.step_index >= len(st.steps):
             if not job.goals or execution.goals_met(job.goals, world):
                 text = "done: the goal is seen to hold" if job.goals else "done"
+                text += _also_changed(st.collateral)
                 return _emit(dataclasses.replace(st, mode=Mode.DONE, bound=None),
                              EventKind.DONE, now, text)
             missing = [str(g) for g in job.goals if not execution.goals_met((g,), world)]
@@ -305,22 +307,41 @@ class TaskSupervisor(LeafSystem):
                                  relooked=False)
         st = _emit(st, EventKind.STEP_STARTED, now, f"step {st.step_index + 1} of {len(st.steps)}: "
                    f"{step}", step=st.step_index, data={"step": step.to_pddl()})
-        return self._send(st, bound.taught.program, bound.roles, now)
+        return self._send(st, bound.taught.program, bound.roles, now,
+                          obstacles=_objects(world))
 
     def _verify(self, st: SupervisorState, now: float, world: WorldState) -> SupervisorState:
         bound = st.bound
-        wrong = execution.differences(execution.dynamic(bound.expected), world)
+        # The whole table, not only the step's effects: what else did the step move?
+        damage = collateral.after_step(bound.before, bound.expected, world)
+        told = [name for d in damage for name in (d.block, d.renamed) if name]
+        wrong = execution.differences(execution.dynamic(bound.expected), world, ignore=told)
         st = dataclasses.replace(st, world=world, model=_objects(world))
-        if wrong and not st.relooked:
-            return self._look_again(st, now, "; ".join(wrong), "verify")
+        if (wrong or damage) and not st.relooked:
+            return self._look_again(st, now, "; ".join([*wrong, *(d.text for d in damage)]),
+                                    "verify")
+        if damage:
+            st = self._report_damage(st, now, damage)
         if wrong:
             st = _emit(st, EventKind.MISMATCH, now, f"step {st.step_index + 1} {bound.step}: "
                        + "; ".join(wrong), step=st.step_index, data={"differences": wrong})
             return self._replan(st, world, now, "; ".join(wrong), FailureKind.NOT_AS_EXPECTED)
         st = _emit(st, EventKind.VERIFIED, now,
                    f"step {st.step_index + 1} verified: {bound.step}", step=st.step_index)
-        return dataclasses.replace(st, step_index=st.step_index + 1, mode=Mode.NEXT,
-                                   bound=None, relooked=False)
+        st = dataclasses.replace(st, step_index=st.step_index + 1, mode=Mode.NEXT,
+                                 bound=None, relooked=False)
+        job: ExecuteRequest = st.job
+        if damage and job.goals and not execution.goals_met(job.goals, world):
+            return self._replan(st, world, now, "; ".join(d.text for d in damage),
+                                FailureKind.NOT_AS_EXPECTED)
+        return st
+
+    def _report_damage(self, st: SupervisorState, now: float, damage) -> SupervisorState:
+        texts = tuple(d.text for d in damage)
+        st = dataclasses.replace(st, collateral=(*st.collateral, *texts))
+        return _emit(st, EventKind.COLLATERAL, now, f"step {st.step_index + 1}: "
+                     + "; ".join(texts), step=st.step_index,
+                     data={"disturbances": [d.as_dict() for d in damage]})
 
     def _look_again(self, st: SupervisorState, now: float, why: str, resume: str):
         """A surprise is looked at once more a moment later (a block still settling, a
@@ -360,6 +381,7 @@ class TaskSupervisor(LeafSystem):
     def _fail(self, st: SupervisorState, now: float, reason: str,
               failure: FailureKind) -> SupervisorState:
         arm = self._job_arm(st)
+        reason += _also_changed(st.collateral)
         st = dataclasses.replace(st, mode=Mode.FAILED, reason=reason, failure=failure,
                                  bound=None, parking=False)
         st = _emit(st, EventKind.FAILED, now, f"failed: {reason}", step=st.step_index,
@@ -382,9 +404,10 @@ class TaskSupervisor(LeafSystem):
             return st.job.arm
         return None
 
-    def _send(self, st, program: Program, binding, now, mode: Mode = Mode.MOVING):
+    def _send(self, st, program: Program, binding, now, mode: Mode = Mode.MOVING,
+              obstacles=()):
         command = KeyframeCommand(program=program, binding=dict(binding),
-                                  sequence=st.command_count + 1)
+                                  sequence=st.command_count + 1, obstacles=tuple(obstacles))
         return _commanded(st, program.arm, command, now, mode)
 
     def _send_park(self, st, arm: str, now, mode: Mode = Mode.MOVING):
@@ -412,6 +435,11 @@ def _commanded(st: SupervisorState, arm: str, command, now: float, mode: Mode):
     commands[ARMS.index(arm)] = command
     return dataclasses.replace(st, commands=tuple(commands), command_count=command.sequence,
                                mode=mode, settle_until=now)
+
+
+def _also_changed(changed: Sequence[str]) -> str:
+    """"done" never hides collateral damage: the final message says what else changed."""
+    return "; but also: " + "; ".join(changed) if changed else ""
 
 
 def _objects(world: WorldState) -> tuple[Landmark, ...]:

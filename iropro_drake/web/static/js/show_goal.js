@@ -4,8 +4,10 @@
 // relations that changed, or all) become the problem's goal, editable as typed ones, and
 // the table goes back to the start.
 
-import { api } from "/static/app.js";
-import { $, el, run, say } from "/static/showing.js";
+import { $, act, api, el, quiet, say } from "./util.js";
+
+// A click's failure is on the message line already (act says it).
+const run = (button, fn) => quiet(act(button, fn));
 
 const body = document.body;
 const problemId = Number(body.dataset.problemId);

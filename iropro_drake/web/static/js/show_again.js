@@ -4,8 +4,10 @@
 // chosen. The demonstration itself runs on the new-action page (?refine=ACTION_ID),
 // whose "Finish" this module turns into "compare with the action".
 
-import { api } from "/static/app.js";
-import { $, el, run, say } from "/static/showing.js";
+import { $, act, api, el, quiet, say } from "./util.js";
+
+// A click's failure is on the message line already (act says it).
+const run = (button, fn) => quiet(act(button, fn));
 
 const body = document.body;
 const STORE_KEY = (id) => `iropro-refinement-${id}`;
