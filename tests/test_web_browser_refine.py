@@ -3,7 +3,7 @@
 then shown once more from its page (cube1 onto base1 on task 4's table); the page lists
 what changed in plain words, the motion of either demonstration can be chosen. Then
 task 8's goal (the house) is shown, not typed: blocks set by hand, the goal rows
-proposed, planned, executed, the goal seen. Undo steps back over the refinement."""
+proposed; the cube's row planned, executed, its goal seen. Undo steps back over the refinement."""
 
 from __future__ import annotations
 
@@ -105,8 +105,9 @@ def show_the_house(ui: Clicks):
             ui.select("#goal-block", block)
             ui.select("#goal-onto", onto)
         else:  # or picked on the top-view map: the block, then where it goes
-            ui.click(f"#map svg text:text-is('{block}')")
-            ui.click(f"#map svg text:text-is('{onto}')")
+            for name in (block, onto):  # a click on its box (labels may lie over it)
+                page.dispatch_event(f"#map [data-name='{name}']", "click")
+                ui.count += 1
             assert page.input_value("#goal-block") == block
             assert page.input_value("#goal-onto") == onto
         ui.click("#goal-put")
@@ -119,8 +120,13 @@ def show_the_house(ui: Clicks):
     page.wait_for_selector("#goals li:has-text('ROOF1 is on CUBE1')")
     assert "CUBE1 is on BASE1" in page.inner_text("#goals")
     assert "CUBE1 is on position A" in page.inner_text("#init")  # the table is back
+    # Only move (the suction cup) is taught here, and the cup cannot hold a ROOF: the roof's
+    # row is removed as a typed one would be (tests/test_workcell_refine.py builds the
+    # whole house with claw_move too).
+    ui.click("button[aria-label='Remove goal: ROOF1 is on CUBE1']")
+    page.wait_for_selector("#goals li:has-text('ROOF1 is on CUBE1')", state="detached")
     steps = plan(ui)
-    assert len(steps) == 2 and "BASE base1" in steps[0]
+    assert len(steps) == 1 and "CUBE cube1" in steps[0] and "BASE base1" in steps[0]
     ui.click("#execute")
     page.wait_for_selector("#goal-result", timeout=120_000)
     assert "The goal is reached" in page.inner_text("#goal-result")

@@ -46,8 +46,8 @@ function showing(box, world) {
   // A click on the map picks the block, then the next click where it goes.
   let picked = false;
   $("#map").onclick = (e) => {
-    const label = e.target.closest("text");
-    const named = label && world.landmarks.find((l) => l.name === label.textContent || l.label === `position ${label.textContent}`);
+    const hit = e.target.closest("[data-name]");  // a block's or a position's box
+    const named = hit && world.landmarks.find((l) => l.name === hit.getAttribute("data-name"));
     if (!named) return;
     if (!picked && named.type !== "position") {
       block.value = named.name;
