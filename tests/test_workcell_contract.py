@@ -7,7 +7,8 @@ The cases: perceive; a demonstration with a gripper verb the gripper lacks (a us
 naming ``action``, nothing recorded, the demo goes on), saving poses and finishing (the
 move is inferred); an unsolvable goal (no plan, why, exit code 3); executing a plan
 (events, verified, seen done); stop; a second execution while one runs (refused on both)
-and after it (taken); a block moved before its step (looked at twice, replanned, done).
+and after it (taken); a block moved before its step (looked at twice, replanned, done);
+a goal shown by hand (proposed, the table put back).
 Each case sets task 1 up again (base1 on C); the simulated one's motions are one step.
 """
 
@@ -176,3 +177,16 @@ def test_a_block_moved_before_its_step_is_looked_at_twice_and_replanned(cell, li
     relook = next(e for e in outcome.events if e.kind is EventKind.RELOOK)
     assert "base1" in relook.text and "does not hold now" in relook.text
     assert cell.execution.replans == 1
+
+
+def test_a_goal_shown_by_hand_is_proposed_and_the_table_goes_back(cell):
+    start = cell.start_showing_goal()
+    with pytest.raises(UserInputError, match="no block is anywhere other than at the start"):
+        cell.use_as_goal()
+    seen = cell.put_on("base1", "posm")
+    assert any(a.to_pddl() == "(on base1 posm)" for a in seen.atoms)
+    assert cell.use_as_goal().texts() == ("(on base1 posm)",)
+    on = {a.to_pddl() for a in cell.perceive().atoms if a.predicate == "on"}
+    assert on == {a.to_pddl() for a in start.atoms if a.predicate == "on"}
+    with pytest.raises(UserInputError, match="press Show the goal first"):
+        cell.put_on("base1", "posm")

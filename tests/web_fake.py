@@ -29,6 +29,7 @@ import numpy as np
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import Literal
 from iropro_drake.planning.plans import PlanStep
+from iropro_drake.planning.shown_goal import ShownGoal
 from iropro_drake.planning.study import STUDY_REACH
 from iropro_drake.teaching.demo import (
     Demonstrated,
@@ -38,10 +39,12 @@ from iropro_drake.teaching.demo import (
     seen_landmark,
 )
 from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import ARMS, GRIPPING_VERBS, POSITION_TYPE
 from iropro_drake.workcell import Outcome, PlanResult, ReachError, execution
 from iropro_drake.workcell.execution import StepError
+from iropro_drake.workcell.goal_showing import GoalShowing, showing
 from iropro_drake.workcell.plan_once import plan_and_explain, plan_from_world, replan_failed
 from iropro_drake.workcell.progress import EventHub, Tracked
 from iropro_drake.workcell.states import EventKind, FailureKind
@@ -91,6 +94,7 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         self._hub = EventHub()
         self._run: _Run | None = None
         self._demo: DemoRecorder | None = None
+        self._goal: GoalShowing | None = None
         self.reset(scene)
 
     # ---------------------------------------------------------------- scene
@@ -109,6 +113,7 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         self._table_z = table_top_z(self._scenario)
         self._knowledge = load_types()
         self._demo = None
+        self._goal = None  # a new table ends a goal being shown
         self._emit(EventKind.WORLD_CHANGED, "scene set up")
         return self.perceive()
 
@@ -159,6 +164,39 @@ class SymbolicWorkcell(Tracked, Demonstrated):
     def remove(self, name: str) -> None:
         self._objects.pop(name, None)
         self._emit(EventKind.WORLD_CHANGED, f"{name} taken off the table")
+
+    # ---------------------------------------------------------------- a goal shown by hand
+    def start_showing_goal(self) -> WorldState:
+        start = self.perceive()
+        self._goal = GoalShowing(start, {n: lm.pose for n, lm in self._objects.items()})
+        return start
+
+    def put_on(self, block: str, support: str) -> WorldState:
+        goal = showing(self._goal)
+        self.place(block, goal.on_top(self.perceive(), block, support))
+        return self.perceive()
+
+    def arrange(self, scene: str | Path) -> WorldState:
+        from iropro_drake.perception.scene import scene_truth
+        from iropro_drake.station.scenario import load_scenario
+
+        showing(self._goal)
+        for lm in scene_truth(load_scenario(_scene_path(scene))):
+            if lm.name not in self._objects:
+                raise UserInputError(f"goal scene: {lm.name} is not on the table at the start")
+            self.place(lm.name, lm.pose)
+        return self.perceive()
+
+    def use_as_goal(self, *, all_on: bool = False) -> ShownGoal:
+        proposal = showing(self._goal).proposal(self.perceive(), all_on=all_on)
+        self.cancel_showing_goal()
+        return proposal
+
+    def cancel_showing_goal(self) -> WorldState:
+        goal, self._goal = self._goal, None
+        for name, pose in (goal.start_poses.items() if goal else ()):
+            self.place(name, pose)
+        return self.perceive()
 
     def true_pose(self, name: str) -> Pose:
         return self._objects[name].pose
@@ -270,6 +308,11 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         taught = self._demo.finish(self.perceive())
         self._demo = None
         return taught
+
+    def finish_refinement(self, library: ActionLibrary,
+                          action: str) -> tuple[ActionLibrary, Refinement]:
+        library.action(action.lower())
+        return library.refined(action, self.finish_demo())
 
     def cancel_demo(self) -> None:
         self._demo = None

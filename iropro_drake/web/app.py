@@ -23,7 +23,17 @@ from starlette.routing import Match
 from iropro_drake.errors import UserInputError
 from iropro_drake.web import pages
 from iropro_drake.web.guard import Guard, WebSettings
-from iropro_drake.web.routes import actions, domains, events, executions, problems, scene, view
+from iropro_drake.web.routes import (
+    actions,
+    domains,
+    events,
+    executions,
+    goal,
+    problems,
+    refine,
+    scene,
+    view,
+)
 from iropro_drake.web.routes.executions import Recorder
 from iropro_drake.web.simthread import SimThread
 from iropro_drake.web.store import Store
@@ -124,7 +134,7 @@ def create_app(
     app.state.sim = sim
     app.add_middleware(Guard, settings=settings or WebSettings())
     add_error_handlers(app)
-    for module in (domains, actions, problems, executions, scene, events, view):
+    for module in (domains, actions, refine, problems, goal, executions, scene, events, view):
         app.include_router(module.router)
     app.include_router(pages.router)
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")

@@ -177,6 +177,38 @@ class SimThread(SimulationLoop):
 
         return await self.call(run, "Inferring the action from the demonstration")
 
+    async def finish_refinement(self, library: ActionLibrary, action: str):
+        """The running demonstration finished as another showing of ``action``: the
+        refined library and what changed (``Workcell.finish_refinement``). The
+        demonstration ends either way; a showing of another kind is refused in words."""
+
+        def run(wc: WorkcellAPI):
+            self._demo()
+            try:
+                return wc.finish_refinement(library, action)
+            finally:
+                self._update(demo=None)
+                self._seen(wc.perceive(), "demonstration finished")
+
+        return await self.call(run, f"Comparing the demonstration with {action}")
+
+    async def show_goal(self, op: str, **args):
+        """A goal shown by hand: ``start``, ``put_on`` (block, support), ``use``
+        (all_on) or ``cancel`` (``Workcell.start_showing_goal`` and the rest). ``use``
+        returns the proposal; the others what the camera sees after."""
+        calls = {"start": "start_showing_goal", "put_on": "put_on", "use": "use_as_goal",
+                 "cancel": "cancel_showing_goal"}
+
+        def run(wc: WorkcellAPI):
+            self._idle(wc, "goal")
+            if self.snapshot().demo is not None:
+                raise UserInputError("goal: finish or cancel the demonstration first")
+            result = getattr(wc, calls[op])(**args)
+            self._seen(wc.perceive(), "goal shown" if op == "use" else "blocks set by hand")
+            return result
+
+        return await self.call(run, "Setting the blocks by hand")
+
     async def cancel_demo(self) -> None:
         def run(wc: WorkcellAPI):
             wc.cancel_demo()

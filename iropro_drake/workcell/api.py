@@ -16,8 +16,10 @@ from pathlib import Path
 from typing import Protocol
 
 from iropro_drake.planning.plans import PlanStep
+from iropro_drake.planning.shown_goal import ShownGoal
 from iropro_drake.teaching.demo import DemoRecorder, DemoStep, SavedPose
 from iropro_drake.teaching.library import ActionLibrary
+from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.workcell.progress import ExecutionState, Subscriber
 from iropro_drake.workcell.results import Outcome, PlanResult
@@ -117,7 +119,36 @@ class WorkcellAPI(Protocol):
         """Perceive again (the world after) and infer the taught action."""
         ...
 
+    def finish_refinement(self, library: ActionLibrary,
+                          action: str) -> tuple[ActionLibrary, Refinement]:
+        """Finish the running demonstration as another showing of ``action``: the
+        refined library and what changed (``teaching.refine``); DemonstrationMismatch in
+        words when it is another kind of move."""
+        ...
+
     def cancel_demo(self) -> None: ...
+
+    # ---- a goal shown by hand ---------------------------------------------------------
+    def start_showing_goal(self) -> WorldState:
+        """Perceive the start and remember where each block stands."""
+        ...
+
+    def put_on(self, block: str, support: str) -> WorldState:
+        """Set ``block`` down on ``support`` by hand (not by the robot)."""
+        ...
+
+    def arrange(self, scene: str | Path) -> WorldState:
+        """Set the blocks a scene file names where it puts them, by hand."""
+        ...
+
+    def use_as_goal(self, *, all_on: bool = False) -> ShownGoal:
+        """The shown arrangement's goal rows (``planning.shown_goal``); the table goes
+        back to the start."""
+        ...
+
+    def cancel_showing_goal(self) -> WorldState:
+        """Every block back where it stood at the start."""
+        ...
 
     # ---- replay, planning, execution ----------------------------------------------
     def replay(self, library: ActionLibrary, action: str,

@@ -22,12 +22,15 @@ def register(subparsers) -> None:
         "teach", help="scripted demonstration: move one block onto a landmark; write the "
         "taught action (model + keyframes) as JSON")
     teach.add_argument("scene", help="scene name (task1) or YAML file")
-    teach.add_argument("--arm", choices=("left", "right"), required=True,
-                       help="left = claw, right = suction")
+    teach.add_argument("--arm", choices=("left", "right"),
+                       help="left = claw, right = suction (with --refine: the action's)")
     teach.add_argument("--block", required=True, help="block as the camera names it, e.g. base1")
     teach.add_argument("--goal", required=True, help="where to put it: A, B, C, M or a landmark")
     teach.add_argument("--name", default="move", help="action name (default move)")
     teach.add_argument("--out", type=Path, required=True, help="taught action JSON file")
+    teach.add_argument("--refine", type=Path, metavar="ACTION.json",
+                       help="show this taught action once more: it is refined by the new "
+                       "demonstration (matched by role) and written to --out")
     teach.set_defaults(handler=teach_handler)
 
     replay = subparsers.add_parser(
@@ -45,8 +48,15 @@ def register(subparsers) -> None:
     solve.add_argument("scene", help="scene name (task8) or YAML file")
     solve.add_argument("--actions", type=Path, required=True,
                        help="taught actions JSON (iropro study --save-actions)")
-    solve.add_argument("--goal", action="append", required=True,
-                       help="a goal such as (on cube1 base1); repeat for more")
+    goal = solve.add_mutually_exclusive_group(required=True)
+    goal.add_argument("--goal", action="append",
+                      help="a goal such as (on cube1 base1); repeat for more")
+    goal.add_argument("--goal-scene", metavar="GOAL.yaml",
+                      help="a scene file of the end arrangement (or a scene name): the "
+                      "blocks are set so by hand, perceived, and the on relations that "
+                      "changed become the goal; then the table goes back to the start")
+    solve.add_argument("--all-on", action="store_true",
+                       help="with --goal-scene: every on relation shown, not only the changed")
     solve.add_argument("--max-replans", type=int, default=3)
     solve.add_argument("--json", action="store_true", help="print one JSON line at the end")
     solve.set_defaults(handler=solve_handler)
@@ -72,6 +82,10 @@ def _goal_landmark(text: str) -> str:
 
 def teach_handler(args) -> int:
     out = _writable(args.out)
+    if args.refine is not None:
+        return refine_handler(args, out)
+    if args.arm is None:
+        raise UserInputError("--arm: say which arm shows it (left = claw, right = suction)")
     from iropro_drake.workcell.scripted import demonstrate_pick_and_place
     from iropro_drake.workcell.workcell import Workcell
 
@@ -82,6 +96,32 @@ def teach_handler(args) -> int:
     print(f"taught {taught.signature()} with the {taught.arm} arm: "
           f"{len(taught.program.steps)} steps; pre {' '.join(taught.model.preconditions)}; "
           f"wrote {out}")
+    return 0
+
+
+def refine_handler(args, out: Path) -> int:
+    """``iropro teach --refine``: the action shown once more, refined, written to --out;
+    the changes (and questions about hand edits) on stdout."""
+    from iropro_drake.teaching.library import ActionLibrary
+    from iropro_drake.teaching.refine import check_same_arm
+    from iropro_drake.teaching.taught import TaughtAction
+    from iropro_drake.workcell.scripted import show_again
+    from iropro_drake.workcell.workcell import Workcell
+
+    taught = _load(args.refine, TaughtAction, "taught action")
+    if args.arm is not None:  # say so before the long demonstration
+        check_same_arm(taught, args.arm, args.block)
+    library, refinement = show_again(Workcell(args.scene), ActionLibrary(actions=(taught,)),
+                                     taught.name, args.block, _goal_landmark(args.goal),
+                                     arm=args.arm)
+    refined = library.action(taught.name)
+    out.write_text(refined.to_json())
+    for line in refinement.changes:
+        print(line)
+    for question in refinement.questions:
+        print(f"question: {question.text}")
+    print(f"refined {refined.signature()} from {len(refined.demonstrations)} "
+          f"demonstrations; wrote {out}")
     return 0
 
 
@@ -126,13 +166,21 @@ def replay_handler(args) -> int:
 
 
 def solve_handler(args) -> int:
+    from iropro_drake.station.scenario import load_scenario
     from iropro_drake.teaching.library import ActionLibrary
+    from iropro_drake.workcell.stock import resolve_scene
     from iropro_drake.workcell.workcell import Workcell
 
     library = _load(args.actions, ActionLibrary, "actions")
     if args.max_replans < 0:
         raise UserInputError("--max-replans: must be 0 or more")
+    if args.all_on and not args.goal_scene:
+        raise UserInputError("--all-on: only with --goal-scene")
+    if args.goal_scene:
+        load_scenario(resolve_scene(args.goal_scene))  # a bad file says so before simulating
     workcell = Workcell(args.scene, max_replans=args.max_replans)
+    if args.goal_scene:
+        args.goal = list(_shown_goal(workcell, args.goal_scene, args.all_on, args.json))
     if not args.json:
         workcell.subscribe(lambda event: print(f"{event.time:7.2f}  {event.text}", flush=True)
                            if event.kind not in ("perceived", "world_changed") else None)
@@ -145,11 +193,24 @@ def solve_handler(args) -> int:
         return exit_code(result.failure)
     outcome = workcell.execute(library, result.steps, args.goal)
     if args.json:
-        print(json.dumps({**_outcome_json(outcome),
+        print(json.dumps({**_outcome_json(outcome), "goals": list(args.goal),
                           "plan": [s.to_pddl() for s in result.steps]}))
     if not outcome.ok:
         print(f"iropro solve: {outcome.status}: {outcome.reason}", file=sys.stderr)
     return exit_code(outcome.failure)
+
+
+def _shown_goal(workcell, goal_scene: str, all_on: bool, quiet: bool) -> tuple[str, ...]:
+    """The goal rows a goal scene shows (set by hand, perceived, table put back)."""
+    workcell.start_showing_goal()
+    try:
+        workcell.arrange(goal_scene)
+        shown = workcell.use_as_goal(all_on=all_on)
+    finally:
+        workcell.cancel_showing_goal()
+    if not quiet:
+        print("goal shown: " + "; ".join(shown.words()), flush=True)
+    return shown.texts()
 
 
 def study_handler(args) -> int:

@@ -26,6 +26,7 @@ from pydrake.systems.analysis import Simulator
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.plans import PlanStep
+from iropro_drake.planning.shown_goal import ShownGoal
 from iropro_drake.station.cli import VIEW_EYE_W, VIEW_TARGET_W
 from iropro_drake.station.kinematics import arm_kinematics_for, kinematics_plant
 from iropro_drake.station.scenario import (
@@ -42,11 +43,13 @@ from iropro_drake.teaching.demo import (
 )
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM
 from iropro_drake.workcell import execution
 from iropro_drake.workcell.diagram import make_workcell_diagram
 from iropro_drake.workcell.execution import Event, replay_step
+from iropro_drake.workcell.goal_showing import GoalShowing, showing
 from iropro_drake.workcell.landmark_view import LandmarkView
 from iropro_drake.workcell.plan_once import plan_and_explain, plan_from_world
 from iropro_drake.workcell.progress import EventHub, Tracked
@@ -100,6 +103,7 @@ class Workcell(Tracked, Demonstrated):
         self._seen_events = 0
         self._sequence = 0
         self._demo: DemoRecorder | None = None
+        self._goal: GoalShowing | None = None
         self._set_up(scene)
 
     # ---- the diagram -------------------------------------------------------------------
@@ -162,6 +166,7 @@ class Workcell(Tracked, Demonstrated):
         if scene is not None:
             self._scene = str(scene)
         self._demo = None
+        self._goal = None  # a new table ends a goal being shown
         self._sequence += 1
         self.diagram.GetInputPort("request").FixValue(
             context, AbstractValue.Make(PerceiveRequest(self._sequence)))
@@ -374,6 +379,15 @@ class Workcell(Tracked, Demonstrated):
         self._demo = None
         return taught
 
+    def finish_refinement(self, library: ActionLibrary,
+                          action: str) -> tuple[ActionLibrary, Refinement]:
+        """Finish the running demonstration as another showing of ``action``: perceive
+        (O2), and refine the action with it (``teaching.refine``). Returns the new library
+        (one new version) and what changed; DemonstrationMismatch (a UserInputError) in
+        words when it is another kind of move, and nothing is merged."""
+        library.action(action.lower())
+        return library.refined(action, self.finish_demo())
+
     def cancel_demo(self) -> None:
         if self._demo is not None:
             self._set_mode(self._demo.arm, relaxed=False)
@@ -388,6 +402,55 @@ class Workcell(Tracked, Demonstrated):
             raise ReachError(f"{what}: the arm did not get there in {MOTION_TIMEOUT_S:.0f} s")
         if st.mode is Mode.FAILED:
             raise ReachError(f"{what}: {st.reason}")
+
+    # ---- a goal shown by hand ------------------------------------------------------------
+    def start_showing_goal(self) -> WorldState:
+        """Perceive the start and remember where each block stands; then set blocks where
+        they should end (``put_on``, ``place``, or drag them in the 3D view)."""
+        start = self.perceive()
+        self._goal = GoalShowing(start, {n: self.true_pose(n) for n in self.block_names()})
+        return start
+
+    def put_on(self, block: str, support: str) -> WorldState:
+        """Set ``block`` down on ``support`` by hand (not by the robot); what the camera
+        sees then."""
+        goal = showing(self._goal)
+        self.place(block, goal.on_top(self.perceive(), block, support))
+        self.advance(0.2)  # it settles
+        return self.perceive()
+
+    def arrange(self, scene: str | Path) -> WorldState:
+        """Set the blocks a scene file names where it puts them, by hand (a goal shown
+        from a file); blocks it does not name stay where they are."""
+        showing(self._goal)
+        scenario = load_scenario(resolve_scene(scene))
+        on_table = set(self.block_names())
+        for obj in scenario.objects:
+            if obj.name not in on_table:
+                raise UserInputError(f"goal scene: {obj.name} is not on the table at the start "
+                                     f"(blocks: {', '.join(sorted(on_table))})")
+        for obj in scenario.objects:
+            self.place(obj.name, Pose.from_matrix(obj.X_WO.GetDeterministicValue().GetAsMatrix4()))
+        self.advance(0.2)
+        return self.perceive()
+
+    def use_as_goal(self, *, all_on: bool = False) -> ShownGoal:
+        """Perceive the shown arrangement and propose its goal rows (the ``on`` relations
+        that changed, or all); then the table goes back to the start. UserInputError in
+        words when it cannot be a goal (the showing goes on, to fix it)."""
+        goal = showing(self._goal)
+        proposal = goal.proposal(self.perceive(), all_on=all_on)
+        self.cancel_showing_goal()
+        return proposal
+
+    def cancel_showing_goal(self) -> WorldState:
+        """Every block back where it stood at the start."""
+        goal, self._goal = self._goal, None
+        if goal is not None:
+            for name, pose in goal.start_poses.items():
+                self.place(name, pose)
+            self.advance(0.2)
+        return self.perceive()
 
     # ---- replay, planning, execution --------------------------------------------------
     def replay(self, library: ActionLibrary, action: str,
