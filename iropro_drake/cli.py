@@ -21,6 +21,7 @@ COMMAND_MODULES = (
     "iropro_drake.planning.cli",
     "iropro_drake.workcell.cli",
     "iropro_drake.web.cli",
+    "iropro_drake.evaluation.cli",
 )
 
 

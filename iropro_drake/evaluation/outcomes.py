@@ -1,0 +1,56 @@
+"""How a run ended, in one of a few kinds, and the record kept of it (no Drake)."""
+
+from __future__ import annotations
+
+import json
+from enum import StrEnum
+from pathlib import Path
+
+RUNS_FILE = "runs.jsonl"
+
+
+class RunKind(StrEnum):
+    GOAL_SEEN = "goal_seen"  # executed, and the camera sees the goal at the end
+    FAILED = "failed"  # execution failed (the reason says why) or ended off the goal
+    UNSOLVABLE = "unsolvable"  # refused: no plan from what the camera saw
+    OUT_OF_REACH = "out_of_reach"  # a block or landmark the arms cannot get to
+    ERROR = "error"  # the run itself broke (a bug, not the robot)
+
+
+REACH_WORDS = ("cannot reach", "out of reach", "no IK solution")
+
+
+def classify(*, planned: bool, status: str | None, reason: str | None,
+             goal_seen: bool) -> RunKind:
+    """The kind of a run from the plan's verdict and the execution's ``Outcome.status``
+    (``done failed stopped``) and reason; the one place that reads those words."""
+    words = reason or ""
+    out_of_reach = any(w in words for w in REACH_WORDS)
+    if not planned:
+        return RunKind.OUT_OF_REACH if out_of_reach else RunKind.UNSOLVABLE
+    if status == "done" and goal_seen:
+        return RunKind.GOAL_SEEN
+    return RunKind.OUT_OF_REACH if out_of_reach else RunKind.FAILED
+
+
+def append_record(out: Path, record: dict) -> None:
+    """Add a finished run to ``out/runs.jsonl`` at once (an interrupt keeps it)."""
+    with (out / RUNS_FILE).open("a") as stream:
+        stream.write(json.dumps(record, sort_keys=True) + "\n")
+        stream.flush()
+
+
+def load_records(out: Path) -> dict[str, dict]:
+    """The runs already finished in ``out`` (run id -> record); a line cut short by an
+    interrupt is dropped."""
+    path = out / RUNS_FILE
+    records: dict[str, dict] = {}
+    if not path.is_file():
+        return records
+    for line in path.read_text().splitlines():
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        records[record["run_id"]] = record
+    return records
