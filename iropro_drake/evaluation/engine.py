@@ -16,6 +16,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from iropro_drake.errors import UserInputError
 from iropro_drake.evaluation.outcomes import RunKind
 from iropro_drake.evaluation.tables import RunSpec
 
@@ -73,7 +74,10 @@ class Cluster:
 
 def start_ray(*, workers: int | None, address: str | None):
     """Ray, local (own temp dir) or joined at ``address``; (temp dir or None)."""
-    import ray
+    try:
+        import ray
+    except ModuleNotFoundError:
+        raise UserInputError("eval: needs Ray: pip install 'iropro-drake[eval]'") from None
 
     if address:
         ray.init(address=address, log_to_driver=False)
@@ -95,10 +99,10 @@ def run_on_ray(specs: Sequence[RunSpec], *, library_json: str, tasks: Mapping[st
                check_nodes: Callable[[list[str]], None] | None = None) -> Cluster:
     """Run ``specs`` on Ray; ``on_record(record, round_trip_s)`` as each finishes (an
     interrupt stops the rest; what finished was already handed over)."""
-    import ray
-
     started = time.perf_counter()
     temp = start_ray(workers=workers, address=address)
+    import ray
+
     try:
         nodes = node_addresses()
         if check_nodes is not None:

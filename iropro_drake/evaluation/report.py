@@ -95,7 +95,7 @@ def draw_heat_map(records: Sequence[Mapping], task: str, path: Path) -> None:
     """Two panels over the table as the robot faces it: failed runs, successful runs."""
     plt = _pyplot()
     (x0, x1), (y0, y1) = working_area()
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 2.9), sharey=True)
     for ax, succeeded, title, cmap in ((axes[0], False, "failed", "Reds"),
                                        (axes[1], True, "goal seen", "Greens")):
         counts = heat_counts(records, task, succeeded=succeeded)
