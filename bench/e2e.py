@@ -24,6 +24,7 @@ import time
 
 import numpy as np
 
+from iropro_drake.evaluation.runner import nudge_random_block
 from iropro_drake.planning.study import study_tasks
 from iropro_drake.workcell.study_session import run_study, solve_task
 from iropro_drake.workcell.workcell import Workcell
@@ -31,8 +32,6 @@ from iropro_drake.world import Pose
 
 HOUSE = study_tasks()[7]
 M = (0.656, -0.02)
-NUDGE_M = (0.02, 0.04)
-MIN_GAP_M = 0.09  # a nudged block keeps this far (centre to centre) from the others
 
 
 class StepClock:
@@ -47,25 +46,6 @@ class StepClock:
         elif event.kind == "verified" and self.started is not None:
             self.seconds.append(time.perf_counter() - self.started)
             self.started = None
-
-
-def nudge_random_block(workcell, rng) -> None:
-    """Push a random block 2-4 cm in a random direction; what stands on it goes along."""
-    names = workcell.block_names()
-    poses = {n: workcell.true_pose(n) for n in names}
-    for _ in range(20):
-        name = names[rng.integers(len(names))]
-        angle, distance = rng.uniform(0, 2 * np.pi), rng.uniform(*NUDGE_M)
-        shift = distance * np.array([np.cos(angle), np.sin(angle), 0.0])
-        x, y, z = poses[name].xyz
-        riding = [n for n, p in poses.items()
-                  if np.hypot(p.xyz[0] - x, p.xyz[1] - y) < 0.05 and p.xyz[2] >= z]
-        others = [p.xyz for n, p in poses.items() if n not in riding]
-        if all(np.hypot(x + shift[0] - o[0], y + shift[1] - o[1]) >= MIN_GAP_M for o in others):
-            for n in sorted(riding, key=lambda n: poses[n].xyz[2]):
-                workcell.place(n, Pose(xyz=tuple(np.add(poses[n].xyz, shift)),
-                                       quat_wxyz=poses[n].quat_wxyz))
-            return
 
 
 def fault_run(workcell, library, kind: str, rng) -> bool:

@@ -1,6 +1,7 @@
 """``iropro eval`` end to end: 6 runs of task 8 on 2 local Ray workers inside a network
 namespace with only loopback (Ray registers 127.0.0.1 and nothing else), the report
-files, resuming with the same --out, and the replay of one run ending as recorded."""
+files, resuming with the same --out (more runs asked for), and the replay of one run
+ending as recorded."""
 
 from __future__ import annotations
 
@@ -17,10 +18,10 @@ RUNS = 6
 PNG = b"\x89PNG"
 
 
-def eval_command(actions, out) -> list[str]:
+def eval_command(actions, out, runs=RUNS) -> list[str]:
     return loopback_command([
         sys.executable, "-m", "iropro_drake.cli", "eval", str(actions), "--tasks", "8",
-        "--runs", str(RUNS), "--seed", str(SEED), "--faults", "none", "--anywhere", "0.5",
+        "--runs", str(runs), "--seed", str(SEED), "--faults", "none", "--anywhere", "0.5",
         "--workers", "2",
         "--out", str(out), "--require-loopback", "--no-progress"])
 
@@ -29,13 +30,16 @@ def test_six_runs_on_two_loopback_workers_report_and_replay(study, tmp_path, cap
     _, library, _, _ = study
     actions, out = tmp_path / "actions.json", tmp_path / "eval"
     actions.write_text(library.to_json())
-    done = subprocess.run(eval_command(actions, out), capture_output=True, text=True,
-                          timeout=1500)
-    assert done.returncode == 0, done.stderr[-3000:]
+    # Four runs first, then the same --out asked for six: the four are kept, two more run.
+    for runs in (RUNS - 2, RUNS):
+        done = subprocess.run(eval_command(actions, out, runs), capture_output=True,
+                              text=True, timeout=1200)
+        assert done.returncode == 0, done.stderr[-3000:]
 
     report = json.loads((out / "report.json").read_text())
     assert report["ray"]["nodes"] == ["127.0.0.1"]
-    assert report["ray"]["workers"] == 2 and report["ray"]["runs_this_time"] == RUNS
+    assert report["ray"]["workers"] == 2 and report["ray"]["runs_this_time"] == 2
+    assert report["resumed_runs"] == RUNS - 2
     assert report["runs"] == RUNS and sum(report["by_kind"].values()) == RUNS
     assert "error" not in report["by_kind"], (out / "runs.jsonl").read_text()
     low, high = report["ci95"]
@@ -50,11 +54,6 @@ def test_six_runs_on_two_loopback_workers_report_and_replay(study, tmp_path, cap
         if "image" in record:
             assert (out / f"worst-{run}.png").read_bytes().startswith(PNG)
 
-    # The same --out again: every run is already there, nothing runs twice.
-    again = subprocess.run(eval_command(actions, out), capture_output=True, text=True,
-                           timeout=600)
-    assert again.returncode == 0, again.stderr[-3000:]
-    assert json.loads((out / "report.json").read_text())["resumed_runs"] == RUNS
     assert len((out / "runs.jsonl").read_text().splitlines()) == RUNS
 
     # Replay the run with the longest plan (most to go wrong), in this process.

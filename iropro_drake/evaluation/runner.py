@@ -20,6 +20,7 @@ from iropro_drake.positions import marked_positions
 from iropro_drake.world import Pose
 
 NUDGE_M = (0.02, 0.04)
+NUDGE_GAP_M = 0.09  # a nudged block keeps this far (centre to centre) from the others
 LIFT_M = 0.05  # a carried block is this far above where it stood: the target moves now
 LIFT_WAIT_S = 8.0
 RUN_TIMEOUT_S = 300.0  # simulated seconds an execution may take
@@ -108,7 +109,7 @@ def nudge_random_block(workcell, rng: np.random.Generator) -> int:
         riding = [n for n, p in poses.items()
                   if np.hypot(p.xyz[0] - x, p.xyz[1] - y) < 0.05 and p.xyz[2] >= z]
         others = [p.xyz for n, p in poses.items() if n not in riding]
-        if all(np.hypot(x + shift[0] - o[0], y + shift[1] - o[1]) >= 0.09 for o in others):
+        if all(np.hypot(x + shift[0] - o[0], y + shift[1] - o[1]) >= NUDGE_GAP_M for o in others):
             for n in sorted(riding, key=lambda n: poses[n].xyz[2]):
                 workcell.place(n, Pose(xyz=tuple(np.add(poses[n].xyz, shift)),
                                        quat_wxyz=poses[n].quat_wxyz))
