@@ -112,7 +112,7 @@ def draw_heat_map(records: Sequence[Mapping], task: str, path: Path) -> None:
         ax.set_xlabel("y (m)")
     axes[0].set_ylabel("x (m)")
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=90, bbox_inches="tight")
     plt.close(fig)
 
 

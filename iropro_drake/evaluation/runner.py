@@ -142,7 +142,10 @@ def run_once(workcell, library, spec: RunSpec, task, out: Path | None) -> dict:
     from iropro_drake.workcell.execution import goals_met, parse_goals
 
     started = time.perf_counter()
-    sim_start = workcell.time
+    # Every run starts at simulated time 0: the plant's discrete steps and the
+    # perception's samples then fall at the same instants of the run, whatever ran before
+    # on this worker (a run is then the same on any worker and in a replay).
+    workcell.simulator.get_mutable_context().SetTime(0.0)
     workcell.reset(task.scene)
     place_table(workcell, spec, task.stacks)
     goals = tuple(task.goal_texts)
@@ -160,7 +163,7 @@ def run_once(workcell, library, spec: RunSpec, task, out: Path | None) -> dict:
     record = {**spec.as_dict(), "kind": str(kind), "status": status,
               "reason": None if kind is RunKind.GOAL_SEEN else reason,
               "plan": [s.to_pddl() for s in result.steps], "replans": replans,
-              "fault_acts": fault_acts, "sim_seconds": round(workcell.time - sim_start, 2),
+              "fault_acts": fault_acts, "sim_seconds": round(workcell.time, 2),
               "wall_seconds": round(time.perf_counter() - started, 3),
               "seen": _boxes_in_image(workcell, world)}
     if out is not None and kind is not RunKind.GOAL_SEEN:
