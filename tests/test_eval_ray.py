@@ -9,6 +9,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from iropro_drake.cli import main
 from iropro_drake.evaluation.loopback import loopback_command
 from iropro_drake.evaluation.tables import run_seed
@@ -26,6 +28,8 @@ def eval_command(actions, out, runs=RUNS) -> list[str]:
         "--out", str(out), "--require-loopback", "--no-progress"])
 
 
+# The study (the actions it taught) comes first when no earlier test made it.
+@pytest.mark.timeout(1800)
 def test_six_runs_on_two_loopback_workers_report_and_replay(study, tmp_path, capsys):
     _, library, _, _ = study
     actions, out = tmp_path / "actions.json", tmp_path / "eval"
