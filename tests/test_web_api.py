@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import base64
 import json
+import re
 import signal
 import threading
 import time
@@ -21,13 +22,14 @@ from iropro_drake.web.store import Store
 # Right arm from home (0.6, -0.3, 0.95) to base1 on C (0.656, 0.25; top 0.82), then B.
 TO_C = [("y", 0.3), ("y", 0.25), ("x", 0.055), ("z", -0.1)]
 TO_B = [("z", 0.1), ("y", -0.25), ("x", 0.1), ("z", -0.1)]
+BASE_URL = "http://127.0.0.1:8000"  # the server answers only to its own names
 
 
 @pytest.fixture(scope="module")
 def client(tmp_path_factory):
     store = Store(tmp_path_factory.mktemp("web"))
     app = create_app(lambda: SymbolicWorkcell("task1"), store, rate=4.0)
-    with TestClient(app) as c:
+    with TestClient(app, base_url=BASE_URL) as c:
         yield c
     store.close()
 
@@ -92,12 +94,10 @@ def test_foreign_origin_is_refused_and_own_origin_allowed(client):
     )
     error(refused, 403, "origin")
     assert "evil" not in [d["title"] for d in ok(client.get("/api/domains"))]
-    own = client.post(
-        "/api/domains", json={"title": "Own origin"}, headers={"Origin": "http://testserver"}
-    )
+    own = client.post("/api/domains", json={"title": "Own origin"}, headers={"Origin": BASE_URL})
     assert own.status_code == 201
-    # reading is allowed from anywhere (nothing changes)
-    assert client.get("/api/domains", headers={"Origin": "http://evil.example"}).status_code == 200
+    # another site's page cannot read either (its fetch sends its Origin)
+    assert client.get("/api/domains", headers={"Origin": "http://evil.example"}).status_code == 403
 
 
 # ------------------------------------------------------------------------- actions
@@ -113,7 +113,7 @@ def test_teach_by_demonstration_gives_the_move_with_its_conditions(client, domai
     assert [a["signature"] for a in listed] == ["move(BASE, POSITION, POSITION)"]
     error(
         client.post("/api/demo/finish", json={"domain_id": domain["id"], "name": "move"}),
-        422,
+        409,
         "already an action",
     )
 
@@ -220,8 +220,11 @@ def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
     assert [s["kind"] for s in back["steps"]][:2] == ["keyframe", "gripper"]
     roles = {a["label"]: a["value"] for a in back["anchors"]}  # landmark -> program role
     assert {"base1", "position B", "position C"} <= set(roles)
-    anchored = ok(client.post(
-        f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": roles["position C"]}))
+    anchored = ok(
+        client.post(
+            f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": roles["position C"]}
+        )
+    )
     assert anchored["steps"][2] == {
         "kind": "keyframe",
         "text": "move relative to position C",
@@ -321,7 +324,7 @@ def test_plan_execute_and_the_goal_is_seen(client, domain):
         "move BASE base1 from position B onto position C, with the suction gripper"
     )
     execution = ok(client.post(f"/api/plans/{planned['id']}/execute"), 202)
-    error(client.post(f"/api/plans/{planned['id']}/execute"), 422, "already executing")
+    error(client.post(f"/api/plans/{planned['id']}/execute"), 409, "already executing")
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         record = ok(client.get(f"/api/executions/{execution['id']}"))
@@ -332,17 +335,25 @@ def test_plan_execute_and_the_goal_is_seen(client, domain):
     kinds = [e["kind"] for e in record["events"]]
     assert kinds[:1] == ["execution_started"] and "step_verified" in kinds
     assert kinds[-1] == "execution_done"
+    execution = ok(client.get("/api/snapshot"))["execution"]  # as the server tracked it
+    assert execution["steps"] == ["(move base1 posb posc)"] and execution["ok"] is True
+    assert execution["status"] == {"1": "verified"} and execution["running"] is False
     checked = ok(client.post(f"{url}/check"))
     assert checked["reached"] is True
 
 
-def test_an_unsolvable_problem_is_a_4xx_with_hints_and_is_recorded(client, domain):
+def test_an_unsolvable_problem_is_an_answer_with_hints_and_is_recorded(client, domain):
+    """ "No plan" is the planner's answer (200, plan.ok false), not a client error; its
+    reason is said once (no hint repeats it), in plain words (no landmark ids)."""
     teach(client, domain["id"])
     url, _ = problem_with_goals(client, domain, ["(on base1 posa)", "(on base1 posc)"])
-    body = error(client.post(f"{url}/plan"), 422, "no plan")
-    assert body["hints"], body
+    plan = ok(client.post(f"{url}/plan"))["plan"]
+    assert plan["ok"] is False and plan["reason"], plan
+    assert plan["reason"] not in [h["message"] for h in plan["hints"]]
+    for text in [plan["reason"], *(h["message"] for h in plan["hints"])]:
+        assert not re.search(r"\b(posa|posc|base1)\b", text), text
     stored = ok(client.get(url))["plan"]
-    assert stored["ok"] is False and stored["hints"]
+    assert stored["ok"] is False and stored["reason"] == plan["reason"]
     review = ok(client.get(f"/api/domains/{domain['id']}/review"))
     assert review["hints"] and review["actions"][0]["signature"].startswith("move(")
     error(client.post(f"/api/plans/{stored['id']}/execute"), 422, "no steps")
@@ -352,9 +363,10 @@ def test_the_review_gives_the_plan_menus_explanation(client, domain):
     """One explanation (planning.hints.explain): the review repeats the plan menu's."""
     teach(client, domain["id"])
     url, _ = problem_with_goals(client, domain, ["(on base1 posa)", "(on base1 posc)"])
-    body = error(client.post(f"{url}/plan"), 422, "no plan")
+    plan = ok(client.post(f"{url}/plan"))["plan"]  # "no plan" is an answer (issue 18)
+    said = [plan["reason"], *(h["message"] for h in plan["hints"])]  # the reason said once
     review = ok(client.get(f"/api/domains/{domain['id']}/review"))
-    assert [h["message"] for h in review["hints"]] == [h["message"] for h in body["hints"]]
+    assert sorted(h["message"] for h in review["hints"]) == sorted(said)
     assert all({"edits", "group"} <= set(h) for h in review["hints"])
 
 

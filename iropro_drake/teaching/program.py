@@ -250,3 +250,4 @@ class Program(BaseModel):
 
     def _with_steps(self, steps: tuple) -> Program:
         return Program(name=self.name, arm=self.arm, roles=self.roles, steps=steps)
+

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from fastapi import APIRouter, Response, status
-from fastapi.responses import JSONResponse
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning import edits
+from iropro_drake.planning.model import ModelError
 from iropro_drake.web import actions as docs
 from iropro_drake.web import views
 from iropro_drake.web.deps import SimDep, StoreDep
@@ -37,11 +37,23 @@ def list_problems(domain_id: Id, store: StoreDep):
     "/domains/{domain_id}/problems", response_model=ProblemOut, status_code=status.HTTP_201_CREATED
 )
 def create_problem(domain_id: Id, body: ProblemIn, store: StoreDep):
-    store.domain(domain_id)
-    for goal in body.goals:
-        docs.parse_goal(goal)
+    domain, _ = views.domain_of(store, domain_id)
+    check_goal_predicates(domain, list(body.goals))
     row = store.create_problem(domain_id, body.name, EMPTY_WORLD, list(body.goals))
     return _out(store, row["id"])
+
+
+def check_goal_predicates(domain, goals: list[str]) -> None:
+    """Goals before the table is detected: known predicates with their arity (the
+    objects are checked once they are seen)."""
+    for text in goals:
+        atom = docs.parse_goal(text).atom
+        try:
+            arity = domain.predicate(atom.predicate).arity
+        except ModelError as error:
+            raise UserInputError(f"goals: {error}") from None
+        if len(atom.args) != arity:
+            raise UserInputError(f"goals: {atom.predicate} takes {arity} argument(s): {text}")
 
 
 @router.get("/problems/{problem_id}", response_model=ProblemOut)
@@ -135,22 +147,20 @@ async def plan(problem_id: Id, store: StoreDep, sim: SimDep):
         raise UserInputError("initial state: detect the table first")
     docs.check_goals(domain, world, row["goals"])
     result = await sim.plan(library, list(row["goals"]), world)
+    reason = views.plain(str(result.get("reason", "")))
     hints = [views.hint_link(h, {r.name: r.id for r in rows}) for h in why(domain, row, result)]
+    # one sentence once: the reason is the headline, a hint that only repeats it goes
+    hints = [{**h, "message": views.plain(h["message"])} for h in hints]
+    hints = [h for h in hints if h["message"] != reason]
     store.add_plan(
         problem_id,
         ok=bool(result["ok"]),
         steps=list(result.get("steps", [])),
         seconds=float(result.get("seconds", 0.0)),
-        reason=str(result.get("reason", "")),
+        reason=reason,
         hints=hints,
     )
-    out = _out(store, problem_id)
-    if not result["ok"]:
-        message = f"no plan: {result.get('reason') or 'the goal cannot be reached'}"
-        return JSONResponse(
-            status_code=422, content={"detail": message, "hints": hints, "problem": out}
-        )
-    return out
+    return _out(store, problem_id)  # "no plan" is an answer (plan.ok false), not an error
 
 
 def why(domain, row: dict, result: dict) -> list[dict]:
