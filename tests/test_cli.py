@@ -8,7 +8,7 @@ import pytest
 from iropro_drake.cli import build_parser, main
 
 SUBCOMMANDS = {"run", "simulate", "snapshot", "perceive", "plan", "validate", "explain",
-               "teach", "replay", "solve", "study", "gui"}
+               "teach", "replay", "solve", "study", "gui", "eval"}
 
 
 def test_every_area_registers_its_subcommands():
@@ -37,3 +37,13 @@ def test_console_script_help_runs_without_drake_import():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "False"
+
+
+def test_eval_refuses_bad_input_in_one_line(tmp_path, capsys):
+    actions = tmp_path / "actions.json"
+    actions.write_text('{"actions": []}')
+    assert main(["eval", str(tmp_path / "none.json")]) == 2
+    assert main(["eval", str(actions), "--faults", "nudge,wobble"]) == 2
+    assert main(["eval", "--replay", str(tmp_path), "run00000"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 3 and "--faults: wobble" in lines[1] and "--replay" in lines[2]

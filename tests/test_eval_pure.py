@@ -77,6 +77,14 @@ def test_outcome_kinds(planned, status, reason, seen, kind):
     assert classify(planned=planned, status=status, reason=reason, goal_seen=seen) is kind
 
 
+def test_the_typed_failure_kind_says_out_of_reach_whatever_the_words():
+    from iropro_drake.workcell.states import FailureKind
+
+    kind = classify(planned=True, status="failed", reason="no motion found", goal_seen=False,
+                    failure=str(FailureKind.UNREACHABLE))
+    assert kind is RunKind.OUT_OF_REACH
+
+
 def test_wilson_interval_matches_the_textbook_and_stays_in_0_1():
     low, high = wilson_interval(8, 10)
     assert low == pytest.approx(0.4902, abs=1e-3) and high == pytest.approx(0.9433, abs=1e-3)

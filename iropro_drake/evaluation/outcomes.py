@@ -6,6 +6,8 @@ import json
 from enum import StrEnum
 from pathlib import Path
 
+from iropro_drake.workcell.states import FailureKind
+
 RUNS_FILE = "runs.jsonl"
 
 
@@ -21,11 +23,12 @@ REACH_WORDS = ("cannot reach", "out of reach", "no IK solution")
 
 
 def classify(*, planned: bool, status: str | None, reason: str | None,
-             goal_seen: bool) -> RunKind:
-    """The kind of a run from the plan's verdict and the execution's ``Outcome.status``
-    (``done failed stopped``) and reason; the one place that reads those words."""
+             goal_seen: bool, failure: str | None = None) -> RunKind:
+    """The kind of a run from the plan's verdict, the execution's status (``done failed
+    stopped``) and typed failure kind, and the reason's words (a refusal says whether an
+    arm's reach was what lacked only in words); the one place that reads them."""
     words = reason or ""
-    out_of_reach = any(w in words for w in REACH_WORDS)
+    out_of_reach = failure == FailureKind.UNREACHABLE or any(w in words for w in REACH_WORDS)
     if not planned:
         return RunKind.OUT_OF_REACH if out_of_reach else RunKind.UNSOLVABLE
     if status == "done" and goal_seen:

@@ -17,6 +17,7 @@ import numpy as np
 from iropro_drake.evaluation.outcomes import RunKind, classify
 from iropro_drake.evaluation.tables import MIN_GAP_M, RunSpec
 from iropro_drake.positions import marked_positions
+from iropro_drake.workcell.states import FailureKind, OutcomeStatus
 from iropro_drake.world import Pose
 
 NUDGE_M = (0.02, 0.04)
@@ -118,7 +119,7 @@ def nudge_random_block(workcell, rng: np.random.Generator) -> int:
 
 
 def execute_with_fault(workcell, library, plan, goals, fault: Fault):
-    """Carry the plan out with the fault acting; the supervisor's final state."""
+    """Carry the plan out with the fault acting; (mode, reason, failure kind) at the end."""
     workcell.subscribe(fault.on_event)
     try:
         workcell.start_execution(library, plan, goals)
@@ -129,9 +130,12 @@ def execute_with_fault(workcell, library, plan, goals, fault: Fault):
             workcell.advance(0.1)
         if workcell.busy:
             workcell.stop()
-            return "failed", f"took longer than {RUN_TIMEOUT_S:.0f} s of simulated time"
+            return (str(OutcomeStatus.FAILED),
+                    f"took longer than {RUN_TIMEOUT_S:.0f} s of simulated time",
+                    str(FailureKind.TIMEOUT))
         state = workcell.state
-        return state.mode, state.reason
+        failure = None if state.failure is None else str(state.failure)
+        return str(state.mode), state.reason, failure
     finally:
         workcell.unsubscribe(fault.on_event)
 
@@ -150,17 +154,19 @@ def run_once(workcell, library, spec: RunSpec, task, out: Path | None) -> dict:
     place_table(workcell, spec, task.stacks)
     goals = tuple(task.goal_texts)
     result = workcell.plan(library, goals)
-    status, reason, replans, fault_acts = None, result.reason, 0, 0
+    status, reason, failure, replans, fault_acts = None, result.reason, None, 0, 0
     if result.ok:
         fault = Fault(spec.fault, result.steps, np.random.default_rng([spec.seed, 1]))
-        status, reason = execute_with_fault(workcell, library, result.steps, goals, fault)
+        status, reason, failure = execute_with_fault(workcell, library, result.steps, goals,
+                                                     fault)
         replans, fault_acts = workcell.state.replans, fault.done
     world = workcell.perceive()
     goal_seen = goals_met(parse_goals(goals), world)
-    kind = classify(planned=result.ok, status=status, reason=reason, goal_seen=goal_seen)
+    kind = classify(planned=result.ok, status=status, reason=reason, goal_seen=goal_seen,
+                    failure=failure)
     if kind is RunKind.FAILED and status == "done":
         reason = "the plan ran, but the camera does not see the goal"
-    record = {**spec.as_dict(), "kind": str(kind), "status": status,
+    record = {**spec.as_dict(), "kind": str(kind), "status": status, "failure": failure,
               "reason": None if kind is RunKind.GOAL_SEEN else reason,
               "plan": [s.to_pddl() for s in result.steps], "replans": replans,
               "fault_acts": fault_acts, "sim_seconds": round(workcell.time, 2),
