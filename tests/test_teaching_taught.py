@@ -192,3 +192,16 @@ def test_a_library_over_a_stored_base_keeps_its_types_and_refuses_other_predicat
     hanoi = read_domain(PLANNERS_DIR / "hanoi" / "domain.pddl")
     with pytest.raises(UserInputError, match=r"perceives \(smaller is not one of them\)"):
         ActionLibrary.over(hanoi, ())
+
+
+def test_a_base_stored_before_the_hold_facts_is_still_read(taught):
+    """Domains saved before the grippers' hold facts lack only their declarations."""
+    partial = load_partial_domain()
+    old = dataclasses.replace(partial, predicates=tuple(
+        p for p in partial.predicates if not p.name.endswith("_can_hold")))
+    assert len(old.predicates) == len(partial.predicates) - 2
+    assert ActionLibrary.over(old, (taught,)).action("move").name == "move"
+    without_on = dataclasses.replace(partial, predicates=tuple(
+        p for p in partial.predicates if p.name != "on"))
+    with pytest.raises(UserInputError, match="not the ones the robot perceives"):
+        ActionLibrary.over(without_on, (taught,))

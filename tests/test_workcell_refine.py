@@ -71,7 +71,7 @@ def test_task_8_goal_shown_not_typed(workcell, taught_move):
     library = study_library(workcell, taught_move)
     task8 = study_tasks()[7]
     start = workcell.reset(task8.scene)
-    goals = _shown_goal(workcell, "task8_goal", all_on=False, quiet=True)
+    goals = _shown_goal(workcell, "house-goal", all_on=False, quiet=True)
     assert goals == ("(on cube1 base1)", "(on roof1 cube1)") == task8.goal_texts
     back = workcell.perceive()  # the table went back to the start
     assert on_relations(back) == on_relations(start)

@@ -12,6 +12,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from iropro_drake.station.kinematics import tool_down_pose
 from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.workcell.results import ReachError
+from iropro_drake.workcell.states import EventKind
 from iropro_drake.workcell.supervisor import MotionRequest
 
 C = (0.656, 0.25)
@@ -111,7 +112,8 @@ def test_stop_halts_within_half_a_second_and_resume_replans(workcell, study):
     assert np.max(np.abs(workcell.joint_positions("right") - q_stopped)) < 0.005
     outcome = workcell.resume(library, goals)
     assert outcome.ok, outcome.reason
-    assert outcome.events[0].kind == "planned"
+    # it starts with nothing to do and plans from what the camera sees
+    assert [e.kind for e in outcome.events][:2] == [EventKind.STARTED, EventKind.PLANNED]
 
 
 def test_a_replay_is_done_only_when_the_camera_sees_it(workcell, study):

@@ -9,6 +9,7 @@ from functools import cache
 from iropro_drake.errors import UserInputError
 from iropro_drake.knowledge import default_types
 from iropro_drake.paths import PLANNERS_DIR
+from iropro_drake.planning.hold import HOLD_PREDICATES
 from iropro_drake.planning.model import (
     PDDL_ROOT_TYPE,
     Domain,
@@ -21,7 +22,7 @@ from iropro_drake.planning.model import (
 )
 from iropro_drake.planning.pddl_write import write_domain
 from iropro_drake.planning.reach import REACH_PREDICATES
-from iropro_drake.vocabulary import ELEMENT_TYPE
+from iropro_drake.vocabulary import ELEMENT_TYPE, OBJECT_TYPE
 from iropro_drake.world import WorldState
 
 PARTIAL_DOMAIN_FILE = PLANNERS_DIR / "iropro-domain.pddl"
@@ -38,7 +39,8 @@ PARTIAL_DOMAIN_HEADER = """\
 ; The partial iRoPro domain: the types and predicates perception reports. Taught actions
 ; are added to it. The generic object type is written obj (PDDL's own root type is
 ; called object); users see it as OBJECT. reaches_left / reaches_right are worked out by
-; the robot (inverse kinematics) for each landmark; the system adds them to taught actions.
+; the robot (inverse kinematics) for each landmark, claw_can_hold / suction_can_hold from
+; the grippers' geometry and the block models; the system adds them to taught actions.
 ; Generated (python -m iropro_drake.planning.benchmarks): the types from
 ; iropro_drake/knowledge/types.yaml, the predicates from iropro_drake/planning/problems.py.
 """
@@ -46,7 +48,7 @@ PARTIAL_DOMAIN_HEADER = """\
 
 @cache
 def load_partial_domain() -> Domain:
-    """Types and the predicates clear, on, stackable, flat, thin and reach; no actions yet.
+    """Types and the predicates clear, on, stackable, flat, thin, reach and hold; no actions.
 
     The types are the world knowledge's ``domain_types`` under ``element``, itself under
     PDDL's ``object``; ``PARTIAL_DOMAIN_FILE`` is this domain written out."""
@@ -58,6 +60,10 @@ def load_partial_domain() -> Domain:
     predicates += [
         PredicateSignature(name, (TypedName("?e", ELEMENT_TYPE),))
         for name in REACH_PREDICATES.values()
+    ]
+    predicates += [
+        PredicateSignature(name, (TypedName("?o", OBJECT_TYPE),))
+        for name in HOLD_PREDICATES.values()
     ]
     return Domain("iropro", TypeHierarchy.of(parents), tuple(predicates))
 

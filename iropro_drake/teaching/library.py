@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from iropro_drake.errors import UserInputError, invalid
 from iropro_drake.planning import edits
+from iropro_drake.planning.hold import HOLD_PREDICATES
 from iropro_drake.planning.model import Domain, ModelError, TypedName
 from iropro_drake.planning.problems import load_partial_domain
 from iropro_drake.teaching.refine import Question, Refinement, refine
@@ -52,9 +53,11 @@ class ActionLibrary(BaseModel):
         stored or imported one); UserInputError when the base is not the partial iRoPro
         domain with added types (the robot perceives no other predicates)."""
         partial = load_partial_domain()
-        if set(base.predicates) != set(partial.predicates) or base.constants:
-            known = {p.name for p in partial.predicates}
-            theirs = sorted({p.name for p in base.predicates} - known)
+        # A base saved before the hold facts existed lacks their declarations only.
+        lacking = {p.name for p in set(partial.predicates) - set(base.predicates)}
+        other = set(base.predicates) - set(partial.predicates)
+        if other or not lacking <= set(HOLD_PREDICATES.values()) or base.constants:
+            theirs = sorted({p.name for p in other} - {p.name for p in partial.predicates})
             raise UserInputError(
                 f"domain {base.name}: its predicates are not the ones the robot perceives"
                 + (f" ({', '.join(theirs)} is not one of them)" if theirs else "")

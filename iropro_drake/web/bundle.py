@@ -75,8 +75,8 @@ def _document(text: str | None) -> BundleDocument:
 
 
 def _taught(action: Action, saved: BundleAction) -> TaughtAction:
-    """The taught action of ``action`` (its model is domain.pddl's) with the arm, program
-    and roles actions.json saved for it (none for a plain PDDL action)."""
+    """The taught action of ``action`` (its model is domain.pddl's) with the arm, program,
+    roles and demonstrations actions.json saved for it (none for a plain PDDL action)."""
     document = {
         "format": FORMAT,
         "name": action.name,
@@ -84,6 +84,8 @@ def _taught(action: Action, saved: BundleAction) -> TaughtAction:
         "model": ActionModel.of(action).model_dump(mode="json"),
         "program": saved.program,
         "roles": saved.roles if saved.program else {},
+        "demonstrations": saved.demonstrations,
+        "chosen": saved.chosen,
     }
     try:
         return TaughtAction.from_document(document)

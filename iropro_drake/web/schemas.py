@@ -53,6 +53,9 @@ class BundleAction(BaseModel):
     roles: dict[Annotated[str, Field(max_length=65)], Annotated[str, Field(max_length=64)]] = Field(
         default_factory=dict, max_length=32
     )
+    # each showing of the action (checked by the taught action's own model on import)
+    demonstrations: list[dict[str, Any]] = Field(default_factory=list, max_length=16)
+    chosen: int = Field(0, ge=0)
 
 
 class BundleProblem(BaseModel):
