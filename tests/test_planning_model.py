@@ -54,15 +54,18 @@ def move_domain():
 
 def test_partial_domain_is_loaded_from_its_file(partial):
     assert sorted(p.name for p in partial.predicates) == [
+        "claw_can_hold",
         "clear",
         "flat",
         "on",
         "reaches_left",
         "reaches_right",
         "stackable",
+        "suction_can_hold",
         "thin",
     ]
     assert partial.predicate("reaches_left").params[0].type == "element"
+    assert partial.predicate("claw_can_hold").params[0].type == "obj"  # blocks, not positions
     assert partial.types.ancestors("base") == ("base", "obj", "element", "object")
     assert partial.types.ancestors("position") == ("position", "element", "object")
     assert partial.actions == ()
