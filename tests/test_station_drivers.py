@@ -157,7 +157,8 @@ def test_gravity_feedforward_holds_the_arm_still():
         if instance_name == "claw":
             u = np.zeros(plant.num_actuated_dofs(instance))
         else:
-            u = -d.arm_velocity_selector(plant, instance) @ tau_g
+            joints = scenario.robot.arm(instance_name.removesuffix("_arm")).joints
+            u = -d.arm_velocity_selector(plant, instance, joints) @ tau_g
             assert abs(u[1]) > 1.0  # the shoulder carries the arm
         plant.get_actuation_input_port(instance).FixValue(context, u)
     vdot = plant.EvalTimeDerivatives(context).get_generalized_velocity().CopyToVector()

@@ -1,8 +1,9 @@
 """What each gripper can hold, from its geometry and the block models (no Drake).
 
-The claw (models/baxter/claw.sdf) closes two pads from 0.0766 m to 0.035 m apart: it
-holds a block whose narrow side fits between the open pads with room to get around it
-and stops them before they meet. The suction cup (models/baxter/suction.sdf) seals only
+A claw (two fingers; the default geometry ``CLAW`` closes its pads from 0.0766 m to
+0.035 m apart, a robot's scenario may give its own) holds a block whose narrow side fits
+between the open pads with room to get around it and stops them before they meet. The
+suction cup seals only
 on a flat top (``blocks.TopFace``; a ridge has none) and pulls with at most
 ``SUCTION_MAX_FORCE``: it holds a block with a flat top it can lift. These are system
 knowledge, like reach: the planner gets them as facts, the user does not edit them.
@@ -11,10 +12,11 @@ knowledge, like reach: the planner gets them as facts, the user does not edit th
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 
 from iropro_drake.knowledge.blocks import BlockModel, block_model
 
-# Claw geometry (models/baxter/claw.sdf): opening between the pads = CLOSED + q_l + q_r.
+# Default claw geometry (the first robot's claw): opening between the pads = CLOSED + q_l + q_r.
 CLAW_CLOSED_OPENING = 0.035
 CLAW_FINGER_TRAVEL = 0.0208
 CLAW_FULL_OPENING = CLAW_CLOSED_OPENING + 2 * CLAW_FINGER_TRAVEL  # 0.0766
@@ -22,6 +24,23 @@ CLAW_HELD_GAP = 0.002  # pads stopped this far short of the command and of close
 CLAW_CLEARANCE = 0.003  # each side of a block between the open pads, to get around it
 SUCTION_MAX_FORCE = 12.0  # N, pulling the sealed surface into the cup
 GRAVITY = 9.81
+
+
+
+@dataclass(frozen=True)
+class ClawGeometry:
+    """A claw's pads: ``closed_opening`` apart when shut on nothing, each finger moving
+    0..``finger_travel`` (m), so the opening is closed + q_1 + q_2."""
+
+    closed_opening: float = CLAW_CLOSED_OPENING
+    finger_travel: float = CLAW_FINGER_TRAVEL
+
+    @property
+    def full_opening(self) -> float:
+        return self.closed_opening + 2 * self.finger_travel
+
+
+CLAW = ClawGeometry()
 
 GRIPPERS = ("claw", "suction")
 GRIPPER_WORDS = {"claw": "the claw", "suction": "the suction cup"}

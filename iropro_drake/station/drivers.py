@@ -17,14 +17,11 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from iropro_drake.knowledge.blocks import TopFace
 from iropro_drake.knowledge.grippers import (  # the claw's geometry and the cup's pull: one source
-    CLAW_CLOSED_OPENING,
-    CLAW_FINGER_TRAVEL,
+    CLAW,
     CLAW_HELD_GAP,
     SUCTION_MAX_FORCE,
+    ClawGeometry,
 )
-
-ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
-
 
 # Suction: the cup seals on a block's flat top (``blocks.TopFace``, read from the block's
 # collision shape; a ridge has none) if its face is within this band of it (m) when
@@ -49,23 +46,23 @@ def arm_is_relaxed(mode: float) -> bool:
     return round(float(mode)) == ArmMode.RELAXED
 
 
-def claw_finger_targets(opening: float) -> np.ndarray:
+def claw_finger_targets(opening: float, claw: ClawGeometry = CLAW) -> np.ndarray:
     """Finger joint targets (q_l, q_r) for a commanded opening between the pads (m)."""
-    q = np.clip((float(opening) - CLAW_CLOSED_OPENING) / 2, 0.0, CLAW_FINGER_TRAVEL)
+    q = np.clip((float(opening) - claw.closed_opening) / 2, 0.0, claw.finger_travel)
     return np.array([q, q])
 
 
-def claw_holds(command: float, opening: float) -> bool:
+def claw_holds(command: float, opening: float, claw: ClawGeometry = CLAW) -> bool:
     """The claw holds something: its pads stopped short of the commanded opening and are
     apart by more than when closed on nothing."""
-    stopped_at = max(float(command), CLAW_CLOSED_OPENING) + CLAW_HELD_GAP
+    stopped_at = max(float(command), claw.closed_opening) + CLAW_HELD_GAP
     return float(opening) > stopped_at
 
 
-def claw_opening(finger_state) -> tuple[float, float]:
+def claw_opening(finger_state, claw: ClawGeometry = CLAW) -> tuple[float, float]:
     """(opening m, opening rate m/s) from the fingers' state [q_l, q_r, v_l, v_r]."""
     x = np.asarray(finger_state, dtype=float)
-    return CLAW_CLOSED_OPENING + x[0] + x[1], x[2] + x[3]
+    return claw.closed_opening + x[0] + x[1], x[2] + x[3]
 
 
 @dataclass(frozen=True)
@@ -103,13 +100,12 @@ def suction_force(gap: float) -> float:
     return SUCTION_MAX_FORCE * min(1.0, 1.0 - gap / SUCTION_BREAK_GAP)
 
 
-def arm_velocity_selector(plant, arm_instance) -> np.ndarray:
-    """Matrix (7 x nv) picking an arm's entries, in actuator order, out of a plant-wide
-    generalized-force vector (used to feed gravity compensation to the arm's actuators)."""
-    selector = np.zeros((7, plant.num_velocities()))
-    for row, name in enumerate(ARM_JOINTS):
-        side = plant.GetModelInstanceName(arm_instance).removesuffix("_arm")
-        actuator = plant.GetJointActuatorByName(f"{side}_{name}_motor", arm_instance)
+def arm_velocity_selector(plant, arm_instance, joints) -> np.ndarray:
+    """Matrix (n x nv) picking an arm's n ``joints``' entries, in actuator order, out of a
+    plant-wide generalized-force vector (gravity compensation for the arm's actuators)."""
+    selector = np.zeros((len(joints), plant.num_velocities()))
+    for row, name in enumerate(joints):
+        actuator = plant.GetJointActuatorByName(f"{name}_motor", arm_instance)
         if actuator.input_start() - _first_input(plant, arm_instance) != row:
             raise ValueError(f"actuator {actuator.name()} is not number {row} of its arm")
         selector[row, actuator.joint().velocity_start()] = 1.0
@@ -128,36 +124,37 @@ class ArmDriver(LeafSystem):
     Gravity compensation is a separate C++ InverseDynamics system in the station.
 
     Input ports:
-      position (7): joint targets used in HOLD.
+      position (n): joint targets used in HOLD (n = ``joints``, 7 by default).
       mode (1): ``ArmMode`` value.
-      state_measured (14): the arm's [q; v].
+      state_measured (2n): the arm's [q; v].
     Output ports:
-      desired_state (14): to the plant's desired-state input of this arm.
+      desired_state (2n): to the plant's desired-state input of this arm.
     """
 
-    def __init__(self):
+    def __init__(self, joints: int = 7):
         super().__init__()
-        self._position = self.DeclareVectorInputPort("position", 7)
+        self._n = int(joints)
+        self._position = self.DeclareVectorInputPort("position", self._n)
         self._mode = self.DeclareVectorInputPort("mode", 1)
-        self._state = self.DeclareVectorInputPort("state_measured", 14)
-        self.DeclareVectorOutputPort("desired_state", 14, self._calc_desired_state)
+        self._state = self.DeclareVectorInputPort("state_measured", 2 * self._n)
+        self.DeclareVectorOutputPort("desired_state", 2 * self._n, self._calc_desired_state)
 
     def _calc_desired_state(self, context, output: BasicVector):
         # Per plant step: only the input that is needed is evaluated.
-        target = output.get_mutable_value()
+        target, n = output.get_mutable_value(), self._n
         if arm_is_relaxed(self._mode.Eval(context)[0]):
-            target[:7] = self._state.Eval(context)[:7]
+            target[:n] = self._state.Eval(context)[:n]
         else:
-            target[:7] = self._position.Eval(context)
-        target[7:] = 0.0
+            target[:n] = self._position.Eval(context)
+        target[n:] = 0.0
 
 
 class ClawDriver(LeafSystem):
-    """The claw: position command for both fingers; force limited by the actuators (20 N
-    each). The station couples the fingers (q_l = q_r), so both targets are the same.
+    """A claw: position command for both fingers; force limited by the actuators' effort.
+    Both targets are the same (the station may also couple the fingers, q_l = q_r).
 
     Input ports:
-      command (1): desired opening between the finger pads (m), 0.035-0.0766.
+      command (1): desired opening between the finger pads (m) in the claw's range.
       finger_state (4): the claw instance's state [q_l, q_r, v_l, v_r].
     Output ports:
       desired_state (4): to the plant's desired-state input of the claw.
@@ -165,8 +162,9 @@ class ClawDriver(LeafSystem):
       holding (1): 1.0 while the pads are stopped on something (``claw_holds``).
     """
 
-    def __init__(self):
+    def __init__(self, claw: ClawGeometry = CLAW):
         super().__init__()
+        self._claw = claw
         self._command = self.DeclareVectorInputPort("command", 1)
         self._finger_state = self.DeclareVectorInputPort("finger_state", 4)
         self.DeclareVectorOutputPort("desired_state", 4, self._calc_desired_state)
@@ -174,15 +172,16 @@ class ClawDriver(LeafSystem):
         self.DeclareVectorOutputPort("holding", 1, self._calc_holding)
 
     def _calc_desired_state(self, context, output: BasicVector):
-        q = claw_finger_targets(self._command.Eval(context)[0])
+        q = claw_finger_targets(self._command.Eval(context)[0], self._claw)
         output.SetFromVector(np.concatenate([q, np.zeros(2)]))
 
     def _calc_state_measured(self, context, output: BasicVector):
-        output.SetFromVector(claw_opening(self._finger_state.Eval(context)))
+        output.SetFromVector(claw_opening(self._finger_state.Eval(context), self._claw))
 
     def _calc_holding(self, context, output: BasicVector):
-        opening, _ = claw_opening(self._finger_state.Eval(context))
-        output.SetAtIndex(0, float(claw_holds(self._command.Eval(context)[0], opening)))
+        opening, _ = claw_opening(self._finger_state.Eval(context), self._claw)
+        output.SetAtIndex(0, float(claw_holds(self._command.Eval(context)[0], opening,
+                                              self._claw)))
 
 
 class SuctionDriver(LeafSystem):

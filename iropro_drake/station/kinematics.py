@@ -1,8 +1,9 @@
-"""Kinematics of one Baxter arm on a MultibodyPlant: FK, IK, Cartesian lines.
+"""Kinematics of one arm of the scenario's robot on a MultibodyPlant: FK, IK, lines.
 
-Works on any plant holding the joints ``<arm>_s0 .. <arm>_w2`` and the end-effector frame
-``<arm>_gripper`` (the station's plant does, and so does ``kinematics_plant``, the robot
-and table alone). The other joints stay at the values of this object's own context (see
+Works on any plant holding the arm's ``joints`` and its gripper's ``tool_frame`` (the
+station's plant does, and so does ``kinematics_plant``, the robot and table alone).
+Every robot's tool frame follows one convention: z out of the tool, a claw closing
+along y. The other joints stay at the values of this object's own context (see
 ``set_other_positions``). Used by keyframe teaching, the workcell and the physics tests.
 """
 
@@ -20,7 +21,6 @@ from pydrake.solvers import Solve
 from scipy.spatial.transform import Rotation, Slerp
 
 from iropro_drake.paths import PACKAGE_XML
-from iropro_drake.station.drivers import ARM_JOINTS
 from iropro_drake.station.scenario import table_top_z
 from iropro_drake.world import Pose
 
@@ -28,10 +28,6 @@ POSITION_TOLERANCE_M = 0.0002
 ORIENTATION_TOLERANCE_RAD = 0.002
 TIP_CLEARANCE_M = 0.003  # tool tip above the table surface
 HAND_CLEARANCE_M = 0.06  # wrist/hand origin above the table surface
-
-
-def joint_names(arm: str) -> list[str]:
-    return [f"{arm}_{s}" for s in ARM_JOINTS]
 
 
 def kinematics_plant(directives) -> MultibodyPlant:
@@ -61,11 +57,11 @@ def tool_down_pose(xyz, yaw: float) -> Pose:
     return Pose.from_matrix(X)
 
 
-def wrist_turned(q_arm: np.ndarray, angle: float) -> np.ndarray:
-    """An IK seed for the tool turned ``angle`` about its axis: mostly the last wrist
-    joint's turn, so that joint turned as much."""
+def wrist_turned(q_arm: np.ndarray, angle: float, wrist_joint: int = 6) -> np.ndarray:
+    """An IK seed for the tool turned ``angle`` about its axis: mostly the turn of the
+    joint along the tool's axis (the arm's ``wrist_joint``), so that joint turned as much."""
     q = np.asarray(q_arm, dtype=float).copy()
-    q[6] += angle
+    q[wrist_joint] += angle
     return q
 
 
@@ -84,21 +80,24 @@ class IkSolution:
 
 
 class ArmKinematics:
-    """FK / IK for ``arm`` ("left" or "right") keeping the tool above ``table_top_z``."""
+    """FK / IK for one arm (a scenario ``Arm``, its gripper's ``tool_frame``) keeping the
+    tool above ``table_top_z``."""
 
-    def __init__(self, plant: MultibodyPlant, arm: str, *, table_top_z: float):
+    def __init__(self, plant: MultibodyPlant, arm, *, tool_frame: str, table_top_z: float):
         self.plant = plant
-        self.arm = arm
+        self.arm = arm.name
+        self.gripper = arm.gripper
+        self.wrist_joint = arm.wrist_joint
         self.table_top_z = float(table_top_z)
-        joints = [plant.GetJointByName(n) for n in joint_names(arm)]
+        joints = [plant.GetJointByName(n) for n in arm.joints]
         self.q_indices = np.array([j.position_start() for j in joints])
         self._other_indices = np.setdiff1d(np.arange(plant.num_positions()), self.q_indices)
         self.v_indices = np.array([j.velocity_start() for j in joints])
         self.lower = np.array([j.position_lower_limits()[0] for j in joints])
         self.upper = np.array([j.position_upper_limits()[0] for j in joints])
         self.velocity_limit = np.array([j.velocity_upper_limits()[0] for j in joints])
-        self.frame_G = plant.GetFrameByName(f"{arm}_gripper")
-        self.frame_hand = plant.GetFrameByName(f"{arm}_hand")
+        self.frame_G = plant.GetFrameByName(tool_frame)
+        self.frame_hand = plant.GetFrameByName(arm.hand_frame)
         self._context = plant.CreateDefaultContext()
         self._q_full = plant.GetPositions(self._context).copy()
 
@@ -154,7 +153,7 @@ class ArmKinematics:
             prog.AddBoundingBoxConstraint(self._q_full[others], self._q_full[others], q[others])
         seed = np.clip(np.asarray(seed, dtype=float), self.lower, self.upper)
         near = seed if stay_near is None else np.asarray(stay_near, dtype=float)
-        prog.AddQuadraticErrorCost(0.01 * np.eye(7), near, q[self.q_indices])
+        prog.AddQuadraticErrorCost(0.01 * np.eye(len(self.q_indices)), near, q[self.q_indices])
         prog.SetInitialGuess(q, self._full(seed))
         result = Solve(prog)
         seconds = time.perf_counter() - started
@@ -195,13 +194,18 @@ def _interpolate(X0: np.ndarray, X1: np.ndarray, fraction: float) -> np.ndarray:
 
 def arm_kinematics_for(scenario, arm: str, plant: MultibodyPlant | None = None):
     """ArmKinematics for a station ``Scenario`` (its own plant unless one is given)."""
+    robot = scenario.robot
+    spec = robot.arm(arm)
     plant = plant or kinematics_plant(scenario.directives)
-    kinematics = ArmKinematics(plant, arm, table_top_z=table_top_z(scenario))
-    other = "right" if arm == "left" else "left"
-    q_other = scenario.initial_arm_positions.get(other)
-    if q_other is not None:
+    kinematics = ArmKinematics(plant, spec, tool_frame=robot.gripper(spec.gripper).tool_frame,
+                               table_top_z=table_top_z(scenario))
+    others = [a for a in robot.arms if a.name != arm]
+    if others:  # the other arms stand at their initial poses
         q_full = plant.GetPositions(plant.CreateDefaultContext())
-        other_indices = [plant.GetJointByName(n).position_start() for n in joint_names(other)]
-        q_full[other_indices] = q_other
+        for other in others:
+            q_other = scenario.initial_arm_positions.get(other.name)
+            if q_other is not None:
+                indices = [plant.GetJointByName(n).position_start() for n in other.joints]
+                q_full[indices] = q_other
         kinematics.set_other_positions(q_full)
     return kinematics

@@ -35,9 +35,11 @@ from pydrake.visualization import VisualizationConfig
 from iropro_drake.errors import UserInputError
 from iropro_drake.knowledge.blocks import block_dims, block_types, box_overlap
 from iropro_drake.paths import DIAGRAMS_DIR, MODELS_DIR
-from iropro_drake.world import BASE_HEIGHT_M, Intrinsics, Landmark, Pose
+from iropro_drake.world import Intrinsics, Landmark, Pose
 
 STATION_DEFAULTS = DIAGRAMS_DIR / "_station.yaml"
+ROBOT_FILE = "robot.yaml"  # diagrams/<robot>/robot.yaml
+DEFAULT_ROBOT = "baxter"
 TABLE_TOP_FRAME = "table::table_top"
 
 # Two objects overlap when their boxes interpenetrate deeper than this (m); touching
@@ -79,27 +81,112 @@ class SceneObject:
 
 
 @dataclass
+class Gripper:
+    """One end effector. ``name`` is its kind, the word taught actions and the planner's
+    facts use: ``claw`` (two prismatic fingers, friction grasp) or ``suction``. ``model``
+    is its model instance, ``tool_frame`` the frame at the tool tip (z out of the tool;
+    a claw closes along its y). A claw's opening between its pads is
+    ``closed_opening + q_1 + q_2`` over ``finger_joints``, each travelling
+    0..``finger_travel`` (m); ``coupled`` fingers move as one (q_1 = q_2)."""
+
+    name: str = ""
+    model: str = ""
+    tool_frame: str = ""
+    finger_joints: list[str] = field(default_factory=list)
+    closed_opening: float = 0.0
+    finger_travel: float = 0.0
+    coupled: bool = True
+    finger_kp: float = 2000.0
+    finger_kd: float = 20.0
+
+
+@dataclass
+class Arm:
+    """One arm: its ``name`` (ports ``<name>_arm.*``, scenario poses keyed by it), its
+    model instance, its 7 joints from the base out (actuators ``<joint>_motor``), PD gains
+    per joint, the gripper it carries (a ``Gripper.name``), the hand frame kept clear of
+    the table by IK, the joint that turns the tool about its axis (IK seeds for wrist
+    turns), and ``words`` for the user ("the left arm")."""
+
+    name: str = ""
+    model: str = ""
+    joints: list[str] = field(default_factory=list)
+    kp: list[float] = field(default_factory=list)
+    kd: list[float] = field(default_factory=list)
+    gripper: str = ""
+    hand_frame: str = ""
+    wrist_joint: int = 6
+    words: str = ""
+
+
+@dataclass
+class Robot:
+    """The robot of a scenario (``diagrams/<robot>/robot.yaml``): its name for the user,
+    the frame keyframes call the torso (``base_frame``, welded to the world), its arms and
+    its grippers."""
+
+    name: str = ""
+    base_frame: str = ""
+    arms: list[Arm] = field(default_factory=list)
+    grippers: list[Gripper] = field(default_factory=list)
+
+    def arm(self, name: str) -> Arm:
+        for arm in self.arms:
+            if arm.name == name:
+                return arm
+        known = ", ".join(a.name for a in self.arms)
+        raise UserInputError(f"arm: {name!r} is not an arm of {self.name} (arms: {known})")
+
+    def gripper(self, name: str) -> Gripper:
+        for gripper in self.grippers:
+            if gripper.name == name:
+                return gripper
+        raise UserInputError(f"gripper: {name!r} is not a gripper of {self.name}")
+
+    def arm_names(self) -> tuple[str, ...]:
+        return tuple(a.name for a in self.arms)
+
+    def gripper_of_arm(self) -> dict[str, str]:
+        return {a.name: a.gripper for a in self.arms}
+
+
+@dataclass
 class Scenario:
     """Everything needed to build the station for one scene (see module docstring)."""
 
     description: str = ""
+    robot: Robot = field(default_factory=Robot)
     simulation_duration: float = 5.0
     plant_config: MultibodyPlantConfig = field(default_factory=MultibodyPlantConfig)
     directives: list[ModelDirective] = field(default_factory=list)
     camera: CameraConfig = field(default_factory=CameraConfig)
     positions: list[Position] = field(default_factory=list)
     objects: list[SceneObject] = field(default_factory=list)
-    # Joint positions (s0 s1 e0 e1 w0 w1 w2) at the start, per arm "left"/"right".
+    # Joint positions (the arm's ``joints``) at the start, per arm name.
     initial_arm_positions: dict[str, list[float]] = field(default_factory=dict)
     # Joint positions where an arm waits out of the head camera's view between steps.
     clear_view_arm_positions: dict[str, list[float]] = field(default_factory=dict)
-    # Initial claw opening between the finger pads (m).
+    # Initial opening between a claw's finger pads (m).
     initial_claw_opening: float = 0.07
     visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
 
 
-def load_scenario(path: str | Path):
-    """Loads a scene file on top of ``diagrams/_station.yaml``; returns a ``Scenario``.
+def robots() -> tuple[str, ...]:
+    """The robots a scene can be loaded with: folders ``diagrams/<robot>/robot.yaml``."""
+    return tuple(sorted(p.parent.name for p in DIAGRAMS_DIR.glob(f"*/{ROBOT_FILE}")))
+
+
+def robot_file(robot: str) -> Path:
+    """``diagrams/<robot>/robot.yaml``; UserInputError naming the robots there are."""
+    if robot not in robots():
+        raise UserInputError(f"robot: {robot!r} is unknown (robots: {', '.join(robots())})")
+    return DIAGRAMS_DIR / robot / ROBOT_FILE
+
+
+def load_scenario(path: str | Path, robot: str = DEFAULT_ROBOT):
+    """Loads a scene file on top of ``diagrams/<robot>/robot.yaml`` (the robot, its
+    camera and poses, the table) on top of ``diagrams/_station.yaml`` (positions and
+    simulation settings every robot shares); returns a ``Scenario``.
 
     Raises UserInputError (naming the file and field) for a missing file, malformed YAML,
     an unknown field, an unknown object type or model file, a bad value, or an
@@ -108,7 +195,7 @@ def load_scenario(path: str | Path):
     path = Path(path)
     if not path.is_file():
         raise UserInputError(f"{path}: no such scene file")
-    defaults = _load_yaml(STATION_DEFAULTS, None)
+    defaults = _load_yaml(robot_file(robot), _load_yaml(STATION_DEFAULTS, None))
     scenario = _load_yaml(path, defaults)
     _validate(scenario, path)
     return scenario
@@ -196,11 +283,13 @@ def _validate(scenario, path: Path) -> None:
     for i, pos in enumerate(scenario.positions):
         if len(pos.xy) != 2 or not all(np.isfinite(pos.xy)):
             raise UserInputError(f"{path}: positions[{i}].xy: need two finite numbers")
+    arms = {arm.name: len(arm.joints) for arm in scenario.robot.arms}
     for name in ("initial_arm_positions", "clear_view_arm_positions"):
-        for side, q in getattr(scenario, name).items():
-            if side not in ("left", "right") or len(q) != 7:
+        for arm, q in getattr(scenario, name).items():
+            if len(q) != arms.get(arm, -1):
                 raise UserInputError(
-                    f"{path}: {name}.{side}: need 'left'/'right' with 7 values"
+                    f"{path}: {name}.{arm}: need an arm of the robot "
+                    f"({', '.join(arms)}) with one value per joint"
                 )
     for i, directive in enumerate(scenario.directives):
         model = directive.add_model
@@ -361,15 +450,29 @@ def camera_intrinsics(scenario) -> Intrinsics:
     return Intrinsics(c.width, c.height, c.focal_x(), c.focal_y(), float(cx), float(cy))
 
 
+def welded_pose(scenario, frame: str) -> np.ndarray:
+    """X_WF (4x4) of a frame welded to the world by the scenario's ``add_weld``s (directly
+    or through other welds); UserInputError if it is not."""
+    X_WF = np.eye(4)
+    while frame != "world":
+        welds = [d.add_weld for d in scenario.directives
+                 if d.add_weld is not None and d.add_weld.child == frame]
+        if len(welds) != 1:
+            raise UserInputError(f"{frame}: not welded to the world by the directives")
+        X_WF = welds[0].X_PC.GetDeterministicValue().GetAsMatrix4() @ X_WF
+        frame = welds[0].parent
+    return X_WF
+
+
+def robot_base_pose(scenario) -> np.ndarray:
+    """X_WB (4x4) of the robot's base frame (the torso anchor of keyframes)."""
+    return welded_pose(scenario, scenario.robot.base_frame)
+
+
 def camera_pose(scenario) -> np.ndarray:
-    """X_WC (4x4) of the head camera's colour/depth frame (both share one pose here)."""
+    """X_WC (4x4) of the camera's colour/depth frame (both share one pose here)."""
     X_PB = scenario.camera.X_PB
-    parent = X_PB.base_frame or "world"
-    X_WP = np.eye(4)
-    if parent == "baxter::base":
-        X_WP[2, 3] = BASE_HEIGHT_M
-    elif parent != "world":
-        raise UserInputError(f"camera.X_PB.base_frame: {parent!r} (use world or baxter::base)")
+    X_WP = welded_pose(scenario, X_PB.base_frame or "world")
     return (
         X_WP
         @ X_PB.GetDeterministicValue().GetAsMatrix4()

@@ -1,22 +1,24 @@
-"""The station: Baxter at the table as one Drake diagram (``make_station``).
+"""The station: the scenario's robot at the table as one Drake diagram (``make_station``).
 
-Exported ports (names are the contract; look them up by name):
+The robot (its arms, grippers and camera) is the scenario's ``robot`` section
+(``diagrams/<robot>/robot.yaml``); nothing here names one. Exported ports (names are the
+contract; look them up by name), ``<arm>`` for each arm's name:
 
 Inputs
-  ``left_arm.position``, ``right_arm.position`` (7)  joint targets s0..w2 used in HOLD.
-  ``left_arm.mode``, ``right_arm.mode`` (1)  ``float(ArmMode.HOLD)`` (0) or
-      ``float(ArmMode.RELAXED)`` (1); RELAXED = gravity compensation + damping only.
-  ``claw.command`` (1)  desired opening between the claw's pads (m, 0.035-0.0766);
-      the fingers squeeze with at most 20 N each, so command 0.0 to grasp firmly. They
-      are coupled (q_l = q_r, as Baxter's gripper): an object is centred between them.
-  ``suction.command`` (1)  > 0.5 = vacuum on.
+  ``<arm>_arm.position`` (n)  joint targets (the arm's ``joints``) used in HOLD.
+  ``<arm>_arm.mode`` (1)  ``float(ArmMode.HOLD)`` (0) or ``float(ArmMode.RELAXED)`` (1);
+      RELAXED = gravity compensation + damping only.
+  ``claw.command`` (1)  (a robot with a claw) desired opening between the pads (m, in the
+      claw's range); the fingers squeeze with at most their effort limit, so command 0.0
+      to grasp firmly. Coupled fingers (q_1 = q_2) centre an object between them.
+  ``suction.command`` (1)  (a robot with a cup) > 0.5 = vacuum on.
   ``applied_spatial_force`` (abstract list of ExternallyAppliedSpatialForce)  the plant's
       input, for tests that push the arm; only when no Meshcat mouse spring uses it.
   Every input must be connected or fixed: ``fix_default_inputs`` fixes the ones left
   unconnected to the scenario's initial pose, HOLD, the initial claw opening, vacuum off.
 
 Outputs
-  ``left_arm.state_measured``, ``right_arm.state_measured`` (14)  q then v.
+  ``<arm>_arm.state_measured`` (2n)  q then v.
   ``claw.state_measured`` (2)  [opening m, opening rate m/s].
   ``claw.holding`` (1)  1.0 while the pads are stopped on something (not closed on air).
   ``suction.holding`` (1)  1.0 while the cup is sealed on an object.
@@ -26,8 +28,7 @@ Outputs
   ``body_poses`` (cheat: list of RigidTransform X_WB indexed by BodyIndex).
   ``plant.state`` (full plant state, for tests).
 
-Frames: ``left_gripper`` (claw finger tips) and ``right_gripper`` (suction cup face), z out
-of the tool. Models: baxter (torso), left_arm, right_arm, claw, suction, table, and one
+Frames: each gripper's ``tool_frame`` (z out of the tool). Models: the scenario's, and one
 instance per scene object named as the object (its body is named after its type).
 The camera renders only when one of its image ports is evaluated.
 """
@@ -51,9 +52,9 @@ from pydrake.visualization import ApplyVisualizationConfig
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.knowledge.blocks import BLOCKS_DIR, block_model
+from iropro_drake.knowledge.grippers import ClawGeometry
 from iropro_drake.paths import PACKAGE_XML
 from iropro_drake.station.drivers import (
-    ARM_JOINTS,
     ArmDriver,
     ArmMode,
     ClawDriver,
@@ -68,14 +69,6 @@ from iropro_drake.station.scenario import (
     table_top_z,
 )
 
-SIDES = ("left", "right")
-# PD gains per arm joint s0..w2 (Nm/rad, Nms/rad); torques are clamped to effort limits.
-# The damping is sized for the coupled link inertias (s0 and e0 share ~1.5 kg m^2): at
-# working poses every mode of the held arm has a damping ratio >= 0.8, so a step settles
-# in ~0.6 s without ringing (the old 25/10 on s0/e0 left a 0.7 s mode at 0.28).
-ARM_KP = (800.0, 1000.0, 400.0, 400.0, 60.0, 60.0, 30.0)
-ARM_KD = (100.0, 100.0, 50.0, 40.0, 6.0, 5.0, 1.0)
-FINGER_KP, FINGER_KD = 2000.0, 20.0
 MOUSE_STIFFNESS = 100.0
 
 # Keeps the null LCM objects alive as long as the process (the systems borrow them).
@@ -115,9 +108,12 @@ def make_station(*, scenario: Scenario, meshcat=None, mouse_dragging: bool = Tru
     builder.ExportOutput(sensor.label_image_output_port(), "camera.label_image")
     builder.ExportOutput(sensor.body_pose_in_world_output_port(), "camera.X_WC")
 
-    _add_arm_drivers(builder, plant)
-    _add_claw_driver(builder, plant)
-    _add_suction_driver(builder, plant, scenario)
+    _add_arm_drivers(builder, plant, scenario)
+    for gripper in scenario.robot.grippers:
+        if gripper.name == "claw":
+            _add_claw_driver(builder, plant, gripper)
+        else:
+            _add_suction_driver(builder, plant, scenario, gripper)
 
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
     builder.ExportOutput(plant.get_state_output_port(), "plant.state")
@@ -157,57 +153,66 @@ def _add_position_markers(plant, scenario: Scenario) -> None:
         )
 
 
+def claw_geometry(gripper) -> ClawGeometry:
+    """A claw ``Gripper``'s pads as knowledge sees them."""
+    return ClawGeometry(gripper.closed_opening, gripper.finger_travel)
+
+
 def _set_gains_and_defaults(plant, scenario: Scenario) -> None:
-    for side in SIDES:
-        instance = plant.GetModelInstanceByName(f"{side}_arm")
-        q0 = scenario.initial_arm_positions.get(side, [0.0] * 7)
-        for name, kp, kd, q in zip(ARM_JOINTS, ARM_KP, ARM_KD, q0, strict=True):
-            joint = plant.GetJointByName(f"{side}_{name}", instance)
-            joint.set_default_angle(q)
-            actuator = plant.GetJointActuatorByName(f"{side}_{name}_motor", instance)
+    for arm in scenario.robot.arms:
+        instance = plant.GetModelInstanceByName(arm.model)
+        q0 = scenario.initial_arm_positions.get(arm.name, [0.0] * len(arm.joints))
+        for name, kp, kd, q in zip(arm.joints, arm.kp, arm.kd, q0, strict=True):
+            plant.GetJointByName(name, instance).set_default_angle(q)
+            actuator = plant.GetJointActuatorByName(f"{name}_motor", instance)
             actuator.set_controller_gains(PdControllerGains(p=kp, d=kd))
-    claw = plant.GetModelInstanceByName("claw")
-    q_finger = claw_finger_targets(scenario.initial_claw_opening)[0]
-    fingers = [
-        plant.GetJointByName(f"left_gripper_{finger}_finger_joint", claw) for finger in ("l", "r")
-    ]
+    for gripper in scenario.robot.grippers:
+        if gripper.name == "claw":
+            _set_finger_gains(plant, scenario, gripper)
+
+
+def _set_finger_gains(plant, scenario: Scenario, gripper) -> None:
+    instance = plant.GetModelInstanceByName(gripper.model)
+    q_finger = claw_finger_targets(scenario.initial_claw_opening, claw_geometry(gripper))[0]
+    fingers = [plant.GetJointByName(name, instance) for name in gripper.finger_joints]
     for joint in fingers:
         joint.set_default_translation(q_finger)
-        actuator = plant.GetJointActuatorByName(joint.name(), claw)
-        actuator.set_controller_gains(PdControllerGains(p=FINGER_KP, d=FINGER_KD))
-    # Baxter's electric gripper moves both fingers together (one motor, mirrored): q_l = q_r,
-    # so a finger that touches first pushes the object to the centre, not off it.
-    plant.AddCouplerConstraint(joint0=fingers[0], joint1=fingers[1], gear_ratio=1.0)
+        actuator = plant.GetJointActuatorByName(joint.name(), instance)
+        actuator.set_controller_gains(PdControllerGains(p=gripper.finger_kp, d=gripper.finger_kd))
+    if gripper.coupled:  # one motor moving both fingers (mirrored): q_1 = q_2
+        plant.AddCouplerConstraint(joint0=fingers[0], joint1=fingers[1], gear_ratio=1.0)
 
 
-def _add_arm_drivers(builder, plant) -> None:
+def _add_arm_drivers(builder, plant, scenario: Scenario) -> None:
     gravity = builder.AddNamedSystem(
         "gravity_compensation",
         InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation),
     )
     builder.Connect(plant.get_state_output_port(), gravity.get_input_port_estimated_state())
-    for side in SIDES:
-        instance = plant.GetModelInstanceByName(f"{side}_arm")
+    for arm in scenario.robot.arms:
+        instance = plant.GetModelInstanceByName(arm.model)
         feedforward = builder.AddNamedSystem(
-            f"{side}_arm_gravity_feedforward", MatrixGain(arm_velocity_selector(plant, instance))
+            f"{arm.name}_arm_gravity_feedforward",
+            MatrixGain(arm_velocity_selector(plant, instance, arm.joints)),
         )
         builder.Connect(gravity.get_output_port_generalized_force(), feedforward.get_input_port())
         builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(instance))
-        driver = builder.AddNamedSystem(f"{side}_arm_driver", ArmDriver())
+        driver = builder.AddNamedSystem(f"{arm.name}_arm_driver", ArmDriver(len(arm.joints)))
         builder.Connect(
             plant.get_state_output_port(instance), driver.GetInputPort("state_measured")
         )
         builder.Connect(
             driver.GetOutputPort("desired_state"), plant.get_desired_state_input_port(instance)
         )
-        builder.ExportInput(driver.GetInputPort("position"), f"{side}_arm.position")
-        builder.ExportInput(driver.GetInputPort("mode"), f"{side}_arm.mode")
-        builder.ExportOutput(plant.get_state_output_port(instance), f"{side}_arm.state_measured")
+        builder.ExportInput(driver.GetInputPort("position"), f"{arm.name}_arm.position")
+        builder.ExportInput(driver.GetInputPort("mode"), f"{arm.name}_arm.mode")
+        builder.ExportOutput(plant.get_state_output_port(instance),
+                             f"{arm.name}_arm.state_measured")
 
 
-def _add_claw_driver(builder, plant) -> None:
-    claw = plant.GetModelInstanceByName("claw")
-    driver = builder.AddNamedSystem("claw_driver", ClawDriver())
+def _add_claw_driver(builder, plant, gripper) -> None:
+    claw = plant.GetModelInstanceByName(gripper.model)
+    driver = builder.AddNamedSystem("claw_driver", ClawDriver(claw_geometry(gripper)))
     builder.Connect(plant.get_state_output_port(claw), driver.GetInputPort("finger_state"))
     builder.Connect(driver.GetOutputPort("desired_state"), plant.get_desired_state_input_port(claw))
     builder.ExportInput(driver.GetInputPort("command"), "claw.command")
@@ -215,7 +220,7 @@ def _add_claw_driver(builder, plant) -> None:
     builder.ExportOutput(driver.GetOutputPort("holding"), "claw.holding")
 
 
-def _add_suction_driver(builder, plant, scenario: Scenario) -> None:
+def _add_suction_driver(builder, plant, scenario: Scenario, gripper) -> None:
     """The cup may seal on every object whose collision shape has a flat top."""
     targets = [
         SuctionTarget(
@@ -227,7 +232,7 @@ def _add_suction_driver(builder, plant, scenario: Scenario) -> None:
         for obj in scenario.objects
         if block_model(obj.type).top is not None
     ]
-    cup = plant.GetFrameByName("right_gripper")
+    cup = plant.GetFrameByName(gripper.tool_frame)
     driver = builder.AddNamedSystem("suction_driver", SuctionDriver(plant, cup, targets))
     builder.Connect(plant.get_state_output_port(), driver.GetInputPort("plant_state"))
     builder.Connect(
@@ -239,14 +244,12 @@ def _add_suction_driver(builder, plant, scenario: Scenario) -> None:
 
 def fix_default_inputs(station, context, scenario: Scenario) -> None:
     """Fixes every exported input that is not connected to its resting default."""
-    defaults = {
-        "claw.command": [scenario.initial_claw_opening],
-        "suction.command": [0.0],
-    }
-    for side in SIDES:
-        q0 = scenario.initial_arm_positions.get(side, [0.0] * 7)
-        defaults[f"{side}_arm.position"] = q0
-        defaults[f"{side}_arm.mode"] = [float(ArmMode.HOLD)]
+    resting = {"claw": [scenario.initial_claw_opening], "suction": [0.0]}
+    defaults = {f"{g.name}.command": resting[g.name] for g in scenario.robot.grippers}
+    for arm in scenario.robot.arms:
+        q0 = scenario.initial_arm_positions.get(arm.name, [0.0] * len(arm.joints))
+        defaults[f"{arm.name}_arm.position"] = q0
+        defaults[f"{arm.name}_arm.mode"] = [float(ArmMode.HOLD)]
     for name, value in defaults.items():
         port = station.GetInputPort(name)
         if not port.HasValue(context):

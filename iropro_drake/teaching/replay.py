@@ -115,7 +115,7 @@ def _solve_keyframe(
     seconds = 0.0
     for turn in turns:
         X = target @ Pose.from_xyz_rpy((0.0, 0.0, 0.0), (0.0, 0.0, turn))
-        turned = [wrist_turned(q, turn) for q in seeds] if turn else []
+        turned = [wrist_turned(q, turn, kinematics.wrist_joint) for q in seeds] if turn else []
         for group in (seeds, turned):
             found = []
             for seed in group:

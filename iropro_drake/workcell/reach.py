@@ -14,7 +14,7 @@ import numpy as np
 
 from iropro_drake.station.kinematics import ArmKinematics, tool_down_pose, wrist_turned
 from iropro_drake.teaching.replay import TOOL_TURNS
-from iropro_drake.vocabulary import GRIPPER_OF_ARM, POSITION_TYPE
+from iropro_drake.vocabulary import POSITION_TYPE
 from iropro_drake.world import Landmark
 
 ABOVE_POSITION_M = 0.03  # tool tip above a marked position (where a block is let go)
@@ -35,12 +35,12 @@ def reach_target(landmark: Landmark, gripper: str) -> tuple[tuple[float, float, 
 
 
 def reaches(kinematics: ArmKinematics, landmark: Landmark, seed: np.ndarray) -> bool:
-    gripper = GRIPPER_OF_ARM[kinematics.arm]
+    gripper = kinematics.gripper
     point, yaw = reach_target(landmark, gripper)
     yaws = POSITION_YAWS if landmark.type == POSITION_TYPE else TOOL_TURNS[gripper]
     for offset in yaws:
         pose = tool_down_pose(point, yaw + offset)
-        turned = wrist_turned(seed, yaw + offset)
+        turned = wrist_turned(seed, yaw + offset, kinematics.wrist_joint)
         if any(kinematics.solve(pose, s).ok for s in (seed, turned)):
             return True
     return False
