@@ -31,13 +31,12 @@ import time
 import numpy as np
 
 from iropro_drake.evaluation.runner import nudge_random_block
-from iropro_drake.planning.study import study_tasks
+from iropro_drake.planning.study import action_arms, study_tasks
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.workcell.study_session import run_study, solve_task
 from iropro_drake.workcell.workcell import Workcell
 from iropro_drake.world import Pose
 
-HOUSE = study_tasks()[7]
 M = (0.656, -0.02)
 
 
@@ -56,8 +55,9 @@ class StepClock:
 
 
 def fault_run(workcell, library, kind: str, rng) -> bool:
-    workcell.reset(HOUSE.scene)
-    plan = workcell.plan(library, HOUSE.goal_texts)
+    house = study_tasks(workcell.robot)[7]
+    workcell.reset(house.scene)
+    plan = workcell.plan(library, house.goal_texts)
     if not plan.ok:
         return False
     if kind == "nudge":
@@ -68,7 +68,7 @@ def fault_run(workcell, library, kind: str, rng) -> bool:
                 nudge_random_block(workcell, rng)
 
         workcell.subscribe(before_next_step)
-        outcome = workcell.execute(library, plan.steps, HOUSE.goal_texts)
+        outcome = workcell.execute(library, plan.steps, house.goal_texts)
         workcell.unsubscribe(before_next_step)
         return outcome.ok
     started = []
@@ -78,7 +78,7 @@ def fault_run(workcell, library, kind: str, rng) -> bool:
             started.append(event)
 
     workcell.subscribe(note_start)
-    workcell.start_execution(library, plan.steps, HOUSE.goal_texts)
+    workcell.start_execution(library, plan.steps, house.goal_texts)
     while not started:
         workcell.advance(0.1)
     when = workcell.time + rng.uniform(3.9, 4.8)
@@ -154,20 +154,28 @@ def crowd_run(workcell, library, low_action, rng) -> list[dict]:
 
 
 def teach_low_transfer(workcell):
-    """The suction shown carrying CUBE1 from C to M only 2 cm above the table."""
+    """The study's ``move`` arm shown carrying CUBE1 from C to M only 2 cm above the
+    table."""
     from iropro_drake.station.kinematics import tool_down_pose
+    from iropro_drake.vocabulary import GRIP_AND_RELEASE
+    from iropro_drake.workcell.scripted import grasp_height
 
     workcell.reset("task2")
     workcell.remove("base1")
-    before = workcell.start_demo("right", "low_move")
+    arm = action_arms(workcell.robot)["move"]
+    gripper = workcell.gripper_of(arm)
+    grip, release = GRIP_AND_RELEASE[gripper]
+    before = workcell.start_demo(arm, "low_move")
+    if gripper == "claw":
+        workcell.gripper("open")
     cube, target = before.landmark("cube1"), before.landmark("posm")
     x, y, z = cube.pose.xyz
-    grasp_z = z + cube.dims[2] / 2 - 0.002
+    grasp_z = z - cube.dims[2] / 2 + grasp_height(gripper, cube.dims[2])
     gx, gy, gz = target.pose.xyz
-    place_z = gz + 0.003 + cube.dims[2] - 0.002
-    for xyz, then in (((x, y, grasp_z + 0.08), None), ((x, y, grasp_z), "on"),
+    place_z = gz + 0.003 + grasp_height(gripper, cube.dims[2])
+    for xyz, then in (((x, y, grasp_z + 0.08), None), ((x, y, grasp_z), grip),
                       ((x, y, grasp_z + 0.02), None), ((gx, gy, place_z + 0.02), None),
-                      ((gx, gy, place_z), "off"), ((gx, gy, place_z + 0.08), None)):
+                      ((gx, gy, place_z), release), ((gx, gy, place_z + 0.08), None)):
         workcell.move_to(tool_down_pose(xyz, cube.pose.yaw()))
         workcell.save_pose()
         if then:
@@ -192,10 +200,13 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--crowd-only", action="store_true",
                         help="skip the study's timings and the other faults")
+    parser.add_argument("--robot", default=None,
+                        help="the robot's scenario folder in diagrams/ (default: the default)")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
 
-    workcell = Workcell("task1")
+    workcell = Workcell("task1", robot=args.robot)
+    house = study_tasks(args.robot)[7]
     if args.crowd_only:
         print(json.dumps(crowd_only(workcell, args)))
         return
@@ -211,15 +222,16 @@ def main() -> None:
                       "seconds": {k: round(v, 2) for k, v in r.seconds.items()}}
              for r in results}
     house_seconds = {}
-    solve_task(workcell, library, HOUSE.scene, HOUSE.goal_texts, [], house_seconds)
+    solve_task(workcell, library, house.scene, house.goal_texts, [], house_seconds)
     rng = np.random.default_rng(args.seed)
     nudged = [fault_run(workcell, library, "nudge", rng) for _ in range(args.nudge_runs)]
     moved = [fault_run(workcell, library, "move", rng) for _ in range(args.move_runs)]
     runs = nudged + moved
-    low = teach_low_transfer(workcell)
+    low = teach_low_transfer(workcell) if args.crowd_runs else None
     crowd = [s for _ in range(args.crowd_runs) for s in crowd_run(workcell, library, low, rng)]
     figures = {
         "bench": "e2e",
+        "robot": workcell.scenario.robot.name,
         "machine": f"{platform.machine()}, {platform.processor() or 'cpu'}",
         "all_tasks_ok": all(r.ok for r in results),
         "study_wall_s": round(study_wall, 1),

@@ -23,15 +23,17 @@ import numpy as np
 from iropro_drake.knowledge.blocks import block_dims
 from iropro_drake.planning.study import STUDY_REACH
 from iropro_drake.positions import marked_positions
+from iropro_drake.robots import robot
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.workcell.scripted import demonstrate_pick_and_place
 from iropro_drake.workcell.workcell import Workcell
 from iropro_drake.world import Pose
 
-# gripper: (arm, block type, scene with the block on C, taught target)
+# gripper: (block type, scene with the block on C, taught target); the arm is the
+# default robot's arm carrying that gripper
 SETUPS = {
-    "claw": ("left", "cube", "task4", "posm"),
-    "suction": ("right", "base", "task1", "posb"),
+    "claw": ("cube", "task4", "posm"),
+    "suction": ("base", "task1", "posb"),
 }
 BLOCK = {"cube": "cube1", "base": "base1"}
 JITTER_M = 0.025
@@ -53,7 +55,8 @@ def sample_trial(rng, positions: dict[str, tuple[float, float]]):
 
 
 def run_gripper(workcell, gripper: str, trials: int, rng) -> dict:
-    arm, kind, scene, taught_to = SETUPS[gripper]
+    kind, scene, taught_to = SETUPS[gripper]
+    arm = robot().arm_with(gripper)
     block = BLOCK[kind]
     workcell.reset(scene)
     if kind != "base":  # task 4's scene has a BASE on M too: take it away

@@ -37,6 +37,7 @@ from iropro_drake.planning.planner import (
     solve,
 )
 from iropro_drake.planning.reach import reach_facts, with_reach
+from iropro_drake.robots import robot
 
 OPTIMAL_CONFIGS = {
     "blind": ("--search", "astar(blind())"),
@@ -153,12 +154,13 @@ def compare_configs(timeout: float) -> list[dict]:
 
 
 def with_full_reach(domain, problem):
-    """The problem with reach added: the first action on the right arm, the others on the
-    left, every parameter anchored, every object reached by both arms."""
-    arms = {a.name: "right" if i == 0 else "left" for i, a in enumerate(domain.actions)}
+    """The problem with reach added: the first action on the default robot's last arm,
+    the others on its first, every parameter anchored, every object reached by every arm."""
+    first, *_, last = robot().arm_names
+    arms = {a.name: last if i == 0 else first for i, a in enumerate(domain.actions)}
     anchored = {a.name: [p.name for p in a.parameters] for a in domain.actions}
     names = list(problem.object_types)
-    init = problem.init | reach_facts({"left": names, "right": names})
+    init = problem.init | reach_facts({arm: names for arm in robot().arm_names})
     return with_reach(domain, arms, anchored), dataclasses.replace(problem, init=init)
 
 

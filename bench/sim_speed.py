@@ -38,7 +38,8 @@ def main() -> None:
     context = simulator.get_mutable_context()
     fix_default_inputs(station, context, scenario)
     simulator.Initialize()
-    q0 = {side: np.array(scenario.initial_arm_positions[side]) for side in ("left", "right")}
+    arms = scenario.robot.arm_names()
+    q0 = {arm: np.array(scenario.initial_arm_positions[arm]) for arm in arms}
     amplitude = np.array([0.3, 0.2, 0.3, 0.3, 0.4, 0.4, 0.5])
     render_times, next_render = [], 0.0
     rgb = station.GetOutputPort("camera.rgb_image")
@@ -47,9 +48,10 @@ def main() -> None:
     start, cpu_start = time.perf_counter(), time.process_time()
     while context.get_time() < args.duration - 1e-9:
         phase = np.sin(2 * np.pi * context.get_time() / 4.0)
-        for side, sign in (("left", 1.0), ("right", -1.0)):
-            station.GetInputPort(f"{side}_arm.position").FixValue(
-                context, q0[side] + sign * phase * amplitude
+        for index, arm in enumerate(arms):  # arms swing in turn one way, then the other
+            sign = 1.0 if index % 2 == 0 else -1.0
+            station.GetInputPort(f"{arm}_arm.position").FixValue(
+                context, q0[arm] + sign * phase * amplitude
             )
         if context.get_time() >= next_render - 1e-9:
             t = time.perf_counter()

@@ -26,6 +26,8 @@ from pathlib import Path
 
 import httpx
 
+from iropro_drake.robots import robot
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
@@ -47,7 +49,8 @@ def timed(http: httpx.Client, method: str, url: str, **kw) -> tuple[float, httpx
 
 
 def teach(http: httpx.Client, domain_id: int) -> dict:
-    http.post("/api/demo/start", json={"arm": "right"}).raise_for_status()
+    cup_arm = robot().arm_with("suction")  # the default robot's (the GUI's workcell)
+    http.post("/api/demo/start", json={"arm": cup_arm}).raise_for_status()
     for call, body in (
         ("move_above", {"landmark": "base1", "height": 0.1}),
         ("jog", {"axis": "z", "step": -0.1}),

@@ -1,3 +1,3 @@
-"""iropro-drake: interactive robot programming (iRoPro) on a simulated Baxter in Drake."""
+"""iropro-drake: interactive robot programming (iRoPro) on a simulated robot in Drake."""
 
 __version__ = "0.1.0"

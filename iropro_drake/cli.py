@@ -1,4 +1,4 @@
-"""iropro: teach a simulated Baxter by demonstration, reuse what it learnt with a planner.
+"""iropro: teach a simulated robot by demonstration, reuse what it learnt with a planner.
 
 Each area of the project registers its own subcommands (a module exposing
 ``register(subparsers)``); a subcommand's handler returns the exit code. A

@@ -39,9 +39,14 @@ def _untagged(loader, _suffix, node):
 _TagIgnoringLoader.add_multi_constructor("!", _untagged)
 
 
+def load_plain_yaml(path):
+    """A Drake scenario file as plain data (its ``!Tags`` read as plain maps and lists)."""
+    return yaml.load(path.read_text(), Loader=_TagIgnoringLoader)
+
+
 @cache
 def marked_positions() -> tuple[MarkedPosition, ...]:
-    document = yaml.load(STATION_FILE.read_text(), Loader=_TagIgnoringLoader)
+    document = load_plain_yaml(STATION_FILE)
     return tuple(
         MarkedPosition(p["name"], position_landmark(p["name"]), tuple(p["xy"]))
         for p in document["positions"]

@@ -22,8 +22,7 @@ NAME_PATTERN = r"^[a-z][a-z0-9_\-]*$"
 VARIABLE_PATTERN = r"^\?" + NAME_PATTERN[1:]
 NAME_MAX_LENGTH = 64
 
-ARMS = ("left", "right")
-GRIPPER_OF_ARM = {"left": "claw", "right": "suction"}
+# The arms and the gripper each carries are the robots' (``iropro_drake.robots``).
 # What a program tells each gripper: its verb to take hold of a block, then to let go.
 GRIP_AND_RELEASE = {"claw": ("close", "open"), "suction": ("on", "off")}
 GRIPPER_VERBS = tuple(verb for pair in GRIP_AND_RELEASE.values() for verb in pair)

@@ -2,8 +2,9 @@
 
 No Drake types here: these are what the GUI, the planner and the tests exchange.
 
-Frames: the world frame W lies on the floor under the robot; Baxter's ``base`` frame is
-W translated up by 0.93 m with no rotation, so base-frame xy equals world xy.
+Frames: the world frame W lies on the floor under the robot; the torso frame keyframes
+may be relative to is W translated up by ``BASE_HEIGHT_M`` with no rotation (the first
+robot's base; for any robot a fixed frame), so torso-frame xy equals world xy.
 """
 
 from __future__ import annotations

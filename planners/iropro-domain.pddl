@@ -1,6 +1,6 @@
 ; The partial iRoPro domain: the types and predicates perception reports. Taught actions
 ; are added to it. The generic object type is written obj (PDDL's own root type is
-; called object); users see it as OBJECT. reaches_left / reaches_right are worked out by
+; called object); users see it as OBJECT. reaches_<arm> (one per arm) are worked out by
 ; the robot (inverse kinematics) for each landmark, claw_can_hold / suction_can_hold from
 ; the grippers' geometry and the block models; the system adds them to taught actions.
 ; Generated (python -m iropro_drake.planning.benchmarks): the types from

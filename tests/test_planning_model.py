@@ -444,7 +444,7 @@ def test_package_exports_the_api():
 
 
 def test_one_vocabulary_for_the_shared_type_names(partial):
-    from iropro_drake import vocabulary
+    from iropro_drake import robots, vocabulary
     from iropro_drake.planning.model import PDDL_ROOT_TYPE
 
     assert partial.types.ancestors(vocabulary.OBJECT_TYPE) == (
@@ -460,4 +460,4 @@ def test_one_vocabulary_for_the_shared_type_names(partial):
         vocabulary.ELEMENT_TYPE,
     ]
     assert display_type(vocabulary.OBJECT_TYPE) == "OBJECT"
-    assert set(vocabulary.GRIPPER_OF_ARM) == set(vocabulary.ARMS)
+    assert set(robots.gripper_of_arm()) == set(robots.ARMS)

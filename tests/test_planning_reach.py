@@ -34,7 +34,7 @@ from iropro_drake.planning.plan_review import review_plan
 from iropro_drake.planning.planner import Solved, solve
 from iropro_drake.planning.plans import PlanStep, apply, unmet, validate_plan
 from iropro_drake.planning.reach import (
-    REACH_PREDICATES,
+    default_reach_predicates,
     reach_facts,
     with_reach,
     without_reach,
@@ -112,7 +112,7 @@ def test_with_reach_adds_preconditions_and_passes_reach_on(reach_domain, taught)
     assert lit("reaches_left", "?from") in claw.preconditions
     assert lit("reaches_left", "?to") in claw.preconditions
     assert not any(p.atom.predicate == "reaches_right" for p in claw.preconditions)
-    for predicate in REACH_PREDICATES.values():
+    for predicate in default_reach_predicates().values():
         assert ConditionalEffect(lit(predicate, "?to"), lit(predicate, "?obj")) in (
             claw.conditional_effects
         )

@@ -55,8 +55,8 @@ def test_the_franka_hand_strokes_80_mm_with_70_n(panda, plant):
 
 
 def test_the_panda_scenario_names_one_arm_with_the_claw_and_a_fixed_camera(panda):
-    assert panda.robot.arm_names() == ("arm",)
-    assert panda.robot.gripper_of_arm() == {"arm": "claw"}
+    assert panda.robot.arm_names() == ("main",)
+    assert panda.robot.gripper_of_arm() == {"main": "claw"}
     assert panda.camera.X_PB.base_frame == "world"
     # the same marked positions as every robot's (diagrams/_station.yaml)
     baxter = sc.load_scenario(DIAGRAMS_DIR / "task1.yaml")
@@ -67,8 +67,8 @@ def test_the_panda_scenario_names_one_arm_with_the_claw_and_a_fixed_camera(panda
 def test_the_panda_reaches_every_marked_position_pointing_down(panda):
     from iropro_drake.station.kinematics import arm_kinematics_for, tool_down_pose
 
-    kinematics = arm_kinematics_for(panda, "arm")
-    seed = np.array(panda.clear_view_arm_positions["arm"])
+    kinematics = arm_kinematics_for(panda, "main")
+    seed = np.array(panda.clear_view_arm_positions["main"])
     top = sc.table_top_z(panda)
     for position in panda.positions:
         for height in (0.02, 0.15):
@@ -89,15 +89,15 @@ def test_the_panda_station_holds_its_pose_and_the_hand_closes_on_nothing(panda):
 
     station = make_station(scenario=panda)
     names = {station.get_input_port(i).get_name() for i in range(station.num_input_ports())}
-    assert {"arm_arm.position", "arm_arm.mode", "claw.command"} <= names
+    assert {"main_arm.position", "main_arm.mode", "claw.command"} <= names
     assert "suction.command" not in names
     simulator = Simulator(station)
     context = station.GetMyContextFromRoot(simulator.get_mutable_context())
     fix_default_inputs(station, context, panda)
     station.GetInputPort("claw.command").FixValue(context, [0.0])  # closes on nothing
     simulator.AdvanceTo(0.5)
-    q = station.GetOutputPort("arm_arm.state_measured").Eval(context)[:7]
-    np.testing.assert_allclose(q, panda.initial_arm_positions["arm"], atol=2e-3)
+    q = station.GetOutputPort("main_arm.state_measured").Eval(context)[:7]
+    np.testing.assert_allclose(q, panda.initial_arm_positions["main"], atol=2e-3)
     opening = station.GetOutputPort("claw.state_measured").Eval(context)[0]
     assert opening == pytest.approx(0.0, abs=2e-3)
     assert station.GetOutputPort("claw.holding").Eval(context)[0] == 0.0

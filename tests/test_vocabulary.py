@@ -6,11 +6,11 @@ from pydantic import TypeAdapter, ValidationError
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.model import ModelError, check_name
+from iropro_drake.robots import gripper_of_arm
 from iropro_drake.teaching.program import Program
 from iropro_drake.teaching.taught import Parameter
 from iropro_drake.vocabulary import (
     GRIP_AND_RELEASE,
-    GRIPPER_OF_ARM,
     GRIPPER_VERBS,
     GRIPPING_VERBS,
     NAME_MAX_LENGTH,
@@ -68,13 +68,13 @@ def test_each_gripper_has_a_grip_and_a_release_verb_and_every_place_takes_them()
     from iropro_drake.teaching.replay import GRIPPER_COMMANDS
     from iropro_drake.web.schemas import GripperIn
 
-    assert set(GRIP_AND_RELEASE) == set(GRIPPER_OF_ARM.values())
+    assert set(GRIP_AND_RELEASE) == set(gripper_of_arm().values())
     assert set(GRIPPING_VERBS) == {"close", "on"}
     assert sorted(GRIPPER_VERBS) == sorted(v for pair in GRIP_AND_RELEASE.values() for v in pair)
     assert set(GRIPPER_COMMANDS) == set(GRIPPER_VERBS)  # the drivers command each verb
     for model in (GripperStep, GripperIn):
         assert model.model_json_schema()["properties"]["action"]["enum"] == list(GRIPPER_VERBS)
-    for arm, gripper in GRIPPER_OF_ARM.items():
+    for arm, gripper in gripper_of_arm().items():
         grip, release = GRIP_AND_RELEASE[gripper]
         Program(name="p", arm=arm, steps=(GripperStep(action=grip), GripperStep(action=release)))
         other = next(g for g in GRIP_AND_RELEASE if g != gripper)

@@ -9,8 +9,8 @@ import pytest
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
+from iropro_drake.robots import gripper_of_arm
 from iropro_drake.station.kinematics import tool_down_pose
-from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.workcell.results import ReachError
 from iropro_drake.workcell.states import EventKind
 from iropro_drake.workcell.supervisor import MotionRequest
@@ -36,7 +36,7 @@ def push(workcell, arm: str, force, seconds: float) -> None:
 def arm_pixels(workcell, arm: str) -> int:
     """Pixels of the head camera's label image that show ``arm`` or its gripper."""
     plant = workcell.plant
-    bodies = [int(b) for name in (f"{arm}_arm", GRIPPER_OF_ARM[arm])
+    bodies = [int(b) for name in (f"{arm}_arm", gripper_of_arm()[arm])
               for b in plant.GetBodyIndices(plant.GetModelInstanceByName(name))]
     label = workcell.station.GetOutputPort("camera.label_image").Eval(
         workcell.station.GetMyContextFromRoot(workcell.context))

@@ -31,6 +31,7 @@ from iropro_drake.planning.model import Literal
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.shown_goal import ShownGoal
 from iropro_drake.planning.study import STUDY_REACH
+from iropro_drake.robots import robot
 from iropro_drake.teaching.demo import (
     Demonstrated,
     DemoRecorder,
@@ -41,7 +42,7 @@ from iropro_drake.teaching.demo import (
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
-from iropro_drake.vocabulary import ARMS, GRIPPING_VERBS, POSITION_TYPE
+from iropro_drake.vocabulary import GRIPPING_VERBS, POSITION_TYPE
 from iropro_drake.workcell import Outcome, PlanResult, ReachError, execution
 from iropro_drake.workcell.execution import StepError
 from iropro_drake.workcell.goal_showing import GoalShowing, showing
@@ -50,6 +51,7 @@ from iropro_drake.workcell.progress import EventHub, Tracked
 from iropro_drake.workcell.states import EventKind, FailureKind
 from iropro_drake.world import Landmark, Pose, WorldState
 
+ARMS = robot().arm_names  # the default robot's, as the GUI's workcell has them
 STEP_S = 0.6  # simulated seconds per executed plan step
 RELOOK_S = 0.3  # as the supervisor's: a surprise is looked at again this much later
 SETTLE_S = 0.15  # as the supervisor's: after a motion, before the camera looks

@@ -61,7 +61,6 @@ robot:
     gripper: claw
     hand_frame: left_hand
     wrist_joint: 6
-    words: the left arm
   - name: right
     model: right_arm
     joints: [right_s0, right_s1, right_e0, right_e1, right_w0, right_w1, right_w2]
@@ -70,7 +69,11 @@ robot:
     gripper: suction
     hand_frame: right_hand
     wrist_joint: 6
-    words: the right arm
+  # The marked positions each arm reaches with its tool pointing down (the symbolic
+  # study's reach; IK-checked by tests/test_workcell_reach.py): the claw misses A.
+  reach:
+    left: [posb, posc, posm]
+    right: [posa, posb, posc, posm]
   grippers:
   # Baxter's electric gripper: one motor moves both fingers (mirrored), so they are
   # coupled; a finger that touches first pushes the object to the centre, not off it.

@@ -42,7 +42,7 @@ robot:
   name: the Panda
   base_frame: pedestal::pedestal_top
   arms:
-  - name: arm
+  - name: main
     model: panda
     joints: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5,
              panda_joint6, panda_joint7]
@@ -53,7 +53,10 @@ robot:
     gripper: claw
     hand_frame: panda_link8
     wrist_joint: 6
-    words: the arm
+  # The marked positions the arm reaches with the hand pointing down (the symbolic
+  # study's reach; IK-checked by tests/test_station_panda.py): all four.
+  reach:
+    main: [posa, posb, posc, posm]
   grippers:
   # The Franka hand: one motor drives both fingers (coupled), 0-0.04 m each (80 mm stroke),
   # 70 N continuous grasping force; friction grasp on the rubber finger tips.
@@ -84,12 +87,13 @@ camera:
   depth: true
   label: true
   renderer_class: !RenderEngineVtkParams {}
-# Franka's "ready" pose (hand down in front of the base).
+# The arm starts where it waits (below): out of the camera's view, so the first look at the
+# table sees every block.
 initial_arm_positions:
-  arm: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+  main: [0.164, -1.099, -1.388, -2.391, -1.116, 1.794, -1.378]
 # Where the arm waits between plan steps and after a demonstration, so the camera sees the
 # table: the hand pointing down at (0.40, -0.45, 1.0), beside the stand and clear of the
 # camera's image (no arm or hand pixel in its label image, also 10 cm lower).
 clear_view_arm_positions:
-  arm: [0.164, -1.099, -1.388, -2.391, -1.116, 1.794, -1.378]
+  main: [0.164, -1.099, -1.388, -2.391, -1.116, 1.794, -1.378]
 initial_claw_opening: 0.07

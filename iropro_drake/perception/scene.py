@@ -124,7 +124,7 @@ def render_frame(
     seed: int = 0,
 ):
     """Builds the scene's station and renders the head camera once, objects at their
-    initial poses; ``arm_positions`` ({"left"|"right": 7 joints}) poses the arms.
+    initial poses; ``arm_positions`` ({arm: its joints}) poses the arms.
     ``sensor`` adds that camera's errors to the rendered depth (``perception.sensor``),
     drawn from ``seed``."""
     station = make_station(scenario=scenario)

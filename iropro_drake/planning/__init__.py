@@ -65,7 +65,7 @@ _EXPORTS = {
     "hints": ("Hint", "explain", "review"),
     "excuses": ("Excuse", "find_excuses"),
     "plan_review": ("review_plan",),
-    "reach": ("REACH_PREDICATES", "reach_facts", "with_reach", "without_reach"),
+    "reach": ("reach_predicates", "reach_facts", "with_reach", "without_reach"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_MODULE_OF)

@@ -17,7 +17,8 @@ from iropro_drake.planning.pddl_io import write_domain, write_plan, write_proble
 from iropro_drake.planning.problems import PARTIAL_DOMAIN_FILE, partial_domain_text
 from iropro_drake.planning.reach import reach_facts
 from iropro_drake.planning.study import study_domains, study_planning_domain, study_tasks
-from iropro_drake.vocabulary import ARMS, POSITION_TYPE
+from iropro_drake.robots import robot
+from iropro_drake.vocabulary import POSITION_TYPE
 
 HANOI_DISCS = (3, 4, 5, 6, 7, 8)
 HOUSE_OBJECTS = (3, 6, 10, 15)
@@ -63,7 +64,7 @@ def house_problem(objects: int) -> Problem:
     init = {atom("on", top, below) for c in columns for below, top in zip(c, c[1:], strict=False)}
     init |= {atom("clear", c[-1]) for c in columns}
     init |= static_atoms(types)
-    init |= reach_facts({arm: list(types) for arm in ARMS})
+    init |= reach_facts({arm: list(types) for arm in robot().arm_names})
     init |= hold_facts(holdable(HOLD_PREDICATES, {b: types[b] for b in blocks}))
     objects_ = tuple(TypedName(name, t) for name, t in types.items())
     return Problem(f"house-{objects}", "iropro", objects_, frozenset(init), tuple(goals))

@@ -4,7 +4,7 @@ Fast Downward's iPDB and LM-cut heuristics reject conditional effects. An action
 conditional effects depend on k atoms becomes 2**k plain actions, one per truth value of
 those atoms (each a precondition, read before the step, as the condition is); exactly
 one variant applies wherever the original does, with the same effects. Reach gives k = 2
-(``reaches_left ?to``, ``reaches_right ?to``): four variants per taught action.
+(``reaches_<arm> ?to`` for each of two arms): four variants per taught action.
 """
 
 from __future__ import annotations

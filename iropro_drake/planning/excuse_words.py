@@ -11,7 +11,7 @@ from iropro_drake.planning.excuses import (
 )
 from iropro_drake.planning.model import Domain, Problem, display_type, is_variable
 from iropro_drake.planning.plans import PlanStep
-from iropro_drake.planning.reach import ARM_OF_PREDICATE
+from iropro_drake.planning.reach import arm_of
 from iropro_drake.planning.reach_hints import REACH_POSE_WORDS
 from iropro_drake.planning.words import Hint, ordinal, say, say_object
 from iropro_drake.vocabulary import POSITION_TYPE
@@ -110,7 +110,7 @@ def _reach_words(domain: Domain, problem: Problem, excuse: Excuse) -> str:
     sentences = []
     for change in excuse.changes:
         predicate = change.label
-        arm = ARM_OF_PREDICATE[predicate]
+        arm = arm_of(predicate)
         position = change.facts[0].args[0]
         reached = sorted(
             a.args[0]

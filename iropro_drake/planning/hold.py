@@ -18,7 +18,8 @@ from collections.abc import Iterable, Mapping
 
 from iropro_drake.planning.model import Action, Domain, Literal, atom, is_variable
 from iropro_drake.planning.system_facts import declared, predicate_for, unary_facts
-from iropro_drake.vocabulary import ELEMENT_TYPE, GRIPPER_OF_ARM, OBJECT_TYPE
+from iropro_drake.robots import gripper_of_arm
+from iropro_drake.vocabulary import ELEMENT_TYPE, OBJECT_TYPE
 from iropro_drake.world import Atom
 
 HOLD_PREDICATES = {"claw": "claw_can_hold", "suction": "suction_can_hold"}
@@ -51,7 +52,7 @@ def with_hold(domain: Domain, arms: Mapping[str, str]) -> Domain:
     domain = _declared(domain)
     for name, arm in sorted(arms.items()):
         action = domain.action(name)
-        predicate = predicate_for(HOLD_PREDICATES, GRIPPER_OF_ARM.get(arm, arm), "gripper")
+        predicate = predicate_for(HOLD_PREDICATES, gripper_of_arm().get(arm, arm), "gripper")
         needed = [Literal(atom(predicate, v)) for v in moved_parameters(action)]
         new_pre = tuple(dict.fromkeys((*action.preconditions, *needed)))
         new = dataclasses.replace(action, preconditions=new_pre)

@@ -21,7 +21,7 @@ from iropro_drake.planning.model import (
     TypeHierarchy,
 )
 from iropro_drake.planning.pddl_write import write_domain
-from iropro_drake.planning.reach import REACH_PREDICATES
+from iropro_drake.planning.reach import default_reach_predicates
 from iropro_drake.vocabulary import ELEMENT_TYPE, OBJECT_TYPE
 from iropro_drake.world import WorldState
 
@@ -38,7 +38,7 @@ STATE_PREDICATES = {
 PARTIAL_DOMAIN_HEADER = """\
 ; The partial iRoPro domain: the types and predicates perception reports. Taught actions
 ; are added to it. The generic object type is written obj (PDDL's own root type is
-; called object); users see it as OBJECT. reaches_left / reaches_right are worked out by
+; called object); users see it as OBJECT. reaches_<arm> (one per arm) are worked out by
 ; the robot (inverse kinematics) for each landmark, claw_can_hold / suction_can_hold from
 ; the grippers' geometry and the block models; the system adds them to taught actions.
 ; Generated (python -m iropro_drake.planning.benchmarks): the types from
@@ -59,7 +59,7 @@ def load_partial_domain() -> Domain:
     ]
     predicates += [
         PredicateSignature(name, (TypedName("?e", ELEMENT_TYPE),))
-        for name in REACH_PREDICATES.values()
+        for name in default_reach_predicates().values()
     ]
     predicates += [
         PredicateSignature(name, (TypedName("?o", OBJECT_TYPE),))

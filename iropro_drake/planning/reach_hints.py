@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from iropro_drake.planning.model import Action, Domain, Problem, atom, is_variable
 from iropro_drake.planning.plans import ground
-from iropro_drake.planning.reach import ARM_OF_PREDICATE, REACH_PREDICATES, is_reach
+from iropro_drake.planning.reach import arm_of, is_reach
 from iropro_drake.planning.relaxed import Grounding, relaxed_reachable, unify
 from iropro_drake.planning.words import Hint, say, say_object
 from iropro_drake.world import Atom
@@ -16,9 +16,8 @@ REACH_POSE_WORDS = "with its gripper pointing down"
 def _all_reach(domain: Domain, grounding: Grounding) -> frozenset[Atom]:
     """Every reach fact the problem's objects could have: each arm reaching everything."""
     facts = set()
-    for predicate in REACH_PREDICATES.values():
-        signature = domain.predicate_table.get(predicate)
-        if signature is not None:
+    for predicate, signature in domain.predicate_table.items():
+        if is_reach(predicate):
             param = signature.params[0]
             facts.update(atom(predicate, o) for o in grounding.candidates(param))
     return frozenset(facts)
@@ -73,15 +72,16 @@ def _blocked_steps(domain: Domain, grounding: Grounding, reached, goal: Atom):
 
 
 def _other_arms(landmark: str, arm: str, reached) -> list[str]:
-    return [
-        a
-        for a, predicate in REACH_PREDICATES.items()
-        if a != arm and atom(predicate, landmark) in reached
-    ]
+    return sorted(
+        arm_of(fact.predicate)
+        for fact in reached
+        if is_reach(fact.predicate) and arm_of(fact.predicate) != arm
+        and fact.args == (landmark,)
+    )
 
 
 def _hint(goal, action: Action, missing: list[Atom], reached) -> Hint:
-    arm = ARM_OF_PREDICATE[missing[0].predicate]
+    arm = arm_of(missing[0].predicate)
     landmarks = sorted({fact.args[0] for fact in missing})
     named = " or ".join(say_object(name) for name in landmarks)
     others = _other_arms(landmarks[0], arm, reached)

@@ -45,7 +45,7 @@ def check_readable(start: WorldState, shown: WorldState) -> None:
     unreadable = [lm.name for lm in shown.landmarks if lm.partly_out_of_view]
     if unreadable:
         raise UserInputError(
-            f"goal: {_names(unreadable)} is partly out of the camera's view, so Baxter "
+            f"goal: {_names(unreadable)} is partly out of the camera's view, so the robot "
             "cannot read where it stands: put it where the camera sees all of it")
     before, after = _blocks(start), _blocks(shown)
     missing, new = set(before) - set(after), set(after) - set(before)

@@ -16,13 +16,20 @@ demonstration: arm, block, target) and the edits they make (operations of
 ``planning.edits``, which ``teaching.ActionLibrary`` offers under the same names), the goal
 and the plans that are right. ``study_domains()`` builds the domains symbolically
 (demonstrations inferred from the before/after states) for the planning tests; the
-workcell's study session does the same physically. Reach: the left arm's claw does not
-reach A pointing down (``STUDY_REACH``, checked by IK in the workcell's tests); the
-system adds reach to every taught action, so no edit is needed for it.
+workcell's study session does the same physically. Reach: which arm reaches which
+position pointing down is the robot's (``study_reach``, from its scenario file, checked
+by IK in the tests; the first robot's claw does not reach A); the system adds reach to every
+taught action, so no edit is needed for it.
+
+The robot decides the taught actions: with a suction cup and a claw, ``move`` is taught
+with the cup's arm and ``claw_move`` (task 6) with the claw's; a robot with only a claw
+teaches ``move`` with it in task 1, and that one action (after task 4's and 5's edits)
+also moves the roofs of tasks 6 to 8 (``study_tasks(robot)``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cache
@@ -37,12 +44,19 @@ from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.problems import load_partial_domain
 from iropro_drake.planning.reach import reach_facts, with_reach
 from iropro_drake.positions import position_names
+from iropro_drake.robots import robot as robot_names
 from iropro_drake.vocabulary import POSITION_TYPE
 from iropro_drake.world import Atom
 
-# Which positions each arm reaches with its tool pointing down (IK-checked in the
-# workcell's tests); a block is reached where the stack it is in stands.
-STUDY_REACH = {"left": ("posb", "posc", "posm"), "right": ("posa", "posb", "posc", "posm")}
+
+def study_reach(robot: str | None = None) -> dict[str, tuple[str, ...]]:
+    """Which positions each arm of ``robot`` (None: the default robot) reaches with its
+    tool pointing down (its scenario's ``reach``); a block is reached where its stack
+    stands."""
+    return dict(robot_names(robot).reach)
+
+
+STUDY_REACH = study_reach()  # the default robot's
 # Parameters a pick-and-place program's keyframes are relative to (the block and where it
 # goes); the arm must reach them.
 PICK_AND_PLACE_ANCHORS = ("?obj", "?to")
@@ -70,9 +84,11 @@ def static_facts(objects: list[str]) -> frozenset[Atom]:
 
 
 def stack_reach(
-    stacks: Mapping[str, tuple[str, ...]], reach: Mapping[str, Iterable[str]] = STUDY_REACH
+    stacks: Mapping[str, tuple[str, ...]], reach: Mapping[str, Iterable[str]] | None = None
 ) -> frozenset[Atom]:
-    """Reach facts for positions and for each block (the reach of its stack's position)."""
+    """Reach facts for positions and for each block (the reach of its stack's position);
+    ``reach`` defaults to the default robot's."""
+    reach = STUDY_REACH if reach is None else reach
     reached = {}
     for arm, positions in reach.items():
         names = set(positions)
@@ -82,13 +98,14 @@ def stack_reach(
 
 
 def scene_problem(
-    name: str, stacks: Mapping[str, tuple[str, ...]], goals: tuple[Literal, ...]
+    name: str, stacks: Mapping[str, tuple[str, ...]], goals: tuple[Literal, ...],
+    robot: str | None = None,
 ) -> Problem:
     blocks = sorted({b for column in stacks.values() for b in column})
     objects = [TypedName(p, POSITION_TYPE) for p in position_names()]
     objects += [TypedName(b, object_type(b)) for b in blocks]
     holds = hold_facts(holdable(HOLD_PREDICATES, {b: object_type(b) for b in blocks}))
-    init = scene(stacks) | static_facts(blocks) | stack_reach(stacks) | holds
+    init = scene(stacks) | static_facts(blocks) | stack_reach(stacks, study_reach(robot)) | holds
     return Problem(name, "iropro", tuple(objects), init, goals)
 
 
@@ -132,6 +149,7 @@ class StudyTask:
     edits: tuple[Edit, ...] = ()
     domain: Domain = field(default=None, compare=False)  # the user's domain after it
     problem: Problem = field(default=None, compare=False)
+    robot: str | None = None  # whose study (None: the default robot's)
 
     @property
     def plan(self) -> tuple[PlanStep, ...]:
@@ -143,19 +161,26 @@ class StudyTask:
 
     def planning_domain(self) -> Domain:
         """The domain with reach, as the planner gets it."""
-        return study_planning_domain(self.domain)
+        return study_planning_domain(self.domain, self.robot)
 
 
-def study_planning_domain(domain: Domain) -> Domain:
+def study_planning_domain(domain: Domain, robot: str | None = None) -> Domain:
     arms = {
-        name: arm for name, arm in ACTION_ARMS.items() if name in {a.name for a in domain.actions}
+        name: arm for name, arm in action_arms(robot).items()
+        if name in {a.name for a in domain.actions}
     }
     anchored = {name: PICK_AND_PLACE_ANCHORS for name in arms}
     return with_hold(with_reach(domain, arms, anchored), arms)
 
 
-# The arm each study action was taught with.
-ACTION_ARMS = {"move": "right", "claw_move": "left"}
+def action_arms(robot: str | None = None) -> dict[str, str]:
+    """The arm each study action is taught with on ``robot``: ``move`` with the suction
+    cup's arm and ``claw_move`` with the claw's; with a claw alone, ``move`` with it."""
+    names = robot_names(robot)
+    cup, claw = names.arm_with("suction"), names.arm_with("claw")
+    if cup is None:
+        return {"move": claw}
+    return {"move": cup} | ({"claw_move": claw} if claw is not None else {})
 
 
 def _steps(*texts: str) -> tuple[PlanStep, ...]:
@@ -178,7 +203,7 @@ _TASKS = (
         {"posc": ("base1",)},
         (_on("base1", "posm"),),
         (_steps("move base1 posc posm"),),
-        Demonstration("move", "right", "base1", "posb"),
+        Demonstration("move", "", "base1", "posb"),
         (),
     ),
     (
@@ -231,7 +256,7 @@ _TASKS = (
         {"posb": ("base1",), "posc": ("roof1",)},
         (_on("roof1", "posm"),),
         (_steps("claw_move roof1 posc posm"),),
-        Demonstration("claw_move", "left", "roof1", "posm"),
+        Demonstration("claw_move", "", "roof1", "posm"),
         (),  # no "(flat ?obj)" on move: the system knows the cup cannot hold a roof
     ),
     (
@@ -273,40 +298,51 @@ def demonstrated(demo: Demonstration, stacks: Mapping[str, tuple[str, ...]]):
     )
 
 
+def _one_action_rows(rows):
+    """The task rows for a robot whose one gripper holds every block: ``move`` does it
+    all, so task 6 teaches nothing and task 7's edits were made in tasks 4 and 5."""
+    one = []
+    for title, solution, stacks, goals, plans, teach, task_edits in rows:
+        if teach is not None and teach.action == "claw_move":
+            teach, solution = None, "use move: the one gripper holds a ROOF too"
+        if any(e.args[0] == "claw_move" for e in task_edits):
+            task_edits, solution = (), "nothing to edit: move was widened in tasks 4 and 5"
+        plans = tuple(tuple(PlanStep("move", s.args) if s.action == "claw_move" else s
+                            for s in plan) for plan in plans)
+        one.append((title, solution, stacks, goals, plans, teach, task_edits))
+    return tuple(one)
+
+
+def study_tasks(robot: str | None = None) -> tuple[StudyTask, ...]:
+    """The eight tasks as the user does them on ``robot`` (None: the default robot)."""
+    return _study_tasks(robot_names(robot).folder)
+
+
 @cache
-def study_tasks() -> tuple[StudyTask, ...]:
+def _study_tasks(robot: str) -> tuple[StudyTask, ...]:
+    arms = action_arms(robot)
+    rows = _TASKS if "claw_move" in arms else _one_action_rows(_TASKS)
     tasks = []
     domain = load_partial_domain()
     for number, (title, solution, stacks, goals, plans, teach, task_edits) in enumerate(
-        _TASKS, start=1
+        rows, start=1
     ):
         if teach is not None:
+            teach = dataclasses.replace(teach, arm=arms[teach.action])
             domain = edits.add_action(domain, demonstrated(teach, stacks))
         for edit in task_edits:
             domain = edit.apply(domain)
-        problem = scene_problem(f"task{number}", stacks, goals)
+        problem = scene_problem(f"task{number}", stacks, goals, robot)
         tasks.append(
-            StudyTask(
-                number,
-                title,
-                solution,
-                f"task{number}",
-                stacks,
-                goals,
-                plans,
-                teach,
-                task_edits,
-                domain,
-                problem,
-            )
+            StudyTask(number, title, solution, f"task{number}", stacks, goals, plans,
+                      teach, task_edits, domain, problem, robot)
         )
     return tuple(tasks)
 
 
-@cache
-def study_domains() -> tuple[Domain, ...]:
+def study_domains(robot: str | None = None) -> tuple[Domain, ...]:
     """The user's domain after each task's teaching or edits, tasks 1 to 8."""
-    return tuple(task.domain for task in study_tasks())
+    return tuple(task.domain for task in study_tasks(robot))
 
 
 HANOI_STACKS = {"posc": ("large_disc1", "medium_disc1", "small_disc1"), "posa": ("base1",)}
@@ -323,5 +359,5 @@ def hanoi_types() -> dict[str, str]:
     return {t: p for t, p in default_types().hierarchy.items() if t.endswith("_disc")}
 
 
-def hanoi_problem() -> Problem:
-    return scene_problem("hanoi", HANOI_STACKS, HANOI_GOALS)
+def hanoi_problem(robot: str | None = None) -> Problem:
+    return scene_problem("hanoi", HANOI_STACKS, HANOI_GOALS, robot)

@@ -6,11 +6,12 @@ from dataclasses import dataclass
 from functools import cache
 
 from iropro_drake.planning.model import Literal, is_variable
+from iropro_drake.planning.reach import arm_of, is_reach
 from iropro_drake.positions import marked_positions
+from iropro_drake.robots import arm_words
 from iropro_drake.world import Atom
 
 ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth")
-ARM_WORDS = {"reaches_left": "the left arm", "reaches_right": "the right arm"}
 
 
 @dataclass(frozen=True)
@@ -68,9 +69,9 @@ def say(literal: Literal | Atom) -> str:
         case ("claw_can_hold" | "suction_can_hold") as predicate, 1:
             gripper = "the claw" if predicate == "claw_can_hold" else "the suction cup"
             return f"{gripper} can{'' if lit.positive else 'not'} hold {args[0]}"
-        case ("reaches_left" | "reaches_right") as predicate, 1:
+        case predicate, 1 if is_reach(predicate):
             verb = "reaches" if lit.positive else "does not reach"
-            return f"{ARM_WORDS[predicate]} {verb} {args[0]}"
+            return f"{arm_words(arm_of(predicate))} {verb} {args[0]}"
     text = f"{lit.atom.predicate}({', '.join(args)})"
     return text if lit.positive else f"not {text}"
 

@@ -1,4 +1,4 @@
-"""The station: Baxter at the table as one Drake diagram (see ``station.station``).
+"""The station: the scenario's robot at the table as one Drake diagram (see ``station.station``).
 
 Modules: ``scenario`` (scene files and plain read-outs; block sizes come from
 ``iropro_drake.knowledge.blocks``), ``station`` (``make_station``, the

@@ -142,7 +142,8 @@ def run_handler(args) -> int:
     meshcat.SetCameraPose(np.array(VIEW_EYE_W), np.array(VIEW_TARGET_W))
     simulator = Simulator(station)
     context = simulator.get_mutable_context()
-    station.GetInputPort("left_arm.mode").FixValue(context, [float(ArmMode.RELAXED)])
+    first_arm = scenario.robot.arms[0].name  # relaxed: drag it with the mouse
+    station.GetInputPort(f"{first_arm}_arm.mode").FixValue(context, [float(ArmMode.RELAXED)])
     fix_default_inputs(station, context, scenario)
     simulator.set_target_realtime_rate(1.0)
     simulator.Initialize()

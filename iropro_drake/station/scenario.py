@@ -35,11 +35,11 @@ from pydrake.visualization import VisualizationConfig
 from iropro_drake.errors import UserInputError
 from iropro_drake.knowledge.blocks import block_dims, block_types, box_overlap
 from iropro_drake.paths import DIAGRAMS_DIR, MODELS_DIR
+from iropro_drake.robots import default_robot, robot_names
 from iropro_drake.world import Intrinsics, Landmark, Pose
 
 STATION_DEFAULTS = DIAGRAMS_DIR / "_station.yaml"
 ROBOT_FILE = "robot.yaml"  # diagrams/<robot>/robot.yaml
-DEFAULT_ROBOT = "baxter"
 TABLE_TOP_FRAME = "table::table_top"
 
 # Two objects overlap when their boxes interpenetrate deeper than this (m); touching
@@ -105,8 +105,8 @@ class Arm:
     """One arm: its ``name`` (ports ``<name>_arm.*``, scenario poses keyed by it), its
     model instance, its 7 joints from the base out (actuators ``<joint>_motor``), PD gains
     per joint, the gripper it carries (a ``Gripper.name``), the hand frame kept clear of
-    the table by IK, the joint that turns the tool about its axis (IK seeds for wrist
-    turns), and ``words`` for the user ("the left arm")."""
+    the table by IK, and the joint that turns the tool about its axis (IK seeds for wrist
+    turns). The user reads it as "the <name> arm"."""
 
     name: str = ""
     model: str = ""
@@ -116,7 +116,6 @@ class Arm:
     gripper: str = ""
     hand_frame: str = ""
     wrist_joint: int = 6
-    words: str = ""
 
 
 @dataclass
@@ -128,6 +127,8 @@ class Robot:
     name: str = ""
     base_frame: str = ""
     arms: list[Arm] = field(default_factory=list)
+    # arm -> the marked positions (landmarks) it reaches pointing down, as IK finds them
+    reach: dict[str, list[str]] = field(default_factory=dict)
     grippers: list[Gripper] = field(default_factory=list)
 
     def arm(self, name: str) -> Arm:
@@ -171,19 +172,16 @@ class Scenario:
     visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
 
 
-def robots() -> tuple[str, ...]:
-    """The robots a scene can be loaded with: folders ``diagrams/<robot>/robot.yaml``."""
-    return tuple(sorted(p.parent.name for p in DIAGRAMS_DIR.glob(f"*/{ROBOT_FILE}")))
-
-
-def robot_file(robot: str) -> Path:
-    """``diagrams/<robot>/robot.yaml``; UserInputError naming the robots there are."""
-    if robot not in robots():
-        raise UserInputError(f"robot: {robot!r} is unknown (robots: {', '.join(robots())})")
+def robot_file(robot: str | None) -> Path:
+    """``diagrams/<robot>/robot.yaml`` (None: the default robot); UserInputError naming
+    the robots there are."""
+    robot = default_robot() if robot is None else robot
+    if robot not in robot_names():
+        raise UserInputError(f"robot: {robot!r} is unknown (robots: {', '.join(robot_names())})")
     return DIAGRAMS_DIR / robot / ROBOT_FILE
 
 
-def load_scenario(path: str | Path, robot: str = DEFAULT_ROBOT):
+def load_scenario(path: str | Path, robot: str | None = None):
     """Loads a scene file on top of ``diagrams/<robot>/robot.yaml`` (the robot, its
     camera and poses, the table) on top of ``diagrams/_station.yaml`` (positions and
     simulation settings every robot shares); returns a ``Scenario``.

@@ -17,12 +17,13 @@ import numpy as np
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
+from iropro_drake.robots import gripper_of_arm
 from iropro_drake.teaching.anchoring import held_roles, nearest_landmark
 from iropro_drake.teaching.demonstration import Demonstration
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.taught import ActionModel, TaughtAction
 from iropro_drake.teaching.transfer import Sweep, first_hit
-from iropro_drake.vocabulary import GRIP_AND_RELEASE, GRIPPER_OF_ARM, NAME_MAX_LENGTH, POSITION_TYPE
+from iropro_drake.vocabulary import GRIP_AND_RELEASE, NAME_MAX_LENGTH, POSITION_TYPE
 from iropro_drake.world import Landmark, Pose, WorldState
 
 START_POSITION_RADIUS_M = 0.03  # a block this close to a position's centre stands on it
@@ -130,7 +131,7 @@ class DemoRecorder:
     def add_gripper(self, action: str) -> int:
         """A gripper step; UserInputError (naming ``action``) for a verb this arm's
         gripper does not do; returns the step's index."""
-        gripper = GRIPPER_OF_ARM[self.arm]
+        gripper = gripper_of_arm()[self.arm]
         allowed = GRIP_AND_RELEASE[gripper]
         if action not in allowed:
             raise UserInputError(f"action: the {gripper} does {' or '.join(allowed)}, "

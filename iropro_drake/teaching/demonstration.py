@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from iropro_drake.planning import edits
 from iropro_drake.planning.model import atom_key
+from iropro_drake.robots import ARMS
 from iropro_drake.teaching.program import Program
 from iropro_drake.world import Atom
 
@@ -27,7 +28,7 @@ class Demonstration(BaseModel):
 
     model_config = ConfigDict(frozen=True)
 
-    arm: Literal["left", "right"]
+    arm: Literal[*ARMS]
     binding: dict[str, str] = Field(max_length=16)  # parameter -> object shown on
     types: dict[str, str] = Field(max_length=16)  # object -> perceived type
     before: tuple[str, ...] = Field((), max_length=MAX_ATOMS)  # ground atoms, PDDL

@@ -1,8 +1,8 @@
 """A taught keyframe program: ordered keyframe and gripper steps, landmarks named by role.
 
 Plain pydantic (no Drake). A keyframe stores the end-effector pose X_AG relative to its
-anchor A: a landmark role of the program, or the torso (Baxter's ``base`` frame). Roles
-are the objects and positions the program was taught on (``obj1``, ``pos1``, ...); the
+anchor A: a landmark role of the program, or the torso (a fixed frame, ``X_W_TORSO``).
+Roles are the objects and positions the program was taught on (``obj1``, ``pos1``, ...); the
 action model binds them to planning parameters and the executor to current landmarks.
 
 Programs are immutable; the editing methods return a new program.
@@ -15,7 +15,8 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.vocabulary import GRIP_AND_RELEASE, GRIPPER_OF_ARM, POSITION_TYPE, GripperVerb
+from iropro_drake.robots import ARMS, gripper_of_arm
+from iropro_drake.vocabulary import GRIP_AND_RELEASE, POSITION_TYPE, GripperVerb
 from iropro_drake.world import BASE_HEIGHT_M, Landmark, Name, Pose, Vec3
 
 TORSO = "torso"
@@ -69,12 +70,12 @@ Step = Annotated[KeyframeStep | GripperStep, Field(discriminator="kind")]
 
 
 class Program(BaseModel):
-    """A keyframe program for one arm (left = claw, right = suction)."""
+    """A keyframe program for one arm (its gripper: ``robots.gripper_of_arm``)."""
 
     model_config = ConfigDict(frozen=True)
 
     name: Name = "action"
-    arm: Literal["left", "right"]
+    arm: Literal[*ARMS]
     roles: tuple[Role, ...] = ()
     steps: tuple[Step, ...] = ()
 
@@ -96,7 +97,7 @@ class Program(BaseModel):
     # ---- reading -------------------------------------------------------------------
     @property
     def gripper(self) -> str:
-        return GRIPPER_OF_ARM[self.arm]
+        return gripper_of_arm()[self.arm]
 
     def role(self, name: str) -> Role:
         for role in self.roles:

@@ -30,9 +30,9 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.planning import edits
 from iropro_drake.planning.model import Literal, TypeHierarchy, display_type, is_variable
 from iropro_drake.planning.words import say, say_object
+from iropro_drake.robots import gripper_of_arm
 from iropro_drake.teaching.demonstration import Demonstration
 from iropro_drake.teaching.taught import ActionModel, Parameter, TaughtAction
-from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.world import Atom
 
 GRIPPER_WORDS = {"claw": "the claw", "suction": "the suction cup"}
@@ -205,8 +205,8 @@ def check_same_arm(taught: TaughtAction, arm: str, moved: str | None = None) -> 
         return
     what = f"you moved {say_object(moved)}" if moved else "you showed it"
     raise DemonstrationMismatch(
-        f"{what} with {GRIPPER_WORDS[GRIPPER_OF_ARM[arm]]}; {taught.name} uses "
-        f"{GRIPPER_WORDS[GRIPPER_OF_ARM[taught.arm]]}: show it again with that arm, or "
+        f"{what} with {GRIPPER_WORDS[gripper_of_arm()[arm]]}; {taught.name} uses "
+        f"{GRIPPER_WORDS[gripper_of_arm()[taught.arm]]}: show it again with that arm, or "
         "teach a new action")
 
 

@@ -15,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from iropro_drake.errors import UserInputError, invalid
 from iropro_drake.planning import edits
 from iropro_drake.planning.model import Action, ModelError, TypedName, display_type
+from iropro_drake.robots import ARMS
 from iropro_drake.teaching.demonstration import Demonstration
 from iropro_drake.teaching.program import TORSO, KeyframeStep, Program
 from iropro_drake.vocabulary import NAME_MAX_LENGTH, VARIABLE_PATTERN
@@ -78,7 +79,7 @@ class TaughtAction(BaseModel):
 
     format: Literal["iropro-taught-action/1"] = FORMAT
     name: Name
-    arm: Literal["left", "right"]
+    arm: Literal[*ARMS]
     model: ActionModel
     program: Program | None
     roles: dict[str, str] = Field(default_factory=dict, max_length=16)

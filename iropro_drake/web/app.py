@@ -127,7 +127,7 @@ def create_app(
     app = FastAPI(
         title="iRoPro on Drake",
         version="0.1.0",
-        summary="Teach a simulated Baxter by demonstration; plan and execute with its actions.",
+        summary="Teach a simulated robot by demonstration; plan and execute with its actions.",
         lifespan=lifespan,
     )
     app.state.store = store

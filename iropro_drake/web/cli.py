@@ -36,6 +36,9 @@ def register(subparsers) -> None:
         action="store_true",
         help="no 3D view (saves the browser's software WebGL; the map still shows the table)",
     )
+    from iropro_drake.workcell.cli import add_robot_argument
+
+    add_robot_argument(parser)
     parser.set_defaults(handler=run_gui)
 
 
@@ -48,7 +51,7 @@ def is_loopback(host: str) -> bool:
         return False
 
 
-def workcell_factory(scene: str, meshcat: bool = True):
+def workcell_factory(scene: str, meshcat: bool = True, robot: str | None = None):
     """A function building the workcell in the simulation thread (Meshcat on localhost)."""
 
     def build():
@@ -59,13 +62,13 @@ def workcell_factory(scene: str, meshcat: bool = True):
 
         view = Meshcat(MeshcatParams(host="localhost")) if meshcat else None
         # the landmarks perceived are drawn in the 3D view in the page's legend colours
-        return Workcell(scene, meshcat=view, landmark_colours=TYPE_COLOURS)
+        return Workcell(scene, robot=robot, meshcat=view, landmark_colours=TYPE_COLOURS)
 
     return build
 
 
 def run_gui(args) -> int:
-    return serve(workcell_factory(args.scene, not args.no_meshcat), args)
+    return serve(workcell_factory(args.scene, not args.no_meshcat, args.robot), args)
 
 
 def serve(factory, args) -> int:

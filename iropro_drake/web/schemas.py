@@ -6,8 +6,9 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from iropro_drake.robots import ARMS, robot
 from iropro_drake.teaching.demo import MAX_JOG_STEP_M
-from iropro_drake.vocabulary import ARMS, GripperVerb
+from iropro_drake.vocabulary import GripperVerb
 from iropro_drake.web.store.schema import TITLE_PATTERN
 from iropro_drake.world import Landmark, Name
 
@@ -48,7 +49,8 @@ class BundleAction(BaseModel):
     from ``domain.pddl``); other fields of the stored document are ignored."""
 
     name: Name
-    arm: Literal[*ARMS] = "right"
+    # an older export without arms: the default robot's last arm (the study's first action's)
+    arm: Literal[*ARMS] = robot().arm_names[-1]
     program: dict[str, Any] | None = None
     roles: dict[Annotated[str, Field(max_length=65)], Annotated[str, Field(max_length=64)]] = Field(
         default_factory=dict, max_length=32
@@ -171,7 +173,7 @@ class TryIn(Strict):
 
 
 class DemoStartIn(Strict):
-    arm: Literal["left", "right"]
+    arm: Literal[*ARMS]
 
 
 class RelaxIn(Strict):

@@ -14,15 +14,16 @@ from iropro_drake.planning.hints import say_object
 from iropro_drake.planning.model import PDDL_ROOT_TYPE, Domain, Literal, display_type
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.positions import position_names
+from iropro_drake.robots import gripper_of_arm, robot
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep
 from iropro_drake.teaching.taught import TaughtAction
-from iropro_drake.vocabulary import GRIPPER_OF_ARM
 from iropro_drake.web import actions as docs
 from iropro_drake.web.store import ActionRow, Store
 from iropro_drake.world import WorldState
 
 BLOCKS_DIR = MODELS_DIR / "blocks"
+TORSO_WORDS = f"{robot().name}'s torso"  # the default robot's
 
 POSITION_COLOUR = "#9e9e9e"  # a marked position: a dashed grey square on the map
 OTHER_COLOUR = "#757575"
@@ -56,7 +57,7 @@ def colour_of(type_name: str) -> str:
 # Words of the machinery a user should not meet, and what they mean to the user.
 _JARGON = (
     (re.compile(r"\bkeyframe (\d+)"), r"pose \1"),
-    (re.compile(r"\brelative to torso\b"), "relative to Baxter's torso"),
+    (re.compile(r"\brelative to torso\b"), f"relative to {TORSO_WORDS}"),
     (re.compile(r"\bno IK solution within joint limits\b"), "the arm cannot get there"),
     (re.compile(r"\bno IK solution\b"), "the arm cannot get there"),
 )
@@ -119,13 +120,13 @@ def action_out(domain: Domain, row: ActionRow, detail: bool = False, store=None)
     program = taught.program
     taught_on = {r.name: r.taught_on for r in program.roles} if program else {}
     anchors = [{"value": role, "label": anchor_words(name)} for role, name in taught_on.items()]
-    anchors.append({"value": TORSO, "label": "Baxter's torso"})
+    anchors.append({"value": TORSO, "label": TORSO_WORDS})
     out = {
         "id": row.id,
         "domain_id": row.domain_id,
         "name": row.name,
         "arm": taught.arm,
-        "gripper": GRIPPER_OF_ARM[taught.arm],
+        "gripper": gripper_of_arm()[taught.arm],
         "signature": taught.signature(),
         "version": row.version,
         "versions": row.versions,
@@ -146,7 +147,7 @@ def step_out(step: KeyframeStep | GripperStep, taught_on: dict[str, str]) -> dic
     if isinstance(step, GripperStep):
         return {"kind": "gripper", "text": f"gripper {step.action}", "anchor": None}
     name = taught_on.get(step.anchor, step.anchor)
-    label = "Baxter's torso" if step.anchor == TORSO else anchor_words(name)
+    label = TORSO_WORDS if step.anchor == TORSO else anchor_words(name)
     return {"kind": "keyframe", "text": f"move relative to {label}", "anchor": step.anchor}
 
 
@@ -207,8 +208,8 @@ def step_sentence(domain: Domain, step: str, types: dict[str, str], arms: dict[s
         )
     else:
         text = f"{name} " + ", ".join(thing(a) for a in args)
-    if arms.get(name) in GRIPPER_OF_ARM:
-        gripper = f", with the {GRIPPER_OF_ARM[arms[name]]} gripper"
+    if arms.get(name) in gripper_of_arm():
+        gripper = f", with the {gripper_of_arm()[arms[name]]} gripper"
     return text + gripper
 
 

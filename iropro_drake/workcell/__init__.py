@@ -1,4 +1,4 @@
-"""The workcell: one simulated Baxter for teaching, replay and executing whole plans.
+"""The workcell: one simulated robot for teaching, replay and executing whole plans.
 
 ``Workcell`` owns ONE diagram (station -> perception -> task-planning supervisor ->
 keyframe trajectory sources -> station) and ONE Simulator; it teaches, replays and

@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from iropro_drake.errors import UserInputError, invalid
+from iropro_drake.robots import ARMS, default_robot, gripper_of_arm, robot_names
 from iropro_drake.workcell.states import EXECUTION_FAILED_EXIT, exit_code
 
 
@@ -22,8 +23,9 @@ def register(subparsers) -> None:
         "teach", help="scripted demonstration: move one block onto a landmark; write the "
         "taught action (model + keyframes) as JSON")
     teach.add_argument("scene", help="scene name (task1) or YAML file")
-    teach.add_argument("--arm", choices=("left", "right"),
-                       help="left = claw, right = suction (with --refine: the action's)")
+    teach.add_argument("--arm", choices=ARMS,
+                       help="the robot's arm that shows it: " + _arm_help()
+                       + " (with --refine: the action's)")
     teach.add_argument("--block", required=True, help="block as the camera names it, e.g. base1")
     teach.add_argument("--goal", required=True, help="where to put it: A, B, C, M or a landmark")
     teach.add_argument("--name", default="move", help="action name (default move)")
@@ -31,6 +33,7 @@ def register(subparsers) -> None:
     teach.add_argument("--refine", type=Path, metavar="ACTION.json",
                        help="show this taught action once more: it is refined by the new "
                        "demonstration (matched by role) and written to --out")
+    add_robot_argument(teach)
     teach.set_defaults(handler=teach_handler)
 
     replay = subparsers.add_parser(
@@ -41,6 +44,7 @@ def register(subparsers) -> None:
                         help="bind a parameter to a landmark the camera sees (e.g. to=posm); "
                         "unbound parameters take the landmark they were taught on")
     replay.add_argument("--json", action="store_true", help="print one JSON line")
+    add_robot_argument(replay)
     replay.set_defaults(handler=replay_handler)
 
     solve = subparsers.add_parser(
@@ -59,6 +63,7 @@ def register(subparsers) -> None:
                        help="with --goal-scene: every on relation shown, not only the changed")
     solve.add_argument("--max-replans", type=int, default=3)
     solve.add_argument("--json", action="store_true", help="print one JSON line at the end")
+    add_robot_argument(solve)
     solve.set_defaults(handler=solve_handler)
 
     study = subparsers.add_parser(
@@ -66,7 +71,19 @@ def register(subparsers) -> None:
     study.add_argument("task", nargs="?", default="all", help="1..8, hanoi or all (default)")
     study.add_argument("--json", action="store_true", help="one JSON line per task")
     study.add_argument("--save-actions", type=Path, help="write the taught actions here")
+    add_robot_argument(study)
     study.set_defaults(handler=study_handler)
+
+
+def add_robot_argument(parser) -> None:
+    """``--robot NAME``: the robot's scenario folder (``diagrams/<NAME>/robot.yaml``)."""
+    parser.add_argument("--robot", choices=robot_names(), default=None,
+                        help=f"the robot (its scenario folder in diagrams/; default "
+                        f"{default_robot()})")
+
+
+def _arm_help() -> str:
+    return ", ".join(f"{arm} = {gripper}" for arm, gripper in gripper_of_arm().items())
 
 
 def _writable(path: Path) -> Path:
@@ -85,11 +102,11 @@ def teach_handler(args) -> int:
     if args.refine is not None:
         return refine_handler(args, out)
     if args.arm is None:
-        raise UserInputError("--arm: say which arm shows it (left = claw, right = suction)")
+        raise UserInputError(f"--arm: say which arm shows it ({_arm_help()})")
     from iropro_drake.workcell.scripted import demonstrate_pick_and_place
     from iropro_drake.workcell.workcell import Workcell
 
-    workcell = Workcell(args.scene)
+    workcell = Workcell(args.scene, robot=args.robot)
     taught = demonstrate_pick_and_place(workcell, args.arm, args.block,
                                         _goal_landmark(args.goal), name=args.name)
     out.write_text(taught.to_json())
@@ -111,7 +128,8 @@ def refine_handler(args, out: Path) -> int:
     taught = _load(args.refine, TaughtAction, "taught action")
     if args.arm is not None:  # say so before the long demonstration
         check_same_arm(taught, args.arm, args.block)
-    library, refinement = show_again(Workcell(args.scene), ActionLibrary(actions=(taught,)),
+    workcell = Workcell(args.scene, robot=args.robot)
+    library, refinement = show_again(workcell, ActionLibrary(actions=(taught,)),
                                      taught.name, args.block, _goal_landmark(args.goal),
                                      arm=args.arm)
     refined = library.action(taught.name)
@@ -153,7 +171,7 @@ def replay_handler(args) -> int:
 
     action = _load(args.action, TaughtAction, "taught action")
     binding = parse_binding(args.bind)
-    workcell = Workcell(args.scene)
+    workcell = Workcell(args.scene, robot=args.robot)
     outcome = workcell.replay(ActionLibrary(actions=(action,)), action.name, binding)
     if args.json:
         print(json.dumps(_outcome_json(outcome)))
@@ -177,8 +195,9 @@ def solve_handler(args) -> int:
     if args.all_on and not args.goal_scene:
         raise UserInputError("--all-on: only with --goal-scene")
     if args.goal_scene:
-        load_scenario(resolve_scene(args.goal_scene))  # a bad file says so before simulating
-    workcell = Workcell(args.scene, max_replans=args.max_replans)
+        # a bad file says so before simulating
+        load_scenario(resolve_scene(args.goal_scene), args.robot)
+    workcell = Workcell(args.scene, robot=args.robot, max_replans=args.max_replans)
     if args.goal_scene:
         args.goal = list(_shown_goal(workcell, args.goal_scene, args.all_on, args.json))
     if not args.json:
@@ -233,7 +252,7 @@ def study_handler(args) -> int:
         print(f"task {result.task:>5}  {result.title:<32} {' '.join(result.plan) or '-'}  "
               f"{seconds:5.1f} s  {verdict}", flush=True)
 
-    results, library = run_study(Workcell("task1"), wanted, on_result=show)
+    results, library = run_study(Workcell("task1", robot=args.robot), wanted, on_result=show)
     if args.save_actions is not None:
         args.save_actions.write_text(library.to_json())
     if not args.json:

@@ -16,7 +16,6 @@ from iropro_drake.perception.system import PerceptionSystem
 from iropro_drake.station.kinematics import ArmKinematics
 from iropro_drake.station.station import make_station
 from iropro_drake.teaching.source import KeyframeTrajectorySource
-from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM
 from iropro_drake.workcell.supervisor import TaskSupervisor
 
 GRIPPER_PORT = {"claw": "claw.command", "suction": "suction.command"}
@@ -32,7 +31,7 @@ def make_workcell_diagram(*, scenario, stocked, supervisor: TaskSupervisor,
         scenario=stocked, meshcat=meshcat, mouse_dragging=meshcat is not None))
     builder.AddNamedSystem("supervisor", supervisor)
     _add_perception(builder, station, scenario, supervisor)
-    for arm in ARMS:
+    for arm in supervisor.arms:
         _add_trajectory_source(builder, station, supervisor, arm, kinematics[arm])
     builder.ExportInput(supervisor.GetInputPort("request"), "request")
     diagram = builder.Build()
@@ -54,10 +53,11 @@ def _add_perception(builder, station, scenario, supervisor) -> None:
 
 
 def _add_trajectory_source(builder, station, supervisor, arm: str, kinematics) -> None:
-    gripper = GRIPPER_OF_ARM[arm]
+    gripper = kinematics.gripper
     source = builder.AddNamedSystem(
         f"{arm}_keyframes", KeyframeTrajectorySource(kinematics, gripper=gripper))
-    split = builder.AddNamedSystem(f"{arm}_desired_split", Demultiplexer([7, 7]))
+    joints = len(kinematics.q_indices)
+    split = builder.AddNamedSystem(f"{arm}_desired_split", Demultiplexer([joints, joints]))
     builder.Connect(station.GetOutputPort(f"{arm}_arm.state_measured"),
                     source.GetInputPort("arm.state_measured"))
     builder.Connect(supervisor.GetOutputPort(f"{arm}.mode"), source.GetInputPort("arm.mode"))

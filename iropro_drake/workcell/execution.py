@@ -26,7 +26,7 @@ from iropro_drake.planning.hold import (
 from iropro_drake.planning.model import Domain, Literal, ModelError, Problem
 from iropro_drake.planning.plans import PlanStep, apply, bind, ground, unmet
 from iropro_drake.planning.problems import problem_from_world
-from iropro_drake.planning.reach import ARM_OF_PREDICATE, is_reach, reach_facts, with_reach
+from iropro_drake.planning.reach import arm_of, is_reach, reach_facts, with_reach
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import POSITION_TYPE
@@ -144,7 +144,7 @@ def bind_step(
     missing = unmet(action.preconditions, problem.init, binding)
     out_of_reach = [m for m in missing if is_reach(m.atom.predicate)]
     if out_of_reach:
-        arm = ARM_OF_PREDICATE[out_of_reach[0].atom.predicate]
+        arm = arm_of(out_of_reach[0].atom.predicate)
         where = ", ".join(ground(m.atom, binding).args[0] for m in out_of_reach)
         raise StepError(f"{step}: the {arm} arm cannot reach {where} with its gripper "
                         "pointing down", FailureKind.UNREACHABLE)

@@ -3,7 +3,7 @@
 Worked out for every landmark at problem time, at its perceived pose: the suction cup on
 a block's top (or just above a position), the claw's finger tips around a block's upper
 part (or just above a position) with the fingers across the block's narrow side. The
-answers become the planning problem's ``(reaches_left ?e)`` / ``(reaches_right ?e)``.
+answers become the planning problem's ``(reaches_<arm> ?e)`` facts.
 """
 
 from __future__ import annotations

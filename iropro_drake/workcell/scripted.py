@@ -10,11 +10,12 @@ workcell infers it from what the camera sees before and after.
 from __future__ import annotations
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.robots import gripper_of_arm
 from iropro_drake.station.kinematics import tool_down_pose
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
-from iropro_drake.vocabulary import GRIP_AND_RELEASE, GRIPPER_OF_ARM
+from iropro_drake.vocabulary import GRIP_AND_RELEASE
 from iropro_drake.world import Landmark, Pose
 
 HOVER_M = 0.10  # pre-grasp / lift / pre-place height of the tool above its stop
@@ -53,7 +54,7 @@ def show_again(workcell, library: ActionLibrary, action: str, block: str, target
 
 def _pick_and_place(workcell, arm: str, block: str, target: str, name: str) -> None:
     """The motions of a pick-and-place shown through the demo API (not finished)."""
-    gripper = GRIPPER_OF_ARM[arm]
+    gripper = gripper_of_arm()[arm]
     grip, release = GRIP_AND_RELEASE[gripper]
     before = workcell.start_demo(arm, name)
     seen = {lm.name: lm for lm in before.landmarks}

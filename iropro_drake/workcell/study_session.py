@@ -89,12 +89,12 @@ def solve_task(workcell, library: ActionLibrary, scene: str, goals: Iterable[str
 
 def run_study(workcell, selected: Iterable[str] | None = None, *,
               on_result: Callable[[TaskResult], None] | None = None):
-    """Run the study (all tasks, or ``selected`` ids, with every earlier task's teaching
-    and edits); returns the results and the taught library."""
+    """Run the study on the workcell's robot (all tasks, or ``selected`` ids, with every
+    earlier task's teaching and edits); returns the results and the taught library."""
     wanted = set(selected or TASK_IDS)
     library = ActionLibrary()
     results = []
-    for task in study_tasks():
+    for task in study_tasks(workcell.robot):
         seconds: dict[str, float] = {}
         library = teach_and_edit(workcell, task, library, seconds)
         if str(task.number) not in wanted:

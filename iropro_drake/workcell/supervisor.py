@@ -31,7 +31,6 @@ from iropro_drake.teaching.source import (
     JointMoveCommand,
     KeyframeCommand,
 )
-from iropro_drake.vocabulary import ARMS
 from iropro_drake.workcell import collateral, execution
 from iropro_drake.workcell.execution import BoundStep, Event, StepError
 from iropro_drake.workcell.plan_once import replan_failed
@@ -44,6 +43,7 @@ log = logging.getLogger(__name__)
 PERIOD = 0.05
 SETTLE_S = 0.15  # after an arm's program ends, before the camera looks
 MAX_EVENTS = 256  # kept in the state; the workcell drains them as they come
+MAX_ARMS = 2  # the state keeps a command and a mode per arm
 
 
 # ---- requests (what the workcell asks for; each with a fresh sequence number) ----------
@@ -111,8 +111,8 @@ class SupervisorState:
     parking: bool = False  # the arm is on its way out of the camera's view after a step
     relooked: bool = False  # a surprise was looked at twice already
     resume: str = "verify"  # after a second look: "verify" the step or go on to "next"
-    commands: tuple = (NO_COMMAND, NO_COMMAND)  # per arm (left, right)
-    relaxed: tuple[bool, bool] = (False, False)
+    commands: tuple = (NO_COMMAND,) * MAX_ARMS  # per arm, in the robot's order
+    relaxed: tuple[bool, ...] = (False,) * MAX_ARMS
     model: tuple[Landmark, ...] = ()  # the mental model: blocks where they are believed
     world: WorldState | None = None  # the last perception
     settle_until: float = 0.0
@@ -144,12 +144,12 @@ class TaskSupervisor(LeafSystem):
       ``request`` (abstract Request, fixed by the workcell; a new ``sequence`` is new work).
       ``world_state`` (abstract WorldState) from the perception system; evaluated (a
       camera render) only when the supervisor looks.
-      ``left.status``, ``right.status`` (abstract ``ArmStatus``) from each arm's
-      trajectory source.
+      ``<arm>.status`` (abstract ``ArmStatus``) from each arm's trajectory source (the
+      arms are ``park``'s keys, the robot's arms in its scenario's order).
     Output ports (from the state alone):
-      ``left.command``, ``right.command`` (abstract KeyframeCommand / JointMoveCommand /
-        HaltCommand, or the string NO_COMMAND before the first).
-      ``left.mode``, ``right.mode`` (1) the station's ``ArmMode`` for each arm.
+      ``<arm>.command`` (abstract KeyframeCommand / JointMoveCommand / HaltCommand, or
+        the string NO_COMMAND before the first).
+      ``<arm>.mode`` (1) the station's ``ArmMode`` for each arm.
       ``mental_model`` (abstract list of Landmark): what the supervisor believes, given to
       perception so a block keeps its name when it has moved.
       ``state`` (abstract SupervisorState).
@@ -162,15 +162,18 @@ class TaskSupervisor(LeafSystem):
         super().__init__()
         self._planner, self._reach = planner, reach
         self._park = {arm: tuple(float(x) for x in q) for arm, q in park.items()}
+        self.arms = tuple(self._park)
+        if not 0 < len(self.arms) <= MAX_ARMS:
+            raise ValueError(f"park: one to {MAX_ARMS} arms, not {len(self.arms)}")
         self._state = self.DeclareAbstractState(AbstractValue.Make(SupervisorState()))
         ticket = {self.abstract_state_ticket(self._state)}
         self._request = self.DeclareAbstractInputPort("request", AbstractValue.Make(object()))
         self._world = self.DeclareAbstractInputPort("world_state", AbstractValue.Make(WorldState()))
         self._status = {
             arm: self.DeclareAbstractInputPort(f"{arm}.status", AbstractValue.Make(ArmStatus()))
-            for arm in ARMS
+            for arm in self.arms
         }
-        for index, arm in enumerate(ARMS):
+        for index, arm in enumerate(self.arms):
             self.DeclareAbstractOutputPort(
                 f"{arm}.command", lambda: AbstractValue.Make(object()),
                 lambda context, output, i=index: output.set_value(self._get(context).commands[i]),
@@ -216,8 +219,10 @@ class TaskSupervisor(LeafSystem):
     # ---- requests ---------------------------------------------------------------------------
     def _accept(self, st: SupervisorState, request, now: float, look) -> SupervisorState:
         if isinstance(request, StopRequest):
-            halt = tuple(HaltCommand(st.command_count + i + 1) for i in range(len(ARMS)))
-            st = dataclasses.replace(st, commands=halt, command_count=st.command_count + 2)
+            count = len(self.arms)
+            halt = tuple(HaltCommand(st.command_count + i + 1) for i in range(count))
+            halt += st.commands[count:]
+            st = dataclasses.replace(st, commands=halt, command_count=st.command_count + count)
             was = st.mode
             st = dataclasses.replace(st, mode=Mode.STOPPED, bound=None, parking=False)
             return _emit(st, EventKind.STOPPED, now, "stopped: the arms hold where they are"
@@ -229,7 +234,7 @@ class TaskSupervisor(LeafSystem):
                          data={"objects": [lm.name for lm in _objects(world)]})
         if isinstance(request, ModeRequest):
             relaxed = list(st.relaxed)
-            relaxed[ARMS.index(request.arm)] = request.relaxed
+            relaxed[self.arms.index(request.arm)] = request.relaxed
             return dataclasses.replace(st, relaxed=tuple(relaxed))
         if isinstance(request, MotionRequest):
             st = dataclasses.replace(st, job=request, reason=None, failure=None)
@@ -408,11 +413,11 @@ class TaskSupervisor(LeafSystem):
               obstacles=()):
         command = KeyframeCommand(program=program, binding=dict(binding),
                                   sequence=st.command_count + 1, obstacles=tuple(obstacles))
-        return _commanded(st, program.arm, command, now, mode)
+        return _commanded(st, self.arms.index(program.arm), command, now, mode)
 
     def _send_park(self, st, arm: str, now, mode: Mode = Mode.MOVING):
         command = JointMoveCommand(q=self._park[arm], arm=arm, sequence=st.command_count + 1)
-        return _commanded(st, arm, command, now, mode)
+        return _commanded(st, self.arms.index(arm), command, now, mode)
 
 
 class _Look:
@@ -430,9 +435,9 @@ class _Look:
         return self._system._status[arm].Eval(self._context)
 
 
-def _commanded(st: SupervisorState, arm: str, command, now: float, mode: Mode):
+def _commanded(st: SupervisorState, index: int, command, now: float, mode: Mode):
     commands = list(st.commands)
-    commands[ARMS.index(arm)] = command
+    commands[index] = command
     return dataclasses.replace(st, commands=tuple(commands), command_count=command.sequence,
                                mode=mode, settle_until=now)
 

@@ -1,6 +1,6 @@
 """The workcell: ONE diagram and ONE Simulator for teaching, replay and plan execution.
 
-Diagram: station (Baxter, table, head camera, drivers) -> perception (depth -> landmarks)
+Diagram: station (the scenario's robot, table, camera, drivers) -> perception (depth -> landmarks)
 -> task-planning supervisor -> one keyframe trajectory source per arm -> station. The
 plant holds an inventory of blocks, enough of each type for every scene in ``diagrams/``;
 a scene (``reset``) puts the blocks it names on the table and parks the rest out of the
@@ -45,7 +45,6 @@ from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
-from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM
 from iropro_drake.workcell import execution
 from iropro_drake.workcell.diagram import make_workcell_diagram
 from iropro_drake.workcell.execution import Event, replay_step
@@ -80,18 +79,22 @@ EXECUTION_TIMEOUT_S = 600.0
 
 
 class Workcell(Tracked, Demonstrated):
-    """Teach, replay, plan and execute on one simulated Baxter (see module docstring);
+    """Teach, replay, plan and execute on one simulated robot (see module docstring);
     events, the execution state and the outcome are ``Tracked``'s, the demonstration's
     steps ``Demonstrated``'s."""
 
-    def __init__(self, scene: str | Path = "task8", *, meshcat=None, max_replans: int = 3,
+    def __init__(self, scene: str | Path = "task8", *, robot: str | None = None,
+                 meshcat=None, max_replans: int = 3,
                  landmark_colours: Mapping[str, str] | None = None):
-        """``meshcat``: a Meshcat to show the simulation in (made in the thread that will
-        call this workcell); ``landmark_colours``: type -> "#rrggbb" of the boxes drawn
-        there for the landmarks perceived (the page's legend)."""
+        """``robot``: the folder of its scenario (``diagrams/<robot>/robot.yaml``; None:
+        the default robot); ``meshcat``: a Meshcat to show the simulation in (made in the
+        thread that will call this workcell); ``landmark_colours``: type -> "#rrggbb" of
+        the boxes drawn there for the landmarks perceived (the page's legend)."""
         self.max_replans = int(max_replans)
-        self.scenario = load_scenario(resolve_scene(scene))
-        scenes = [load_scenario(p) for p in scene_files()] + [self.scenario]
+        self.robot = robot
+        self.scenario = self._load(scene)
+        self.arms = self.scenario.robot.arm_names()
+        scenes = [self._load(p) for p in scene_files()] + [self.scenario]
         self._stock = BlockStock(inventory(scenes))
         self._meshcat = meshcat
         if meshcat is not None:  # looking at the table, as ``iropro run`` does
@@ -106,11 +109,34 @@ class Workcell(Tracked, Demonstrated):
         self._goal: GoalShowing | None = None
         self._set_up(scene)
 
+    def _load(self, scene: str | Path):
+        """A scene loaded with this workcell's robot."""
+        return load_scenario(resolve_scene(scene), self.robot)
+
+    def gripper_of(self, arm: str) -> str:
+        """The gripper ``arm`` carries; UserInputError if the robot has no such arm."""
+        return self.scenario.robot.gripper_of_arm()[self._arm(arm)]
+
+    def _arm(self, arm: str) -> str:
+        if arm not in self.arms:
+            raise UserInputError(f"arm: {arm!r} is not an arm of {self.scenario.robot.name} "
+                                 f"(arms: {', '.join(self.arms)})")
+        return arm
+
+    def _check_arms(self, library: ActionLibrary) -> None:
+        """UserInputError naming an action taught with an arm this robot does not have."""
+        for name, arm in sorted(library.arms().items()):
+            if arm not in self.arms:
+                raise UserInputError(
+                    f"action: {name} was taught with the {arm} arm; {self.scenario.robot.name} "
+                    f"has {', '.join(self.arms)}: teach it again on this robot")
+
     # ---- the diagram -------------------------------------------------------------------
     def _build(self, stocked) -> None:
-        plant = kinematics_plant(self.scenario.directives)  # one robot plant for both arms
-        self.kinematics = {arm: arm_kinematics_for(self.scenario, arm, plant) for arm in ARMS}
-        self._q0 = {arm: np.array(self.scenario.initial_arm_positions[arm]) for arm in ARMS}
+        plant = kinematics_plant(self.scenario.directives)  # one robot plant for all arms
+        self.kinematics = {arm: arm_kinematics_for(self.scenario, arm, plant)
+                           for arm in self.arms}
+        self._q0 = {arm: np.array(self.scenario.initial_arm_positions[arm]) for arm in self.arms}
         self._reach_cache = ReachCache(self.kinematics, self._q0)
         self.supervisor = TaskSupervisor(
             planner=plan_and_explain, reach=self.reach,
@@ -155,7 +181,7 @@ class Workcell(Tracked, Demonstrated):
         return self._set_up(scene)
 
     def _set_up(self, scene: str | Path | None) -> WorldState:
-        scenario = load_scenario(resolve_scene(scene)) if scene is not None else self.scenario
+        scenario = self._load(scene) if scene is not None else self.scenario
         self._stock.check(scenario)
         context = self.diagram.CreateDefaultContext()
         context.SetTime(self.time)
@@ -266,8 +292,7 @@ class Workcell(Tracked, Demonstrated):
     # ---- demonstration ------------------------------------------------------------------
     def start_demo(self, arm: str, name: str = "action") -> WorldState:
         """Perceive the table (O1) and relax ``arm`` so it can be dragged."""
-        if arm not in ARMS:
-            raise UserInputError(f"arm: {arm!r} is not one of {', '.join(ARMS)}")
+        self._arm(arm)
         if self._demo is not None:
             raise UserInputError(f"arm: a demonstration with the {self._demo.arm} arm is "
                                  "already running; finish or cancel it first")
@@ -344,7 +369,7 @@ class Workcell(Tracked, Demonstrated):
         st = self.run_until_idle(MOTION_TIMEOUT_S)
         if st.busy:
             self.stop()
-            raise ReachError(f"the {GRIPPER_OF_ARM[arm]} cannot {action}: it did not finish "
+            raise ReachError(f"the {self.gripper_of(arm)} cannot {action}: it did not finish "
                              f"in {MOTION_TIMEOUT_S:.0f} s")
         if st.mode is not Mode.FAILED:
             return None
@@ -423,7 +448,7 @@ class Workcell(Tracked, Demonstrated):
         """Set the blocks a scene file names where it puts them, by hand (a goal shown
         from a file); blocks it does not name stay where they are."""
         showing(self._goal)
-        scenario = load_scenario(resolve_scene(scene))
+        scenario = self._load(scene)
         on_table = set(self.block_names())
         for obj in scenario.objects:
             if obj.name not in on_table:
@@ -465,6 +490,7 @@ class Workcell(Tracked, Demonstrated):
     def plan(self, library: ActionLibrary, goals: Sequence[str], *,
              world: WorldState | None = None) -> PlanResult:
         """Plan from what the camera sees now (or ``world``) to ``goals``."""
+        self._check_arms(library)
         world = world or self.perceive()
         started = time.perf_counter()
         result = plan_from_world(library, world, goals, self.reach(world.landmarks))
@@ -477,6 +503,7 @@ class Workcell(Tracked, Demonstrated):
         if self.busy:
             raise UserInputError("plan: the robot is already executing a plan; "
                                  "wait or press Stop")
+        self._check_arms(library)
         parsed_steps = tuple(s if isinstance(s, PlanStep) else execution.parse_step(s)
                              for s in steps)
         parsed_goals = execution.parse_goals(goals) if goals else ()
@@ -501,7 +528,7 @@ class Workcell(Tracked, Demonstrated):
         return self.execute(library, (), goals)
 
     def stop(self) -> None:
-        """Halt both arms where they are (within 0.5 s of simulated time) and hold."""
+        """Halt every arm where it is (within 0.5 s of simulated time) and hold."""
         self._request(StopRequest)
         self._wait_handled()
 
