@@ -17,6 +17,16 @@ def workcell():
 
 
 @pytest.fixture(scope="session")
+def panda_study():
+    """(results, library) of the whole study on the Panda (its own workcell, built for
+    this run and dropped after it: the one other robot of the suite)."""
+    from iropro_drake.workcell.study_session import run_study
+    from iropro_drake.workcell.workcell import Workcell
+
+    return run_study(Workcell("task1", robot="panda"))
+
+
+@pytest.fixture(scope="session")
 def study(workcell):
     """(results, library, events, final ground-truth poses) of the whole study, run once."""
     from iropro_drake.workcell.study_session import run_study

@@ -23,6 +23,7 @@ class CountingWorkcell:
         self.busy = False
         self.time = 0.0
         self.meshcat_url = None
+        self.arm_grippers = {}
         self.scene = "task1"
         self.execution = None
         self.lock = threading.Lock()

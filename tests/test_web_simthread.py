@@ -21,6 +21,7 @@ class Ticking:
 
     busy = False
     meshcat_url = None
+    arm_grippers: dict = {}
     scene = "none"
     execution = None
 

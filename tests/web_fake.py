@@ -31,7 +31,7 @@ from iropro_drake.planning.model import Literal
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.shown_goal import ShownGoal
 from iropro_drake.planning.study import STUDY_REACH
-from iropro_drake.robots import robot
+from iropro_drake.robots import gripper_of_arm, robot
 from iropro_drake.teaching.demo import (
     Demonstrated,
     DemoRecorder,
@@ -93,6 +93,7 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         self.max_replans = max_replans
         self.time = 0.0
         self.meshcat_url: str | None = None
+        self.arm_grippers = {arm: gripper_of_arm()[arm] for arm in ARMS}
         self._hub = EventHub()
         self._run: _Run | None = None
         self._demo: DemoRecorder | None = None

@@ -31,9 +31,18 @@ def _page(request: Request, sim, name: str, title: str, **context) -> HTMLRespon
             "title": title,
             "domain": domain,
             "meshcat_url": sim.snapshot().meshcat_url,
+            "arms": _arm_choices(sim.snapshot().arms),
             **context,
         },
     )
+
+
+def _arm_choices(arms) -> list[dict]:
+    """The robot's arms for the demonstration's arm buttons, the suction cup's first (the
+    study's first action is taught with it), else in the robot's order."""
+    ordered = sorted(arms, key=lambda pair: pair[1] != "suction")
+    return [{"value": arm, "gripper": gripper, "label": f"{arm.capitalize()} arm ({gripper})"}
+            for arm, gripper in ordered]
 
 
 @router.get("/", response_class=HTMLResponse)

@@ -132,6 +132,7 @@ class Snapshot:
     meshcat_url: str | None = None
     scene: str | None = None
     last_event: int = 0
+    arms: tuple[tuple[str, str], ...] = ()  # the robot's (arm, gripper)s
 
     def as_dict(self) -> dict[str, Any]:
         return {"time": self.time, "busy": as_dict(self.busy), "world": as_dict(self.world),
@@ -201,7 +202,8 @@ class SimulationLoop:
         try:
             self.wc = self._factory()
             self.wc.subscribe(self._on_workcell_event)
-            self._update(meshcat_url=self.wc.meshcat_url, scene=self.wc.scene)
+            self._update(meshcat_url=self.wc.meshcat_url, scene=self.wc.scene,
+                         arms=tuple(self.wc.arm_grippers.items()))
             self._ready.set_result(True)
         except BaseException as error:  # noqa: BLE001 - handed to start()
             self._ready.set_exception(error)

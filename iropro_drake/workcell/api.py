@@ -44,6 +44,11 @@ class WorkcellAPI(Protocol):
         ...
 
     @property
+    def arm_grippers(self) -> dict[str, str]:
+        """The robot's arms (in its scenario's order) -> the gripper each carries."""
+        ...
+
+    @property
     def busy(self) -> bool:
         """An execution or a replay is running."""
         ...

@@ -172,6 +172,10 @@ class Workcell(Tracked, Demonstrated):
     def meshcat_url(self) -> str | None:
         return self._meshcat.web_url() if self._meshcat is not None else None
 
+    @property
+    def arm_grippers(self) -> dict[str, str]:
+        return self.scenario.robot.gripper_of_arm()
+
     def reset(self, scene: str | Path | None = None) -> WorldState:
         """Put the table as a scene file describes it (arms at their start, blocks placed,
         the rest parked); the same diagram and simulator, time going on. Refused while

@@ -93,8 +93,8 @@ function followGrip(action) {
   }
 }
 
-function gripButtons(arm) {
-  const grips = arm === "left" ? ["close", "open"] : ["on", "off"];
+function gripButtons(gripper) {
+  const grips = gripper === "claw" ? ["close", "open"] : ["on", "off"];
   $("#grip-buttons").replaceChildren(...grips.map((action) => el("button", { type: "button", "data-grip": action, onclick: (ev) => act(ev.target, async () => {
     await api("POST", "/api/demo/gripper", { action });
     followGrip(action);
@@ -113,7 +113,7 @@ function startDemo() {
     await drawSteps();
     $("#demo-controls").hidden = false;
     options($("#above"), world.landmarks.map((l) => [l.name, l.label]), (world.landmarks.find((l) => l.type !== "position") || {}).name);
-    gripButtons(arm);
+    gripButtons($("input[name=arm]:checked").dataset.gripper);
     nav(2);
   }));
 }
