@@ -39,12 +39,12 @@ from scipy.sparse import coo_matrix  # noqa: E402
 from scipy.sparse.csgraph import connected_components  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
+from iropro_drake.camera.scene import perception_for  # noqa: E402
 from iropro_drake.knowledge.rules import load_types, static_atoms  # noqa: E402
 from iropro_drake.paths import DIAGRAMS_DIR  # noqa: E402
 from iropro_drake.perception.geometry import depth_to_world, fit_plane  # noqa: E402
 from iropro_drake.perception.naming import Detection, assign_names  # noqa: E402
 from iropro_drake.perception.pipeline import add_depth_noise  # noqa: E402
-from iropro_drake.perception.scene import perception_for  # noqa: E402
 from iropro_drake.perception.segmentation import (  # noqa: E402
     EIGHT_CONNECTED,
     clusters,

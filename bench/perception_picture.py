@@ -13,8 +13,8 @@ import sys
 import numpy as np
 from PIL import Image, ImageDraw
 
+from iropro_drake.camera.scene import intrinsics_of
 from iropro_drake.paths import DIAGRAMS_DIR
-from iropro_drake.perception.scene import intrinsics_of
 from iropro_drake.station.scenario import load_scenario, table_top_z
 
 COLOURS = {"cube": (230, 60, 60), "base": (60, 120, 230), "roof": (60, 190, 80),

@@ -17,7 +17,7 @@ from iropro_drake.errors import UserInputError
 # Modules that add subcommands; each defines register(subparsers) -> None.
 COMMAND_MODULES = (
     "iropro_drake.station.cli",
-    "iropro_drake.perception.cli",
+    "iropro_drake.camera.cli",
     "iropro_drake.planning.cli",
     "iropro_drake.workcell.cli",
     "iropro_drake.web.cli",

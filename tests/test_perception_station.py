@@ -16,9 +16,9 @@ from pydrake.math import RigidTransform
 from pydrake.systems.sensors import ImageDepth32F
 from test_perception_explain import CROWD
 
+from iropro_drake.camera.scene import perception_for, render_frame, with_objects
 from iropro_drake.cli import main
 from iropro_drake.perception.pipeline import add_depth_noise
-from iropro_drake.perception.scene import perception_for, render_frame, with_objects
 from iropro_drake.perception.sensor import KinectModel
 from iropro_drake.perception.system import PerceptionSystem
 from iropro_drake.station.kinematics import arm_kinematics_for, to_pose, tool_down_rotation
@@ -544,8 +544,8 @@ def test_the_table_top_is_read_from_the_table_model_and_its_weld(base_scenario):
     """Against the model file read with a plain XML parser and the weld's translation."""
     import xml.etree.ElementTree as ElementTree
 
+    from iropro_drake.camera.scene import table_top
     from iropro_drake.paths import MODELS_DIR
-    from iropro_drake.perception.scene import table_top
 
     model = ElementTree.parse(MODELS_DIR / "table" / "table.sdf").getroot()
     top = model.find(".//collision[@name='top']")

@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from iropro_drake.camera.scene import perception_for, scene_truth
 from iropro_drake.paths import DIAGRAMS_DIR
-from iropro_drake.perception.scene import perception_for, scene_truth
 from iropro_drake.planning import edits
 from iropro_drake.planning.hold import is_hold
 from iropro_drake.planning.planner import Solved, Unsolvable, solve

@@ -97,17 +97,17 @@ def test_the_probe_sees_a_heavy_import():
 
 
 PACKAGE_DIR = PROJECT_ROOT / "iropro_drake"
-LAYERS = ("perception", "planning", "station", "teaching", "workcell", "web")
+LAYERS = ("camera", "perception", "planning", "station", "teaching", "workcell", "web")
 # package -> the iropro_drake packages its modules must not import.
 WALLS = {
     "knowledge": LAYERS,
-    "planning": ("perception", "station", "teaching", "workcell", "web"),
-    "perception": ("planning", "station", "teaching", "workcell", "web"),
+    "planning": ("camera", "perception", "station", "teaching", "workcell", "web"),
+    "perception": ("camera", "planning", "station", "teaching", "workcell", "web"),
+    "station": ("camera", "perception", "planning", "teaching", "workcell", "web"),
+    # The camera layer joins the station and perception; nothing above it is its business.
+    "camera": ("planning", "teaching", "workcell", "web"),
     "web": ("station",),
 }
-# Modules that stand on both sides of a wall by design: perception's adapters of the
-# station's scenes (rendering and ground truth) and its command line.
-ADAPTERS = {"perception/scene.py", "perception/cli.py"}
 
 
 def imported_modules(path: Path) -> set[str]:
@@ -134,8 +134,6 @@ def crossings(package: str) -> set[tuple[str, str]]:
     found = set()
     for path in sorted((PACKAGE_DIR / package).rglob("*.py")):
         where = str(path.relative_to(PACKAGE_DIR))
-        if where in ADAPTERS:
-            continue
         for name in imported_modules(path):
             if any(name == b or name.startswith(b + ".") for b in banned):
                 found.add((where, name))

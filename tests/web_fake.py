@@ -99,8 +99,8 @@ class SymbolicWorkcell(Tracked, Demonstrated):
 
     # ---------------------------------------------------------------- scene
     def reset(self, scene: str | Path | None = None) -> WorldState:
+        from iropro_drake.camera.scene import scene_truth
         from iropro_drake.knowledge.rules import load_types
-        from iropro_drake.perception.scene import scene_truth
         from iropro_drake.station.scenario import load_scenario, position_landmarks, table_top_z
 
         if self._run is not None:
@@ -177,7 +177,7 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         return self.perceive()
 
     def arrange(self, scene: str | Path) -> WorldState:
-        from iropro_drake.perception.scene import scene_truth
+        from iropro_drake.camera.scene import scene_truth
         from iropro_drake.station.scenario import load_scenario
 
         showing(self._goal)

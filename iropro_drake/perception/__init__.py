@@ -4,7 +4,7 @@ Plain functions (numpy/scipy, no Drake) in ``geometry`` (pixels to world points,
 table plane), ``segmentation`` (clusters, stacks, oriented rectangles), ``naming``
 (stable names) and ``predicates`` (on, clear, flat, thin, stackable);
 ``pipeline.Perception`` runs them on a frame, typing boxes by the world knowledge
-(``iropro_drake.knowledge``). ``system.PerceptionSystem`` wraps it as a Drake LeafSystem;
-``scene`` adapts the station's scenes (rendering, ground truth); ``synthetic`` ray-casts
-test frames.
+(``iropro_drake.knowledge``). ``system.PerceptionSystem`` wraps it as a Drake
+LeafSystem; ``synthetic`` ray-casts test frames. Rendering the station's scenes is
+``iropro_drake.camera``, the layer above both.
 """

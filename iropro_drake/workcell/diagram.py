@@ -11,7 +11,7 @@ from collections.abc import Mapping
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer
 
-from iropro_drake.perception.scene import perception_for
+from iropro_drake.camera.scene import perception_for
 from iropro_drake.perception.system import PerceptionSystem
 from iropro_drake.station.kinematics import ArmKinematics
 from iropro_drake.station.station import make_station

@@ -1,4 +1,4 @@
-"""Adapters from the station's scenes to perception's inputs, and scene ground truth.
+"""The station's scenes for perception: rendered frames, ground truth, a configured Perception.
 
 Imports the station (and so pydrake) — for the CLI, tests and benchmarks, not for the
 plain perception functions.

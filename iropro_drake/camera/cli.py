@@ -33,8 +33,8 @@ def register(subparsers) -> None:
 def perceive_handler(args) -> int:
     import numpy as np
 
+    from iropro_drake.camera.scene import perception_for, render_frame
     from iropro_drake.perception.pipeline import add_depth_noise
-    from iropro_drake.perception.scene import perception_for, render_frame
     from iropro_drake.station.scenario import load_scenario
 
     scenario = load_scenario(args.scene)
