@@ -74,6 +74,13 @@ def gripper_of_arm() -> dict[str, str]:
     return dict(sorted(found.items()))
 
 
+def add_robot_argument(parser) -> None:
+    """``--robot NAME`` on a command: the robot's scenario folder (default: the default)."""
+    parser.add_argument("--robot", choices=robot_names(), default=None,
+                        help=f"the robot (its scenario folder in diagrams/; default "
+                        f"{default_robot()})")
+
+
 def all_arms() -> tuple[str, ...]:
     """Every robot's arm names, sorted (what a taught action may record)."""
     return tuple(gripper_of_arm())

@@ -9,6 +9,8 @@ import json
 import time
 from pathlib import Path
 
+from iropro_drake.robots import add_robot_argument
+
 NOISE_SEED = 0
 
 
@@ -27,6 +29,7 @@ def register(subparsers) -> None:
              "noise growing with distance, quantisation, edge dropout, flying pixels; "
              "see iropro_drake/perception/sensor.py)",
     )
+    add_robot_argument(perceive)
     perceive.set_defaults(handler=perceive_handler)
 
 
@@ -37,7 +40,7 @@ def perceive_handler(args) -> int:
     from iropro_drake.perception.pipeline import add_depth_noise
     from iropro_drake.station.scenario import load_scenario
 
-    scenario = load_scenario(args.scene)
+    scenario = load_scenario(args.scene, args.robot)
     frame = render_frame(scenario, sensor=args.sensor, seed=NOISE_SEED)
     depth = frame.depth
     if args.noise:

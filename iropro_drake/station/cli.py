@@ -13,6 +13,7 @@ from pathlib import Path
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.paths import DIAGRAMS_DIR
+from iropro_drake.robots import add_robot_argument
 
 DEFAULT_SCENE = DIAGRAMS_DIR / "task8.yaml"
 # Meshcat's opening view: in front of the robot and to its right, looking at the table.
@@ -27,12 +28,14 @@ def register(subparsers) -> None:
     run.add_argument(
         "--port", default=None, help="Meshcat port, 1-65535 (default: the first free from 7000)"
     )
+    add_robot_argument(run)
     run.set_defaults(handler=run_handler)
 
     simulate = subparsers.add_parser("simulate", help="simulate a scene headless, time it")
     simulate.add_argument("scene", type=Path)
     simulate.add_argument("--duration", type=_positive_float, default=None, help="seconds")
     simulate.add_argument("--json", action="store_true", help="print one JSON line")
+    add_robot_argument(simulate)
     simulate.set_defaults(handler=simulate_handler)
 
     snapshot = subparsers.add_parser(
@@ -43,6 +46,7 @@ def register(subparsers) -> None:
     snapshot.add_argument(
         "--overview", action="store_true", help="also overview.png, a view of the station"
     )
+    add_robot_argument(snapshot)
     snapshot.set_defaults(handler=snapshot_handler)
 
 
@@ -62,7 +66,7 @@ def simulate_handler(args) -> int:
     from iropro_drake.station.scenario import load_scenario
     from iropro_drake.station.station import fix_default_inputs, make_station
 
-    scenario = load_scenario(args.scene)
+    scenario = load_scenario(args.scene, args.robot)
     duration = args.duration or scenario.simulation_duration
     station = make_station(scenario=scenario)
     simulator = Simulator(station)
@@ -92,7 +96,7 @@ def snapshot_handler(args) -> int:
     from iropro_drake.station.scenario import load_scenario
     from iropro_drake.station.snapshot import write_snapshot
 
-    scenario = load_scenario(args.scene)
+    scenario = load_scenario(args.scene, args.robot)
     try:
         args.out.mkdir(parents=True, exist_ok=True)
     except OSError as error:
@@ -129,7 +133,7 @@ def run_handler(args) -> int:
     from iropro_drake.station.station import fix_default_inputs, make_station
 
     port = meshcat_port(args.port)
-    scenario = load_scenario(args.scene)
+    scenario = load_scenario(args.scene, args.robot)
     params = MeshcatParams(host="localhost", port=port)
     try:
         meshcat = Meshcat(params)

@@ -36,7 +36,7 @@ def register(subparsers) -> None:
         action="store_true",
         help="no 3D view (saves the browser's software WebGL; the map still shows the table)",
     )
-    from iropro_drake.workcell.cli import add_robot_argument
+    from iropro_drake.robots import add_robot_argument
 
     add_robot_argument(parser)
     parser.set_defaults(handler=run_gui)

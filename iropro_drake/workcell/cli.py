@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from iropro_drake.errors import UserInputError, invalid
-from iropro_drake.robots import ARMS, default_robot, gripper_of_arm, robot_names
+from iropro_drake.robots import ARMS, add_robot_argument, gripper_of_arm
 from iropro_drake.workcell.states import EXECUTION_FAILED_EXIT, exit_code
 
 
@@ -73,13 +73,6 @@ def register(subparsers) -> None:
     study.add_argument("--save-actions", type=Path, help="write the taught actions here")
     add_robot_argument(study)
     study.set_defaults(handler=study_handler)
-
-
-def add_robot_argument(parser) -> None:
-    """``--robot NAME``: the robot's scenario folder (``diagrams/<NAME>/robot.yaml``)."""
-    parser.add_argument("--robot", choices=robot_names(), default=None,
-                        help=f"the robot (its scenario folder in diagrams/; default "
-                        f"{default_robot()})")
 
 
 def _arm_help() -> str:
