@@ -19,6 +19,9 @@ from iropro_drake.world import Landmark
 
 ABOVE_POSITION_M = 0.03  # tool tip above a marked position (where a block is let go)
 CLAW_BELOW_TOP_M = 0.02  # claw tips below a block's top at the grasp
+# ... but no lower than this above its bottom: a 2 cm disc on the table is gripped above
+# the table (IK keeps the tip 3 mm over it), as a replay anchored on it does
+CLAW_ABOVE_BOTTOM_M = 0.006
 # Over a block: the turns of the tool that grip the same as the taught one (replay's);
 # over a position any heading will do (quarter turns tried).
 POSITION_YAWS = TOOL_TURNS["suction"]
@@ -30,7 +33,9 @@ def reach_target(landmark: Landmark, gripper: str) -> tuple[tuple[float, float, 
     if landmark.type == POSITION_TYPE:
         return (x, y, z + ABOVE_POSITION_M), 0.0
     top = landmark.top_z
-    tip_z = top if gripper == "suction" else top - CLAW_BELOW_TOP_M
+    bottom = top - landmark.dims[2]
+    tip_z = top if gripper == "suction" else max(top - CLAW_BELOW_TOP_M,
+                                                 bottom + CLAW_ABOVE_BOTTOM_M)
     return (x, y, tip_z), landmark.pose.yaw()
 
 
