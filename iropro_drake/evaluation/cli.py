@@ -1,11 +1,12 @@
 """``iropro eval``: taught actions tried on many randomized tables, on Ray.
 
 ``iropro eval ACTIONS.json [--tasks 8] [--runs N] [--seed S] [--faults nudge,none]
-[--workers K | --address ray://…|auto] [--out DIR]`` writes each finished run to
-``DIR/runs.jsonl`` (rerunning with the same ``--out`` resumes), then ``DIR/report.json``
-and ``DIR/report.html``. ``iropro eval --replay DIR RUN_ID`` runs one again (Meshcat on
-localhost) and says whether it ended as recorded. Exit codes: 0 done; 1 a replay ended
-otherwise than recorded; 2 bad input; 130 interrupted (finished runs kept).
+[--sensor ideal|kinect] [--workers K | --address ray://…|auto] [--out DIR]`` writes each
+finished run to ``DIR/runs.jsonl`` (rerunning with the same ``--out`` resumes), then
+``DIR/report.json`` and ``DIR/report.html``. ``iropro eval --replay DIR RUN_ID`` runs one
+again (Meshcat on localhost) and says whether it ended as recorded. Exit codes: 0 done;
+1 a replay ended otherwise than recorded; 2 bad input; 130 interrupted (finished runs
+kept).
 """
 
 from __future__ import annotations
@@ -41,6 +42,9 @@ def register(subparsers) -> None:
                    help="share of stacks put anywhere on the table, not on a position")
     p.add_argument("--jitter", type=float, default=JITTER_M, help="m off a position's centre")
     p.add_argument("--yaw", type=float, default=20.0, help="largest turn, degrees")
+    p.add_argument("--sensor", choices=("ideal", "kinect"), default="ideal",
+                   help="the head camera's depth errors: ideal (as rendered) or kinect "
+                        "(Kinect v1-like, drawn from each run's seed)")
     p.add_argument("--workers", type=int, help="local worker processes (default: all CPUs)")
     p.add_argument("--address", help="join this Ray cluster (ray://host:10001 or auto)")
     p.add_argument("--out", type=Path, default=Path("eval-out"))
@@ -81,6 +85,7 @@ def settings(args) -> tuple[dict, str]:
     library_json = args.actions.read_text()
     _check_library(library_json, args.actions)
     config = {"tasks": _tasks(args), "faults": faults, "seed": args.seed,
+              "sensor": args.sensor,
               "table": {"anywhere_share": args.anywhere, "jitter_m": args.jitter,
                         "yaw_rad": round(args.yaw * 3.141592653589793 / 180.0, 6)}}
     return config, library_json
@@ -181,11 +186,12 @@ def run_evaluation(args, config: dict, library_json: str) -> int:
         if todo:
             cluster = run_on_ray(todo, library_json=library_json, tasks=eval_tasks(config),
                                  out=out, workers=args.workers, address=args.address,
-                                 on_record=on_record, check_nodes=check_nodes)
+                                 on_record=on_record, check_nodes=check_nodes,
+                                 sensor=config["sensor"])
     except KeyboardInterrupt:
         code = INTERRUPTED
     finished = [records[s.run_id] for s in specs if s.run_id in records]
-    extra = {"seed": config["seed"], "planned_runs": len(specs),
+    extra = {"seed": config["seed"], "sensor": config["sensor"], "planned_runs": len(specs),
              "resumed_runs": len(specs) - len(todo), "interrupted": code == INTERRUPTED,
              "elapsed_seconds": round(time.perf_counter() - started, 2),
              "ray": _ray_figures(cluster, trips, len(todo))}
@@ -224,7 +230,7 @@ def replay_handler(out: Path, run: str, *, meshcat: bool) -> int:
                              "(written by another version?)")
     task = eval_tasks(config)[spec.task]
     view = _meshcat() if meshcat else None
-    workcell = Workcell(task.scene, meshcat=view)
+    workcell = Workcell(task.scene, meshcat=view, sensor=config.get("sensor", "ideal"))
     library = ActionLibrary.from_json((out / ACTIONS_COPY).read_text())
     again = run_once(workcell, library, spec, task, None)
     same = again["kind"] == recorded["kind"] and again["plan"] == recorded["plan"]

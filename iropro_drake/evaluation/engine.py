@@ -36,14 +36,15 @@ class EvalTask:
 class EvalWorker:
     """One worker: a Workcell built once, the taught actions, runs one at a time."""
 
-    def __init__(self, library_json: str, tasks: Mapping[str, EvalTask], out: str | None):
+    def __init__(self, library_json: str, tasks: Mapping[str, EvalTask], out: str | None,
+                 sensor: str = "ideal"):
         from iropro_drake.teaching.library import ActionLibrary
         from iropro_drake.workcell.workcell import Workcell
 
         self.tasks = dict(tasks)
         self.library = ActionLibrary.from_json(library_json)
         self.out = Path(out) if out else None
-        self.workcell = Workcell(next(iter(self.tasks.values())).scene)
+        self.workcell = Workcell(next(iter(self.tasks.values())).scene, sensor=sensor)
 
     def ready(self) -> bool:
         return True
@@ -96,9 +97,11 @@ def node_addresses() -> list[str]:
 def run_on_ray(specs: Sequence[RunSpec], *, library_json: str, tasks: Mapping[str, EvalTask],
                out: Path, workers: int | None, address: str | None,
                on_record: Callable[[dict, float], None],
-               check_nodes: Callable[[list[str]], None] | None = None) -> Cluster:
-    """Run ``specs`` on Ray; ``on_record(record, round_trip_s)`` as each finishes (an
-    interrupt stops the rest; what finished was already handed over)."""
+               check_nodes: Callable[[list[str]], None] | None = None,
+               sensor: str = "ideal") -> Cluster:
+    """Run ``specs`` on Ray (the camera's errors: ``sensor``); ``on_record(record,
+    round_trip_s)`` as each finishes (an interrupt stops the rest; what finished was
+    already handed over)."""
     started = time.perf_counter()
     temp = start_ray(workers=workers, address=address)
     import ray
@@ -110,7 +113,8 @@ def run_on_ray(specs: Sequence[RunSpec], *, library_json: str, tasks: Mapping[st
         count = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         count = max(1, min(count, len(specs)))
         actor = ray.remote(num_cpus=1)(EvalWorker)
-        actors = [actor.remote(library_json, dict(tasks), str(out)) for _ in range(count)]
+        actors = [actor.remote(library_json, dict(tasks), str(out), sensor)
+                  for _ in range(count)]
         ray.get([a.ready.remote() for a in actors])
         cluster = Cluster(nodes, count, time.perf_counter() - started)
         _dispatch(actors, list(specs), on_record)

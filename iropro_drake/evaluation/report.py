@@ -169,7 +169,8 @@ def _html(summary, records, maps, pictures) -> str:
                    for t, p in maps.items())
     return (f"<!doctype html><html><head><meta charset='utf-8'><title>iropro eval</title>"
             f"</head><body><h1>Evaluation: {summary['runs']} runs</h1>"
-            f"<p>Goal seen: {summary['goal_seen']} of {summary['runs']}: {rate_text}</p>"
+            f"<p>Goal seen: {summary['goal_seen']} of {summary['runs']}: {rate_text}; "
+            f"camera: {e(str(summary.get('sensor', 'ideal')))}</p>"
             f"<h2>Outcomes by kind</h2><table>{rows}</table>"
             f"<h2>Where blocks stood</h2>{heat}<h2>Worst runs</h2>{worst}"
             f"<p>Replay one: <code>iropro eval --replay DIR RUN_ID</code></p></body></html>")

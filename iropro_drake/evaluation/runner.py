@@ -150,6 +150,7 @@ def run_once(workcell, library, spec: RunSpec, task, out: Path | None) -> dict:
     # perception's samples then fall at the same instants of the run, whatever ran before
     # on this worker (a run is then the same on any worker and in a replay).
     workcell.simulator.get_mutable_context().SetTime(0.0)
+    workcell.sensor_seed = spec.seed  # the camera's errors (if any) are the run's too
     workcell.reset(task.scene)
     place_table(workcell, spec, task.stacks)
     goals = tuple(task.goal_texts)

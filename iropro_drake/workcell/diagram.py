@@ -12,6 +12,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer
 
 from iropro_drake.perception.scene import perception_for
+from iropro_drake.perception.sensor import KinectModel
+from iropro_drake.perception.sensor_system import DepthSensorNoise
 from iropro_drake.perception.system import PerceptionSystem
 from iropro_drake.station.kinematics import ArmKinematics
 from iropro_drake.station.station import make_station
@@ -21,17 +23,20 @@ from iropro_drake.workcell.supervisor import TaskSupervisor
 
 GRIPPER_PORT = {"claw": "claw.command", "suction": "suction.command"}
 HOLDING_PORT = {"claw": "claw.holding", "suction": "suction.holding"}
+SENSOR_NOISE = "depth_sensor_noise"
 
 
 def make_workcell_diagram(*, scenario, stocked, supervisor: TaskSupervisor,
-                          kinematics: Mapping[str, ArmKinematics], meshcat=None):
+                          kinematics: Mapping[str, ArmKinematics], meshcat=None,
+                          sensor: KinectModel | None = None):
     """The diagram for ``stocked`` (the scenario with the whole block inventory), the
-    perception set up for ``scenario``'s camera and positions, and ``supervisor``."""
+    perception set up for ``scenario``'s camera and positions, and ``supervisor``;
+    with a ``sensor`` model, the perception sees the camera's depth through it."""
     builder = DiagramBuilder()
     station = builder.AddNamedSystem("station", make_station(
         scenario=stocked, meshcat=meshcat, mouse_dragging=meshcat is not None))
     builder.AddNamedSystem("supervisor", supervisor)
-    _add_perception(builder, station, scenario, supervisor)
+    _add_perception(builder, station, scenario, supervisor, sensor)
     for arm in ARMS:
         _add_trajectory_source(builder, station, supervisor, arm, kinematics[arm])
     builder.ExportInput(supervisor.GetInputPort("request"), "request")
@@ -40,11 +45,16 @@ def make_workcell_diagram(*, scenario, stocked, supervisor: TaskSupervisor,
     return diagram
 
 
-def _add_perception(builder, station, scenario, supervisor) -> None:
-    perception = builder.AddNamedSystem(
-        "perception", PerceptionSystem(perception_for(scenario)))
-    builder.Connect(station.GetOutputPort("camera.depth_image"),
-                    perception.GetInputPort("depth_image"))
+def _add_perception(builder, station, scenario, supervisor, sensor) -> None:
+    seen = perception_for(scenario)
+    perception = builder.AddNamedSystem("perception", PerceptionSystem(seen))
+    depth = station.GetOutputPort("camera.depth_image")
+    if sensor is not None:
+        K = seen.intrinsics
+        noise = builder.AddNamedSystem(SENSOR_NOISE, DepthSensorNoise(sensor, K.width, K.height))
+        builder.Connect(depth, noise.GetInputPort("depth_image"))
+        depth = noise.GetOutputPort("depth_image")
+    builder.Connect(depth, perception.GetInputPort("depth_image"))
     builder.Connect(station.GetOutputPort("camera.X_WC"), perception.GetInputPort("X_WC"))
     builder.Connect(perception.GetOutputPort("world_state"),
                     supervisor.GetInputPort("world_state"))

@@ -25,6 +25,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.perception.sensor import SensorKind, sensor_model
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.shown_goal import ShownGoal
 from iropro_drake.station.cli import VIEW_EYE_W, VIEW_TARGET_W
@@ -47,7 +48,7 @@ from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.vocabulary import ARMS, GRIPPER_OF_ARM
 from iropro_drake.workcell import execution
-from iropro_drake.workcell.diagram import make_workcell_diagram
+from iropro_drake.workcell.diagram import SENSOR_NOISE, make_workcell_diagram
 from iropro_drake.workcell.execution import Event, replay_step
 from iropro_drake.workcell.goal_showing import GoalShowing, showing
 from iropro_drake.workcell.landmark_view import LandmarkView
@@ -85,11 +86,15 @@ class Workcell(Tracked, Demonstrated):
     steps ``Demonstrated``'s."""
 
     def __init__(self, scene: str | Path = "task8", *, meshcat=None, max_replans: int = 3,
-                 landmark_colours: Mapping[str, str] | None = None):
+                 landmark_colours: Mapping[str, str] | None = None,
+                 sensor: SensorKind | str = SensorKind.IDEAL):
         """``meshcat``: a Meshcat to show the simulation in (made in the thread that will
         call this workcell); ``landmark_colours``: type -> "#rrggbb" of the boxes drawn
-        there for the landmarks perceived (the page's legend)."""
+        there for the landmarks perceived (the page's legend); ``sensor``: the head
+        camera's depth errors (``perception.sensor``), drawn from ``sensor_seed``."""
         self.max_replans = int(max_replans)
+        self._sensor = sensor_model(sensor)
+        self.sensor_seed = 0  # a new seed takes effect at the next reset
         self.scenario = load_scenario(resolve_scene(scene))
         scenes = [load_scenario(p) for p in scene_files()] + [self.scenario]
         self._stock = BlockStock(inventory(scenes))
@@ -117,7 +122,7 @@ class Workcell(Tracked, Demonstrated):
             park=self.scenario.clear_view_arm_positions)
         self.diagram = make_workcell_diagram(
             scenario=self.scenario, stocked=stocked, supervisor=self.supervisor,
-            kinematics=self.kinematics, meshcat=self._meshcat)
+            kinematics=self.kinematics, meshcat=self._meshcat, sensor=self._sensor)
         self.station = self.diagram.GetSubsystemByName("station")
         self.plant = self.station.GetSubsystemByName("plant")
         self.simulator = Simulator(self.diagram)
@@ -162,6 +167,9 @@ class Workcell(Tracked, Demonstrated):
         fix_default_inputs(self.station, self.station.GetMyMutableContextFromRoot(context),
                            scenario)
         self._stock.set_up(self.plant.GetMyMutableContextFromRoot(context), scenario)
+        if self._sensor is not None:
+            noise = self.diagram.GetSubsystemByName(SENSOR_NOISE)
+            noise.set_seed(noise.GetMyMutableContextFromRoot(context), self.sensor_seed)
         self.scenario = scenario
         if scene is not None:
             self._scene = str(scene)
