@@ -27,9 +27,10 @@ run: setup
 chromium:
 	@test -x /usr/bin/chromium || apt-get install -y chromium
 
+# Two pytest workers, one per core; the shared workcell's tests stay on one (conftest.py).
 test: setup chromium
 	$(BIN)/ruff check iropro_drake tests bench
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
 
 lint: setup
 	$(BIN)/ruff check iropro_drake tests bench
