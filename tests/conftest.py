@@ -3,23 +3,25 @@
 The study runs as one user's session in one workcell (tasks 1-8 in order, then the
 Tower of Hanoi); the fault tests then reuse that workcell and the actions it was taught.
 
-``make test`` runs the suite on two pytest-xdist workers (``-n 2 --dist loadgroup``):
-every test that uses the shared workcell goes to one worker, in file order, so the
-workcell and the study are made once, as in a serial run; the rest share the other core.
+``make test`` runs the suite on two pytest-xdist workers (``-n 2 --dist loadgroup``).
+Every test that uses the study goes to one worker, in file order, so the study is made
+once, as in a serial run; the tests that use only the workcell form a second group (on
+the other worker, with a workcell of its own: the same as running their files alone); the
+rest are spread over both.
 """
 
 from __future__ import annotations
 
 import pytest
 
-SHARED_WORKCELL = ("workcell", "study")  # session fixtures built once, on one worker
-
 
 def pytest_collection_modifyitems(config, items):
-    """Under xdist's loadgroup, the tests of the shared workcell form one group."""
+    """Under xdist's loadgroup: the study's tests in one group, the workcell's in another."""
     for item in items:
-        if any(name in item.fixturenames for name in SHARED_WORKCELL):
-            item.add_marker(pytest.mark.xdist_group("workcell"))
+        for name in ("study", "workcell"):  # study needs the workcell: it is checked first
+            if name in item.fixturenames:
+                item.add_marker(pytest.mark.xdist_group(name))
+                break
 
 
 @pytest.fixture(scope="session")

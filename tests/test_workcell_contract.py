@@ -29,8 +29,9 @@ MOVE_TO_M = "(move base1 posc posm)"
 ON_M = ["(on base1 posm)"]
 
 
-@pytest.fixture(scope="module", params=["symbolic", pytest.param("simulated",
-                                                                  marks=pytest.mark.slow)])
+# The simulated cases use the session's workcell: in its xdist group (tests/conftest.py).
+@pytest.fixture(scope="module", params=["symbolic", pytest.param(
+    "simulated", marks=[pytest.mark.slow, pytest.mark.xdist_group("workcell")])])
 def cell(request) -> WorkcellAPI:
     if request.param == "symbolic":
         return SymbolicWorkcell("task1")
