@@ -31,6 +31,14 @@ def test_a_goal_that_changed_nothing_or_cannot_be_read_is_refused_in_words():
         for lm in cut.landmarks)})
     with pytest.raises(UserInputError, match="ROOF1 is partly out of the camera's view"):
         propose_goals(seen(HOUSE_START), cut)
+    # Cut by the edge of the view, a block loses its type (perception names it OBJ1):
+    # the words name the block the user set there.
+    lost = seen({"posb": ("base1", "cube1")})
+    edge = seen({"posm": ("roof1",)}).landmarks[-1].model_copy(
+        update={"name": "obj1", "type": "obj", "partly_out_of_view": True})
+    lost = lost.model_copy(update={"landmarks": (*lost.landmarks, edge)})
+    with pytest.raises(UserInputError, match="goal: ROOF1 is partly out of the camera's view"):
+        propose_goals(seen(HOUSE_START), lost)
     with pytest.raises(UserInputError, match="does not see ROOF1"):
         propose_goals(seen(HOUSE_START), seen({"posb": ("base1", "cube1")}))
     renamed = seen({"posb": ("base1", "cube2", "roof1")})

@@ -1,10 +1,14 @@
-"""Teach by showing more, physically in one workcell (the session's shared one).
+"""Teach by showing more, physically in one workcell (the session's shared one), through
+the CLI as a user runs it.
 
 Study task 4's second path: instead of editing types, the user shows ``move`` once more
-(a cube onto a base); the plan for task 4 is then found and executed, its goal seen.
-Study task 8's goal shown, not typed: the house set on the table by hand (from a scene
-file, as ``iropro solve --goal-scene`` does), perceived, its changed ``on`` relations
-proposed, the table put back; then planned, executed, and the goal seen."""
+(a cube onto a base: ``iropro teach task4 --refine move.json``); the plan for task 4 is
+then found and executed, its goal seen. Study task 8's goal shown, not typed
+(``iropro solve task8 --goal-scene house-goal``): the house set on the table by hand from
+a scene file, perceived, its changed ``on`` relations proposed, the table put back; then
+planned, executed, and the goal seen. The commands' workcell is the session's shared one
+(``cli_workcell``), set to the command's scene, as a new one would be.
+"""
 
 from __future__ import annotations
 
@@ -15,11 +19,26 @@ from iropro_drake.cli import main
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.study import study_tasks
 from iropro_drake.teaching.library import ActionLibrary
-from iropro_drake.workcell.cli import _shown_goal
+from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.workcell.execution import goals_met, parse_goals
-from iropro_drake.workcell.scripted import demonstrate_pick_and_place, show_again
+from iropro_drake.workcell.scripted import demonstrate_pick_and_place
 from iropro_drake.workcell.study_session import solve_task
-from iropro_drake.world import Pose
+
+
+@pytest.fixture
+def cli_workcell(workcell, monkeypatch):
+    """The CLI's ``Workcell(scene, max_replans=...)`` is the session's shared workcell,
+    reset to that scene (building a diagram per command would cost the suite)."""
+    kept = workcell.max_replans
+
+    def shared(scene, *, max_replans: int = 3):
+        workcell.reset(scene)
+        workcell.max_replans = max_replans
+        return workcell
+
+    monkeypatch.setattr("iropro_drake.workcell.workcell.Workcell", shared)
+    yield workcell
+    workcell.max_replans = kept
 
 
 @pytest.fixture(scope="module")
@@ -31,22 +50,29 @@ def taught_move(workcell):
     return demonstrate_pick_and_place(workcell, teach.arm, teach.block, teach.target)
 
 
-def test_task_4_by_showing_move_once_more(workcell, taught_move):
+def test_task_4_by_showing_move_once_more(cli_workcell, taught_move, tmp_path, capsys):
     task4 = study_tasks()[3]
-    library = ActionLibrary().with_action(taught_move)
-    assert library.action("move").signature() == "move(BASE, POSITION, POSITION)"
-    # (a showing with the other gripper is refused in words: tests/test_web_refine.py)
-    workcell.reset(task4.scene)
-    library, refinement = show_again(workcell, library, "move", "cube1", "base1")
-    move = library.action("move")
-    assert move.signature() == "move(OBJECT, POSITION, ELEMENT)"
+    assert taught_move.signature() == "move(BASE, POSITION, POSITION)"
+    shown, refined = tmp_path / "move.json", tmp_path / "move2.json"
+    shown.write_text(taught_move.to_json())
+    # (a showing with the other gripper is refused in words: below, and tests/test_web_refine.py)
+    code = main(["teach", task4.scene, "--refine", str(shown), "--block", "cube1",
+                 "--goal", "base1", "--out", str(refined)])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    lines = out.strip().splitlines()
+    assert any(line.startswith("?to may now be a BASE as well as a POSITION") and
+               "you put CUBE1 on BASE1" in line for line in lines), out
+    assert lines[-1] == (f"refined move(OBJECT, POSITION, ELEMENT) from 2 demonstrations; "
+                         f"wrote {refined}")
+    move = TaughtAction.from_json(refined.read_text())
     assert set(move.model.preconditions) == {"(on ?obj ?from)", "(clear ?to)"}
-    assert any(line.startswith("?to may now be a BASE") for line in refinement.changes)
     assert len(move.demonstrations) == 2 and move.chosen == 0
 
+    library = ActionLibrary().with_action(move)
     expected = [tuple(s.to_pddl() for s in plan) for plan in task4.plans]
     ok, plan, is_expected, reason, _ = solve_task(
-        workcell, library, task4.scene, task4.goal_texts, expected, {})
+        cli_workcell, library, task4.scene, task4.goal_texts, expected, {})
     assert ok, reason
     assert is_expected and plan == ("(move cube1 posc base1)",)
 
@@ -67,22 +93,21 @@ def study_library(workcell, taught_move) -> ActionLibrary:
     return library
 
 
-def test_task_8_goal_shown_not_typed(workcell, taught_move):
-    library = study_library(workcell, taught_move)
+def test_task_8_goal_shown_not_typed(cli_workcell, taught_move, tmp_path, capsys):
+    actions = tmp_path / "actions.json"
+    actions.write_text(study_library(cli_workcell, taught_move).to_json())
     task8 = study_tasks()[7]
-    start = workcell.reset(task8.scene)
-    goals = _shown_goal(workcell, "house-goal", all_on=False, quiet=True)
-    assert goals == ("(on cube1 base1)", "(on roof1 cube1)") == task8.goal_texts
-    back = workcell.perceive()  # the table went back to the start
-    assert on_relations(back) == on_relations(start)
-
-    result = workcell.plan(library, goals, world=back)
-    assert result.ok, result.reason
-    assert tuple(s.to_pddl() for s in result.steps) == tuple(
-        s.to_pddl() for s in task8.plan)
-    outcome = workcell.execute(library, result.steps, goals)
-    assert outcome.ok, outcome.reason
-    assert goals_met(parse_goals(goals), workcell.perceive())
+    code = main(["solve", task8.scene, "--actions", str(actions), "--goal-scene", "house-goal"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    lines = out.strip().splitlines()
+    assert lines[0] == "goal shown: CUBE1 is on BASE1; ROOF1 is on CUBE1", out
+    # Planned from the start put back (cube1 from A): the plan the typed goal gives.
+    steps = [line for line in lines if " step 1 of 2: " in line or " step 2 of 2: " in line]
+    assert [line.split(": ", 1)[1] for line in steps] == [
+        s.to_pddl() for s in task8.plan], out
+    assert "done: the goal is seen to hold" in lines[-1], out
+    assert goals_met(parse_goals(task8.goal_texts), cli_workcell.perceive())
 
 
 def on_relations(world) -> set[str]:
@@ -103,12 +128,7 @@ def test_blocks_set_by_hand_on_the_map_are_the_goal(workcell):
     assert on_relations(workcell.perceive()) == on_relations(start)
     with pytest.raises(UserInputError, match="press Show the goal first"):
         workcell.put_on("cube1", "base1")
-    # A block set down at the table's edge, partly out of the camera's view: refused.
-    workcell.start_showing_goal()
-    workcell.place("cube1", Pose(xyz=(0.656, 0.55, 0.806)))
-    with pytest.raises(UserInputError, match="partly out of the camera's view"):
-        workcell.use_as_goal()
-    assert on_relations(workcell.cancel_showing_goal()) == on_relations(start)
+    # (a block set partly out of the camera's view: refused, the table back; below)
 
 
 @pytest.mark.parametrize("argv, words", [
@@ -139,3 +159,31 @@ def test_solve_goal_scene_bad_input_is_one_line_and_exit_2(capsys, tmp_path, arg
     err = capsys.readouterr().err
     assert code == 2, err
     assert words in err and len(err.strip().splitlines()) == 1
+
+
+EDGE_GOAL = """description: "task 8's cube set down at the table's edge, partly out of view"
+objects:
+- {name: cube1, type: cube, X_WO: {translation: [0.656, 0.55, 0.806]}}
+"""
+
+
+@pytest.mark.parametrize("goal_scene, words", [
+    ("task8", "goal: no block is anywhere other than at the start"),
+    ("{edge}", "goal: CUBE1 is partly out of the camera's view"),
+])
+def test_a_shown_goal_perception_refuses_is_one_line_and_exit_2(
+        cli_workcell, capsys, tmp_path, goal_scene, words):
+    """Perceived on the table (the shared workcell), refused before any planning; the
+    table goes back to the start."""
+    edge = tmp_path / "edge.yaml"
+    edge.write_text(EDGE_GOAL)
+    actions = tmp_path / "actions.json"
+    actions.write_text(ActionLibrary(actions=(teach_move(),)).to_json())
+    code = main(["solve", "task8", "--actions", str(actions),
+                 "--goal-scene", goal_scene.replace("{edge}", str(edge))])
+    out, err = capsys.readouterr()
+    assert code == 2, err
+    assert words in err and len(err.strip().splitlines()) == 1, err
+    assert out == ""
+    back = cli_workcell.perceive()  # (the CLI's workcell is the shared one)
+    assert on_relations(back) == on_relations(cli_workcell.reset("task8"))

@@ -42,12 +42,13 @@ def _names(names) -> str:
 
 def check_readable(start: WorldState, shown: WorldState) -> None:
     """UserInputError in words when the shown arrangement cannot be read as a goal."""
+    before, after = _blocks(start), _blocks(shown)
     unreadable = [lm.name for lm in shown.landmarks if lm.partly_out_of_view]
     if unreadable:
         raise UserInputError(
-            f"goal: {_names(unreadable)} is partly out of the camera's view, so Baxter "
-            "cannot read where it stands: put it where the camera sees all of it")
-    before, after = _blocks(start), _blocks(shown)
+            f"goal: {_names(_as_started(unreadable, before, after))} is partly out of the "
+            "camera's view, so Baxter cannot read where it stands: put it where the camera "
+            "sees all of it")
     missing, new = set(before) - set(after), set(after) - set(before)
     if missing and sorted(before[m].type for m in missing) == sorted(
             after[n].type for n in new):
@@ -60,6 +61,16 @@ def check_readable(start: WorldState, shown: WorldState) -> None:
     if new:
         raise UserInputError(f"goal: {_names(new)} was not on the table at the start: show a "
                              "goal with the blocks that are there")
+
+
+def _as_started(unreadable: list[str], before: dict, after: dict) -> list[str]:
+    """The start's names of blocks the camera cannot read: a block cut by the edge of the
+    view has lost its type (perception calls it OBJ1), so it is the start's block that
+    went missing when as many are missing as are unknown."""
+    strangers = [n for n in unreadable if n not in before]
+    missing = sorted(set(before) - set(after))
+    known = [n for n in unreadable if n in before]
+    return known + (missing if len(missing) == len(strangers) else strangers)
 
 
 def propose_goals(start: WorldState, shown: WorldState, *,
