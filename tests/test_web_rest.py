@@ -1,7 +1,7 @@
 """The simulation thread rests when nothing can move (issue 18: an idle server used a
 whole core): it advances only on a command (and a moment after, while things settle), a
-relaxed demonstration arm, an execution, or a page that asks; a command wakes it within
-one slice."""
+relaxed demonstration arm, an execution, a goal being shown (issue 21: blocks dragged in
+the 3D view), or a page that asks; a command wakes it within one slice."""
 
 from __future__ import annotations
 
@@ -21,6 +21,7 @@ class CountingWorkcell:
         self.advances = 0
         self.first_advance_after: float | None = None
         self.busy = False
+        self.showing_goal = False
         self.time = 0.0
         self.meshcat_url = None
         self.scene = "task1"
@@ -78,12 +79,14 @@ def test_a_command_wakes_it_within_a_slice_then_it_rests_again(loop):
     assert advances_during(wc, 0.4) == 0
 
 
-@pytest.mark.parametrize("why", ["busy", "relaxed", "asked"])
+@pytest.mark.parametrize("why", ["busy", "relaxed", "showing a goal", "asked"])
 def test_it_runs_while_executing_while_relaxed_and_when_a_page_asks(loop, why):
     sim, wc = loop
     time.sleep(0.4)
     if why == "busy":
         wc.busy = True
+    elif why == "showing a goal":  # blocks are dragged in the 3D view meanwhile
+        wc.showing_goal = True
     elif why == "relaxed":
         sim._update(demo=DemoState(arm="right", name="shown", relaxed=True))
     else:

@@ -20,6 +20,7 @@ class Ticking:
     advances; ``fail_once`` makes one slice raise."""
 
     busy = False
+    showing_goal = False
     meshcat_url = None
     scene = "none"
     execution = None

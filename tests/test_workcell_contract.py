@@ -183,9 +183,11 @@ def test_a_goal_shown_by_hand_is_proposed_and_the_table_goes_back(cell):
     start = cell.start_showing_goal()
     with pytest.raises(UserInputError, match="no block is anywhere other than at the start"):
         cell.use_as_goal()
+    assert cell.showing_goal  # (a refused goal: the showing goes on)
     seen = cell.put_on("base1", "posm")
     assert any(a.to_pddl() == "(on base1 posm)" for a in seen.atoms)
     assert cell.use_as_goal().texts() == ("(on base1 posm)",)
+    assert not cell.showing_goal
     on = {a.to_pddl() for a in cell.perceive().atoms if a.predicate == "on"}
     assert on == {a.to_pddl() for a in start.atoms if a.predicate == "on"}
     with pytest.raises(UserInputError, match="press Show the goal first"):

@@ -166,6 +166,10 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         self._emit(EventKind.WORLD_CHANGED, f"{name} taken off the table")
 
     # ---------------------------------------------------------------- a goal shown by hand
+    @property
+    def showing_goal(self) -> bool:
+        return self._goal is not None
+
     def start_showing_goal(self) -> WorldState:
         start = self.perceive()
         self._goal = GoalShowing(start, {n: lm.pose for n, lm in self._objects.items()})

@@ -237,11 +237,13 @@ class SimulationLoop:
     def _should_advance(self) -> bool:
         """Simulated time passes only when something can move: a command ran a moment
         ago (the arm settles, blocks come to rest), a plan executes, the demonstration's
-        arm is relaxed (it is dragged), or a page asked (``wake``)."""
+        arm is relaxed (it is dragged), a goal is being shown (blocks are dragged in the
+        3D view), or a page asked (``wake``)."""
         if time.monotonic() < self._awake_until:
             return True
         demo = self.snapshot().demo
-        return bool(demo is not None and demo.relaxed) or bool(self.wc.busy)
+        relaxed = demo is not None and demo.relaxed
+        return bool(relaxed or self.wc.busy or self.wc.showing_goal)
 
     def _rest(self) -> None:
         """Sleep until a command comes (it wakes the loop at once: within one slice)."""

@@ -54,6 +54,12 @@ class WorkcellAPI(Protocol):
         ...
 
     @property
+    def showing_goal(self) -> bool:
+        """A goal is being shown by hand (``start_showing_goal`` until it is used or
+        cancelled, or the table is set up anew): blocks may be dragged meanwhile."""
+        ...
+
+    @property
     def demo(self) -> DemoRecorder | None:
         """The demonstration being recorded, if any."""
         ...

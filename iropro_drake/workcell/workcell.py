@@ -404,6 +404,10 @@ class Workcell(Tracked, Demonstrated):
             raise ReachError(f"{what}: {st.reason}")
 
     # ---- a goal shown by hand ------------------------------------------------------------
+    @property
+    def showing_goal(self) -> bool:
+        return self._goal is not None
+
     def start_showing_goal(self) -> WorldState:
         """Perceive the start and remember where each block stands; then set blocks where
         they should end (``put_on``, ``place``, or drag them in the 3D view)."""
