@@ -7,11 +7,16 @@ then found and executed, its goal seen. Study task 8's goal shown, not typed
 (``iropro solve task8 --goal-scene house-goal``): the house set on the table by hand from
 a scene file, perceived, its changed ``on`` relations proposed, the table put back; then
 planned, executed, and the goal seen. The commands' workcell is the session's shared one
-(``cli_workcell``), set to the command's scene, as a new one would be.
+(``cli_workcell``), set to the command's scene, as a new one would be. A goal shown by
+dragging a block in the 3D view: Meshcat's drag messages through the mouse spring (a
+workcell of its own, with a Meshcat).
 """
 
 from __future__ import annotations
 
+import struct
+
+import numpy as np
 import pytest
 from workcell_scenes import teach_move
 
@@ -187,3 +192,55 @@ def test_a_shown_goal_perception_refuses_is_one_line_and_exit_2(
     assert out == ""
     back = cli_workcell.perceive()  # (the CLI's workcell is the shared one)
     assert on_relations(back) == on_relations(cli_workcell.reset("task8"))
+
+
+def msgpack(value) -> bytes:
+    """The few msgpack forms meshcat.html sends (map, short str, array, float64)."""
+    if isinstance(value, dict):
+        return bytes([0x80 | len(value)]) + b"".join(msgpack(k) + msgpack(v)
+                                                      for k, v in value.items())
+    if isinstance(value, str):
+        raw = value.encode()
+        return (bytes([0xA0 | len(raw)]) if len(raw) < 32 else bytes([0xD9, len(raw)])) + raw
+    if isinstance(value, list | tuple):
+        return bytes([0x90 | len(value)]) + b"".join(msgpack(v) for v in value)
+    return b"\xcb" + struct.pack(">d", float(value))
+
+
+def test_a_block_dragged_in_the_3d_view_is_the_goal():
+    """The 3D view's way: Meshcat's ctrl-drag messages (as meshcat.html streams them each
+    frame: the grabbed point, the cursor's target) reach the diagram's mouse spring,
+    which pulls the block through the physics; let go, it rests where the user put it,
+    and that is the goal. (A real mouse on Meshcat's WebGL canvas is not driven from
+    Playwright: picking a block's pixel in software GL is slow and fragile.)"""
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from iropro_drake.workcell.workcell import Workcell
+
+    meshcat = Meshcat(MeshcatParams(host="localhost"))
+    workcell = Workcell("task8", meshcat=meshcat)
+    workcell.simulator.set_target_realtime_rate(0.0)  # (the GUI's pace is real time)
+    start = workcell.start_showing_goal()
+    # Meshcat names the block's body by its model instance (its slot in the stock).
+    grabbed = f"/drake/illustration/{workcell._stock.slot_of('cube1')}/cube"
+    sag = 9.81 / 100  # the spring's stiffness is 100/s² (mass-scaled): the block hangs
+    x, y, table = start.landmark("posm").pose.xyz
+
+    def drag(target, seconds: float) -> None:
+        end = workcell.time + seconds
+        while workcell.time < end:
+            meshcat._InjectWebsocketMessage(msgpack({
+                "type": "mouse_drag", "name": grabbed,
+                "drag_anchor": list(workcell.true_pose("cube1").xyz),
+                "drag_target": [*target[:2], target[2] + sag]}))
+            workcell.advance(0.02)
+
+    drag((x, y, table + 0.07), 0.6)  # from A, up and over to M
+    drag((x, y, table + 0.025), 0.5)  # down, just above the table
+    meshcat._InjectWebsocketMessage(msgpack({"type": "mouse_drag", "name": "",
+                                             "drag_anchor": [], "drag_target": []}))
+    workcell.advance(0.3)  # let go: it drops and rests
+    dropped = workcell.true_pose("cube1").xyz
+    assert np.hypot(dropped[0] - x, dropped[1] - y) < 0.03, dropped
+    assert workcell.use_as_goal().texts() == ("(on cube1 posm)",)
+    assert on_relations(workcell.perceive()) == on_relations(start)  # the table is back
