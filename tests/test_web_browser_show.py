@@ -4,11 +4,13 @@ user's session in one served workcell (the module's server).
 
 Task 1's ``move`` is taught (base1 C -> B); task 4: ``move`` shown once more (cube1 onto
 base1) from its page, which lists what changed in plain words; either demonstration's
-motion can be chosen, undo and redo step over the refinement. Task 6: ``claw_move`` taught
-with the claw (roof1 C -> M); task 7: shown once more (roof1 onto cube1), so ``?to`` may be
-a block. Task 8: the house's goal shown, not typed (blocks set by hand, in the lists and
-on the top-view map), the rows proposed and accepted, planned with both grippers,
-executed, the goal seen. The clicks of each show path are counted (docs/study-tasks.md).
+motion can be chosen, undo (the list's and the editor's) and redo step over the
+refinement. Task 6: ``claw_move`` taught with the claw (roof1 C -> M); task 7: shown once
+more (roof1 onto cube1), so ``?to`` may be a block, and the page asks about the hand-made
+condition it contradicts. Task 8: the house's goal shown, not typed (blocks set by
+hand, in the lists and on the top-view map), the rows proposed and accepted, planned with
+both grippers, executed, the goal seen. The clicks of each show path are counted
+(docs/study-tasks.md).
 """
 
 from __future__ import annotations
@@ -122,8 +124,8 @@ def open_action(ui: Clicks, action: str):
 
 
 def show_move_again(ui: Clicks) -> int:
-    """Task 4: move shown once more, a cube onto a base; motion 2 chosen, then undo and
-    redo over both versions."""
+    """Task 4: move shown once more, a cube onto a base; the showing undone from the list
+    of what changed, redone; motion 2 chosen, then undo and redo over that."""
     page = ui.page
     clicks = show_again(ui, "move", "task4", "cube1", "base1", ("on", "off"))
     changes = page.inner_text("#changes")
@@ -131,15 +133,19 @@ def show_move_again(ui: Clicks) -> int:
     assert "you put CUBE1 on BASE1" in changes
     page.wait_for_selector("#signature:has-text('move(OBJECT, POSITION, ELEMENT)')")
     assert "CUBE1 from position C onto BASE1" in page.inner_text("#demonstrations")
+    ui.click("#undo-refinement")  # one new version: one undo
+    page.wait_for_selector("#signature:has-text('move(BASE, POSITION, POSITION)')")
+    assert page.locator("#demonstrations li").count() == 1
+    ui.click("#redo")
+    page.wait_for_selector("#signature:has-text('move(OBJECT, POSITION, ELEMENT)')")
+    page.reload()
+    ready(page)
     ui.click("button[aria-label='Use the motion of demonstration 2']")
     page.wait_for_selector("#demonstrations li:nth-child(2):has-text('the motion it replays')")
     ui.click("#undo")  # the editor's undo: back to the first motion
     page.wait_for_selector("#version:has-text('shown again')")
-    ui.click("#undo")  # and before the showing
-    page.wait_for_selector("#signature:has-text('move(BASE, POSITION, POSITION)')")
-    ui.click("#redo")
-    ui.click("#redo")
-    page.wait_for_selector("#signature:has-text('move(OBJECT, POSITION, ELEMENT)')")
+    ui.click("#redo")  # to the newest version: motion 2 chosen
+    page.wait_for_selector("#redo:disabled")
     return clicks
 
 
@@ -163,11 +169,27 @@ def teach_claw_move(ui: Clicks) -> int:
 
 
 def show_claw_move_again(ui: Clicks) -> int:
-    """Task 7: claw_move shown once more, the roof onto a cube: ?to may be a block."""
+    """Task 7: claw_move shown once more, the roof onto a cube: ?to may be a block. A
+    condition the user added by hand that this showing contradicts ("?to is not thin":
+    the cube is) stays, and the page asks; yes removes it."""
     page = ui.page
+    open_action(ui, "claw_move")
+    ui.select("#add-condition-pred", "thin")
+    ui.select("#add-condition select[data-arg='0']", "?to")
+    ui.click("#add-condition-neg")
+    ui.click("#add-condition button[type=submit]")
+    page.wait_for_selector("#preconditions code:text-is('(not (thin ?to))')")
     clicks = show_again(ui, "claw_move", "task7", "roof1", "cube1", ("close", "open"))
     assert "?to may now be a CUBE as well as a POSITION" in page.inner_text("#changes")
     page.wait_for_selector("#signature:has-text('claw_move(ROOF, POSITION, ELEMENT)')")
+    question = page.inner_text("#questions")
+    assert "by hand, but it did not hold when you put ROOF1 on CUBE1" in question, question
+    assert page.locator("#preconditions code:text-is('(not (thin ?to))')").count() == 1
+    with page.expect_navigation():  # the edit saved, the page shows the action anew
+        ui.click("#questions button:has-text('Yes, change it')")
+    ready(page)
+    page.wait_for_selector("#preconditions li")
+    assert page.locator("#preconditions code:text-is('(not (thin ?to))')").count() == 0
     return clicks
 
 
