@@ -211,8 +211,9 @@ def test_a_block_dragged_in_the_3d_view_is_the_goal():
     """The 3D view's way: Meshcat's ctrl-drag messages (as meshcat.html streams them each
     frame: the grabbed point, the cursor's target) reach the diagram's mouse spring,
     which pulls the block through the physics; let go, it rests where the user put it,
-    and that is the goal. (A real mouse on Meshcat's WebGL canvas is not driven from
-    Playwright: picking a block's pixel in software GL is slow and fragile.)"""
+    and that is the goal. (A real mouse drag on Meshcat's canvas from Playwright was not
+    attempted: the 3D view renders in software GL, about a core, and the drag would need
+    a block's pixel found on it; meshcat.html's part, picking the point, is not tested.)"""
     from pydrake.geometry import Meshcat, MeshcatParams
 
     from iropro_drake.workcell.workcell import Workcell
