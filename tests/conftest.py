@@ -2,11 +2,27 @@
 
 The study runs as one user's session in one workcell (tasks 1-8 in order, then the
 Tower of Hanoi); the fault tests then reuse that workcell and the actions it was taught.
+
+``make test`` runs the suite on two pytest-xdist workers (``-n 2 --dist loadgroup``).
+Every test that uses the study goes to one worker, in file order, so the study is made
+once, as in a serial run; the tests that use only the workcell form a second group (on
+the other worker, with a workcell of its own: the same as running their files alone); the
+rest are spread over both.
 """
 
 from __future__ import annotations
 
 import pytest
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under xdist's loadgroup: the study's tests in one group, the workcell's in another,
+    the Panda's study in a third (its fixture, made once, on one worker)."""
+    for item in items:
+        for name in ("panda_study", "study", "workcell"):  # study needs the workcell
+            if name in item.fixturenames:
+                item.add_marker(pytest.mark.xdist_group(name))
+                break
 
 
 @pytest.fixture(scope="session")
