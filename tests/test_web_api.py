@@ -219,7 +219,7 @@ def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
     back = ok(client.post(f"{url}/undo"))
     assert [s["kind"] for s in back["steps"]][:2] == ["keyframe", "gripper"]
     roles = {a["label"]: a["value"] for a in back["anchors"]}  # landmark -> program role
-    assert {"base1", "position B", "position C"} <= set(roles)
+    assert {"BASE1", "position B", "position C"} <= set(roles)
     anchored = ok(
         client.post(
             f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": roles["position C"]}
@@ -321,7 +321,7 @@ def test_plan_execute_and_the_goal_is_seen(client, domain):
     planned = ok(client.post(f"{url}/plan"))["plan"]
     assert planned["ok"] and [s["pddl"] for s in planned["steps"]] == ["(move base1 posb posc)"]
     assert planned["steps"][0]["text"] == (
-        "move BASE base1 from position B onto position C, with the suction gripper"
+        "move BASE1 from position B onto position C, with the suction gripper"
     )
     execution = ok(client.post(f"/api/plans/{planned['id']}/execute"), 202)
     error(client.post(f"/api/plans/{planned['id']}/execute"), 409, "already executing")
@@ -462,7 +462,7 @@ def test_scene_routes(client):
     assert "task1" in names and "_station" not in names
     error(client.post("/api/scene/reset", json={"scene": "nope"}), 422, "scene")
     world = ok(client.post("/api/scene/reset", json={"scene": "task3"}))
-    assert {lm["label"] for lm in world["landmarks"]} >= {"BASE base1", "BASE base2", "ROOF roof1"}
+    assert {lm["label"] for lm in world["landmarks"]} >= {"BASE1", "BASE2", "ROOF1"}
     ok(client.post("/api/scene/reset", json={"scene": "task1"}))
 
 

@@ -162,7 +162,7 @@ def teach_move(ui: Clicks, base: str, name: str = "move", shots: bool = True):
     ready(page)
     ui.click("#detect")
     page.wait_for_selector("#landmarks li")
-    assert "BASE base1" in page.inner_text("#landmarks")
+    assert "BASE1" in page.inner_text("#landmarks")
     assert page.locator("#map svg text", has_text="base1").count() == 1
     if shots:
         shot(page, "new-action-perception")
@@ -172,7 +172,7 @@ def teach_move(ui: Clicks, base: str, name: str = "move", shots: bool = True):
     jog(ui, "0.1", "z-")  # down onto its top
     ui.click("#save-pose")
     page.wait_for_selector("#demo-steps li")
-    assert f"relative to BASE {base}" in page.inner_text("#demo-steps")
+    assert f"relative to {base.upper()}" in page.inner_text("#demo-steps")
     ui.click("[data-grip='on']")
     page.wait_for_selector("#demo-steps li:nth-child(2)")
     jog(ui, "0.1", "z+")  # lift it
@@ -281,7 +281,7 @@ def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
         new_problem(ui, "task1", [("base1", "posm")], scene="task1")
         steps = plan(ui)
         assert steps == [
-            "move BASE base1 from position C onto position M, with the suction gripper"
+            "move BASE1 from position C onto position M, with the suction gripper"
         ]
         assert "Planning took" in page.inner_text("#plan-time")
         shot(page, "problem-plan")

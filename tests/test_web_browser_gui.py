@@ -231,3 +231,31 @@ def test_the_view_column_stays_in_sight_at_the_plan_below_the_top_bar(server, ht
     assert 0 < map_box[0] and map_box[1] <= 900, map_box
     legend = page.evaluate("document.querySelector('.legend').getBoundingClientRect().bottom")
     assert legend <= 900
+
+
+IDS = re.compile(r"\b(?:pos[a-z]|(?:base|cube|roof)\d)\b|\b(?:BASE|CUBE|ROOF) (?:base|cube|roof)\d")
+
+
+def test_plan_steps_replans_and_status_lines_say_no_ids(server, http, watched):
+    """Item 1: the plan's steps, a replan (the table changed before Execute) and every
+    status line name things as the map does ("BASE1", "position M"), never by id or as
+    type and id ("BASE base1")."""
+    pid = problem(http, domain_with_move(http), ["(on base1 posm)"])
+    page = watched.open(f"{server.url}/problems/{pid}")
+    page.click("#plan")
+    page.wait_for_selector("#plan-steps li")
+    assert page.inner_text("#plan-steps li").startswith(
+        "move BASE1 from position C onto position M, with the suction gripper"
+    )
+    # the table changes under the plan: BASE1 now on B (task 2's table)
+    http.post("/api/scene/reset", json={"scene": "task2"}).raise_for_status()
+    page.click("#execute")
+    page.wait_for_selector(".replan")
+    page.wait_for_selector("#goal-result")
+    replan = page.inner_text(".replan")
+    assert replan.startswith("Baxter planned again (") and "move BASE1 from position B" in replan
+    assert "move BASE1 from position B onto position M" in page.inner_text("#plan-steps")
+    said = [page.inner_text(s) for s in ("#plan-out", "#execution", "#progress")]
+    assert not [t for t in said if IDS.search(t)], said
+    execution = http.get("/api/snapshot").json()["execution"]
+    assert not IDS.search(execution["text"] + " ".join(execution["step_texts"])), execution

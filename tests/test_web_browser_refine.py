@@ -126,7 +126,7 @@ def show_the_house(ui: Clicks):
     ui.click("button[aria-label='Remove goal: ROOF1 is on CUBE1']")
     page.wait_for_selector("#goals li:has-text('ROOF1 is on CUBE1')", state="detached")
     steps = plan(ui)
-    assert len(steps) == 1 and "CUBE cube1" in steps[0] and "BASE base1" in steps[0]
+    assert len(steps) == 1 and "CUBE1" in steps[0] and "BASE1" in steps[0]
     ui.click("#execute")
     page.wait_for_selector("#goal-result", timeout=120_000)
     assert "The goal is reached" in page.inner_text("#goal-result")

@@ -62,6 +62,35 @@ def test_plain_words_never_show_landmark_ids(raw, said):
     assert views.plain(raw) == said
 
 
+def test_steps_and_facts_in_event_texts_are_said_in_words(client, domain):
+    """A step or fact written as PDDL inside an event's text (the supervisor's) is a
+    sentence for the page; with the plan's domain a step says from where onto where,
+    a replan says why and what now, a step list carries its sentences."""
+    bare = views.StepWords()
+    assert bare.text("goal (on base1 posm) does not hold") == (
+        "goal BASE1 is on position M does not hold"
+    )
+    assert bare.text("step 1 of 2: (move base1 posb posm)") == (
+        "step 1 of 2: move BASE1, position B, position M"
+    )
+    teach(client, domain["id"])
+    library, rows = views.library_of(client.app.state.store, domain["id"])
+    words = views.StepWords(library.domain(), views.arms_of(rows))
+    said = views.event_out(
+        {
+            "kind": "replanned",
+            "text": "replanned (base1 is on posb): (move base1 posb posm) (move base1 posm posa)",
+            "data": {"why": "base1 is on posb", "steps": ["(move base1 posb posm)"]},
+        },
+        words,
+    )
+    move = "move BASE1 from position B onto position M, with the suction gripper"
+    assert said["text"] == f"Baxter planned again (BASE1 is on position B): {move}"
+    assert said["data"]["step_texts"] == [move]
+    assert words.text("step 1 of 2: (move base1 posb posm)") == f"step 1 of 2: {move}"
+    assert words.text("(move base1 posb posm) (move base1 posm posa)").count("; then move") == 1
+
+
 def test_the_facts_say_what_thin_and_flat_mean(client, domain):
     ok(client.post("/api/scene/reset", json={"scene": "task2"}))  # a CUBE: thin and flat
     texts = [a["text"] for a in ok(client.post("/api/scene/detect"))["atoms"]]
@@ -151,7 +180,7 @@ def test_the_snapshot_world_is_the_latest_seen_and_says_when_out_of_date(client,
     snap = ok(client.get("/api/snapshot"))
     assert snap["world_stale"] is False
     base = next(lm for lm in snap["world"]["landmarks"] if lm["name"] == "base1")
-    assert base["label"] == "BASE base1" and base["colour"] == model_colour("base")
+    assert base["label"] == "BASE1" and base["colour"] == model_colour("base")
     sim = client.app.state.sim
     from iropro_drake.world import Pose
 

@@ -21,7 +21,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.web import pages
+from iropro_drake.web import pages, views
 from iropro_drake.web.guard import Guard, WebSettings
 from iropro_drake.web.routes import (
     actions,
@@ -132,6 +132,7 @@ def create_app(
     )
     app.state.store = store
     app.state.sim = sim
+    app.state.step_words = views.StepWords()  # the executing plan's (routes.executions)
     app.add_middleware(Guard, settings=settings or WebSettings())
     add_error_handlers(app)
     for module in (domains, actions, refine, problems, goal, executions, scene, events, view):

@@ -80,19 +80,91 @@ def plain(text: str) -> str:
     return out
 
 
-def event_out(event: dict[str, Any]) -> dict[str, Any]:
-    """An event as the page shows it: its text in plain words."""
-    return {**event, "text": plain(event.get("text") or "")}
+_STEP_RUN = re.compile(r"\([^()]+\)(?:\s+\([^()]+\))*")  # "(move a b c) (move d e f)"
 
 
-def snapshot_out(snapshot: dict[str, Any]) -> dict[str, Any]:
+@dataclasses.dataclass(frozen=True)
+class StepWords:
+    """Plan steps in the user's words ("move BASE1 from position B onto position M, with
+    the suction gripper") for the domain and arms of one plan; without a domain (no plan
+    known) a step is said as plain words of its parts."""
+
+    domain: Domain | None = None
+    arms: dict[str, str] = dataclasses.field(default_factory=dict)  # {action: arm}
+
+    def step(self, pddl: str) -> str:
+        if self.domain is not None:
+            said = step_sentence(self.domain, pddl, self.arms)
+            if said != pddl:
+                return said
+        try:
+            literal = parse_literal(pddl)
+        except ValueError:
+            return plain(pddl)
+        if literal.atom.predicate in _PREDICATES_SAID:
+            return docs.sentence(literal)
+        args = ", ".join(say_object(a) for a in literal.atom.args)
+        return f"{literal.atom.predicate.replace('_', ' ')} {args}".strip()
+
+    def text(self, text: str) -> str:
+        """``text`` in plain words, each step or fact in it ("(move base1 posb posm)")
+        said as a sentence; a run of steps joined by "then"."""
+        if not text:
+            return text
+        runs = _STEP_RUN.sub(
+            lambda m: "; then ".join(self.step(s) for s in re.findall(r"\([^()]+\)", m.group())),
+            text,
+        )
+        return plain(runs)
+
+
+_PREDICATES_SAID = frozenset({"on", "clear", "stackable", "flat", "thin", "claw_can_hold",
+                              "suction_can_hold", "reaches_left", "reaches_right"})
+
+
+def replanned_text(event: dict[str, Any], words: StepWords) -> str:
+    """ "Baxter planned again (BASE1 is on position M, but it should be on B): move
+    ..." from the event's why and plan, else its text."""
+    data = event.get("data") or {}
+    if "why" not in data:
+        return words.text(event.get("text") or "")
+    steps = [words.step(s) for s in data.get("steps") or data.get("plan") or []]
+    what = "; then ".join(steps) if steps else "nothing is left to do"
+    return f"Baxter planned again ({words.text(data['why'])}): {what}"
+
+
+def event_out(event: dict[str, Any], words: StepWords | None = None) -> dict[str, Any]:
+    """An event as the page shows it: its text in plain words, the steps it carries
+    (a replan's) said too (``step_texts``)."""
+    words = words or StepWords()
+    out = {**event, "text": words.text(event.get("text") or "")}
+    data = event.get("data") or {}
+    if data.get("steps"):
+        out["data"] = {**data, "step_texts": [words.step(s) for s in data["steps"]]}
+    if event.get("kind") == "replanned":
+        out["text"] = replanned_text(event, words)
+    if event.get("execution"):
+        out["execution"] = execution_out(event["execution"], words)
+    return out
+
+
+def execution_out(execution: dict[str, Any], words: StepWords) -> dict[str, Any]:
+    return {**execution, "text": words.text(execution.get("text") or ""),
+            "step_texts": [words.step(s) for s in execution.get("steps") or []]}
+
+
+def snapshot_out(snapshot: dict[str, Any], words: StepWords | None = None) -> dict[str, Any]:
     """The simulation's state for the page: the world labelled and coloured like every
-    other world the API returns, the execution's text in plain words."""
+    other world the API returns, the execution's and the busy command's text in plain
+    words."""
+    words = words or StepWords()
     out = dict(snapshot)
     if out.get("world"):
         out["world"] = world_out(out["world"])
-    if out.get("execution") and out["execution"].get("text"):
-        out["execution"] = {**out["execution"], "text": plain(out["execution"]["text"])}
+    if out.get("execution"):
+        out["execution"] = execution_out(out["execution"], words)
+    if out.get("busy"):
+        out["busy"] = {**out["busy"], "what": words.text(out["busy"]["what"])}
     return out
 
 
@@ -101,6 +173,11 @@ def library_of(store: Store, domain_id: int) -> tuple[ActionLibrary, list[Action
     row = store.domain(domain_id)
     rows = store.actions(domain_id)
     return docs.library_of(row["base_pddl"], [r.action for r in rows]), rows
+
+
+def arms_of(rows: list[ActionRow]) -> dict[str, str]:
+    """{action: the arm it was taught with}."""
+    return {r.name: r.action.arm for r in rows}
 
 
 def domain_of(store: Store, domain_id: int) -> tuple[Domain, list[ActionRow]]:
@@ -151,14 +228,14 @@ def step_out(step: KeyframeStep | GripperStep, taught_on: dict[str, str]) -> dic
 
 
 def anchor_words(name: str) -> str:
-    """A landmark a pose was taught on, as the page says it: "position C", "cube1"."""
-    return say_object(name) if name in position_names() else name
+    """A landmark a pose was taught on, as the page says it: "position C", "CUBE1"."""
+    return say_object(name)
 
 
 def landmark_label(name: str, type_name: str) -> str:
-    if type_name == "position":
-        return say_object(name)
-    return f"{display_type(type_name)} {name}"
+    """A landmark as every panel names it, no ids: "position A", "BASE1" (the map's
+    label; its type is the colour in the legend)."""
+    return say_object(name)
 
 
 def world_out(world_data: dict[str, Any]) -> dict:
@@ -183,8 +260,8 @@ def atom_row(literal: Literal) -> dict:
     return {"pddl": literal.to_pddl(), "text": docs.sentence(literal)}
 
 
-def step_sentence(domain: Domain, step: str, types: dict[str, str], arms: dict[str, str]) -> str:
-    """ "move CUBE cube1 from position C onto position B, with the suction gripper"."""
+def step_sentence(domain: Domain, step: str, arms: dict[str, str]) -> str:
+    """ "move CUBE1 from position C onto position B, with the suction gripper"."""
     try:
         parsed = PlanStep.parse(step)
         action = domain.action(parsed.action)
@@ -193,28 +270,23 @@ def step_sentence(domain: Domain, step: str, types: dict[str, str], arms: dict[s
     name, args = parsed.action, parsed.args
     binding = {p.name: a for p, a in zip(action.parameters, args, strict=False)}
 
-    def thing(arg: str) -> str:
-        kind = types.get(arg, "")
-        if kind == "position":
-            return say_object(arg)
-        return f"{display_type(kind)} {arg}" if kind else arg
-
+    thing = say_object  # as the map and every fact name it: "BASE1", "position M"
+    verb = name.replace("_", " ")
     gripper = ""
     if "?obj" in binding and "?from" in binding and "?to" in binding:
         text = (
-            f"{name} {thing(binding['?obj'])} from {thing(binding['?from'])} "
+            f"{verb} {thing(binding['?obj'])} from {thing(binding['?from'])} "
             f"onto {thing(binding['?to'])}"
         )
     else:
-        text = f"{name} " + ", ".join(thing(a) for a in args)
+        text = f"{verb} " + ", ".join(thing(a) for a in args)
     if arms.get(name) in GRIPPER_OF_ARM:
         gripper = f", with the {GRIPPER_OF_ARM[arms[name]]} gripper"
     return text + gripper
 
 
-def plan_out(domain: Domain, plan: dict, world: dict, arms: dict[str, str]) -> dict:
-    types = {lm["name"]: lm["type"] for lm in world.get("landmarks", [])}
-    steps = [{"pddl": s, "text": step_sentence(domain, s, types, arms)} for s in plan["steps"]]
+def plan_out(domain: Domain, plan: dict, arms: dict[str, str]) -> dict:
+    steps = [{"pddl": s, "text": step_sentence(domain, s, arms)} for s in plan["steps"]]
     return {
         "id": plan["id"],
         "problem_id": plan["problem_id"],
@@ -259,7 +331,7 @@ def problem_out(store: Store, domain: Domain, row: dict, arms: dict[str, str]) -
         "world": world_out(world),
         "goals": goals,
         "objects": sorted(types),
-        "plan": plan_out(domain, plan, world, arms) if plan else None,
+        "plan": plan_out(domain, plan, arms) if plan else None,
     }
 
 

@@ -17,18 +17,24 @@ router = APIRouter(prefix="/api", tags=["events"], responses=ERRORS)
 KEEPALIVE_S = 5.0
 
 
+def words_of(request: Request) -> views.StepWords:
+    """The words of the plan executing (or executed) last."""
+    return request.app.state.step_words
+
+
 @router.get("/snapshot")
-def snapshot(sim: SimDep) -> dict:
+def snapshot(sim: SimDep, request: Request) -> dict:
     """The simulation's state now: time, the long command running, the last perceived
     world, the demonstration, the execution (steps and their status)."""
-    return views.snapshot_out(sim.snapshot().as_dict())
+    return views.snapshot_out(sim.snapshot().as_dict(), words_of(request))
 
 
 @router.get("/events", response_class=EventSourceResponse)
 async def events(request: Request, sim: SimDep) -> AsyncIterable[ServerSentEvent]:
     queue = sim.subscribe()
     try:
-        hello = {"kind": "hello", "snapshot": views.snapshot_out(sim.snapshot().as_dict())}
+        words = words_of(request)
+        hello = {"kind": "hello", "snapshot": views.snapshot_out(sim.snapshot().as_dict(), words)}
         yield ServerSentEvent(raw_data=json.dumps(hello))
         while not await request.is_disconnected():
             try:
@@ -36,6 +42,7 @@ async def events(request: Request, sim: SimDep) -> AsyncIterable[ServerSentEvent
             except TimeoutError:
                 yield ServerSentEvent(comment="keep-alive")
                 continue
-            yield ServerSentEvent(raw_data=json.dumps(views.event_out(event)), id=str(event["id"]))
+            said = views.event_out(event, words_of(request))
+            yield ServerSentEvent(raw_data=json.dumps(said), id=str(event["id"]))
     finally:
         sim.unsubscribe(queue)

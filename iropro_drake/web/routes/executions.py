@@ -5,7 +5,7 @@ from __future__ import annotations
 import asyncio
 import logging
 
-from fastapi import APIRouter, status
+from fastapi import APIRouter, Request, status
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.plans import PlanStep
@@ -78,16 +78,16 @@ def _check_plan(store, plan_id: int):
     unexecutable = sorted(used & {r.name for r in rows if not r.action.executable})
     if unexecutable:
         raise UserInputError(f"plan_id: {', '.join(unexecutable)} has no taught motion")
-    return plan, problem, library
+    return plan, problem, library, rows
 
 
 @router.post(
     "/plans/{plan_id}/execute", response_model=ExecutionOut, status_code=status.HTTP_202_ACCEPTED
 )
-async def execute(plan_id: Id, store: StoreDep, sim: SimDep):
+async def execute(plan_id: Id, store: StoreDep, sim: SimDep, request: Request):
     """Start executing a plan; progress arrives as events (GET /api/events). One at a
     time: another execute while one runs is refused (409) before anything is written."""
-    plan, problem, library = _check_plan(store, plan_id)
+    plan, problem, library, rows = _check_plan(store, plan_id)
     recorder: Recorder = sim.recorder
     async with recorder.starting:
         if await sim.busy():
@@ -95,6 +95,8 @@ async def execute(plan_id: Id, store: StoreDep, sim: SimDep):
         recorder.abandon()
         record = store.start_execution(plan_id)
         recorder.execution_id = record["id"]
+        # the events of this execution say its steps in the words of its plan
+        request.app.state.step_words = views.StepWords(library.domain(), views.arms_of(rows))
         try:
             await sim.execute(library, list(plan["steps"]), list(problem["goals"]))
         except Exception:

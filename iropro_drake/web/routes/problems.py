@@ -17,20 +17,17 @@ router = APIRouter(prefix="/api", tags=["problems"], responses=ERRORS)
 EMPTY_WORLD = {"landmarks": [], "atoms": []}
 
 
-def arms_of(rows) -> dict[str, str]:
-    return {r.name: r.action.arm for r in rows}
-
-
 def _out(store, problem_id: int) -> dict:
     row = store.problem(problem_id)
     domain, rows = views.domain_of(store, row["domain_id"])
-    return views.problem_out(store, domain, row, arms_of(rows))
+    return views.problem_out(store, domain, row, views.arms_of(rows))
 
 
 @router.get("/domains/{domain_id}/problems", response_model=list[ProblemOut])
 def list_problems(domain_id: Id, store: StoreDep):
     domain, rows = views.domain_of(store, domain_id)
-    return [views.problem_out(store, domain, p, arms_of(rows)) for p in store.problems(domain_id)]
+    arms = views.arms_of(rows)
+    return [views.problem_out(store, domain, p, arms) for p in store.problems(domain_id)]
 
 
 @router.post(

@@ -127,7 +127,7 @@ function onEvent(event) {
     case "step_failed": mark(event.step, `✗ ${event.text}`, "status-failed"); break;
     case "replanned":
       $("#execution").append(el("p", { class: "small replan" }, sentence(event.text)));
-      if (event.data.steps) renderPlan({ ...P.problem.plan, steps: event.data.steps.map((s) => ({ pddl: s, text: s })) });
+      if (event.data.steps) renderPlan({ ...P.problem.plan, steps: event.data.steps.map((s, i) => ({ pddl: s, text: event.data.step_texts[i] })) });
       break;
     case "execution_done":
     case "stopped":
