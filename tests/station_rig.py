@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import Simulator
 
 from iropro_drake.station.kinematics import arm_kinematics_for, to_pose, tool_down_rotation
@@ -99,3 +101,25 @@ class Rig:
     def tool_pose(self, side: str) -> np.ndarray:
         frame = self.plant.GetFrameByName(f"{side}_gripper")
         return frame.CalcPoseInWorld(self.plant_context).GetAsMatrix4()
+
+    def mouse_drag(self, body_name: str, d, seconds: float, stiffness: float, dt=0.002):
+        """Ctrl-drag ``body_name`` towards a cursor held ``d`` (m) from where it was for
+        ``seconds``, with MeshcatMouseSpring's law (m*(k*d - sqrt(k)*v) on the body's
+        origin); returns (start, end) of the body's origin."""
+        body = self.plant.GetBodyByName(body_name)
+        mass, port = body.default_mass(), self.station.GetInputPort("applied_spatial_force")
+        start = self.plant.EvalBodyPoseInWorld(self.plant_context, body).translation().copy()
+        target, end = start + np.asarray(d, dtype=float), self.time + seconds
+        while self.time < end - 1e-9:
+            p = self.plant.EvalBodyPoseInWorld(self.plant_context, body).translation()
+            v = self.plant.EvalBodySpatialVelocityInWorld(self.plant_context, body)
+            pull = ExternallyAppliedSpatialForce()
+            pull.body_index = body.index()
+            pull.F_Bq_W = SpatialForce(
+                np.zeros(3),
+                mass * (stiffness * (target - p) - np.sqrt(stiffness) * v.translational()),
+            )
+            port.FixValue(self.context, [pull])
+            self.simulator.AdvanceTo(self.time + dt)
+        port.FixValue(self.context, [])
+        return start, self.plant.EvalBodyPoseInWorld(self.plant_context, body).translation().copy()

@@ -18,7 +18,7 @@ from iropro_drake.station.scenario import (
     scene_files,
     table_top_z,
 )
-from iropro_drake.station.station import make_station
+from iropro_drake.station.station import MOUSE_STIFFNESS, make_station
 
 
 @pytest.mark.parametrize("path", scene_files(), ids=lambda p: p.stem)
@@ -139,6 +139,19 @@ def test_relaxed_arm_moves_under_a_push_and_stays_where_left(task8):
     assert np.max(np.abs(q_left - q_before)) > 0.1  # the push moved it
     rig.wait(3.0)
     assert np.max(np.abs(rig.arm_q("left") - q_left)) < 0.02
+
+
+def test_a_ctrl_drag_moves_the_relaxed_arm_as_far_as_the_mouse(task8):
+    """Issue 18: Meshcat's mouse spring at the station's stiffness takes the relaxed
+    arm's hand 10 cm in half a second (Drake's default moved it 13 %); let go, it stays."""
+    rig = Rig(task8)
+    rig.fix("right_arm.mode", [float(ArmMode.RELAXED)])
+    rig.wait(0.2)
+    start, end = rig.mouse_drag("right_hand", [0.0, 0.1, 0.0], 0.5, MOUSE_STIFFNESS)
+    assert (end - start)[1] > 0.09 and np.linalg.norm(end - start - [0, 0.1, 0]) < 0.015
+    q_let_go = rig.arm_q("right").copy()
+    rig.wait(0.5)
+    assert np.max(np.abs(rig.arm_q("right") - q_let_go)) < 0.01
 
 
 def _depth_along_pixel_ray(X_WC, K, u, v, plane_z):

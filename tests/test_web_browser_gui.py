@@ -145,6 +145,8 @@ def test_the_map_follows_the_block_the_gripper_carries(server, http, watched):
     page.wait_for_selector("#demo-controls:not([hidden])")
     assert page.inner_text("#relax") == "Hold the arm still"
     assert "relaxed" in page.inner_text("#relax-state")
+    # while relaxed (dragged in the 3D view) the page reads and shows where the tool is
+    page.wait_for_selector("#tool:has-text('Gripper at x')")
     page.click("#relax")
     page.wait_for_selector("#relax[aria-pressed='false']")
     assert page.inner_text("#relax") == "Relax the arm"

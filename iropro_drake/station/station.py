@@ -76,7 +76,11 @@ SIDES = ("left", "right")
 ARM_KP = (800.0, 1000.0, 400.0, 400.0, 60.0, 60.0, 30.0)
 ARM_KD = (100.0, 100.0, 50.0, 40.0, 6.0, 5.0, 1.0)
 FINGER_KP, FINGER_KD = 2000.0, 20.0
-MOUSE_STIFFNESS = 100.0
+# Ctrl-drag in Meshcat: MeshcatMouseSpring pulls the grabbed body with m*(k*d - sqrt(k)*v),
+# mass-normalized (1/s^2). Drake's default k = 100 moved a relaxed arm (its joint damping
+# ARM_KD still acts) 13 % of a 10 cm drag of the hand in 0.5 s; at 4000 the hand follows
+# 99 % (the forearm 96 %, the claw 91 %) and stays where it is let go.
+MOUSE_STIFFNESS = 4000.0
 
 # Keeps the null LCM objects alive as long as the process (the systems borrow them).
 _NULL_LCM = []
