@@ -89,6 +89,12 @@ clear_view_arm_positions:
   left: [-0.145, -0.91, -0.013, 1.448, 0.007, 1.034, -0.942]
   right: [0.34, -0.822, -0.025, 1.494, 0.024, 0.899, 1.091]
 initial_claw_opening: 0.07
+# Meshcat gets the illustration only, 32 times a simulated second: with Drake's defaults
+# (illustration, proximity and inertia, each at 64 Hz) a headless page received ~2800
+# websocket messages per simulated second, now ~285 (issue 18: a slow page falls behind).
 visualization:
   publish_contacts: false
   enable_alpha_sliders: false
+  publish_proximity: false
+  publish_inertia: false
+  publish_period: 0.03125

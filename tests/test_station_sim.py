@@ -199,6 +199,11 @@ def test_meshcat_station_on_localhost_has_the_mouse_spring(task8):
     station = make_station(scenario=task8, meshcat=meshcat)
     names = {system.get_name() for system in station.GetSystems()}
     assert "meshcat_mouse_spring" in names
+    # the page's 3D view gets the illustration only, at 32 Hz (a slow page keeps up)
+    assert {n for n in names if n.startswith("meshcat_visualizer")} == {
+        "meshcat_visualizer(illustration)"
+    }
+    assert task8.visualization.publish_period == pytest.approx(1 / 32)
     assert not station.HasInputPort("applied_spatial_force")  # the spring drives it
     assert meshcat.web_url().startswith("http://localhost:")
     headless = make_station(scenario=task8)

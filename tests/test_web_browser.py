@@ -36,6 +36,7 @@ CHROMIUM_ARGS = [
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 FULL_SIM = os.environ.get("IROPRO_WEB_SIM", "1") == "1"
 MESHCAT = os.environ.get("IROPRO_WEB_MESHCAT") == "1"  # the 3D view too (costs a core)
+ROBOT_MESHES = 40  # the full simulation's 3D view draws ~120 (robot, table, blocks)
 
 
 class Server:
@@ -115,12 +116,30 @@ def ready(page):
     page.wait_for_selector("body[data-ready='1']")
 
 
+# In the Meshcat frame: how many visible meshes its scene holds (-1 before the viewer).
+SCENE_MESHES = """() => { if (typeof viewer === 'undefined') return -1; let n = 0;
+  viewer.scene.traverse((o) => { if (o.isMesh && o.visible) n += 1; }); return n; }"""
+
+
+def scene_in_view(page, at_least: int, timeout_s: float = 60.0) -> int:
+    """Waits until the page's 3D view (Meshcat's frame) draws ``at_least`` meshes (the
+    scene, not only its grid); returns how many it draws."""
+    frame = page.query_selector("#meshcat").content_frame()
+    deadline, count = time.monotonic() + timeout_s, -1
+    while time.monotonic() < deadline:
+        count = frame.evaluate(SCENE_MESHES)
+        if count >= at_least:
+            return count
+        page.wait_for_timeout(250)
+    raise AssertionError(f"the 3D view draws {count} meshes, not {at_least}: only its grid")
+
+
 def shot(page, name: str):
     """docs/gui-<name>.png when IROPRO_WEB_SCREENSHOTS=1 (the README shows them)."""
     if os.environ.get("IROPRO_WEB_SCREENSHOTS") == "1":
         page.evaluate("window.scrollTo(0, 0)")  # the sticky bar at the top of the shot
         if MESHCAT:
-            page.wait_for_timeout(3000)  # let the 3D view draw
+            scene_in_view(page, ROBOT_MESHES)  # the robot and the table drawn, not the grid
         page.screenshot(path=str(DOCS / f"gui-{name}.png"), full_page=True)
 
 
@@ -129,7 +148,9 @@ def shot_at(page, name: str, selector: str):
     there, the sticky 3D view and map included), when IROPRO_WEB_SCREENSHOTS=1."""
     if os.environ.get("IROPRO_WEB_SCREENSHOTS") == "1":
         page.evaluate(f"document.querySelector({selector!r}).scrollIntoView()")
-        page.wait_for_timeout(3000 if MESHCAT else 200)
+        if MESHCAT:
+            scene_in_view(page, ROBOT_MESHES)
+        page.wait_for_timeout(200)
         page.screenshot(path=str(DOCS / f"gui-{name}.png"))
 
 
@@ -304,6 +325,8 @@ def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
         wall = time.perf_counter() - started
         ui.click("nav a:has-text('Review')")
         ready(page)
+        if MESHCAT:  # the review page's 3D view has the robot and table, not only the grid
+            scene_in_view(page, ROBOT_MESHES)
         shot(page, "review")
         page.close()
         return {"clicks": ui.count, "wall_s": wall}

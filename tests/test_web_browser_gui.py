@@ -10,7 +10,7 @@ import re
 import httpx
 import pytest
 from test_web_api import teach
-from test_web_browser import Server, launch, ready
+from test_web_browser import Server, launch, ready, scene_in_view
 
 
 @pytest.fixture(scope="module")
@@ -261,3 +261,23 @@ def test_plan_steps_replans_and_status_lines_say_no_ids(server, http, watched):
     assert not [t for t in said if IDS.search(t)], said
     execution = http.get("/api/snapshot").json()["execution"]
     assert not IDS.search(execution["text"] + " ".join(execution["step_texts"])), execution
+
+
+def test_the_review_page_3d_view_shows_the_scene_not_only_the_grid(tmp_path, browser):
+    """Item 4: after Detect, the review page's 3D view (Meshcat, loading with the page)
+    draws the table's things, not only its grid: the symbolic server's Meshcat shows task
+    5's positions and blocks as boxes (the full simulation's robot and table are checked
+    the same way on the review page of the task-1 browser test, IROPRO_WEB_MESHCAT=1)."""
+    server = Server(tmp_path, "task5", symbolic=True, meshcat=True)
+    try:
+        with httpx.Client(base_url=server.url, timeout=60) as http:
+            domain = http.post("/api/domains", json={"title": "View"}).json()
+            count = len(http.post("/api/scene/detect").json()["landmarks"])
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        page.goto(f"{server.url}/domains/{domain['id']}/review")
+        ready(page)
+        assert page.get_attribute("#meshcat", "src").startswith("http://localhost:")
+        assert scene_in_view(page, count) >= count  # one box per position and block
+        page.close()
+    finally:
+        assert server.stop() == 0

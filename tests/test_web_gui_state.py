@@ -202,7 +202,7 @@ def test_every_page_attaches_the_3d_view_afresh(client, domain):
     try:
         for url in ("/", f"/domains/{domain['id']}/actions", f"/domains/{domain['id']}/review"):
             html = client.get(url).text
-            assert 'id="meshcat"' in html and 'data-src="http://localhost:7000"' in html, url
+            assert 'id="meshcat"' in html and 'src="http://localhost:7000"' in html, url
     finally:
         sim._update(meshcat_url=None)
     assert client.post("/api/view/wake").status_code == 204

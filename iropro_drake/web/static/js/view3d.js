@@ -1,17 +1,19 @@
-// The 3D view (Meshcat in an iframe): attached afresh on every page, also when the browser
-// restores a page from its cache; the simulation is asked to draw the robot as it is now.
+// The 3D view (Meshcat in an iframe): each page's frame loads Meshcat as the page loads
+// (its src is in the HTML: it connects while the scripts load, and Meshcat sends a new
+// client the whole scene); a page the browser restores from its cache attaches afresh.
+// The simulation is asked to draw the robot as it is now.
 
 import { $, api, quiet } from "./util.js";
 
 export function attachView() {
   const frame = $("#meshcat");
   if (!frame) return;
-  const attach = () => {
+  quiet(api("POST", "/api/view/wake"));
+  window.addEventListener("pageshow", (e) => {
+    if (!e.persisted) return;
     frame.src = frame.dataset.src;
     quiet(api("POST", "/api/view/wake"));
-  };
-  attach();
-  window.addEventListener("pageshow", (e) => { if (e.persisted) attach(); });
+  });
 }
 
 // The sticky column sits below the top bar, whatever height the bar wraps to.
