@@ -1,10 +1,13 @@
-"""Shared expensive fixtures: one workcell and one run of the user study for the session.
+"""Shared fixtures: one workcell and one run of the user study for the session; for the
+web tests, one API client over the symbolic workcell and one headless browser per module.
 
 The study runs as one user's session in one workcell (tasks 1-8 in order, then the
 Tower of Hanoi); the fault tests then reuse that workcell and the actions it was taught.
 """
 
 from __future__ import annotations
+
+import time
 
 import pytest
 
@@ -27,3 +30,40 @@ def study(workcell):
     workcell.unsubscribe(events.append)
     final = {name: workcell.true_pose(name) for name in workcell.block_names()}
     return results, library, events, final
+
+
+@pytest.fixture(scope="module")
+def client(tmp_path_factory):
+    """The web API (TestClient) over the symbolic workcell on task 1, its own store."""
+    from fastapi.testclient import TestClient
+    from web_fake import BASE_URL, SymbolicWorkcell
+
+    from iropro_drake.web.app import create_app
+    from iropro_drake.web.store import Store
+
+    store = Store(tmp_path_factory.mktemp("web"))
+    app = create_app(lambda: SymbolicWorkcell("task1"), store, rate=4.0)
+    with TestClient(app, base_url=BASE_URL) as c:
+        yield c
+    store.close()
+
+
+@pytest.fixture
+def domain(client):
+    """A new domain, the table back to task 1's."""
+    client.post("/api/scene/reset", json={"scene": "task1"}).raise_for_status()
+    response = client.post("/api/domains", json={"title": f"D{time.monotonic_ns()}"})
+    assert response.status_code == 201, response.text
+    return response.json()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """Headless chromium (Debian's, the flags of ``test_web_browser.launch``)."""
+    from playwright.sync_api import sync_playwright
+    from test_web_browser import launch
+
+    with sync_playwright() as p:
+        b = launch(p)
+        yield b
+        b.close()

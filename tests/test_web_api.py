@@ -12,35 +12,13 @@ import threading
 import time
 
 import httpx
-import pytest
-from fastapi.testclient import TestClient
-from web_fake import SymbolicWorkcell
+from web_fake import BASE_URL
 
-from iropro_drake.web.app import create_app
 from iropro_drake.web.store import Store
 
 # Right arm from home (0.6, -0.3, 0.95) to base1 on C (0.656, 0.25; top 0.82), then B.
 TO_C = [("y", 0.3), ("y", 0.25), ("x", 0.055), ("z", -0.1)]
 TO_B = [("z", 0.1), ("y", -0.25), ("x", 0.1), ("z", -0.1)]
-BASE_URL = "http://127.0.0.1:8000"  # the server answers only to its own names
-
-
-@pytest.fixture(scope="module")
-def client(tmp_path_factory):
-    store = Store(tmp_path_factory.mktemp("web"))
-    app = create_app(lambda: SymbolicWorkcell("task1"), store, rate=4.0)
-    with TestClient(app, base_url=BASE_URL) as c:
-        yield c
-    store.close()
-
-
-@pytest.fixture
-def domain(client):
-    client.post("/api/scene/reset", json={"scene": "task1"}).raise_for_status()
-    name = f"D{time.monotonic_ns()}"
-    response = client.post("/api/domains", json={"title": name})
-    assert response.status_code == 201
-    return response.json()
 
 
 def ok(response, code=200):

@@ -254,16 +254,6 @@ def plan(ui: Clicks) -> list[str]:
     return [li.inner_text() for li in page.locator("#plan-steps li").all()]
 
 
-@pytest.fixture(scope="module")
-def browser():
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = launch(p)
-        yield b
-        b.close()
-
-
 def run_task1(browser, data: Path, screenshots: bool = True) -> dict:
     """Study task 1 through the page; returns clicks and wall time (for bench/web.py)."""
     server = Server(data, "task1", symbolic=not FULL_SIM, meshcat=MESHCAT and FULL_SIM)

@@ -10,7 +10,7 @@ import re
 import httpx
 import pytest
 from test_web_api import teach
-from test_web_browser import Server, launch, ready, scene_in_view
+from test_web_browser import Server, ready, scene_in_view
 
 
 @pytest.fixture(scope="module")
@@ -18,16 +18,6 @@ def server(tmp_path_factory):
     s = Server(tmp_path_factory.mktemp("gui18"), "task1", symbolic=True)
     yield s
     assert s.stop() == 0
-
-
-@pytest.fixture(scope="module")
-def browser():
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = launch(p)
-        yield b
-        b.close()
 
 
 @pytest.fixture

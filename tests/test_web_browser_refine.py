@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import re
 
-from test_web_browser import (  # noqa: F401 (browser is a fixture)
+from test_web_browser import (
     Clicks,
     Server,
     above,
-    browser,
     jog,
     new_problem,
     no_message,
@@ -23,7 +22,7 @@ from test_web_browser import (  # noqa: F401 (browser is a fixture)
 )
 
 
-def test_task4_by_showing_move_again(browser, tmp_path):  # noqa: F811 (fixture)
+def test_task4_by_showing_move_again(browser, tmp_path):
     server = Server(tmp_path, "task1", symbolic=True)
     try:
         page = browser.new_page(viewport={"width": 1280, "height": 900})

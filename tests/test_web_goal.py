@@ -4,7 +4,7 @@ arrangements that cannot be a goal are refused in words and nothing saved is los
 
 from __future__ import annotations
 
-from test_web_api import client, domain, error, ok  # noqa: F401 (fixtures)
+from test_web_api import error, ok
 
 
 def problem(api, domain_id: int, scene: str) -> str:

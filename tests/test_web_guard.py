@@ -442,18 +442,28 @@ def served_action(http: httpx.Client) -> tuple[dict, dict]:
 LITERALS = [f"({p} {t})" for p in ("clear", "flat", "thin") for t in ("?to", "?from", "?obj")]
 
 
+# Under load (2 shared cores) nine parallel edits queue for seconds each: a client that
+# gave up at 60 s while the server still saved made an unacknowledged version (a flake).
+# Every request is waited for until it is answered, and every answer is counted.
+PARALLEL_TIMEOUT_S = 300
+
+
 def test_parallel_edits_on_a_real_server_lose_nothing_acknowledged(served):
     server = served
-    with httpx.Client(base_url=server.url, timeout=60) as http:
+    with httpx.Client(base_url=server.url, timeout=PARALLEL_TIMEOUT_S) as http:
         _, action = served_action(http)
         url = f"/api/actions/{action['id']}"
-        start, codes, acked = threading.Barrier(len(LITERALS)), [], []
+        start, codes, acked, failures = threading.Barrier(len(LITERALS)), [], [], []
 
         def edit(literal: str) -> None:
-            with httpx.Client(base_url=server.url, timeout=60) as own:
-                start.wait()
-                body = {"op": "add_precondition", "literal": literal}
-                response = own.post(f"{url}/edits", json=body)
+            try:
+                with httpx.Client(base_url=server.url, timeout=PARALLEL_TIMEOUT_S) as own:
+                    start.wait()
+                    body = {"op": "add_precondition", "literal": literal}
+                    response = own.post(f"{url}/edits", json=body)
+            except Exception as error:  # noqa: BLE001 - reported below, not lost in the thread
+                failures.append(f"{literal}: {error!r}")
+                return
             codes.append(response.status_code)
             if response.status_code == 200:
                 acked.append(literal)
@@ -462,7 +472,9 @@ def test_parallel_edits_on_a_real_server_lose_nothing_acknowledged(served):
         for thread in threads:
             thread.start()
         for thread in threads:
-            thread.join(60)
+            thread.join(PARALLEL_TIMEOUT_S + 30)
+        assert not [t for t in threads if t.is_alive()] and not failures, failures
+        assert len(codes) == len(LITERALS)  # every request answered
         assert set(codes) <= {200, 409, 422} and acked, codes
         final = ok(http.get(url))
         pre = set(final["document"]["model"]["preconditions"])

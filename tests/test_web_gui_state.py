@@ -4,37 +4,18 @@ one palette for the map and the 3D view, state that is never stale without sayin
 from __future__ import annotations
 
 import re
-import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
-from fastapi.testclient import TestClient
-from test_web_api import BASE_URL, TO_C, ok, problem_with_goals, teach
+from test_web_api import TO_C, ok, problem_with_goals, teach
 from web_fake import SymbolicWorkcell
 
 from iropro_drake.paths import MODELS_DIR
 from iropro_drake.web import views
-from iropro_drake.web.app import create_app
-from iropro_drake.web.store import Store
 from iropro_drake.workcell.landmark_view import LandmarkView
 
 STATIC = Path(views.__file__).with_name("static")
-
-
-@pytest.fixture(scope="module")
-def client(tmp_path_factory):
-    store = Store(tmp_path_factory.mktemp("gui"))
-    app = create_app(lambda: SymbolicWorkcell("task1"), store, rate=4.0)
-    with TestClient(app, base_url=BASE_URL) as c:
-        yield c
-    store.close()
-
-
-@pytest.fixture
-def domain(client):
-    ok(client.post("/api/scene/reset", json={"scene": "task1"}))
-    return ok(client.post("/api/domains", json={"title": f"G{time.monotonic_ns()}"}), 201)
 
 
 # ------------------------------------------------------------------------- words

@@ -6,7 +6,7 @@ refused in words and nothing saved is lost."""
 from __future__ import annotations
 
 from test_teaching_refine import THIN_TO
-from test_web_api import client, domain, error, ok, teach  # noqa: F401 (fixtures)
+from test_web_api import error, ok, teach
 
 from iropro_drake.planning.words import say
 

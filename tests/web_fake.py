@@ -50,6 +50,7 @@ from iropro_drake.workcell.progress import EventHub, Tracked
 from iropro_drake.workcell.states import EventKind, FailureKind
 from iropro_drake.world import Landmark, Pose, WorldState
 
+BASE_URL = "http://127.0.0.1:8000"  # the tests' server address (it answers only to its names)
 STEP_S = 0.6  # simulated seconds per executed plan step
 RELOOK_S = 0.3  # as the supervisor's: a surprise is looked at again this much later
 SETTLE_S = 0.15  # as the supervisor's: after a motion, before the camera looks
