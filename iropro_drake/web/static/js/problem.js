@@ -56,8 +56,17 @@ function render() {
   // the map shows what Baxter saw last (the live snapshot's); this problem's rows may be older
   if (world.landmarks.length && !(live.snapshot && live.snapshot.world)) drawMap(world);
   const atoms = world.atoms.map((a) => a.pddl);
-  rows($("#init"), world.atoms, "Press Detect to read the table.", "Remove fact",
-    (a, e) => patch({ atoms: atoms.filter((x) => x !== a.pddl) }, { submitter: e.target }));
+  const removeFact = (a, e) => patch({ atoms: atoms.filter((x) => x !== a.pddl) }, { submitter: e.target });
+  // Where each thing stands first; the many facts Baxter derives from it folded away.
+  const where = world.atoms.filter((a) => a.pddl.startsWith("(on "));
+  const derived = world.atoms.filter((a) => !a.pddl.startsWith("(on "));
+  rows($("#init"), where, "Press Detect to read the table.", "Remove fact", removeFact);
+  if (derived.length) {
+    const more = el("ul", { class: "rows" });
+    rows(more, derived, "", "Remove fact", removeFact);
+    $("#init").append(el("li", { class: "more" }, el("details", { id: "init-more" },
+      el("summary", {}, `${derived.length} more facts Baxter works out from this (what is clear, flat, can be stacked, can be gripped)`), more)));
+  }
   const objects = world.landmarks.map((l) => ({ name: l.name, label: l.label }));
   atomForm($("#add-atom"), objects, "Add fact", (atom, e) => patch({ atoms: [...atoms, atom] }, e), false);
   const pddl = goals.map((g) => g.pddl);
