@@ -131,11 +131,13 @@ def test_arm_driver_alone_picks_the_target_by_mode():
     measured = np.linspace(-1, 1, 14)
     driver.GetInputPort("state_measured").FixValue(context, measured)
     driver.GetInputPort("position").FixValue(context, np.full(7, 0.3))
-    for mode, q in ((d.ArmMode.HOLD, np.full(7, 0.3)), (d.ArmMode.RELAXED, measured[:7])):
+    relaxed_v = d.RELAXED_VELOCITY_KEPT * measured[7:]  # the PD damps the rest (a drag)
+    for mode, q, v in (
+        (d.ArmMode.HOLD, np.full(7, 0.3), np.zeros(7)),
+        (d.ArmMode.RELAXED, measured[:7], relaxed_v),
+    ):
         driver.GetInputPort("mode").FixValue(context, [float(mode)])
-        np.testing.assert_allclose(
-            driver.GetOutputPort("desired_state").Eval(context), [*q, *np.zeros(7)]
-        )
+        np.testing.assert_allclose(driver.GetOutputPort("desired_state").Eval(context), [*q, *v])
 
 
 def test_gravity_feedforward_holds_the_arm_still():

@@ -143,7 +143,8 @@ def test_relaxed_arm_moves_under_a_push_and_stays_where_left(task8):
 
 def test_a_ctrl_drag_moves_the_relaxed_arm_as_far_as_the_mouse(task8):
     """Issue 18: Meshcat's mouse spring at the station's stiffness takes the relaxed
-    arm's hand 10 cm in half a second (Drake's default moved it 13 %); let go, it stays."""
+    arm's hand 9 of 10 cm in half a second (Drake's default, with the relaxed arm's full
+    damping, moved it 13 %); let go, it stays."""
     rig = Rig(task8)
     rig.fix("right_arm.mode", [float(ArmMode.RELAXED)])
     rig.wait(0.2)

@@ -42,10 +42,17 @@ class ArmMode(IntEnum):
     RELAXED = 1
 
 
+# A relaxed arm's PD damps only (1 - this) of its motion: the full ARM_KD (sized to hold
+# poses without ringing) made a ctrl-dragged arm lag the mouse; with 40 % of it the arm
+# still stops within a few millimetres of where it is let go.
+RELAXED_VELOCITY_KEPT = 0.6
+
+
 def arm_is_relaxed(mode: float) -> bool:
     """True for an ``<arm>.mode`` value meaning RELAXED (the PD target then follows the
-    measured q, so the PD only damps: the arm floats in gravity compensation and stays
-    where it is left); False for HOLD (the PD tracks the position command)."""
+    measured q and most of the measured v, so the PD only damps, lightly: the arm floats
+    in gravity compensation and stays where it is left); False for HOLD (the PD tracks the
+    position command)."""
     return round(float(mode)) == ArmMode.RELAXED
 
 
@@ -146,10 +153,12 @@ class ArmDriver(LeafSystem):
         # Per plant step: only the input that is needed is evaluated.
         target = output.get_mutable_value()
         if arm_is_relaxed(self._mode.Eval(context)[0]):
-            target[:7] = self._state.Eval(context)[:7]
+            state = self._state.Eval(context)
+            target[:7] = state[:7]
+            target[7:] = RELAXED_VELOCITY_KEPT * state[7:]
         else:
             target[:7] = self._position.Eval(context)
-        target[7:] = 0.0
+            target[7:] = 0.0
 
 
 class ClawDriver(LeafSystem):

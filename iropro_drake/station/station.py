@@ -77,10 +77,12 @@ ARM_KP = (800.0, 1000.0, 400.0, 400.0, 60.0, 60.0, 30.0)
 ARM_KD = (100.0, 100.0, 50.0, 40.0, 6.0, 5.0, 1.0)
 FINGER_KP, FINGER_KD = 2000.0, 20.0
 # Ctrl-drag in Meshcat: MeshcatMouseSpring pulls the grabbed body with m*(k*d - sqrt(k)*v),
-# mass-normalized (1/s^2). Drake's default k = 100 moved a relaxed arm (its joint damping
-# ARM_KD still acts) 13 % of a 10 cm drag of the hand in 0.5 s; at 4000 the hand follows
-# 99 % (the forearm 96 %, the claw 91 %) and stays where it is let go.
-MOUSE_STIFFNESS = 4000.0
+# mass-normalized (1/s^2). Drake's default k = 100 moved a relaxed arm 13 % of a 10 cm drag
+# of the hand in 0.5 s (the arm's joint damping resists); at 1000, with the relaxed arm's
+# damping lowered (drivers.RELAXED_VELOCITY_KEPT), the hand follows 96 %, the claw 86 %,
+# the forearm ~85 %. Higher (4000) made a dragged block fly apart (NaN) in 1.58, whose
+# spring has no cap on the displacement.
+MOUSE_STIFFNESS = 1000.0
 
 # Keeps the null LCM objects alive as long as the process (the systems borrow them).
 _NULL_LCM = []
