@@ -13,6 +13,8 @@ import pytest
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.web.simthread import SimThread, SimulationStopped
+from iropro_drake.workcell.execution import Event
+from iropro_drake.workcell.states import EventKind
 
 
 class Ticking:
@@ -24,6 +26,7 @@ class Ticking:
     meshcat_url = None
     scene = "none"
     execution = None
+    world = None
 
     def __init__(self):
         self.time = 0.0
@@ -165,3 +168,24 @@ def test_replay_runs_the_action_of_the_library_it_is_given_and_a_demo_is_named()
         assert taught.name == taught.program.name == "place"
     finally:
         sim.close()
+
+
+def test_every_workcell_event_kind_reaches_the_pages(sim):
+    """Each kind of event the workcell emits (from inside its step) becomes a page event
+    and none raises into the simulation: a collateral event once raised there, and the
+    execution it belonged to stalled, "running" for good (the novice walk, task 4)."""
+    heard = []
+    sim.add_listener(heard.append)
+
+    def emit(kind):
+        def run(wc):
+            for listener in wc.listeners:
+                listener(Event(kind, wc.time, f"{kind} happened", 0))
+
+        return run
+
+    for kind in EventKind:
+        sim.submit(emit(kind)).result(5)
+    kinds = {e["kind"] for e in heard}
+    assert {"collateral", "grasp_missed", "pose_collides"} <= kinds
+    assert "error" not in kinds

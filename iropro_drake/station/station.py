@@ -80,7 +80,7 @@ FINGER_KP, FINGER_KD = 2000.0, 20.0
 # mass-normalized (1/s^2). Drake's default k = 100 moved a relaxed arm 13 % of a 10 cm drag
 # of the hand in 0.5 s (the arm's joint damping resists); at 1000, with the relaxed arm's
 # damping lowered (drivers.RELAXED_VELOCITY_KEPT), the hand follows 96 %, the claw 86 %,
-# the forearm ~85 %. Higher (4000) made a dragged block fly apart (NaN) in 1.58, whose
+# the forearm 77-88 %. Higher (4000) made a dragged block fly apart (NaN) in 1.58, whose
 # spring has no cap on the displacement.
 MOUSE_STIFFNESS = 1000.0
 

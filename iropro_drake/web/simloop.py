@@ -75,6 +75,9 @@ class PageEvent(StrEnum):
     RELOOK = "relook"
     MOVED = "moved"
     POSE_SAVED = "pose_saved"
+    COLLATERAL = "collateral"  # a step moved a block it should not have touched
+    POSE_COLLIDES = "pose_collides"
+    GRASP_MISSED = "grasp_missed"
 
 
 # the workcell events after which its world is a fresh look at the table
@@ -82,7 +85,10 @@ SEEN_KINDS = frozenset({EventKind.PERCEIVED, EventKind.VERIFIED, EventKind.MISMA
                         EventKind.DONE, EventKind.FAILED, EventKind.REPLANNED})
 PASSED_ON = {EventKind.STEP_STARTED: PageEvent.STEP_STARTED,
              EventKind.STEP_DONE: PageEvent.STEP_DONE, EventKind.RELOOK: PageEvent.RELOOK,
-             EventKind.MOVED: PageEvent.MOVED, EventKind.POSE_SAVED: PageEvent.POSE_SAVED}
+             EventKind.MOVED: PageEvent.MOVED, EventKind.POSE_SAVED: PageEvent.POSE_SAVED,
+             EventKind.COLLATERAL: PageEvent.COLLATERAL,
+             EventKind.POSE_COLLIDES: PageEvent.POSE_COLLIDES,
+             EventKind.GRASP_MISSED: PageEvent.GRASP_MISSED}
 
 
 def as_dict(value: Any) -> Any:
@@ -367,9 +373,18 @@ class SimulationLoop:
         return event
 
     def _on_workcell_event(self, event: Event) -> None:
-        """The workcell's events in the GUI's words: steps counted from 1; ``verified`` /
-        ``mismatch`` -> ``step_verified`` (ok or not); ``failed`` -> ``step_failed`` and,
-        during an execution, ``execution_done`` (not ok); ``done`` -> ``execution_done``."""
+        """The workcell's events in the GUI's words (``_say_workcell_event``). It runs
+        inside the workcell's step: whatever goes wrong here is logged, never raised into
+        the simulation (a failure here once stalled an execution for good)."""
+        try:
+            self._say_workcell_event(event)
+        except Exception:  # noqa: BLE001 - the simulation must go on
+            log.exception("could not pass on the workcell's %s event", event.kind)
+
+    def _say_workcell_event(self, event: Event) -> None:
+        """Steps counted from 1; ``verified`` / ``mismatch`` -> ``step_verified`` (ok or
+        not); ``failed`` -> ``step_failed`` and, during an execution, ``execution_done``
+        (not ok); ``done`` -> ``execution_done``; the rest passed on (``PASSED_ON``)."""
         ex = self.wc.execution
         ours = ex is not None and bool(ex.events) and ex.events[-1] is event
         if ours:
