@@ -209,6 +209,7 @@ def test_the_view_column_stays_in_sight_at_the_plan_below_the_top_bar(server, ht
     page.evaluate(GIVE_A_3D_VIEW)  # as the template has it when Meshcat runs (not here)
     page.click("#plan")
     page.wait_for_selector("#plan-steps li")
+    page.click("#init-more summary")  # all the facts unfolded: a long page
     page.evaluate("document.querySelector('#p3').scrollIntoView()")
     page.wait_for_timeout(200)
     assert page.evaluate("window.scrollY") > 300  # the page did scroll
