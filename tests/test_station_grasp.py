@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from station_rig import Rig, scene
 
-from iropro_drake.knowledge.blocks import block_dims
+from iropro_drake.knowledge.blocks import block_dims, block_model
 from iropro_drake.knowledge.grippers import CLAW_FULL_OPENING
 from iropro_drake.station.kinematics import tool_down_rotation
 from iropro_drake.station.scenario import position_xy, table_top_z
@@ -23,6 +23,7 @@ class Record:
     start: np.ndarray  # X_WO before
     moved_before_grasp: float = 0.0  # largest displacement (m) before the grasp
     lift: float = 0.0  # highest rise (m) above its start while carried
+    hanging_kg: list = None  # the gripper's lifted mass at the top of the lift
     final: np.ndarray | None = None  # X_WO after the tool has left
 
 
@@ -56,9 +57,12 @@ def _pick_and_place(rig: Rig, side: str, name: str, target_xy) -> Record:
     rig.move(side, [*src, bottom + height + APPROACH], 1.2, yaw, watch=before)
     rig.move(side, [*src, bottom + grasp], 0.8, yaw, watch=before)
     rig.wait(0.2, watch=before)
+    before_kg = rig.output("claw.lifted_mass" if side == "left" else "suction.lifted_mass")[0]
     _grip(rig, side, hold=True)
     rig.wait(0.4, watch=carried)
     rig.move(side, [*src, bottom + grasp + LIFT], 0.8, yaw, watch=carried)
+    gripper = "claw" if side == "left" else "suction"
+    record.hanging_kg = [before_kg, rig.output(f"{gripper}.lifted_mass")[0]]
     rig.move(side, [*dst, bottom + grasp + LIFT], 1.0, yaw, watch=carried)
     rig.move(side, [*dst, table + grasp + 0.003], 0.8, yaw)
     _grip(rig, side, hold=False)
@@ -100,6 +104,7 @@ def suction_runs():
     rig.move("right", [*xy, top + 0.12], 0.6)
     air = {
         "held": held_in_air,
+        "hanging_kg": rig.output("suction.lifted_mass")[0],
         "moved": float(np.linalg.norm(rig.object_pose("cube1")[:3, 3] - cube_start[:3, 3])),
     }
     rig.fix("suction.command", [0.0])
@@ -122,6 +127,8 @@ def test_claw_lifts_and_places_cube_and_roof(claw_runs, name, target):
     assert record.lift > 0.095
     assert _placed_error(scenario, record, target) < 0.01
     assert record.final[2, 2] > 0.99  # upright
+    # lifted mass: nothing hangs from the open claw at the block; the block after the lift
+    assert record.hanging_kg == pytest.approx([0.0, block_model(name[:-1]).mass], abs=1e-6)
 
 
 @pytest.mark.parametrize(("name", "target"), [("cube1", "M"), ("base1", "A")])
@@ -132,12 +139,14 @@ def test_suction_lifts_and_places_cube_and_base(suction_runs, name, target):
     assert record.lift > 0.09
     assert _placed_error(scenario, record, target) < 0.01
     assert record.final[2, 2] > 0.99
+    assert record.hanging_kg == pytest.approx([0.0, block_model(name[:-1]).mass], abs=1e-6)
 
 
 def test_suction_switched_on_in_the_air_lifts_nothing(suction_runs):
     _, air, _ = suction_runs
     assert not air["held"]
     assert air["moved"] < 0.001
+    assert air["hanging_kg"] == 0.0
 
 
 CLAW_OFF_CENTRE = 0.004  # m along the closing axis (pads open 5.5 mm clear of each side)

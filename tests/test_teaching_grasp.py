@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 from workcell_scenes import TABLE_Z
@@ -11,9 +12,10 @@ from iropro_drake.knowledge.grippers import CLAW_CLOSED_OPENING, CLAW_FULL_OPENI
 from iropro_drake.paths import DIAGRAMS_DIR
 from iropro_drake.station.drivers import claw_holds
 from iropro_drake.station.kinematics import arm_kinematics_for
+from iropro_drake.station.load import carried
 from iropro_drake.station.scenario import load_scenario
 from iropro_drake.teaching.grasp import missed_text
-from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program, Role
 from iropro_drake.teaching.source import KeyframeCommand, KeyframeTrajectorySource
 from iropro_drake.world import Landmark, Pose
 
@@ -68,6 +70,50 @@ def test_the_source_stops_a_program_whose_grasp_holds_nothing():
     held = source.GetOutputPort("arm.desired_state").Eval(context).copy()
     simulator.AdvanceTo(plan.trajectory.end_time + 0.1)
     assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context), held)
+
+
+def test_the_lifted_mass_counts_what_touches_only_the_gripper_and_what_it_carries():
+    finger, other_finger, table, cube, base, roof = 1, 2, 3, 10, 11, 12
+    free = {cube: 0.13, base: 0.2, roof: 0.1}
+    gripper = {finger, other_finger}
+    assert carried([(finger, cube), (other_finger, cube)], gripper, free) == 0.13
+    assert carried([(finger, cube), (cube, table)], gripper, free) == 0.0  # still resting
+    assert carried([(finger, base), (base, cube)], gripper, free) == pytest.approx(0.33)
+    assert carried([(base, cube), (cube, table)], gripper, free) == 0.0
+    assert carried([(finger, base), (base, roof), (roof, table)], gripper, free) == 0.0
+
+
+def _claw_source_after_a_grasp(lifted_kg: float):
+    """A claw program gripping ROOF1 (its pads say it holds) then lifting it, the station's
+    lifted mass fixed at ``lifted_kg``: the source's status at the end."""
+    scenario = load_scenario(DIAGRAMS_DIR / "task8.yaml")
+    kinematics = arm_kinematics_for(scenario, "left")
+    q0 = np.array(scenario.initial_arm_positions["left"])
+    seed = (-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8)
+    grasp = Pose.from_xyz_rpy((0.0, 0.0, 0.01), (np.pi, 0.0, 0.0))  # relative to the roof
+    role = Role(name="r", type="roof", taught_on="roof1", taught_pose=ROOF.pose,
+                taught_dims=ROOF.dims)
+    program = Program(arm="left", roles=(role,), steps=(
+        KeyframeStep(anchor="r", pose=grasp, seed=seed), GripperStep(action="close"),
+        KeyframeStep(anchor="r", pose=Pose(xyz=(0.0, 0.0, 0.06)) @ grasp, seed=seed)))
+    source = KeyframeTrajectorySource(kinematics, gripper="claw")
+    context = source.CreateDefaultContext()
+    source.GetInputPort("arm.state_measured").FixValue(context, np.concatenate([q0, np.zeros(7)]))
+    source.GetInputPort("command").FixValue(
+        context, AbstractValue.Make(KeyframeCommand(program=program, binding={"r": ROOF})))
+    source.GetInputPort("gripper.holding").FixValue(context, [1.0])
+    source.GetInputPort("gripper.lifted_mass").FixValue(context, [lifted_kg])
+    simulator = Simulator(source, context)
+    simulator.Initialize()
+    assert source.last_plan.ok, source.last_plan.reason
+    simulator.AdvanceTo(source.last_plan.trajectory.end_time + 0.05)
+    return str(source.GetOutputPort("status").Eval(context))
+
+
+def test_a_grasp_whose_lift_carries_nothing_stops_there_in_words():
+    assert _claw_source_after_a_grasp(0.0) == \
+        "failed: the claw lifted nothing: ROOF1 did not come up with it"
+    assert _claw_source_after_a_grasp(0.1) == "done"
 
 
 def test_a_grasp_that_holds_goes_on():

@@ -7,6 +7,7 @@ import pytest
 from workcell_scenes import TABLE_Z, base_on
 
 from iropro_drake.paths import DIAGRAMS_DIR
+from iropro_drake.station.collision import RobotCollisions
 from iropro_drake.station.kinematics import arm_kinematics_for, tool_down_pose
 from iropro_drake.station.scenario import load_scenario
 from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program
@@ -45,18 +46,39 @@ def test_the_safe_height_clears_the_tallest_box_on_the_way_only():
     assert safe_height(start, end, [far], held) == pytest.approx(TABLE_Z + 0.07)
 
 
+SEED = (0.2, -0.5, 0.9, 1.6, -1.1, 0.9, -0.8)
+X_TORSO_W = Pose(xyz=(0.0, 0.0, -BASE_HEIGHT_M))  # world poses as torso keyframes
+
+
+def torso_key(x, y, z):
+    return KeyframeStep(anchor=TORSO, pose=X_TORSO_W @ tool_down_pose((x, y, z), 0.0),
+                        seed=SEED)
+
+
 @pytest.fixture(scope="module")
-def kinematics():
-    return arm_kinematics_for(load_scenario(DIAGRAMS_DIR / "task2.yaml"), "right")
+def scenario():
+    return load_scenario(DIAGRAMS_DIR / "task2.yaml")
+
+
+@pytest.fixture(scope="module")
+def collisions(scenario):
+    return RobotCollisions(scenario.directives)
+
+
+@pytest.fixture(scope="module")
+def kinematics(scenario, collisions):
+    return arm_kinematics_for(scenario, "right", collisions=collisions)
+
+
+def every_configuration_free(kinematics, plan) -> bool:
+    trajectory = plan.trajectory
+    return kinematics.collisions.first_collision(
+        kinematics.full(trajectory.state(t)[0])
+        for t in np.linspace(trajectory.start_time, trajectory.end_time, 300)) is None
 
 
 def test_a_replayed_low_transfer_goes_over_the_block_on_its_way(kinematics):
-    seed = (0.2, -0.5, 0.9, 1.6, -1.1, 0.9, -0.8)
-    torso = Pose(xyz=(0.0, 0.0, -BASE_HEIGHT_M))  # X_TORSO_W: world poses as torso keyframes
-
-    def key(x, y, z):
-        return KeyframeStep(anchor=TORSO, pose=torso @ tool_down_pose((x, y, z), 0.0), seed=seed)
-
+    key, seed = torso_key, SEED
     low = TABLE_Z + 0.045  # the cup 4.5 cm above the table: lower than BASE1's top
     program = Program(arm="right", steps=(
         key(0.656, 0.10, low), GripperStep(action="on"), key(0.656, 0.10, low + 0.005),
@@ -78,3 +100,40 @@ def test_a_replayed_low_transfer_goes_over_the_block_on_its_way(kinematics):
     for index in program.keyframe_indices():  # the keyframes stay where they were taught
         assert np.allclose(kinematics.fk(plain.keyframe_q[index]).xyz,
                            kinematics.fk(around.keyframe_q[index]).xyz, atol=1e-3)
+    assert every_configuration_free(kinematics, around)  # by Drake's check, boxes and all
+
+
+def test_an_approach_line_through_a_block_beside_is_reported_before_the_arm_moves(
+        kinematics):
+    """The slanted last approach (straight, into a grasp) passes through a tall box that
+    neither keyframe touches: Drake's check of the line names it."""
+    tall = Landmark(name="base2", type="base", pose=Pose(xyz=(0.6, -0.1, TABLE_Z + 0.08)),
+                    dims=(0.05, 0.05, 0.16))
+    program = Program(arm="right", steps=(
+        torso_key(0.6, -0.2, TABLE_Z + 0.25), torso_key(0.6, 0.0, TABLE_Z + 0.03),
+        GripperStep(action="on")))
+    q0 = kinematics.solve(tool_down_pose((0.6, -0.2, TABLE_Z + 0.3), 0.0), np.array(SEED)).q
+    clear = plan_replay(program, {}, q0, kinematics)
+    blocked = plan_replay(program, {}, q0, kinematics, obstacles=[tall])
+    assert clear.ok, clear.reason
+    assert not blocked.ok
+    assert "keyframe 2" in blocked.reason and "would hit BASE2" in blocked.reason, \
+        blocked.reason
+
+
+def test_a_keyframe_where_one_arm_would_hit_the_other_is_reported(kinematics, scenario):
+    """The left arm rests over the middle of the table; a right-arm keyframe just above
+    its hand has no solution that does not hit it (self-collision, in words)."""
+    left = arm_kinematics_for(scenario, "left")
+    q_left = left.solve(tool_down_pose((0.7, 0.0, TABLE_Z + 0.08), 0.0),
+                        np.array(scenario.initial_arm_positions["left"])).q
+    kinematics.set_other_positions(left.full(q_left))
+    try:
+        program = Program(arm="right", steps=(torso_key(0.7, 0.0, TABLE_Z + 0.15),))
+        plan = plan_replay(program, {}, np.array(scenario.initial_arm_positions["right"]),
+                           kinematics)
+    finally:
+        kinematics.set_other_positions(arm_kinematics_for(scenario, "right").full(
+            np.array(scenario.initial_arm_positions["right"])))
+    assert not plan.ok
+    assert "the robot would hit itself" in plan.reason, plan.reason

@@ -86,8 +86,10 @@ class IkSolution:
 class ArmKinematics:
     """FK / IK for ``arm`` ("left" or "right") keeping the tool above ``table_top_z``."""
 
-    def __init__(self, plant: MultibodyPlant, arm: str, *, table_top_z: float):
+    def __init__(self, plant: MultibodyPlant, arm: str, *, table_top_z: float,
+                 collisions=None):
         self.plant = plant
+        self.collisions = collisions  # a RobotCollisions of the same scene, or None
         self.arm = arm
         self.table_top_z = float(table_top_z)
         joints = [plant.GetJointByName(n) for n in joint_names(arm)]
@@ -108,7 +110,8 @@ class ArmKinematics:
         self._q_full = np.asarray(q_full, dtype=float).copy()
         self.plant.SetPositions(self._context, self._q_full)
 
-    def _full(self, q_arm: np.ndarray) -> np.ndarray:
+    def full(self, q_arm: np.ndarray) -> np.ndarray:
+        """The whole plant's positions with this arm at ``q_arm``."""
         q = self._q_full.copy()
         q[self.q_indices] = q_arm
         return q
@@ -118,7 +121,7 @@ class ArmKinematics:
 
     # ---- forward kinematics ----------------------------------------------------------
     def fk(self, q_arm: np.ndarray) -> Pose:
-        self.plant.SetPositions(self._context, self._full(q_arm))
+        self.plant.SetPositions(self._context, self.full(q_arm))
         return to_pose(self.frame_G.CalcPoseInWorld(self._context))
 
     # ---- inverse kinematics ----------------------------------------------------------
@@ -155,7 +158,7 @@ class ArmKinematics:
         seed = np.clip(np.asarray(seed, dtype=float), self.lower, self.upper)
         near = seed if stay_near is None else np.asarray(stay_near, dtype=float)
         prog.AddQuadraticErrorCost(0.01 * np.eye(7), near, q[self.q_indices])
-        prog.SetInitialGuess(q, self._full(seed))
+        prog.SetInitialGuess(q, self.full(seed))
         result = Solve(prog)
         seconds = time.perf_counter() - started
         if not result.is_success():
@@ -193,10 +196,13 @@ def _interpolate(X0: np.ndarray, X1: np.ndarray, fraction: float) -> np.ndarray:
     return X
 
 
-def arm_kinematics_for(scenario, arm: str, plant: MultibodyPlant | None = None):
-    """ArmKinematics for a station ``Scenario`` (its own plant unless one is given)."""
+def arm_kinematics_for(scenario, arm: str, plant: MultibodyPlant | None = None,
+                       collisions=None):
+    """ArmKinematics for a station ``Scenario`` (its own plant unless one is given);
+    ``collisions``: a RobotCollisions of the scene that plans check their paths with."""
     plant = plant or kinematics_plant(scenario.directives)
-    kinematics = ArmKinematics(plant, arm, table_top_z=table_top_z(scenario))
+    kinematics = ArmKinematics(plant, arm, table_top_z=table_top_z(scenario),
+                               collisions=collisions)
     other = "right" if arm == "left" else "left"
     q_other = scenario.initial_arm_positions.get(other)
     if q_other is not None:

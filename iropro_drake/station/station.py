@@ -20,6 +20,8 @@ Outputs
   ``claw.state_measured`` (2)  [opening m, opening rate m/s].
   ``claw.holding`` (1)  1.0 while the pads are stopped on something (not closed on air).
   ``suction.holding`` (1)  1.0 while the cup is sealed on an object.
+  ``claw.lifted_mass``, ``suction.lifted_mass`` (1)  kg hanging from the gripper (what
+    touches nothing else: ``station.load``).
   ``camera.rgb_image`` (ImageRgba8U), ``camera.depth_image`` (ImageDepth32F, metres),
   ``camera.label_image`` (cheat: ImageLabel16I, labels = plant body index),
   ``camera.X_WC`` (abstract RigidTransform of the camera frame).
@@ -62,6 +64,7 @@ from iropro_drake.station.drivers import (
     arm_velocity_selector,
     claw_finger_targets,
 )
+from iropro_drake.station.load import CarriedMass
 from iropro_drake.station.scenario import (
     POSITION_MARKER_THICKNESS,
     Scenario,
@@ -69,6 +72,7 @@ from iropro_drake.station.scenario import (
 )
 
 SIDES = ("left", "right")
+GRIPPER_MODELS = ("claw", "suction")  # the gripper model instances (load sensors)
 # PD gains per arm joint s0..w2 (Nm/rad, Nms/rad); torques are clamped to effort limits.
 # The damping is sized for the coupled link inertias (s0 and e0 share ~1.5 kg m^2): at
 # working poses every mode of the held arm has a damping ratio >= 0.8, so a step settles
@@ -118,6 +122,7 @@ def make_station(*, scenario: Scenario, meshcat=None, mouse_dragging: bool = Tru
     _add_arm_drivers(builder, plant)
     _add_claw_driver(builder, plant)
     _add_suction_driver(builder, plant, scenario)
+    _add_load_sensors(builder, plant, scenario)
 
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
     builder.ExportOutput(plant.get_state_output_port(), "plant.state")
@@ -235,6 +240,18 @@ def _add_suction_driver(builder, plant, scenario: Scenario) -> None:
     )
     builder.ExportInput(driver.GetInputPort("command"), "suction.command")
     builder.ExportOutput(driver.GetOutputPort("holding"), "suction.holding")
+
+
+def _add_load_sensors(builder, plant, scenario: Scenario) -> None:
+    """``<gripper>.lifted_mass``: the mass hanging from each gripper (contact results)."""
+    blocks = [plant.GetBodyByName(obj.type, plant.GetModelInstanceByName(obj.name))
+              for obj in scenario.objects]
+    for gripper in GRIPPER_MODELS:
+        sensor = builder.AddNamedSystem(f"{gripper}_load", CarriedMass(
+            plant, plant.GetModelInstanceByName(gripper), blocks))
+        builder.Connect(plant.get_contact_results_output_port(),
+                        sensor.GetInputPort("contact_results"))
+        builder.ExportOutput(sensor.GetOutputPort("mass"), f"{gripper}.lifted_mass")
 
 
 def fix_default_inputs(station, context, scenario: Scenario) -> None:

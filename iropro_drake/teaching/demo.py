@@ -19,6 +19,7 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
 from iropro_drake.teaching.anchoring import held_roles, nearest_landmark
 from iropro_drake.teaching.demonstration import Demonstration
+from iropro_drake.teaching.grasp import GRASP_ACTIONS
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.taught import ActionModel, TaughtAction
 from iropro_drake.teaching.transfer import Sweep, first_hit
@@ -137,6 +138,17 @@ class DemoRecorder:
                                  f"not {action!r}")
         self.program = self.program.appended(GripperStep(action=action))
         return len(self.program.steps) - 1
+
+    def lifted_block(self, index: int) -> tuple[bool, str | None]:
+        """Is keyframe ``index`` the lift after a grasp that held (then something should
+        hang from the gripper), and the name of the block gripped (None: on the torso)?"""
+        before = index - 1
+        step = self.program.steps[before] if before >= 0 else None
+        if not isinstance(step, GripperStep) or step.action not in GRASP_ACTIONS \
+                or before in self.marks:
+            return False, None
+        held = held_roles(self.program).get(index)
+        return True, self.program.role(held).taught_landmark().name if held else None
 
     def mark(self, index: int, text: str) -> None:
         """Step ``index`` went wrong as ``text`` says (a grasp on nothing): shown with it."""

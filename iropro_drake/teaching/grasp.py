@@ -1,7 +1,8 @@
 """Did the gripper get hold of something? What the user is told when it did not (no Drake).
 
 Closing the claw or switching the cup on is checked: the station says whether the claw's
-pads stopped on something (finger gap) or the cup sealed. When nothing is held, the
+pads stopped on something (finger gap) or the cup sealed, and after the lift that follows
+whether a block's weight hangs from the gripper (lifted mass). When nothing is held, the
 nearest block the camera saw, relative to the tool, says why in plain words: "the claw
 closed on nothing: ROOF1 is 2 cm below the fingers".
 """
@@ -19,6 +20,16 @@ GRASP_ACTIONS = {"close": "claw", "on": "suction"}  # the gripper steps that mus
 NEAR_M = 0.15  # a block farther than this from the tool is not what the user aimed at
 ALIGNED_M = 0.01  # closer than this (side or height) is as good as on target
 CLAW_DEPTH_M = 0.01  # the finger tips should be at least this far below a block's top
+LIFTED_MIN_KG = 0.02  # less hanging from the gripper after the lift: it lifted nothing
+# (the lightest block, a small disc, is several times this)
+
+
+def lifted_nothing_text(gripper: str, block: str | None) -> str:
+    """What the user reads when, after the lift, nothing hangs from the gripper."""
+    said = "the claw lifted nothing" if gripper == "claw" else "the suction cup lifted nothing"
+    if block is None:
+        return f"{said}: nothing hangs from it"
+    return f"{said}: {say_object(block)} did not come up with it"
 
 
 def missed_text(gripper: str, tool_xyz: Sequence[float],

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from iropro_drake.knowledge.grippers import CLAW_FULL_OPENING
+from iropro_drake.station.collision import EDGE_STEP_RAD
 from iropro_drake.station.kinematics import ArmKinematics, wrist_turned
 from iropro_drake.teaching.anchoring import (
     anchor_label,
@@ -23,10 +24,10 @@ from iropro_drake.teaching.anchoring import (
     keyframe_target,
     missing_roles,
 )
-from iropro_drake.teaching.program import GripperStep, Program
+from iropro_drake.teaching.program import GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.trajectory import JointPath, Limits, Trajectory, segment_duration
+from iropro_drake.teaching.transfer import OBSTACLE_MARGIN_M, Sweep, first_hit, safe_height
 from iropro_drake.teaching.transfer import SAMPLES as TRANSFER_SAMPLES
-from iropro_drake.teaching.transfer import Sweep, first_hit, safe_height
 from iropro_drake.world import Landmark, Pose
 
 CLAW_OPEN_M = CLAW_FULL_OPENING
@@ -39,6 +40,9 @@ STRAIGHT_TOLERANCE_M = 0.005  # how far the tool may stray from a straight appro
 # (the grippers have 18 mm to spare each side of a block; the end poses are exact)
 STRAIGHT_SAMPLES = 17
 STRAIGHT_PIECES = (2, 4, 8)
+LINE_MARGIN_M = 0.005  # boxes beside the stack worked on, grown by this for the lines
+# into keyframes (the claw's open fingers have 18 mm to spare each side of a block)
+TRANSFER_RAISES_M = (0.0, 0.05, 0.10)  # a transfer the arm would still hit goes higher
 # Turns about the tool axis that grip the same: both grippers and a box block are
 # symmetric under a half turn; the round suction cup under any turn (quarter turns tried).
 TOOL_TURNS = {"claw": (0.0, np.pi), "suction": (0.0, np.pi, np.pi / 2, -np.pi / 2)}
@@ -105,14 +109,16 @@ def _straying(kinematics: ArmKinematics, path: JointPath, p0, p1) -> float:
 
 def _solve_keyframe(
     kinematics: ArmKinematics, target: Pose, seeds: list[np.ndarray], turns: list[float],
-    travel,
-) -> tuple[np.ndarray | None, float, float | None]:
+    travel, collides=lambda q: None,
+) -> tuple[np.ndarray | None, float, float | None, str | None]:
     """IK for the first turn of the tool about its axis that works (the caller puts the
     previous keyframe's turn first). Of the solutions from the seeds (the demo's joints
     and the previous keyframe's), the one ``travel`` says is quickest to reach: the arm
     does not swing its wrist over when staying as it is also works. The seeds are tried
-    wrist-turned when none works as they are."""
-    seconds = 0.0
+    wrist-turned when none works as they are. A solution where the arm would hit
+    something (``collides`` says what) is no solution, so another seed or turn gets its
+    chance; the last item is what the first such solution hit."""
+    seconds, hit = 0.0, None
     for turn in turns:
         X = target @ Pose.from_xyz_rpy((0.0, 0.0, 0.0), (0.0, 0.0, turn))
         turned = [wrist_turned(q, turn) for q in seeds] if turn else []
@@ -121,11 +127,13 @@ def _solve_keyframe(
             for seed in group:
                 solution = kinematics.solve(X, seed)
                 seconds += solution.seconds
-                if solution.ok:
+                touched = collides(solution.q) if solution.ok else None
+                if solution.ok and touched is None:
                     found.append(solution.q)
+                hit = hit or touched
             if found:
-                return min(found, key=travel), seconds, turn
-    return None, seconds, None
+                return min(found, key=travel), seconds, turn, None
+    return None, seconds, None, hit
 
 
 def plan_joint_move(q_goal, q_start: np.ndarray, kinematics: ArmKinematics, *,
@@ -199,20 +207,26 @@ def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_
             f"{anchor_label(program, index, binding)}"
         )
         target = keyframe_target(program, index, binding)
-        q_goal, seconds, turn = _solve_keyframe(
+        near = _near_keyframe(program, index, binding, obstacles)
+        q_goal, seconds, turn, hit = _solve_keyframe(
             kinematics, target, [np.array(step.seed), q_prev], turns,
             travel=lambda q, q_from=q_prev: segment_duration(
-                JointPath(np.vstack([q_from, q])), limits))
+                JointPath(np.vstack([q_from, q])), limits),
+            collides=lambda q, near=near: _collides(kinematics, [JointPath(q)], near))
         plan.ik_seconds.append(seconds)
         if turn is not None:
             turns = [turn, *(t for t in turns if t != turn)]
         if q_goal is None:
-            return ReplayPlan(None, f"{label}: no IK solution within joint limits",
-                              plan.ik_seconds)
+            why = f"there {hit}" if hit else "no IK solution within joint limits"
+            return ReplayPlan(None, f"{label}: {why}", plan.ik_seconds)
         if _straight_into(program, index, first):
             path = straight_path(kinematics, q_prev, q_goal)
             if path is None:
                 return ReplayPlan(None, f"{label}: no straight-line path within joint limits",
+                                  plan.ik_seconds)
+            hit = _collides(kinematics, [path], near)
+            if hit is not None:
+                return ReplayPlan(None, f"{label}: on the straight way into it {hit}",
                                   plan.ik_seconds)
             length = float(np.linalg.norm(
                 np.subtract(kinematics.fk(q_prev).xyz, target.xyz)))
@@ -232,39 +246,123 @@ def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_
     return plan
 
 
-def _clear_of(program: Program, index: int, binding: Mapping[str, Landmark],
-              obstacles: Sequence[Landmark]) -> tuple[list[Landmark], Sweep]:
-    """The boxes a transfer into keyframe ``index`` keeps clear of (all seen but the
-    block in the gripper) and what sweeps with the tool."""
+def _held(program: Program, index: int, binding: Mapping[str, Landmark]) -> Landmark | None:
+    """The block in the gripper while moving into step ``index``, or None."""
     held_role = held_roles(program).get(index)
-    held = binding.get(held_role) if held_role else None
+    return binding.get(held_role) if held_role else None
+
+
+def _clear_of(program: Program, index: int, binding: Mapping[str, Landmark],
+              obstacles: Sequence[Landmark]) -> Avoid:
+    """What a transfer into keyframe ``index`` keeps clear of (every box seen but the
+    block in the gripper) and what sweeps with the tool."""
+    held = _held(program, index, binding)
     others = [lm for lm in obstacles if held is None or lm.name != held.name]
-    return others, Sweep.holding(held)
+    return Avoid(others, OBSTACLE_MARGIN_M, held)
+
+
+def _near_keyframe(program: Program, index: int, binding: Mapping[str, Landmark],
+                   obstacles: Sequence[Landmark]) -> Avoid:
+    """What a keyframe and the straight line into it keep clear of: the boxes seen
+    beside the stacks the user works on there (the keyframe's landmark and the one
+    before: the gripper goes around them as taught, the held block onto them)."""
+    held = _held(program, index, binding)
+    worked = [binding[a] for a in _anchors_into(program, index) if a in binding]
+    others = [lm for lm in obstacles
+              if (held is None or lm.name != held.name)
+              and not any(_same_stack(lm, w) for w in worked)]
+    return Avoid(others, LINE_MARGIN_M, held)
+
+
+def _anchors_into(program: Program, index: int) -> list[str]:
+    """The anchors of keyframe ``index`` and of the keyframe before it."""
+    keyframes = [s.anchor for s in program.steps[:index + 1] if isinstance(s, KeyframeStep)]
+    return keyframes[-2:]
+
+
+def _same_stack(a: Landmark, b: Landmark) -> bool:
+    """Do the two boxes' footprints (xy, axis-aligned bounds) overlap?"""
+    half_a = np.hypot(a.dims[0], a.dims[1]) / 2.0
+    half_b = np.hypot(b.dims[0], b.dims[1]) / 2.0
+    reach = min(half_a, half_b)  # the smaller one's centre within the other's footprint
+    return bool(np.linalg.norm(np.subtract(a.pose.xyz[:2], b.pose.xyz[:2])) < reach)
+
+
+@dataclass(frozen=True)
+class Avoid:
+    """Boxes a motion keeps clear of (grown by ``margin``) and the block it carries."""
+
+    boxes: Sequence[Landmark]
+    margin: float
+    held: Landmark | None
+
+    @property
+    def sweep(self) -> Sweep:
+        return Sweep.holding(self.held)
+
+
+def _collides(kinematics: ArmKinematics, paths: Sequence[JointPath], avoid: Avoid) -> str | None:
+    """What the arm, its tool or its load would hit along ``paths`` (Drake's collision
+    checker: the robot itself, the table, ``avoid``'s boxes), in words; None if nothing
+    or when the kinematics has no checker."""
+    collisions = kinematics.collisions
+    if collisions is None:
+        return None
+    collisions.see(avoid.boxes, avoid.margin)
+    collisions.hold(kinematics.frame_G.name(), avoid.held)
+    return collisions.first_collision(kinematics.full(q) for q in _configurations(paths))
+
+
+def _configurations(paths: Sequence[JointPath]):
+    """Configurations along each path no more than EDGE_STEP_RAD apart per joint (about;
+    a spline is measured through its waypoints)."""
+    for path in paths:
+        span = float(np.sum(np.max(np.abs(np.diff(path.waypoints, axis=0)), axis=1)))
+        for s in np.linspace(0.0, 1.0, max(2, int(np.ceil(span / EDGE_STEP_RAD)) + 1)):
+            yield path.value(s)[0]
 
 
 def _transfer(kinematics: ArmKinematics, q_start: np.ndarray, q_end: np.ndarray,
-              clear_of: tuple[list[Landmark], Sweep]) -> list[JointPath] | str:
+              avoid: Avoid) -> list[JointPath] | str:
     """The joint-space move between two keyframes when the tool and its load keep clear
-    of the boxes on the way; else up, over at a safe height and down (straight lines),
-    or why not."""
-    obstacles, sweep = clear_of
+    of the boxes on the way (and the arm of everything: Drake's check); else up, over at
+    a safe height and down (straight lines), raised further while the arm would still
+    hit something, or why not."""
     direct = JointPath(np.vstack([q_start, q_end]))
-    hit = first_hit(_tool_points(kinematics, direct), obstacles, sweep)
+    hit = first_hit(_tool_points(kinematics, direct), avoid.boxes, avoid.sweep)
     if hit is None:
-        return [direct]
+        touched = _collides(kinematics, [direct], avoid)
+        if touched is None:
+            return [direct]
+        why = f"on the way there {touched}"
+    else:
+        why = f"the way there passes through {hit.name.upper()}"
     X0, X1 = kinematics.fk(q_start), kinematics.fk(q_end)
-    z = safe_height(X0.xyz, X1.xyz, obstacles, sweep)
+    z = safe_height(X0.xyz, X1.xyz, avoid.boxes, avoid.sweep)
+    for extra in TRANSFER_RAISES_M:
+        legs = _over(kinematics, q_start, q_end, (X0, X1, z + extra), avoid)
+        if isinstance(legs, str):
+            return f"{why} and {legs}"
+        touched = _collides(kinematics, legs, avoid)
+        if touched is None:
+            return legs
+    return f"{why}, and going over it {touched}"
+
+
+def _over(kinematics, q_start, q_end, over, avoid: Avoid) -> list[JointPath] | str:
+    """Straight up to height z, over and straight down; or why the arm cannot."""
+    X0, X1, z = over
     q_up = kinematics.solve(_at_height(X0, z), q_start)
     q_over = kinematics.solve(_at_height(X1, z), q_end)
     if not (q_up.ok and q_over.ok):
-        return f"the way there passes through {hit.name.upper()} and the arm cannot go over it"
+        return "the arm cannot go over it"
     legs = [straight_path(kinematics, q_start, q_up.q)]
-    over = JointPath(np.vstack([q_up.q, q_over.q]))
-    if first_hit(_tool_points(kinematics, over), obstacles, sweep) is not None:
-        over = straight_path(kinematics, q_up.q, q_over.q)
-    legs += [over, straight_path(kinematics, q_over.q, q_end)]
+    over_path = JointPath(np.vstack([q_up.q, q_over.q]))
+    if first_hit(_tool_points(kinematics, over_path), avoid.boxes, avoid.sweep) is not None:
+        over_path = straight_path(kinematics, q_up.q, q_over.q)
+    legs += [over_path, straight_path(kinematics, q_over.q, q_end)]
     if any(leg is None for leg in legs):
-        return f"the way over {hit.name.upper()} has no straight-line path within joint limits"
+        return "the way over it has no straight-line path within joint limits"
     return legs
 
 

@@ -13,7 +13,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from iropro_drake.knowledge.rules import load_types
 from iropro_drake.station.drivers import arm_is_relaxed
 from iropro_drake.station.kinematics import ArmKinematics
-from iropro_drake.teaching.grasp import GRASP_ACTIONS, missed_text
+from iropro_drake.teaching.anchoring import held_roles
+from iropro_drake.teaching.grasp import (
+    GRASP_ACTIONS,
+    LIFTED_MIN_KG,
+    lifted_nothing_text,
+    missed_text,
+)
 from iropro_drake.teaching.program import GripperStep, Program
 from iropro_drake.teaching.replay import INITIAL_GRIPPER, plan_joint_move, plan_replay
 from iropro_drake.teaching.trajectory import Limits, Trajectory
@@ -95,6 +101,20 @@ class ArmStatus:
         return str(self.state)
 
 
+class Check(StrEnum):
+    """What is checked of a grasp: the gripper got hold (gap / seal), then it lifted."""
+
+    HOLDING = "holding"
+    LIFTED = "lifted"
+
+
+@dataclass(frozen=True)
+class GraspCheck:
+    time: float
+    check: Check
+    step_index: int
+
+
 @dataclass(frozen=True)
 class _Run:
     """What the source is doing; immutable, so cloning the abstract state is free."""
@@ -105,7 +125,7 @@ class _Run:
     trajectory: Trajectory | None = None
     failure: str | None = None
     step_count: int = 0
-    grasp_checks: tuple[float, ...] = ()  # when each grasp of the program is checked
+    grasp_checks: tuple[GraspCheck, ...] = ()  # the program's grasp checks, in time order
 
     def __deepcopy__(self, memo):
         return self
@@ -125,6 +145,10 @@ class KeyframeTrajectorySource(LeafSystem):
         unconnected = not checked. At the end of each grasp (claw close, cup on) it must
         read 1: otherwise the program stops there, holding, ``failed: the claw closed on
         nothing: ...`` (which block was where, from the binding's landmarks).
+      - ``gripper.lifted_mass``: 1, kg hanging from the gripper (the station's
+        ``<gripper>.lifted_mass``); unconnected = not checked. At the end of the keyframe
+        after each grasp (the lift) it must be at least LIFTED_MIN_KG: otherwise the
+        program stops there, ``failed: the claw lifted nothing: ROOF1 ...``.
     Output ports:
       - ``arm.desired_state``: 14. Before the first update, the measured state with zero
         velocity; when idle, done or failed, the configuration latched (held still).
@@ -158,6 +182,7 @@ class KeyframeTrajectorySource(LeafSystem):
         self._measured = self.DeclareVectorInputPort("arm.state_measured", 14)
         self._mode = self.DeclareVectorInputPort("arm.mode", 1)
         self._holding = self.DeclareVectorInputPort("gripper.holding", 1)
+        self._lifted = self.DeclareVectorInputPort("gripper.lifted_mass", 1)
         self._gripper = gripper
         self.DeclareVectorOutputPort("arm.desired_state", 14, self._calc_desired)
         # From the state and time alone: the station's holding flag depends on it.
@@ -193,7 +218,7 @@ class KeyframeTrajectorySource(LeafSystem):
             state.get_mutable_abstract_state(self._run_index).set_value(new_run)
             return
         if run.q_hold is not None and not changed:
-            if run.grasp_checks and now >= run.grasp_checks[0] - 1e-9:
+            if run.grasp_checks and now >= run.grasp_checks[0].time - 1e-9:
                 state.get_mutable_abstract_state(self._run_index).set_value(
                     self._check_grasp(context, run, now))
             return
@@ -235,8 +260,17 @@ class KeyframeTrajectorySource(LeafSystem):
                        grasp_checks=() if joints else _grasp_times(command.program, plan))
 
     def _check_grasp(self, context, run: _Run, now: float) -> _Run:
-        """At the end of a grasp: go on if something is held, else stop there, saying why."""
-        run = replace(run, grasp_checks=run.grasp_checks[1:])
+        """At the end of a grasp: go on if something is held, else stop there, saying why;
+        at the end of the lift after it: go on if something hangs from the gripper."""
+        check, run = run.grasp_checks[0], replace(run, grasp_checks=run.grasp_checks[1:])
+        if check.check is Check.LIFTED:
+            if not self._lifted.HasValue(context) or \
+                    self._lifted.Eval(context)[0] >= LIFTED_MIN_KG:
+                return run
+            held = held_roles(run.command.program).get(check.step_index)
+            block = run.command.binding.get(held) if held else None
+            return self._stop(run, now, lifted_nothing_text(
+                self._gripper, block.name if block else None))
         if not self._holding.HasValue(context) or self._holding.Eval(context)[0] > 0.5:
             return run
         q_now, _ = run.trajectory.state(now)
@@ -244,9 +278,14 @@ class KeyframeTrajectorySource(LeafSystem):
         landmarks = list(run.command.binding.values())
         knowledge = load_types()
         flat = frozenset(lm.type for lm in landmarks if knowledge.is_flat(lm.type))
+        return self._stop(run, now, missed_text(self._gripper, tool, landmarks, flat))
+
+    @staticmethod
+    def _stop(run: _Run, now: float, failure: str) -> _Run:
+        """Hold where the arm is now, the program failed for ``failure``."""
+        q_now, _ = run.trajectory.state(now)
         return replace(run, q_hold=q_now, gripper_hold=run.trajectory.gripper(now),
-                       trajectory=None, grasp_checks=(),
-                       failure=missed_text(self._gripper, tool, landmarks, flat))
+                       trajectory=None, grasp_checks=(), failure=failure)
 
     # ---- outputs -----------------------------------------------------------------------
     def _run(self, context) -> _Run:
@@ -276,13 +315,22 @@ class KeyframeTrajectorySource(LeafSystem):
         output.set_value(arm_status(run, context.get_time()))
 
 
-def _grasp_times(program: Program, plan) -> tuple[float, ...]:
-    """The end of each grasping gripper segment (claw close, cup on), in time order."""
-    return tuple(
-        segment.end_time for segment in plan.trajectory.segments
-        if segment.gripper is not None
-        and isinstance(step := program.steps[segment.step_index], GripperStep)
-        and step.action in GRASP_ACTIONS)
+def _grasp_times(program: Program, plan) -> tuple[GraspCheck, ...]:
+    """The end of each grasping gripper segment (claw close, cup on) and of the keyframe
+    after it (the lift), in time order."""
+    checks = []
+    segments = plan.trajectory.segments
+    for segment in segments:
+        step = program.steps[segment.step_index]
+        if segment.gripper is None or not isinstance(step, GripperStep) \
+                or step.action not in GRASP_ACTIONS:
+            continue
+        checks.append(GraspCheck(segment.end_time, Check.HOLDING, segment.step_index))
+        lift = next((i for i in program.keyframe_indices() if i > segment.step_index), None)
+        ends = [s.end_time for s in segments if s.step_index == lift and s.path is not None]
+        if ends:
+            checks.append(GraspCheck(max(ends), Check.LIFTED, lift))
+    return tuple(sorted(checks, key=lambda c: c.time))
 
 
 def arm_status(run: _Run, now: float) -> ArmStatus:

@@ -71,3 +71,5 @@ def _add_trajectory_source(builder, station, supervisor, arm: str, kinematics) -
                     station.GetInputPort(GRIPPER_PORT[gripper]))
     builder.Connect(station.GetOutputPort(HOLDING_PORT[gripper]),
                     source.GetInputPort("gripper.holding"))
+    builder.Connect(station.GetOutputPort(f"{gripper}.lifted_mass"),
+                    source.GetInputPort("gripper.lifted_mass"))

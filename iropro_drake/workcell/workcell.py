@@ -28,6 +28,7 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.shown_goal import ShownGoal
 from iropro_drake.station.cli import VIEW_EYE_W, VIEW_TARGET_W
+from iropro_drake.station.collision import RobotCollisions
 from iropro_drake.station.kinematics import arm_kinematics_for, kinematics_plant
 from iropro_drake.station.scenario import (
     load_scenario,
@@ -41,6 +42,7 @@ from iropro_drake.teaching.demo import (
     jogged,
     seen_landmark,
 )
+from iropro_drake.teaching.grasp import LIFTED_MIN_KG, lifted_nothing_text
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.refine import Refinement
@@ -109,7 +111,9 @@ class Workcell(Tracked, Demonstrated):
     # ---- the diagram -------------------------------------------------------------------
     def _build(self, stocked) -> None:
         plant = kinematics_plant(self.scenario.directives)  # one robot plant for both arms
-        self.kinematics = {arm: arm_kinematics_for(self.scenario, arm, plant) for arm in ARMS}
+        collisions = RobotCollisions(self.scenario.directives)  # plans check their paths
+        self.kinematics = {arm: arm_kinematics_for(self.scenario, arm, plant, collisions)
+                           for arm in ARMS}
         self._q0 = {arm: np.array(self.scenario.initial_arm_positions[arm]) for arm in ARMS}
         self._reach_cache = ReachCache(self.kinematics, self._q0)
         self.supervisor = TaskSupervisor(
@@ -365,7 +369,22 @@ class Workcell(Tracked, Demonstrated):
         if collides:  # a demonstration that swept through a block: said now, step marked
             self._demo.mark(saved.index, collides)
             self._emit_local(EventKind.POSE_COLLIDES, collides, index=saved.index)
+        self._check_lift(arm, saved.index)
         return saved
+
+    def _check_lift(self, arm: str, index: int) -> None:
+        """The pose after a grasp is the lift: something should hang from the gripper now;
+        if nothing does, the user is told at once and the pose is marked."""
+        lift, block = self._demo.lifted_block(index)
+        if not lift:
+            return
+        gripper = GRIPPER_OF_ARM[arm]
+        mass = self.station.GetOutputPort(f"{gripper}.lifted_mass").Eval(
+            self.station.GetMyContextFromRoot(self.context))[0]
+        if mass < LIFTED_MIN_KG:
+            text = lifted_nothing_text(gripper, block)
+            self._demo.mark(index, text)
+            self._emit_local(EventKind.GRASP_MISSED, text, index=index)
 
     def finish_demo(self) -> TaughtAction:
         """Perceive the table again (O2) and infer the action: the taught action."""

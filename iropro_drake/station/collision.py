@@ -1,0 +1,129 @@
+"""Collision checks of planned arm motions with Drake's ``SceneGraphCollisionChecker``.
+
+The checker's model is the scene's fixed parts (the robot and the table, from the
+scenario's directives) with the collision geometry of their models; the robot is every
+model instance but the table's. What the camera sees now is added as boxes on the world
+body (each grown by a margin) and a held block as a box on the tool's body, in named
+groups that are replaced for each plan. A configuration collides when any robot body
+touches another one it is not filtered against (self-collision: one arm against the
+other, the hand against its own forearm) or the table or a seen box.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+from pydrake.common import Parallelism
+from pydrake.geometry import Box
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.parsing import ModelDirectives, ProcessModelDirectives
+from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.planning import RobotCollisionType, RobotDiagramBuilder, SceneGraphCollisionChecker
+
+from iropro_drake.paths import PACKAGE_XML
+from iropro_drake.station.scenario import TABLE_TOP_FRAME
+from iropro_drake.world import Landmark
+
+SEEN_GROUP = "seen"  # the perceived boxes
+HELD_GROUP = "held"  # the block in the gripper
+EDGE_STEP_RAD = 0.05  # joint-space step between checked configurations on an edge
+HELD_SLACK_M = 0.003  # a held block's box is this much smaller on each side
+
+
+class RobotCollisions:
+    """Collision checks for the scene's robot (all its arms) against itself, the table
+    and the boxes the camera sees. Positions are the whole plant's (``kinematics_plant``
+    of the same directives orders them the same way)."""
+
+    def __init__(self, directives):
+        builder = RobotDiagramBuilder(time_step=0.0)
+        builder.parser().package_map().AddPackageXml(str(PACKAGE_XML))
+        ProcessModelDirectives(ModelDirectives(directives=list(directives)), builder.plant(),
+                               builder.parser())
+        plant = builder.plant()
+        plant.Finalize()
+        fixed = plant.GetModelInstanceByName(TABLE_TOP_FRAME.split("::")[0])
+        robot = [ModelInstanceIndex(i) for i in range(2, plant.num_model_instances())
+                 if ModelInstanceIndex(i) != fixed]  # 0 is the world, 1 Drake's default
+        self.plant = plant
+        self.checker = SceneGraphCollisionChecker(
+            model=builder.Build(), robot_model_instances=robot,
+            edge_step_size=EDGE_STEP_RAD, env_collision_padding=0.0,
+            self_collision_padding=0.0, implicit_context_parallelism=Parallelism(1))
+        self._seen: tuple = ()
+        self._held: tuple = ()
+        self._boxes: list[Landmark] = []
+        self._margin = 0.0
+
+    # ---- what is around -----------------------------------------------------------
+    def see(self, boxes: Sequence[Landmark], margin: float) -> None:
+        """The perceived boxes, each grown by ``margin`` on every side, replace the last."""
+        key = (tuple((b.name, b.pose, b.dims) for b in boxes), margin)
+        if key == self._seen:
+            return  # adding shapes rebuilds geometry in every context: only on change
+        self.checker.RemoveAllAddedCollisionShapes(SEEN_GROUP)
+        world = self.plant.world_body()
+        for box in boxes:
+            size = np.asarray(box.dims, dtype=float) + 2.0 * margin
+            self.checker.AddCollisionShapeToBody(
+                SEEN_GROUP, world, Box(*size), RigidTransform(box.pose.matrix()))
+        self._seen, self._boxes, self._margin = key, list(boxes), margin
+
+    def hold(self, tool_frame_name: str, block: Landmark | None) -> None:
+        """A block hanging below the tool (its top at the tool tip, shrunk by HELD_SLACK_M
+        so that it may touch what it is set on), or none."""
+        key = (tool_frame_name, None if block is None else block.dims)
+        if key == self._held:
+            return
+        self.checker.RemoveAllAddedCollisionShapes(HELD_GROUP)
+        self._held = key
+        if block is None:
+            return
+        frame = self.plant.GetFrameByName(tool_frame_name)
+        size = np.asarray(block.dims, dtype=float) - 2.0 * HELD_SLACK_M
+        X_GO = RigidTransform(RotationMatrix(), [0.0, 0.0, block.dims[2] / 2.0])  # z_G down
+        self.checker.AddCollisionShapeToBody(
+            HELD_GROUP, frame.body(), Box(*size), frame.GetFixedPoseInBodyFrame() @ X_GO)
+
+    # ---- checks -------------------------------------------------------------------
+    def first_collision(self, configs: Iterable[np.ndarray]) -> str | None:
+        """What the first colliding configuration (whole-plant positions) touches, in
+        words, or None when all are free."""
+        for q in configs:
+            if not self.checker.CheckConfigCollisionFree(q):
+                return self._what_touches(q)
+        return None
+
+    def _what_touches(self, q: np.ndarray) -> str:
+        clearance = self.checker.CalcRobotClearance(q, 0.0)
+        for robot, other, kind, distance in zip(
+                clearance.robot_indices(), clearance.other_indices(),
+                clearance.collision_types(), clearance.distances(), strict=True):
+            if distance > 0.0:
+                continue
+            part = self._said(robot)
+            if kind == RobotCollisionType.kSelfCollision:
+                return f"the robot would hit itself: its {part} against its {self._said(other)}"
+            if other == self.plant.world_body().index():
+                return f"the robot's {part} would hit {self._seen_box(q)}"
+            return f"the robot's {part} would hit the {self._said(other)}"
+        return "the arm would hit something"
+
+    def _said(self, body_index) -> str:
+        """A body's name as words: ``left_lower_forearm`` -> "left lower forearm"."""
+        return self.plant.get_body(body_index).name().replace("_", " ")
+
+    def _seen_box(self, q: np.ndarray) -> str:
+        """Which seen box a colliding configuration touches (each tried alone; only
+        after a collision, so the cost does not matter)."""
+        boxes, margin = self._boxes, self._margin
+        found = "a block the camera sees"
+        for box in boxes:
+            self.see([box], margin)
+            if not self.checker.CheckConfigCollisionFree(q):
+                found = box.name.upper()
+                break
+        self.see(boxes, margin)
+        return found
+
