@@ -181,7 +181,8 @@ def crowd_figures(steps: list[dict]) -> dict:
             "collateral_free_step_rate": round(1 - len(disturbed) / len(steps), 3)
             if steps else None,
             "disturbed_steps_reported": sum(s["reported"] for s in disturbed),
-            "disturbed_steps": len(disturbed)}
+            "disturbed_steps": len(disturbed),
+            "remaining": disturbed}  # every step that moved a block it should not have
 
 
 def main() -> None:

@@ -25,7 +25,6 @@ from iropro_drake.paths import PACKAGE_XML
 from iropro_drake.station.scenario import TABLE_TOP_FRAME
 from iropro_drake.world import Landmark
 
-SEEN_GROUP = "seen"  # the perceived boxes
 HELD_GROUP = "held"  # the block in the gripper
 EDGE_STEP_RAD = 0.05  # joint-space step between checked configurations on an edge
 HELD_SLACK_M = 0.003  # a held block's box is this much smaller on each side
@@ -51,24 +50,27 @@ class RobotCollisions:
             model=builder.Build(), robot_model_instances=robot,
             edge_step_size=EDGE_STEP_RAD, env_collision_padding=0.0,
             self_collision_padding=0.0, implicit_context_parallelism=Parallelism(1))
-        self._seen: tuple = ()
+        self._seen: dict[str, tuple[Landmark, float]] = {}  # group -> box, margin
         self._held: tuple = ()
-        self._boxes: list[Landmark] = []
-        self._margin = 0.0
 
     # ---- what is around -----------------------------------------------------------
     def see(self, boxes: Sequence[Landmark], margin: float) -> None:
-        """The perceived boxes, each grown by ``margin`` on every side, replace the last."""
-        key = (tuple((b.name, b.pose, b.dims) for b in boxes), margin)
-        if key == self._seen:
-            return  # adding shapes rebuilds geometry in every context: only on change
-        self.checker.RemoveAllAddedCollisionShapes(SEEN_GROUP)
-        world = self.plant.world_body()
-        for box in boxes:
-            size = np.asarray(box.dims, dtype=float) + 2.0 * margin
-            self.checker.AddCollisionShapeToBody(
-                SEEN_GROUP, world, Box(*size), RigidTransform(box.pose.matrix()))
-        self._seen, self._boxes, self._margin = key, list(boxes), margin
+        """The perceived boxes, each grown by ``margin`` on every side, replace the last.
+        Each box is a group of its own: only the boxes that changed are removed or added
+        (adding a shape rebuilds geometry in every context, ~5 ms)."""
+        wanted = {_group(box, margin): box for box in boxes}
+        for group in [g for g in self._seen if g not in wanted]:
+            self.checker.RemoveAllAddedCollisionShapes(group)
+            del self._seen[group]
+        for group, box in wanted.items():
+            if group not in self._seen:
+                self._add(group, box, margin)
+
+    def _add(self, group: str, box: Landmark, margin: float) -> None:
+        size = np.asarray(box.dims, dtype=float) + 2.0 * margin
+        self.checker.AddCollisionShapeToBody(
+            group, self.plant.world_body(), Box(*size), RigidTransform(box.pose.matrix()))
+        self._seen[group] = (box, margin)
 
     def hold(self, tool_frame_name: str, block: Landmark | None) -> None:
         """A block hanging below the tool (its top at the tool tip, shrunk by HELD_SLACK_M
@@ -115,15 +117,19 @@ class RobotCollisions:
         return self.plant.get_body(body_index).name().replace("_", " ")
 
     def _seen_box(self, q: np.ndarray) -> str:
-        """Which seen box a colliding configuration touches (each tried alone; only
-        after a collision, so the cost does not matter)."""
-        boxes, margin = self._boxes, self._margin
-        found = "a block the camera sees"
-        for box in boxes:
-            self.see([box], margin)
-            if not self.checker.CheckConfigCollisionFree(q):
-                found = box.name.upper()
-                break
-        self.see(boxes, margin)
-        return found
+        """Which seen box a colliding configuration touches (the others taken away one
+        at a time; only after a collision, so the cost does not matter)."""
+        for group, (box, margin) in list(self._seen.items()):
+            self.checker.RemoveAllAddedCollisionShapes(group)
+            free = self.checker.CheckConfigCollisionFree(q)
+            self._add(group, box, margin)
+            if free:
+                return box.name.upper()
+        return "a block the camera sees"
+
+
+
+def _group(box: Landmark, margin: float) -> str:
+    """The checker's group name of one seen box: what it is, where, how big, its margin."""
+    return f"seen {box.name} {box.pose.xyz} {box.pose.quat_wxyz} {box.dims} {margin!r}"
 

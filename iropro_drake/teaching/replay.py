@@ -26,8 +26,8 @@ from iropro_drake.teaching.anchoring import (
 )
 from iropro_drake.teaching.program import GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.trajectory import JointPath, Limits, Trajectory, segment_duration
-from iropro_drake.teaching.transfer import OBSTACLE_MARGIN_M, Sweep, first_hit, safe_height
 from iropro_drake.teaching.transfer import SAMPLES as TRANSFER_SAMPLES
+from iropro_drake.teaching.transfer import Sweep, first_hit, safe_height
 from iropro_drake.world import Landmark, Pose
 
 CLAW_OPEN_M = CLAW_FULL_OPENING
@@ -40,8 +40,9 @@ STRAIGHT_TOLERANCE_M = 0.005  # how far the tool may stray from a straight appro
 # (the grippers have 18 mm to spare each side of a block; the end poses are exact)
 STRAIGHT_SAMPLES = 17
 STRAIGHT_PIECES = (2, 4, 8)
-LINE_MARGIN_M = 0.005  # boxes beside the stack worked on, grown by this for the lines
-# into keyframes (the claw's open fingers have 18 mm to spare each side of a block)
+ARM_MARGIN_M = 0.005  # seen boxes grown by this for Drake's check of the arm (one margin:
+# only the boxes that change are re-added; the claw's open fingers have 18 mm to spare
+# each side of a block)
 TRANSFER_RAISES_M = (0.0, 0.05, 0.10)  # a transfer the arm would still hit goes higher
 # Turns about the tool axis that grip the same: both grippers and a box block are
 # symmetric under a half turn; the round suction cup under any turn (quarter turns tried).
@@ -258,7 +259,7 @@ def _clear_of(program: Program, index: int, binding: Mapping[str, Landmark],
     block in the gripper) and what sweeps with the tool."""
     held = _held(program, index, binding)
     others = [lm for lm in obstacles if held is None or lm.name != held.name]
-    return Avoid(others, OBSTACLE_MARGIN_M, held)
+    return Avoid(others, held)
 
 
 def _near_keyframe(program: Program, index: int, binding: Mapping[str, Landmark],
@@ -271,7 +272,7 @@ def _near_keyframe(program: Program, index: int, binding: Mapping[str, Landmark]
     others = [lm for lm in obstacles
               if (held is None or lm.name != held.name)
               and not any(_same_stack(lm, w) for w in worked)]
-    return Avoid(others, LINE_MARGIN_M, held)
+    return Avoid(others, held)
 
 
 def _anchors_into(program: Program, index: int) -> list[str]:
@@ -290,10 +291,10 @@ def _same_stack(a: Landmark, b: Landmark) -> bool:
 
 @dataclass(frozen=True)
 class Avoid:
-    """Boxes a motion keeps clear of (grown by ``margin``) and the block it carries."""
+    """Boxes a motion keeps clear of and the block it carries. The tool's column keeps
+    OBSTACLE_MARGIN_M from them (``transfer``); the arm, by Drake's check, ARM_MARGIN_M."""
 
     boxes: Sequence[Landmark]
-    margin: float
     held: Landmark | None
 
     @property
@@ -308,7 +309,7 @@ def _collides(kinematics: ArmKinematics, paths: Sequence[JointPath], avoid: Avoi
     collisions = kinematics.collisions
     if collisions is None:
         return None
-    collisions.see(avoid.boxes, avoid.margin)
+    collisions.see(avoid.boxes, ARM_MARGIN_M)
     collisions.hold(kinematics.frame_G.name(), avoid.held)
     return collisions.first_collision(kinematics.full(q) for q in _configurations(paths))
 
