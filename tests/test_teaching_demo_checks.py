@@ -44,3 +44,21 @@ def test_carrying_a_block_low_through_another_is_told_and_can_be_deleted():
                     "would push it there; move clear of it and save the pose again (or "
                     "delete this one)")
     assert save(demo, (mx, my + 0.06, TOP + 0.08)) is None  # high enough over it
+
+
+def test_the_pose_after_a_grasp_is_checked_for_a_lifted_block_only_when_it_lifts():
+    """The lifted-mass check's trigger: a pose 1 cm or more above the grasp just after it
+    (not one level with it, nor after a grasp already marked as holding nothing)."""
+    demo = recorder()
+    cx, cy = POSITIONS["posc"]
+    save(demo, (cx, cy, TOP + 0.1))
+    save(demo, (cx, cy, TOP), "on")
+    save(demo, (cx, cy, TOP + 0.003))  # index 3: slid, not lifted
+    assert demo.lifted_block(3) == (False, None)
+    lifted = recorder()
+    save(lifted, (cx, cy, TOP + 0.1))
+    save(lifted, (cx, cy, TOP), "on")
+    save(lifted, (cx, cy, TOP + 0.05))
+    assert lifted.lifted_block(3) == (True, "base1")
+    lifted.mark(2, "the suction cup sealed on nothing")
+    assert lifted.lifted_block(3) == (False, None)

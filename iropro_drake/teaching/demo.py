@@ -17,9 +17,14 @@ import numpy as np
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.planning.inference import infer_demonstration
-from iropro_drake.teaching.anchoring import held_roles, nearest_landmark
+from iropro_drake.teaching.anchoring import (
+    held_roles,
+    keyframe_target,
+    nearest_landmark,
+    taught_binding,
+)
 from iropro_drake.teaching.demonstration import Demonstration
-from iropro_drake.teaching.grasp import GRASP_ACTIONS
+from iropro_drake.teaching.grasp import GRASP_ACTIONS, LIFT_MIN_M
 from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.taught import ActionModel, TaughtAction
 from iropro_drake.teaching.transfer import Sweep, first_hit
@@ -145,7 +150,13 @@ class DemoRecorder:
         before = index - 1
         step = self.program.steps[before] if before >= 0 else None
         if not isinstance(step, GripperStep) or step.action not in GRASP_ACTIONS \
-                or before in self.marks:
+                or before in self.marks or before < 1 \
+                or not isinstance(self.program.steps[before - 1], KeyframeStep):
+            return False, None
+        binding = taught_binding(self.program)
+        rise = (keyframe_target(self.program, index, binding).xyz[2]
+                - keyframe_target(self.program, before - 1, binding).xyz[2])
+        if rise < LIFT_MIN_M:  # not lifted (yet): nothing need hang from it
             return False, None
         held = held_roles(self.program).get(index)
         return True, self.program.role(held).taught_landmark().name if held else None

@@ -20,6 +20,7 @@ GRASP_ACTIONS = {"close": "claw", "on": "suction"}  # the gripper steps that mus
 NEAR_M = 0.15  # a block farther than this from the tool is not what the user aimed at
 ALIGNED_M = 0.01  # closer than this (side or height) is as good as on target
 CLAW_DEPTH_M = 0.01  # the finger tips should be at least this far below a block's top
+LIFT_MIN_M = 0.01  # a pose after a grasp this much higher is a lift (then it is checked)
 LIFTED_MIN_KG = 0.02  # less hanging from the gripper after the lift: it lifted nothing
 # (the lightest block, a small disc, is several times this)
 

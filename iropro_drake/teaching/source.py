@@ -16,6 +16,7 @@ from iropro_drake.station.kinematics import ArmKinematics
 from iropro_drake.teaching.anchoring import held_roles
 from iropro_drake.teaching.grasp import (
     GRASP_ACTIONS,
+    LIFT_MIN_M,
     LIFTED_MIN_KG,
     lifted_nothing_text,
     missed_text,
@@ -257,7 +258,8 @@ class KeyframeTrajectorySource(LeafSystem):
         if not plan.ok:
             return replace(base, failure=plan.reason)
         return replace(base, trajectory=plan.trajectory,
-                       grasp_checks=() if joints else _grasp_times(command.program, plan))
+                       grasp_checks=() if joints else _grasp_times(command.program, plan,
+                                                                   self._kinematics))
 
     def _check_grasp(self, context, run: _Run, now: float) -> _Run:
         """At the end of a grasp: go on if something is held, else stop there, saying why;
@@ -315,9 +317,9 @@ class KeyframeTrajectorySource(LeafSystem):
         output.set_value(arm_status(run, context.get_time()))
 
 
-def _grasp_times(program: Program, plan) -> tuple[GraspCheck, ...]:
+def _grasp_times(program: Program, plan, kinematics) -> tuple[GraspCheck, ...]:
     """The end of each grasping gripper segment (claw close, cup on) and of the keyframe
-    after it (the lift), in time order."""
+    after it when that lifts the tool (LIFT_MIN_M or more), in time order."""
     checks = []
     segments = plan.trajectory.segments
     for segment in segments:
@@ -326,11 +328,18 @@ def _grasp_times(program: Program, plan) -> tuple[GraspCheck, ...]:
                 or step.action not in GRASP_ACTIONS:
             continue
         checks.append(GraspCheck(segment.end_time, Check.HOLDING, segment.step_index))
-        lift = next((i for i in program.keyframe_indices() if i > segment.step_index), None)
+        keyframes = program.keyframe_indices()
+        grasp = next((i for i in reversed(keyframes) if i < segment.step_index), None)
+        lift = next((i for i in keyframes if i > segment.step_index), None)
         ends = [s.end_time for s in segments if s.step_index == lift and s.path is not None]
-        if ends:
+        if ends and grasp is not None and _rise(kinematics, plan, grasp, lift) >= LIFT_MIN_M:
             checks.append(GraspCheck(max(ends), Check.LIFTED, lift))
     return tuple(sorted(checks, key=lambda c: c.time))
+
+
+def _rise(kinematics, plan, low: int, high: int) -> float:
+    """How much higher the tool is at keyframe ``high`` than at ``low`` (m)."""
+    return kinematics.fk(plan.keyframe_q[high]).xyz[2] - kinematics.fk(plan.keyframe_q[low]).xyz[2]
 
 
 def arm_status(run: _Run, now: float) -> ArmStatus:
