@@ -12,6 +12,7 @@ other, the hand against its own forearm) or the table or a seen box.
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from functools import cached_property
 
 import numpy as np
 from pydrake.common import Parallelism
@@ -33,25 +34,33 @@ HELD_SLACK_M = 0.003  # a held block's box is this much smaller on each side
 class RobotCollisions:
     """Collision checks for the scene's robot (all its arms) against itself, the table
     and the boxes the camera sees. Positions are the whole plant's (``kinematics_plant``
-    of the same directives orders them the same way)."""
+    of the same directives orders them the same way). The checker is built at its
+    first use (about a second): a workcell that never plans a motion does not pay."""
 
     def __init__(self, directives):
+        self._directives = list(directives)
+        self._seen: dict[str, tuple[Landmark, float]] = {}  # group -> box, margin
+        self._held: tuple = ()
+
+    @cached_property
+    def plant(self):
+        return self.checker.plant()
+
+    @cached_property
+    def checker(self) -> SceneGraphCollisionChecker:
         builder = RobotDiagramBuilder(time_step=0.0)
         builder.parser().package_map().AddPackageXml(str(PACKAGE_XML))
-        ProcessModelDirectives(ModelDirectives(directives=list(directives)), builder.plant(),
+        ProcessModelDirectives(ModelDirectives(directives=self._directives), builder.plant(),
                                builder.parser())
         plant = builder.plant()
         plant.Finalize()
         fixed = plant.GetModelInstanceByName(TABLE_TOP_FRAME.split("::")[0])
         robot = [ModelInstanceIndex(i) for i in range(2, plant.num_model_instances())
                  if ModelInstanceIndex(i) != fixed]  # 0 is the world, 1 Drake's default
-        self.plant = plant
-        self.checker = SceneGraphCollisionChecker(
+        return SceneGraphCollisionChecker(
             model=builder.Build(), robot_model_instances=robot,
             edge_step_size=EDGE_STEP_RAD, env_collision_padding=0.0,
             self_collision_padding=0.0, implicit_context_parallelism=Parallelism(1))
-        self._seen: dict[str, tuple[Landmark, float]] = {}  # group -> box, margin
-        self._held: tuple = ()
 
     # ---- what is around -----------------------------------------------------------
     def see(self, boxes: Sequence[Landmark], margin: float) -> None:
