@@ -10,7 +10,7 @@ from iropro_drake.paths import DIAGRAMS_DIR
 from iropro_drake.station.collision import RobotCollisions
 from iropro_drake.station.kinematics import arm_kinematics_for, tool_down_pose
 from iropro_drake.station.scenario import load_scenario
-from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program, Role
 from iropro_drake.teaching.replay import plan_replay
 from iropro_drake.teaching.transfer import (
     OBSTACLE_MARGIN_M,
@@ -137,3 +137,24 @@ def test_a_keyframe_where_one_arm_would_hit_the_other_is_reported(kinematics, sc
             np.array(scenario.initial_arm_positions["right"])))
     assert not plan.ok
     assert "the robot would hit itself" in plan.reason, plan.reason
+
+
+def test_a_claw_pick_low_around_a_block_and_its_lift_are_free(scenario, collisions):
+    """The claw's fingers reach 1.2 cm above the table around CUBE1 and lift it: the
+    held block rides where it was gripped (not below the table), so nothing collides."""
+    left = arm_kinematics_for(scenario, "left", collisions=collisions)
+    seed = (-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8)
+    role = Role(name="obj", type="cube", taught_on="cube1", taught_pose=CUBE.pose,
+                taught_dims=CUBE.dims)
+
+    def on_cube(dz):  # the finger tips dz above the cube's bottom
+        return KeyframeStep(anchor="obj", pose=tool_down_pose((0.0, 0.0, dz - 0.025), 0.0),
+                            seed=seed)
+
+    program = Program(arm="left", roles=(role,), steps=(
+        on_cube(0.15), on_cube(0.012), GripperStep(action="close"), on_cube(0.15),
+        torso_key(0.656, 0.0, TABLE_Z + 0.15)))
+    q0 = left.solve(tool_down_pose((0.656, 0.25, TABLE_Z + 0.25), 0.0), np.array(seed)).q
+    plan = plan_replay(program, {"obj": CUBE}, q0, left, obstacles=[CUBE])
+    assert plan.ok, plan.reason
+    assert every_configuration_free(left, plan)

@@ -17,7 +17,7 @@ from functools import cached_property
 import numpy as np
 from pydrake.common import Parallelism
 from pydrake.geometry import Box
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import ModelDirectives, ProcessModelDirectives
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.planning import RobotCollisionType, RobotDiagramBuilder, SceneGraphCollisionChecker
@@ -81,10 +81,11 @@ class RobotCollisions:
             group, self.plant.world_body(), Box(*size), RigidTransform(box.pose.matrix()))
         self._seen[group] = (box, margin)
 
-    def hold(self, tool_frame_name: str, block: Landmark | None) -> None:
-        """A block hanging below the tool (its top at the tool tip, shrunk by HELD_SLACK_M
-        so that it may touch what it is set on), or none."""
-        key = (tool_frame_name, None if block is None else block.dims)
+    def hold(self, tool_frame_name: str, block: Landmark | None, X_GO=None) -> None:
+        """A block in the gripper at ``X_GO`` (a ``Pose``: the block in the tool's frame,
+        as gripped; default: its top at the tool tip), shrunk by HELD_SLACK_M so that it
+        may touch what it is set on; or none."""
+        key = (tool_frame_name, None if block is None else (block.dims, X_GO))
         if key == self._held:
             return
         self.checker.RemoveAllAddedCollisionShapes(HELD_GROUP)
@@ -92,10 +93,17 @@ class RobotCollisions:
         if block is None:
             return
         frame = self.plant.GetFrameByName(tool_frame_name)
+        body = frame.body()
+        # The block rides on the tool's body, between its fingers: the gripper's own
+        # parts are not in its way (they grip it).
+        for other in self.plant.GetBodyIndices(body.model_instance()):
+            if other != body.index():
+                self.checker.SetCollisionFilteredBetween(body.index(), other, True)
         size = np.asarray(block.dims, dtype=float) - 2.0 * HELD_SLACK_M
-        X_GO = RigidTransform(RotationMatrix(), [0.0, 0.0, block.dims[2] / 2.0])  # z_G down
+        X_GO = (RigidTransform([0.0, 0.0, block.dims[2] / 2.0]) if X_GO is None  # z_G down
+                else RigidTransform(X_GO.matrix()))
         self.checker.AddCollisionShapeToBody(
-            HELD_GROUP, frame.body(), Box(*size), frame.GetFixedPoseInBodyFrame() @ X_GO)
+            HELD_GROUP, body, Box(*size), frame.GetFixedPoseInBodyFrame() @ X_GO)
 
     # ---- checks -------------------------------------------------------------------
     def first_collision(self, configs: Iterable[np.ndarray]) -> str | None:

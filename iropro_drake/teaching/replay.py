@@ -259,7 +259,7 @@ def _clear_of(program: Program, index: int, binding: Mapping[str, Landmark],
     block in the gripper) and what sweeps with the tool."""
     held = _held(program, index, binding)
     others = [lm for lm in obstacles if held is None or lm.name != held.name]
-    return Avoid(others, held)
+    return Avoid(others, held, _grip(program, index, binding))
 
 
 def _near_keyframe(program: Program, index: int, binding: Mapping[str, Landmark],
@@ -272,7 +272,23 @@ def _near_keyframe(program: Program, index: int, binding: Mapping[str, Landmark]
     others = [lm for lm in obstacles
               if (held is None or lm.name != held.name)
               and not any(_same_stack(lm, w) for w in worked)]
-    return Avoid(others, held)
+    return Avoid(others, held, _grip(program, index, binding))
+
+
+def _grip(program: Program, index: int, binding: Mapping[str, Landmark]) -> Pose | None:
+    """X_GO of the block held while moving into step ``index``: where it was gripped (the
+    keyframe before the grasp, re-anchored now), or None when nothing is held."""
+    held = held_roles(program)
+    role = held.get(index)
+    if role is None or role not in binding:
+        return None
+    started = index  # the step from which the block has been held
+    while started > 0 and held.get(started - 1) == role:
+        started -= 1
+    grasp = max((i for i in program.keyframe_indices() if i < started), default=None)
+    if grasp is None:
+        return None
+    return keyframe_target(program, grasp, binding).inverse() @ binding[role].pose
 
 
 def _anchors_into(program: Program, index: int) -> list[str]:
@@ -296,6 +312,7 @@ class Avoid:
 
     boxes: Sequence[Landmark]
     held: Landmark | None
+    X_GO: Pose | None = None  # the held block in the tool's frame, as gripped
 
     @property
     def sweep(self) -> Sweep:
@@ -310,7 +327,7 @@ def _collides(kinematics: ArmKinematics, paths: Sequence[JointPath], avoid: Avoi
     if collisions is None:
         return None
     collisions.see(avoid.boxes, ARM_MARGIN_M)
-    collisions.hold(kinematics.frame_G.name(), avoid.held)
+    collisions.hold(kinematics.frame_G.name(), avoid.held, avoid.X_GO)
     return collisions.first_collision(kinematics.full(q) for q in _configurations(paths))
 
 
