@@ -9,8 +9,8 @@ reads it from the scenario): every block resting on it is searched for, wherever
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import replace
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 from itertools import permutations
 
 import numpy as np
@@ -30,6 +30,7 @@ from iropro_drake.perception.predicates import state_atoms
 from iropro_drake.perception.segmentation import (
     Box,
     Explanation,
+    Refusal,
     SegmentationConfig,
     Shape,
     box_from_rectangle,
@@ -167,6 +168,7 @@ class Perception:
 
         groups = clusters(mask, heights, uv, seg, at_edge)
         boxes = boxes_of_clusters(groups, uv, heights, plane, seg, occluded, at_edge)
+        raw = boxes
         boxes = merge_fragments(
             boxes, plane, join_gap=seg.join_gap_m, tolerance=self.config.contact_tolerance_m,
             whole=self._whole,
@@ -175,7 +177,8 @@ class Perception:
         boxes = without_overlapped(boxes, self.config.contact_tolerance_m)
         boxes = completed_under(boxes, plane, self.config.contact_tolerance_m)
         boxes = grounded(boxes, self.config.contact_tolerance_m)
-        boxes = self._split_merged(boxes, groups, uv, heights, plane, occluded, X_WC[:3, 3])
+        region = _Region(groups, uv, heights.ravel(), plane, occluded)
+        boxes = self._split_merged(boxes, raw, region, X_WC[:3, 3])
         return [d for box in boxes for d in self._typed(box, X_WC[:3, 3])], plane
 
     def _whole(self, box: Box) -> bool:
@@ -191,32 +194,58 @@ class Perception:
         typed = self._typed(box, p_WC)[0]
         return typed.type != OBJECT_TYPE and (box.covered or typed.confidence >= UNSURE)
 
-    def _split_merged(self, boxes, groups, uv, heights, plane, occluded, p_WC) -> list[Box]:
+    def _split_merged(self, boxes, raw, region: _Region, p_WC) -> list[Box]:
         """The clusters of each box that one known block (or a stack of identical ones)
         cannot explain, with the clusters joined to them by other boxes, explained by
         several known blocks (``segmentation.explain``), or left as OBJECTs with the
-        reason. Clusters cut by the edge of the view are left as they are."""
-        tol = self.config.contact_tolerance_m
-        flat_heights = heights.ravel()
-        seg = self.config.segmentation
+        reason. Clusters joined by a box are first explained apart (each by its own
+        boxes where those are known blocks): blocks near each other, not one block.
+        Clusters cut by the edge of the view are left as they are."""
         out = list(boxes)
         for group in _joined([b.clusters for b in boxes if not self._explained(b, p_WC)],
                              [b.clusters for b in boxes]):
             own = [b for b in out if b.clusters & group]
             if any(b.cut for b in own):
                 continue
-            pixels = np.concatenate([groups[k] for k in sorted(group)])
-            uv_k, h_k = uv(pixels), flat_heights[pixels]
-            levels = region_levels(uv_k, h_k, seg)
-            verdict = explain_region(uv_k, h_k, self._shapes(), levels, occluded)
-            if isinstance(verdict, Explanation):
-                found = [replace(box_from_rectangle(p.rectangle, p.bottom, p.top, plane),
-                                 clusters=group) for p in verdict.blocks]
-                found = [replace(b, bottom=0.0) if b.bottom <= tol else b for b in found]
-            else:
-                found = [replace(b, reason=verdict.reason) for b in own]
+            found = self._apart(group, raw, region, p_WC) if len(group) > 1 else None
+            if found is None:
+                verdict = self._explain(sorted(group), region)
+                found = verdict if isinstance(verdict, list) else [
+                    replace(b, reason=verdict.reason) for b in own]
             out = [b for b in out if not b.clusters & group] + found
-        return _without_pieces(out, seg.join_gap_m)
+        return _without_pieces(out, self.config.segmentation.join_gap_m)
+
+    def _apart(self, group, raw, region: _Region, p_WC) -> list[Box] | None:
+        """Each cluster of the group by itself: its own boxes if each is explained, else
+        explained from its points; None if one cannot be, or two clusters' blocks
+        overlap (then they are one block's pieces, or blocks on blocks)."""
+        found: list[Box] = []
+        for k in sorted(group):
+            own = [b for b in raw if b.clusters == {k}]
+            if own and all(self._explained(b, p_WC) and not b.reason for b in own):
+                here = own
+            else:
+                here = self._explain([k], region)
+                if not isinstance(here, list):
+                    return None
+            if any(box_gap(a, b) <= 0.0 and min(a.top, b.top) > max(a.bottom, b.bottom)
+                   for a in here for b in found):
+                return None
+            found += here
+        return found
+
+    def _explain(self, clusters: list[int], region: _Region) -> list[Box] | Refusal:
+        """The boxes of the blocks that explain these clusters' points, or the refusal."""
+        tol = self.config.contact_tolerance_m
+        pixels = np.concatenate([region.groups[k] for k in clusters])
+        uv_k, h_k = region.uv(pixels), region.heights[pixels]
+        levels = region_levels(uv_k, h_k, self.config.segmentation)
+        verdict = explain_region(uv_k, h_k, self._shapes(), levels, region.occluded)
+        if not isinstance(verdict, Explanation):
+            return verdict
+        found = [replace(box_from_rectangle(p.rectangle, p.bottom, p.top, region.plane),
+                         clusters=frozenset(clusters)) for p in verdict.blocks]
+        return [replace(b, bottom=0.0) if b.bottom <= tol else b for b in found]
 
     def _shapes(self) -> list[Shape]:
         """The catalogue as seen from above: each sized type's footprint, height, top."""
@@ -384,6 +413,18 @@ class Perception:
         rows = slice(int(np.clip(np.floor(v.min()), 0, K.height)),
                      int(np.clip(np.ceil(v.max()) + 1, 0, K.height)))
         return rows, cols
+
+
+@dataclass(frozen=True)
+class _Region:
+    """One frame's clusters (pixel indices), their plane coordinates and heights, the
+    fitted plane and the occlusion test: what explaining clusters needs."""
+
+    groups: list[np.ndarray]
+    uv: Callable[[np.ndarray], np.ndarray]
+    heights: np.ndarray  # per pixel of the searched window, flat
+    plane: Plane
+    occluded: Callable
 
 
 def _without_pieces(boxes: list[Box], join_gap: float) -> list[Box]:

@@ -300,6 +300,9 @@ def completed_under(boxes: list[Box], plane: Plane, tolerance: float) -> list[Bo
             hidden = replace(upper, X_WB=X_WB, dims=(*upper.dims[:2], piece.top - piece.bottom),
                              bottom=piece.bottom, top=piece.top, cut=False)
             whole = extended_box(hidden, piece) or merged_box(hidden, piece, plane)
-            out[k] = replace(whole, covered=True, cut=piece.cut)
+            # Both clusters: if no known block explains the whole, the piece's own
+            # points are explained again with the raised box's (a block beside it).
+            out[k] = replace(whole, covered=True, cut=piece.cut,
+                             clusters=upper.clusters | piece.clusters)
             break
     return out

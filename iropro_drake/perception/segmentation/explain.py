@@ -408,14 +408,15 @@ def peel(grids: list[_Grid], slots: list[_Slot], first: Placed | None = None,
 def supported(blocks: list[Placed], tolerance: float = TOP_BELOW_M) -> bool:
     """Whether every block stands on the table or on a block whose top meets its bottom
     and whose footprint holds its centre."""
-    for block in blocks:
-        if block.bottom <= tolerance:
-            continue
-        if not any(abs(other.top - block.bottom) <= tolerance and distance_to_rectangle(
-                block.rectangle.centre[None], other.rectangle)[0] == 0.0
-                   for other in blocks if other is not block):
-            return False
-    return True
+    return all(_stands(block, blocks, tolerance) for block in blocks)
+
+
+def _stands(block: Placed, blocks: list[Placed], tolerance: float = TOP_BELOW_M) -> bool:
+    """Whether the block stands on the table or on one of the others."""
+    return block.bottom <= tolerance or any(
+        abs(other.top - block.bottom) <= tolerance and distance_to_rectangle(
+            block.rectangle.centre[None], other.rectangle)[0] == 0.0
+        for other in blocks if other is not block)
 
 
 def with_hidden(blocks: list[Placed], shapes: list[Shape]) -> list[Placed]:
@@ -425,7 +426,7 @@ def with_hidden(blocks: list[Placed], shapes: list[Shape]) -> list[Placed]:
     that height, under its centre."""
     out = list(blocks)
     for block in sorted(blocks, key=lambda b: -b.bottom):
-        if supported([block, *[b for b in out if b is not block]]):
+        if _stands(block, out):  # this block alone: another may stand on nothing yet
             continue
         count = block.bottom / block.shape.height
         if (block.shape.on_itself and round(count) >= 1
