@@ -38,6 +38,9 @@ LEFT_CELLS = 24  # peeling stops when fewer cells than this are left unexplained
 ANGLE_PEAKS = 3  # orientations tried (strongest gradient directions) at most
 PEAK_SHARE = 0.2  # ... each at least this share of the strongest one
 MAX_ANGLES = 3  # orientations tried in all (the levels' own first)
+EXTRA_ANGLES = 2  # ... and, when no window fits what is left, turned to what is left
+MAX_HIDDEN = 2  # blocks of one kind hidden under a block seen, at most
+SUPPORT_SLACK_M = 0.006  # a block stands on one whose footprint holds its centre within this
 MAX_BLOCKS = 8  # a region holds at most this many blocks
 CLOSE_RESIDUAL_M = 0.0008  # two explanations this close (mean residual) are a toss-up
 MAX_RESIDUAL_M = 0.012  # an explanation worse than this explains nothing
@@ -253,22 +256,48 @@ class _Peeling:
 
     def place(self, placed: Placed) -> None:
         self.blocks.append(placed)
-        for grid, centres, bottoms, tops in zip(self.grids, self.centres, self.bottoms,
-                                                self.tops, strict=True):
-            local = (centres @ grid.frame() - placed.rectangle.centre) @ _axes(placed.rectangle).T
-            reach = np.max(np.abs(local) - np.asarray(placed.shape.size) / 2.0, axis=-1)
-            # Cells it covers (for what stands on or under it), and those its rim may
-            # reach (a window quantised to cells, its sides seen at the rim): no other
-            # block beside it lies there.
-            for inside, low, high in ((reach <= CELL_M / 2, bottoms[0], tops[0]),
-                                      (reach <= RIM_M, bottoms[1], tops[1])):
-                low[inside] = np.minimum(low[inside], placed.bottom)
-                high[inside] = np.maximum(high[inside], placed.top)
+        for k in range(len(self.grids)):
+            self._cover(k, placed)
+
+    def _cover(self, k: int, placed: Placed) -> None:
+        grid, centres, bottoms, tops = self.grids[k], self.centres[k], self.bottoms[k], self.tops[k]
+        local = (centres @ grid.frame() - placed.rectangle.centre) @ _axes(placed.rectangle).T
+        reach = np.max(np.abs(local) - np.asarray(placed.shape.size) / 2.0, axis=-1)
+        # Cells it covers (for what stands on or under it), and those its rim may
+        # reach (a window quantised to cells, its sides seen at the rim): no other
+        # block beside it lies there.
+        for inside, low, high in ((reach <= CELL_M / 2, bottoms[0], tops[0]),
+                                  (reach <= RIM_M, bottoms[1], tops[1])):
+            low[inside] = np.minimum(low[inside], placed.bottom)
+            high[inside] = np.maximum(high[inside], placed.top)
+
+    def add_grid(self, grid: _Grid) -> None:
+        """One more orientation, with what the blocks placed so far cover on it."""
+        self.grids.append(grid)
+        self.centres.append((np.stack(np.indices(grid.heights.shape), -1) + 0.5) * CELL_M
+                            + grid.origin)
+        self.bottoms.append(np.full((2, *grid.heights.shape), np.inf))
+        self.tops.append(np.full((2, *grid.heights.shape), -np.inf))
+        for placed in self.blocks:
+            self._cover(len(self.grids) - 1, placed)
+
+    def left_angle(self) -> float | None:
+        """The orientation (mod 90°) of the cells seen that no placed block covers, if
+        it is none of the grids' (a block turned unlike those placed so far)."""
+        grid, tops = self.grids[0], self.tops[0]
+        left = np.isfinite(grid.heights) & ~np.isfinite(tops[1])
+        rectangle = min_area_rectangle(self.centres[0][left] @ grid.frame()) \
+            if left.sum() >= LEFT_CELLS else None
+        if rectangle is None:
+            return None
+        angle = float(np.mod(np.arctan2(rectangle.axis[1], rectangle.axis[0]), np.pi / 2))
+        known = [g.angle for g in self.grids]
+        return None if len(_distinct([*known, angle])) == len(known) else angle
 
     def in_view(self, k: int, top: float) -> np.ndarray:
         """Cells of grid ``k`` not seen whose point at height ``top`` the camera sees
         (nothing nearer hides it); none without an occlusion test."""
-        key = (k, top)
+        key = (round(self.grids[k].angle, 9), top)  # shared: the angle, not the index
         if key not in self._in_view:
             grid = self.grids[k]
             unseen = ~np.isfinite(grid.heights)
@@ -387,15 +416,23 @@ def _axes(rectangle: Rectangle) -> np.ndarray:
 
 def peel(grids: list[_Grid], slots: list[_Slot], first: Placed | None = None,
          lowest: float = 0.02, occluded: Occlusion | None = None,
-         in_view: dict | None = None) -> list[Placed]:
+         in_view: dict | None = None, regrid=None) -> list[Placed]:
     """Blocks placed greedily, the window holding most fitting cells first (``first``
-    forced), until few cells are left."""
-    peeling = _Peeling(grids, slots, lowest, occluded, in_view)
+    forced), until few cells are left. When no window fits what is left, a grid turned
+    to what is left is tried (``regrid(angle)``, EXTRA_ANGLES times at most)."""
+    peeling = _Peeling(list(grids), slots, lowest, occluded, in_view)
+    extra = 0
     while len(peeling.blocks) < MAX_BLOCKS:
         if first is not None and not peeling.blocks:
             choice = first
         else:
             candidates = peeling.candidates()
+            angle = None if candidates or regrid is None or extra == EXTRA_ANGLES \
+                else peeling.left_angle()
+            if angle is not None:
+                extra += 1
+                peeling.add_grid(regrid(angle))
+                continue
             if not candidates:
                 break
             choice = max(candidates, key=lambda c: c.score).placed
@@ -412,10 +449,11 @@ def supported(blocks: list[Placed], tolerance: float = TOP_BELOW_M) -> bool:
 
 
 def _stands(block: Placed, blocks: list[Placed], tolerance: float = TOP_BELOW_M) -> bool:
-    """Whether the block stands on the table or on one of the others."""
+    """Whether the block stands on the table or on one of the others (its centre over
+    the other's footprint, within SUPPORT_SLACK_M: a window placed a few mm off)."""
     return block.bottom <= tolerance or any(
         abs(other.top - block.bottom) <= tolerance and distance_to_rectangle(
-            block.rectangle.centre[None], other.rectangle)[0] == 0.0
+            block.rectangle.centre[None], other.rectangle)[0] <= SUPPORT_SLACK_M
         for other in blocks if other is not block)
 
 
@@ -434,12 +472,17 @@ def with_hidden(blocks: list[Placed], shapes: list[Shape]) -> list[Placed]:
             out += [Placed(block.shape, block.rectangle, k * block.shape.height)
                     for k in range(round(count))]
             continue
-        # Else one flat block of that height, if only one type has it.
-        under = [s for s in shapes if s.flat and abs(s.height - block.bottom) <= TOP_BELOW_M / 2]
+        # Else flat blocks of one type making that height (one, or a stack of its own
+        # kind: a cube on two bases hides the upper base but for its rim), if only one
+        # type does, under its centre.
+        under = [(s, n) for s in shapes if s.flat
+                 for n in range(1, (MAX_HIDDEN if s.on_itself else 1) + 1)
+                 if abs(n * s.height - block.bottom) <= TOP_BELOW_M / 2]
         if len(under) == 1:
-            shape = under[0]
-            out.append(Placed(shape, Rectangle(block.rectangle.centre, block.rectangle.axis,
-                                               shape.size), 0.0))
+            shape, count = under[0]
+            out += [Placed(shape, Rectangle(block.rectangle.centre, block.rectangle.axis,
+                                            shape.size), k * shape.height)
+                    for k in range(count)]
     return out
 
 
@@ -496,7 +539,10 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
                 not starts or candidate.fill >= RIVAL_FILL):
             starts.append(candidate.placed)
             types.add(candidate.placed.shape.type)
-    found = [with_hidden(peel(grids, slots, start, lowest, occluded, in_view), shapes)
+    def regrid(angle: float) -> _Grid:
+        return height_grid(uv, h, angle)
+
+    found = [with_hidden(peel(grids, slots, start, lowest, occluded, in_view, regrid), shapes)
              for start in starts]
     explained = sorted((Explanation(tuple(b), residual(uv, h, b, occluded))
                         for b in found if b and supported(b)), key=lambda e: e.residual)
