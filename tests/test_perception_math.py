@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.spatial import ConvexHull
 
 from iropro_drake.errors import UserInputError
 from iropro_drake.knowledge.rules import load_types
@@ -16,6 +17,7 @@ from iropro_drake.perception.segmentation import (
     object_mask,
     split_stack,
 )
+from iropro_drake.perception.segmentation.rectangles import _hull_candidates
 from iropro_drake.world import Atom, Landmark, Pose
 
 TABLE_Z = 0.78
@@ -93,6 +95,20 @@ def test_min_area_rectangle_of_a_rotated_rectangle(yaw):
     assert rect.size == pytest.approx((0.04, 0.11), abs=0.002)
     assert rect.centre == pytest.approx((0.7, 0.1), abs=0.002)
     assert abs(rect.axis @ R[:, 0]) == pytest.approx(1.0, abs=1e-3)  # x along the short side
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_hull_candidates_keep_every_hull_vertex(seed):
+    """The points left before the hull (Akl-Toussaint) give the same hull, also for
+    points on a grid (many on one line), as a cluster's rounded coordinates are."""
+    rng = np.random.default_rng(seed)
+    yaw = rng.uniform(0, np.pi)
+    R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+    points = np.round(rng.uniform([-0.02, -0.055], [0.02, 0.055], (5000, 2)) @ R.T, 3)
+    kept = _hull_candidates(points)
+    assert len(kept) < len(points) / 4
+    assert set(map(tuple, kept[ConvexHull(kept).vertices])) == set(
+        map(tuple, points[ConvexHull(points).vertices]))
 
 
 # --- types ------------------------------------------------------------------------------

@@ -110,12 +110,19 @@ class TypeKnowledge(BaseModel):
         return self._any(type_name, self.thin)
 
     def can_stack(self, top: str, under: str) -> bool:
-        return any(
-            self._any(top, rule.top)
-            and self._any(under, rule.under)
-            and not self._any(under, rule.except_)
-            for rule in self.stackable
-        )
+        memo = self._stacking  # perception asks for the same pairs in every frame
+        if (top, under) not in memo:
+            memo[top, under] = any(
+                self._any(top, rule.top)
+                and self._any(under, rule.under)
+                and not self._any(under, rule.except_)
+                for rule in self.stackable
+            )
+        return memo[top, under]
+
+    @cached_property
+    def _stacking(self) -> dict[tuple[str, str], bool]:
+        return {}
 
     @cached_property
     def _sorted_sizes(self) -> tuple[list[str], np.ndarray]:

@@ -42,8 +42,9 @@ def min_area_rectangle(points: np.ndarray, edge_quantile: float = 0.0) -> Rectan
     ``edge_quantile`` and 1 - ``edge_quantile`` quantiles so that a few noisy points
     outside an edge do not widen the rectangle.
     """
+    candidates = _hull_candidates(points)
     try:
-        hull = points[ConvexHull(points).vertices]
+        hull = candidates[ConvexHull(candidates).vertices]
     except (QhullError, ValueError):
         return None
     edges = np.roll(hull, -1, axis=0) - hull
@@ -63,3 +64,21 @@ def min_area_rectangle(points: np.ndarray, edge_quantile: float = 0.0) -> Rectan
         return Rectangle(centre, axis, (span_a, span_b))
     return Rectangle(centre, normal, (span_b, span_a))
 
+
+def _hull_candidates(points: np.ndarray) -> np.ndarray:
+    """The points that may be hull vertices: those not strictly inside the polygon of
+    the extreme points in eight directions (Akl-Toussaint); the same hull, from a
+    fraction of a cluster's thousands of points."""
+    if len(points) < 64:
+        return points
+    x, y = points[:, 0], points[:, 1]
+    # Counter-clockwise: the extremes along +x, +x+y, +y, -x+y, -x, -x-y, -y, x-y.
+    order = [int(np.argmax(v)) for v in (x, x + y, y, y - x, -x, -x - y, -y, x - y)]
+    corners = [k for n, k in enumerate(order) if k != order[n - 1]]
+    if len(corners) < 3:
+        return points
+    polygon = points[corners]
+    outside = np.zeros(len(points), dtype=bool)
+    for a, b in zip(polygon, np.roll(polygon, -1, axis=0), strict=True):
+        outside |= (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0]) <= 1e-12
+    return points[outside]
