@@ -114,6 +114,47 @@ def test_a_crowded_table_is_seen_block_by_block(perception):
     assert ons == {on(names[3], names[2])}
 
 
+def _block(type_name, x, y, yaw_degrees, bottom=0.0):
+    return (type_name, (x, y), bottom, np.radians(yaw_degrees))
+
+
+# Crowded tables of the bench (family 3, seed 2026) once seen wrong, as placed there.
+BESIDE_A_STACK = [  # scene 2: two bases touching a cube on a cube were lost in it
+    _block("cube", 0.624, 0.156, -39), _block("roof", 0.622, 0.157, -42, 0.05),
+    _block("cube", 0.808, 0.061, 32), _block("cube", 0.822, 0.058, 27, 0.05),
+    _block("roof", 0.765, -0.279, -161), _block("base", 0.907, -0.484, 46),
+    _block("base", 0.837, -0.124, -37), _block("base", 0.849, -0.372, -134),
+    _block("base", 0.874, 0.02, 1), _block("base", 0.731, -0.001, -88),
+]
+TWO_STACKS_TOUCHING = [  # scene 1: a cube on a base got a second, hidden base
+    _block("base", 0.755, -0.157, -6), _block("cube", 0.768, -0.164, 8, 0.04),
+    _block("base", 0.832, -0.212, 80), _block("roof", 0.836, -0.212, 67, 0.04),
+    _block("base", 0.719, -0.033, 119), _block("roof", 0.966, -0.502, 141),
+    _block("base", 0.825, 0.07, -112), _block("cube", 0.814, -0.001, 124),
+]
+# Family 2 (seed 2026) scene 89: a cube on a base on a base, each turned off the one under
+# it; the middle base shows only its rim (the cube's support could not be made out).
+TWO_BASES_UNDER_A_CUBE = [_block("base", 0.819, 0.367, 110),
+                          _block("base", 0.815, 0.377, 108, 0.04),
+                          _block("cube", 0.809, 0.379, 126, 0.08)]
+
+
+def blocks_on_blocks(names, ons):
+    return {a for a in ons if a.args[1] in names}
+
+
+@pytest.mark.parametrize("blocks", [BESIDE_A_STACK, TWO_STACKS_TOUCHING, TWO_BASES_UNDER_A_CUBE],
+                         ids=["beside-a-stack", "two-stacks", "two-bases"])
+def test_the_bench_tables_once_seen_wrong_are_seen_block_by_block(perception, blocks):
+    names, ons = seen_as(perception, blocks)
+    expected = {on(names[k], names[j]) for k, (_, xy, bottom, _) in enumerate(blocks)
+                for j, (_, under_xy, under_bottom, _) in enumerate(blocks)
+                if bottom > 0 and under_bottom < bottom
+                and np.hypot(*np.subtract(xy, under_xy)) < 0.02
+                and abs(bottom - under_bottom - SIZES[blocks[j][0]][2]) < 1e-6}
+    assert blocks_on_blocks(names, ons) == expected
+
+
 # --- the explanation on numbers --------------------------------------------------------
 def flat_top(centre, size, height, cell=0.002):
     """Points (uv, h) of a flat top seen from above: a rectangle on a grid."""
