@@ -8,7 +8,13 @@ from test_perception_math import SIZES, TABLE_Z, on, positions, synthetic_frame
 
 from iropro_drake.perception import synthetic
 from iropro_drake.perception.pipeline import Perception
-from iropro_drake.perception.segmentation import Explanation, Refusal, Shape, explain_region
+from iropro_drake.perception.segmentation import (
+    Box,
+    Explanation,
+    Refusal,
+    Shape,
+    explain_region,
+)
 from iropro_drake.perception.sensor import KinectModel, depth_edges
 
 
@@ -199,6 +205,20 @@ def test_a_refused_region_is_one_object_with_the_reason(perception, monkeypatch)
                                         ("cube", (0.86, 0.12 + 0.067), 0.0, 0.0)]))
     (seen,) = [lm for lm in state.landmarks if lm.type != "position"]
     assert (seen.type, seen.reason) == ("obj", "it could be X")
+
+
+@pytest.mark.parametrize("close", [False, True])
+def test_a_refused_region_of_known_sizes_keeps_its_blocks_unless_a_toss_up(perception, close):
+    """A house whose roof noise widened to 50 x 71 mm (the base bench's noisy scene 102,
+    seed 55) is unsure but still a ROOF by size: a region nothing explains keeps it; a
+    toss-up between explanations is refused."""
+    X_WB = np.eye(4)
+    X_WB[:3, 3] = (0.82, 0.26, TABLE_Z + 0.115)
+    roof = Box(X_WB=X_WB, dims=(0.05, 0.071, 0.051), bottom=0.09, top=0.141)
+    kept = perception._refused([roof], Refusal("what it stands on cannot be made out", close),
+                               np.array([0.19, 0.0, 1.5]))
+    assert [b.reason for b in kept] == (["what it stands on cannot be made out"] if close
+                                         else [""])
 
 
 # --- the sensor model ------------------------------------------------------------------

@@ -210,10 +210,20 @@ class Perception:
             found = self._apart(group, raw, region, p_WC) if len(group) > 1 else None
             if found is None:
                 verdict = self._explain(sorted(group), region)
-                found = verdict if isinstance(verdict, list) else [
-                    replace(b, reason=verdict.reason) for b in own]
+                found = verdict if isinstance(verdict, list) else self._refused(
+                    own, verdict, p_WC)
             out = [b for b in out if not b.clusters & group] + found
         return _without_pieces(out, self.config.segmentation.join_gap_m)
+
+    def _refused(self, own: list[Box], refusal: Refusal, p_WC) -> list[Box]:
+        """The boxes of a region no set of known blocks explains: as they were if each
+        is typed a known block by its size alone (a block seen a few mm too wide by
+        noise, not blocks merged), else one OBJECT with the reason. A toss-up between
+        two explanations is always refused."""
+        if not refusal.close and all(self._typed(b, p_WC)[0].type != OBJECT_TYPE
+                                     for b in own):
+            return own
+        return [replace(b, reason=refusal.reason) for b in own]
 
     def _apart(self, group, raw, region: _Region, p_WC) -> list[Box] | None:
         """Each cluster of the group by itself: its own boxes if each is explained, else

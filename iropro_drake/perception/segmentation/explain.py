@@ -103,6 +103,7 @@ class Refusal:
     """A region left as one OBJECT, and why (in plain words)."""
 
     reason: str
+    close: bool = False  # two explanations fit about as well (not: none fits)
 
 
 @dataclass(frozen=True)
@@ -556,7 +557,8 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     kinds = _kinds(best.blocks)
     rival = next((e for e in explained[1:] if _kinds(e.blocks) != kinds), None)
     if rival is not None and rival.residual - best.residual < CLOSE_RESIDUAL_M:
-        return Refusal(f"it could be {_describe(best.blocks)} or {_describe(rival.blocks)}")
+        return Refusal(f"it could be {_describe(best.blocks)} or {_describe(rival.blocks)}",
+                       close=True)
     return best
 
 
