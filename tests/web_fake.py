@@ -99,8 +99,8 @@ class SymbolicWorkcell(Tracked, Demonstrated):
 
     # ---------------------------------------------------------------- scene
     def reset(self, scene: str | Path | None = None) -> WorldState:
+        from iropro_drake.camera.scene import scene_truth
         from iropro_drake.knowledge.rules import load_types
-        from iropro_drake.perception.scene import scene_truth
         from iropro_drake.station.scenario import load_scenario, position_landmarks, table_top_z
 
         if self._run is not None:
@@ -166,6 +166,10 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         self._emit(EventKind.WORLD_CHANGED, f"{name} taken off the table")
 
     # ---------------------------------------------------------------- a goal shown by hand
+    @property
+    def showing_goal(self) -> bool:
+        return self._goal is not None
+
     def start_showing_goal(self) -> WorldState:
         start = self.perceive()
         self._goal = GoalShowing(start, {n: lm.pose for n, lm in self._objects.items()})
@@ -177,7 +181,7 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         return self.perceive()
 
     def arrange(self, scene: str | Path) -> WorldState:
-        from iropro_drake.perception.scene import scene_truth
+        from iropro_drake.camera.scene import scene_truth
         from iropro_drake.station.scenario import load_scenario
 
         showing(self._goal)
