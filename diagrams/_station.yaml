@@ -14,6 +14,12 @@ positions:
 - {name: B, xy: [0.76, -0.01], size: 0.05, rgba: [0.2, 0.7, 0.2, 1]}
 - {name: C, xy: [0.656, 0.25], size: 0.05, rgba: [0.2, 0.3, 0.85, 1]}
 - {name: M, xy: [0.656, -0.02], size: 0.05, rgba: [0.9, 0.9, 0.9, 1]}
+# Meshcat gets the illustration only, 32 times a simulated second: with Drake's defaults
+# (illustration, proximity and inertia, each at 64 Hz) a headless page received ~2800
+# websocket messages per simulated second, now ~285 (issue 18: a slow page falls behind).
 visualization:
   publish_contacts: false
   enable_alpha_sliders: false
+  publish_proximity: false
+  publish_inertia: false
+  publish_period: 0.03125

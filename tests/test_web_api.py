@@ -12,35 +12,13 @@ import threading
 import time
 
 import httpx
-import pytest
-from fastapi.testclient import TestClient
-from web_fake import SymbolicWorkcell
+from web_fake import BASE_URL
 
-from iropro_drake.web.app import create_app
 from iropro_drake.web.store import Store
 
 # Right arm from home (0.6, -0.3, 0.95) to base1 on C (0.656, 0.25; top 0.82), then B.
 TO_C = [("y", 0.3), ("y", 0.25), ("x", 0.055), ("z", -0.1)]
 TO_B = [("z", 0.1), ("y", -0.25), ("x", 0.1), ("z", -0.1)]
-BASE_URL = "http://127.0.0.1:8000"  # the server answers only to its own names
-
-
-@pytest.fixture(scope="module")
-def client(tmp_path_factory):
-    store = Store(tmp_path_factory.mktemp("web"))
-    app = create_app(lambda: SymbolicWorkcell("task1"), store, rate=4.0)
-    with TestClient(app, base_url=BASE_URL) as c:
-        yield c
-    store.close()
-
-
-@pytest.fixture
-def domain(client):
-    client.post("/api/scene/reset", json={"scene": "task1"}).raise_for_status()
-    name = f"D{time.monotonic_ns()}"
-    response = client.post("/api/domains", json={"title": name})
-    assert response.status_code == 201
-    return response.json()
 
 
 def ok(response, code=200):
@@ -219,7 +197,7 @@ def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
     back = ok(client.post(f"{url}/undo"))
     assert [s["kind"] for s in back["steps"]][:2] == ["keyframe", "gripper"]
     roles = {a["label"]: a["value"] for a in back["anchors"]}  # landmark -> program role
-    assert {"base1", "position B", "position C"} <= set(roles)
+    assert {"BASE1", "position B", "position C"} <= set(roles)
     anchored = ok(
         client.post(
             f"{url}/program", json={"op": "reanchor", "index": 2, "anchor": roles["position C"]}
@@ -321,7 +299,7 @@ def test_plan_execute_and_the_goal_is_seen(client, domain):
     planned = ok(client.post(f"{url}/plan"))["plan"]
     assert planned["ok"] and [s["pddl"] for s in planned["steps"]] == ["(move base1 posb posc)"]
     assert planned["steps"][0]["text"] == (
-        "move BASE base1 from position B onto position C, with the suction gripper"
+        "move BASE1 from position B onto position C, with the suction gripper"
     )
     execution = ok(client.post(f"/api/plans/{planned['id']}/execute"), 202)
     error(client.post(f"/api/plans/{planned['id']}/execute"), 409, "already executing")
@@ -462,7 +440,7 @@ def test_scene_routes(client):
     assert "task1" in names and "_station" not in names
     error(client.post("/api/scene/reset", json={"scene": "nope"}), 422, "scene")
     world = ok(client.post("/api/scene/reset", json={"scene": "task3"}))
-    assert {lm["label"] for lm in world["landmarks"]} >= {"BASE base1", "BASE base2", "ROOF roof1"}
+    assert {lm["label"] for lm in world["landmarks"]} >= {"BASE1", "BASE2", "ROOF1"}
     ok(client.post("/api/scene/reset", json={"scene": "task1"}))
 
 

@@ -10,7 +10,7 @@ import re
 import httpx
 import pytest
 from test_web_api import teach
-from test_web_browser import Server, launch, ready
+from test_web_browser import Server, ready, scene_in_view
 
 
 @pytest.fixture(scope="module")
@@ -18,16 +18,6 @@ def server(tmp_path_factory):
     s = Server(tmp_path_factory.mktemp("gui18"), "task1", symbolic=True)
     yield s
     assert s.stop() == 0
-
-
-@pytest.fixture(scope="module")
-def browser():
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = launch(p)
-        yield b
-        b.close()
 
 
 @pytest.fixture
@@ -120,6 +110,9 @@ def test_detect_again_after_an_execution_updates_the_initial_state(server, http,
     pid = problem(http, domain_with_move(http), ["(on base1 posm)"])
     page = watched.open(f"{server.url}/problems/{pid}")
     assert "BASE1 is on position C" in page.inner_text("#init")
+    # where things stand is in sight; the facts derived from it are folded (one line)
+    assert "can be stacked on" not in page.inner_text("#init")
+    assert "more facts Baxter works out" in page.inner_text("#init-more summary")
     page.click("#plan")
     page.wait_for_selector("#plan-steps li")
     page.click("#execute")
@@ -145,6 +138,8 @@ def test_the_map_follows_the_block_the_gripper_carries(server, http, watched):
     page.wait_for_selector("#demo-controls:not([hidden])")
     assert page.inner_text("#relax") == "Hold the arm still"
     assert "relaxed" in page.inner_text("#relax-state")
+    # while relaxed (dragged in the 3D view) the page reads and shows where the tool is
+    page.wait_for_selector("#tool:has-text('Gripper at x')")
     page.click("#relax")
     page.wait_for_selector("#relax[aria-pressed='false']")
     assert page.inner_text("#relax") == "Relax the arm"
@@ -214,6 +209,7 @@ def test_the_view_column_stays_in_sight_at_the_plan_below_the_top_bar(server, ht
     page.evaluate(GIVE_A_3D_VIEW)  # as the template has it when Meshcat runs (not here)
     page.click("#plan")
     page.wait_for_selector("#plan-steps li")
+    page.click("#init-more summary")  # all the facts unfolded: a long page
     page.evaluate("document.querySelector('#p3').scrollIntoView()")
     page.wait_for_timeout(200)
     assert page.evaluate("window.scrollY") > 300  # the page did scroll
@@ -231,3 +227,51 @@ def test_the_view_column_stays_in_sight_at_the_plan_below_the_top_bar(server, ht
     assert 0 < map_box[0] and map_box[1] <= 900, map_box
     legend = page.evaluate("document.querySelector('.legend').getBoundingClientRect().bottom")
     assert legend <= 900
+
+
+IDS = re.compile(r"\b(?:pos[a-z]|(?:base|cube|roof)\d)\b|\b(?:BASE|CUBE|ROOF) (?:base|cube|roof)\d")
+
+
+def test_plan_steps_replans_and_status_lines_say_no_ids(server, http, watched):
+    """Item 1: the plan's steps, a replan (the table changed before Execute) and every
+    status line name things as the map does ("BASE1", "position M"), never by id or as
+    type and id ("BASE base1")."""
+    pid = problem(http, domain_with_move(http), ["(on base1 posm)"])
+    page = watched.open(f"{server.url}/problems/{pid}")
+    page.click("#plan")
+    page.wait_for_selector("#plan-steps li")
+    assert page.inner_text("#plan-steps li").startswith(
+        "move BASE1 from position C onto position M, with the suction gripper"
+    )
+    # the table changes under the plan: BASE1 now on B (task 2's table)
+    http.post("/api/scene/reset", json={"scene": "task2"}).raise_for_status()
+    page.click("#execute")
+    page.wait_for_selector(".replan")
+    page.wait_for_selector("#goal-result")
+    replan = page.inner_text(".replan")
+    assert replan.startswith("Baxter planned again (") and "move BASE1 from position B" in replan
+    assert "move BASE1 from position B onto position M" in page.inner_text("#plan-steps")
+    said = [page.inner_text(s) for s in ("#plan-out", "#execution", "#progress")]
+    assert not [t for t in said if IDS.search(t)], said
+    execution = http.get("/api/snapshot").json()["execution"]
+    assert not IDS.search(execution["text"] + " ".join(execution["step_texts"])), execution
+
+
+def test_the_review_page_3d_view_shows_the_scene_not_only_the_grid(tmp_path, browser):
+    """Item 4: after Detect, the review page's 3D view (Meshcat, loading with the page)
+    draws the table's things, not only its grid: the symbolic server's Meshcat shows task
+    5's positions and blocks as boxes (the full simulation's robot and table are checked
+    the same way on the review page of the task-1 browser test, IROPRO_WEB_MESHCAT=1)."""
+    server = Server(tmp_path, "task5", symbolic=True, meshcat=True)
+    try:
+        with httpx.Client(base_url=server.url, timeout=60) as http:
+            domain = http.post("/api/domains", json={"title": "View"}).json()
+            count = len(http.post("/api/scene/detect").json()["landmarks"])
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        page.goto(f"{server.url}/domains/{domain['id']}/review")
+        ready(page)
+        assert page.get_attribute("#meshcat", "src").startswith("http://localhost:")
+        assert scene_in_view(page, count) >= count  # one box per position and block
+        page.close()
+    finally:
+        assert server.stop() == 0

@@ -18,11 +18,10 @@ from __future__ import annotations
 import re
 
 import pytest
-from test_web_browser import (  # noqa: F401 (browser is a fixture)
+from test_web_browser import (
     Clicks,
     Server,
     above,
-    browser,
     jog,
     new_problem,
     no_message,
@@ -40,7 +39,7 @@ def served(tmp_path_factory):
     assert server.stop() == 0
 
 
-def test_study_tasks_4_to_8_the_show_way(browser, served):  # noqa: F811 (fixture)
+def test_study_tasks_4_to_8_the_show_way(browser, served):
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     page.set_default_timeout(60_000)
     ui = Clicks(page)
@@ -214,7 +213,7 @@ def show_the_house(ui: Clicks) -> int:
             assert page.input_value("#goal-block") == block
             assert page.input_value("#goal-onto") == onto
         ui.click("#goal-put")
-        said = f"{block.rstrip('1').upper()} {block} is now on {onto.rstrip('1').upper()} {onto}"
+        said = f"{block.upper()} is now on {onto.upper()}"
         page.wait_for_selector(f"#message:has-text('{said}')")
     ui.click("#goal-use")
     clicks = ui.count - before - 1  # (less the refused first try)
@@ -225,8 +224,8 @@ def show_the_house(ui: Clicks) -> int:
     assert "CUBE1 is on position A" in page.inner_text("#init")  # the table is back
     steps = plan(ui)  # both rows, as proposed: the cup's move, then the claw's
     assert len(steps) == 2, steps
-    assert "CUBE cube1" in steps[0] and "BASE base1" in steps[0] and "suction" in steps[0]
-    assert "ROOF roof1" in steps[1] and "CUBE cube1" in steps[1] and "claw" in steps[1]
+    assert "CUBE1" in steps[0] and "BASE1" in steps[0] and "suction" in steps[0]
+    assert "ROOF1" in steps[1] and "CUBE1" in steps[1] and "claw" in steps[1]
     ui.click("#execute")
     page.wait_for_selector("#goal-result", timeout=120_000)
     assert "The goal is reached" in page.inner_text("#goal-result")

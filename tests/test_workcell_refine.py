@@ -216,6 +216,7 @@ def test_a_block_dragged_in_the_3d_view_is_the_goal():
     a block's pixel found on it; meshcat.html's part, picking the point, is not tested.)"""
     from pydrake.geometry import Meshcat, MeshcatParams
 
+    from iropro_drake.station.station import MOUSE_STIFFNESS
     from iropro_drake.workcell.workcell import Workcell
 
     meshcat = Meshcat(MeshcatParams(host="localhost"))
@@ -224,7 +225,7 @@ def test_a_block_dragged_in_the_3d_view_is_the_goal():
     start = workcell.start_showing_goal()
     # Meshcat names the block's body by its model instance (its slot in the stock).
     grabbed = f"/drake/illustration/{workcell._stock.slot_of('cube1')}/cube"
-    sag = 9.81 / 100  # the spring's stiffness is 100/s² (mass-scaled): the block hangs
+    sag = 9.81 / MOUSE_STIFFNESS  # the spring is mass-scaled (1/s²): the block hangs
     x, y, table = start.landmark("posm").pose.xyz
 
     def drag(target, seconds: float) -> None:

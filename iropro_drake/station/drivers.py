@@ -39,10 +39,17 @@ class ArmMode(IntEnum):
     RELAXED = 1
 
 
+# A relaxed arm's PD damps only (1 - this) of its motion: the full ARM_KD (sized to hold
+# poses without ringing) made a ctrl-dragged arm lag the mouse; with 40 % of it the arm
+# still stops within a few millimetres of where it is let go.
+RELAXED_VELOCITY_KEPT = 0.6
+
+
 def arm_is_relaxed(mode: float) -> bool:
     """True for an ``<arm>.mode`` value meaning RELAXED (the PD target then follows the
-    measured q, so the PD only damps: the arm floats in gravity compensation and stays
-    where it is left); False for HOLD (the PD tracks the position command)."""
+    measured q and most of the measured v, so the PD only damps, lightly: the arm floats
+    in gravity compensation and stays where it is left); False for HOLD (the PD tracks the
+    position command)."""
     return round(float(mode)) == ArmMode.RELAXED
 
 
@@ -143,10 +150,12 @@ class ArmDriver(LeafSystem):
         # Per plant step: only the input that is needed is evaluated.
         target, n = output.get_mutable_value(), self._n
         if arm_is_relaxed(self._mode.Eval(context)[0]):
-            target[:n] = self._state.Eval(context)[:n]
+            state = self._state.Eval(context)
+            target[:n] = state[:n]
+            target[n:] = RELAXED_VELOCITY_KEPT * state[n:]
         else:
             target[:n] = self._position.Eval(context)
-        target[n:] = 0.0
+            target[n:] = 0.0
 
 
 class ClawDriver(LeafSystem):

@@ -83,8 +83,10 @@ class ArmKinematics:
     """FK / IK for one arm (a scenario ``Arm``, its gripper's ``tool_frame``) keeping the
     tool above ``table_top_z``."""
 
-    def __init__(self, plant: MultibodyPlant, arm, *, tool_frame: str, table_top_z: float):
+    def __init__(self, plant: MultibodyPlant, arm, *, tool_frame: str, table_top_z: float,
+                 collisions=None):
         self.plant = plant
+        self.collisions = collisions  # a RobotCollisions of the same scene, or None
         self.arm = arm.name
         self.gripper = arm.gripper
         self.wrist_joint = arm.wrist_joint
@@ -107,7 +109,8 @@ class ArmKinematics:
         self._q_full = np.asarray(q_full, dtype=float).copy()
         self.plant.SetPositions(self._context, self._q_full)
 
-    def _full(self, q_arm: np.ndarray) -> np.ndarray:
+    def full(self, q_arm: np.ndarray) -> np.ndarray:
+        """The whole plant's positions with this arm at ``q_arm``."""
         q = self._q_full.copy()
         q[self.q_indices] = q_arm
         return q
@@ -117,7 +120,7 @@ class ArmKinematics:
 
     # ---- forward kinematics ----------------------------------------------------------
     def fk(self, q_arm: np.ndarray) -> Pose:
-        self.plant.SetPositions(self._context, self._full(q_arm))
+        self.plant.SetPositions(self._context, self.full(q_arm))
         return to_pose(self.frame_G.CalcPoseInWorld(self._context))
 
     # ---- inverse kinematics ----------------------------------------------------------
@@ -154,7 +157,7 @@ class ArmKinematics:
         seed = np.clip(np.asarray(seed, dtype=float), self.lower, self.upper)
         near = seed if stay_near is None else np.asarray(stay_near, dtype=float)
         prog.AddQuadraticErrorCost(0.01 * np.eye(len(self.q_indices)), near, q[self.q_indices])
-        prog.SetInitialGuess(q, self._full(seed))
+        prog.SetInitialGuess(q, self.full(seed))
         result = Solve(prog)
         seconds = time.perf_counter() - started
         if not result.is_success():
@@ -192,13 +195,15 @@ def _interpolate(X0: np.ndarray, X1: np.ndarray, fraction: float) -> np.ndarray:
     return X
 
 
-def arm_kinematics_for(scenario, arm: str, plant: MultibodyPlant | None = None):
-    """ArmKinematics for a station ``Scenario`` (its own plant unless one is given)."""
+def arm_kinematics_for(scenario, arm: str, plant: MultibodyPlant | None = None,
+                       collisions=None):
+    """ArmKinematics for a station ``Scenario`` (its own plant unless one is given);
+    ``collisions``: a RobotCollisions of the scene that plans check their paths with."""
     robot = scenario.robot
     spec = robot.arm(arm)
     plant = plant or kinematics_plant(scenario.directives)
     kinematics = ArmKinematics(plant, spec, tool_frame=robot.gripper(spec.gripper).tool_frame,
-                               table_top_z=table_top_z(scenario))
+                               table_top_z=table_top_z(scenario), collisions=collisions)
     others = [a for a in robot.arms if a.name != arm]
     if others:  # the other arms stand at their initial poses
         q_full = plant.GetPositions(plant.CreateDefaultContext())

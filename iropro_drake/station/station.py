@@ -22,6 +22,8 @@ Outputs
   ``claw.state_measured`` (2)  [opening m, opening rate m/s].
   ``claw.holding`` (1)  1.0 while the pads are stopped on something (not closed on air).
   ``suction.holding`` (1)  1.0 while the cup is sealed on an object.
+  ``claw.lifted_mass``, ``suction.lifted_mass`` (1)  kg hanging from the gripper (what
+    touches nothing else: ``station.load``).
   ``camera.rgb_image`` (ImageRgba8U), ``camera.depth_image`` (ImageDepth32F, metres),
   ``camera.label_image`` (cheat: ImageLabel16I, labels = plant body index),
   ``camera.X_WC`` (abstract RigidTransform of the camera frame).
@@ -63,13 +65,20 @@ from iropro_drake.station.drivers import (
     arm_velocity_selector,
     claw_finger_targets,
 )
+from iropro_drake.station.load import CarriedMass
 from iropro_drake.station.scenario import (
     POSITION_MARKER_THICKNESS,
     Scenario,
     table_top_z,
 )
 
-MOUSE_STIFFNESS = 100.0
+# Ctrl-drag in Meshcat: MeshcatMouseSpring pulls the grabbed body with m*(k*d - sqrt(k)*v),
+# mass-normalized (1/s^2). Drake's default k = 100 moved a relaxed arm 13 % of a 10 cm drag
+# of the hand in 0.5 s (the arm's joint damping resists); at 1000, with the relaxed arm's
+# damping lowered (drivers.RELAXED_VELOCITY_KEPT), the hand follows 96 %, the claw 86 %,
+# the forearm 77-88 %. Higher (4000) made a dragged block fly apart (NaN) in 1.58, whose
+# spring has no cap on the displacement.
+MOUSE_STIFFNESS = 1000.0
 
 # Keeps the null LCM objects alive as long as the process (the systems borrow them).
 _NULL_LCM = []
@@ -114,6 +123,7 @@ def make_station(*, scenario: Scenario, meshcat=None, mouse_dragging: bool = Tru
             _add_claw_driver(builder, plant, gripper)
         else:
             _add_suction_driver(builder, plant, scenario, gripper)
+    _add_load_sensors(builder, plant, scenario)
 
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
     builder.ExportOutput(plant.get_state_output_port(), "plant.state")
@@ -240,6 +250,18 @@ def _add_suction_driver(builder, plant, scenario: Scenario, gripper) -> None:
     )
     builder.ExportInput(driver.GetInputPort("command"), "suction.command")
     builder.ExportOutput(driver.GetOutputPort("holding"), "suction.holding")
+
+
+def _add_load_sensors(builder, plant, scenario: Scenario) -> None:
+    """``<gripper>.lifted_mass``: the mass hanging from each gripper (contact results)."""
+    blocks = [plant.GetBodyByName(obj.type, plant.GetModelInstanceByName(obj.name))
+              for obj in scenario.objects]
+    for gripper in scenario.robot.grippers:
+        sensor = builder.AddNamedSystem(f"{gripper.name}_load", CarriedMass(
+            plant, plant.GetModelInstanceByName(gripper.model), blocks))
+        builder.Connect(plant.get_contact_results_output_port(),
+                        sensor.GetInputPort("contact_results"))
+        builder.ExportOutput(sensor.GetOutputPort("mass"), f"{gripper.name}.lifted_mass")
 
 
 def fix_default_inputs(station, context, scenario: Scenario) -> None:

@@ -56,8 +56,17 @@ function render() {
   // the map shows what Baxter saw last (the live snapshot's); this problem's rows may be older
   if (world.landmarks.length && !(live.snapshot && live.snapshot.world)) drawMap(world);
   const atoms = world.atoms.map((a) => a.pddl);
-  rows($("#init"), world.atoms, "Press Detect to read the table.", "Remove fact",
-    (a, e) => patch({ atoms: atoms.filter((x) => x !== a.pddl) }, { submitter: e.target }));
+  const removeFact = (a, e) => patch({ atoms: atoms.filter((x) => x !== a.pddl) }, { submitter: e.target });
+  // Where each thing stands first; the many facts Baxter derives from it folded away.
+  const where = world.atoms.filter((a) => a.pddl.startsWith("(on "));
+  const derived = world.atoms.filter((a) => !a.pddl.startsWith("(on "));
+  rows($("#init"), where, "Press Detect to read the table.", "Remove fact", removeFact);
+  if (derived.length) {
+    const more = el("ul", { class: "rows" });
+    rows(more, derived, "", "Remove fact", removeFact);
+    $("#init").append(el("li", { class: "more" }, el("details", { id: "init-more" },
+      el("summary", {}, `${derived.length} more facts Baxter works out from this (what is clear, flat, can be stacked, can be gripped)`), more)));
+  }
   const objects = world.landmarks.map((l) => ({ name: l.name, label: l.label }));
   atomForm($("#add-atom"), objects, "Add fact", (atom, e) => patch({ atoms: [...atoms, atom] }, e), false);
   const pddl = goals.map((g) => g.pddl);
@@ -125,9 +134,10 @@ function onEvent(event) {
     case "step_done": mark(event.step, "done", "status-done"); break;
     case "step_verified": mark(event.step, event.data.ok === false ? "✗ not as expected" : "✓ verified", event.data.ok === false ? "status-not" : "status-verified"); break;
     case "step_failed": mark(event.step, `✗ ${event.text}`, "status-failed"); break;
+    case "collateral": $("#execution").append(el("p", { class: "small replan" }, sentence(event.text))); break;
     case "replanned":
       $("#execution").append(el("p", { class: "small replan" }, sentence(event.text)));
-      if (event.data.steps) renderPlan({ ...P.problem.plan, steps: event.data.steps.map((s) => ({ pddl: s, text: s })) });
+      if (event.data.steps) renderPlan({ ...P.problem.plan, steps: event.data.steps.map((s, i) => ({ pddl: s, text: event.data.step_texts[i] })) });
       break;
     case "execution_done":
     case "stopped":
