@@ -85,7 +85,7 @@ def landmarks(page) -> dict:
     return {lm["name"]: lm for lm in page.evaluate("window.iropro.snapshot.world.landmarks")}
 
 
-def teach(w: Walk, scene: str, arm: str, block: str, target: str, name: str):
+def teach(w: Walk, scene: str, gripper: str, block: str, target: str, name: str):
     """New action by demonstration: load the table, detect, pick ``block``, place it on
     ``target`` with the jog buttons (the tool 10 cm above each, then down), finish."""
     page = w.page
@@ -96,14 +96,15 @@ def teach(w: Walk, scene: str, arm: str, block: str, target: str, name: str):
     w.ui.click("#reset-scene")
     w.wait_idle("#reset-scene")
     w.ui.click("#detect")
-    page.wait_for_selector("#detect-result:has-text('Baxter sees')")
+    page.wait_for_selector("#detect-result:has-text(' sees ')")
     page.wait_for_function("window.iropro.snapshot && window.iropro.snapshot.world")
     height = landmarks(page)[block]["dims"][2]
-    if arm == "left":
-        w.ui.click("input[name=arm][value=left]")
+    arm = f"input[name=arm][data-gripper={gripper}]"  # the arm that carries the gripper
+    if not page.is_checked(arm):
+        w.ui.click(arm)
     w.ui.click("#start-demo")
     page.wait_for_selector("#demo-controls:not([hidden])")
-    claw = arm == "left"
+    claw = gripper == "claw"
     grip, release = ("close", "open") if claw else ("on", "off")
     steps = 0
     if claw:
@@ -187,7 +188,7 @@ def solve(w: Walk, name: str, scene: str, goals: list[list[str]], timeout_ms: in
 
 
 TASKS = {
-    "1": [("teach", "task1", "right", "base1", "posb", "move"),
+    "1": [("teach", "task1", "suction", "base1", "posb", "move"),
           ("solve", "task1", [["on", "base1", "posm"]])],
     "2": [("solve", "task2", [["on", "base1", "posa"]])],
     "3": [("solve", "task3", [["on", "base1", "posa"], ["on", "base2", "posb"]])],
@@ -196,7 +197,7 @@ TASKS = {
           ("solve", "task4", [["on", "cube1", "base1"]])],
     "5": [("edit", "move", {}, [["stackable", "?obj", "?to"]]),
           ("solve", "task5", [["clear", "posa"]])],
-    "6": [("teach", "task6", "left", "roof1", "posm", "claw_move"),
+    "6": [("teach", "task6", "claw", "roof1", "posm", "claw_move"),
           ("solve", "task6", [["on", "roof1", "posm"]])],
     "7": [("edit", "claw_move", {"from": "element", "to": "element"},
            [["clear", "?obj"], ["stackable", "?obj", "?to"]]),

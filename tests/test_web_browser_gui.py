@@ -249,7 +249,7 @@ def test_plan_steps_replans_and_status_lines_say_no_ids(server, http, watched):
     page.wait_for_selector(".replan")
     page.wait_for_selector("#goal-result")
     replan = page.inner_text(".replan")
-    assert replan.startswith("Baxter planned again (") and "move BASE1 from position B" in replan
+    assert replan.startswith("Planned again (") and "move BASE1 from position B" in replan
     assert "move BASE1 from position B onto position M" in page.inner_text("#plan-steps")
     said = [page.inner_text(s) for s in ("#plan-out", "#execution", "#progress")]
     assert not [t for t in said if IDS.search(t)], said

@@ -66,7 +66,7 @@ def test_steps_and_facts_in_event_texts_are_said_in_words(client, domain):
         words,
     )
     move = "move BASE1 from position B onto position M, with the suction gripper"
-    assert said["text"] == f"Baxter planned again (BASE1 is on position B): {move}"
+    assert said["text"] == f"Planned again (BASE1 is on position B): {move}"
     assert said["data"]["step_texts"] == [move]
     assert words.text("step 1 of 2: (move base1 posb posm)") == f"step 1 of 2: {move}"
     assert words.text("(move base1 posb posm) (move base1 posm posa)").count("; then move") == 1

@@ -13,6 +13,7 @@ from iropro_drake.planning.edits import parse_literal
 from iropro_drake.planning.hints import say_object
 from iropro_drake.planning.model import PDDL_ROOT_TYPE, Domain, Literal, display_type
 from iropro_drake.planning.plans import PlanStep
+from iropro_drake.planning.reach import is_reach
 from iropro_drake.positions import position_names
 from iropro_drake.robots import gripper_of_arm, robot
 from iropro_drake.teaching.library import ActionLibrary
@@ -102,7 +103,7 @@ class StepWords:
             literal = parse_literal(pddl)
         except ValueError:
             return plain(pddl)
-        if literal.atom.predicate in _PREDICATES_SAID:
+        if literal.atom.predicate in _PREDICATES_SAID or is_reach(literal.atom.predicate):
             return docs.sentence(literal)
         args = ", ".join(say_object(a) for a in literal.atom.args)
         return f"{literal.atom.predicate.replace('_', ' ')} {args}".strip()
@@ -120,18 +121,18 @@ class StepWords:
 
 
 _PREDICATES_SAID = frozenset({"on", "clear", "stackable", "flat", "thin", "claw_can_hold",
-                              "suction_can_hold", "reaches_left", "reaches_right"})
+                              "suction_can_hold"})
 
 
 def replanned_text(event: dict[str, Any], words: StepWords) -> str:
-    """ "Baxter planned again (BASE1 is on position M, but it should be on B): move
-    ..." from the event's why and plan, else its text."""
+    """ "Planned again (BASE1 is on position M, but it should be on B): move ..." from
+    the event's why and plan, else its text."""
     data = event.get("data") or {}
     if "why" not in data:
         return words.text(event.get("text") or "")
     steps = [words.step(s) for s in data.get("steps") or data.get("plan") or []]
     what = "; then ".join(steps) if steps else "nothing is left to do"
-    return f"Baxter planned again ({words.text(data['why'])}): {what}"
+    return f"Planned again ({words.text(data['why'])}): {what}"
 
 
 def event_out(event: dict[str, Any], words: StepWords | None = None) -> dict[str, Any]:
