@@ -32,11 +32,13 @@ from iropro_drake.workcell.study_session import solve_task
 
 @pytest.fixture
 def cli_workcell(workcell, monkeypatch):
-    """The CLI's ``Workcell(scene, max_replans=...)`` is the session's shared workcell,
-    reset to that scene (building a diagram per command would cost the suite)."""
+    """The CLI's ``Workcell(scene, max_replans=..., robot=...)`` is the session's shared
+    workcell (the default robot's), reset to that scene (building a diagram per command
+    would cost the suite)."""
     kept = workcell.max_replans
 
-    def shared(scene, *, max_replans: int = 3):
+    def shared(scene, *, max_replans: int = 3, robot: str | None = None):
+        assert robot in (None, workcell.robot), robot
         workcell.reset(scene)
         workcell.max_replans = max_replans
         return workcell

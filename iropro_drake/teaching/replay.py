@@ -233,8 +233,8 @@ def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_
                 np.subtract(kinematics.fk(q_prev).xyz, target.xyz)))
             duration = segment_duration(path, limits, cartesian_length=length)
         else:
-            legs = _transfer(kinematics, q_prev, q_goal, _clear_of(program, index, binding,
-                                                                   obstacles))
+            legs = _transfer(kinematics, q_prev, q_goal,
+                             _clear_of(program, index, binding, obstacles), near)
             if isinstance(legs, str):
                 return ReplayPlan(None, f"{label}: {legs}", plan.ik_seconds)
             for path in legs[:-1]:
@@ -341,15 +341,16 @@ def _configurations(paths: Sequence[JointPath]):
 
 
 def _transfer(kinematics: ArmKinematics, q_start: np.ndarray, q_end: np.ndarray,
-              avoid: Avoid) -> list[JointPath] | str:
+              avoid: Avoid, arm: Avoid) -> list[JointPath] | str:
     """The joint-space move between two keyframes when the tool and its load keep clear
-    of the boxes on the way (and the arm of everything: Drake's check); else up, over at
-    a safe height and down (straight lines), raised further while the arm would still
-    hit something, or why not."""
+    of ``avoid``'s boxes on the way (and the arm of ``arm``'s: Drake's check, which leaves
+    out the stacks the keyframes touch as taught, since the move ends on them); else up,
+    over at a safe height and down (straight lines), raised further while the arm would
+    still hit something, or why not."""
     direct = JointPath(np.vstack([q_start, q_end]))
     hit = first_hit(_tool_points(kinematics, direct), avoid.boxes, avoid.sweep)
     if hit is None:
-        touched = _collides(kinematics, [direct], avoid)
+        touched = _collides(kinematics, [direct], arm)
         if touched is None:
             return [direct]
         why = f"on the way there {touched}"
@@ -361,7 +362,7 @@ def _transfer(kinematics: ArmKinematics, q_start: np.ndarray, q_end: np.ndarray,
         legs = _over(kinematics, q_start, q_end, (X0, X1, z + extra), avoid)
         if isinstance(legs, str):
             return f"{why} and {legs}"
-        touched = _collides(kinematics, legs, avoid)
+        touched = _collides(kinematics, legs, arm)
         if touched is None:
             return legs
     return f"{why}, and going over it {touched}"
