@@ -13,13 +13,14 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from functools import cached_property
+from itertools import combinations
 
 import numpy as np
 from pydrake.common import Parallelism
 from pydrake.geometry import Box
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import ModelDirectives, ProcessModelDirectives
-from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.multibody.tree import ModelInstanceIndex, RevoluteJoint
 from pydrake.planning import RobotCollisionType, RobotDiagramBuilder, SceneGraphCollisionChecker
 
 from iropro_drake.paths import PACKAGE_XML
@@ -57,10 +58,12 @@ class RobotCollisions:
         fixed = plant.GetModelInstanceByName(TABLE_TOP_FRAME.split("::")[0])
         robot = [ModelInstanceIndex(i) for i in range(2, plant.num_model_instances())
                  if ModelInstanceIndex(i) != fixed]  # 0 is the world, 1 Drake's default
-        return SceneGraphCollisionChecker(
+        checker = SceneGraphCollisionChecker(
             model=builder.Build(), robot_model_instances=robot,
             edge_step_size=EDGE_STEP_RAD, env_collision_padding=0.0,
             self_collision_padding=0.0, implicit_context_parallelism=Parallelism(1))
+        _filter_within_grippers(checker, robot)
+        return checker
 
     # ---- what is around -----------------------------------------------------------
     def see(self, boxes: Sequence[Landmark], margin: float) -> None:
@@ -150,3 +153,15 @@ def _group(box: Landmark, margin: float) -> str:
     """The checker's group name of one seen box: what it is, where, how big, its margin."""
     return f"seen {box.name} {box.pose.xyz} {box.pose.quat_wxyz} {box.dims} {margin!r}"
 
+
+def _filter_within_grippers(checker: SceneGraphCollisionChecker, robot) -> None:
+    """A gripper's own parts never count as hitting each other (the Franka hand's fingers
+    touch when closed). A gripper is a robot model instance that turns no joint: its
+    fingers slide (prismatic) or it has none; an arm's links still check each other."""
+    plant = checker.plant()
+    for instance in robot:
+        joints = [plant.get_joint(j) for j in plant.GetJointIndices(instance)]
+        if any(isinstance(j, RevoluteJoint) for j in joints):
+            continue
+        for a, b in combinations(plant.GetBodyIndices(instance), 2):
+            checker.SetCollisionFilteredBetween(a, b, True)
