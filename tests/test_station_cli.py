@@ -117,6 +117,9 @@ def test_run_serves_meshcat_on_localhost_until_stopped(stop):
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         text=True,
+        # as from a terminal: a pytest-xdist worker ignores SIGINT, and a child inherits
+        # that (Python then never raises KeyboardInterrupt: Ctrl-C would not reach it)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         line = _line_within(process.stdout, PROCESS_TIMEOUT_S)
