@@ -100,6 +100,9 @@ def teach(w: Walk, scene: str, gripper: str, block: str, target: str, name: str)
     page.wait_for_function("window.iropro.snapshot && window.iropro.snapshot.world")
     height = landmarks(page)[block]["dims"][2]
     arm = f"input[name=arm][data-gripper={gripper}]"  # the arm that carries the gripper
+    if not page.query_selector(arm):  # a robot with another gripper: its first arm's
+        gripper = page.get_attribute("input[name=arm]", "data-gripper")
+        arm = f"input[name=arm][data-gripper={gripper}]"
     if not page.is_checked(arm):
         w.ui.click(arm)
     w.ui.click("#start-demo")
@@ -237,6 +240,8 @@ def main() -> None:
     parser.add_argument("--symbolic", action="store_true", help="the symbolic workcell")
     parser.add_argument("--shots", type=Path, default=None, help="screenshots folder")
     parser.add_argument("--tasks", default=",".join(TASKS), help="e.g. 1,2,3 (in order)")
+    parser.add_argument("--robot", default=None, help="the served robot (iropro gui --robot)")
+    parser.add_argument("--meshcat", action="store_true", help="with the 3D view")
     args = parser.parse_args()
     shots = args.shots or Path(tempfile.mkdtemp(prefix="novice-"))
     shots.mkdir(parents=True, exist_ok=True)
@@ -244,7 +249,8 @@ def main() -> None:
 
     results, started = [], time.perf_counter()
     with tempfile.TemporaryDirectory() as data:
-        server = Server(Path(data), "task1", symbolic=args.symbolic)
+        server = Server(Path(data), "task1", symbolic=args.symbolic, meshcat=args.meshcat,
+                        robot=args.robot)
         try:
             with sync_playwright() as p, httpx.Client(base_url=server.url, timeout=60) as http:
                 browser = launch(p)

@@ -41,10 +41,12 @@ ROBOT_MESHES = 40  # the full simulation's 3D view draws ~120 (robot, table, blo
 
 class Server:
     """``iropro gui`` on a free port, in its own data folder; stopped with SIGTERM.
-    ``symbolic``: the same server over the symbolic workcell (``web_fake_server.py``)."""
+    ``symbolic``: the same server over the symbolic workcell (``web_fake_server.py``);
+    ``robot``: the robot's scenario folder (``iropro gui --robot``)."""
 
     def __init__(
-        self, data: Path, scene: str = "task1", symbolic: bool = True, meshcat: bool = False
+        self, data: Path, scene: str = "task1", symbolic: bool = True, meshcat: bool = False,
+        robot: str | None = None,
     ):
         import socket
 
@@ -58,6 +60,8 @@ class Server:
         command += ["--scene", scene, "--port", str(self.port), "--data", str(data)]
         if not meshcat:
             command.append("--no-meshcat")
+        if robot:
+            command += ["--robot", robot]
         self.process = subprocess.Popen(
             command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
         )

@@ -30,7 +30,7 @@ STATIC = Path(views.__file__).with_name("static")
         ),
         (
             "keyframe 1 relative to torso: no IK solution within joint limits",
-            "pose 1 relative to Baxter's torso: the arm cannot get there",
+            "pose 1 relative to the robot: the arm cannot get there",
         ),
         ("Moving the arm above posa", "Moving the arm above position A"),
         (

@@ -95,6 +95,7 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         self.time = 0.0
         self.meshcat_url: str | None = None
         self.arm_grippers = {arm: gripper_of_arm()[arm] for arm in ARMS}
+        self.robot_name = robot().name
         self._hub = EventHub()
         self._run: _Run | None = None
         self._demo: DemoRecorder | None = None

@@ -139,6 +139,7 @@ class Snapshot:
     scene: str | None = None
     last_event: int = 0
     arms: tuple[tuple[str, str], ...] = ()  # the robot's (arm, gripper)s
+    robot: str = "the robot"  # what the user calls it (its scenario's name)
 
     def as_dict(self) -> dict[str, Any]:
         return {"time": self.time, "busy": as_dict(self.busy), "world": as_dict(self.world),
@@ -209,7 +210,7 @@ class SimulationLoop:
             self.wc = self._factory()
             self.wc.subscribe(self._on_workcell_event)
             self._update(meshcat_url=self.wc.meshcat_url, scene=self.wc.scene,
-                         arms=tuple(self.wc.arm_grippers.items()))
+                         arms=tuple(self.wc.arm_grippers.items()), robot=self.wc.robot_name)
             self._ready.set_result(True)
         except BaseException as error:  # noqa: BLE001 - handed to start()
             self._ready.set_exception(error)

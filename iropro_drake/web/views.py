@@ -15,7 +15,7 @@ from iropro_drake.planning.model import PDDL_ROOT_TYPE, Domain, Literal, display
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.reach import is_reach
 from iropro_drake.positions import position_names
-from iropro_drake.robots import gripper_of_arm, robot
+from iropro_drake.robots import gripper_of_arm
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep
 from iropro_drake.teaching.taught import TaughtAction
@@ -24,7 +24,7 @@ from iropro_drake.web.store import ActionRow, Store
 from iropro_drake.world import WorldState
 
 BLOCKS_DIR = MODELS_DIR / "blocks"
-TORSO_WORDS = f"{robot().name}'s torso"  # the default robot's
+TORSO_WORDS = "the robot"  # a keyframe relative to the robot itself (its base frame)
 
 POSITION_COLOUR = "#9e9e9e"  # a marked position: a dashed grey square on the map
 OTHER_COLOUR = "#757575"

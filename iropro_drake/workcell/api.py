@@ -44,6 +44,11 @@ class WorkcellAPI(Protocol):
         ...
 
     @property
+    def robot_name(self) -> str:
+        """What the user calls the robot: its scenario's name ("Baxter", "the Panda")."""
+        ...
+
+    @property
     def arm_grippers(self) -> dict[str, str]:
         """The robot's arms (in its scenario's order) -> the gripper each carries."""
         ...

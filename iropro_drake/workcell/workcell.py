@@ -181,6 +181,10 @@ class Workcell(Tracked, Demonstrated):
         return self._meshcat.web_url() if self._meshcat is not None else None
 
     @property
+    def robot_name(self) -> str:
+        return self.scenario.robot.name
+
+    @property
     def arm_grippers(self) -> dict[str, str]:
         return self.scenario.robot.gripper_of_arm()
 

@@ -1,7 +1,7 @@
 // The action editor (its own page and step 3 of a new action): name, undo/redo, the
 // parameters' types, conditions and effects, the taught motion, Try it.
 
-import { $, $$, act, api, el, options, say } from "./util.js";
+import { $, $$, act, api, el, options, Robot, say } from "./util.js";
 
 function nameForm(action, edit, box) {
   const form = el("form", { class: "row", "aria-label": "Name" },
@@ -94,7 +94,7 @@ function motionRows(box, action) {
 function tryButton(action) {
   return el("button", { type: "button", id: "try-it", disabled: !action.executable, onclick: (e) => act(e.target, async () => {
     const out = await api("POST", `/api/actions/${action.id}/try`, {});
-    say(out.ok ? "Baxter did it." : `It did not work: ${out.reason}`, out.ok ? "info" : "error");
+    say(out.ok ? `${Robot} did it.` : `It did not work: ${out.reason}`, out.ok ? "info" : "error");
   }) }, "▶ Try it");
 }
 
@@ -113,7 +113,7 @@ export async function renderEditor(box, action) {
     historyRow(box, action),
     el("h3", { id: "parameters" }, "The things it works on"),
     el("ul", { class: "rows" }, paramRows(action, vocab, typeLabel, edit)),
-    el("h3", { id: "conditions" }, "Baxter can do it when"),
+    el("h3", { id: "conditions" }, `${Robot} can do it when`),
     el("ul", { class: "rows", id: "preconditions", "aria-label": "Conditions before" }, c.preconditions.map((x) => condRow(x, "pre", edit))),
     adder("add-condition", "Add condition", ctx, (atom, positive) => edit({ op: "add_precondition", literal: positive ? atom : `(not ${atom})` })),
     el("h3", {}, "Afterwards"),

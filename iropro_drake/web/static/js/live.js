@@ -1,6 +1,6 @@
 // Live state: Server-Sent Events, the snapshot a page (re)connects with, the progress line.
 
-import { $, api, quiet } from "./util.js";
+import { $, api, quiet, ROBOT } from "./util.js";
 import { drawMap } from "./map.js";
 
 export const live = { snapshot: null, handlers: [], events: [], busy: null, timer: null };
@@ -24,7 +24,7 @@ export function connect() {
   source.onopen = () => { if ($("#progress").textContent === "Reconnecting…") $("#progress").textContent = ""; };
 }
 
-const STALE = "Out of date: the table changed since Baxter last looked. Press Detect to look again.";
+const STALE = `Out of date: the table changed since ${ROBOT} last looked. Press Detect to look again.`;
 const drawSeen = (s) => { if (s.world) drawMap(s.world, s.world_stale ? STALE : ""); };
 
 function applySnapshot(snapshot) {

@@ -1,7 +1,7 @@
 // The table seen from above: one label per stack, leader lines where labels crowd.
 // Colours come with each landmark from the server (the models' colours: the 3D view's).
 
-import { $, el } from "./util.js";
+import { $, el, Robot } from "./util.js";
 
 const SVG = "http://www.w3.org/2000/svg";
 const S = 400, X0 = 1.0, Y0 = 0.5; // metres shown: x 0.4..1.0, y -0.5..0.5
@@ -23,7 +23,7 @@ export function drawMap(world, note = "") {
   const stacks = stacksOf(world.landmarks);
   root.setAttribute("aria-label", "Top view of the table: " + stacks.map((s) => s.label).join(", "));
   const add = svgAdder(root);
-  add("text", { x: S / 2, y: 0.6 * S - 6, "text-anchor": "middle", "font-size": 11, fill: "#555" }, "Baxter ↓");
+  add("text", { x: S / 2, y: 0.6 * S - 6, "text-anchor": "middle", "font-size": 11, fill: "#555" }, `${Robot} ↓`);
   const sorted = [...world.landmarks].sort((a, b) => xyzOf(a)[2] - xyzOf(b)[2]);
   for (const lm of sorted) drawBox(add, lm);
   const parts = [root, legend(world.landmarks)];

@@ -1,7 +1,7 @@
 // New action: 1 perception, 2 demonstration (jog, move above, relax and drag, save poses,
 // grip), 3 the inferred conditions (the editor). The map follows a block the gripper holds.
 
-import { $, $$, act, api, el, options } from "./util.js";
+import { $, $$, act, api, el, options, ROBOT } from "./util.js";
 import { drawMap, landmarkList, mapShown, moveOnMap, xyzOf } from "./map.js";
 import { onDetect, sceneControls } from "./scene.js";
 import { renderEditor } from "./editor.js";
@@ -27,7 +27,7 @@ function stepRow(s, i, count, edit) {
   if (s.kind === "keyframe") {
     const anchor = el("select", { "aria-label": `Pose ${i + 1} is relative to`, "data-anchor": i });
     const names = new Set([s.anchor, "torso", ...demo.seen.map((l) => l.name)]);
-    const words = (n) => (n === "torso" ? "Baxter's torso" : demo.seen.find((l) => l.name === n)?.label || n);
+    const words = (n) => (n === "torso" ? "the robot" : demo.seen.find((l) => l.name === n)?.label || n);
     options(anchor, [...names].map((n) => [n, words(n)]), s.anchor);
     anchor.addEventListener("change", (e) => edit({ op: "reanchor", index: i, anchor: anchor.value })(e));
     what = el("span", { class: "text" }, `Pose ${i + 1}, relative to ${words(s.anchor)} `, anchor);
@@ -89,7 +89,7 @@ function followGrip(action) {
   } else if (demo.carry) {
     const name = demo.carry.name.toUpperCase();
     demo.carry = null;
-    drawMap(shown.world, `Out of date: the arm put ${name} down here; Baxter looks again when you finish.`);
+    drawMap(shown.world, `Out of date: the arm put ${name} down here; ${ROBOT} looks again when you finish.`);
   }
 }
 

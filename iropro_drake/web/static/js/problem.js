@@ -1,7 +1,7 @@
 // One problem: 1 the initial state (detected, rows editable), 2 the goal rows, 3 the plan,
-// its execution step by step and what Baxter sees afterwards.
+// its execution step by step and what the robot sees afterwards.
 
-import { $, $$, act, api, el, options, quiet } from "./util.js";
+import { $, $$, act, api, el, options, quiet, ROBOT, Robot } from "./util.js";
 import { drawMap } from "./map.js";
 import { live } from "./live.js";
 import { onDetect, sceneControls } from "./scene.js";
@@ -42,7 +42,7 @@ function rows(list, items, empty, removeLabel, remove) {
     : [el("li", { class: "empty" }, empty)]));
 }
 
-// The initial state is what was detected; once Baxter has seen the table change, say so.
+// The initial state is what was detected; once the robot has seen the table change, say so.
 function staleNote() {
   const seen = live.snapshot && live.snapshot.world;
   const world = P.problem.world;
@@ -53,11 +53,11 @@ function staleNote() {
 
 function render() {
   const { world, goals } = P.problem;
-  // the map shows what Baxter saw last (the live snapshot's); this problem's rows may be older
+  // the map shows what the robot saw last (the live snapshot's); this problem's rows may be older
   if (world.landmarks.length && !(live.snapshot && live.snapshot.world)) drawMap(world);
   const atoms = world.atoms.map((a) => a.pddl);
   const removeFact = (a, e) => patch({ atoms: atoms.filter((x) => x !== a.pddl) }, { submitter: e.target });
-  // Where each thing stands first; the many facts Baxter derives from it folded away.
+  // Where each thing stands first; the many facts the robot derives from it folded away.
   const where = world.atoms.filter((a) => a.pddl.startsWith("(on "));
   const derived = world.atoms.filter((a) => !a.pddl.startsWith("(on "));
   rows($("#init"), where, "Press Detect to read the table.", "Remove fact", removeFact);
@@ -65,7 +65,7 @@ function render() {
     const more = el("ul", { class: "rows" });
     rows(more, derived, "", "Remove fact", removeFact);
     $("#init").append(el("li", { class: "more" }, el("details", { id: "init-more" },
-      el("summary", {}, `${derived.length} more facts Baxter works out from this (what is clear, flat, can be stacked, can be gripped)`), more)));
+      el("summary", {}, `${derived.length} more facts ${ROBOT} works out from this (what is clear, flat, can be stacked, can be gripped)`), more)));
   }
   const objects = world.landmarks.map((l) => ({ name: l.name, label: l.label }));
   atomForm($("#add-atom"), objects, "Add fact", (atom, e) => patch({ atoms: [...atoms, atom] }, e), false);
@@ -85,7 +85,7 @@ function renderPlan(plan) {
   if (!plan.ok) {
     const reason = plan.reason || "the goal cannot be reached";
     const others = plan.hints.filter((h) => h.message !== reason && !reason.includes(h.message));
-    out.replaceChildren(el("p", { class: "goal-bad", id: "no-plan" }, `Baxter found no plan: ${reason}`),
+    out.replaceChildren(el("p", { class: "goal-bad", id: "no-plan" }, `${Robot} found no plan: ${reason}`),
       others.length ? hintList(others) : "", el("p", {}, reviewLink("Review the domain")));
     return;
   }
@@ -95,7 +95,7 @@ function renderPlan(plan) {
     await api("POST", `/api/plans/${plan.id}/execute`);
   }) }, "▶ Execute");
   const warnings = plan.hints.length ? el("div", { id: "plan-hints" }, el("p", { class: "goal-bad" }, "This plan may be wrong:"), hintList(plan.hints)) : "";
-  out.replaceChildren(el("p", {}, plan.steps.length ? "Baxter found this plan:" : "The goal holds already: nothing to do."), list, warnings,
+  out.replaceChildren(el("p", {}, plan.steps.length ? `${Robot} found this plan:` : "The goal holds already: nothing to do."), list, warnings,
     el("p", { class: "small", id: "plan-time" }, `Planning took ${plan.seconds.toFixed(2)} s.`), plan.steps.length ? execute : "",
     el("p", { class: "small" }, reviewLink("Not what you wanted? Review the domain")));
 }
@@ -160,11 +160,11 @@ async function check() {
   drawMap(out.world);
   const again = el("button", { type: "button", class: "secondary", id: "detect-again", onclick: (e) => act(e.target, async () => {
     $("#check").remove();
-    await detect(); // what Baxter sees now is the new initial state
+    await detect(); // what the robot sees now is the new initial state
     await check();
   }) }, "Detect again");
   $("#execution").append(el("div", { id: "check" },
-    el("p", { class: out.reached ? "goal-ok" : "goal-bad", id: "goal-result" }, out.reached ? "✓ The goal is reached: Baxter sees" : "✗ The goal is not reached: Baxter sees"),
+    el("p", { class: out.reached ? "goal-ok" : "goal-bad", id: "goal-result" }, out.reached ? `✓ The goal is reached: ${ROBOT} sees` : `✗ The goal is not reached: ${ROBOT} sees`),
     el("ul", {}, out.goals.map((g) => el("li", { class: g.reached ? "goal-ok" : "goal-bad" }, `${g.reached ? "✓" : "✗"} ${g.text}`))),
     again));
 }
@@ -172,7 +172,7 @@ async function check() {
 function planButton() {
   $("#plan").addEventListener("click", (e) => act(e.target, async () => {
     $("#execution").replaceChildren();
-    $("#plan-out").replaceChildren(el("p", { class: "small" }, "Baxter is planning…"));
+    $("#plan-out").replaceChildren(el("p", { class: "small" }, `${Robot} is planning…`));
     P.problem = await api("POST", `/api/problems/${P.id}/plan`);
     renderPlan(P.problem.plan);
   }));

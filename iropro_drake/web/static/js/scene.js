@@ -1,6 +1,6 @@
 // The scene controls on the perception panels: choose and load a scene, detect the table.
 
-import { $, act, api, listWords, options } from "./util.js";
+import { $, act, api, listWords, options, Robot } from "./util.js";
 import { drawMap } from "./map.js";
 import { live } from "./live.js";
 
@@ -29,7 +29,7 @@ export function seenWords(world) {
   const blocks = world.landmarks.filter((l) => l.type !== "position").map((l) => l.name.toUpperCase());
   const places = world.landmarks.length - blocks.length;
   const what = blocks.length ? listWords(blocks) : "no blocks";
-  return `Baxter sees ${what} (and ${places} marked position${places === 1 ? "" : "s"}).`;
+  return `${Robot} sees ${what} (and ${places} marked position${places === 1 ? "" : "s"}).`;
 }
 
 // Detect with feedback: the button says what it does while the camera looks.

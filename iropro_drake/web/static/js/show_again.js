@@ -4,7 +4,7 @@
 // chosen. The demonstration itself runs on the new-action page (?refine=ACTION_ID),
 // whose "Finish" this module turns into "compare with the action".
 
-import { $, act, api, el, quiet, say } from "./util.js";
+import { $, act, api, el, quiet, ROBOT, Robot, say } from "./util.js";
 
 // A click's failure is on the message line already (act says it).
 const run = (button, fn) => quiet(act(button, fn));
@@ -25,7 +25,7 @@ async function actionPage() {
       onclick: (e) => run(e.target, async () => { await api("POST", `/api/actions/${id}/demonstrations/${d.index}/choose`); location.reload(); }) }, "Use this motion")));
   box.replaceChildren(
     el("h3", {}, "Demonstrations"),
-    el("p", { class: "small" }, `Show ${action.name} again in another situation (another block, another place) and Baxter works out what it may now do.`),
+    el("p", { class: "small" }, `Show ${action.name} again in another situation (another block, another place) and ${ROBOT} works out what it may now do.`),
     el("ol", { class: "rows", id: "demonstrations", "aria-label": "Demonstrations" }, rows),
     el("div", { class: "row" }, again),
     el("div", { id: "refinement" }));
@@ -49,7 +49,7 @@ function showRefinement(id, out) {
   $("#refinement").replaceChildren(
     el("h3", {}, "What the new demonstration changed"),
     el("ul", { class: "rows", id: "changes", "aria-label": "What changed" }, out.changes.map((c) => el("li", {}, c))),
-    questions.length ? el("h3", {}, "Baxter asks") : null,
+    questions.length ? el("h3", {}, `${Robot} asks`) : null,
     questions.length ? el("ul", { class: "rows", id: "questions", "aria-label": "Questions" }, questions) : null,
     el("div", { class: "row" }, undo));
 }
