@@ -25,6 +25,7 @@ class CountingWorkcell:
         self.time = 0.0
         self.meshcat_url = None
         self.arm_grippers = {}
+        self.robot_name = "the robot"
         self.scene = "task1"
         self.execution = None
         self.lock = threading.Lock()

@@ -25,6 +25,7 @@ class Ticking:
     showing_goal = False
     meshcat_url = None
     arm_grippers: dict = {}
+    robot_name = "the robot"
     scene = "none"
     execution = None
     world = None

@@ -155,7 +155,7 @@ def _group(box: Landmark, margin: float) -> str:
 
 
 def _filter_within_grippers(checker: SceneGraphCollisionChecker, robot) -> None:
-    """A gripper's own parts never count as hitting each other (the Franka hand's fingers
+    """A gripper's own parts never count as hitting each other (a two-finger hand's fingers
     touch when closed). A gripper is a robot model instance that turns no joint: its
     fingers slide (prismatic) or it has none; an arm's links still check each other."""
     plant = checker.plant()

@@ -45,7 +45,7 @@ class WorkcellAPI(Protocol):
 
     @property
     def robot_name(self) -> str:
-        """What the user calls the robot: its scenario's name ("Baxter", "the Panda")."""
+        """What the user calls the robot: its scenario's ``robot.name``."""
         ...
 
     @property

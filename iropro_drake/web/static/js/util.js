@@ -1,7 +1,7 @@
 // Small helpers every page uses: DOM building, the JSON API, the message line, buttons.
 
 export const $ = (sel, root = document) => root.querySelector(sel);
-// What the user calls the served robot ("Baxter", "the Panda": its scenario's name), and
+// What the user calls the served robot (its scenario's robot.name, on the body), and
 // the same at the start of a sentence.
 export const ROBOT = document.body?.dataset.robot || "the robot";
 export const Robot = ROBOT.charAt(0).toUpperCase() + ROBOT.slice(1);
