@@ -51,6 +51,13 @@ class Walk:
         self.ui.click(f"nav a:has-text('{name}')")
         ready(self.page)
 
+    def set_table_and_detect(self, scene: str):
+        """Load ``scene`` onto the table (as the user sets it up), then press Detect."""
+        self.ui.select("#scene", scene)
+        self.ui.click("#reset-scene")
+        self.wait_idle("#reset-scene")
+        self.ui.click("#detect")
+
     def wait_idle(self, selector: str):
         self.page.wait_for_function(f"!document.querySelector({selector!r}).disabled")
         no_message(self.page)
@@ -92,10 +99,7 @@ def teach(w: Walk, scene: str, gripper: str, block: str, target: str, name: str)
     w.menu("Actions")
     w.ui.click("#new-action")
     ready(page)
-    w.ui.select("#scene", scene)
-    w.ui.click("#reset-scene")
-    w.wait_idle("#reset-scene")
-    w.ui.click("#detect")
+    w.set_table_and_detect(scene)
     page.wait_for_selector("#detect-result:has-text(' sees ')")
     page.wait_for_function("window.iropro.snapshot && window.iropro.snapshot.world")
     height = landmarks(page)[block]["dims"][2]
@@ -162,10 +166,7 @@ def solve(w: Walk, name: str, scene: str, goals: list[list[str]], timeout_ms: in
     w.ui.click("#create-problem button[type=submit]")
     page.wait_for_url(re.compile(r"/problems/\d+$"))
     ready(page)
-    w.ui.select("#scene", scene)
-    w.ui.click("#reset-scene")
-    w.wait_idle("#reset-scene")
-    w.ui.click("#detect")
+    w.set_table_and_detect(scene)
     page.wait_for_selector("#init li:not(.empty)")
     for predicate, *args in goals:
         rows = page.locator("#goals li:not(.empty)").count()
