@@ -43,10 +43,25 @@ def test_a_grasp_beside_the_block_says_where_it_is():
     assert missed_text("claw", (0.3, 0.0, 1.0), [ROOF]).endswith("no block is within 15 cm of it")
 
 
-def test_the_source_stops_a_program_whose_grasp_holds_nothing():
+def _claw_source(program: Program, *, holding: float, binding=None,
+                 lifted_kg: float | None = None):
+    """The left claw's trajectory source running ``program`` from the arm's start on the
+    task-8 table, the pads' holding signal (and the station's lifted mass) fixed."""
     scenario = load_scenario(DIAGRAMS_DIR / "task8.yaml")
     kinematics = arm_kinematics_for(scenario, "left")
     q0 = np.array(scenario.initial_arm_positions["left"])
+    source = KeyframeTrajectorySource(kinematics, gripper="claw")
+    context = source.CreateDefaultContext()
+    source.GetInputPort("arm.state_measured").FixValue(context, np.concatenate([q0, np.zeros(7)]))
+    source.GetInputPort("command").FixValue(context, AbstractValue.Make(
+        KeyframeCommand(program=program, binding=binding or {})))
+    source.GetInputPort("gripper.holding").FixValue(context, [holding])
+    if lifted_kg is not None:
+        source.GetInputPort("gripper.lifted_mass").FixValue(context, [lifted_kg])
+    return source, context
+
+
+def test_the_source_stops_a_program_whose_grasp_holds_nothing():
     seed = (-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8)
     down = (np.pi, 0.0, 0.0)
     program = Program(arm="left", steps=(
@@ -54,12 +69,7 @@ def test_the_source_stops_a_program_whose_grasp_holds_nothing():
         GripperStep(action="close"),
         KeyframeStep(anchor=TORSO, pose=Pose.from_xyz_rpy((0.66, 0.25, 0.0), down), seed=seed),
     ))
-    source = KeyframeTrajectorySource(kinematics, gripper="claw")
-    context = source.CreateDefaultContext()
-    source.GetInputPort("arm.state_measured").FixValue(context, np.concatenate([q0, np.zeros(7)]))
-    source.GetInputPort("command").FixValue(
-        context, AbstractValue.Make(KeyframeCommand(program=program, binding={"r": ROOF})))
-    source.GetInputPort("gripper.holding").FixValue(context, [0.0])
+    source, context = _claw_source(program, holding=0.0, binding={"r": ROOF})
     simulator = Simulator(source, context)
     simulator.Initialize()
     plan = source.last_plan
@@ -86,9 +96,6 @@ def test_the_lifted_mass_counts_what_touches_only_the_gripper_and_what_it_carrie
 def _claw_source_after_a_grasp(lifted_kg: float):
     """A claw program gripping ROOF1 (its pads say it holds) then lifting it, the station's
     lifted mass fixed at ``lifted_kg``: the source's status at the end."""
-    scenario = load_scenario(DIAGRAMS_DIR / "task8.yaml")
-    kinematics = arm_kinematics_for(scenario, "left")
-    q0 = np.array(scenario.initial_arm_positions["left"])
     seed = (-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8)
     grasp = Pose.from_xyz_rpy((0.0, 0.0, 0.01), (np.pi, 0.0, 0.0))  # relative to the roof
     role = Role(name="r", type="roof", taught_on="roof1", taught_pose=ROOF.pose,
@@ -96,13 +103,8 @@ def _claw_source_after_a_grasp(lifted_kg: float):
     program = Program(arm="left", roles=(role,), steps=(
         KeyframeStep(anchor="r", pose=grasp, seed=seed), GripperStep(action="close"),
         KeyframeStep(anchor="r", pose=Pose(xyz=(0.0, 0.0, 0.06)) @ grasp, seed=seed)))
-    source = KeyframeTrajectorySource(kinematics, gripper="claw")
-    context = source.CreateDefaultContext()
-    source.GetInputPort("arm.state_measured").FixValue(context, np.concatenate([q0, np.zeros(7)]))
-    source.GetInputPort("command").FixValue(
-        context, AbstractValue.Make(KeyframeCommand(program=program, binding={"r": ROOF})))
-    source.GetInputPort("gripper.holding").FixValue(context, [1.0])
-    source.GetInputPort("gripper.lifted_mass").FixValue(context, [lifted_kg])
+    source, context = _claw_source(program, holding=1.0, binding={"r": ROOF},
+                                   lifted_kg=lifted_kg)
     simulator = Simulator(source, context)
     simulator.Initialize()
     assert source.last_plan.ok, source.last_plan.reason
@@ -117,16 +119,8 @@ def test_a_grasp_whose_lift_carries_nothing_stops_there_in_words():
 
 
 def test_a_grasp_that_holds_goes_on():
-    scenario = load_scenario(DIAGRAMS_DIR / "task8.yaml")
-    kinematics = arm_kinematics_for(scenario, "left")
-    q0 = np.array(scenario.initial_arm_positions["left"])
     program = Program(arm="left", steps=(GripperStep(action="close"),))
-    source = KeyframeTrajectorySource(kinematics, gripper="claw")
-    context = source.CreateDefaultContext()
-    source.GetInputPort("arm.state_measured").FixValue(context, np.concatenate([q0, np.zeros(7)]))
-    source.GetInputPort("command").FixValue(context, AbstractValue.Make(
-        KeyframeCommand(program=program)))
-    source.GetInputPort("gripper.holding").FixValue(context, [1.0])
+    source, context = _claw_source(program, holding=1.0)
     simulator = Simulator(source, context)
     simulator.Initialize()
     simulator.AdvanceTo(source.last_plan.trajectory.end_time + 0.05)
