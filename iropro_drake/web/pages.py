@@ -33,7 +33,6 @@ def _page(request: Request, sim, name: str, title: str, **context) -> HTMLRespon
             "meshcat_url": sim.snapshot().meshcat_url,
             "arms": _arm_choices(sim.snapshot().arms),
             "robot": sim.snapshot().robot,
-            "Robot": sim.snapshot().robot[:1].upper() + sim.snapshot().robot[1:],
             **context,
         },
     )
