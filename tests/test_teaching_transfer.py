@@ -103,6 +103,24 @@ def test_a_replayed_low_transfer_goes_over_the_block_on_its_way(kinematics):
     assert every_configuration_free(kinematics, around)  # by Drake's check, boxes and all
 
 
+def test_a_pick_and_a_place_saved_alone_go_over_the_block_between(kinematics):
+    """A novice's demonstration: the grasp pose, suction on, the place pose, suction off
+    (the lift and the way over were jogged, not saved). The move into the place is a
+    transfer (up, over BASE1, down), not one straight line at table height through it."""
+    low = TABLE_Z + 0.045  # lower than BASE1's top
+    program = Program(arm="right", steps=(
+        torso_key(0.656, 0.10, low), GripperStep(action="on"),
+        torso_key(0.656, -0.15, low), GripperStep(action="off")))
+    q0 = kinematics.solve(tool_down_pose((0.656, 0.10, low + 0.1), 0.0), np.array(SEED)).q
+    plan = plan_replay(program, {}, q0, kinematics, obstacles=[BASE_M])
+    assert plan.ok, plan.reason
+    trajectory = plan.trajectory
+    over = [kinematics.fk(trajectory.state(t)[0]).xyz for t in
+            np.linspace(trajectory.start_time, trajectory.end_time, 200)]
+    assert min(p[2] for p in over if abs(p[1] + 0.02) < 0.04) > TABLE_Z + 0.04
+    assert every_configuration_free(kinematics, plan)
+
+
 def test_an_approach_line_through_a_block_beside_is_reported_before_the_arm_moves(
         kinematics):
     """The slanted last approach (straight, into a grasp) passes through a tall box that

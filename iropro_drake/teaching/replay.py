@@ -67,13 +67,16 @@ class ReplayPlan:
 
 
 def _straight_into(program: Program, step_index: int, first_keyframe: bool) -> bool:
-    """Is the motion into this keyframe a last approach or a first retreat?"""
+    """Is the motion into this keyframe a last approach or a first retreat? Not when it is
+    both: a keyframe between a grasp and a release (a user who saved only the pick and the
+    place) is reached by a transfer, which goes over what stands between, not a straight
+    line at table height through it."""
     if first_keyframe:
         return False
     steps = program.steps
     before = steps[step_index - 1] if step_index > 0 else None
     after = steps[step_index + 1] if step_index + 1 < len(steps) else None
-    return isinstance(before, GripperStep) or isinstance(after, GripperStep)
+    return isinstance(before, GripperStep) != isinstance(after, GripperStep)
 
 
 def straight_path(kinematics: ArmKinematics, q_start: np.ndarray, q_end: np.ndarray):
