@@ -244,6 +244,21 @@ def test_demo_steps_can_be_reanchored_reordered_and_deleted_before_finishing(cli
     ok(client.post("/api/demo/cancel"))
 
 
+def test_a_grasp_on_nothing_is_said_and_marked_on_its_step(client, domain):
+    """The suction switched on 10 cm above BASE1: the answer says why it holds nothing,
+    the step keeps the words (the page shows them); a grasp on the block says nothing."""
+    ok(client.post("/api/demo/start", json={"arm": "right"}))
+    ok(client.post("/api/demo/move_above", json={"landmark": "base1", "height": 0.1}))
+    missed = ok(client.post("/api/demo/gripper", json={"action": "on"}))["missed"]
+    assert missed == "the suction cup sealed on nothing: BASE1 is 10 cm below the cup"
+    ok(client.post("/api/demo/gripper", json={"action": "off"}))
+    ok(client.post("/api/demo/jog", json={"axis": "z", "step": -0.1}))
+    assert ok(client.post("/api/demo/gripper", json={"action": "on"}))["missed"] is None
+    steps = ok(client.get("/api/demo/steps"))
+    assert [s.get("mark") for s in steps] == [missed, None, None]
+    ok(client.post("/api/demo/cancel"))
+
+
 def test_an_unreachable_pose_is_refused_and_the_demo_goes_on(client, domain):
     ok(client.post("/api/demo/start", json={"arm": "left"}))
     ok(client.post("/api/demo/save_pose"))

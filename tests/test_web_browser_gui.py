@@ -166,6 +166,31 @@ def test_the_map_follows_the_block_the_gripper_carries(server, http, watched):
     assert watched.errors == []
 
 
+def test_a_grasp_on_nothing_is_said_on_the_page_and_on_its_step(server, http, watched):
+    """Off-script walk: "Suction on" with the cup 10 cm above BASE1 holds nothing. The page
+    says so in words with what to do, the step shows it, the map does not carry BASE1."""
+    domain = http.post("/api/domains", json={"title": "Missed"}).json()
+    page = watched.open(f"{server.url}/domains/{domain['id']}/actions/new")
+    page.click("#detect")
+    page.wait_for_selector("#detect-result:has-text('sees BASE1')")
+    page.click("#start-demo")
+    page.wait_for_selector("#demo-controls:not([hidden])")
+    page.click("#relax")  # hold the arm: the tool's position is read once, not polled
+    page.wait_for_selector("#relax[aria-pressed='false']")
+    page.select_option("#above", "base1")
+    page.click("#go-above")
+    page.wait_for_function("!document.querySelector('#go-above').disabled")
+    page.click("[data-grip='on']")
+    page.wait_for_selector("#demo-steps li .step-mark")
+    said = page.inner_text("#message")
+    assert said.startswith("The suction cup sealed on nothing: BASE1 is 10 cm below the cup.")
+    assert "Suction off" in said
+    assert "sealed on nothing" in page.inner_text("#demo-steps li:nth-child(1)")
+    assert not page.is_visible("#map-note")  # BASE1 stays where it stands on the map
+    http.post("/api/demo/cancel").raise_for_status()
+    assert watched.errors == []
+
+
 def test_a_stack_is_one_label_and_no_labels_overlap(server, http, watched):
     """Item 3: task 5's ROOF across a BASE on M is one label; no two labels overlap."""
     http.post("/api/scene/reset", json={"scene": "task5"}).raise_for_status()

@@ -39,6 +39,7 @@ from iropro_drake.teaching.demo import (
     jogged,
     seen_landmark,
 )
+from iropro_drake.teaching.grasp import missed_text
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
@@ -285,14 +286,21 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         )
         return saved
 
-    def gripper(self, action: str) -> None:
-        self._demo_arm()
-        self._demo.add_gripper(action)  # refuses a verb this gripper does not do
-        if action in GRIPPING_VERBS:  # holds once done
+    def gripper(self, action: str) -> str | None:
+        arm = self._demo_arm()
+        index = self._demo.add_gripper(action)  # refuses a verb this gripper does not do
+        if action in GRIPPING_VERBS:  # holds once done; on nothing it is said, as the real one
             self._held = self._block_at_tool(np.array(self._tool.xyz))
+            if self._held is None:
+                missed = missed_text(self.arm_grippers[arm], self._tool.xyz,
+                                     list(self._objects.values()))
+                self._demo.mark(index, missed)
+                self._emit(EventKind.GRASP_MISSED, missed, data={"index": index})
+                return missed
         elif self._held:
             self._drop(self._held)
             self._held = None
+        return None
 
     def _block_at_tool(self, xyz: np.ndarray) -> str | None:
         for lm in self._objects.values():

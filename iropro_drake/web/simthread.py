@@ -155,15 +155,18 @@ class SimThread(SimulationLoop):
 
         return await self.call(run)
 
-    async def gripper(self, action: str) -> None:
+    async def gripper(self, action: str) -> str | None:
+        """Grip or release now; the words when the grasp holds nothing (else None)."""
+
         def run(wc: WorkcellAPI):
             self._demo()
             self._idle(wc, "action")
             missed = wc.gripper(action)
             self._demo_changed(wc)
             self.publish(PageEvent.DEMO, missed or f"gripper {action}")
+            return missed
 
-        await self.call(run, f"Gripper {action}")
+        return await self.call(run, f"Gripper {action}")
 
     async def finish_demo(self, name: str) -> TaughtAction:
         """The demonstration's taught action, named ``name`` (its program too)."""

@@ -118,8 +118,9 @@ class WorkcellAPI(Protocol):
         """The tool pointing down, ``height`` m above the top of a perceived landmark."""
         ...
 
-    def gripper(self, action: str) -> None:
-        """open/close (claw) or on/off (suction); another verb is a UserInputError."""
+    def gripper(self, action: str) -> str | None:
+        """open/close (claw) or on/off (suction); another verb is a UserInputError. A grasp
+        that holds nothing is marked on its step: its words are returned (else None)."""
         ...
 
     def save_pose(self) -> SavedPose: ...

@@ -223,9 +223,10 @@ async def edit_demo_steps(body: ProgramEditIn, sim: SimDep, store: StoreDep) -> 
 
 @router.post("/demo/gripper", tags=["demonstration"])
 async def gripper(body: GripperIn, sim: SimDep, store: StoreDep) -> dict:
-    await sim.gripper(body.action)
-    store.log("gripper", body.action)
-    return {"action": body.action}
+    """Grip or release; ``missed`` says in words why a grasp holds nothing (else null)."""
+    missed = await sim.gripper(body.action)
+    store.log("gripper", f"{body.action}: {missed}" if missed else body.action)
+    return {"action": body.action, "missed": missed}
 
 
 @router.post("/demo/cancel", tags=["demonstration"])

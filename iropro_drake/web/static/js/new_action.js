@@ -1,7 +1,7 @@
 // New action: 1 perception, 2 demonstration (jog, move above, relax and drag, save poses,
 // grip), 3 the inferred conditions (the editor). The map follows a block the gripper holds.
 
-import { $, $$, act, api, el, options, ROBOT } from "./util.js";
+import { $, $$, act, api, el, options, ROBOT, say, sentence } from "./util.js";
 import { drawMap, landmarkList, mapShown, moveOnMap, xyzOf } from "./map.js";
 import { onDetect, sceneControls } from "./scene.js";
 import { renderEditor } from "./editor.js";
@@ -34,7 +34,9 @@ function stepRow(s, i, count, edit) {
   } else {
     what = el("span", { class: "text" }, GRIP_WORDS[s.action] || s.action);
   }
-  return el("li", {}, what,
+  // what went wrong at this step (a grasp on nothing, a pose inside a block), in words
+  const mark = s.mark ? el("span", { class: "step-mark", role: "note" }, `⚠ ${sentence(s.mark)}`) : "";
+  return el("li", {}, what, mark,
     el("button", { type: "button", class: "secondary", "aria-label": `Move step ${i + 1} up`, disabled: i === 0, onclick: edit({ op: "move", index: i, to: i - 1 }) }, "↑"),
     el("button", { type: "button", class: "secondary", "aria-label": `Move step ${i + 1} down`, disabled: i === count - 1, onclick: edit({ op: "move", index: i, to: i + 1 }) }, "↓"),
     el("button", { type: "button", class: "danger", "aria-label": `Delete step ${i + 1}`, onclick: edit({ op: "delete", index: i }) }, "Delete"));
@@ -96,9 +98,10 @@ function followGrip(action) {
 function gripButtons(gripper) {
   const grips = gripper === "claw" ? ["close", "open"] : ["on", "off"];
   $("#grip-buttons").replaceChildren(...grips.map((action) => el("button", { type: "button", "data-grip": action, onclick: (ev) => act(ev.target, async () => {
-    await api("POST", "/api/demo/gripper", { action });
-    followGrip(action);
+    const done = await api("POST", "/api/demo/gripper", { action });
+    if (!done.missed) followGrip(action);
     await drawSteps();
+    if (done.missed) say(`${sentence(done.missed)}. Press “${GRIP_WORDS[grips[1]]}”, move the gripper onto the block and try again (and delete the steps that missed).`);
   }) }, GRIP_WORDS[action])));
 }
 

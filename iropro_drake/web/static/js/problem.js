@@ -1,7 +1,7 @@
 // One problem: 1 the initial state (detected, rows editable), 2 the goal rows, 3 the plan,
 // its execution step by step and what the robot sees afterwards.
 
-import { $, $$, act, api, el, options, quiet, ROBOT, Robot } from "./util.js";
+import { $, $$, act, api, el, options, quiet, ROBOT, Robot, sentence } from "./util.js";
 import { drawMap } from "./map.js";
 import { live } from "./live.js";
 import { onDetect, sceneControls } from "./scene.js";
@@ -10,7 +10,6 @@ const P = { id: 0, domainId: 0, vocab: null, problem: null };
 const STATUS_WORDS = { running: ["running…", ""], done: ["done", "status-done"], verified: ["✓ verified", "status-verified"], failed: ["✗ failed", "status-failed"] };
 const patch = (data, e) => act(e && e.submitter, async () => { P.problem = await api("PATCH", `/api/problems/${P.id}`, data); render(); });
 const reviewLink = (text) => el("a", { href: `/domains/${P.domainId}/review?problem_id=${P.id}` }, text);
-const sentence = (text) => (text ? text[0].toUpperCase() + text.slice(1) : "");
 
 function atomForm(form, objects, label, onAdd, allowNot) {
   const pred = el("select", { "aria-label": `${label}: what` });

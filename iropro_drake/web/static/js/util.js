@@ -61,6 +61,9 @@ export async function act(button, fn) {
 
 export const quiet = (p) => p.catch(() => undefined);
 
+// A sentence from words that start in lower case ("the claw closed…" → "The claw closed…").
+export const sentence = (text) => (text ? text[0].toUpperCase() + text.slice(1) : "");
+
 export function options(select, items, selected) {
   select.replaceChildren(...items.map(([value, label]) =>
     el("option", { value, selected: value === selected }, label)));
