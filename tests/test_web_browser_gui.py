@@ -275,11 +275,35 @@ def test_plan_steps_replans_and_status_lines_say_no_ids(server, http, watched):
     page.wait_for_selector("#goal-result")
     replan = page.inner_text(".replan")
     assert replan.startswith("Planned again (") and "move BASE1 from position B" in replan
+    assert page.evaluate(AFTER, [".replan", "#exec-state"])  # what happened, then the end
     assert "move BASE1 from position B onto position M" in page.inner_text("#plan-steps")
     said = [page.inner_text(s) for s in ("#plan-out", "#execution", "#progress")]
     assert not [t for t in said if IDS.search(t)], said
     execution = http.get("/api/snapshot").json()["execution"]
     assert not IDS.search(execution["text"] + " ".join(execution["step_texts"])), execution
+
+
+# Does the first selector's element come before the second's in the page?
+AFTER = """([a, b]) => Boolean(document.querySelector(a).compareDocumentPosition(
+  document.querySelector(b)) & Node.DOCUMENT_POSITION_FOLLOWING)"""
+
+
+def test_a_failed_execution_says_why_once_below_what_happened(server, http, watched):
+    """BASE1 is taken away before Execute (task 7's table): the step is marked failed and
+    the reason is said once, on the last line, not again beside the step."""
+    pid = problem(http, domain_with_move(http), ["(on base1 posm)"])
+    page = watched.open(f"{server.url}/problems/{pid}")
+    page.click("#plan")
+    page.wait_for_selector("#plan-steps li")
+    http.post("/api/scene/reset", json={"scene": "task7"}).raise_for_status()
+    page.click("#execute")
+    page.wait_for_selector("#goal-result")
+    state = page.inner_text("#exec-state")
+    assert state.startswith("Failed: "), state
+    reason = state.removeprefix("Failed: ")
+    assert page.inner_text("section:has(#p3)").count(reason) == 1
+    assert page.inner_text("[data-status='1']") == "✗ failed"
+    assert page.evaluate(AFTER, ["#exec-state", "#goal-result"])
 
 
 def test_the_review_page_3d_view_shows_the_scene_not_only_the_grid(tmp_path, browser):

@@ -4,7 +4,8 @@ marked slow, the session's one workcell from ``conftest``), so the GUI meets the
 ``WorkcellAPI`` whichever is behind it.
 
 The cases: perceive; a demonstration with a gripper verb the gripper lacks (a user error
-naming ``action``, nothing recorded, the demo goes on), saving poses and finishing (the
+naming ``action``, nothing recorded, the demo goes on), a grasp on nothing (said, marked
+on its step), saving poses and finishing (the
 move is inferred); an unsolvable goal (no plan, why, exit code 3); executing a plan
 (events, verified, seen done); stop; a second execution while one runs (refused on both)
 and after it (taken); a block moved before its step (looked at twice, replanned, done);
@@ -93,6 +94,18 @@ def test_a_gripper_verb_the_gripper_lacks_is_a_user_error_and_the_demo_goes_on(c
     assert [s.kind for s in cell.demo_steps()] == ["keyframe", "gripper"]
     cell.cancel_demo()
     assert cell.demo is None
+
+
+def test_a_grasp_on_nothing_is_said_and_marked_on_its_step(cell):
+    """The suction switched on 10 cm above BASE1: both say why in the same words."""
+    cell.start_demo("right")
+    cell.move_above("base1", 0.1)
+    missed = cell.gripper("on")
+    assert missed is not None and missed.startswith(
+        "the suction cup sealed on nothing: BASE1 is "), missed
+    assert missed.endswith(" cm below the cup"), missed
+    assert [s.mark for s in cell.demo_steps()] == [missed]
+    cell.cancel_demo()
 
 
 def test_saved_poses_and_the_worlds_before_and_after_give_the_move(cell, taught):

@@ -119,6 +119,15 @@ function resume(ex) {
   $("#exec-state").textContent = `Step ${ex.current} of ${ex.steps.length}: running`;
 }
 
+// What happened on the way, in the order it happened, above the line that says where the
+// execution stands now (that line is rewritten in place; the log grows above it).
+function logLine(text) {
+  const line = el("p", { class: "small replan" }, sentence(text));
+  const state = $("#exec-state");
+  if (state) state.before(line);
+  else $("#execution").append(line);
+}
+
 function onEvent(event) {
   const state = $("#exec-state");
   switch (event.kind) {
@@ -132,10 +141,11 @@ function onEvent(event) {
       break;
     case "step_done": mark(event.step, "done", "status-done"); break;
     case "step_verified": mark(event.step, event.data.ok === false ? "✗ not as expected" : "✓ verified", event.data.ok === false ? "status-not" : "status-verified"); break;
-    case "step_failed": mark(event.step, `✗ ${event.text}`, "status-failed"); break;
-    case "collateral": $("#execution").append(el("p", { class: "small replan" }, sentence(event.text))); break;
+    // the reason is said once, on the line that ends the execution (the same event's)
+    case "step_failed": mark(event.step, "✗ failed", "status-failed"); break;
+    case "collateral": logLine(event.text); break;
     case "replanned":
-      $("#execution").append(el("p", { class: "small replan" }, sentence(event.text)));
+      logLine(event.text);
       if (event.data.steps) renderPlan({ ...P.problem.plan, steps: event.data.steps.map((s, i) => ({ pddl: s, text: event.data.step_texts[i] })) });
       break;
     case "execution_done":
