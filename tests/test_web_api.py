@@ -223,6 +223,19 @@ def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
     assert {"pddl": "(on base1 posb)", "text": "BASE1 is on position B"} in world["atoms"]
 
 
+def test_try_it_on_a_table_that_does_not_allow_it_says_why_in_words(client, domain):
+    """Try it right after the demonstration (BASE1 is on B now, not on C): the answer says
+    what must hold first in the page's words, no PDDL and no ids."""
+    action = teach(client, domain["id"])
+    outcome = ok(client.post(f"/api/actions/{action['id']}/try", json={}))
+    assert outcome["ok"] is False
+    assert outcome["reason"] == (
+        "move BASE1 from position C onto position B, with the suction gripper: it can only "
+        "start when nothing is on position B and BASE1 is on position C, and that does not "
+        "hold now")
+    assert not re.search(r"\(|\bpos[a-z]\b|\bbase1\b", outcome["reason"]), outcome["reason"]
+
+
 def test_demo_steps_can_be_reanchored_reordered_and_deleted_before_finishing(client, domain):
     ok(client.post("/api/demo/start", json={"arm": "right"}))
     ok(client.post("/api/demo/move_above", json={"landmark": "base1", "height": 0.1}))

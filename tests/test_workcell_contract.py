@@ -189,7 +189,7 @@ def test_a_block_moved_before_its_step_is_looked_at_twice_and_replanned(cell, li
     assert in_order([EventKind.STARTED, EventKind.RELOOK, EventKind.REPLANNED, EventKind.DONE],
                     kinds(outcome.events))
     relook = next(e for e in outcome.events if e.kind is EventKind.RELOOK)
-    assert "base1" in relook.text and "does not hold now" in relook.text
+    assert "base1" in relook.text and "it can only start when" in relook.text
     assert cell.execution.replans == 1
 
 

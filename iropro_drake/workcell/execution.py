@@ -157,8 +157,8 @@ def bind_step(
         raise StepError(f"{step}: {GRIPPER_WORDS[gripper]} cannot hold "
                         f"{block.upper()}: {why}", FailureKind.CANNOT_RUN)
     if missing:
-        said = ", ".join(str(Literal(ground(m.atom, binding), m.positive)) for m in missing)
-        raise StepError(f"{step}: {said} does not hold now")
+        said = " and ".join(str(Literal(ground(m.atom, binding), m.positive)) for m in missing)
+        raise StepError(f"{step}: it can only start when {said}, and that does not hold now")
     taught = library.action(step.action)
     if not taught.executable:
         raise StepError(f"{step}: {taught.name} has no taught motion (it was imported from PDDL)")

@@ -161,9 +161,12 @@ async def try_action(action_id: Id, body: TryIn, store: StoreDep, sim: SimDep) -
     """Replay the action on the table as it is now (its taught landmarks by default)."""
     row = store.action(action_id)
     row.action.taught_program()  # an imported action has no motion to try
-    library, _ = views.library_of(store, row.domain_id)
+    library, rows = views.library_of(store, row.domain_id)
     outcome = await sim.replay(library, row.name, body.binding or None)
     store.log("try action", f"{row.name}: {'ok' if outcome.get('ok') else outcome}", row.domain_id)
+    if outcome.get("reason"):  # its steps and facts in the user's words, as a plan's
+        words = views.StepWords(library.domain(), views.arms_of(rows))
+        outcome = {**outcome, "reason": words.text(outcome["reason"])}
     return outcome
 
 
