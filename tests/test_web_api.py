@@ -365,6 +365,24 @@ def test_an_unsolvable_problem_is_an_answer_with_hints_and_is_recorded(client, d
     error(client.post(f"/api/plans/{stored['id']}/execute"), 422, "no steps")
 
 
+def test_a_no_plan_hint_says_its_plan_as_the_plan_steps_are_said(client, domain):
+    """CUBE1 to B with a move taught on a BASE: the hint to widen the type says the plan
+    it would give as the page says plan steps, and the parameter as the editor names it."""
+    teach(client, domain["id"])
+    ok(client.post("/api/scene/reset", json={"scene": "task4"}))
+    url, problem = problem_with_goals(client, domain, ["(on cube1 posb)"])
+    review = f"/api/domains/{domain['id']}/review?problem_id={problem['id']}"
+    before = ok(client.get(review))["hints"]  # not planned yet: the review explains it
+    plan = ok(client.post(f"{url}/plan"))["plan"]
+    assert plan["ok"] is False
+    for said in (" ".join(h["message"] for h in before),
+                 " ".join([plan["reason"], *(h["message"] for h in plan["hints"])])):
+        assert "its first parameter (obj) from BASE to " in said, said
+        assert ("Then the plan is: move CUBE1 from position C onto position B, with the "
+                "suction gripper.") in said, said
+        assert "?" not in said and "(move" not in said, said
+
+
 def test_the_review_gives_the_plan_menus_explanation(client, domain):
     """One explanation (planning.hints.explain): the review repeats the plan menu's."""
     teach(client, domain["id"])

@@ -61,6 +61,7 @@ _JARGON = (
     (re.compile(r"\brelative to torso\b"), f"relative to {TORSO_WORDS}"),
     (re.compile(r"\bno IK solution within joint limits\b"), "the arm cannot get there"),
     (re.compile(r"\bno IK solution\b"), "the arm cannot get there"),
+    (re.compile(r"\(\?([a-z][\w-]*)\)"), r"(\1)"),  # a parameter as the editor names it
 )
 
 
@@ -82,7 +83,8 @@ def plain(text: str) -> str:
     return out
 
 
-_STEP_RUN = re.compile(r"\([^()]+\)(?:\s+\([^()]+\))*")  # "(move a b c) (move d e f)"
+# "(move a b c) (move d e f)"; not a parameter's name in brackets ("(?obj)")
+_STEP_RUN = re.compile(r"\((?!\?)[^()]+\)(?:\s+\((?!\?)[^()]+\))*")
 
 
 @dataclasses.dataclass(frozen=True)

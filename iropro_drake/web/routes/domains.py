@@ -159,7 +159,9 @@ def review_domain(domain_id: Id, store: StoreDep, problem_id: Id | None = None):
         else:
             problem = docs.problem_of(domain, chosen)
             found = views.hints_of(explain(domain, problem, timeout_s=EXPLAIN_TIMEOUT_S))
-        hints = [views.hint_link(h, ids) for h in found]
+        words = views.StepWords(domain, views.arms_of(rows))  # as the problem page says it
+        hints = [views.hint_link({**h, "message": words.text(h["message"])}, ids)
+                 for h in found]
     return {
         "domain_id": domain_id,
         "problem_id": chosen["id"] if chosen else None,

@@ -144,10 +144,11 @@ async def plan(problem_id: Id, store: StoreDep, sim: SimDep):
         raise UserInputError("initial state: detect the table first")
     docs.check_goals(domain, world, row["goals"])
     result = await sim.plan(library, list(row["goals"]), world)
-    reason = views.plain(str(result.get("reason", "")))
+    words = views.StepWords(domain, views.arms_of(rows))  # steps said as the plan's are
+    reason = words.text(str(result.get("reason", "")))
     hints = [views.hint_link(h, {r.name: r.id for r in rows}) for h in why(domain, row, result)]
     # one sentence once: the reason is the headline, a hint that only repeats it goes
-    hints = [{**h, "message": views.plain(h["message"])} for h in hints]
+    hints = [{**h, "message": words.text(h["message"])} for h in hints]
     hints = [h for h in hints if h["message"] != reason]
     store.add_plan(
         problem_id,
