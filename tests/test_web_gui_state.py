@@ -54,6 +54,10 @@ def test_steps_and_facts_in_event_texts_are_said_in_words(client, domain):
     assert bare.text("step 1 of 2: (move base1 posb posm)") == (
         "step 1 of 2: move BASE1, position B, position M"
     )
+    # neither a plural nor a parameter in brackets is a step
+    assert bare.text("A plan of 1 step(s) exists; its first parameter (?obj)") == (
+        "A plan of 1 step(s) exists; its first parameter (obj)"
+    )
     teach(client, domain["id"])
     library, rows = views.library_of(client.app.state.store, domain["id"])
     words = views.StepWords(library.domain(), views.arms_of(rows))

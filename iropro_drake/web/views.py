@@ -83,8 +83,9 @@ def plain(text: str) -> str:
     return out
 
 
-# "(move a b c) (move d e f)"; not a parameter's name in brackets ("(?obj)")
-_STEP_RUN = re.compile(r"\((?!\?)[^()]+\)(?:\s+\((?!\?)[^()]+\))*")
+# "(move a b c) (move d e f)"; not a parameter's name in brackets ("(?obj)") nor a plural
+# ("step(s)")
+_STEP_RUN = re.compile(r"(?<!\w)\((?!\?)[^()]+\)(?:\s+\((?!\?)[^()]+\))*")
 
 
 @dataclasses.dataclass(frozen=True)
