@@ -377,7 +377,8 @@ def test_a_no_plan_hint_says_its_plan_as_the_plan_steps_are_said(client, domain)
     assert plan["ok"] is False
     for said in (" ".join(h["message"] for h in before),
                  " ".join([plan["reason"], *(h["message"] for h in plan["hints"])])):
-        assert "its first parameter (obj) from BASE to " in said, said
+        assert "Change move (one change): its first parameter (obj) from BASE to " in said, said
+        assert "(a CUBE)" in said, said
         assert ("Then the plan is: move CUBE1 from position C onto position B, with the "
                 "suction gripper.") in said, said
         assert "?" not in said and "(move" not in said, said

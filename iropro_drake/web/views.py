@@ -83,9 +83,10 @@ def plain(text: str) -> str:
     return out
 
 
-# "(move a b c) (move d e f)"; not a parameter's name in brackets ("(?obj)") nor a plural
-# ("step(s)")
-_STEP_RUN = re.compile(r"(?<!\w)\((?!\?)[^()]+\)(?:\s+\((?!\?)[^()]+\))*")
+# "(move a b c) (move d e f)": names in lower case; not a parameter in brackets ("(?obj)"),
+# a plural ("step(s)"), nor words in brackets ("(2 changes, all at once)", "(a BASE)")
+_PDDL = r"\([a-z][\w-]*(?:\s+[a-z?][\w-]*)*\)"
+_STEP_RUN = re.compile(rf"(?<!\w){_PDDL}(?:\s+{_PDDL})*")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -116,11 +117,21 @@ class StepWords:
         said as a sentence; a run of steps joined by "then"."""
         if not text:
             return text
-        runs = _STEP_RUN.sub(
-            lambda m: "; then ".join(self.step(s) for s in re.findall(r"\([^()]+\)", m.group())),
-            text,
-        )
-        return plain(runs)
+
+        def said(run: re.Match) -> str:
+            steps = re.findall(r"\([^()]+\)", run.group())
+            if not all(self._names_pddl(s) for s in steps):
+                return run.group()  # words in brackets ("(one change)"), not PDDL
+            return "; then ".join(self.step(s) for s in steps)
+
+        return plain(_STEP_RUN.sub(said, text))
+
+    def _names_pddl(self, group: str) -> bool:
+        """Does "(head ...)" start with an action or predicate (any, without a domain)?"""
+        head = group[1:].split(maxsplit=1)[0].rstrip(")")
+        if self.domain is None or head in _PREDICATES_SAID or is_reach(head):
+            return True
+        return head in {a.name for a in self.domain.actions} | set(self.domain.predicate_table)
 
 
 _PREDICATES_SAID = frozenset({"on", "clear", "stackable", "flat", "thin", "claw_can_hold",
