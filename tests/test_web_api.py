@@ -259,7 +259,8 @@ def test_demo_steps_can_be_reanchored_reordered_and_deleted_before_finishing(cli
 
 def test_a_grasp_on_nothing_is_said_and_marked_on_its_step(client, domain):
     """The suction switched on 10 cm above BASE1: the answer says why it holds nothing,
-    the step keeps the words (the page shows them); a grasp on the block says nothing."""
+    the step keeps the words (the page shows them), the taught action leaves it out; a
+    grasp on the block says nothing."""
     ok(client.post("/api/demo/start", json={"arm": "right"}))
     ok(client.post("/api/demo/move_above", json={"landmark": "base1", "height": 0.1}))
     missed = ok(client.post("/api/demo/gripper", json={"action": "on"}))["missed"]
@@ -267,9 +268,20 @@ def test_a_grasp_on_nothing_is_said_and_marked_on_its_step(client, domain):
     ok(client.post("/api/demo/gripper", json={"action": "off"}))
     ok(client.post("/api/demo/jog", json={"axis": "z", "step": -0.1}))
     assert ok(client.post("/api/demo/gripper", json={"action": "on"}))["missed"] is None
+    ok(client.post("/api/demo/save_pose"))  # the grasp pose, after the grip: as a user may
     steps = ok(client.get("/api/demo/steps"))
-    assert [s.get("mark") for s in steps] == [missed, None, None]
-    ok(client.post("/api/demo/cancel"))
+    assert [s.get("mark") for s in steps] == [missed, None, None, None]
+    for axis, step in TO_B:
+        ok(client.post("/api/demo/jog", json={"axis": axis, "step": step}))
+    ok(client.post("/api/demo/save_pose"))
+    ok(client.post("/api/demo/gripper", json={"action": "off"}))
+    action = ok(client.post("/api/demo/finish", json={"domain_id": domain["id"], "name": "m"}),
+                201)
+    # the grasp that missed is left out of the taught action (replayed it would miss again)
+    assert [s["kind"] for s in action["steps"]] == [
+        "gripper", "gripper", "keyframe", "keyframe", "gripper"]
+    assert [s["text"] for s in action["steps"] if s["kind"] == "gripper"] == [
+        "gripper off", "gripper on", "gripper off"]
 
 
 def test_an_unreachable_pose_is_refused_and_the_demo_goes_on(client, domain):

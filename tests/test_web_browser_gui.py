@@ -185,7 +185,8 @@ def test_a_grasp_on_nothing_is_said_on_the_page_and_on_its_step(server, http, wa
     said = page.inner_text("#message")
     assert said.startswith("The suction cup sealed on nothing: BASE1 is 10 cm below the cup.")
     assert "Suction off" in said
-    assert "sealed on nothing" in page.inner_text("#demo-steps li:nth-child(1)")
+    step = page.inner_text("#demo-steps li:nth-child(1)")
+    assert "sealed on nothing" in step and "(left out of the action)" in step
     assert not page.is_visible("#map-note")  # BASE1 stays where it stands on the map
     http.post("/api/demo/cancel").raise_for_status()
     assert watched.errors == []

@@ -195,9 +195,19 @@ class DemoRecorder:
                       if i < len(program.steps) and program.steps[i] == old[i]}
 
     def finish(self, after: WorldState) -> TaughtAction:
+        """The taught action; a grasp that held nothing is left out (replayed, it would
+        close on nothing again and stop the action there)."""
         if not self.program.keyframe_indices():
             raise UserInputError("demo: save at least one pose before finishing")
-        return taught_action(self._with_start_positions(self.program), self.before, after)
+        program = self.program
+        for index in sorted(self.missed_grasps(), reverse=True):
+            program = program.deleted(index)
+        return taught_action(self._with_start_positions(program), self.before, after)
+
+    def missed_grasps(self) -> list[int]:
+        """The gripper steps marked as a grasp that held nothing."""
+        return [i for i in self.marks if isinstance(self.program.steps[i], GripperStep)
+                and self.program.steps[i].action in GRASP_ACTIONS]
 
     # ---- helpers ------------------------------------------------------------------------
     def _anchor_landmark(self, X_WG: Pose, anchor: str | None) -> Landmark | None:

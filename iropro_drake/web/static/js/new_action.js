@@ -35,7 +35,8 @@ function stepRow(s, i, count, edit) {
     what = el("span", { class: "text" }, GRIP_WORDS[s.action] || s.action);
   }
   // what went wrong at this step (a grasp on nothing, a pose inside a block), in words
-  const mark = s.mark ? el("span", { class: "step-mark", role: "note" }, `⚠ ${sentence(s.mark)}`) : "";
+  const leftOut = s.kind === "gripper" ? " (left out of the action)" : "";
+  const mark = s.mark ? el("span", { class: "step-mark", role: "note" }, `⚠ ${sentence(s.mark)}${leftOut}`) : "";
   return el("li", {}, what, mark,
     el("button", { type: "button", class: "secondary", "aria-label": `Move step ${i + 1} up`, disabled: i === 0, onclick: edit({ op: "move", index: i, to: i - 1 }) }, "↑"),
     el("button", { type: "button", class: "secondary", "aria-label": `Move step ${i + 1} down`, disabled: i === count - 1, onclick: edit({ op: "move", index: i, to: i + 1 }) }, "↓"),
@@ -101,7 +102,7 @@ function gripButtons(gripper) {
     const done = await api("POST", "/api/demo/gripper", { action });
     if (!done.missed) followGrip(action);
     await drawSteps();
-    if (done.missed) say(`${sentence(done.missed)}. Press “${GRIP_WORDS[grips[1]]}”, move the gripper onto the block and try again (and delete the steps that missed).`);
+    if (done.missed) say(`${sentence(done.missed)}. Press “${GRIP_WORDS[grips[1]]}”, move the gripper onto the block and try again (the step that missed is left out of the action).`);
   }) }, GRIP_WORDS[action])));
 }
 
