@@ -188,7 +188,27 @@ def test_a_grasp_on_nothing_is_said_on_the_page_and_on_its_step(server, http, wa
     step = page.inner_text("#demo-steps li:nth-child(1)")
     assert "sealed on nothing" in step and "(left out of the action)" in step
     assert not page.is_visible("#map-note")  # BASE1 stays where it stands on the map
-    http.post("/api/demo/cancel").raise_for_status()
+    page.click("[data-grip='off']")
+    page.wait_for_selector("#demo-steps li:nth-child(2)")
+    page.select_option("#step-size", "0.1")
+    page.click("[data-jog='z'][data-sign='-1']")
+    page.wait_for_function("!document.querySelector('[data-jog]').disabled")
+    page.click("[data-grip='on']")
+    page.wait_for_selector("#demo-steps li:nth-child(3)")
+    page.click("#save-pose")
+    page.wait_for_selector("#demo-steps li:nth-child(4)")
+    page.select_option("#above", "posb")
+    page.click("#go-above")
+    page.wait_for_function("!document.querySelector('#go-above').disabled")
+    page.click("#save-pose")
+    page.wait_for_selector("#demo-steps li:nth-child(5)")
+    page.click("[data-grip='off']")
+    page.wait_for_selector("#demo-steps li:nth-child(6)")
+    page.click("#finish-demo button[type=submit]")
+    page.wait_for_selector("#program li")
+    # the step that missed is not in the action; step 1 says its list is the table before
+    assert len(page.query_selector_all("#program li")) == 5
+    assert page.inner_text("#detect-result").startswith("Before the demonstration Baxter saw")
     assert watched.errors == []
 
 

@@ -3,7 +3,7 @@
 
 import { $, $$, act, api, el, options, ROBOT, say, sentence } from "./util.js";
 import { drawMap, landmarkList, mapShown, moveOnMap, xyzOf } from "./map.js";
-import { onDetect, sceneControls } from "./scene.js";
+import { onDetect, sceneControls, seenLine } from "./scene.js";
 import { renderEditor } from "./editor.js";
 
 const GRIP_WORDS = { on: "Suction on", off: "Suction off", close: "Close the claw", open: "Open the claw" };
@@ -155,6 +155,8 @@ function endControls() {
     act(e.submitter, async () => {
       const action = await api("POST", "/api/demo/finish", { domain_id: Number(document.body.dataset.domainId), name: $("#action-name").value });
       close();
+      // step 1 lists the table as it was; what the camera saw after is on the map
+      seenLine(`Before the demonstration ${ROBOT} saw what is listed here; the map shows the table now.`);
       $("#no-model").hidden = true;
       nav(3);
       await renderEditor($("#editor"), action);
