@@ -88,6 +88,21 @@ class Walk:
         self.page.wait_for_selector(f"#demo-steps li:nth-child({count})")
 
 
+def first_domain(browser, url: str, title: str) -> Walk:
+    """A new page at Home, a domain named ``title`` made there: its Actions page."""
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    page.set_default_timeout(300_000)
+    page.on("dialog", lambda d: d.accept())
+    w = Walk(page, url)
+    page.goto(url)
+    ready(page)
+    w.ui.fill("#domain-title", title)
+    w.ui.click("#create-domain button[type=submit]")
+    page.wait_for_url(re.compile(r"/domains/\d+/actions$"))
+    ready(page)
+    return w
+
+
 def landmarks(page) -> dict:
     return {lm["name"]: lm for lm in page.evaluate("window.iropro.snapshot.world.landmarks")}
 
@@ -255,16 +270,8 @@ def main() -> None:
         try:
             with sync_playwright() as p, httpx.Client(base_url=server.url, timeout=60) as http:
                 browser = launch(p)
-                page = browser.new_page(viewport={"width": 1280, "height": 900})
-                page.set_default_timeout(300_000)
-                page.on("dialog", lambda d: d.accept())
-                w = Walk(page, server.url)
-                page.goto(server.url)
-                ready(page)
-                w.ui.fill("#domain-title", "Study")
-                w.ui.click("#create-domain button[type=submit]")
-                page.wait_for_url(re.compile(r"/domains/\d+/actions$"))
-                ready(page)
+                w = first_domain(browser, server.url, "Study")
+                page = w.page
                 last_id = 0
                 for number in args.tasks.split(","):
                     clicks, screens, t0 = w.ui.count, w.screens, time.perf_counter()

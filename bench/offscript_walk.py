@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-from novice_walk import Walk, landmarks  # noqa: E402
+from novice_walk import Walk, first_domain, landmarks  # noqa: E402
 from test_web_browser import Server, launch, ready  # noqa: E402
 
 OUT = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp(prefix="offscript-"))
@@ -145,16 +145,8 @@ def main():
         try:
             with sync_playwright() as p:
                 browser = launch(p)
-                page = browser.new_page(viewport={"width": 1280, "height": 900})
-                page.set_default_timeout(240_000)
-                page.on("dialog", lambda d: d.accept())
-                w = Walk(page, server.url)
-                page.goto(server.url)
-                ready(page)
-                w.ui.fill("#domain-title", "My own blocks")
-                w.ui.click("#create-domain button[type=submit]")
-                page.wait_for_url(re.compile(r"/domains/\d+/actions$"))
-                ready(page)
+                w = first_domain(browser, server.url, "My own blocks")
+                page = w.page
                 shot(page, "actions-empty")
                 teach_own(w)
                 solve_own(w)

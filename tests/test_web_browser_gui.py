@@ -127,15 +127,22 @@ def test_detect_again_after_an_execution_updates_the_initial_state(server, http,
     assert page.locator("#plan-steps li").count() == 0
 
 
-def test_the_map_follows_the_block_the_gripper_carries(server, http, watched):
-    """Item 2: during a demonstration the map shows the block where the arm takes it;
-    Detect says what it found; the relax button reads as a button (item 5)."""
-    domain = http.post("/api/domains", json={"title": "Carry"}).json()
+def demonstrating(server, http, watched, title: str):
+    """A new domain's New action page: Detect (the page says what it sees), then a
+    demonstration started with the first arm."""
+    domain = http.post("/api/domains", json={"title": title}).json()
     page = watched.open(f"{server.url}/domains/{domain['id']}/actions/new")
     page.click("#detect")
     page.wait_for_selector("#detect-result:has-text('Baxter sees BASE1')")
     page.click("#start-demo")
     page.wait_for_selector("#demo-controls:not([hidden])")
+    return page
+
+
+def test_the_map_follows_the_block_the_gripper_carries(server, http, watched):
+    """Item 2: during a demonstration the map shows the block where the arm takes it;
+    Detect says what it found; the relax button reads as a button (item 5)."""
+    page = demonstrating(server, http, watched, "Carry")
     assert page.inner_text("#relax") == "Hold the arm still"
     assert "relaxed" in page.inner_text("#relax-state")
     # while relaxed (dragged in the 3D view) the page reads and shows where the tool is
@@ -169,12 +176,7 @@ def test_the_map_follows_the_block_the_gripper_carries(server, http, watched):
 def test_a_grasp_on_nothing_is_said_on_the_page_and_on_its_step(server, http, watched):
     """Off-script walk: "Suction on" with the cup 10 cm above BASE1 holds nothing. The page
     says so in words with what to do, the step shows it, the map does not carry BASE1."""
-    domain = http.post("/api/domains", json={"title": "Missed"}).json()
-    page = watched.open(f"{server.url}/domains/{domain['id']}/actions/new")
-    page.click("#detect")
-    page.wait_for_selector("#detect-result:has-text('sees BASE1')")
-    page.click("#start-demo")
-    page.wait_for_selector("#demo-controls:not([hidden])")
+    page = demonstrating(server, http, watched, "Missed")
     page.click("#relax")  # hold the arm: the tool's position is read once, not polled
     page.wait_for_selector("#relax[aria-pressed='false']")
     page.select_option("#above", "base1")
