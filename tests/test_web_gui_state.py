@@ -61,6 +61,7 @@ def test_steps_and_facts_in_event_texts_are_said_in_words(client, domain):
     assert bare.text("Change it (2 changes, all at once): take BASE1 (a BASE)") == (
         "Change it (2 changes, all at once): take BASE1 (a BASE)"
     )
+    assert bare.text("add 'nothing is on ?to' (clear ?to)") == "add 'nothing is on ?to' (clear ?to)"
     teach(client, domain["id"])
     library, rows = views.library_of(client.app.state.store, domain["id"])
     words = views.StepWords(library.domain(), views.arms_of(rows))

@@ -83,9 +83,10 @@ def plain(text: str) -> str:
     return out
 
 
-# "(move a b c) (move d e f)": names in lower case; not a parameter in brackets ("(?obj)"),
-# a plural ("step(s)"), nor words in brackets ("(2 changes, all at once)", "(a BASE)")
-_PDDL = r"\([a-z][\w-]*(?:\s+[a-z?][\w-]*)*\)"
+# "(move a b c) (move d e f)": ground, names in lower case; not a condition with parameters
+# ("(clear ?to)", shown as written beside its words), a parameter ("(?obj)"), a plural
+# ("step(s)") nor words in brackets ("(2 changes, all at once)", "(a BASE)")
+_PDDL = r"\([a-z][\w-]*(?:\s+[a-z][\w-]*)*\)"
 _STEP_RUN = re.compile(rf"(?<!\w){_PDDL}(?:\s+{_PDDL})*")
 
 
