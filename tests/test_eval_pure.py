@@ -85,6 +85,16 @@ def test_the_typed_failure_kind_says_out_of_reach_whatever_the_words():
     assert kind is RunKind.OUT_OF_REACH
 
 
+def test_a_grasp_that_held_nothing_is_a_failure_not_out_of_reach():
+    from iropro_drake.workcell.states import FailureKind
+
+    reason = ("(claw_move roof1 posc cube1): the left arm cannot do it: the claw closed on "
+              "nothing: ROOF1 is 3 cm to the left of the fingers (gave up; out of reach?)")
+    kind = classify(planned=True, status="failed", reason=reason, goal_seen=False,
+                    failure=str(FailureKind.GRASP_MISSED))
+    assert kind is RunKind.FAILED
+
+
 def test_wilson_interval_matches_the_textbook_and_stays_in_0_1():
     low, high = wilson_interval(8, 10)
     assert low == pytest.approx(0.4902, abs=1e-3) and high == pytest.approx(0.9433, abs=1e-3)

@@ -16,7 +16,13 @@ from iropro_drake.station.load import carried
 from iropro_drake.station.scenario import load_scenario
 from iropro_drake.teaching.grasp import missed_text
 from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program, Role
-from iropro_drake.teaching.source import KeyframeCommand, KeyframeTrajectorySource
+from iropro_drake.teaching.replay import GRIPPER_DWELL_S, INITIAL_GRIPPER
+from iropro_drake.teaching.source import (
+    ArmFailure,
+    ArmState,
+    KeyframeCommand,
+    KeyframeTrajectorySource,
+)
 from iropro_drake.world import Landmark, Pose
 
 ROOF = Landmark(name="roof1", type="roof", pose=Pose(xyz=(0.656, 0.25, TABLE_Z + 0.02)),
@@ -61,7 +67,10 @@ def _claw_source(program: Program, *, holding: float, binding=None,
     return source, context
 
 
-def test_the_source_stops_a_program_whose_grasp_holds_nothing():
+def test_the_source_stops_a_program_whose_grasp_holds_nothing_lets_go_and_backs_out():
+    """The fingers closed where the block no longer is: the claw opens and the arm goes
+    back the way it came in (not on to the next keyframe, not sideways through what stands
+    around), and only then says it failed, and why."""
     seed = (-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8)
     down = (np.pi, 0.0, 0.0)
     program = Program(arm="left", steps=(
@@ -74,11 +83,17 @@ def test_the_source_stops_a_program_whose_grasp_holds_nothing():
     simulator.Initialize()
     plan = source.last_plan
     grasp_end = next(s.end_time for s in plan.trajectory.segments if s.gripper is not None)
+    way_in = next(s for s in plan.trajectory.segments if s.path is not None)
     simulator.AdvanceTo(grasp_end + 0.02)
+    assert source.GetOutputPort("status").Eval(context).state is ArmState.RUNNING
+    assert source.GetOutputPort("gripper.command").Eval(context)[0] == INITIAL_GRIPPER["claw"]
+    simulator.AdvanceTo(grasp_end + 0.02 + GRIPPER_DWELL_S["claw"] + way_in.duration)
     status = source.GetOutputPort("status").Eval(context)
     assert str(status).startswith("failed: the claw closed on nothing: ROOF1 is ")
+    assert status.failure_kind is ArmFailure.GRASP_MISSED
     held = source.GetOutputPort("arm.desired_state").Eval(context).copy()
-    simulator.AdvanceTo(plan.trajectory.end_time + 0.1)
+    assert np.allclose(held[:7], way_in.path.start, atol=1e-6) and np.allclose(held[7:], 0)
+    simulator.AdvanceTo(plan.trajectory.end_time + 2.0)
     assert np.allclose(source.GetOutputPort("arm.desired_state").Eval(context), held)
 
 
@@ -95,7 +110,7 @@ def test_the_lifted_mass_counts_what_touches_only_the_gripper_and_what_it_carrie
 
 def _claw_source_after_a_grasp(lifted_kg: float):
     """A claw program gripping ROOF1 (its pads say it holds) then lifting it, the station's
-    lifted mass fixed at ``lifted_kg``: the source's status at the end."""
+    lifted mass fixed at ``lifted_kg``: the source's status and gripper command at the end."""
     seed = (-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8)
     grasp = Pose.from_xyz_rpy((0.0, 0.0, 0.01), (np.pi, 0.0, 0.0))  # relative to the roof
     role = Role(name="r", type="roof", taught_on="roof1", taught_pose=ROOF.pose,
@@ -108,14 +123,18 @@ def _claw_source_after_a_grasp(lifted_kg: float):
     simulator = Simulator(source, context)
     simulator.Initialize()
     assert source.last_plan.ok, source.last_plan.reason
-    simulator.AdvanceTo(source.last_plan.trajectory.end_time + 0.05)
-    return str(source.GetOutputPort("status").Eval(context))
+    simulator.AdvanceTo(source.last_plan.trajectory.end_time + GRIPPER_DWELL_S["claw"] + 0.05)
+    return (source.GetOutputPort("status").Eval(context),
+            source.GetOutputPort("gripper.command").Eval(context)[0])
 
 
 def test_a_grasp_whose_lift_carries_nothing_stops_there_in_words():
-    assert _claw_source_after_a_grasp(0.0) == \
-        "failed: the claw lifted nothing: ROOF1 did not come up with it"
-    assert _claw_source_after_a_grasp(0.1) == "done"
+    status, gripper = _claw_source_after_a_grasp(0.0)
+    assert str(status) == "failed: the claw lifted nothing: ROOF1 did not come up with it"
+    assert status.failure_kind is ArmFailure.GRASP_MISSED
+    assert gripper == INITIAL_GRIPPER["claw"]  # it holds nothing: let go
+    status, gripper = _claw_source_after_a_grasp(0.1)
+    assert str(status) == "done" and status.failure_kind is None
 
 
 def test_a_grasp_that_holds_goes_on():

@@ -134,3 +134,26 @@ def test_a_block_nudged_against_another_is_still_seen_apart(workcell, study, tmp
     assert roof_after.xyz[2] > cube.xyz[2] + 0.04
     other = workcell.true_pose("roof2").xyz
     assert np.linalg.norm(np.subtract(other[:2], (0.656, 0.16))) < 0.01  # left alone
+
+
+def test_a_block_nudged_as_the_claw_comes_down_is_missed_then_picked_where_it_now_is(house):
+    """The roof is pushed 5 cm aside after the camera saw it and the arm set off for it:
+    the claw closes on nothing, says so, lets go, backs out; the camera looks again and
+    the step is planned again from where the roof is now (before, the execution failed
+    here, and the eval counted it "out of reach")."""
+    workcell, library, plan = house
+    started = on_event(workcell, "step_started", 1, lambda: None)
+    workcell.start_execution(library, plan, GOALS)
+    while not started:
+        workcell.advance(0.1)
+    workcell.advance(0.5)  # on its way to the roof, far above it
+    roof = workcell.true_pose("roof1")
+    workcell.place("roof1", moved(roof, dy=-0.05))
+    state = workcell.run_until_idle()
+    kinds = [e.kind for e in state.events]
+    missed = [e.text for e in state.events if e.kind == "grasp_missed"]
+    assert missed and "the claw closed on nothing" in missed[0], kinds
+    assert "replanned" in kinds and state.mode == "done", state.reason
+    cube, roof_after = workcell.true_pose("cube1"), workcell.true_pose("roof1")
+    assert np.linalg.norm(np.subtract(roof_after.xyz[:2], cube.xyz[:2])) < 0.015
+    assert roof_after.xyz[2] > cube.xyz[2] + 0.04

@@ -17,6 +17,7 @@ from iropro_drake.planning.plans import PlanStep
 from iropro_drake.station.drivers import ArmMode
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.source import (
+    ArmFailure,
     ArmState,
     ArmStatus,
     HaltCommand,
@@ -29,6 +30,7 @@ from iropro_drake.workcell.states import EventKind, FailureKind, Mode
 from iropro_drake.workcell.supervisor import (
     ExecuteRequest,
     ModeRequest,
+    MotionRequest,
     PerceiveRequest,
     StopRequest,
     TaskSupervisor,
@@ -208,6 +210,39 @@ def test_unreachable_step_arm_failure_is_reported(rig):
     state = rig.run(0.06)
     assert state.mode is Mode.FAILED and state.failure is FailureKind.UNREACHABLE
     assert "the right arm cannot do it: keyframe 4 relative to posm" in state.reason
+
+
+def test_a_grasp_on_nothing_is_said_then_the_arm_parks_and_the_step_is_replanned(rig):
+    """The block was not where the camera saw it (nudged as the arm came down): the arm has
+    let go and backed out; it parks, the camera looks, and the plan is made again from
+    where the block is now, instead of the execution failing as "cannot reach"."""
+    second = PlanStep("move", ("base1", "posb", "posm"))
+    rig.plans = [(second,)]
+    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
+    rig.run(0.11)
+    said = "the suction cup sealed on nothing: BASE1 is 3 cm to the left of the cup"
+    rig.set_status(ArmStatus(ArmState.FAILED, failure=said,
+                             failure_kind=ArmFailure.GRASP_MISSED))
+    rig.run(0.06)
+    assert isinstance(rig.command(), JointMoveCommand) and rig.state.parking
+    missed = next(e for e in rig.state.events if e.kind == "grasp_missed")
+    assert missed.step == 0 and said in missed.text
+    rig.set_status(ArmStatus(ArmState.DONE))
+    rig.set_world(ELSEWHERE)
+    state = rig.run(0.6)
+    assert "replanned" in rig.kinds() and state.steps == (second,), rig.kinds()
+    assert state.mode is not Mode.FAILED and state.failure is None
+    assert rig.kinds()[:6] == [EventKind.STARTED, EventKind.STEP_STARTED, EventKind.GRASP_MISSED,
+                               EventKind.RELOOK, EventKind.MISMATCH, EventKind.REPLANNED]
+
+
+def test_a_replayed_grasp_on_nothing_fails_as_a_missed_grasp_not_out_of_reach(rig):
+    rig.request(lambda s: MotionRequest(s, rig.library.action("move").program))
+    rig.run(0.06)
+    rig.set_status(ArmStatus(ArmState.FAILED, failure="the suction cup sealed on nothing",
+                             failure_kind=ArmFailure.GRASP_MISSED))
+    state = rig.run(0.06)
+    assert state.mode is Mode.FAILED and state.failure is FailureKind.GRASP_MISSED
 
 
 def test_stop_halts_both_arms(rig):

@@ -26,14 +26,17 @@ def classify(*, planned: bool, status: str | None, reason: str | None,
              goal_seen: bool, failure: str | None = None) -> RunKind:
     """The kind of a run from the plan's verdict, the execution's status (``done failed
     stopped``) and typed failure kind, and the reason's words (a refusal says whether an
-    arm's reach was what lacked only in words); the one place that reads them."""
-    words = reason or ""
-    out_of_reach = failure == FailureKind.UNREACHABLE or any(w in words for w in REACH_WORDS)
+    arm's reach was what lacked only in words); the one place that reads them. An
+    execution's typed failure is believed over its words: a grasp that held nothing
+    (``grasp_missed``) is a failure, whatever its sentence says of reaching."""
+    said_reach = any(w in (reason or "") for w in REACH_WORDS)
     if not planned:
-        return RunKind.OUT_OF_REACH if out_of_reach else RunKind.UNSOLVABLE
+        reach = failure == FailureKind.UNREACHABLE or said_reach
+        return RunKind.OUT_OF_REACH if reach else RunKind.UNSOLVABLE
     if status == "done" and goal_seen:
         return RunKind.GOAL_SEEN
-    return RunKind.OUT_OF_REACH if out_of_reach else RunKind.FAILED
+    reach = failure == FailureKind.UNREACHABLE if failure is not None else said_reach
+    return RunKind.OUT_OF_REACH if reach else RunKind.FAILED
 
 
 def append_record(out: Path, record: dict) -> None:

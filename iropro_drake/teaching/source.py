@@ -22,8 +22,13 @@ from iropro_drake.teaching.grasp import (
     missed_text,
 )
 from iropro_drake.teaching.program import GripperStep, Program
-from iropro_drake.teaching.replay import INITIAL_GRIPPER, plan_joint_move, plan_replay
-from iropro_drake.teaching.trajectory import Limits, Trajectory
+from iropro_drake.teaching.replay import (
+    GRIPPER_DWELL_S,
+    INITIAL_GRIPPER,
+    plan_joint_move,
+    plan_replay,
+)
+from iropro_drake.teaching.trajectory import JointPath, Limits, Segment, Trajectory
 from iropro_drake.world import Landmark
 
 
@@ -84,15 +89,24 @@ class ArmState(StrEnum):
     FAILED = "failed"
 
 
+class ArmFailure(StrEnum):
+    """Why a command failed: it could not be planned, so the arm moved nothing; or a grasp
+    held nothing (the block was not where it was seen), so the arm let go and backed out."""
+
+    NO_MOTION = "no_motion"
+    GRASP_MISSED = "grasp_missed"
+
+
 @dataclass(frozen=True)
 class ArmStatus:
     """The ``status`` output: the state, the step running (from 1) of ``count``, and why
-    the last command failed (``failure``, only when FAILED; it moved nothing)."""
+    the last command failed (``failure`` in words and ``failure_kind``, only when FAILED)."""
 
     state: ArmState = ArmState.IDLE
     step: int = 0
     count: int = 0
     failure: str | None = None
+    failure_kind: ArmFailure | None = None
 
     def __str__(self) -> str:
         if self.state is ArmState.RUNNING:
@@ -125,6 +139,7 @@ class _Run:
     command: Command | None = None
     trajectory: Trajectory | None = None
     failure: str | None = None
+    failure_kind: ArmFailure = ArmFailure.NO_MOTION
     step_count: int = 0
     grasp_checks: tuple[GraspCheck, ...] = ()  # the program's grasp checks, in time order
 
@@ -144,18 +159,19 @@ class KeyframeTrajectorySource(LeafSystem):
         going back to HOLD holds the arm where it was left (no jump).
       - ``gripper.holding``: 1, the station's ``claw.holding`` / ``suction.holding``;
         unconnected = not checked. At the end of each grasp (claw close, cup on) it must
-        read 1: otherwise the program stops there, holding, ``failed: the claw closed on
-        nothing: ...`` (which block was where, from the binding's landmarks).
+        read 1: otherwise the program stops there, ``failed: the claw closed on nothing:
+        ...`` (which block was where, from the binding's landmarks); the gripper lets go
+        and the arm backs out the way it came in before the status says so.
       - ``gripper.lifted_mass``: 1, kg hanging from the gripper (the station's
         ``<gripper>.lifted_mass``); unconnected = not checked. At the end of the keyframe
         after each grasp (the lift) it must be at least LIFTED_MIN_KG: otherwise the
-        program stops there, ``failed: the claw lifted nothing: ROOF1 ...``.
+        program stops there, the gripper lets go, ``failed: the claw lifted nothing: ...``.
     Output ports:
       - ``arm.desired_state``: 14. Before the first update, the measured state with zero
         velocity; when idle, done or failed, the configuration latched (held still).
       - ``gripper.command``: 1 (claw opening in m, or suction > 0.5 on).
       - ``status``: abstract ``ArmStatus``: idle, running (step k of n), done, halted,
-        or failed with the reason.
+        or failed with the reason and its ``ArmFailure`` kind (once the arm is still).
 
     A new command is noticed at the next periodic update (every ``period`` s) and at
     initialization; everything is solved before motion starts at that instant, from the
@@ -271,8 +287,8 @@ class KeyframeTrajectorySource(LeafSystem):
                 return run
             held = held_roles(run.command.program).get(check.step_index)
             block = run.command.binding.get(held) if held else None
-            return self._stop(run, now, lifted_nothing_text(
-                self._gripper, block.name if block else None))
+            return self._let_go(run, now, lifted_nothing_text(
+                self._gripper, block.name if block else None), back_out=False)
         if not self._holding.HasValue(context) or self._holding.Eval(context)[0] > 0.5:
             return run
         q_now, _ = run.trajectory.state(now)
@@ -280,14 +296,26 @@ class KeyframeTrajectorySource(LeafSystem):
         landmarks = list(run.command.binding.values())
         knowledge = load_types()
         flat = frozenset(lm.type for lm in landmarks if knowledge.is_flat(lm.type))
-        return self._stop(run, now, missed_text(self._gripper, tool, landmarks, flat))
+        return self._let_go(run, now, missed_text(self._gripper, tool, landmarks, flat),
+                            back_out=True)
 
-    @staticmethod
-    def _stop(run: _Run, now: float, failure: str) -> _Run:
-        """Hold where the arm is now, the program failed for ``failure``."""
+    def _let_go(self, run: _Run, now: float, failure: str, *, back_out: bool) -> _Run:
+        """The program failed for ``failure`` at a grasp that holds nothing: open the
+        gripper (it holds nothing to drop) and, with ``back_out``, go back along the path
+        that brought the tool down to the grasp, so the arm leaves the blocks around it as
+        it came; then hold there."""
         q_now, _ = run.trajectory.state(now)
-        return replace(run, q_hold=q_now, gripper_hold=run.trajectory.gripper(now),
-                       trajectory=None, grasp_checks=(), failure=failure)
+        step = run.trajectory.active_step(now) or 0
+        released = Trajectory(now, q_now, run.trajectory.gripper(now))
+        released.append_gripper(INITIAL_GRIPPER[self._gripper], GRIPPER_DWELL_S[self._gripper],
+                                step)
+        way_in = _last_path_before(run.trajectory, now) if back_out else None
+        if way_in is not None:
+            released.append_path(JointPath(way_in.path.waypoints[::-1]), way_in.duration, step)
+        return replace(run, q_hold=released.state(released.end_time)[0],
+                       gripper_hold=INITIAL_GRIPPER[self._gripper], trajectory=released,
+                       grasp_checks=(), failure=failure,
+                       failure_kind=ArmFailure.GRASP_MISSED)
 
     # ---- outputs -----------------------------------------------------------------------
     def _run(self, context) -> _Run:
@@ -342,9 +370,19 @@ def _rise(kinematics, plan, low: int, high: int) -> float:
     return kinematics.fk(plan.keyframe_q[high]).xyz[2] - kinematics.fk(plan.keyframe_q[low]).xyz[2]
 
 
+def _last_path_before(trajectory: Trajectory, t: float) -> Segment | None:
+    """The last motion ``trajectory`` finished by time ``t`` (None: it has not moved)."""
+    done = [s for s in trajectory.segments if s.path is not None and s.end_time <= t + 1e-9]
+    return done[-1] if done else None
+
+
 def arm_status(run: _Run, now: float) -> ArmStatus:
+    letting_go = run.trajectory is not None and run.trajectory.active_step(now) is not None
+    if run.failure is not None and letting_go:
+        step = run.trajectory.active_step(now)
+        return ArmStatus(ArmState.RUNNING, step + 1, run.step_count)
     if run.failure is not None:
-        return ArmStatus(ArmState.FAILED, failure=run.failure)
+        return ArmStatus(ArmState.FAILED, failure=run.failure, failure_kind=run.failure_kind)
     if isinstance(run.command, HaltCommand):
         return ArmStatus(ArmState.HALTED)
     if run.trajectory is None:

@@ -23,6 +23,7 @@ STEP_EVENTS = {
     EventKind.STEP_DONE: StepStatus.DONE,
     EventKind.VERIFIED: StepStatus.VERIFIED,
     EventKind.MISMATCH: StepStatus.NOT_AS_EXPECTED,
+    EventKind.GRASP_MISSED: StepStatus.NOT_AS_EXPECTED,
 }
 
 

@@ -76,6 +76,7 @@ class FailureKind(StrEnum):
 
     UNSOLVABLE = "unsolvable"  # no plan from what the camera sees, before anything moved
     UNREACHABLE = "unreachable"  # the arm cannot reach a pose or landmark (no motion found)
+    GRASP_MISSED = "grasp_missed"  # a grasp held nothing (the block was not where seen)
     CANNOT_RUN = "cannot_run"  # a step's conditions do not hold (types, preconditions)
     NOT_AS_EXPECTED = "not_as_expected"  # the camera saw another outcome; replanning gave up
     NO_REPLAN = "no_replan"  # replanning during an execution found no plan
@@ -87,6 +88,7 @@ EXECUTION_FAILED_EXIT = 6
 EXIT_CODES: dict[FailureKind, int] = {
     FailureKind.UNSOLVABLE: 3,
     FailureKind.UNREACHABLE: 7,
+    FailureKind.GRASP_MISSED: EXECUTION_FAILED_EXIT,
     FailureKind.CANNOT_RUN: EXECUTION_FAILED_EXIT,
     FailureKind.NOT_AS_EXPECTED: EXECUTION_FAILED_EXIT,
     FailureKind.NO_REPLAN: EXECUTION_FAILED_EXIT,

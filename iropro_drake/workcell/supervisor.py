@@ -25,6 +25,7 @@ from iropro_drake.station.drivers import ArmMode
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.program import Program
 from iropro_drake.teaching.source import (
+    ArmFailure,
     ArmState,
     ArmStatus,
     HaltCommand,
@@ -272,11 +273,16 @@ class TaskSupervisor(LeafSystem):
         return st
 
     def _after_status(self, st, now, status: ArmStatus) -> SupervisorState:
+        missed = status.failure_kind is ArmFailure.GRASP_MISSED
+        if status.state is ArmState.FAILED and missed and st.bound is not None \
+                and not st.parking:
+            return self._grasp_missed(st, now, status.failure)
         if status.state is ArmState.FAILED:
             reason = status.failure
             if st.bound is not None:
                 reason = f"{st.bound.step}: the {st.bound.taught.arm} arm cannot do it: {reason}"
-            return self._fail(st, now, reason, FailureKind.UNREACHABLE)
+            return self._fail(st, now, reason,
+                              FailureKind.GRASP_MISSED if missed else FailureKind.UNREACHABLE)
         if status.state is not ArmState.DONE:
             return st
         if st.bound is not None and not st.parking:
@@ -287,6 +293,16 @@ class TaskSupervisor(LeafSystem):
             return dataclasses.replace(st, parking=True)
         return dataclasses.replace(st, mode=Mode.SETTLING, settle_until=now + SETTLE_S,
                                    parking=False)
+
+    def _grasp_missed(self, st: SupervisorState, now: float, why: str) -> SupervisorState:
+        """A step's grasp held nothing (the block is not where the camera saw it before the
+        step): the arm has let go and backed out; it waits out of view, and the look that
+        verifies the step finds where the block is now, and plans again from there."""
+        step = st.step_index
+        st = _emit(st, EventKind.GRASP_MISSED, now, f"step {step + 1} {st.bound.step}: {why}; "
+                   "the robot looks again", step=step)
+        st = self._send_park(st, st.bound.taught.arm, now)
+        return dataclasses.replace(st, parking=True)
 
     def _next_step(self, st: SupervisorState, now: float, world: WorldState) -> SupervisorState:
         job: ExecuteRequest = st.job

@@ -134,6 +134,7 @@ function onEvent(event) {
     case "step_done": mark(event.step, "done", "status-done"); break;
     case "step_verified": mark(event.step, event.data.ok === false ? "✗ not as expected" : "✓ verified", event.data.ok === false ? "status-not" : "status-verified"); break;
     case "step_failed": mark(event.step, `✗ ${event.text}`, "status-failed"); break;
+    case "grasp_missed": mark(event.step, "✗ held nothing", "status-not"); // and say why:
     case "collateral": $("#execution").append(el("p", { class: "small replan" }, sentence(event.text))); break;
     case "replanned":
       $("#execution").append(el("p", { class: "small replan" }, sentence(event.text)));
