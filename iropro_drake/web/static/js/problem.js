@@ -143,6 +143,7 @@ function onEvent(event) {
     case "step_verified": mark(event.step, event.data.ok === false ? "✗ not as expected" : "✓ verified", event.data.ok === false ? "status-not" : "status-verified"); break;
     // the reason is said once, on the line that ends the execution (the same event's)
     case "step_failed": mark(event.step, "✗ failed", "status-failed"); break;
+    case "grasp_missed": mark(event.step, "✗ held nothing", "status-not"); // and say why:
     case "collateral": logLine(event.text); break;
     case "replanned":
       logLine(event.text);
