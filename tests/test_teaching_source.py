@@ -12,6 +12,7 @@ from iropro_drake.station.scenario import load_scenario
 from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.replay import STRAIGHT_TOLERANCE_M
 from iropro_drake.teaching.source import (
+    ArmFailure,
     ArmState,
     ArmStatus,
     HaltCommand,
@@ -129,7 +130,8 @@ def test_unbound_role_fails_with_its_name(scenario, kinematics):
     source, context = make_source(kinematics, KeyframeCommand(program=program), q0)
     Simulator(source, context).AdvanceTo(0.02)
     status = source.GetOutputPort("status").Eval(context)
-    assert status == ArmStatus(ArmState.FAILED, failure="no landmark bound to role(s) pos1")
+    assert status == ArmStatus(ArmState.FAILED, failure="no landmark bound to role(s) pos1",
+                               failure_kind=ArmFailure.NO_MOTION)
 
 
 def test_relaxed_arm_is_followed_and_held_where_it_was_left(scenario, kinematics):
