@@ -24,6 +24,7 @@ from iropro_drake.teaching.anchoring import (
     keyframe_target,
     missing_roles,
 )
+from iropro_drake.teaching.placing import placed_targets
 from iropro_drake.teaching.program import GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.trajectory import JointPath, Limits, Trajectory, segment_duration
 from iropro_drake.teaching.transfer import SAMPLES as TRANSFER_SAMPLES
@@ -195,6 +196,7 @@ def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_
         return ReplayPlan(None, f"no landmark bound to role(s) {', '.join(missing)}")
     q_start = np.asarray(q_start, dtype=float)
     plan = ReplayPlan(Trajectory(start_time, q_start, gripper_start))
+    targets = placed_targets(program, binding)  # a held block is set on its target's centre
     q_prev, first = q_start, True
     for index, step in enumerate(program.steps):
         if isinstance(step, GripperStep):
@@ -207,7 +209,7 @@ def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_
             f"keyframe {program.keyframe_number(index)} relative to "
             f"{anchor_label(program, index, binding)}"
         )
-        target = keyframe_target(program, index, binding)
+        target = targets[index]
         near = _near_keyframe(program, index, binding, obstacles)
         q_goal, seconds, turn, hit = _solve_keyframe(
             kinematics, target, [np.array(step.seed), q_prev], turns,
