@@ -107,10 +107,11 @@ class StepWatch:
     def __call__(self, event):
         if event.kind == "step_started":
             self.close()
-            carried = event.data.get("step", "()").strip("()").split()[1:2]
-            self._open = (set(carried), self._poses(), event.step, False)
+            step = event.data.get("step", "()")
+            carried = step.strip("()").split()[1:2]
+            self._open = (set(carried), self._poses(), step, None)
         elif event.kind == "collateral" and self._open is not None:
-            self._open = (*self._open[:3], True)
+            self._open = (*self._open[:3], event.text)
 
     def _poses(self):
         return {n: self.workcell.true_pose(n).xyz for n in self.workcell.block_names()}
@@ -118,11 +119,14 @@ class StepWatch:
     def close(self):
         if self._open is None:
             return
-        carried, before, _, reported = self._open
+        carried, before, step, said = self._open
         after = self._poses()
-        moved = sorted(n for n in before if n not in carried
-                       and np.linalg.norm(np.subtract(after[n], before[n])) > MOVED_M)
-        self.steps.append({"disturbed": moved, "reported": reported})
+        moved = {n: round(100 * float(np.linalg.norm(np.subtract(after[n], before[n]))), 1)
+                 for n in sorted(before) if n not in carried}
+        disturbed = [n for n, cm in moved.items() if cm > 100 * MOVED_M]
+        self.steps.append({"step": step, "disturbed": disturbed,
+                           "moved_cm": {n: moved[n] for n in disturbed},
+                           "reported": said is not None, "said": said})
         self._open = None
 
 
