@@ -11,7 +11,7 @@ from iropro_drake.station.collision import RobotCollisions
 from iropro_drake.station.kinematics import arm_kinematics_for, tool_down_pose
 from iropro_drake.station.scenario import load_scenario
 from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program, Role
-from iropro_drake.teaching.replay import plan_replay
+from iropro_drake.teaching.replay import PLACE_HOVER_M, SETTLE_OVER_PLACE_S, plan_replay
 from iropro_drake.teaching.transfer import (
     OBSTACLE_MARGIN_M,
     TRANSFER_CLEARANCE_M,
@@ -158,3 +158,37 @@ def test_a_claw_pick_low_around_a_block_and_its_lift_are_free(scenario, collisio
     plan = plan_replay(program, {"obj": CUBE}, q0, left, obstacles=[CUBE])
     assert plan.ok, plan.reason
     assert every_configuration_free(left, plan)
+
+
+def test_a_held_block_is_set_down_slowly_after_the_arm_settled_over_its_place(
+        scenario, collisions):
+    """Into the place (a release follows), the arm stops PLACE_HOVER_M over it for
+    SETTLE_OVER_PLACE_S, then lowers the block: it trails its path after a quick descent,
+    and a block that touches down early is dragged (it stays where it touched). The
+    grasp's approach has no such stop."""
+    left = arm_kinematics_for(scenario, "left", collisions=collisions)
+    seed = (-0.2, -0.4, -0.9, 1.6, 1.1, 0.9, 0.8)
+    role = Role(name="obj", type="cube", taught_on="cube1", taught_pose=CUBE.pose,
+                taught_dims=CUBE.dims)
+
+    def on_cube(dz):
+        return KeyframeStep(anchor="obj", pose=tool_down_pose((0.0, 0.0, dz - 0.025), 0.0),
+                            seed=seed)
+
+    place_z = TABLE_Z + 0.016 + 0.003
+    program = Program(arm="left", roles=(role,), steps=(
+        on_cube(0.10), on_cube(0.016), GripperStep(action="close"), on_cube(0.10),
+        torso_key(0.656, 0.0, place_z + 0.08), torso_key(0.656, 0.0, place_z),
+        GripperStep(action="open"), torso_key(0.656, 0.0, place_z + 0.08)))
+    q0 = left.solve(tool_down_pose((0.656, 0.25, TABLE_Z + 0.2), 0.0), np.array(seed)).q
+    plan = plan_replay(program, {"obj": CUBE}, q0, left)
+    assert plan.ok, plan.reason
+    trajectory = plan.trajectory
+    times = np.arange(trajectory.start_time, trajectory.end_time, 0.005)
+    still_z = [left.fk(trajectory.state(t)[0]).xyz[2] for t in times
+               if np.allclose(trajectory.state(t)[1], 0.0, atol=1e-9)]
+    over_place = sum(abs(z - (place_z + PLACE_HOVER_M)) < 1e-3 for z in still_z) * 0.005
+    assert over_place >= SETTLE_OVER_PLACE_S - 0.01
+    grasp_z = TABLE_Z + 0.016
+    assert not any(abs(z - (grasp_z + PLACE_HOVER_M)) < 1e-3 for z in still_z)
+    assert left.fk(plan.keyframe_q[5]).xyz[2] == pytest.approx(place_z, abs=1e-3)

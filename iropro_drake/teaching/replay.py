@@ -3,8 +3,9 @@
 Everything is solved before any motion: IK for every keyframe (seeded with the demo's
 joints and with the previous keyframe's; the solution quicker to reach wins), straight
 Cartesian lines for the last approach to and the first retreat from each gripper step,
-then timing within the limits. The first failure names the keyframe and the landmark it
-is relative to.
+then timing within the limits. While a block is held, the keyframes on its target are
+shifted so that it lands on the target's centre (``placing``). The first failure names
+the keyframe and the landmark it is relative to.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from iropro_drake.teaching.program import GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.trajectory import JointPath, Limits, Trajectory, segment_duration
 from iropro_drake.teaching.transfer import SAMPLES as TRANSFER_SAMPLES
 from iropro_drake.teaching.transfer import Sweep, first_hit, safe_height
+from iropro_drake.vocabulary import GRIPPING_VERBS
 from iropro_drake.world import Landmark, Pose
 
 CLAW_OPEN_M = CLAW_FULL_OPENING
@@ -36,6 +38,8 @@ CLAW_CLOSED_M = 0.0
 GRIPPER_COMMANDS = {"open": CLAW_OPEN_M, "close": CLAW_CLOSED_M, "on": 1.0, "off": 0.0}
 GRIPPER_DWELL_S = {"claw": 0.5, "suction": 0.25}
 SETTLE_BEFORE_GRIPPER_S = 0.25  # the arm trails its path (PD): let it arrive before gripping
+PLACE_HOVER_M = 0.01  # a held block is lowered its last cm onto its target ...
+SETTLE_OVER_PLACE_S = 0.2  # ... after the arm has settled this long over it
 INITIAL_GRIPPER = {"claw": CLAW_OPEN_M, "suction": 0.0}
 STRAIGHT_TOLERANCE_M = 0.005  # how far the tool may stray from a straight approach line
 # (the grippers have 18 mm to spare each side of a block; the end poses are exact)
@@ -223,17 +227,20 @@ def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_
             why = f"there {hit}" if hit else "no IK solution within joint limits"
             return ReplayPlan(None, f"{label}: {why}", plan.ik_seconds)
         if _straight_into(program, index, first):
-            path = straight_path(kinematics, q_prev, q_goal)
-            if path is None:
+            legs = _straight_legs(kinematics, q_prev, q_goal, _placing(program, index))
+            if legs is None:
                 return ReplayPlan(None, f"{label}: no straight-line path within joint limits",
                                   plan.ik_seconds)
-            hit = _collides(kinematics, [path], near)
+            hit = _collides(kinematics, legs, near)
             if hit is not None:
                 return ReplayPlan(None, f"{label}: on the straight way into it {hit}",
                                   plan.ik_seconds)
-            length = float(np.linalg.norm(
-                np.subtract(kinematics.fk(q_prev).xyz, target.xyz)))
-            duration = segment_duration(path, limits, cartesian_length=length)
+            for path in legs[:-1]:  # over the place: the arm settles before setting it down
+                plan.trajectory.append_path(path, _straight_duration(kinematics, path, limits),
+                                            index)
+                plan.trajectory.append_pause(SETTLE_OVER_PLACE_S, index)
+            path = legs[-1]
+            duration = _straight_duration(kinematics, path, limits)
         else:
             legs = _transfer(kinematics, q_prev, q_goal,
                              _clear_of(program, index, binding, obstacles), near)
@@ -247,6 +254,37 @@ def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_
         plan.keyframe_q[index] = path.end
         q_prev, first = path.end, False
     return plan
+
+
+def _placing(program: Program, index: int) -> bool:
+    """Is keyframe ``index`` where a held block is let go (a release follows it)?"""
+    after = program.steps[index + 1] if index + 1 < len(program.steps) else None
+    return (held_roles(program).get(index) is not None and isinstance(after, GripperStep)
+            and after.action not in GRIPPING_VERBS)
+
+
+def _straight_legs(kinematics: ArmKinematics, q_start: np.ndarray, q_end: np.ndarray,
+                   placing: bool) -> list[JointPath] | None:
+    """The straight line into a keyframe; into a place, in two: to PLACE_HOVER_M over it,
+    then down (the caller lets the arm settle between, so that the block touches down
+    where it is meant to: it trails its path after a quick descent, and a block dragged
+    on its support stays where it touched). None if a line leaves the joint limits."""
+    ends = [q_start, q_end]
+    if placing:
+        X_end = kinematics.fk(q_end)
+        over = Pose(xyz=tuple(np.add(X_end.xyz, (0.0, 0.0, PLACE_HOVER_M))),
+                    quat_wxyz=X_end.quat_wxyz)
+        hover = kinematics.solve(over, q_end)
+        if hover.ok:
+            ends = [q_start, hover.q, q_end]
+    legs = [straight_path(kinematics, a, b) for a, b in zip(ends, ends[1:], strict=False)]
+    return None if any(leg is None for leg in legs) else legs
+
+
+def _straight_duration(kinematics: ArmKinematics, path: JointPath, limits: Limits) -> float:
+    length = float(np.linalg.norm(np.subtract(kinematics.fk(path.start).xyz,
+                                              kinematics.fk(path.end).xyz)))
+    return segment_duration(path, limits, cartesian_length=length)
 
 
 def _held(program: Program, index: int, binding: Mapping[str, Landmark]) -> Landmark | None:
