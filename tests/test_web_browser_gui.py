@@ -127,15 +127,22 @@ def test_detect_again_after_an_execution_updates_the_initial_state(server, http,
     assert page.locator("#plan-steps li").count() == 0
 
 
-def test_the_map_follows_the_block_the_gripper_carries(server, http, watched):
-    """Item 2: during a demonstration the map shows the block where the arm takes it;
-    Detect says what it found; the relax button reads as a button (item 5)."""
-    domain = http.post("/api/domains", json={"title": "Carry"}).json()
+def demonstrating(server, http, watched, title: str):
+    """A new domain's New action page: Detect (the page says what it sees), then a
+    demonstration started with the first arm."""
+    domain = http.post("/api/domains", json={"title": title}).json()
     page = watched.open(f"{server.url}/domains/{domain['id']}/actions/new")
     page.click("#detect")
     page.wait_for_selector("#detect-result:has-text('Baxter sees BASE1')")
     page.click("#start-demo")
     page.wait_for_selector("#demo-controls:not([hidden])")
+    return page
+
+
+def test_the_map_follows_the_block_the_gripper_carries(server, http, watched):
+    """Item 2: during a demonstration the map shows the block where the arm takes it;
+    Detect says what it found; the relax button reads as a button (item 5)."""
+    page = demonstrating(server, http, watched, "Carry")
     assert page.inner_text("#relax") == "Hold the arm still"
     assert "relaxed" in page.inner_text("#relax-state")
     # while relaxed (dragged in the 3D view) the page reads and shows where the tool is
@@ -163,6 +170,47 @@ def test_the_map_follows_the_block_the_gripper_carries(server, http, watched):
     assert abs(moved - start) > 50  # C to B is 0.26 m: about 100 px on the map
     page.click("[data-grip='off']")
     page.wait_for_selector("#map-note:has-text('Out of date')")
+    assert watched.errors == []
+
+
+def test_a_grasp_on_nothing_is_said_on_the_page_and_on_its_step(server, http, watched):
+    """Off-script walk: "Suction on" with the cup 10 cm above BASE1 holds nothing. The page
+    says so in words with what to do, the step shows it, the map does not carry BASE1."""
+    page = demonstrating(server, http, watched, "Missed")
+    page.click("#relax")  # hold the arm: the tool's position is read once, not polled
+    page.wait_for_selector("#relax[aria-pressed='false']")
+    page.select_option("#above", "base1")
+    page.click("#go-above")
+    page.wait_for_function("!document.querySelector('#go-above').disabled")
+    page.click("[data-grip='on']")
+    page.wait_for_selector("#demo-steps li .step-mark")
+    said = page.inner_text("#message")
+    assert said.startswith("The suction cup sealed on nothing: BASE1 is 10 cm below the cup.")
+    assert "Suction off" in said
+    step = page.inner_text("#demo-steps li:nth-child(1)")
+    assert "sealed on nothing" in step and "(left out of the action)" in step
+    assert not page.is_visible("#map-note")  # BASE1 stays where it stands on the map
+    page.click("[data-grip='off']")
+    page.wait_for_selector("#demo-steps li:nth-child(2)")
+    page.select_option("#step-size", "0.1")
+    page.click("[data-jog='z'][data-sign='-1']")
+    page.wait_for_function("!document.querySelector('[data-jog]').disabled")
+    page.click("[data-grip='on']")
+    page.wait_for_selector("#demo-steps li:nth-child(3)")
+    page.click("#save-pose")
+    page.wait_for_selector("#demo-steps li:nth-child(4)")
+    page.select_option("#above", "posb")
+    page.click("#go-above")
+    page.wait_for_function("!document.querySelector('#go-above').disabled")
+    page.click("#save-pose")
+    page.wait_for_selector("#demo-steps li:nth-child(5)")
+    page.click("[data-grip='off']")
+    page.wait_for_selector("#demo-steps li:nth-child(6)")
+    page.click("#finish-demo button[type=submit]")
+    page.wait_for_selector("#program li")
+    # the step that missed is not in the action; step 1 says its list is the table before
+    assert len(page.query_selector_all("#program li")) == 5
+    assert page.inner_text("#detect-result").startswith("Before the demonstration Baxter saw")
     assert watched.errors == []
 
 
@@ -250,11 +298,35 @@ def test_plan_steps_replans_and_status_lines_say_no_ids(server, http, watched):
     page.wait_for_selector("#goal-result")
     replan = page.inner_text(".replan")
     assert replan.startswith("Planned again (") and "move BASE1 from position B" in replan
+    assert page.evaluate(AFTER, [".replan", "#exec-state"])  # what happened, then the end
     assert "move BASE1 from position B onto position M" in page.inner_text("#plan-steps")
     said = [page.inner_text(s) for s in ("#plan-out", "#execution", "#progress")]
     assert not [t for t in said if IDS.search(t)], said
     execution = http.get("/api/snapshot").json()["execution"]
     assert not IDS.search(execution["text"] + " ".join(execution["step_texts"])), execution
+
+
+# Does the first selector's element come before the second's in the page?
+AFTER = """([a, b]) => Boolean(document.querySelector(a).compareDocumentPosition(
+  document.querySelector(b)) & Node.DOCUMENT_POSITION_FOLLOWING)"""
+
+
+def test_a_failed_execution_says_why_once_below_what_happened(server, http, watched):
+    """BASE1 is taken away before Execute (task 7's table): the step is marked failed and
+    the reason is said once, on the last line, not again beside the step."""
+    pid = problem(http, domain_with_move(http), ["(on base1 posm)"])
+    page = watched.open(f"{server.url}/problems/{pid}")
+    page.click("#plan")
+    page.wait_for_selector("#plan-steps li")
+    http.post("/api/scene/reset", json={"scene": "task7"}).raise_for_status()
+    page.click("#execute")
+    page.wait_for_selector("#goal-result")
+    state = page.inner_text("#exec-state")
+    assert state.startswith("Failed: "), state
+    reason = state.removeprefix("Failed: ")
+    assert page.inner_text("section:has(#p3)").count(reason) == 1
+    assert page.inner_text("[data-status='1']") == "✗ failed"
+    assert page.evaluate(AFTER, ["#exec-state", "#goal-result"])
 
 
 def test_the_review_page_3d_view_shows_the_scene_not_only_the_grid(tmp_path, browser):
