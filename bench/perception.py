@@ -331,7 +331,8 @@ def score(state, blocks: list[Block], truth: frozenset[Atom]):
     """Per scene: the blocks whose type (and cut flag) is right, the blocks, pose and dims
     errors of the wholly seen ones matched, objects seen that match none, and whether the
     state is exactly the truth once each seen object takes the name of the block it
-    matches (one to one, nearest centres; names come from the camera alone)."""
+    matches (one to one, nearest centres; names come from the camera alone), and the seen
+    atoms so renamed."""
     seen = [lm for lm in state.landmarks if lm.type != "position"]
     cost = np.array([[np.linalg.norm(np.subtract(s.pose.xyz, b.X_WO[:3, 3])) for b in blocks]
                      for s in seen]).reshape(len(seen), len(blocks))
@@ -352,7 +353,8 @@ def score(state, blocks: list[Block], truth: frozenset[Atom]):
         Atom(predicate=a.predicate, args=tuple(rename.get(x, x) for x in a.args))
         for a in state.atoms
     )
-    return right, len(blocks), pose_errors, dims_errors, len(seen) - len(rename), renamed == truth
+    return (right, len(blocks), pose_errors, dims_errors, len(seen) - len(rename),
+            renamed == truth, renamed)
 
 
 def summary(rows, latencies):
@@ -515,7 +517,7 @@ def run_scenes(family, scenes, args, perception, pipelines, renderer, worst=None
             rows[name].append(score(state, blocks, truth))
             failed = not rows[name][-1][5]
             if args.show_failures and not name.startswith("open3d") and failed:
-                show_failure(index, name, blocks, state, truth)
+                show_failure(index, name, blocks, state, truth, rows[name][-1][6])
             if worst is not None and not name.startswith("open3d"):
                 keep_worst(worst, f"{family}_{name}", rows[name][-1], frame_depth, X_WC,
                            blocks, state)
@@ -551,7 +553,7 @@ def keep_worst(worst, key, row, depth, X_WC, blocks, state):
     }
 
 
-def show_failure(index, name, blocks, state, truth):
+def show_failure(index, name, blocks, state, truth, renamed=None):
     seen = [lm for lm in state.landmarks if lm.type != "position"]
     lines = [f"scene {index} ({name}) not seen exactly:"]
     lines += [f"  true {b.name} {b.type}{' cut' if b.cut else ''} on {b.on} at "
@@ -563,6 +565,9 @@ def show_failure(index, name, blocks, state, truth):
               f"{' (' + lm.reason + ')' if lm.reason else ''}" for lm in seen]
     lines += [f"  on seen: {sorted(a.to_pddl() for a in state.atoms if a.predicate == 'on')}",
               f"  on true: {sorted(a.to_pddl() for a in truth if a.predicate == 'on')}"]
+    if renamed is not None:  # the atoms that differ, seen objects named as matched
+        lines += [f"  missing: {sorted(a.to_pddl() for a in truth - renamed)}",
+                  f"  extra: {sorted(a.to_pddl() for a in renamed - truth)}"]
     print("\n".join(lines), file=sys.stderr)
 
 

@@ -145,12 +145,33 @@ TWO_BASES_UNDER_A_CUBE = [_block("base", 0.819, 0.367, 110),
                           _block("cube", 0.809, 0.379, 126, 0.08)]
 
 
+# Crowded tables of the bench (family 3, dev seed 77) where the explanation of a region
+# stopped short: the peeling placed the blocks it found windows for and the rest of the
+# region (a block turned unlike them, or half hidden) was lost.
+ROOF_BESIDE_A_CUBE_STACK = [  # scene 103: the roof against the cube stack was lost
+    _block("cube", 0.844, 0.147, 134), _block("cube", 0.843, 0.150, 149, 0.05),
+    _block("cube", 0.827, -0.339, 178), _block("roof", 0.779, 0.182, -73),
+    _block("cube", 0.805, -0.415, 70), _block("cube", 0.666, 0.270, -106),
+    _block("roof", 0.681, 0.473, 121), _block("roof", 0.755, 0.478, 110),
+    _block("base", 0.753, -0.257, 25),
+]
+HOUSE_BETWEEN_STACKS = [  # scene 151: a roof on a base between a cube stack and roofs, lost
+    _block("cube", 0.554, -0.168, 134), _block("cube", 0.565, -0.173, 140, 0.05),
+    _block("base", 0.655, -0.178, 79), _block("roof", 0.651, -0.174, 85, 0.04),
+    _block("roof", 0.737, -0.162, -149), _block("roof", 0.531, -0.093, -152),
+    _block("cube", 0.542, -0.262, 138), _block("base", 0.754, -0.248, -106),
+    _block("base", 0.746, -0.100, -137), _block("base", 0.730, 0.443, -136),
+]
+
+
 def blocks_on_blocks(names, ons):
     return {a for a in ons if a.args[1] in names}
 
 
-@pytest.mark.parametrize("blocks", [BESIDE_A_STACK, TWO_STACKS_TOUCHING, TWO_BASES_UNDER_A_CUBE],
-                         ids=["beside-a-stack", "two-stacks", "two-bases"])
+@pytest.mark.parametrize("blocks", [BESIDE_A_STACK, TWO_STACKS_TOUCHING, TWO_BASES_UNDER_A_CUBE,
+                                    ROOF_BESIDE_A_CUBE_STACK, HOUSE_BETWEEN_STACKS],
+                         ids=["beside-a-stack", "two-stacks", "two-bases", "roof-left-over",
+                              "house-left-over"])
 def test_the_bench_tables_once_seen_wrong_are_seen_block_by_block(perception, blocks):
     names, ons = seen_as(perception, blocks)
     expected = {on(names[k], names[j]) for k, (_, xy, bottom, _) in enumerate(blocks)

@@ -11,7 +11,9 @@ height map's gradient directions modulo 90°. The explanation's residual compare
 heights its blocks predict with those seen, and counts the footprint cells the camera
 should have seen but did not. A second explanation is made that starts from the best
 window of another type or orientation; when it explains the region about as well, the
-region is refused (the caller reports one OBJECT, saying why) rather than guessed.
+region is refused (the caller reports one OBJECT, saying why) rather than guessed. Points
+an explanation leaves outside all its blocks (a block half hidden, or turned unlike the
+rest, that the peeling stopped short of) are explained again on their own.
 
 Plain numpy/scipy; no Drake.
 """
@@ -54,6 +56,7 @@ UNSEEN = -0.5  # the score of a footprint cell the camera should have seen but d
 RIVAL_FILL = 0.8  # ... if it fits its window this well
 RIVALS = 1  # other first blocks tried for a rival explanation
 PLAUSIBLE_SHARE = 0.12  # a shape is tried where its top could fill this share of it
+LEFTOVER_MARGIN_M = 0.008  # points this far outside every block placed are left over
 
 
 @dataclass(frozen=True)
@@ -516,13 +519,14 @@ def residual(uv, h, blocks, occluded: Occlusion | None) -> float:
 
 
 def explain_region(uv, h, shapes: list[Shape], levels: list[float],
-                   occluded: Occlusion | None = None):
+                   occluded: Occlusion | None = None, leftovers: bool = True):
     """The blocks that explain a region best, or a Refusal saying why none is chosen.
 
     ``levels`` are the heights of the flat tops seen in it. Explanations are peeled from
     the best window and from the best windows of other types (RIVALS); of those whose
     blocks all stand on something, the least residual wins, unless one with other types
-    comes within CLOSE_RESIDUAL_M of it."""
+    comes within CLOSE_RESIDUAL_M of it. With ``leftovers``, each patch of points an
+    explanation leaves outside its blocks is explained alone and its blocks added."""
     angles = _distinct([*_band_angles(uv, h, shapes, levels), *edge_angles(uv, h)])
     grids = [height_grid(uv, h, angle) for angle in angles[:MAX_ANGLES]]
     slots = _slots(grids[0], shapes, levels)
@@ -545,6 +549,8 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
 
     found = [with_hidden(peel(grids, slots, start, lowest, occluded, in_view, regrid), shapes)
              for start in starts]
+    if leftovers:
+        found = [_with_leftovers(uv, h, blocks, shapes, levels, occluded) for blocks in found]
     explained = sorted((Explanation(tuple(b), residual(uv, h, b, occluded))
                         for b in found if b and supported(b)), key=lambda e: e.residual)
     if not explained:
@@ -596,3 +602,31 @@ def _slots(grid: _Grid, shapes: list[Shape], levels: list[float]) -> list[_Slot]
 
 def _describe(blocks) -> str:
     return " and ".join(sorted(b.shape.type.upper() for b in blocks))
+
+
+def _with_leftovers(uv, h, blocks: list[Placed], shapes: list[Shape], levels: list[float],
+                    occluded: Occlusion | None) -> list[Placed]:
+    """The blocks, and those that explain each patch of the region's points left outside
+    every block's footprint (a block partly hidden, or turned unlike the rest, that the
+    peeling of the whole region stopped short of), explained alone."""
+    if not blocks:
+        return blocks
+    outside = np.ones(len(uv), dtype=bool)
+    for placed in blocks:
+        outside &= distance_to_rectangle(uv, placed.rectangle) > LEFTOVER_MARGIN_M
+    if outside.sum() < LEFT_CELLS:
+        return blocks
+    grid = height_grid(uv[outside], h[outside], 0.0)  # unturned: cells straight from uv
+    labels, count = ndimage.label(np.isfinite(grid.heights), structure=np.ones((3, 3)))
+    cells = np.floor((uv[outside] - grid.origin) / CELL_M).astype(np.int64)
+    point_labels = labels[cells[:, 0], cells[:, 1]]
+    sizes = np.bincount(labels.ravel(), minlength=count + 1)
+    out = list(blocks)
+    for label in range(1, count + 1):
+        if sizes[label] < LEFT_CELLS:
+            continue
+        patch = np.flatnonzero(outside)[point_labels == label]
+        verdict = explain_region(uv[patch], h[patch], shapes, levels, occluded, leftovers=False)
+        if isinstance(verdict, Explanation):
+            out += verdict.blocks
+    return out
