@@ -163,15 +163,24 @@ HOUSE_BETWEEN_STACKS = [  # scene 151: a roof on a base between a cube stack and
     _block("base", 0.746, -0.100, -137), _block("base", 0.730, 0.443, -136),
 ]
 
+# Dev seed 77 scene 7: a base on M touching a house, a cube stack and a cube, each turned
+# its own way; the base on M is turned unlike every orientation the region's edges give.
+TURNED_UNLIKE_ITS_NEIGHBOURS = [
+    _block("base", 0.579, 0.084, 130), _block("roof", 0.574, 0.087, 133, 0.04),
+    _block("cube", 0.671, 0.085, 175), _block("cube", 0.660, 0.078, -165, 0.05),
+    _block("base", 0.608, 0.014, 172), _block("cube", 0.530, -0.011, -168),
+]
+
 
 def blocks_on_blocks(names, ons):
     return {a for a in ons if a.args[1] in names}
 
 
 @pytest.mark.parametrize("blocks", [BESIDE_A_STACK, TWO_STACKS_TOUCHING, TWO_BASES_UNDER_A_CUBE,
-                                    ROOF_BESIDE_A_CUBE_STACK, HOUSE_BETWEEN_STACKS],
+                                    ROOF_BESIDE_A_CUBE_STACK, HOUSE_BETWEEN_STACKS,
+                                    TURNED_UNLIKE_ITS_NEIGHBOURS],
                          ids=["beside-a-stack", "two-stacks", "two-bases", "roof-left-over",
-                              "house-left-over"])
+                              "house-left-over", "turned-grid"])
 def test_the_bench_tables_once_seen_wrong_are_seen_block_by_block(perception, blocks):
     names, ons = seen_as(perception, blocks)
     expected = {on(names[k], names[j]) for k, (_, xy, bottom, _) in enumerate(blocks)
