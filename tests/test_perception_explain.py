@@ -87,6 +87,10 @@ def test_a_cube_against_the_end_of_a_turned_base_is_a_cube_and_a_base(perception
 
 
 # --- family 2: off-centre stacks -------------------------------------------------------
+def _block(type_name, x, y, yaw_degrees, bottom=0.0):
+    return (type_name, (x, y), bottom, np.radians(yaw_degrees))
+
+
 # Camera at x ≈ 0.19 m looking along +x: "towards the camera" is -x.
 STACKS = [
     [("cube", (0.76, 0.11), 0.0, 0.0), ("roof", (0.748, 0.11), 0.05, np.radians(18))],
@@ -95,11 +99,17 @@ STACKS = [
      ("roof", (0.845, -0.2), 0.09, 0.3)],
     [("cube", (0.9, 0.3), 0.0, 0.0), ("cube", (0.888, 0.306), 0.05, 0.3),
      ("roof", (0.884, 0.3), 0.1, 0.1)],
+    # Dev seed 77 scene 195: the upper cube overhangs the lower towards the camera and
+    # hides its side down to 2 cm: the stack above that, cut off at the depth jump, stood
+    # on nothing seen (a gripper in the air) and was dropped.
+    [_block("cube", 0.746, 0.384, 159), _block("cube", 0.734, 0.375, 157, 0.05),
+     _block("roof", 0.733, 0.377, 173, 0.10)],
 ]
 
 
 @pytest.mark.parametrize("sensor_seed", [None, 5])
-@pytest.mark.parametrize("stack", STACKS, ids=["roof-towards", "roof-away", "house", "tower"])
+@pytest.mark.parametrize("stack", STACKS,
+                         ids=["roof-towards", "roof-away", "house", "tower", "overhang"])
 def test_an_off_centre_stack_is_each_block_on_the_one_under_it(perception, stack, sensor_seed):
     names, ons = seen_as(perception, stack, sensor_seed)
     assert ons == {on(top, under) for under, top in zip(names, names[1:], strict=False)}
@@ -118,10 +128,6 @@ CROWD = [
 def test_a_crowded_table_is_seen_block_by_block(perception):
     names, ons = seen_as(perception, CROWD)
     assert ons == {on(names[3], names[2])}
-
-
-def _block(type_name, x, y, yaw_degrees, bottom=0.0):
-    return (type_name, (x, y), bottom, np.radians(yaw_degrees))
 
 
 # Crowded tables of the bench (family 3, seed 2026) once seen wrong, as placed there.

@@ -72,7 +72,8 @@ def clusters(
     ``uv`` gives the plane coordinates of pixels (by flat index). Connected components of
     ``mask``; then a component that does not reach the table (a block whose overhang
     hides the one it stands on, cut from it at the depth jump) joins the components it
-    stands on: their tops meet its bottom and its footprint. Dropped: components smaller
+    stands on: their tops meet its bottom and its footprint (or, hidden by its overhang,
+    lie under it up to ``overhang_gap_m`` lower). Dropped: components smaller
     than ``min_cluster_pixels``; components touching a pixel higher than
     ``max_object_height_m`` (the arm reaching over the table: its low part is cut off by
     the height limit but still touches the rest); clusters whose lowest point is more
@@ -126,10 +127,15 @@ def _join_supported(
         if footprint is None:
             continue
         for j in range(len(parts)):
-            if j == i or abs(highs[j] - lows[i]) > config.join_height_m:
+            # Its bottom meets j's top; or, under its overhang, j's top seen lower (the
+            # overhang hides the rest of j's side): then j's top lies under it.
+            meets = abs(highs[j] - lows[i]) <= config.join_height_m
+            hidden = 0.0 < lows[i] - highs[j] <= config.overhang_gap_m
+            if j == i or not (meets or hidden):
                 continue
             tops = parts[j][heights[parts[j]] >= highs[j] - config.level_tolerance_m]
-            if distance_to_rectangle(uv(tops), footprint).min() <= config.join_gap_m:
+            reach = config.join_gap_m if meets else 0.0
+            if distance_to_rectangle(uv(tops), footprint).min() <= reach:
                 owner[root(j)] = root(i)
     groups: dict[int, list[np.ndarray]] = {}
     for i, pixels in enumerate(parts):

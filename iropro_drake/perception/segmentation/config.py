@@ -38,5 +38,8 @@ class SegmentationConfig(BaseModel):
     band_step_m: float = Field(0.012, gt=0)
     join_gap_m: float = Field(0.025, gt=0)
     join_height_m: float = Field(0.012, gt=0)
+    # A part not reaching the table joins one whose top is seen this much lower under it
+    # (a block overhanging the one it stands on hides that one's side).
+    overhang_gap_m: float = Field(0.04, ge=0)
     edge_quantile: float = Field(0.003, ge=0, lt=0.5)
 
