@@ -61,6 +61,7 @@ _JARGON = (
     (re.compile(r"\brelative to torso\b"), f"relative to {TORSO_WORDS}"),
     (re.compile(r"\bno IK solution within joint limits\b"), "the arm cannot get there"),
     (re.compile(r"\bno IK solution\b"), "the arm cannot get there"),
+    (re.compile(r"\(\?([a-z][\w-]*)\)"), r"(\1)"),  # a parameter as the editor names it
 )
 
 
@@ -82,7 +83,11 @@ def plain(text: str) -> str:
     return out
 
 
-_STEP_RUN = re.compile(r"\([^()]+\)(?:\s+\([^()]+\))*")  # "(move a b c) (move d e f)"
+# "(move a b c) (move d e f)": ground, names in lower case; not a condition with parameters
+# ("(clear ?to)", shown as written beside its words), a parameter ("(?obj)"), a plural
+# ("step(s)") nor words in brackets ("(2 changes, all at once)", "(a BASE)")
+_PDDL = r"\([a-z][\w-]*(?:\s+[a-z][\w-]*)*\)"
+_STEP_RUN = re.compile(rf"(?<!\w){_PDDL}(?:\s+{_PDDL})*")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,11 +118,21 @@ class StepWords:
         said as a sentence; a run of steps joined by "then"."""
         if not text:
             return text
-        runs = _STEP_RUN.sub(
-            lambda m: "; then ".join(self.step(s) for s in re.findall(r"\([^()]+\)", m.group())),
-            text,
-        )
-        return plain(runs)
+
+        def said(run: re.Match) -> str:
+            steps = re.findall(r"\([^()]+\)", run.group())
+            if not all(self._names_pddl(s) for s in steps):
+                return run.group()  # words in brackets ("(one change)"), not PDDL
+            return "; then ".join(self.step(s) for s in steps)
+
+        return plain(_STEP_RUN.sub(said, text))
+
+    def _names_pddl(self, group: str) -> bool:
+        """Does "(head ...)" start with an action or predicate (any, without a domain)?"""
+        head = group[1:].split(maxsplit=1)[0].rstrip(")")
+        if self.domain is None or head in _PREDICATES_SAID or is_reach(head):
+            return True
+        return head in {a.name for a in self.domain.actions} | set(self.domain.predicate_table)
 
 
 _PREDICATES_SAID = frozenset({"on", "clear", "stackable", "flat", "thin", "claw_can_hold",

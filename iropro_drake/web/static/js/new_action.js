@@ -1,9 +1,9 @@
 // New action: 1 perception, 2 demonstration (jog, move above, relax and drag, save poses,
 // grip), 3 the inferred conditions (the editor). The map follows a block the gripper holds.
 
-import { $, $$, act, api, el, options, ROBOT } from "./util.js";
+import { $, $$, act, api, el, options, ROBOT, say, sentence } from "./util.js";
 import { drawMap, landmarkList, mapShown, moveOnMap, xyzOf } from "./map.js";
-import { onDetect, sceneControls } from "./scene.js";
+import { onDetect, sceneControls, seenLine } from "./scene.js";
 import { renderEditor } from "./editor.js";
 
 const GRIP_WORDS = { on: "Suction on", off: "Suction off", close: "Close the claw", open: "Open the claw" };
@@ -34,7 +34,10 @@ function stepRow(s, i, count, edit) {
   } else {
     what = el("span", { class: "text" }, GRIP_WORDS[s.action] || s.action);
   }
-  return el("li", {}, what,
+  // what went wrong at this step (a grasp on nothing, a pose inside a block), in words
+  const leftOut = s.kind === "gripper" ? " (left out of the action)" : "";
+  const mark = s.mark ? el("span", { class: "step-mark", role: "note" }, `⚠ ${sentence(s.mark)}${leftOut}`) : "";
+  return el("li", {}, what, mark,
     el("button", { type: "button", class: "secondary", "aria-label": `Move step ${i + 1} up`, disabled: i === 0, onclick: edit({ op: "move", index: i, to: i - 1 }) }, "↑"),
     el("button", { type: "button", class: "secondary", "aria-label": `Move step ${i + 1} down`, disabled: i === count - 1, onclick: edit({ op: "move", index: i, to: i + 1 }) }, "↓"),
     el("button", { type: "button", class: "danger", "aria-label": `Delete step ${i + 1}`, onclick: edit({ op: "delete", index: i }) }, "Delete"));
@@ -96,9 +99,10 @@ function followGrip(action) {
 function gripButtons(gripper) {
   const grips = gripper === "claw" ? ["close", "open"] : ["on", "off"];
   $("#grip-buttons").replaceChildren(...grips.map((action) => el("button", { type: "button", "data-grip": action, onclick: (ev) => act(ev.target, async () => {
-    await api("POST", "/api/demo/gripper", { action });
-    followGrip(action);
+    const done = await api("POST", "/api/demo/gripper", { action });
+    if (!done.missed) followGrip(action);
     await drawSteps();
+    if (done.missed) say(`${sentence(done.missed)}. Press “${GRIP_WORDS[grips[1]]}”, move the gripper onto the block and try again (the step that missed is left out of the action).`);
   }) }, GRIP_WORDS[action])));
 }
 
@@ -151,6 +155,8 @@ function endControls() {
     act(e.submitter, async () => {
       const action = await api("POST", "/api/demo/finish", { domain_id: Number(document.body.dataset.domainId), name: $("#action-name").value });
       close();
+      // step 1 lists the table as it was; what the camera saw after is on the map
+      seenLine(`Before the demonstration ${ROBOT} saw what is listed here; the map shows the table now.`);
       $("#no-model").hidden = true;
       nav(3);
       await renderEditor($("#editor"), action);
