@@ -317,12 +317,11 @@ class _Peeling:
         return min(int((np.isfinite(g.heights) & ~np.isfinite(t[1])).sum())
                    for g, t in zip(self.grids, self.tops, strict=True))
 
-    def candidates(self, best_only: bool = False) -> list[_Candidate]:
+    def candidates(self) -> list[_Candidate]:
         """For each grid and slot (both ways round), the window holding most cells that
         fit it (cells under a placed block count COVERED), if it has enough cells not
-        under one (MIN_EVIDENCE) and they fit it well enough (MIN_FILL). With
-        ``best_only``, only the best of them (the windows are checked best first)."""
-        windows = []
+        under one (MIN_EVIDENCE) and they fit it well enough (MIN_FILL)."""
+        out = []
         # A block's window holds at least half of it over the region's grid.
         pad = int(np.ceil(max(max(slot.shape.size) for slot in self.slots) / 2.0 / CELL_M))
         for k, (grid, bottoms, tops) in enumerate(
@@ -338,47 +337,32 @@ class _Peeling:
             for n, slot in enumerate(self.slots):
                 square = abs(slot.shape.size[0] - slot.shape.size[1]) < CELL_M
                 for turned in (False,) if square else (False, True):
-                    window = _Window(grid, slot, turned, evidence[n], pad, integral[n])
-                    windows.append(window)
-        if not best_only:
-            return [c for c in (w.candidate() for w in windows) if c is not None]
-        # The best window that is a block: checked in order of score (the first of equals).
-        for window in sorted(windows, key=lambda w: -w.score):
-            candidate = window.candidate()
-            if candidate is not None:
-                return [candidate]
-        return []
+                    placed = self._window(grid, slot, turned, integral[n], evidence[n], pad)
+                    if placed is not None:
+                        out.append(placed)
+        return out
 
-
-class _Window:
-    """A slot's best window on one grid, one way round: its sum of cell scores, and
-    (``candidate``) whether it is a block (and, for a peaked top, whether its heights
-    rise to a ridge as the shape's do)."""
-
-    def __init__(self, grid: _Grid, slot: _Slot, turned: bool, evidence, pad: int, integral):
-        self.grid, self.slot, self.turned, self.evidence, self.pad = (grid, slot, turned,
-                                                                      evidence, pad)
+    @staticmethod
+    def _window(grid, slot, turned, integral, evidence, pad) -> _Candidate | None:
+        """The slot's best window on one grid, one way round, if it is a block (and, for
+        a peaked top, if its heights rise to a ridge as the shape's do)."""
         across, along = slot.shape.size[::-1] if turned else slot.shape.size
-        self.rows, self.cols = max(1, round(across / CELL_M)), max(1, round(along / CELL_M))
-        self.sums = _window_sums(integral, self.rows, self.cols)
-        self.index = np.unravel_index(int(np.argmax(self.sums)), self.sums.shape)
-        self.score = float(self.sums[self.index])
-
-    def candidate(self) -> _Candidate | None:
-        grid, slot, turned, pad, index = self.grid, self.slot, self.turned, self.pad, self.index
-        rows, cols = self.rows, self.cols
-        window = self.evidence[index[0]: index[0] + rows, index[1]: index[1] + cols]
+        rows, cols = max(1, round(across / CELL_M)), max(1, round(along / CELL_M))
+        sums = _window_sums(integral, rows, cols)
+        index = np.unravel_index(int(np.argmax(sums)), sums.shape)
+        window = evidence[index[0]: index[0] + rows, index[1]: index[1] + cols]
         informative, shown = np.count_nonzero(window), float(window.sum())
         if informative < MIN_EVIDENCE * rows * cols or shown < MIN_FILL * informative:
             return None
         if not slot.shape.flat and not _ridged(grid, slot, index, rows, cols, pad, turned):
             return None
         frame = grid.frame()
-        corner = (np.asarray(index) + _subcell(self.sums, index) - pad) * CELL_M + grid.origin
+        corner = (np.asarray(index) + _subcell(sums, index) - pad) * CELL_M + grid.origin
         centre = (corner + np.array([rows, cols]) * CELL_M / 2.0) @ frame
         axis = frame[1] if turned else frame[0]
         rectangle = Rectangle(centre, axis, slot.shape.size)
-        return _Candidate(self.score, Placed(slot.shape, rectangle, slot.top - slot.shape.height),
+        return _Candidate(float(sums[index]),
+                          Placed(slot.shape, rectangle, slot.top - slot.shape.height),
                           shown / informative)
 
 
@@ -446,7 +430,7 @@ def peel(grids: list[_Grid], slots: list[_Slot], first: Placed | None = None,
         if first is not None and not peeling.blocks:
             choice = first
         else:
-            candidates = peeling.candidates(best_only=True)
+            candidates = peeling.candidates()
             angle = None if candidates or regrid is None or extra == EXTRA_ANGLES \
                 else peeling.left_angle()
             if angle is not None:
