@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cache
 
+from iropro_drake.knowledge.grippers import CLAW, ClawGeometry
 from iropro_drake.paths import DIAGRAMS_DIR
 from iropro_drake.positions import load_plain_yaml
 
@@ -22,13 +23,14 @@ DEFAULTS_FILE = DIAGRAMS_DIR / "_robots.yaml"
 
 @dataclass(frozen=True)
 class RobotNames:
-    """A robot's folder name, what the user calls it, and its arms -> grippers (in the
-    scenario's order)."""
+    """A robot's folder name, what the user calls it, its arms -> grippers (in the
+    scenario's order) and its claw's pads (what the claw can hold)."""
 
     folder: str
     name: str
     arms: tuple[tuple[str, str], ...]
     reach: tuple[tuple[str, tuple[str, ...]], ...] = ()  # arm -> positions it reaches
+    claw: ClawGeometry = CLAW
 
     @property
     def arm_names(self) -> tuple[str, ...]:
@@ -59,7 +61,18 @@ def robot(folder: str | None = None) -> RobotNames:
     arms = tuple((str(a["name"]), str(a["gripper"])) for a in section["arms"])
     reach = tuple((str(arm), tuple(str(p) for p in names))
                   for arm, names in section.get("reach", {}).items())
-    return RobotNames(folder, str(section["name"]), arms, reach)
+    return RobotNames(folder, str(section["name"]), arms, reach,
+                      _claw_geometry(section.get("grippers", ())))
+
+
+def _claw_geometry(grippers) -> ClawGeometry:
+    """The scenario's claw (its pads' closed opening and each finger's travel), or the
+    default claw when the robot has none."""
+    claw = next((g for g in grippers if g.get("name") == "claw"), None)
+    if claw is None:
+        return CLAW
+    return ClawGeometry(float(claw.get("closed_opening", 0.0)),
+                        float(claw.get("finger_travel", 0.0)))
 
 
 @cache

@@ -3,8 +3,9 @@
 No Drake types here: these are what the GUI, the planner and the tests exchange.
 
 Frames: the world frame W lies on the floor under the robot; the torso frame keyframes
-may be relative to is W translated up by ``BASE_HEIGHT_M`` with no rotation (the first
-robot's base; for any robot a fixed frame), so torso-frame xy equals world xy.
+may be relative to is the robot's base frame (its scenario's ``base_frame``; a program
+keeps its pose). For the first robot that is W translated up by ``BASE_HEIGHT_M`` with no
+rotation, so its torso-frame xy equals world xy.
 """
 
 from __future__ import annotations

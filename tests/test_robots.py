@@ -42,3 +42,25 @@ def test_the_gui_offers_the_robots_arms_the_cup_first():
         ("right", "Right arm (suction)"), ("left", "Left arm (claw)")]
     panda = _arm_choices(robots.robot("panda").arms)
     assert [(a["value"], a["gripper"]) for a in panda] == [("main", "claw")]
+
+
+def test_what_the_claw_holds_comes_from_the_robots_hand():
+    """Each robot's claw is its scenario's: the Franka hand opens to 80 mm and shuts its
+    pads together, Baxter's claw 76.6 mm down to 35 mm; a block 7.3 cm across fits only
+    the first, one 3.6 cm across is gripped only by it too."""
+    from iropro_drake.knowledge.blocks import BlockModel
+    from iropro_drake.knowledge.grippers import CLAW, ClawGeometry, holdable, why_not_held
+    from iropro_drake.planning.study import scene_problem
+
+    panda, baxter = robots.robot("panda").claw, robots.robot().claw
+    assert panda == ClawGeometry(closed_opening=0.0, finger_travel=0.04)
+    assert baxter == CLAW
+    wide = BlockModel("wide", (0.073, 0.073, 0.05), 0.1, None)
+    narrow = BlockModel("narrow", (0.036, 0.036, 0.05), 0.1, None)
+    assert why_not_held("claw", wide, panda) is None
+    assert why_not_held("claw", wide, baxter).endswith("opens round 7.1 cm at most")
+    assert why_not_held("claw", narrow, panda) is None
+    assert "close past it" in why_not_held("claw", narrow, baxter)
+    assert holdable(["claw"], {"cube1": "cube"}, panda) == {"claw": ["cube1"]}
+    problem = scene_problem("t", {"posc": ("cube1",)}, (), robot="panda")
+    assert lit("claw_can_hold", "cube1").atom in problem.init

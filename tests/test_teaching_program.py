@@ -151,3 +151,33 @@ def test_a_grasp_low_on_a_block_is_relative_to_the_block_not_the_position_under_
     assert nearest_landmark((0.656, 0.25, TABLE_Z + 0.01), [posc, roof]).name == "roof1"
     assert nearest_landmark((0.656, 0.25, TABLE_Z + 0.06), [posc, roof]).name == "roof1"
     assert nearest_landmark((0.656, 0.33, TABLE_Z + 0.01), [posc, roof]).name == "posc"
+
+
+@pytest.mark.parametrize("robot", ["baxter", "panda"])
+def test_keyframes_relative_to_the_robot_are_in_its_base_frame_from_its_scenario(robot):
+    """A keyframe far from every landmark is relative to the robot: to its scenario's base
+    frame (Baxter's torso 0.93 m up; the Panda's base on its stand, (0.31, 0, 0.78)), kept
+    in the program; it replays at the taught world pose. A program saved before the base
+    was kept reads with the first robot's base."""
+    from iropro_drake.paths import DIAGRAMS_DIR
+    from iropro_drake.robots import robot as robot_names
+    from iropro_drake.station.scenario import load_scenario, robot_base_pose
+    from iropro_drake.teaching.demo import DemoRecorder
+    from iropro_drake.world import WorldState
+
+    scenario = load_scenario(DIAGRAMS_DIR / "task1.yaml", robot)
+    base = Pose.from_matrix(robot_base_pose(scenario))
+    expected = {"baxter": (0.0, 0.0, 0.93), "panda": (0.31, 0.0, 0.78)}[robot]
+    np.testing.assert_allclose(base.xyz, expected, atol=1e-9)
+    arm = robot_names(robot).arm_names[0]
+    demo = DemoRecorder(arm=arm, name="far", before=WorldState(), robot_base=base)
+    X_WG = Pose.from_xyz_rpy((0.4, -0.45, 1.0), (np.pi, 0.0, 0.3))
+    saved = demo.add_keyframe(X_WG, np.zeros(7))
+    program = Program.from_json(demo.program.to_json())
+    step = program.steps[saved.index]
+    assert saved.anchor == step.anchor == TORSO
+    np.testing.assert_allclose(step.pose.xyz, np.subtract(X_WG.xyz, expected), atol=1e-9)
+    np.testing.assert_allclose(keyframe_target(program, saved.index, {}).matrix(),
+                               X_WG.matrix(), atol=1e-9)
+    before = program.model_dump(exclude={"robot_base"})
+    np.testing.assert_allclose(Program.model_validate(before).robot_base.xyz, (0, 0, 0.93))

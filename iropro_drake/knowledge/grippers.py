@@ -1,12 +1,12 @@
 """What each gripper can hold, from its geometry and the block models (no Drake).
 
 A claw (two fingers; the default geometry ``CLAW`` closes its pads from 0.0766 m to
-0.035 m apart, a robot's scenario may give its own) holds a block whose narrow side fits
-between the open pads with room to get around it and stops them before they meet. The
-suction cup seals only
-on a flat top (``blocks.TopFace``; a ridge has none) and pulls with at most
-``SUCTION_MAX_FORCE``: it holds a block with a flat top it can lift. These are system
-knowledge, like reach: the planner gets them as facts, the user does not edit them.
+0.035 m apart; each robot's scenario gives its own, ``robots.RobotNames.claw``) holds a
+block whose narrow side fits between the open pads with room to get around it and stops
+them before they meet. The suction cup seals only on a flat top (``blocks.TopFace``; a
+ridge has none) and pulls with at most ``SUCTION_MAX_FORCE``: it holds a block with a
+flat top it can lift. These are system knowledge, like reach: the planner gets them as
+facts, the user does not edit them.
 """
 
 from __future__ import annotations
@@ -46,16 +46,16 @@ GRIPPERS = ("claw", "suction")
 GRIPPER_WORDS = {"claw": "the claw", "suction": "the suction cup"}
 
 
-def why_not_held(gripper: str, model: BlockModel) -> str | None:
+def why_not_held(gripper: str, model: BlockModel, claw: ClawGeometry = CLAW) -> str | None:
     """Why ``gripper`` cannot hold a block of ``model`` ("its top has a ridge"), or None
-    when it can."""
+    when it can; a claw of the ``claw`` geometry (the robot's)."""
     if gripper == "claw":
         width = min(model.dims[:2])
-        widest = CLAW_FULL_OPENING - 2 * CLAW_CLEARANCE
+        widest = claw.full_opening - 2 * CLAW_CLEARANCE
         if width > widest:
             return (f"it is {width * 100:.1f} cm across; the claw opens round "
                     f"{widest * 100:.1f} cm at most")
-        if width <= CLAW_CLOSED_OPENING + CLAW_HELD_GAP:
+        if width <= claw.closed_opening + CLAW_HELD_GAP:
             return f"it is {width * 100:.1f} cm across; the claw's pads close past it"
         return None
     if gripper == "suction":
@@ -68,40 +68,44 @@ def why_not_held(gripper: str, model: BlockModel) -> str | None:
     raise ValueError(f"unknown gripper {gripper!r} (grippers: {', '.join(GRIPPERS)})")
 
 
-def holdable(grippers: Iterable[str], objects: Mapping[str, str]) -> dict[str, list[str]]:
-    """For each gripper, the objects (name -> type) it can hold, sorted. A type with no
-    block model (a block seen only in part) is not refused: nothing is known against it."""
+def holdable(grippers: Iterable[str], objects: Mapping[str, str],
+             claw: ClawGeometry = CLAW) -> dict[str, list[str]]:
+    """For each gripper, the objects (name -> type) it can hold, sorted (a claw of the
+    ``claw`` geometry). A type with no block model (a block seen only in part) is not
+    refused: nothing is known against it."""
     held = {}
     for gripper in grippers:
         held[gripper] = sorted(name for name, kind in objects.items()
-                               if _why_not(gripper, kind) is None)
+                               if _why_not(gripper, kind, claw) is None)
     return held
 
 
-def refusals(gripper: str, objects: Mapping[str, str]) -> dict[str, str]:
+def refusals(gripper: str, objects: Mapping[str, str],
+             claw: ClawGeometry = CLAW) -> dict[str, str]:
     """The objects ``gripper`` cannot hold, with why (for hints)."""
     found = {}
     for name, kind in sorted(objects.items()):
-        why = _why_not(gripper, kind)
+        why = _why_not(gripper, kind, claw)
         if why is not None:
             found[name] = why
     return found
 
 
-def block_reason(gripper: str, kind: str) -> str | None:
+def block_reason(gripper: str, kind: str, claw: ClawGeometry = CLAW) -> str | None:
     """Why ``gripper`` cannot hold a block of type ``kind``; None if it can (or the type
     has no model)."""
-    return _why_not(gripper, kind)
+    return _why_not(gripper, kind, claw)
 
 
-def _why_not(gripper: str, kind: str) -> str | None:
+def _why_not(gripper: str, kind: str, claw: ClawGeometry) -> str | None:
     try:
         model = block_model(kind)
     except KeyError:
         return None
-    return why_not_held(gripper, model)
+    return why_not_held(gripper, model, claw)
 
 
-def holders(kind: str, grippers: Sequence[str] = GRIPPERS) -> list[str]:
+def holders(kind: str, grippers: Sequence[str] = GRIPPERS,
+            claw: ClawGeometry = CLAW) -> list[str]:
     """The grippers that can hold a block of type ``kind``."""
-    return [g for g in grippers if _why_not(g, kind) is None]
+    return [g for g in grippers if _why_not(g, kind, claw) is None]

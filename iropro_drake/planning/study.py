@@ -104,7 +104,8 @@ def scene_problem(
     blocks = sorted({b for column in stacks.values() for b in column})
     objects = [TypedName(p, POSITION_TYPE) for p in position_names()]
     objects += [TypedName(b, object_type(b)) for b in blocks]
-    holds = hold_facts(holdable(HOLD_PREDICATES, {b: object_type(b) for b in blocks}))
+    holds = hold_facts(holdable(HOLD_PREDICATES, {b: object_type(b) for b in blocks},
+                                robot_names(robot).claw))
     init = scene(stacks) | static_facts(blocks) | stack_reach(stacks, study_reach(robot)) | holds
     return Problem(name, "iropro", tuple(objects), init, goals)
 

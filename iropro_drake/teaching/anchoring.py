@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from iropro_drake.teaching.program import TORSO, X_W_TORSO, KeyframeStep, Program
+from iropro_drake.teaching.program import TORSO, KeyframeStep, Program
 from iropro_drake.vocabulary import GRIPPING_VERBS, POSITION_TYPE
 from iropro_drake.world import Landmark, Pose
 
@@ -97,7 +97,7 @@ def keyframe_target(program: Program, step_index: int, binding: Mapping[str, Lan
     if not isinstance(step, KeyframeStep):
         raise ValueError(f"step {step_index} is not a keyframe")
     if step.anchor == TORSO:
-        return X_W_TORSO @ step.pose
+        return program.robot_base @ step.pose
     role = program.role(step.anchor)
     X_WA = anchor_pose_for(role.type, binding[step.anchor])
     if program.gripper == "suction":

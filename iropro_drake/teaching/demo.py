@@ -63,11 +63,13 @@ class DemoRecorder:
     arm: str
     name: str
     before: WorldState
+    robot_base: Pose = X_W_TORSO  # X_WB of the robot's base (its scenario's): the torso
     program: Program = field(init=False)
     marks: dict[int, str] = field(default_factory=dict)  # step index -> what went wrong
 
     def __post_init__(self):
-        self.program = Program(name=_action_name(self.name), arm=self.arm)
+        self.program = Program(name=_action_name(self.name), arm=self.arm,
+                               robot_base=self.robot_base)
 
     @property
     def landmarks(self) -> list[Landmark]:
@@ -79,7 +81,7 @@ class DemoRecorder:
         landmark = self._anchor_landmark(X_WG, anchor)
         program = self.program
         if landmark is None:
-            role, X_WA = TORSO, X_W_TORSO
+            role, X_WA = TORSO, self.program.robot_base
         else:
             program, role = program.with_landmark_role(landmark)
             X_WA = landmark.pose

@@ -1,7 +1,9 @@
 """A taught keyframe program: ordered keyframe and gripper steps, landmarks named by role.
 
 Plain pydantic (no Drake). A keyframe stores the end-effector pose X_AG relative to its
-anchor A: a landmark role of the program, or the torso (a fixed frame, ``X_W_TORSO``).
+anchor A: a landmark role of the program, or the torso: the robot's base frame, whose
+pose the program keeps (``robot_base``, from the robot's scenario when taught;
+``X_W_TORSO``, the first robot's base, for programs saved before it was kept).
 Roles are the objects and positions the program was taught on (``obj1``, ``pos1``, ...); the
 action model binds them to planning parameters and the executor to current landmarks.
 
@@ -21,7 +23,7 @@ from iropro_drake.world import BASE_HEIGHT_M, Landmark, Name, Pose, Vec3
 
 TORSO = "torso"
 
-X_W_TORSO = Pose(xyz=(0.0, 0.0, BASE_HEIGHT_M))
+X_W_TORSO = Pose(xyz=(0.0, 0.0, BASE_HEIGHT_M))  # the first robot's base frame
 
 
 class Role(BaseModel):
@@ -70,7 +72,8 @@ Step = Annotated[KeyframeStep | GripperStep, Field(discriminator="kind")]
 
 
 class Program(BaseModel):
-    """A keyframe program for one arm (its gripper: ``robots.gripper_of_arm``)."""
+    """A keyframe program for one arm (its gripper: ``robots.gripper_of_arm``); keyframes
+    relative to the torso are in the frame ``robot_base`` (X_WB of the robot's base)."""
 
     model_config = ConfigDict(frozen=True)
 
@@ -78,6 +81,7 @@ class Program(BaseModel):
     arm: Literal[*ARMS]
     roles: tuple[Role, ...] = ()
     steps: tuple[Step, ...] = ()
+    robot_base: Pose = X_W_TORSO
 
     @model_validator(mode="after")
     def _consistent(self) -> Program:
@@ -113,7 +117,7 @@ class Program(BaseModel):
         return self.keyframe_indices().index(step_index) + 1
 
     def anchor_taught_pose(self, anchor: str) -> Pose:
-        return X_W_TORSO if anchor == TORSO else self.role(anchor).taught_pose
+        return self.robot_base if anchor == TORSO else self.role(anchor).taught_pose
 
     def taught_world_pose(self, step_index: int) -> Pose:
         """X_WG of a keyframe as it was during the demonstration."""
@@ -148,7 +152,7 @@ class Program(BaseModel):
         return self.model_copy(update={"roles": (*self.roles, role)}), name
 
     def appended(self, step: KeyframeStep | GripperStep) -> Program:
-        return Program(name=self.name, arm=self.arm, roles=self.roles, steps=(*self.steps, step))
+        return self._with_steps((*self.steps, step))
 
     def deleted(self, step_index: int) -> Program:
         self._check_index(step_index)
@@ -219,7 +223,8 @@ class Program(BaseModel):
             else s
             for s in self.steps
         )
-        return Program(name=self.name, arm=self.arm, roles=roles, steps=steps)
+        return Program(name=self.name, arm=self.arm, roles=roles, steps=steps,
+                       robot_base=self.robot_base)
 
     # ---- JSON ---------------------------------------------------------------------------
     def to_json(self) -> str:
@@ -247,5 +252,6 @@ class Program(BaseModel):
         return self._with_steps(tuple(steps))
 
     def _with_steps(self, steps: tuple) -> Program:
-        return Program(name=self.name, arm=self.arm, roles=self.roles, steps=steps)
+        return Program(name=self.name, arm=self.arm, roles=self.roles, steps=steps,
+                       robot_base=self.robot_base)
 

@@ -14,7 +14,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from iropro_drake.errors import UserInputError
-from iropro_drake.knowledge.grippers import GRIPPER_WORDS, block_reason, holdable
+from iropro_drake.knowledge.grippers import (
+    CLAW,
+    GRIPPER_WORDS,
+    ClawGeometry,
+    block_reason,
+    holdable,
+)
 from iropro_drake.planning import edits
 from iropro_drake.planning.hold import (
     GRIPPER_OF_PREDICATE,
@@ -87,10 +93,11 @@ def planning_domain(library: ActionLibrary) -> Domain:
     return with_hold(reaching, library.arms())
 
 
-def what_grippers_hold(world: WorldState) -> frozenset[Atom]:
-    """Hold facts for the blocks seen, from the grippers' geometry and the block models."""
+def what_grippers_hold(world: WorldState, claw: ClawGeometry = CLAW) -> frozenset[Atom]:
+    """Hold facts for the blocks seen, from the grippers' geometry (the robot's ``claw``)
+    and the block models."""
     objects = {lm.name: lm.type for lm in world.landmarks if lm.type != POSITION_TYPE}
-    return hold_facts(holdable(HOLD_PREDICATES, objects))
+    return hold_facts(holdable(HOLD_PREDICATES, objects, claw))
 
 
 def planning_problem(
@@ -100,11 +107,12 @@ def planning_problem(
     reach: Mapping[str, Iterable[str]],
     *,
     name: str = "perceived",
+    claw: ClawGeometry = CLAW,
 ) -> tuple[Domain, Problem]:
-    """Domain and problem for planning from what the robot sees now."""
+    """Domain and problem for planning from what the robot (its ``claw``) sees now."""
     domain = planning_domain(library)
     problem = problem_from_world(world, goals, domain=domain, name=name)
-    init = problem.init | reach_facts(reach) | what_grippers_hold(world)
+    init = problem.init | reach_facts(reach) | what_grippers_hold(world, claw)
     return domain, dataclasses.replace(problem, init=frozenset(init))
 
 
@@ -134,9 +142,11 @@ class BoundStep:
 
 
 def bind_step(
-    library: ActionLibrary, domain: Domain, problem: Problem, world: WorldState, step: PlanStep
+    library: ActionLibrary, domain: Domain, problem: Problem, world: WorldState, step: PlanStep,
+    claw: ClawGeometry = CLAW,
 ) -> BoundStep:
-    """Bind ``step`` on the perceived ``world``; StepError if it cannot run now."""
+    """Bind ``step`` on the perceived ``world``; StepError if it cannot run now (why a
+    block cannot be held: from the robot's ``claw``)."""
     try:
         action, binding = bind(domain, problem, step)
     except ModelError as error:
@@ -153,7 +163,7 @@ def bind_step(
         gripper = GRIPPER_OF_PREDICATE[cannot[0].atom.predicate]
         block = ground(cannot[0].atom, binding).args[0]
         kinds = {lm.name: lm.type for lm in world.landmarks}
-        why = block_reason(gripper, kinds.get(block, "")) or "it does not fit"
+        why = block_reason(gripper, kinds.get(block, ""), claw) or "it does not fit"
         raise StepError(f"{step}: {GRIPPER_WORDS[gripper]} cannot hold "
                         f"{block.upper()}: {why}", FailureKind.CANNOT_RUN)
     if missing:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping, Sequence
 
+from iropro_drake.knowledge.grippers import CLAW, ClawGeometry
 from iropro_drake.planning.hints import EXPLAIN_TIMEOUT_S, explain
 from iropro_drake.planning.model import Domain, Problem
 from iropro_drake.planning.pddl_io import write_domain, write_problem
@@ -59,10 +60,12 @@ def _planner_said(outcome: PlanOutcome) -> str:
 
 
 def plan_from_world(library: ActionLibrary, world: WorldState, goals: Sequence[str],
-                    reach: Mapping[str, Sequence[str]]) -> PlanResult:
-    """Plan from ``world`` (with the arms' ``reach``) to ``goals``, with the PDDL written."""
+                    reach: Mapping[str, Sequence[str]],
+                    claw: ClawGeometry = CLAW) -> PlanResult:
+    """Plan from ``world`` (with the arms' ``reach`` and the robot's ``claw``) to ``goals``,
+    with the PDDL written."""
     parsed = execution.parse_goals(goals)
-    domain, problem = execution.planning_problem(library, world, parsed, reach)
+    domain, problem = execution.planning_problem(library, world, parsed, reach, claw=claw)
     texts = {"domain_pddl": write_domain(domain), "problem_pddl": write_problem(problem),
              "world": world, "reach": reach}
     missing = execution.check_goals_name_seen_objects(parsed, world)

@@ -19,6 +19,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from iropro_drake.errors import UserInputError
+from iropro_drake.knowledge.grippers import CLAW, ClawGeometry
 from iropro_drake.planning.model import Domain, Literal, Problem
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.station.drivers import ArmMode
@@ -156,11 +157,12 @@ class TaskSupervisor(LeafSystem):
     """
 
     def __init__(self, *, planner: Planner, reach: Reach,
-                 park: Mapping[str, Sequence[float]]):
+                 park: Mapping[str, Sequence[float]], claw: ClawGeometry = CLAW):
         """``park``: per arm, the joint positions where it waits out of the camera's view
-        (after each step, when a plan fails, on a ``ParkRequest``)."""
+        (after each step, when a plan fails, on a ``ParkRequest``); ``claw``: the robot's
+        claw (what it can hold)."""
         super().__init__()
-        self._planner, self._reach = planner, reach
+        self._planner, self._reach, self._claw = planner, reach, claw
         self._park = {arm: tuple(float(x) for x in q) for arm, q in park.items()}
         self.arms = tuple(self._park)
         if not 0 < len(self.arms) <= MAX_ARMS:
@@ -303,7 +305,8 @@ class TaskSupervisor(LeafSystem):
         step = st.steps[st.step_index]
         try:
             domain, problem = self._problem(job, world)
-            bound = execution.bind_step(job.library, domain, problem, world, step)
+            bound = execution.bind_step(job.library, domain, problem, world, step,
+                                        self._claw)
         except StepError as error:
             return self._replan(st, world, now, str(error), error.kind, resume="next")
         except UserInputError as error:
@@ -398,7 +401,8 @@ class TaskSupervisor(LeafSystem):
     # ---- helpers ------------------------------------------------------------------------
     def _problem(self, job: ExecuteRequest, world: WorldState):
         reach = self._reach(world.landmarks)
-        return execution.planning_problem(job.library, world, job.goals, reach)
+        return execution.planning_problem(job.library, world, job.goals, reach,
+                                          claw=self._claw)
 
     def _job_arm(self, st: SupervisorState) -> str | None:
         if st.bound is not None:

@@ -28,11 +28,13 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.perception.sensor import SensorKind, sensor_model
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.shown_goal import ShownGoal
+from iropro_drake.robots import robot as robot_names
 from iropro_drake.station.cli import VIEW_EYE_W, VIEW_TARGET_W
 from iropro_drake.station.collision import RobotCollisions
 from iropro_drake.station.kinematics import arm_kinematics_for, kinematics_plant
 from iropro_drake.station.scenario import (
     load_scenario,
+    robot_base_pose,
     scene_files,
 )
 from iropro_drake.station.station import fix_default_inputs
@@ -45,7 +47,7 @@ from iropro_drake.teaching.demo import (
 )
 from iropro_drake.teaching.grasp import LIFTED_MIN_KG, lifted_nothing_text
 from iropro_drake.teaching.library import ActionLibrary
-from iropro_drake.teaching.program import TORSO, X_W_TORSO, GripperStep, KeyframeStep, Program
+from iropro_drake.teaching.program import TORSO, GripperStep, KeyframeStep, Program
 from iropro_drake.teaching.refine import Refinement
 from iropro_drake.teaching.taught import TaughtAction
 from iropro_drake.workcell import execution
@@ -101,6 +103,9 @@ class Workcell(Tracked, Demonstrated):
         self.robot = robot
         self.scenario = self._load(scene)
         self.arms = self.scenario.robot.arm_names()
+        self.claw = robot_names(robot).claw  # the robot's claw: what it can hold
+        # the torso keyframes are relative to: the robot's base frame, from its scenario
+        self.robot_base = Pose.from_matrix(robot_base_pose(self.scenario))
         scenes = [self._load(p) for p in scene_files()] + [self.scenario]
         self._stock = BlockStock(inventory(scenes))
         self._meshcat = meshcat
@@ -148,7 +153,7 @@ class Workcell(Tracked, Demonstrated):
         self._reach_cache = ReachCache(self.kinematics, self._q0)
         self.supervisor = TaskSupervisor(
             planner=plan_and_explain, reach=self.reach,
-            park=self.scenario.clear_view_arm_positions)
+            park=self.scenario.clear_view_arm_positions, claw=self.claw)
         self.diagram = make_workcell_diagram(
             scenario=self.scenario, stocked=stocked, supervisor=self.supervisor,
             kinematics=self.kinematics, meshcat=self._meshcat, sensor=self._sensor)
@@ -316,7 +321,8 @@ class Workcell(Tracked, Demonstrated):
             raise UserInputError(f"arm: a demonstration with the {self._demo.arm} arm is "
                                  "already running; finish or cancel it first")
         before = self.perceive()
-        self._demo = DemoRecorder(arm=arm, name=name, before=before)
+        self._demo = DemoRecorder(arm=arm, name=name, before=before,
+                                  robot_base=self.robot_base)
         self.relax()
         return before
 
@@ -348,8 +354,9 @@ class Workcell(Tracked, Demonstrated):
         arm = self._demo_arm()
         self._set_mode(arm, relaxed=False)
         q = self.joint_positions(arm)
-        step = KeyframeStep(anchor=TORSO, pose=X_W_TORSO.inverse() @ pose, seed=tuple(q.tolist()))
-        program = Program(name="move_to", arm=arm, steps=(step,))
+        step = KeyframeStep(anchor=TORSO, pose=self.robot_base.inverse() @ pose,
+                            seed=tuple(q.tolist()))
+        program = Program(name="move_to", arm=arm, steps=(step,), robot_base=self.robot_base)
         self._run_motion(lambda seq: MotionRequest(seq, program),
                          f"the {arm} arm cannot reach {_xyz(pose)}")
         return self.tool_pose(arm)
@@ -531,7 +538,8 @@ class Workcell(Tracked, Demonstrated):
         self._check_arms(library)
         world = world or self.perceive()
         started = time.perf_counter()
-        result = plan_from_world(library, world, goals, self.reach(world.landmarks))
+        result = plan_from_world(library, world, goals, self.reach(world.landmarks),
+                                 self.claw)
         return dataclasses.replace(result, seconds=time.perf_counter() - started)
 
     def start_execution(self, library: ActionLibrary, steps: Sequence[PlanStep | str],
