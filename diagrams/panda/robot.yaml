@@ -96,4 +96,12 @@ initial_arm_positions:
 # camera's image (no arm or hand pixel in its label image, also 10 cm lower).
 clear_view_arm_positions:
   main: [0.164, -1.099, -1.388, -2.391, -1.116, 1.794, -1.378]
+# The arm at work: the hand pointing down 12 cm above the table's middle (0.70, -0.02), elbow
+# up, wrist mid-range. The waiting pose above hides the arm from the camera only with the
+# upper arm leaning back and the forearm turned out (another IK branch than the table's), so
+# IK seeded from it alone carried that branch to the table: to a wrist at its limit and a
+# flip on the way down (a 6.8 s descent of 10 cm). Seeded from here too, the quickest
+# solution to reach is the table's.
+working_arm_positions:
+  main: [-0.025, -0.052, -0.026, -2.757, -0.005, 2.703, -0.832]
 initial_claw_opening: 0.07

@@ -102,6 +102,7 @@ class ArmKinematics:
         self.frame_hand = plant.GetFrameByName(arm.hand_frame)
         self._context = plant.CreateDefaultContext()
         self._q_full = plant.GetPositions(self._context).copy()
+        self.working_seeds: tuple[np.ndarray, ...] = ()  # the scenario's, for every keyframe
 
     # ---- configuration -------------------------------------------------------------
     def set_other_positions(self, q_full: np.ndarray) -> None:
@@ -204,6 +205,8 @@ def arm_kinematics_for(scenario, arm: str, plant: MultibodyPlant | None = None,
     plant = plant or kinematics_plant(scenario.directives)
     kinematics = ArmKinematics(plant, spec, tool_frame=robot.gripper(spec.gripper).tool_frame,
                                table_top_z=table_top_z(scenario), collisions=collisions)
+    working = scenario.working_arm_positions.get(arm)
+    kinematics.working_seeds = () if working is None else (np.asarray(working, dtype=float),)
     others = [a for a in robot.arms if a.name != arm]
     if others:  # the other arms stand at their initial poses
         q_full = plant.GetPositions(plant.CreateDefaultContext())

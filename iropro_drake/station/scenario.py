@@ -167,6 +167,10 @@ class Scenario:
     initial_arm_positions: dict[str, list[float]] = field(default_factory=dict)
     # Joint positions where an arm waits out of the head camera's view between steps.
     clear_view_arm_positions: dict[str, list[float]] = field(default_factory=dict)
+    # Joint positions of an arm working at the table: one more IK seed (beside the arm's
+    # own and the demonstration's) where the waiting pose is in another configuration
+    # than the work, so a move from there does not carry that configuration to the table.
+    working_arm_positions: dict[str, list[float]] = field(default_factory=dict)
     # Initial opening between a claw's finger pads (m).
     initial_claw_opening: float = 0.07
     visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
@@ -282,7 +286,8 @@ def _validate(scenario, path: Path) -> None:
         if len(pos.xy) != 2 or not all(np.isfinite(pos.xy)):
             raise UserInputError(f"{path}: positions[{i}].xy: need two finite numbers")
     arms = {arm.name: len(arm.joints) for arm in scenario.robot.arms}
-    for name in ("initial_arm_positions", "clear_view_arm_positions"):
+    for name in ("initial_arm_positions", "clear_view_arm_positions",
+                 "working_arm_positions"):
         for arm, q in getattr(scenario, name).items():
             if len(q) != arms.get(arm, -1):
                 raise UserInputError(

@@ -1,7 +1,8 @@
 """Turn a program and a binding of its roles into a joint trajectory, or a reason it can't.
 
 Everything is solved before any motion: IK for every keyframe (seeded with the demo's
-joints and with the previous keyframe's; the solution quicker to reach wins), straight
+joints, the previous keyframe's and the scenario's working pose of the arm, if it gives
+one; the solution quicker to reach wins), straight
 Cartesian lines for the last approach to and the first retreat from each gripper step,
 then timing within the limits. The first failure names the keyframe and the landmark it
 is relative to.
@@ -210,7 +211,7 @@ def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_
         target = keyframe_target(program, index, binding)
         near = _near_keyframe(program, index, binding, obstacles)
         q_goal, seconds, turn, hit = _solve_keyframe(
-            kinematics, target, [np.array(step.seed), q_prev], turns,
+            kinematics, target, [np.array(step.seed), q_prev, *kinematics.working_seeds], turns,
             travel=lambda q, q_from=q_prev: segment_duration(
                 JointPath(np.vstack([q_from, q])), limits),
             collides=lambda q, near=near: _collides(kinematics, [JointPath(q)], near))
