@@ -101,3 +101,32 @@ def test_the_panda_station_holds_its_pose_and_the_hand_closes_on_nothing(panda):
     opening = station.GetOutputPort("claw.state_measured").Eval(context)[0]
     assert opening == pytest.approx(0.0, abs=2e-3)
     assert station.GetOutputPort("claw.holding").Eval(context)[0] == 0.0
+
+
+def test_from_the_waiting_pose_the_panda_works_over_the_table_in_the_tables_branch(panda):
+    """The waiting pose hides the arm in another IK branch than the table's; seeded from
+    it and from the scenario's working pose (the quickest solution wins, as replays
+    choose), every keyframe above a marked position is in the table's branch: reached in
+    under 2 s, and the 10 cm down to the block under 1 s (from the waiting pose alone,
+    C's went to a wrist at its limit and a 7 s flip on the way down)."""
+    from iropro_drake.station.kinematics import arm_kinematics_for, tool_down_pose
+    from iropro_drake.teaching.replay import default_limits
+    from iropro_drake.teaching.trajectory import JointPath, segment_duration
+
+    kinematics = arm_kinematics_for(panda, "main")
+    limits = default_limits(kinematics)
+    wait = np.array(panda.clear_view_arm_positions["main"])
+    assert len(kinematics.working_seeds) == 1
+
+    def travel(q_from, q_to):
+        return segment_duration(JointPath(np.vstack([q_from, q_to])), limits)
+
+    top = sc.table_top_z(panda)
+    for position in panda.positions:
+        above = tool_down_pose((*position.xy, top + 0.12), 0.0)
+        found = [s.q for s in (kinematics.solve(above, seed)
+                               for seed in (wait, *kinematics.working_seeds)) if s.ok]
+        q_above = min(found, key=lambda q: travel(wait, q))
+        assert travel(wait, q_above) < 2.0, position.name
+        down = kinematics.solve(tool_down_pose((*position.xy, top + 0.02), 0.0), q_above)
+        assert down.ok and travel(q_above, down.q) < 1.0, position.name
