@@ -223,6 +223,19 @@ def test_program_steps_reorder_delete_reanchor_and_try_it(client, domain):
     assert {"pddl": "(on base1 posb)", "text": "BASE1 is on position B"} in world["atoms"]
 
 
+def test_try_it_on_a_table_that_does_not_allow_it_says_why_in_words(client, domain):
+    """Try it right after the demonstration (BASE1 is on B now, not on C): the answer says
+    what must hold first in the page's words, no PDDL and no ids."""
+    action = teach(client, domain["id"])
+    outcome = ok(client.post(f"/api/actions/{action['id']}/try", json={}))
+    assert outcome["ok"] is False
+    assert outcome["reason"] == (
+        "move BASE1 from position C onto position B, with the suction gripper: it can only "
+        "start when nothing is on position B and BASE1 is on position C, and that does not "
+        "hold now")
+    assert not re.search(r"\(|\bpos[a-z]\b|\bbase1\b", outcome["reason"]), outcome["reason"]
+
+
 def test_demo_steps_can_be_reanchored_reordered_and_deleted_before_finishing(client, domain):
     ok(client.post("/api/demo/start", json={"arm": "right"}))
     ok(client.post("/api/demo/move_above", json={"landmark": "base1", "height": 0.1}))
@@ -242,6 +255,33 @@ def test_demo_steps_can_be_reanchored_reordered_and_deleted_before_finishing(cli
     assert len(ok(client.post(edit, json={"op": "delete", "index": 0}))) == 1
     error(client.post("/api/demo/move_above", json={"landmark": "nothing"}), 422, "landmark")
     ok(client.post("/api/demo/cancel"))
+
+
+def test_a_grasp_on_nothing_is_said_and_marked_on_its_step(client, domain):
+    """The suction switched on 10 cm above BASE1: the answer says why it holds nothing,
+    the step keeps the words (the page shows them), the taught action leaves it out; a
+    grasp on the block says nothing."""
+    ok(client.post("/api/demo/start", json={"arm": "right"}))
+    ok(client.post("/api/demo/move_above", json={"landmark": "base1", "height": 0.1}))
+    missed = ok(client.post("/api/demo/gripper", json={"action": "on"}))["missed"]
+    assert missed == "the suction cup sealed on nothing: BASE1 is 10 cm below the cup"
+    ok(client.post("/api/demo/gripper", json={"action": "off"}))
+    ok(client.post("/api/demo/jog", json={"axis": "z", "step": -0.1}))
+    assert ok(client.post("/api/demo/gripper", json={"action": "on"}))["missed"] is None
+    ok(client.post("/api/demo/save_pose"))  # the grasp pose, after the grip: as a user may
+    steps = ok(client.get("/api/demo/steps"))
+    assert [s.get("mark") for s in steps] == [missed, None, None, None]
+    for axis, step in TO_B:
+        ok(client.post("/api/demo/jog", json={"axis": axis, "step": step}))
+    ok(client.post("/api/demo/save_pose"))
+    ok(client.post("/api/demo/gripper", json={"action": "off"}))
+    action = ok(client.post("/api/demo/finish", json={"domain_id": domain["id"], "name": "m"}),
+                201)
+    # the grasp that missed is left out of the taught action (replayed it would miss again)
+    assert [s["kind"] for s in action["steps"]] == [
+        "gripper", "gripper", "keyframe", "keyframe", "gripper"]
+    assert [s["text"] for s in action["steps"] if s["kind"] == "gripper"] == [
+        "gripper off", "gripper on", "gripper off"]
 
 
 def test_an_unreachable_pose_is_refused_and_the_demo_goes_on(client, domain):
@@ -335,6 +375,25 @@ def test_an_unsolvable_problem_is_an_answer_with_hints_and_is_recorded(client, d
     review = ok(client.get(f"/api/domains/{domain['id']}/review"))
     assert review["hints"] and review["actions"][0]["signature"].startswith("move(")
     error(client.post(f"/api/plans/{stored['id']}/execute"), 422, "no steps")
+
+
+def test_a_no_plan_hint_says_its_plan_as_the_plan_steps_are_said(client, domain):
+    """CUBE1 to B with a move taught on a BASE: the hint to widen the type says the plan
+    it would give as the page says plan steps, and the parameter as the editor names it."""
+    teach(client, domain["id"])
+    ok(client.post("/api/scene/reset", json={"scene": "task4"}))
+    url, problem = problem_with_goals(client, domain, ["(on cube1 posb)"])
+    review = f"/api/domains/{domain['id']}/review?problem_id={problem['id']}"
+    before = ok(client.get(review))["hints"]  # not planned yet: the review explains it
+    plan = ok(client.post(f"{url}/plan"))["plan"]
+    assert plan["ok"] is False
+    for said in (" ".join(h["message"] for h in before),
+                 " ".join([plan["reason"], *(h["message"] for h in plan["hints"])])):
+        assert "Change move (one change): its first parameter (obj) from BASE to " in said, said
+        assert "(a CUBE)" in said, said
+        assert ("Then the plan is: move CUBE1 from position C onto position B, with the "
+                "suction gripper.") in said, said
+        assert "?" not in said and "(move" not in said, said
 
 
 def test_the_review_gives_the_plan_menus_explanation(client, domain):

@@ -161,9 +161,12 @@ async def try_action(action_id: Id, body: TryIn, store: StoreDep, sim: SimDep) -
     """Replay the action on the table as it is now (its taught landmarks by default)."""
     row = store.action(action_id)
     row.action.taught_program()  # an imported action has no motion to try
-    library, _ = views.library_of(store, row.domain_id)
+    library, rows = views.library_of(store, row.domain_id)
     outcome = await sim.replay(library, row.name, body.binding or None)
     store.log("try action", f"{row.name}: {'ok' if outcome.get('ok') else outcome}", row.domain_id)
+    if outcome.get("reason"):  # its steps and facts in the user's words, as a plan's
+        words = views.StepWords(library.domain(), views.arms_of(rows))
+        outcome = {**outcome, "reason": words.text(outcome["reason"])}
     return outcome
 
 
@@ -223,9 +226,10 @@ async def edit_demo_steps(body: ProgramEditIn, sim: SimDep, store: StoreDep) -> 
 
 @router.post("/demo/gripper", tags=["demonstration"])
 async def gripper(body: GripperIn, sim: SimDep, store: StoreDep) -> dict:
-    await sim.gripper(body.action)
-    store.log("gripper", body.action)
-    return {"action": body.action}
+    """Grip or release; ``missed`` says in words why a grasp holds nothing (else null)."""
+    missed = await sim.gripper(body.action)
+    store.log("gripper", f"{body.action}: {missed}" if missed else body.action)
+    return {"action": body.action, "missed": missed}
 
 
 @router.post("/demo/cancel", tags=["demonstration"])

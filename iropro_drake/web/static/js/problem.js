@@ -1,7 +1,7 @@
 // One problem: 1 the initial state (detected, rows editable), 2 the goal rows, 3 the plan,
 // its execution step by step and what the robot sees afterwards.
 
-import { $, $$, act, api, el, options, quiet, ROBOT, Robot } from "./util.js";
+import { $, $$, act, api, el, options, quiet, ROBOT, Robot, sentence } from "./util.js";
 import { drawMap } from "./map.js";
 import { live } from "./live.js";
 import { onDetect, sceneControls } from "./scene.js";
@@ -10,7 +10,6 @@ const P = { id: 0, domainId: 0, vocab: null, problem: null };
 const STATUS_WORDS = { running: ["running…", ""], done: ["done", "status-done"], verified: ["✓ verified", "status-verified"], failed: ["✗ failed", "status-failed"] };
 const patch = (data, e) => act(e && e.submitter, async () => { P.problem = await api("PATCH", `/api/problems/${P.id}`, data); render(); });
 const reviewLink = (text) => el("a", { href: `/domains/${P.domainId}/review?problem_id=${P.id}` }, text);
-const sentence = (text) => (text ? text[0].toUpperCase() + text.slice(1) : "");
 
 function atomForm(form, objects, label, onAdd, allowNot) {
   const pred = el("select", { "aria-label": `${label}: what` });
@@ -120,6 +119,15 @@ function resume(ex) {
   $("#exec-state").textContent = `Step ${ex.current} of ${ex.steps.length}: running`;
 }
 
+// What happened on the way, in the order it happened, above the line that says where the
+// execution stands now (that line is rewritten in place; the log grows above it).
+function logLine(text) {
+  const line = el("p", { class: "small replan" }, sentence(text));
+  const state = $("#exec-state");
+  if (state) state.before(line);
+  else $("#execution").append(line);
+}
+
 function onEvent(event) {
   const state = $("#exec-state");
   switch (event.kind) {
@@ -133,10 +141,12 @@ function onEvent(event) {
       break;
     case "step_done": mark(event.step, "done", "status-done"); break;
     case "step_verified": mark(event.step, event.data.ok === false ? "✗ not as expected" : "✓ verified", event.data.ok === false ? "status-not" : "status-verified"); break;
-    case "step_failed": mark(event.step, `✗ ${event.text}`, "status-failed"); break;
-    case "collateral": $("#execution").append(el("p", { class: "small replan" }, sentence(event.text))); break;
+    // the reason is said once, on the line that ends the execution (the same event's)
+    case "step_failed": mark(event.step, "✗ failed", "status-failed"); break;
+    case "grasp_missed": mark(event.step, "✗ held nothing", "status-not"); // and say why:
+    case "collateral": logLine(event.text); break;
     case "replanned":
-      $("#execution").append(el("p", { class: "small replan" }, sentence(event.text)));
+      logLine(event.text);
       if (event.data.steps) renderPlan({ ...P.problem.plan, steps: event.data.steps.map((s, i) => ({ pddl: s, text: event.data.step_texts[i] })) });
       break;
     case "execution_done":
