@@ -87,6 +87,10 @@ def test_a_cube_against_the_end_of_a_turned_base_is_a_cube_and_a_base(perception
 
 
 # --- family 2: off-centre stacks -------------------------------------------------------
+def _block(type_name, x, y, yaw_degrees, bottom=0.0):
+    return (type_name, (x, y), bottom, np.radians(yaw_degrees))
+
+
 # Camera at x ≈ 0.19 m looking along +x: "towards the camera" is -x.
 STACKS = [
     [("cube", (0.76, 0.11), 0.0, 0.0), ("roof", (0.748, 0.11), 0.05, np.radians(18))],
@@ -95,11 +99,17 @@ STACKS = [
      ("roof", (0.845, -0.2), 0.09, 0.3)],
     [("cube", (0.9, 0.3), 0.0, 0.0), ("cube", (0.888, 0.306), 0.05, 0.3),
      ("roof", (0.884, 0.3), 0.1, 0.1)],
+    # Dev seed 77 scene 195: the upper cube overhangs the lower towards the camera and
+    # hides its side down to 2 cm: the stack above that, cut off at the depth jump, stood
+    # on nothing seen (a gripper in the air) and was dropped.
+    [_block("cube", 0.746, 0.384, 159), _block("cube", 0.734, 0.375, 157, 0.05),
+     _block("roof", 0.733, 0.377, 173, 0.10)],
 ]
 
 
 @pytest.mark.parametrize("sensor_seed", [None, 5])
-@pytest.mark.parametrize("stack", STACKS, ids=["roof-towards", "roof-away", "house", "tower"])
+@pytest.mark.parametrize("stack", STACKS,
+                         ids=["roof-towards", "roof-away", "house", "tower", "overhang"])
 def test_an_off_centre_stack_is_each_block_on_the_one_under_it(perception, stack, sensor_seed):
     names, ons = seen_as(perception, stack, sensor_seed)
     assert ons == {on(top, under) for under, top in zip(names, names[1:], strict=False)}
@@ -118,10 +128,6 @@ CROWD = [
 def test_a_crowded_table_is_seen_block_by_block(perception):
     names, ons = seen_as(perception, CROWD)
     assert ons == {on(names[3], names[2])}
-
-
-def _block(type_name, x, y, yaw_degrees, bottom=0.0):
-    return (type_name, (x, y), bottom, np.radians(yaw_degrees))
 
 
 # Crowded tables of the bench (family 3, seed 2026) once seen wrong, as placed there.
@@ -145,12 +151,42 @@ TWO_BASES_UNDER_A_CUBE = [_block("base", 0.819, 0.367, 110),
                           _block("cube", 0.809, 0.379, 126, 0.08)]
 
 
+# Crowded tables of the bench (family 3, dev seed 77) where the explanation of a region
+# stopped short: the peeling placed the blocks it found windows for and the rest of the
+# region (a block turned unlike them, or half hidden) was lost.
+ROOF_BESIDE_A_CUBE_STACK = [  # scene 103: the roof against the cube stack was lost
+    _block("cube", 0.844, 0.147, 134), _block("cube", 0.843, 0.150, 149, 0.05),
+    _block("cube", 0.827, -0.339, 178), _block("roof", 0.779, 0.182, -73),
+    _block("cube", 0.805, -0.415, 70), _block("cube", 0.666, 0.270, -106),
+    _block("roof", 0.681, 0.473, 121), _block("roof", 0.755, 0.478, 110),
+    _block("base", 0.753, -0.257, 25),
+]
+HOUSE_BETWEEN_STACKS = [  # scene 151: a roof on a base between a cube stack and roofs, lost
+    _block("cube", 0.554, -0.168, 134), _block("cube", 0.565, -0.173, 140, 0.05),
+    _block("base", 0.655, -0.178, 79), _block("roof", 0.651, -0.174, 85, 0.04),
+    _block("roof", 0.737, -0.162, -149), _block("roof", 0.531, -0.093, -152),
+    _block("cube", 0.542, -0.262, 138), _block("base", 0.754, -0.248, -106),
+    _block("base", 0.746, -0.100, -137), _block("base", 0.730, 0.443, -136),
+]
+
+# Dev seed 77 scene 7: a base on M touching a house, a cube stack and a cube, each turned
+# its own way; the base on M is turned unlike every orientation the region's edges give.
+TURNED_UNLIKE_ITS_NEIGHBOURS = [
+    _block("base", 0.579, 0.084, 130), _block("roof", 0.574, 0.087, 133, 0.04),
+    _block("cube", 0.671, 0.085, 175), _block("cube", 0.660, 0.078, -165, 0.05),
+    _block("base", 0.608, 0.014, 172), _block("cube", 0.530, -0.011, -168),
+]
+
+
 def blocks_on_blocks(names, ons):
     return {a for a in ons if a.args[1] in names}
 
 
-@pytest.mark.parametrize("blocks", [BESIDE_A_STACK, TWO_STACKS_TOUCHING, TWO_BASES_UNDER_A_CUBE],
-                         ids=["beside-a-stack", "two-stacks", "two-bases"])
+@pytest.mark.parametrize("blocks", [BESIDE_A_STACK, TWO_STACKS_TOUCHING, TWO_BASES_UNDER_A_CUBE,
+                                    ROOF_BESIDE_A_CUBE_STACK, HOUSE_BETWEEN_STACKS,
+                                    TURNED_UNLIKE_ITS_NEIGHBOURS],
+                         ids=["beside-a-stack", "two-stacks", "two-bases", "roof-left-over",
+                              "house-left-over", "turned-grid"])
 def test_the_bench_tables_once_seen_wrong_are_seen_block_by_block(perception, blocks):
     names, ons = seen_as(perception, blocks)
     expected = {on(names[k], names[j]) for k, (_, xy, bottom, _) in enumerate(blocks)
