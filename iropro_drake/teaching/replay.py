@@ -1,7 +1,8 @@
 """Turn a program and a binding of its roles into a joint trajectory, or a reason it can't.
 
 Everything is solved before any motion: IK for every keyframe (seeded with the demo's
-joints and with the previous keyframe's; the solution quicker to reach wins), straight
+joints, the previous keyframe's and the scenario's working pose of the arm, if it gives
+one; the solution quicker to reach wins), straight
 Cartesian lines for the last approach to and the first retreat from each gripper step,
 then timing within the limits. While a block is held, the keyframes on its target are
 shifted so that it lands on the target's centre (``placing``). The first failure names
@@ -219,7 +220,7 @@ def _plan_replay(program, binding, q_start, kinematics, turns, *, limits, start_
         target = targets[index]
         near = _near_keyframe(program, index, binding, obstacles)
         q_goal, seconds, turn, hit = _solve_keyframe(
-            kinematics, target, [np.array(step.seed), q_prev], turns,
+            kinematics, target, [np.array(step.seed), q_prev, *kinematics.working_seeds], turns,
             travel=lambda q, q_from=q_prev: segment_duration(
                 JointPath(np.vstack([q_from, q])), limits),
             collides=lambda q, near=near: _collides(kinematics, [JointPath(q)], near))
