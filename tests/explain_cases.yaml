@@ -177,7 +177,7 @@
   stacks: {posb: [base1], posm: [cube1], posc: [roof1]}
   goals: ["(on cube1 base1)", "(on roof1 cube1)"]
   camera: ["CUBE1 is on position M, but it should be on BASE1"]
-  cause: [A plan of 2 step(s) exists]
+  cause: [A plan of 2 steps exists]
   never: [already true]
 
 - name: "wrong plan - swapping bases through a target that is not clear"

@@ -139,6 +139,13 @@ def test_explain_falls_back_to_the_planner():
     assert codes(hints) == ["no-plan"]
     hints = explain(task8.domain, task8.problem, timeout_s=20)
     assert codes(hints) == ["plan-found"] and "(move cube1 posa base1)" in hints[0].message
+    assert hints[0].message.startswith("A plan of 2 steps exists: ")
+
+
+def test_a_count_is_written_as_a_person_writes_it():
+    from iropro_drake.planning.words import counted
+
+    assert [counted(n, "step") for n in (0, 1, 2)] == ["0 steps", "1 step", "2 steps"]
 
 
 def test_plain_words():

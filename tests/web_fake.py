@@ -31,6 +31,7 @@ from iropro_drake.planning.model import Literal
 from iropro_drake.planning.plans import PlanStep
 from iropro_drake.planning.shown_goal import ShownGoal
 from iropro_drake.planning.study import STUDY_REACH
+from iropro_drake.planning.words import counted
 from iropro_drake.robots import gripper_of_arm, robot
 from iropro_drake.teaching.demo import (
     Demonstrated,
@@ -361,7 +362,8 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         goals = execution.parse_goals(goals) if goals else ()
         self._run = _Run(library, parsed, goals, replans, due=self.time + STEP_S)
         plan = execution.plan_text(parsed)
-        self._emit(EventKind.STARTED, f"executing {len(plan)} step(s)", data={"steps": plan})
+        self._emit(EventKind.STARTED, f"executing {counted(len(plan), 'step')}",
+                   data={"steps": plan})
         if not parsed:
             self._replan(self._run, self.perceive(), "planning from what the camera sees")
 
@@ -449,7 +451,8 @@ class SymbolicWorkcell(Tracked, Demonstrated):
         if not run.goals:
             return self._fail(run, why, cause)
         if not first and run.replans >= run.max_replans:
-            return self._fail(run, f"{why} (gave up after {run.replans} replan(s))", cause)
+            gave_up = f"gave up after {counted(run.replans, 'replan')}"
+            return self._fail(run, f"{why} ({gave_up})", cause)
         missing = execution.check_goals_name_seen_objects(run.goals, world)
         if missing:
             return self._fail(run, missing, FailureKind.NO_REPLAN)

@@ -41,7 +41,7 @@ from iropro_drake.planning.relaxed import (
     relaxed_reachable,
     unify,
 )
-from iropro_drake.planning.words import Hint, ordinal, say, say_differences, say_object
+from iropro_drake.planning.words import Hint, counted, ordinal, say, say_differences, say_object
 from iropro_drake.world import Atom
 
 __all__ = ["Hint", "explain", "review", "say", "say_object"]
@@ -386,9 +386,8 @@ def _plan_hints(domain, problem, plan, history) -> tuple[Hint, ...]:
     if broken:
         return broken
     steps = ", ".join(step.to_pddl() for step in plan[:5]) + (" ..." if len(plan) > 5 else "")
-    return (
-        Hint("plan-found", f"A plan of {len(plan)} step(s) exists: {steps or 'nothing to do'}."),
-    )
+    found = f"A plan of {counted(len(plan), 'step')} exists: {steps or 'nothing to do'}."
+    return (Hint("plan-found", found),)
 
 
 def _no_plan_hints(domain, problem, hints, history, left: float) -> tuple[Hint, ...]:

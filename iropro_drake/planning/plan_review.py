@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 from iropro_drake.planning.model import Action, Domain, Literal, ModelError, Problem, atom, lit
 from iropro_drake.planning.plans import PlanStep, apply, bind, ground, unmet
-from iropro_drake.planning.words import Hint, say, say_object
+from iropro_drake.planning.words import Hint, counted, say, say_object
 from iropro_drake.world import Atom
 
 
@@ -205,7 +205,8 @@ def review_plan(domain: Domain, problem: Problem, plan, *, history=()) -> tuple[
         found.append(
             Hint(
                 "goals-not-reached",
-                f"After the plan's {len(plan)} step(s), '{say(left[0])}' is still not true.",
+                f"After the plan's {counted(len(plan), 'step')}, '{say(left[0])}' is still "
+                "not true.",
                 predicate=left[0].atom.predicate,
                 fact=str(left[0]),
             )

@@ -104,5 +104,10 @@ def say_differences(expected, seen) -> list[str]:
     return found
 
 
+def counted(count: int, noun: str) -> str:
+    """"1 step", "2 steps": a number and its noun as a person writes them."""
+    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
+
+
 def ordinal(index: int) -> str:
     return ORDINALS[index] if index < len(ORDINALS) else f"number {index + 1}"

@@ -22,6 +22,7 @@ from iropro_drake.errors import UserInputError
 from iropro_drake.knowledge.grippers import CLAW, ClawGeometry
 from iropro_drake.planning.model import Domain, Literal, Problem
 from iropro_drake.planning.plans import PlanStep
+from iropro_drake.planning.words import counted
 from iropro_drake.station.drivers import ArmMode
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.teaching.program import Program
@@ -250,7 +251,7 @@ class TaskSupervisor(LeafSystem):
                                      replans=0, reason=None, failure=None, bound=None,
                                      mode=Mode.NEXT, collateral=())
             plan = execution.plan_text(request.steps)
-            st = _emit(st, EventKind.STARTED, now, f"executing {len(plan)} step(s)",
+            st = _emit(st, EventKind.STARTED, now, f"executing {counted(len(plan), 'step')}",
                        data={"steps": plan})
             if not request.steps:
                 return self._replan(st, look.world(), now, "planning from what the camera sees")
@@ -385,7 +386,8 @@ class TaskSupervisor(LeafSystem):
             return self._fail(st, now, why, cause)
         first = not st.steps
         if not first and st.replans >= job.max_replans:
-            return self._fail(st, now, f"{why} (gave up after {st.replans} replan(s))", cause)
+            gave_up = f"gave up after {counted(st.replans, 'replan')}"
+            return self._fail(st, now, f"{why} ({gave_up})", cause)
         missing = execution.check_goals_name_seen_objects(job.goals, world)
         if missing:
             return self._fail(st, now, missing, FailureKind.NO_REPLAN)
