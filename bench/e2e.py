@@ -30,7 +30,7 @@ import time
 
 import numpy as np
 
-from iropro_drake.evaluation.runner import nudge_random_block
+from iropro_drake.evaluation.runner import nudge_random_block, stack_shifts
 from iropro_drake.planning.study import action_arms, study_tasks
 from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.workcell.study_session import run_study, solve_task
@@ -131,14 +131,13 @@ class StepWatch:
 
 
 def crowd_run(workcell, library, low_action, rng) -> list[dict]:
-    """One crowded table: task 5's scene with its blocks shifted up to 1 cm (a block
+    """One crowded table: task 5's scene with its stacks shifted up to 1 cm (a block
     beside the way and one across it), solved with the study's actions; then the
     low-transfer demonstration replayed with a base standing across its way."""
     watch = StepWatch(workcell)
     workcell.reset(CROWDED.scene)
-    for name in workcell.block_names():
+    for name, (dx, dy) in stack_shifts(CROWDED.stacks, rng, 0.01).items():
         pose = workcell.true_pose(name)
-        dx, dy = rng.uniform(-0.01, 0.01, 2)
         workcell.place(name, Pose(xyz=(pose.xyz[0] + dx, pose.xyz[1] + dy, pose.xyz[2]),
                                   quat_wxyz=pose.quat_wxyz))
     workcell.subscribe(watch)

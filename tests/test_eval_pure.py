@@ -11,6 +11,7 @@ from iropro_drake.evaluation.loopback import loopback_command, only_loopback
 from iropro_drake.evaluation.outcomes import RunKind, append_record, classify, load_records
 from iropro_drake.evaluation.progress import progress_line
 from iropro_drake.evaluation.report import heat_counts, summarize, wilson_interval, worst_runs
+from iropro_drake.evaluation.runner import stack_shifts
 from iropro_drake.evaluation.tables import (
     MIN_GAP_M,
     make_run,
@@ -152,3 +153,15 @@ def test_loopback_wrapper_and_check():
     assert command[:2] == ["unshare", "--net"] and command[-2:] == ["iropro", "eval"]
     assert only_loopback(["127.0.0.1"]) and not only_loopback(["127.0.0.1", "10.0.0.2"])
     assert not only_loopback([])
+
+
+def test_a_crowded_table_shifts_each_stack_as_a_whole():
+    # Issue 19: the crowd bench shifted ROOF2 1.6 cm apart from the BASE1 it lies across
+    # (each block on its own) and it fell off before the arm moved: a stack moves together.
+    stacks = study_tasks()[4].stacks  # task 5: ROOF2 across BASE1 on M
+    rng = np.random.default_rng(1)
+    tables = [stack_shifts(stacks, rng, 0.01) for _ in range(50)]
+    assert all(set(t) == {b for blocks in stacks.values() for b in blocks} for t in tables)
+    assert all(t["roof2"] == t["base1"] for t in tables)
+    assert all(max(map(abs, xy)) <= 0.01 for t in tables for xy in t.values())
+    assert len({t["cube1"] for t in tables} | {t["cube2"] for t in tables}) == 100

@@ -41,6 +41,19 @@ def place_table(workcell, spec: RunSpec, stacks: Mapping[str, Sequence[str]]) ->
             workcell.place(name, Pose.from_matrix(X))
 
 
+def stack_shifts(stacks: Mapping[str, Sequence[str]], rng: np.random.Generator,
+                 most: float) -> dict[str, tuple[float, float]]:
+    """A random xy shift up to ``most`` for each stack of a scene (position -> blocks, the
+    lowest first), the same for every block in it: a block shifted apart from the one it
+    stands on can be left hanging over an edge and fall by itself (a roof across a base
+    shifted 1.6 cm along its 4 cm fell before the arm moved)."""
+    shifts = {}
+    for blocks in stacks.values():
+        dx, dy = rng.uniform(-most, most, 2)
+        shifts.update({name: (float(dx), float(dy)) for name in blocks})
+    return shifts
+
+
 class Fault:
     """The run's fault, acted out between simulation slices (never inside a callback)."""
 
