@@ -187,6 +187,8 @@ def test_a_grasp_on_nothing_is_said_on_the_page_and_on_its_step(server, http, wa
     said = page.inner_text("#message")
     assert said.startswith("The suction cup sealed on nothing: BASE1 is 10 cm below the cup.")
     assert "Suction off" in said
+    # the line that follows what the robot does says it too (it said "Gripper on: done")
+    page.wait_for_selector("#progress:has-text('Switching the suction on: it held nothing')")
     step = page.inner_text("#demo-steps li:nth-child(1)")
     assert "sealed on nothing" in step and "(left out of the action)" in step
     assert not page.is_visible("#map-note")  # BASE1 stays where it stands on the map

@@ -266,7 +266,7 @@ class SimulationLoop:
         """Let the simulation run for ``seconds`` of wall time (a page that asks, e.g.
         the 3D view attaching and wanting the robot drawn as it is now)."""
         self._awake_until = max(self._awake_until, time.monotonic() + seconds)
-        self._commands.put(("", lambda wc: None, concurrent.futures.Future()))
+        self._commands.put(("", lambda wc: None, concurrent.futures.Future(), None))
 
     def set_world(self, world: WorldState) -> None:
         """``world`` is what the camera saw last."""
@@ -293,7 +293,7 @@ class SimulationLoop:
     def _run(self, command) -> None:
         if command is None:
             return
-        what, fn, future = command
+        what, fn, future, said = command
         if not future.set_running_or_notify_cancel():
             return
         started = time.monotonic()
@@ -301,8 +301,11 @@ class SimulationLoop:
         if long:
             self._update(busy=Busy(what, time.time()))
             self.publish(PageEvent.PROGRESS, what, data={"state": "started"})
+        note = None
         try:
-            future.set_result(fn(self.wc))
+            result = fn(self.wc)
+            note = said(result) if said is not None else None
+            future.set_result(result)
         except BaseException as error:  # noqa: BLE001 - handed to the awaiting handler
             future.set_exception(error)
         finally:
@@ -310,24 +313,27 @@ class SimulationLoop:
             if long:
                 self._update(busy=None)
                 elapsed = time.monotonic() - started
-                self.publish(
-                    PageEvent.PROGRESS, what, data={"state": "done", "elapsed_s": round(elapsed, 3)}
-                )
+                done = {"state": "done", "elapsed_s": round(elapsed, 3)}
+                self.publish(PageEvent.PROGRESS, what,
+                             data={**done, "note": note} if note else done)
 
     # ------------------------------------------------------------------ commands
     def submit(
-        self, fn: Callable[[WorkcellAPI], Any], what: str | None = None
+        self, fn: Callable[[WorkcellAPI], Any], what: str | None = None,
+        said: Callable[[Any], str | None] | None = None,
     ) -> concurrent.futures.Future:
         """Queue ``fn(workcell)``; ``what`` (e.g. "Detecting the table") marks a long
-        command: the page shows it as progress."""
+        command: the page shows it as progress, and when it ends ``said(result)`` if that
+        has words (e.g. "it held nothing"), else how long it took."""
         if not self._running.is_set() or not self._thread.is_alive():
             raise SimulationStopped("simulation: the simulation is not running (restart the GUI)")
         future: concurrent.futures.Future = concurrent.futures.Future()
-        self._commands.put((what, fn, future))
+        self._commands.put((what, fn, future, said))
         return future
 
-    async def call(self, fn: Callable[[WorkcellAPI], Any], what: str | None = None) -> Any:
-        return await asyncio.wrap_future(self.submit(fn, what))
+    async def call(self, fn: Callable[[WorkcellAPI], Any], what: str | None = None,
+                   said: Callable[[Any], str | None] | None = None) -> Any:
+        return await asyncio.wrap_future(self.submit(fn, what, said))
 
     # ------------------------------------------------------------------ events
     def subscribe(self) -> asyncio.Queue:

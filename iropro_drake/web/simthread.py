@@ -27,6 +27,10 @@ from iropro_drake.world import Pose, WorldState
 
 __all__ = ["COMMAND_SLICE_S", "SimThread", "SimulationStopped"]
 
+# what the page's progress line says while a gripper command runs
+GRIPPING_WORDS = {"close": "Closing the claw", "open": "Opening the claw",
+                  "on": "Switching the suction on", "off": "Switching the suction off"}
+
 
 class SimThread(SimulationLoop):
     """The simulation thread with the workcell's API for the request handlers: each
@@ -166,7 +170,8 @@ class SimThread(SimulationLoop):
             self.publish(PageEvent.DEMO, missed or f"gripper {action}")
             return missed
 
-        return await self.call(run, f"Gripper {action}")
+        return await self.call(run, GRIPPING_WORDS[action],
+                               said=lambda missed: "it held nothing" if missed else None)
 
     async def finish_demo(self, name: str) -> TaughtAction:
         """The demonstration's taught action, named ``name`` (its program too)."""

@@ -70,7 +70,7 @@ function track(event) {
   switch (event.kind) {
     case "progress":
       if (event.data.state === "started") startProgress(event.text);
-      else stopProgress(`${event.text}: done in ${event.data.elapsed_s.toFixed(2)} s`);
+      else stopProgress(`${event.text}: ${event.data.note || `done in ${event.data.elapsed_s.toFixed(2)} s`}`);
       break;
     case "execution_started":
       $("#stop").hidden = false;
