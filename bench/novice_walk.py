@@ -163,14 +163,20 @@ def edit(w: Walk, action: str, types: dict[str, str], conditions: list[list[str]
         no_message(page)
     for predicate, *args in conditions:
         before = page.inner_text("#version")
-        w.ui.select("#add-condition-pred", predicate)
-        for i, arg in enumerate(args):
-            w.ui.select(f"#add-condition select[data-arg='{i}']", arg)
-        w.ui.click("#add-condition button[type=submit]")
+        add_fact(w, "#add-condition", "#add-condition-pred", predicate, args)
         page.wait_for_function(
             f"document.querySelector('#version').innerText !== {before!r}"
         )
         no_message(page)
+
+
+def add_fact(w: Walk, form: str, what: str, predicate: str, args) -> None:
+    """Fill a condition or goal form: its predicate (the ``what`` select), each argument
+    in order, then submit."""
+    w.ui.select(what, predicate)
+    for i, arg in enumerate(args):
+        w.ui.select(f"{form} select[data-arg='{i}']", arg)
+    w.ui.click(f"{form} button[type=submit]")
 
 
 def solve(w: Walk, name: str, scene: str, goals: list[list[str]], timeout_ms: int) -> dict:
@@ -185,10 +191,7 @@ def solve(w: Walk, name: str, scene: str, goals: list[list[str]], timeout_ms: in
     page.wait_for_selector("#init li:not(.empty)")
     for predicate, *args in goals:
         rows = page.locator("#goals li:not(.empty)").count()
-        w.ui.select("#add-goal select[aria-label='Add goal: what']", predicate)
-        for i, arg in enumerate(args):
-            w.ui.select(f"#add-goal select[data-arg='{i}']", arg)
-        w.ui.click("#add-goal button[type=submit]")
+        add_fact(w, "#add-goal", "#add-goal select[aria-label='Add goal: what']", predicate, args)
         page.wait_for_function(
             f"document.querySelectorAll('#goals li:not(.empty)').length > {rows}"
         )
