@@ -377,10 +377,9 @@ def _last_path_before(trajectory: Trajectory, t: float) -> Segment | None:
 
 
 def arm_status(run: _Run, now: float) -> ArmStatus:
-    letting_go = run.trajectory is not None and run.trajectory.active_step(now) is not None
-    if run.failure is not None and letting_go:
-        step = run.trajectory.active_step(now)
-        return ArmStatus(ArmState.RUNNING, step + 1, run.step_count)
+    moving = run.trajectory.active_step(now) if run.trajectory is not None else None
+    if run.failure is not None and moving is not None:  # letting go, backing out
+        return ArmStatus(ArmState.RUNNING, moving + 1, run.step_count)
     if run.failure is not None:
         return ArmStatus(ArmState.FAILED, failure=run.failure, failure_kind=run.failure_kind)
     if isinstance(run.command, HaltCommand):
