@@ -10,6 +10,7 @@
 # plan:     a plan the user calls wrong (then the explanation says what it breaks)
 # expected: the stacks a plan expected, when the camera sees `stacks` instead
 # history:  the user's own edits to the actions ([operation, args...]); none is undone
+# unreached: reach facts taken out of the study's reach ({predicate: [landmarks]})
 # cause:    words the first hint (after the camera's) must contain, all of them
 # never:    words no hint may contain
 # group:    what the user can do about the top suggestion (excuses.UserCan)
@@ -30,6 +31,14 @@
   cause: [only claw_move, left arm cannot reach position A]
   group: move-blocks
 
+- name: "a house with the roof on A and the cube where the suction does not reach"
+  domain: study:8
+  stacks: {posc: [base1], posb: [cube1], posa: [roof1]}
+  unreached: {reaches_right: [posb, cube1]}
+  goals: ["(on cube1 base1)", "(on roof1 cube1)"]
+  cause: [left arm cannot reach position A, "Also, change claw_move (one change)", from ROOF to OBJECT]
+  group: move-blocks
+
 - name: "a roof alone on A to M (a roof-capable claw beside a suction that needs flat)"
   domain: study:8
   stacks: {posa: [roof1], posb: [base1]}
@@ -45,6 +54,13 @@
   cause: [a BASE may not stand on a CUBE, BASE1 cannot be stacked on CUBE1]
   never: [ROOF]
   group: change-goal
+
+- name: "a BASE on a CUBE with an action that moves cubes only: the rule, not wider types"
+  domain: study:1
+  stacks: {posb: [base1], posc: [cube1]}
+  goals: ["(on base1 cube1)"]
+  cause: [a BASE may not stand on a CUBE, BASE1 cannot be stacked on CUBE1, Choose another goal]
+  never: [Change move, OBJECT, ELEMENT]
 
 - name: "a CUBE on a ROOF"
   domain: study:8

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from iropro_drake.evaluation.engine import EvalTask, EvalWorker
 from iropro_drake.evaluation.loopback import loopback_command, only_loopback
 from iropro_drake.evaluation.outcomes import RunKind, append_record, classify, load_records
 from iropro_drake.evaluation.progress import progress_line
@@ -20,6 +21,7 @@ from iropro_drake.evaluation.tables import (
     working_area,
 )
 from iropro_drake.planning.study import study_tasks
+from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.positions import marked_positions
 
 HOUSE = study_tasks()[7]
@@ -165,3 +167,31 @@ def test_a_crowded_table_shifts_each_stack_as_a_whole():
     assert all(t["roof2"] == t["base1"] for t in tables)
     assert all(max(map(abs, xy)) <= 0.01 for t in tables for xy in t.values())
     assert len({t["cube1"] for t in tables} | {t["cube2"] for t in tables}) == 100
+
+
+def test_a_broken_run_is_recorded_and_the_next_run_gets_a_new_workcell(monkeypatch):
+    """A run that raised may leave its Workcell mid-execution, refusing every later table
+    ("stop the execution before changing the scene": 167 of 200 runs lost on a worker)."""
+    import iropro_drake.evaluation.runner as runner
+    import iropro_drake.workcell.workcell as workcell_module
+
+    built = []
+
+    class FakeWorkcell:
+        def __init__(self, scene, sensor):
+            built.append(self)
+
+    def run_once(workcell, library, spec, task, out):
+        if len(built) == 1:
+            raise ValueError("broken inside the simulation")
+        return {**spec.as_dict(), "kind": str(RunKind.GOAL_SEEN), "on": built.index(workcell)}
+
+    monkeypatch.setattr(workcell_module, "Workcell", FakeWorkcell)
+    monkeypatch.setattr(runner, "run_once", run_once)
+    tasks = {"8": EvalTask("8", HOUSE.scene, HOUSE.stacks, HOUSE.goal_texts)}
+    worker = EvalWorker(ActionLibrary().to_json(), tasks, None)
+    specs = [make_run(1, k, ["8"], FAULTS, STACKS) for k in range(2)]
+    broken, after = worker.run(specs[0]), worker.run(specs[1])
+    assert broken["kind"] == str(RunKind.ERROR)
+    assert broken["reason"] == "ValueError: broken inside the simulation"
+    assert after["kind"] == str(RunKind.GOAL_SEEN) and after["on"] == 1 and len(built) == 2

@@ -60,6 +60,11 @@ def build(case):
     else:
         domain = _edited(planning_domains.stages()[key], case.get("edits"))
         problem = planning_domains.scene_problem("case", stacks, goals)
+    unreached = {(predicate, name) for predicate, names in case.get("unreached", {}).items()
+                 for name in names}
+    if unreached:
+        problem = dataclasses.replace(problem, init=frozenset(
+            a for a in problem.init if (a.predicate, *a.args) not in unreached))
     plan = None
     if "plan" in case:
         plan = tuple(PlanStep.parse(s) for s in case["plan"])

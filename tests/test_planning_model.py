@@ -180,6 +180,14 @@ def test_problem_from_world_types_objects_by_landmark_type():
     problem = problem_from_world(world, [lit("clear", "posa")])
     assert problem.object_types == {"cube1": "cube", "posa": "position"}
     assert problem.init == frozenset(world.atoms)
+    # A block seen as a disc is an OBJECT to a domain without discs (a knocked block
+    # measured like one made every replan of an evaluation run fail).
+    disc = Landmark(name="small_disc1", type="small_disc", pose=Pose(), dims=(0.07, 0.07, 0.03))
+    seen = WorldState(landmarks=(*marks, disc), atoms=world.atoms)
+    assert problem_from_world(seen, []).object_types["small_disc1"] == "obj"
+    unknown = Landmark(name="cup1", type="cup", pose=Pose(), dims=(0.07, 0.07, 0.03))
+    with pytest.raises(UserInputError, match="unknown type CUP"):
+        problem_from_world(WorldState(landmarks=(*marks, unknown), atoms=world.atoms), [])
     bad = WorldState(landmarks=marks, atoms=(Atom(predicate="ontop", args=("cube1",)),))
     with pytest.raises(UserInputError, match="unknown predicate 'ontop'"):
         problem_from_world(bad, [])

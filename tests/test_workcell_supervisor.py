@@ -194,6 +194,23 @@ def test_a_failure_after_a_surprise_names_what_the_camera_sees_first(rig):
                                     "BASE1 is on position B, but it should be on position M.")
 
 
+def test_a_world_no_problem_can_be_made_of_fails_the_execution_saying_why(rig):
+    """A replan from what the camera sees that cannot be made a problem (a type neither
+    the domain nor the world knowledge knows) ends the execution as failed, with the
+    reason, instead of breaking the simulation mid-step (it left an evaluation's worker
+    busy for good)."""
+    cup = base_on("cup1", "posa").model_copy(update={"type": "cup"})
+    odd = ELSEWHERE.model_copy(update={"landmarks": (*ELSEWHERE.landmarks, cup)})
+    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
+    rig.run(0.11)
+    rig.set_status(ArmStatus(ArmState.DONE))
+    rig.set_world(odd)
+    state = rig.run(0.6)
+    assert state.mode is Mode.FAILED and state.failure is FailureKind.NO_REPLAN
+    assert "unknown type CUP" in state.reason
+    assert rig.planned == []
+
+
 def test_a_goal_naming_a_block_no_longer_seen_fails_with_its_name(rig):
     rig.set_world(world({}, []))
     rig.request(lambda s: ExecuteRequest(s, rig.library, (), GOALS))

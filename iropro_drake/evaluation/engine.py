@@ -39,12 +39,17 @@ class EvalWorker:
     def __init__(self, library_json: str, tasks: Mapping[str, EvalTask], out: str | None,
                  sensor: str = "ideal"):
         from iropro_drake.teaching.library import ActionLibrary
-        from iropro_drake.workcell.workcell import Workcell
 
         self.tasks = dict(tasks)
         self.library = ActionLibrary.from_json(library_json)
         self.out = Path(out) if out else None
-        self.workcell = Workcell(next(iter(self.tasks.values())).scene, sensor=sensor)
+        self.sensor = sensor
+        self.workcell = self._new_workcell()
+
+    def _new_workcell(self):
+        from iropro_drake.workcell.workcell import Workcell
+
+        return Workcell(next(iter(self.tasks.values())).scene, sensor=self.sensor)
 
     def ready(self) -> bool:
         return True
@@ -61,6 +66,9 @@ class EvalWorker:
             record = {**spec.as_dict(), "kind": str(RunKind.ERROR),
                       "reason": f"{type(error).__name__}: {error}",
                       "wall_seconds": round(time.perf_counter() - started, 3)}
+            # What broke may have left the Workcell mid-execution (it then refuses every
+            # later table): the next run gets a new one.
+            self.workcell = self._new_workcell()
         return record
 
 

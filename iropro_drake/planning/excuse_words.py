@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from iropro_drake.planning.excuses import (
     ChangeKind,
     Excuse,
@@ -109,6 +111,8 @@ def _first_use(domain: Domain, plan, facts: set[Atom]):
 def _reach_words(domain: Domain, problem: Problem, excuse: Excuse) -> str:
     sentences = []
     for change in excuse.changes:
+        if change.kind is not ChangeKind.ADD_FACTS:
+            continue  # a type change the same excuse needs: said after the moves
         predicate = change.label
         arm = arm_of(predicate)
         position = change.facts[0].args[0]
@@ -138,7 +142,12 @@ def _reach_words(domain: Domain, problem: Problem, excuse: Excuse) -> str:
             f"{who}the {arm} arm cannot reach {say_object(position)} {REACH_POSE_WORDS}: {advice}"
         )
     text = "; ".join(sentences)
-    return text[0].upper() + text[1:] + "."
+    text = text[0].upper() + text[1:] + "."
+    types = tuple(c for c in excuse.changes if c.kind is ChangeKind.SET_TYPE)
+    if types:
+        also = _type_words(domain, problem, dataclasses.replace(excuse, changes=types))
+        text += f" Also, {also[0].lower()}{also[1:]}"
+    return text
 
 
 def _stack_rule_words(problem: Problem, fact: Atom) -> str:

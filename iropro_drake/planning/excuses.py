@@ -141,6 +141,23 @@ def open_goals(problem: Problem) -> list[Literal]:
     return [g for g in problem.goals if (g.atom in problem.init) != g.positive]
 
 
+def forbidden_goals(problem: Problem) -> list[Excuse]:
+    """Goals that put a block on one the stacking rules forbid it on (the problem knows
+    the rules for that block, and not this pair): no change to an action makes them
+    reachable, so each is said as the rule, before any excuse that edits an action."""
+    allowed: dict[str, set[str]] = {}
+    for a in problem.init:
+        if a.predicate == "stackable" and len(a.args) == 2:
+            allowed.setdefault(a.args[0], set()).add(a.args[1])
+    return [
+        Excuse((Change(ChangeKind.ADD_FACTS, STATIC_COST, label="stackable",
+                       facts=(Atom(predicate="stackable", args=g.atom.args),)),), ())
+        for g in open_goals(problem)
+        if g.positive and g.atom.predicate == "on" and len(g.atom.args) == 2
+        and g.atom.args[0] in allowed and g.atom.args[1] not in allowed[g.atom.args[0]]
+    ]
+
+
 def narrowed_by_user(history: Iterable[EditLike]) -> set[tuple[str, str]]:
     """(action, parameter) pairs whose type the user set by hand and not widened: a
     fix that widening would undo. ``generalise_parameter`` only widens."""

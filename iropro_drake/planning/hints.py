@@ -19,7 +19,12 @@ import time
 
 from iropro_drake.planning.edits import state_problems
 from iropro_drake.planning.excuse_words import excuse_hint
-from iropro_drake.planning.excuses import find_excuses, gripper_refuses, relaxed_solvable
+from iropro_drake.planning.excuses import (
+    find_excuses,
+    forbidden_goals,
+    gripper_refuses,
+    relaxed_solvable,
+)
 from iropro_drake.planning.hold import is_hold
 from iropro_drake.planning.hold_hints import cannot_hold
 from iropro_drake.planning.model import (
@@ -391,8 +396,10 @@ def _plan_hints(domain, problem, plan, history) -> tuple[Hint, ...]:
 
 
 def _no_plan_hints(domain, problem, hints, history, left: float) -> tuple[Hint, ...]:
-    """Excuses when there are some; else the review's symptoms and the planner's verdict."""
-    excuses = find_excuses(domain, problem, history=history, timeout_s=max(left, MIN_PLANNER_S))
+    """Goals the stacking rules forbid, said as the rule; else excuses when there are
+    some; else the review's symptoms and the planner's verdict."""
+    excuses = forbidden_goals(problem) or find_excuses(
+        domain, problem, history=history, timeout_s=max(left, MIN_PLANNER_S))
     if excuses:
         return tuple(excuse_hint(domain, problem, e) for e in excuses)
     if hints:

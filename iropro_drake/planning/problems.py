@@ -88,10 +88,21 @@ def problem_from_world(
         perceived = Problem(
             name=name,
             domain_name=domain.name,
-            objects=tuple(TypedName(lm.name.lower(), lm.type.lower()) for lm in world.landmarks),
+            objects=tuple(TypedName(lm.name.lower(), _declared_type(domain, lm.type.lower()))
+                          for lm in world.landmarks),
             init=world.atom_set(),
         )
         perceived.check_against(domain)
     except ModelError as error:
         raise UserInputError(f"perceived state: {error}") from None
     return dataclasses.replace(perceived, goals=tuple(goals))
+
+
+def _declared_type(domain: Domain, type_name: str) -> str:
+    """The nearest of the type and the types above it (world knowledge) that the domain
+    declares: to a domain without discs a block seen as a disc is an OBJECT. A type the
+    world knowledge does not know either is left to the domain check, which refuses it."""
+    knowledge = default_types()
+    if type_name not in knowledge.hierarchy:
+        return type_name
+    return next((t for t in knowledge.ancestors(type_name) if t in domain.types), type_name)

@@ -392,9 +392,13 @@ class TaskSupervisor(LeafSystem):
         if missing:
             return self._fail(st, now, missing, FailureKind.NO_REPLAN)
         expected = st.bound.expected if st.bound is not None else None
-        result = self._planner(*self._problem(job, world), expected)
+        kind = FailureKind.UNSOLVABLE if first else FailureKind.NO_REPLAN
+        try:
+            domain, problem = self._problem(job, world)
+        except UserInputError as error:  # what the camera sees is no problem to plan for
+            return self._fail(st, now, str(error), kind)
+        result = self._planner(domain, problem, expected)
         if not result.ok:
-            kind = FailureKind.UNSOLVABLE if first else FailureKind.NO_REPLAN
             return self._fail(st, now, replan_failed(result), kind)
         replans = st.replans + (0 if first else 1)
         st = dataclasses.replace(st, steps=result.steps, step_index=0, replans=replans,
