@@ -21,8 +21,8 @@ from iropro_drake.evaluation.tables import (
     working_area,
 )
 from iropro_drake.planning.study import study_tasks
-from iropro_drake.teaching.library import ActionLibrary
 from iropro_drake.positions import marked_positions
+from iropro_drake.teaching.library import ActionLibrary
 
 HOUSE = study_tasks()[7]
 STACKS = {"8": HOUSE.stacks}
