@@ -452,8 +452,10 @@ def main() -> None:
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     scenario = load_scenario(DIAGRAMS_DIR / "task1.yaml")
-    perception = perception_for(scenario)
     renderer = PoolRenderer(scenario)
+    # Typed among the pool's block types (CUBE, BASE, ROOF), as a workcell types among
+    # its scene's.
+    perception = perception_for(renderer.scenario)
     sampler = SceneSampler(perception, camera_pose(scenario), SIZES)
     pipelines = {"ours": perception}
     reference = None if args.no_open3d else open3d_reference(perception)

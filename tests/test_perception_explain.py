@@ -11,17 +11,23 @@ from iropro_drake.perception.pipeline import Perception
 from iropro_drake.perception.segmentation import (
     Box,
     Explanation,
+    Placed,
+    Rectangle,
     Refusal,
     Shape,
     explain_region,
 )
+from iropro_drake.perception.segmentation.explain import with_hidden
 from iropro_drake.perception.sensor import KinectModel, depth_edges
 
 
 @pytest.fixture(scope="module")
 def perception():
-    return Perception(intrinsics=synthetic.HEAD_CAMERA, table=synthetic.table_top(TABLE_Z),
+    """Typing among the blocks these tables hold, as a workcell types among its scene's."""
+    seen = Perception(intrinsics=synthetic.HEAD_CAMERA, table=synthetic.table_top(TABLE_Z),
                       positions=positions())
+    seen.use_catalogue(("cube", "base", "roof"))
+    return seen
 
 
 def frame(blocks, sensor_seed=None):
@@ -291,3 +297,41 @@ def test_kinect_loses_and_mixes_depth_along_edges_only():
     assert 0.3 < np.mean(noisy[edge] == 0) < 0.7  # about half the edge is lost
     flying = (noisy > 0.8 + 1e-4) & (noisy < 1.0 - 1e-4)
     assert flying.any() and np.all(edge[flying])  # pixels floating between block and table
+
+
+# --- blocks hidden under others ----------------------------------------------------------
+BASE = Shape("base", (0.04, 0.11), 0.04, on_itself=True, stands_on=frozenset({"position"}))
+CUBE = Shape("cube", (0.066, 0.066), 0.05, on_itself=True,
+             stands_on=frozenset({"base", "position"}))
+ROOF = Shape("roof", (0.04, 0.067), 0.05, flat=False, eave=0.03,
+             stands_on=frozenset({"base", "cube", "position"}))
+X_AXIS = np.array([1.0, 0.0])
+
+
+def placed(shape, centre, bottom, axis=X_AXIS):
+    return Placed(shape, Rectangle(np.asarray(centre), axis, shape.size), bottom)
+
+
+def test_a_roof_over_a_seen_base_stands_on_a_cube_hidden_between_them():
+    """A ROOF 2 cm off its CUBE's centre hides the cube's top: the roof seen at 89 mm over
+    a BASE seen at 40 mm stands on one CUBE between them (not on a base and a cube
+    hidden under the roof beside the base seen)."""
+    base, roof = placed(BASE, (0.80, 0.0), 0.0), placed(ROOF, (0.78, 0.0), 0.089)
+    found = with_hidden([roof, base], [BASE, CUBE, ROOF])
+    added = found[2:]
+    assert [(b.shape.type, round(b.bottom, 3)) for b in added] == [("cube", 0.04)]
+    assert np.allclose(added[0].rectangle.centre, (0.78, 0.0))
+
+
+def test_a_hidden_block_is_slid_to_its_sides_seen():
+    """The cube hidden under that roof shows its front face (points at its height, 20 mm
+    nearer than the roof's centre): it is slid there, its centre still under the roof."""
+    base, roof = placed(BASE, (0.80, 0.0), 0.0), placed(ROOF, (0.78, 0.0), 0.089)
+    ys = np.linspace(-0.03, 0.03, 31)
+    zs = np.linspace(0.05, 0.08, 7)
+    face = np.array([(0.80 - 0.033, y) for y in ys for _ in zs])
+    h = np.array([z for _ in ys for z in zs])
+    (cube,) = with_hidden([roof, base], [BASE, CUBE, ROOF], face, h)[2:]
+    assert np.allclose(cube.rectangle.centre, (0.80, 0.0), atol=0.0015)
+    (unslid,) = with_hidden([roof, base], [BASE, CUBE, ROOF], face[:5], h[:5])[2:]
+    assert np.allclose(unslid.rectangle.centre, (0.78, 0.0))  # too few points to go by

@@ -132,6 +132,37 @@ def test_classify_compares_sorted_sizes(knowledge, measured, expected):
     assert verdict.confidence > 0.5
 
 
+def test_classify_upright_compares_footprints_and_heights_apart(knowledge):
+    """A BASE's end seen apart (25 x 40 mm, 40 mm high) is a SMALL_DISC on its side by
+    sorted sizes (42 x 42 x 20); standing upright, it is no known block."""
+    end = (0.025, 0.04, 0.04)
+    assert knowledge.classify(end).type == "small_disc"
+    assert knowledge.classify(end, upright=True).type == "obj"
+    assert knowledge.classify((0.11, 0.04, 0.04), upright=True).type == "base"
+    assert knowledge.classify((0.05, 0.066, 0.066), upright=True).type == "obj"  # on its side
+
+
+def test_a_catalogue_of_the_scene_types_only_among_its_blocks(knowledge):
+    """A block measured 60 x 60 x 21 mm is a MEDIUM_DISC among every type; on a table of
+    CUBEs, BASEs and ROOFs it is none of them (the rules stay whole)."""
+    assert knowledge.classify((0.06, 0.06, 0.021), upright=True).type == "medium_disc"
+    blocks = knowledge.sized_only(("cube", "base", "roof"))
+    assert sorted(blocks.sizes) == ["base", "cube", "roof"]
+    assert blocks.classify((0.06, 0.06, 0.021), upright=True).type == "obj"
+    assert blocks.can_stack("small_disc", "medium_disc") and blocks.is_flat("large_disc")
+
+
+def test_a_block_on_two_supports_as_high_is_on_the_one_under_its_centre(knowledge):
+    """A cube on a base whose centre also lies within the contact tolerance of another
+    base's end (two bases side by side): on the base under it, whichever is listed first."""
+    under = block("base1", "base", (0.80, 0.10))
+    beside = block("base2", "base", (0.80 + 0.068, 0.10), yaw=np.pi / 2)  # its end 13 mm off
+    cube = block("cube1", "cube", (0.80, 0.10), bottom=0.04)
+    for objects in ([beside, under, cube], [under, beside, cube]):
+        assert on("cube1", "base1") in atoms(objects, knowledge)
+        assert on("cube1", "base2") not in atoms(objects, knowledge)
+
+
 def test_classify_unknown_size_is_object_with_low_confidence(knowledge):
     verdict = knowledge.classify((0.03, 0.03, 0.12))
     assert verdict.type == "obj"

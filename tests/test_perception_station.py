@@ -567,7 +567,15 @@ TOUCHING = [("cube", (0.86, 0.12), 0.0, 1.1),
             ("roof", (0.86 + 0.054 * np.cos(1.1), 0.12 + 0.054 * np.sin(1.1)), 0.0, 1.1)]
 OFF_CENTRE = [("cube", (0.76, 0.11), 0.0, 0.0), ("roof", (0.748, 0.11), 0.05, 0.31)]
 CROWDED = CROWD  # the synthetic test's crowded table, rendered by the station
-FAMILIES = {"touching": TOUCHING, "off-centre": OFF_CENTRE, "crowded": CROWDED}
+# Houses the robot built in `iropro eval` runs (seed 1, runs 10 and 62 of task 8 with
+# nudges): the BASE turned 14-20° under the CUBE, the ROOF 2-3 cm off the cube's centre.
+# Seen before as two cubes and a disc, and as three OBJECTs.
+HOUSES = [[("base", (0.786, 0.012), 0.0, np.radians(-20)), ("cube", (0.787, 0.011), 0.04, 0.0),
+           ("roof", (0.765, -0.009), 0.09, 0.0)],
+          [("base", (0.785, -0.019), 0.0, np.radians(-14)), ("cube", (0.785, -0.02), 0.04, 0.0),
+           ("roof", (0.765, -0.015), 0.09, 0.0)]]
+FAMILIES = {"touching": TOUCHING, "off-centre": OFF_CENTRE, "crowded": CROWDED,
+            "house-turned": HOUSES[0], "house-roof-off": HOUSES[1]}
 
 
 @pytest.fixture(scope="module")

@@ -99,13 +99,22 @@ def table_top(scenario) -> TableTop:
 
 
 def perception_for(scenario, config: PerceptionConfig | None = None) -> Perception:
-    """Perception set up for a scene's camera, table top and marked positions."""
-    return Perception(
+    """Perception set up for a scene's camera, table top and marked positions, typing
+    what it sees among the scene's block types (``scene_types``)."""
+    perception = Perception(
         intrinsics=intrinsics_of(scenario),
         table=table_top(scenario),
         positions=position_landmarks(scenario),
         config=config,
     )
+    perception.use_catalogue(scene_types(scenario))
+    return perception
+
+
+def scene_types(scenario) -> frozenset[str] | None:
+    """The block types a scene holds (the blocks on its table can be nothing else);
+    None for a scene without blocks (then any type may be seen)."""
+    return frozenset(o.type for o in scenario.objects) or None
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ thin, stackable) of any set of typed names, for perception and planning alike.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from functools import cache, cached_property
 from pathlib import Path
 
@@ -86,6 +86,13 @@ class TypeKnowledge(BaseModel):
                 raise ValueError(f"domain_types: {name!r} needs its parent {parent!r} too")
         return self
 
+    def sized_only(self, types: Collection[str]) -> TypeKnowledge:
+        """The same knowledge with the reference sizes of ``types`` alone: the blocks a
+        table can hold (what perception types a box among). The rules are kept."""
+        data = self.model_dump(by_alias=True)
+        data["sizes"] = {t: size for t, size in self.sizes.items() if t in set(types)}
+        return TypeKnowledge.model_validate(data)
+
     def domain_parents(self) -> dict[str, str]:
         """Parent of each of the domain's types (``element`` is the root, not listed)."""
         return {name: self.hierarchy[name] for name in self.domain_types}
@@ -129,16 +136,30 @@ class TypeKnowledge(BaseModel):
         names = sorted(self.sizes)
         return names, np.array([sorted(self.sizes[n]) for n in names], dtype=float)
 
-    def classify(self, dims) -> Classification:
+    @cached_property
+    def _upright_sizes(self) -> tuple[list[str], np.ndarray]:
+        names = sorted(self.sizes)
+        return names, np.array([[*sorted(self.sizes[n][:2]), self.sizes[n][2]] for n in names],
+                               dtype=float)
+
+    def classify(self, dims, *, upright: bool = False) -> Classification:
         """Type of a box of size ``dims`` (any order): the reference size nearest to it.
 
-        Sorted sizes are compared with sorted sizes. Beyond ``cutoff_m`` the box is the
-        generic ``obj``. The confidence of a known type is its share of the Gaussian
+        Sorted sizes are compared with sorted sizes; ``upright``: ``dims`` are (x, y,
+        height) of a box standing on its base, and footprints are compared with
+        footprints, heights with heights (the end of a BASE, 25 x 40 mm and 40 mm high,
+        is no SMALL_DISC lying flat, 42 x 42 mm and 20 mm high). Beyond ``cutoff_m`` the
+        box is the generic ``obj``. The confidence of a known type is its share of the Gaussian
         likelihoods (σ = ``sigma_m``) over all types, lowered as the distance nears the
         cutoff; ``obj`` gets the fixed, low ``object_confidence``.
         """
-        names, refs = self._sorted_sizes
-        distances = np.linalg.norm(refs - np.sort(np.asarray(dims, dtype=float)), axis=1)
+        if upright:
+            names, refs = self._upright_sizes
+            measured = np.array([*sorted(dims[:2]), dims[2]], dtype=float)
+        else:
+            names, refs = self._sorted_sizes
+            measured = np.sort(np.asarray(dims, dtype=float))
+        distances = np.linalg.norm(refs - measured, axis=1)
         best = int(np.argmin(distances))
         nearest = float(distances[best])
         if nearest > self.typing.cutoff_m:

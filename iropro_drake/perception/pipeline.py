@@ -9,7 +9,7 @@ reads it from the scenario): every block resting on it is searched for, wherever
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, replace
 from itertools import permutations
 
@@ -118,12 +118,20 @@ class Perception:
         self.intrinsics = intrinsics
         self.table = table
         self.positions = tuple(positions)
-        self.knowledge = knowledge or load_types()
+        self._known = knowledge or load_types()
+        self.knowledge = self._known
         self.config = config or PerceptionConfig()
         self.table_z_prior = float(table.z)
         self._rays = pixel_rays(intrinsics)
         self._view_cache: tuple[bytes, tuple[slice, slice, np.ndarray]] | None = None
         self._shape_cache: list[Shape] | None = None
+
+    def use_catalogue(self, types: Collection[str] | None) -> None:
+        """Type what is seen among ``types`` alone (the block types the table's scene
+        holds: a BASE's end is then no SMALL_DISC where there are no discs); None: every
+        type with a size. The rules (flat, thin, stackable) stay whole."""
+        self.knowledge = self._known if types is None else self._known.sized_only(types)
+        self._shape_cache = None
 
     def detect(self, depth: np.ndarray, X_WC: np.ndarray) -> tuple[list[Detection], Plane]:
         """Typed boxes seen in one frame (unnamed) and the fitted table plane."""
@@ -183,7 +191,7 @@ class Perception:
 
     def _whole(self, box: Box) -> bool:
         """Whether a box is the size of a known block, sure of it (not a fragment)."""
-        verdict = self.knowledge.classify(box.dims)
+        verdict = self.knowledge.classify(box.dims, upright=True)
         return verdict.type != OBJECT_TYPE and verdict.confidence >= UNSURE
 
     def _explained(self, box: Box, p_WC: np.ndarray) -> bool:
@@ -191,8 +199,12 @@ class Perception:
         of its type (a block under others may be less sure: part of it is hidden)."""
         if box.cut or box.reason:
             return True
-        typed = self._typed(box, p_WC)[0]
-        return typed.type != OBJECT_TYPE and (box.covered or typed.confidence >= UNSURE)
+        typed = self._typed(box, p_WC)
+        if typed[0].type == OBJECT_TYPE:
+            return False
+        # Blocks of one kind stacked must fit it surely: a CUBE on a BASE turned under it
+        # (90 mm, the base's top hidden) is no two 45 mm cubes.
+        return typed[0].confidence >= UNSURE or (box.covered and len(typed) == 1)
 
     def _split_merged(self, boxes, raw, region: _Region, p_WC) -> list[Box]:
         """The clusters of each box that one known block (or a stack of identical ones)
@@ -202,8 +214,10 @@ class Perception:
         boxes where those are known blocks): blocks near each other, not one block.
         Clusters cut by the edge of the view are left as they are."""
         out = list(boxes)
-        for group in _joined([b.clusters for b in boxes if not self._explained(b, p_WC)],
-                             [b.clusters for b in boxes]):
+        pending = _joined([b.clusters for b in boxes if not self._explained(b, p_WC)],
+                          [b.clusters for b in boxes])
+        while pending:
+            group = pending.pop(0)
             own = [b for b in out if b.clusters & group]
             if any(b.cut for b in own):
                 continue
@@ -212,7 +226,17 @@ class Perception:
                 verdict = self._explain(sorted(group), region)
                 found = verdict if isinstance(verdict, list) else self._refused(
                     own, verdict, p_WC)
-            out = [b for b in out if not b.clusters & group] + found
+            rest = [b for b in out if not b.clusters & group]
+            # A block found here that runs into a box of other clusters (the end of a BASE
+            # seen apart from the rest of it under a CUBE): those clusters are one region.
+            into = [b for b in rest if not b.cut and any(
+                _overlapping(f, b, self.config.contact_tolerance_m) for f in found)]
+            if into:
+                group = group.union(*(b.clusters for b in into))
+                pending = [group, *(g for g in pending if not g <= group)]
+                continue
+            pending = [g for g in pending if not g <= group]
+            out = rest + found
         return _without_pieces(out, self.config.segmentation.join_gap_m)
 
     def _refused(self, own: list[Box], refusal: Refusal, p_WC) -> list[Box]:
@@ -266,7 +290,9 @@ class Perception:
                 flat = self.knowledge.is_flat(name)
                 eave = dims[2] if flat else dims[2] - ROOF_RISE_M
                 on_itself = self.knowledge.can_stack(name, name)
-                shapes.append(Shape(name, (x, y), dims[2], flat, eave, on_itself))
+                stands_on = frozenset(other for other in self.knowledge.sizes if other != name
+                                      and self.knowledge.can_stack(name, other))
+                shapes.append(Shape(name, (x, y), dims[2], flat, eave, on_itself, stands_on))
             self._shape_cache = shapes
         return self._shape_cache
 
@@ -323,7 +349,7 @@ class Perception:
         if box.cut or box.reason:
             confidence = self.knowledge.typing.object_confidence
             return [Detection(OBJECT_TYPE, confidence, box.X_WB, box.dims, box.cut, box.reason)]
-        verdict = self.knowledge.classify(box.dims)
+        verdict = self.knowledge.classify(box.dims, upright=True)
         if box.covered and verdict.confidence < UNSURE:
             refit = self._refit_hidden_side(box, p_WC)
             if refit is not None:
@@ -331,7 +357,7 @@ class Perception:
         pieces = 1
         if verdict.type == OBJECT_TYPE:
             for n in range(2, self.config.max_identical_stack + 1):
-                split = self.knowledge.classify((*box.dims[:2], box.dims[2] / n))
+                split = self.knowledge.classify((*box.dims[:2], box.dims[2] / n), upright=True)
                 if split.type != OBJECT_TYPE and self.knowledge.can_stack(split.type, split.type):
                     verdict, pieces = split, n
                     break
@@ -367,7 +393,7 @@ class Perception:
                     dims = list(box.dims)
                     for s, k in zip(sizes, changed, strict=True):
                         dims[k] = s
-                    verdict = self.knowledge.classify(dims)
+                    verdict = self.knowledge.classify(dims, upright=True)
                     if verdict.distance_m > self.knowledge.typing.cutoff_m / 2.0:
                         continue
                     if verdict.type == name and (best is None or verdict.distance_m < best[0]):
@@ -448,6 +474,12 @@ def _without_pieces(boxes: list[Box], join_gap: float) -> list[Box]:
             and box.dims[0] * box.dims[1] < other.dims[0] * other.dims[1]
             for other in explained)
     ]
+
+
+def _overlapping(a: Box, b: Box, tolerance: float) -> bool:
+    """Whether two boxes take the same space (footprints overlapping, and heights by
+    more than ``tolerance``: a block on another only touches it)."""
+    return box_gap(a, b) <= 0.0 and min(a.top, b.top) - max(a.bottom, b.bottom) > tolerance
 
 
 def _joined(unexplained: list[frozenset[int]], every: list[frozenset[int]]):

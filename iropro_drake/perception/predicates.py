@@ -21,16 +21,22 @@ def bottom_z(landmark: Landmark) -> float:
 
 def support_of(obj: Landmark, others: Sequence[Landmark], tolerance: float) -> Landmark | None:
     """The object ``obj`` stands on: its top meets obj's bottom (within ``tolerance``)
-    and obj's centre lies over its footprint (grown by ``tolerance``); the highest such."""
-    best = None
+    and obj's centre lies over its footprint (grown by ``tolerance``); the highest such,
+    and of those as high the one whose footprint the centre is least outside of (a cube
+    on a base beside another base's end is on the base under it)."""
+    found = []  # (under, how far the centre is outside its footprint)
     for under in others:
         if under is obj or abs(under.top_z - bottom_z(obj)) > tolerance:
             continue
         offset = under.pose.rotation().T @ (np.subtract(obj.pose.xyz, under.pose.xyz))
-        half = np.asarray(under.dims[:2]) / 2.0 + tolerance
-        if np.all(np.abs(offset[:2]) <= half) and (best is None or under.top_z > best.top_z):
-            best = under
-    return best
+        beyond = np.abs(offset[:2]) - np.asarray(under.dims[:2]) / 2.0
+        if np.all(beyond <= tolerance):
+            found.append((under, float(np.linalg.norm(np.maximum(beyond, 0.0)))))
+    if not found:
+        return None
+    highest = max(under.top_z for under, _ in found)
+    return min(((u, out) for u, out in found if u.top_z >= highest - tolerance),
+               key=lambda f: f[1])[0]
 
 
 def nearest_position(

@@ -24,6 +24,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 
+from iropro_drake.camera.scene import scene_types
 from iropro_drake.errors import UserInputError
 from iropro_drake.perception.sensor import SensorKind, sensor_model
 from iropro_drake.planning.plans import PlanStep
@@ -209,6 +210,9 @@ class Workcell(Tracked, Demonstrated):
         fix_default_inputs(self.station, self.station.GetMyMutableContextFromRoot(context),
                            scenario)
         self._stock.set_up(self.plant.GetMyMutableContextFromRoot(context), scenario)
+        # The camera types what it sees among the blocks this scene puts on the table.
+        self.diagram.GetSubsystemByName("perception").perception.use_catalogue(
+            scene_types(scenario))
         if self._sensor is not None:
             noise = self.diagram.GetSubsystemByName(SENSOR_NOISE)
             noise.set_seed(noise.GetMyMutableContextFromRoot(context), self.sensor_seed)

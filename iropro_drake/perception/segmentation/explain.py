@@ -70,6 +70,10 @@ class Shape:
     flat: bool = True
     eave: float = 0.0
     on_itself: bool = False  # may stand on a block of its own type
+    stands_on: frozenset[str] = frozenset()  # the other types it may stand on (the rules)
+
+    def may_stand_on(self, other: Shape) -> bool:
+        return other.type in self.stands_on or (self.on_itself and other.type == self.type)
 
     def profile(self, local: np.ndarray) -> np.ndarray:
         """Top heights at footprint-local points (N, 2) (x across, y along)."""
@@ -461,7 +465,7 @@ def _stands(block: Placed, blocks: list[Placed], tolerance: float = TOP_BELOW_M)
         for other in blocks if other is not block)
 
 
-def with_hidden(blocks: list[Placed], shapes: list[Shape]) -> list[Placed]:
+def with_hidden(blocks: list[Placed], shapes: list[Shape], uv=None, h=None) -> list[Placed]:
     """The blocks, and under each that stands on nothing seen at a height of whole
     blocks of its own type (a type that may stand on its kind), those blocks (a block
     on an identical one hides it but for its sides); else the one flat known block of
@@ -476,18 +480,115 @@ def with_hidden(blocks: list[Placed], shapes: list[Shape]) -> list[Placed]:
             out += [Placed(block.shape, block.rectangle, k * block.shape.height)
                     for k in range(round(count))]
             continue
-        # Else flat blocks of one type making that height (one, or a stack of its own
-        # kind: a cube on two bases hides the upper base but for its rim), if only one
-        # type does, under its centre.
-        under = [(s, n) for s in shapes if s.flat
-                 for n in range(1, (MAX_HIDDEN if s.on_itself else 1) + 1)
-                 if abs(n * s.height - block.bottom) <= TOP_BELOW_M / 2]
-        if len(under) == 1:
-            shape, count = under[0]
-            out += [Placed(shape, Rectangle(block.rectangle.centre, block.rectangle.axis,
-                                            shape.size), k * shape.height)
-                    for k in range(count)]
-    return out
+        # Else the one stack of fewest flat blocks that it may stand on, making up the
+        # height between it and a block seen under its centre, or the table (a cube on
+        # two bases hides the upper base but for its rim; a roof off the centre of a
+        # cube on a base hides the cube's top), under its centre.
+        below = [b for b in out if b is not block and b.top < block.bottom - TOP_BELOW_M
+                 and distance_to_rectangle(block.rectangle.centre[None], b.rectangle)[0]
+                 <= SUPPORT_SLACK_M]
+        ground = max(below, key=lambda b: b.top, default=None)
+        floor = 0.0 if ground is None else ground.top
+        fits = [stack for stack in hidden_stacks(shapes, block.shape)
+                if abs(sum(s.height for s in stack) - (block.bottom - floor)) <= TOP_BELOW_M / 2
+                and (ground is None or stack[0].may_stand_on(ground.shape))]
+        fewest = [stack for stack in fits if len(stack) == min(map(len, fits))]
+        if len(fewest) == 1:
+            for shape in fewest[0]:
+                out.append(Placed(shape, Rectangle(block.rectangle.centre, block.rectangle.axis,
+                                                   shape.size), floor))
+                floor += shape.height
+    if uv is None:
+        return out
+    # Each hidden block slid to its sides once every block is placed (not to the sides
+    # of a neighbour's hidden block, placed after it).
+    slid = list(out)
+    for k in range(len(blocks), len(out)):
+        slid[k] = _slid_to_its_sides(out[k], slid, uv, h)
+    return slid
+
+
+SIDE_POINTS = 20  # a hidden block is slid to its sides seen when this many points show them
+SIDE_STEP_M = 0.004  # the slide is searched on this grid, then 1 mm around the best
+SIDE_SAMPLE = 100  # ... against this many of the side points at most
+SIDE_CAP_M = 0.01
+SIDE_SLIDE_M = 0.025  # ... by this much at most along each of its axes
+SIDE_FIT_M = 0.0015  # ... when its sides then lie this near its edges (mean) at most
+
+
+def _slid_to_its_sides(hidden: Placed, placed: list[Placed], uv, h) -> Placed:
+    """A block hidden under another, slid (its centre staying under the other's) so that
+    its footprint's edges meet the points seen at its height that no other block
+    explains: its sides (a CUBE under a ROOF 2 cm off its centre shows its front face)."""
+    band = (h > hidden.bottom + TOP_BELOW_M) & (h < hidden.top - TOP_BELOW_M)
+    for other in placed:
+        if (other is not hidden and other.bottom < hidden.top - TOP_BELOW_M
+                and other.top > hidden.bottom + TOP_BELOW_M):
+            band &= distance_to_rectangle(uv, other.rectangle) > RIM_M
+    if band.sum() < SIDE_POINTS:
+        return hidden
+    # Turned as what stands on it, or as its sides seen (a BASE turned under a CUBE).
+    axes = [hidden.rectangle.axis]
+    sides = min_area_rectangle(uv[band])
+    if sides is not None:
+        axes.append(sides.axis)
+    best = min((_side_fit(hidden, axis, uv[band]) for axis in axes), key=lambda f: f[0])
+    if best[0] > SIDE_FIT_M:  # what is seen at its height is not its sides alone
+        return hidden
+    return Placed(hidden.shape, Rectangle(best[1], best[2], hidden.shape.size), hidden.bottom)
+
+
+def _side_fit(hidden: Placed, axis: np.ndarray, points: np.ndarray):
+    """(cost, centre, axis) of the hidden block turned to ``axis``, its centre slid (on a
+    grid, up to SIDE_SLIDE_M, the upper block's centre kept inside it) so that the
+    points lie on its edges."""
+    frame = np.array([axis, (-axis[1], axis[0])])
+    points = points[:: max(1, len(points) // SIDE_SAMPLE)]
+    local = (points - hidden.rectangle.centre) @ frame.T
+    half = np.asarray(hidden.shape.size) / 2.0
+    reach = np.minimum(half, SIDE_SLIDE_M)
+    coarse = _grid(-reach, reach, SIDE_STEP_M)
+    cost = _side_cost(local, half, coarse)
+    best = coarse[int(np.argmin(cost))]
+    fine = _grid(np.maximum(best - SIDE_STEP_M, -reach), np.minimum(best + SIDE_STEP_M, reach),
+                 0.001)
+    fine_cost = _side_cost(local, half, fine)
+    k = int(np.argmin(fine_cost))
+    return float(fine_cost[k]), hidden.rectangle.centre + fine[k] @ frame, axis
+
+
+def _grid(low, high, step: float) -> np.ndarray:
+    axes = [np.arange(low[k], high[k] + 1e-9, step) for k in (0, 1)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 2)
+
+
+def _side_cost(local: np.ndarray, half: np.ndarray, shifts: np.ndarray) -> np.ndarray:
+    """Per shift, the mean distance (capped) of the points to the shifted footprint's
+    edges, inside or out (a hair more for a longer shift: the least shift wins ties)."""
+    moved = np.abs(local[None, :, :] - shifts[:, None, :])  # (S, N, 2)
+    outside = np.linalg.norm(np.maximum(moved - half, 0.0), axis=-1)
+    inside = np.min(half - moved, axis=-1)
+    off_edge = np.where(outside > 0, outside, np.maximum(inside, 0.0))
+    return np.minimum(off_edge, SIDE_CAP_M).mean(axis=1) + 1e-6 * np.linalg.norm(shifts, axis=1)
+
+
+def hidden_stacks(shapes: list[Shape], on_top: Shape | None = None) -> list[tuple[Shape, ...]]:
+    """Stacks (lowest first) of one to MAX_HIDDEN flat blocks that could stand hidden
+    under a block: any one flat block, or blocks that stand on their own kind (BASE,
+    CUBE: the blocks towers are built of) each on one it may stand on; ``on_top`` (if
+    given) may stand on the highest. A shape without rules (``stands_on`` empty) stacks
+    on its own kind only."""
+    flat = [s for s in shapes if s.flat]
+    builders = [s for s in flat if s.on_itself]
+    stacks = [(s,) for s in flat]
+    grown = [(s,) for s in builders]
+    for _ in range(MAX_HIDDEN - 1):
+        grown = [(*stack, s) for stack in grown for s in builders if s.may_stand_on(stack[-1])]
+        stacks += grown
+    if on_top is None or not (on_top.stands_on or on_top.on_itself):
+        return stacks
+    return [stack for stack in stacks if on_top.may_stand_on(stack[-1])
+            or not on_top.stands_on]
 
 
 def residual(uv, h, blocks, occluded: Occlusion | None) -> float:
@@ -547,8 +648,8 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     def regrid(angle: float) -> _Grid:
         return height_grid(uv, h, angle)
 
-    found = [with_hidden(peel(grids, slots, start, lowest, occluded, in_view, regrid), shapes)
-             for start in starts]
+    found = [with_hidden(peel(grids, slots, start, lowest, occluded, in_view, regrid), shapes,
+                         uv, h) for start in starts]
     if leftovers:
         found = [_with_leftovers(uv, h, blocks, shapes, levels, occluded) for blocks in found]
     explained = sorted((Explanation(tuple(b), residual(uv, h, b, occluded))
@@ -579,8 +680,9 @@ def _slots(grid: _Grid, shapes: list[Shape], levels: list[float]) -> list[_Slot]
     out = []
     seen = grid.heights[np.isfinite(grid.heights)]
     highest = float(seen.max()) + TOP_ABOVE_M
-    # Blocks that others stand on and may hide (those that stand on their own kind).
-    known = sorted({shape.height for shape in shapes if shape.on_itself})
+    # What hidden blocks may make up under a block: one or a small stack (the rules').
+    known = sorted({round(sum(s.height for s in stack), 4) for stack in hidden_stacks(shapes)
+                    if len(stack) > 1 or stack[0].on_itself})
     tops = [*levels, float(np.quantile(seen, 0.98))]
     # What stands at a level (or at the top) may stand on one hidden block of any type.
     hidden = {top - shape.height for top in tops for shape in shapes
