@@ -2,6 +2,8 @@
 ray-cast synthetic frames and on numbers (no Drake): ``segmentation.explain`` and
 ``perception.sensor``. Expected types and ``on`` atoms are written out by hand."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from test_perception_math import SIZES, TABLE_Z, on, positions, synthetic_frame
@@ -237,6 +239,18 @@ def test_a_region_no_known_block_fits_is_refused():
     uv, h = flat_top((0.0, 0.0), (0.15, 0.15), 0.012)
     verdict = explain_region(uv, h, [TILE, SLAB], [0.012])
     assert isinstance(verdict, Refusal) and verdict.reason
+
+
+def test_a_block_something_stands_on_is_no_roof(perception):
+    """A lower CUBE's rim seen past the cube on it is ROOF-sized (41 x 66 mm, seed 55
+    scene 146 of the stacks bench); nothing may stand on a roof, so it is not typed one."""
+    X_WB = np.eye(4)
+    X_WB[:3, 3] = (0.915, 0.087, TABLE_Z + 0.025)
+    rim = Box(X_WB=X_WB, dims=(0.041, 0.066, 0.05), bottom=0.0, top=0.05)
+    p_WC = np.array([0.19, 0.0, 1.5])
+    assert perception._typed(rim, p_WC)[0].type == "roof"  # alone, a roof by its size
+    (covered,) = perception._typed(dataclasses.replace(rim, covered=True), p_WC)
+    assert covered.type != "roof"
 
 
 def test_a_refused_region_is_one_object_with_the_reason(perception, monkeypatch):

@@ -350,10 +350,14 @@ class Perception:
             confidence = self.knowledge.typing.object_confidence
             return [Detection(OBJECT_TYPE, confidence, box.X_WB, box.dims, box.cut, box.reason)]
         verdict = self.knowledge.classify(box.dims, upright=True)
-        if box.covered and verdict.confidence < UNSURE:
+        holds = self._holds_something(verdict.type)
+        if box.covered and (verdict.confidence < UNSURE or not holds):
             refit = self._refit_hidden_side(box, p_WC)
             if refit is not None:
                 return [refit]
+            if not holds:  # a ROOF something stands on: not known (an upper CUBE's rim)
+                confidence = self.knowledge.typing.object_confidence
+                return [Detection(OBJECT_TYPE, confidence, box.X_WB, box.dims)]
         pieces = 1
         if verdict.type == OBJECT_TYPE:
             for n in range(2, self.config.max_identical_stack + 1):
@@ -369,6 +373,11 @@ class Perception:
             dims = (box.dims[0], box.dims[1], height)
             detections.append(Detection(verdict.type, verdict.confidence, X_WB, dims))
         return detections
+
+    def _holds_something(self, type_name: str) -> bool:
+        """Whether a block of this type may have another standing on it (the rules)."""
+        return type_name == OBJECT_TYPE or any(
+            self.knowledge.can_stack(top, type_name) for top in self.knowledge.sizes)
 
     def _refit_hidden_side(self, box: Box, p_WC: np.ndarray) -> Detection | None:
         """A box under others is unsure on its sides away from the camera (at ``p_WC``),
