@@ -470,7 +470,7 @@ def with_hidden(blocks: list[Placed], shapes: list[Shape], uv=None, h=None) -> l
     blocks of its own type (a type that may stand on its kind), those blocks (a block
     on an identical one hides it but for its sides); else the one flat known block of
     that height, under its centre."""
-    out = list(blocks)
+    out, between = list(blocks), []
     for block in sorted(blocks, key=lambda b: -b.bottom):
         if _stands(block, out):  # this block alone: another may stand on nothing yet
             continue
@@ -495,15 +495,18 @@ def with_hidden(blocks: list[Placed], shapes: list[Shape], uv=None, h=None) -> l
         fewest = [stack for stack in fits if len(stack) == min(map(len, fits))]
         if len(fewest) == 1:
             for shape in fewest[0]:
+                if ground is not None:
+                    between.append(len(out))
                 out.append(Placed(shape, Rectangle(block.rectangle.centre, block.rectangle.axis,
                                                    shape.size), floor))
                 floor += shape.height
     if uv is None:
         return out
-    # Each hidden block slid to its sides once every block is placed (not to the sides
-    # of a neighbour's hidden block, placed after it).
+    # Each block hidden between two seen is slid to its sides once every block is placed
+    # (not to the sides of a neighbour's hidden block, placed after it). One under a block
+    # down to the table is not: it is seen by its rim, and its rim is what placed it.
     slid = list(out)
-    for k in range(len(blocks), len(out)):
+    for k in between:
         slid[k] = _slid_to_its_sides(out[k], slid, uv, h)
     return slid
 
