@@ -469,8 +469,9 @@ def main() -> None:
         result |= run_scenes("random", scenes, args, perception, pipelines, renderer)
     families = FamilySampler(sampler, SIZES)
     worst = {}
-    for k, family in enumerate(args.families):
-        rng = np.random.default_rng([args.seed, k + 1])
+    for family in args.families:
+        # Family k of FAMILIES draws from [seed, k + 1], whichever families are run.
+        rng = np.random.default_rng([args.seed, list(FAMILIES).index(family) + 1])
         scenes = (FAMILIES[family](families, rng, i) for i in range(args.family_scenes))
         result[family] = run_scenes(family, scenes, args, perception, pipelines, renderer,
                                     worst=worst)
