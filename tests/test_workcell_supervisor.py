@@ -98,6 +98,14 @@ class Rig:
     def kinds(self):
         return [e.kind for e in self.state.events]
 
+    def step_done_seeing(self, seen):
+        """Execute STEP; the arm finishes it and the camera then sees ``seen``."""
+        self.request(lambda s: ExecuteRequest(s, self.library, (STEP,), GOALS))
+        self.run(0.11)
+        self.set_status(ArmStatus(ArmState.DONE))
+        self.set_world(seen)
+        return self.run(0.6)
+
 
 @pytest.fixture(scope="module")
 def taught():
@@ -150,12 +158,7 @@ def test_a_step_is_bound_moved_parked_verified_and_done(rig):
 def test_a_mismatch_is_replanned_from_what_is_seen(rig):
     second = PlanStep("move", ("base1", "posb", "posm"))
     rig.plans = [(second,)]
-    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
-    rig.run(0.11)
-    rig.set_status(ArmStatus(ArmState.DONE))
-    rig.set_world(ELSEWHERE)  # the block fell on B instead
-    rig.run(0.6)
-    state = rig.state
+    state = rig.step_done_seeing(ELSEWHERE)  # the block fell on B instead
     mismatch = next(e for e in state.events if e.kind == "mismatch")
     assert "base1 is on posb, but it should be on posm" in mismatch.text
     assert "replanned" in rig.kinds() and state.replans == 1
@@ -166,11 +169,7 @@ def test_a_mismatch_is_replanned_from_what_is_seen(rig):
 
 def test_replans_are_bounded_and_failure_says_why(rig):
     rig.plans = []  # the planner finds nothing from there
-    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
-    rig.run(0.11)
-    rig.set_status(ArmStatus(ArmState.DONE))
-    rig.set_world(ELSEWHERE)
-    state = rig.run(0.6)
+    state = rig.step_done_seeing(ELSEWHERE)
     assert state.mode is Mode.FAILED and state.failure is FailureKind.NO_REPLAN
     assert "because the test says so" in state.reason
     assert state.events[-1].data["failure"] is FailureKind.NO_REPLAN
@@ -180,11 +179,7 @@ def test_a_failure_after_a_surprise_names_what_the_camera_sees_first(rig):
     from iropro_drake.workcell.execution import planning_problem
     from iropro_drake.workcell.plan_once import plan_and_explain
 
-    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
-    rig.run(0.11)
-    rig.set_status(ArmStatus(ArmState.DONE))
-    rig.set_world(ELSEWHERE)
-    assert rig.run(0.6).mode is Mode.FAILED
+    assert rig.step_done_seeing(ELSEWHERE).mode is Mode.FAILED
     (expected,) = rig.expected  # what the step should have left, given to the planner
     assert any(a.predicate == "on" and a.args == ("base1", "posm") for a in expected)
     reach = {"left": [], "right": [lm.name for lm in ELSEWHERE.landmarks]}
@@ -201,11 +196,7 @@ def test_a_world_no_problem_can_be_made_of_fails_the_execution_saying_why(rig):
     busy for good)."""
     cup = base_on("cup1", "posa").model_copy(update={"type": "cup"})
     odd = ELSEWHERE.model_copy(update={"landmarks": (*ELSEWHERE.landmarks, cup)})
-    rig.request(lambda s: ExecuteRequest(s, rig.library, (STEP,), GOALS))
-    rig.run(0.11)
-    rig.set_status(ArmStatus(ArmState.DONE))
-    rig.set_world(odd)
-    state = rig.run(0.6)
+    state = rig.step_done_seeing(odd)
     assert state.mode is Mode.FAILED and state.failure is FailureKind.NO_REPLAN
     assert "unknown type CUP" in state.reason
     assert rig.planned == []
