@@ -460,16 +460,24 @@ def _stands(block: Placed, blocks: list[Placed], tolerance: float = TOP_BELOW_M)
     """Whether the block stands on the table or on one of the others (its centre over
     the other's footprint, within SUPPORT_SLACK_M: a window placed a few mm off)."""
     return block.bottom <= tolerance or any(
-        abs(other.top - block.bottom) <= tolerance and distance_to_rectangle(
-            block.rectangle.centre[None], other.rectangle)[0] <= SUPPORT_SLACK_M
+        abs(other.top - block.bottom) <= tolerance and _over(block, other)
         for other in blocks if other is not block)
+
+
+def _over(block: Placed, other: Placed) -> bool:
+    """Whether the block's centre lies over the other's footprint (within
+    SUPPORT_SLACK_M: a window placed a few mm off)."""
+    return distance_to_rectangle(block.rectangle.centre[None],
+                                 other.rectangle)[0] <= SUPPORT_SLACK_M
 
 
 def with_hidden(blocks: list[Placed], shapes: list[Shape], uv=None, h=None) -> list[Placed]:
     """The blocks, and under each that stands on nothing seen at a height of whole
     blocks of its own type (a type that may stand on its kind), those blocks (a block
-    on an identical one hides it but for its sides); else the one flat known block of
-    that height, under its centre."""
+    on an identical one hides it but for its sides); else the one stack of fewest
+    hidden blocks (``hidden_stacks``) filling the height down to a block seen under its
+    centre, or to the table, under its centre. With the region's points (``uv``, ``h``),
+    a block hidden between two seen is slid to its sides seen."""
     out, between = list(blocks), []
     for block in sorted(blocks, key=lambda b: -b.bottom):
         if _stands(block, out):  # this block alone: another may stand on nothing yet
@@ -485,8 +493,7 @@ def with_hidden(blocks: list[Placed], shapes: list[Shape], uv=None, h=None) -> l
         # two bases hides the upper base but for its rim; a roof off the centre of a
         # cube on a base hides the cube's top), under its centre.
         below = [b for b in out if b is not block and b.top < block.bottom - TOP_BELOW_M
-                 and distance_to_rectangle(block.rectangle.centre[None], b.rectangle)[0]
-                 <= SUPPORT_SLACK_M]
+                 and _over(block, b)]
         ground = max(below, key=lambda b: b.top, default=None)
         floor = 0.0 if ground is None else ground.top
         fits = [stack for stack in hidden_stacks(shapes, block.shape)
@@ -588,10 +595,9 @@ def hidden_stacks(shapes: list[Shape], on_top: Shape | None = None) -> list[tupl
     for _ in range(MAX_HIDDEN - 1):
         grown = [(*stack, s) for stack in grown for s in builders if s.may_stand_on(stack[-1])]
         stacks += grown
-    if on_top is None or not (on_top.stands_on or on_top.on_itself):
+    if on_top is None or not on_top.stands_on:
         return stacks
-    return [stack for stack in stacks if on_top.may_stand_on(stack[-1])
-            or not on_top.stands_on]
+    return [stack for stack in stacks if on_top.may_stand_on(stack[-1])]
 
 
 def residual(uv, h, blocks, occluded: Occlusion | None) -> float:
