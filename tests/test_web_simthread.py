@@ -77,6 +77,9 @@ def test_the_event_loop_runs_while_a_long_command_does(sim):
                 ticks += 1
 
         queue = sim.subscribe()
+        # a slow listener delays each event: "done" must still reach the page before
+        # the command's answer does (a page reloading on the answer saw it still busy)
+        sim.add_listener(lambda event: time.sleep(0.05))
         ticker = asyncio.create_task(tick())
         await sim.call(lambda wc: time.sleep(0.5), "Thinking")
         ticker.cancel()

@@ -301,21 +301,27 @@ class SimulationLoop:
         if long:
             self._update(busy=Busy(what, time.time()))
             self.publish(PageEvent.PROGRESS, what, data={"state": "started"})
-        note = None
+        note, error, result = None, None, None
         try:
             result = fn(self.wc)
             note = said(result) if said is not None else None
-            future.set_result(result)
-        except BaseException as error:  # noqa: BLE001 - handed to the awaiting handler
-            future.set_exception(error)
-        finally:
-            self._awake_until = time.monotonic() + AWAKE_AFTER_S
+        except BaseException as raised:  # noqa: BLE001 - handed to the awaiting handler
+            error = raised
+        # the page hears "done" (and the snapshot is no longer busy) before the handler
+        # answers: a page that reloads on the answer must not see the command still running
+        self._awake_until = time.monotonic() + AWAKE_AFTER_S
+        try:
             if long:
                 self._update(busy=None)
                 elapsed = time.monotonic() - started
                 done = {"state": "done", "elapsed_s": round(elapsed, 3)}
                 self.publish(PageEvent.PROGRESS, what,
                              data={**done, "note": note} if note else done)
+        finally:
+            if error is not None:
+                future.set_exception(error)
+            else:
+                future.set_result(result)
 
     # ------------------------------------------------------------------ commands
     def submit(
