@@ -351,6 +351,21 @@ def test_a_hanging_link_over_the_table_is_no_object(perception):
     ]
 
 
+def test_a_block_behind_a_taller_one_is_seen_from_its_top_alone(perception):
+    """A CUBE behind a stack of two BASEs (a crowded table of the bench, seed 77): the
+    camera sees only its top and the upper 12 mm of a side. It stands on the table out of
+    sight: no gripper in the air (that test above), whose near side leaves the table seen."""
+    front, behind = (0.903, 0.427), (0.963, 0.451)
+    blocks = [("base", front, 0.0, np.radians(20)), ("base", front, 0.04, np.radians(17)),
+              ("cube", behind, 0.0, np.radians(-140))]
+    objects = [lm for lm in perception.perceive(*synthetic_frame(blocks)).landmarks
+               if lm.type != "position"]
+    assert sorted((lm.type, round(lm.pose.xyz[2] - TABLE_Z, 2)) for lm in objects) == [
+        ("base", 0.02), ("base", 0.06), ("cube", 0.03)]
+    (cube,) = [lm for lm in objects if lm.type == "cube"]
+    assert cube.pose.xyz[:2] == pytest.approx(behind, abs=0.005)
+
+
 def roof_along_a_base_top(yaw, phase, spacing=0.0015, plane_offset=0.0003):
     """Plane points (uv, heights) of the top of a BASE under a ROOF along it, on a square
     lattice (``phase`` of a step off the block's centre), heights measured from a plane

@@ -174,7 +174,7 @@ class Perception:
         def uv(pixels: np.ndarray) -> np.ndarray:
             return points_at(pixels) @ basis[:2].T
 
-        groups = clusters(mask, heights, uv, seg, at_edge)
+        groups = clusters(mask, heights, uv, seg, at_edge, occluded)
         boxes = boxes_of_clusters(groups, uv, heights, plane, seg, occluded, at_edge)
         raw = boxes
         boxes = merge_fragments(

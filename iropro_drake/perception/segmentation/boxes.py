@@ -74,7 +74,7 @@ def boxes_in_frame(
     def uv(pixels: np.ndarray) -> np.ndarray:
         return points_at(pixels) @ basis[:2].T
 
-    groups = clusters(mask, heights, uv, config, at_edge)
+    groups = clusters(mask, heights, uv, config, at_edge, occluded)
     return boxes_of_clusters(groups, uv, heights, plane, config, occluded, at_edge)
 
 

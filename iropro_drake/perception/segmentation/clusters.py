@@ -13,14 +13,22 @@ from scipy import ndimage
 
 from iropro_drake.perception.segmentation.config import (
     EIGHT_CONNECTED,
+    Occlusion,
     PlaneCoordinates,
     SegmentationConfig,
 )
 from iropro_drake.perception.segmentation.rectangles import (
+    Rectangle,
     distance_to_rectangle,
     min_area_rectangle,
     trimmed_range,
 )
+
+# A cluster seen only high up stands on the table out of sight when at least this share of
+# its sides, low down, is hidden from the camera: a block behind a taller one measured
+# 0.81-0.96; a thing in the air, whose near side leaves the table in view, 0.40-0.48.
+FOOT_HIDDEN_SHARE = 0.75
+FOOT_STEP_M = 0.005  # between the points tested along its sides
 
 
 def object_mask(
@@ -66,6 +74,7 @@ def clusters(
     uv: PlaneCoordinates,
     config: SegmentationConfig,
     at_edge: np.ndarray | None = None,
+    occluded: Occlusion | None = None,
 ) -> list[np.ndarray]:
     """Flat pixel indices of each cluster of pixels that can be a resting object.
 
@@ -78,7 +87,8 @@ def clusters(
     ``max_object_height_m`` (the arm reaching over the table: its low part is cut off by
     the height limit but still touches the rest); clusters whose lowest point is more
     than ``resting_max_m`` above the table (a gripper in the air), unless they reach a
-    pixel of ``at_edge`` (a block cut by the image's edge may have its foot out of view).
+    pixel of ``at_edge`` (a block cut by the image's edge may have its foot out of view)
+    or, by ``occluded``, their foot is hidden (a block behind a taller one, its top seen).
     """
     labels, count = ndimage.label(mask, structure=EIGHT_CONNECTED)
     if count == 0:
@@ -102,7 +112,33 @@ def clusters(
     return [
         pixels for pixels in groups
         if flat_heights[pixels].min() <= config.resting_max_m or edge[pixels].any()
+        or (occluded is not None and _foot_hidden(uv(pixels), flat_heights[pixels], occluded))
     ]
+
+
+def _foot_hidden(uv: np.ndarray, heights: np.ndarray, occluded: Occlusion) -> bool:
+    """Whether the sides of what these points are the top of are hidden from the camera
+    below the lowest point seen, all round its footprint."""
+    footprint = min_area_rectangle(uv)
+    if footprint is None:
+        return False
+    sides = _along_sides(footprint, FOOT_STEP_M)
+    low = np.full(len(sides), heights.min() / 2.0)
+    return bool(occluded(sides, low).mean() >= FOOT_HIDDEN_SHARE)
+
+
+def _along_sides(rectangle: Rectangle, step: float) -> np.ndarray:
+    """Points along a rectangle's sides, about ``step`` apart (its corners included)."""
+    x = rectangle.axis
+    y = np.array([-x[1], x[0]])
+    half = np.asarray(rectangle.size) / 2.0
+    corners = [rectangle.centre + sx * half[0] * x + sy * half[1] * y
+               for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    points = []
+    for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+        count = max(int(np.ceil(np.linalg.norm(b - a) / step)), 1)
+        points.append(a + np.outer(np.arange(count) / count, b - a))
+    return np.concatenate(points)
 
 
 def _join_supported(
