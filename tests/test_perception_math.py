@@ -366,6 +366,27 @@ def test_a_block_behind_a_taller_one_is_seen_from_its_top_alone(perception):
     assert cube.pose.xyz[:2] == pytest.approx(behind, abs=0.005)
 
 
+@pytest.mark.parametrize("shift", [(0.0, 0.0), (-0.3, -0.1), (-0.2, -0.8)])
+def test_a_cube_beside_a_house_is_not_lost_in_its_cluster(perception, shift):
+    """A CUBE 1 cm from a house (CUBE + ROOF; a crowded table of the bench, seed 77) is
+    in the house's cluster, whose stack's boxes hold the house alone: the pixels they
+    leave out make the cluster explained again, as three blocks."""
+    house = np.add((0.991, 0.476), shift)
+    beside = np.add((0.914, 0.481), shift)
+    blocks = [("cube", house, 0.0, np.radians(-92)), ("roof", house, 0.05, np.radians(-91)),
+              ("cube", beside, 0.0, np.radians(97))]
+    state = perception.perceive(*synthetic_frame(blocks))
+    objects = {lm.name: lm for lm in state.landmarks if lm.type != "position"}
+    assert len(objects) == 3 and all(any(
+        lm.type == t and np.hypot(*(lm.pose.xyz[:2] - xy)) < 0.006 for lm in objects.values())
+        for t, xy, *_ in blocks)
+    ons = {a.args for a in state.atoms if a.predicate == "on"}
+    (roof,) = [n for n, lm in objects.items() if lm.type == "roof"]
+    (under,) = [n for n, lm in objects.items()
+                if lm.type == "cube" and np.hypot(*(lm.pose.xyz[:2] - house)) < 0.01]
+    assert (roof, under) in ons
+
+
 def roof_along_a_base_top(yaw, phase, spacing=0.0015, plane_offset=0.0003):
     """Plane points (uv, heights) of the top of a BASE under a ROOF along it, on a square
     lattice (``phase`` of a step off the block's centre), heights measured from a plane

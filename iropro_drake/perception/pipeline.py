@@ -38,9 +38,12 @@ from iropro_drake.perception.segmentation import (
     boxes_of_clusters,
     clusters,
     completed_under,
+    distance_to_rectangle,
     explain_region,
+    footprint_corners,
     grounded,
     merge_fragments,
+    min_area_rectangle,
     object_mask,
     region_levels,
     without_overlapped,
@@ -81,6 +84,10 @@ class PerceptionConfig(BaseModel):
     max_identical_stack: int = Field(3, ge=1)
     # Narrower boxes are slivers of a block cut apart by occlusion, not objects.
     min_object_side_m: float = Field(0.02, ge=0)
+    # A cluster's boxes do not explain it while this many of its pixels lie farther than
+    # left_out_m outside all of them (a block beside a stack, lost in the stack's cluster).
+    left_out_pixels: int = Field(150, ge=1)
+    left_out_m: float = Field(0.008, gt=0)
     # A re-detection keeps an earlier object's name within this distance and size change.
     reidentify_distance_m: float = Field(0.6, gt=0)
     reidentify_size_m: float = Field(0.02, gt=0)
@@ -214,8 +221,9 @@ class Perception:
         boxes where those are known blocks): blocks near each other, not one block.
         Clusters cut by the edge of the view are left as they are."""
         out = list(boxes)
-        pending = _joined([b.clusters for b in boxes if not self._explained(b, p_WC)],
-                          [b.clusters for b in boxes])
+        unexplained = [b.clusters for b in boxes if not self._explained(b, p_WC)]
+        unexplained += [frozenset([k]) for k in self._left_out(boxes, region)]
+        pending = _joined(unexplained, [b.clusters for b in boxes])
         while pending:
             group = pending.pop(0)
             own = [b for b in out if b.clusters & group]
@@ -238,6 +246,23 @@ class Perception:
             pending = [g for g in pending if not g <= group]
             out = rest + found
         return _without_pieces(out, self.config.segmentation.join_gap_m)
+
+    def _left_out(self, boxes: list[Box], region: _Region) -> list[int]:
+        """The clusters with pixels that none of their boxes holds (``left_out_*``)."""
+        to_plane = region.plane.basis()[:2].T
+        left = []
+        for k, pixels in enumerate(region.groups):
+            own = [b for b in boxes if k in b.clusters]
+            if not own or any(b.cut for b in own):
+                continue
+            uv = region.uv(pixels)
+            outside = np.ones(len(uv), dtype=bool)
+            for box in own:
+                footprint = min_area_rectangle(footprint_corners(box) @ to_plane)
+                outside &= distance_to_rectangle(uv, footprint) > self.config.left_out_m
+            if np.count_nonzero(outside) >= self.config.left_out_pixels:
+                left.append(k)
+        return left
 
     def _refused(self, own: list[Box], refusal: Refusal, p_WC) -> list[Box]:
         """The boxes of a region no set of known blocks explains: as they were if each

@@ -30,7 +30,11 @@ from iropro_drake.perception.segmentation.explain import (
     Shape,
     explain_region,
 )
-from iropro_drake.perception.segmentation.rectangles import Rectangle, min_area_rectangle
+from iropro_drake.perception.segmentation.rectangles import (
+    Rectangle,
+    distance_to_rectangle,
+    min_area_rectangle,
+)
 from iropro_drake.perception.segmentation.stacks import Part, region_levels, split_stack
 
 __all__ = [
@@ -49,6 +53,7 @@ __all__ = [
     "boxes_of_clusters",
     "clusters",
     "completed_under",
+    "distance_to_rectangle",
     "explain_region",
     "footprint_corners",
     "grounded",
