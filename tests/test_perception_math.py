@@ -563,3 +563,27 @@ def test_a_low_box_inside_a_taller_one_is_a_sliver_of_it():
     stacked = Box(X_WB=base.X_WB, dims=(0.066, 0.066, 0.05), bottom=0.041, top=0.091)
     kept = without_overlapped([base, sliver, disc, stacked], tolerance=0.015)
     assert [b.top for b in kept] == [base.top, disc.top, stacked.top]
+
+
+def test_a_whole_block_inside_a_taller_region_of_several_is_kept():
+    """A CUBE beside a house whose box (and a ROOF's beside it) took in the cube's corner
+    (a crowded table of the bench, seed 77, where the cube was lost): the cube is no
+    sliver of a box that no known block explains. A sliver still is."""
+    from iropro_drake.perception.segmentation import Box, without_overlapped
+
+    def box(xy, dims):
+        X = np.eye(4)
+        X[:2, 3] = xy
+        return Box(X_WB=X, dims=dims, bottom=0.0, top=dims[2])
+
+    region = box((0.993, 0.212), (0.135, 0.177, 0.089))
+    cube = box((0.965, 0.137), (0.066, 0.066, 0.05))
+    sliver = box((0.99, 0.21), (0.026, 0.095, 0.012))
+    sized = {(0.066, 0.066, 0.05)}
+
+    def whole(b):
+        return b.dims in sized
+
+    kept = without_overlapped([region, cube, sliver], tolerance=0.015, whole=whole)
+    assert kept == [region, cube]
+    assert without_overlapped([region, cube, sliver], tolerance=0.015) == [region]

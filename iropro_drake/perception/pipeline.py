@@ -189,7 +189,7 @@ class Perception:
             whole=self._whole,
         )
         boxes = [box for box in boxes if box.dims[0] >= self.config.min_object_side_m]
-        boxes = without_overlapped(boxes, self.config.contact_tolerance_m)
+        boxes = without_overlapped(boxes, self.config.contact_tolerance_m, self._whole)
         boxes = completed_under(boxes, plane, self.config.contact_tolerance_m)
         boxes = grounded(boxes, self.config.contact_tolerance_m)
         region = _Region(groups, uv, heights.ravel(), plane, occluded)

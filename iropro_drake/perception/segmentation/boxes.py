@@ -266,18 +266,20 @@ def grounded(boxes: list[Box], tolerance: float) -> list[Box]:
     return out
 
 
-def without_overlapped(boxes: list[Box], tolerance: float) -> list[Box]:
+def without_overlapped(boxes: list[Box], tolerance: float,
+                       whole: Callable[[Box], bool] | None = None) -> list[Box]:
     """Without the boxes whose centre lies inside a taller box standing at the same
     height: two blocks cannot share that space, so such a box is a sliver of the taller
-    one (its side seen apart by noise)."""
-    return [
-        box for box in boxes
-        if not any(
-            other is not box and abs(other.bottom - box.bottom) <= tolerance
-            and other.top > box.top + tolerance and holds_centre(other, box)
-            for other in boxes
-        )
-    ]
+    one (its side seen apart by noise). With ``whole`` (a box the size of a known block),
+    a whole box is no sliver of a taller one that is not whole (blocks near each other
+    seen as one box, to be explained apart)."""
+
+    def sliver_of(box: Box, other: Box) -> bool:
+        return (other is not box and abs(other.bottom - box.bottom) <= tolerance
+                and other.top > box.top + tolerance and holds_centre(other, box)
+                and (whole is None or not whole(box) or whole(other)))
+
+    return [box for box in boxes if not any(sliver_of(box, other) for other in boxes)]
 
 
 def completed_under(boxes: list[Box], plane: Plane, tolerance: float) -> list[Box]:
