@@ -565,6 +565,26 @@ def test_a_low_box_inside_a_taller_one_is_a_sliver_of_it():
     assert [b.top for b in kept] == [base.top, disc.top, stacked.top]
 
 
+def test_footprint_overlap_is_how_far_two_footprints_cross():
+    """What tells a hidden BASE's end placed a few mm into a CUBE beside it (two blocks,
+    each cluster explained apart; seed 91 of the bench's crowded tables) from two pieces
+    of one block (``PerceptionConfig.apart_overlap_m``)."""
+    from iropro_drake.perception.segmentation import Box, footprint_overlap
+
+    def box(xy, dims, yaw=0.0):
+        return Box(X_WB=synthetic.block_pose(xy, yaw, 0.0, dims[2]), dims=dims,
+                   bottom=0.0, top=dims[2])
+
+    cube = box((0.0, 0.0), (0.066, 0.066, 0.05))
+    assert footprint_overlap(cube, box((0.033 + 0.02 - 0.004, 0.0), (0.04, 0.11, 0.04))) == (
+        pytest.approx(0.004))
+    assert footprint_overlap(cube, box((0.06, 0.0), (0.04, 0.11, 0.04))) == 0.0
+    # turned 45°: its corner reaches 20·√2 mm past its centre's line
+    turned = box((0.033 + 0.02 * np.sqrt(2) - 0.003, 0.0), (0.04, 0.04, 0.04), np.pi / 4)
+    assert footprint_overlap(cube, turned) == pytest.approx(0.003, abs=1e-6)
+    assert footprint_overlap(cube, cube) == pytest.approx(0.066)
+
+
 def test_a_whole_block_inside_a_taller_region_of_several_is_kept():
     """A CUBE beside a house whose box (and a ROOF's beside it) took in the cube's corner
     (a crowded table of the bench, seed 77, where the cube was lost): the cube is no

@@ -41,6 +41,7 @@ from iropro_drake.perception.segmentation import (
     distance_to_rectangle,
     explain_region,
     footprint_corners,
+    footprint_overlap,
     grounded,
     merge_fragments,
     min_area_rectangle,
@@ -88,6 +89,9 @@ class PerceptionConfig(BaseModel):
     # left_out_m outside all of them (a block beside a stack, lost in the stack's cluster).
     left_out_pixels: int = Field(150, ge=1)
     left_out_m: float = Field(0.008, gt=0)
+    # Blocks of two clusters explained apart are one block's pieces (or stacked) when
+    # their footprints cross by more than this (a hidden end placed a few mm off is not).
+    apart_overlap_m: float = Field(0.006, ge=0)
     # A re-detection keeps an earlier object's name within this distance and size change.
     reidentify_distance_m: float = Field(0.6, gt=0)
     reidentify_size_m: float = Field(0.02, gt=0)
@@ -277,7 +281,8 @@ class Perception:
     def _apart(self, group, raw, region: _Region, p_WC) -> list[Box] | None:
         """Each cluster of the group by itself: its own boxes if each is explained, else
         explained from its points; None if one cannot be, or two clusters' blocks
-        overlap (then they are one block's pieces, or blocks on blocks)."""
+        overlap by more than ``apart_overlap_m`` (then they are one block's pieces, or
+        blocks on blocks)."""
         found: list[Box] = []
         for k in sorted(group):
             own = [b for b in raw if b.clusters == {k}]
@@ -287,7 +292,8 @@ class Perception:
                 here = self._explain([k], region)
                 if not isinstance(here, list):
                     return None
-            if any(box_gap(a, b) <= 0.0 and min(a.top, b.top) > max(a.bottom, b.bottom)
+            if any(footprint_overlap(a, b) > self.config.apart_overlap_m
+                   and min(a.top, b.top) > max(a.bottom, b.bottom)
                    for a in here for b in found):
                 return None
             found += here

@@ -121,6 +121,17 @@ def box_gap(a: Box, b: Box) -> float:
     return float(min(gaps))
 
 
+def footprint_overlap(a: Box, b: Box) -> float:
+    """How far two boxes' footprints cross: the least overlap of their extents along the
+    axes of either (0 when one of those separates them)."""
+    corners_a, corners_b = footprint_corners(a)[:, :2], footprint_corners(b)[:, :2]
+    least = np.inf
+    for axis in (a.X_WB[:2, 0], a.X_WB[:2, 1], b.X_WB[:2, 0], b.X_WB[:2, 1]):
+        pa, pb = corners_a @ axis, corners_b @ axis
+        least = min(least, min(pa.max(), pb.max()) - max(pa.min(), pb.min()))
+    return float(max(least, 0.0))
+
+
 def holds_centre(outer: Box, inner: Box) -> bool:
     """Whether the footprint of ``outer`` holds the centre of ``inner`` (in world xy)."""
     rectangle = Rectangle(outer.X_WB[:2, 3], outer.X_WB[:2, 0], outer.dims[:2])
