@@ -30,6 +30,7 @@ from iropro_drake.perception.predicates import state_atoms
 from iropro_drake.perception.segmentation import (
     Box,
     Explanation,
+    Rectangle,
     Refusal,
     SegmentationConfig,
     Shape,
@@ -40,11 +41,9 @@ from iropro_drake.perception.segmentation import (
     completed_under,
     distance_to_rectangle,
     explain_region,
-    footprint_corners,
     footprint_overlap,
     grounded,
     merge_fragments,
-    min_area_rectangle,
     object_mask,
     region_levels,
     without_overlapped,
@@ -262,7 +261,9 @@ class Perception:
             uv = region.uv(pixels)
             outside = np.ones(len(uv), dtype=bool)
             for box in own:
-                footprint = min_area_rectangle(footprint_corners(box) @ to_plane)
+                axis = box.X_WB[:3, 0] @ to_plane
+                footprint = Rectangle(box.X_WB[:3, 3] @ to_plane, axis / np.linalg.norm(axis),
+                                      box.dims[:2])
                 outside &= distance_to_rectangle(uv, footprint) > self.config.left_out_m
             if np.count_nonzero(outside) >= self.config.left_out_pixels:
                 left.append(k)
