@@ -94,7 +94,18 @@ def test_no_plan_is_said_once_as_an_answer_and_goes_after_load_scene_and_detect(
     assert page.inner_text("#plan-out").count(reason) == 1
     assert not re.search(r"\b(posa|posc|base1)\b", page.inner_text("#plan-out"))
     assert watched.errors == []
+    # The problem's reload after Load scene held back: until it is answered the page is
+    # not this problem's yet, so Load scene is not done (a late answer once put the old
+    # plan's message back over a newer detection, in a fresh clone's suite).
+    held = []
+    page.route(f"**/api/problems/{pid}", lambda route: held.append(route)
+               if route.request.method == "GET" else route.continue_())
     page.click("#reset-scene")
+    page.wait_for_function("document.querySelector('#detect-result').textContent !== ''")
+    page.wait_for_timeout(300)
+    assert page.locator("#reset-scene").is_disabled() and len(held) == 1
+    held[0].continue_()
+    page.unroute(f"**/api/problems/{pid}")
     page.wait_for_function("!document.querySelector('#reset-scene').disabled")
     page.click("#detect")
     page.wait_for_selector("#detect-result:has-text('Baxter sees')")

@@ -193,7 +193,13 @@ export default async function problemPage() {
   P.domainId = Number(document.body.dataset.domainId);
   P.vocab = await api("GET", `/api/domains/${P.domainId}/vocabulary`);
   P.problem = await api("GET", `/api/problems/${P.id}`);
-  await sceneControls(() => { $("#execution").replaceChildren(); quiet(api("GET", `/api/problems/${P.id}`).then((p) => { P.problem = p; render(); })); });
+  // awaited: the page is this problem's again before Detect can be pressed (a late answer
+  // once put the old plan's message back over a newer detection)
+  await sceneControls(async () => {
+    $("#execution").replaceChildren();
+    P.problem = await api("GET", `/api/problems/${P.id}`);
+    render();
+  });
   onDetect(detect);
   planButton();
   live.handlers.push(onEvent);

@@ -15,7 +15,7 @@ export async function sceneControls(onWorld) {
     const world = await api("POST", "/api/scene/reset", { scene: select.value });
     drawMap(world);
     seenLine(seenWords(world));
-    if (onWorld) onWorld(world, "reset");
+    if (onWorld) await onWorld(world, "reset");
   }));
 }
 
