@@ -338,12 +338,14 @@ def test_empty_synthetic_table(perception):
     }
 
 
-def test_a_hanging_link_over_the_table_is_no_object(perception):
-    """A tall box hanging over the table (an arm link) and a low floating one (a gripper)."""
+@pytest.mark.parametrize("gripper_up", [0.06, 0.03])
+def test_a_hanging_link_over_the_table_is_no_object(perception, gripper_up):
+    """A tall box hanging over the table (an arm link) and a low floating one (a gripper,
+    ``gripper_up`` over the table: the camera sees the table past its near side)."""
     link = synthetic.box_solid(synthetic.block_pose((0.70, 0.1), 0.4, TABLE_Z + 0.05, 0.5),
                                (0.06, 0.06, 0.5))
-    gripper = synthetic.box_solid(synthetic.block_pose((0.75, -0.2), 0.0, TABLE_Z + 0.06, 0.05),
-                                  (0.05, 0.08, 0.05))
+    gripper = synthetic.box_solid(
+        synthetic.block_pose((0.75, -0.2), 0.0, TABLE_Z + gripper_up, 0.05), (0.05, 0.08, 0.05))
     depth, X_WC = synthetic_frame([("cube", (0.656, -0.02), 0.0, 0.3)], extra=(link, gripper))
     objects = [lm for lm in perception.perceive(depth, X_WC).landmarks if lm.type != "position"]
     assert [(lm.type, lm.pose.xyz[:2]) for lm in objects] == [

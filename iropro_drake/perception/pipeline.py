@@ -29,6 +29,7 @@ from iropro_drake.perception.naming import Detection, assign_names
 from iropro_drake.perception.predicates import state_atoms
 from iropro_drake.perception.segmentation import (
     Box,
+    CameraView,
     Explanation,
     Rectangle,
     Refusal,
@@ -61,6 +62,9 @@ UNSURE = 0.5
 INFERRED_CONFIDENCE = 0.7
 # A top that is not flat (a ROOF) rises this much from its eaves to its ridge.
 ROOF_RISE_M = 0.02
+# A point is hidden from the camera (or seen through) when its pixel sees this much nearer
+# (or farther) than it.
+OCCLUDED_BY_M = 0.01
 
 
 class PerceptionConfig(BaseModel):
@@ -176,6 +180,8 @@ class Perception:
         in_region.flat[above] = self.table.inside(above_xy, margin)
         mask = object_mask(heights, sub_depth, in_region, seg)
         occluded = _occlusion_test(depth, self.intrinsics, X_WC, plane)
+        view = CameraView(_seen_past_test(depth, self.intrinsics, X_WC, plane),
+                          X_WC[:3, 3] @ plane.basis()[:2].T)
         at_edge = self._image_edge(rows, cols)
         inner = margin - self.config.region_edge_m
         at_edge.flat[above] |= ~self.table.inside(above_xy, inner)
@@ -184,7 +190,7 @@ class Perception:
         def uv(pixels: np.ndarray) -> np.ndarray:
             return points_at(pixels) @ basis[:2].T
 
-        groups = clusters(mask, heights, uv, seg, at_edge, occluded)
+        groups = clusters(mask, heights, uv, seg, at_edge, view)
         boxes = boxes_of_clusters(groups, uv, heights, plane, seg, occluded, at_edge)
         raw = boxes
         boxes = merge_fragments(
@@ -543,19 +549,42 @@ def _joined(unexplained: list[frozenset[int]], every: list[frozenset[int]]):
 
 def _occlusion_test(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):
     """occluded(uv, h): the pixel of each plane point sees something nearer than it."""
-    basis = plane.basis()
-    origin = plane.origin()
+    depth_gap = _depth_gap(depth, K, X_WC, plane)
 
     def occluded(uv: np.ndarray, h: np.ndarray) -> np.ndarray:
-        p_W = origin + uv @ basis[:2] + h[:, None] * basis[2]
-        p_C = (p_W - X_WC[:3, 3]) @ X_WC[:3, :3]
-        z = p_C[:, 2]
-        u = np.rint(K.fx * p_C[:, 0] / z + K.cx).astype(int)
-        v = np.rint(K.fy * p_C[:, 1] / z + K.cy).astype(int)
-        inside = (z > 0) & (u >= 0) & (u < K.width) & (v >= 0) & (v < K.height)
-        seen = np.full(len(z), np.inf)
-        seen[inside] = depth[v[inside], u[inside]]
-        return inside & (seen > 0) & (seen < z - 0.01)
+        return depth_gap(uv, h) < -OCCLUDED_BY_M
 
     return occluded
 
+
+def _seen_past_test(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):
+    """seen_past(uv, h): the pixel of each plane point sees beyond it (the point is empty
+    space the camera looks through)."""
+    depth_gap = _depth_gap(depth, K, X_WC, plane)
+
+    def seen_past(uv: np.ndarray, h: np.ndarray) -> np.ndarray:
+        return depth_gap(uv, h) > OCCLUDED_BY_M
+
+    return seen_past
+
+
+def _depth_gap(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):
+    """gap(uv, h): the depth seen at each plane point's pixel minus the point's own depth
+    (NaN where its pixel is out of the image or has no return)."""
+    basis = plane.basis()
+    origin = plane.origin()
+
+    def gap(uv: np.ndarray, h: np.ndarray) -> np.ndarray:
+        p_W = origin + uv @ basis[:2] + h[:, None] * basis[2]
+        p_C = (p_W - X_WC[:3, 3]) @ X_WC[:3, :3]
+        z = p_C[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.rint(K.fx * p_C[:, 0] / z + K.cx)
+            v = np.rint(K.fy * p_C[:, 1] / z + K.cy)
+        inside = (z > 0) & (u >= 0) & (u < K.width) & (v >= 0) & (v < K.height)
+        seen = np.full(len(z), np.nan)
+        seen[inside] = depth[v[inside].astype(int), u[inside].astype(int)]
+        seen[~(seen > 0)] = np.nan  # no return
+        return seen - z
+
+    return gap

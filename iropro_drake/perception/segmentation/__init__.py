@@ -11,7 +11,6 @@ from iropro_drake.perception.segmentation.boxes import (
     Box,
     box_from_rectangle,
     box_gap,
-    boxes_in_frame,
     boxes_of_clusters,
     completed_under,
     footprint_corners,
@@ -23,7 +22,11 @@ from iropro_drake.perception.segmentation.boxes import (
     without_overlapped,
 )
 from iropro_drake.perception.segmentation.clusters import clusters, object_mask
-from iropro_drake.perception.segmentation.config import EIGHT_CONNECTED, SegmentationConfig
+from iropro_drake.perception.segmentation.config import (
+    EIGHT_CONNECTED,
+    CameraView,
+    SegmentationConfig,
+)
 from iropro_drake.perception.segmentation.explain import (
     Explanation,
     Placed,
@@ -41,6 +44,7 @@ from iropro_drake.perception.segmentation.stacks import Part, region_levels, spl
 __all__ = [
     "EIGHT_CONNECTED",
     "Box",
+    "CameraView",
     "Explanation",
     "Part",
     "Placed",
@@ -50,7 +54,6 @@ __all__ = [
     "Shape",
     "box_from_rectangle",
     "box_gap",
-    "boxes_in_frame",
     "boxes_of_clusters",
     "clusters",
     "completed_under",

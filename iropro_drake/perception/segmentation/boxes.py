@@ -8,11 +8,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from iropro_drake.perception.geometry import Plane
-from iropro_drake.perception.segmentation.clusters import clusters
 from iropro_drake.perception.segmentation.config import (
     Occlusion,
     PlaneCoordinates,
-    PointsAt,
     SegmentationConfig,
 )
 from iropro_drake.perception.segmentation.rectangles import (
@@ -51,31 +49,6 @@ class Box:
     covered: bool = False
     clusters: frozenset[int] = frozenset()
     reason: str = ""
-
-
-def boxes_in_frame(
-    points_at: PointsAt,
-    heights: np.ndarray,
-    mask: np.ndarray,
-    plane: Plane,
-    config: SegmentationConfig,
-    occluded: Occlusion | None = None,
-    at_edge: np.ndarray | None = None,
-) -> list[Box]:
-    """All boxes seen: cluster the mask, split each cluster's stack, place in the world.
-
-    ``points_at`` gives the world points of pixels (flat indices into ``heights``), so
-    that only the pixels of clusters need them. ``at_edge`` marks the pixels at the edge
-    of what is seen (the image border, the table region's rim): every box of a cluster
-    that reaches one is ``cut``.
-    """
-    basis = plane.basis()
-
-    def uv(pixels: np.ndarray) -> np.ndarray:
-        return points_at(pixels) @ basis[:2].T
-
-    groups = clusters(mask, heights, uv, config, at_edge, occluded)
-    return boxes_of_clusters(groups, uv, heights, plane, config, occluded, at_edge)
 
 
 def boxes_of_clusters(

@@ -13,7 +13,7 @@ from scipy import ndimage
 
 from iropro_drake.perception.segmentation.config import (
     EIGHT_CONNECTED,
-    Occlusion,
+    CameraView,
     PlaneCoordinates,
     SegmentationConfig,
 )
@@ -24,10 +24,10 @@ from iropro_drake.perception.segmentation.rectangles import (
     trimmed_range,
 )
 
-# A cluster seen only high up stands on the table out of sight when at least this share of
-# its sides, low down, is hidden from the camera: a block behind a taller one measured
-# 0.81-0.96; a thing in the air, whose near side leaves the table in view, 0.40-0.48.
-FOOT_HIDDEN_SHARE = 0.75
+# A cluster seen only high up stands on the table out of sight when the camera sees past
+# at most this share of the points along its near sides, low down: blocks behind taller
+# ones measured 0-0.05 (one 0.34); boxes in the air, 25-60 mm up, 0.87-1.
+FOOT_OPEN_SHARE = 0.5
 FOOT_STEP_M = 0.005  # between the points tested along its sides
 
 
@@ -74,7 +74,7 @@ def clusters(
     uv: PlaneCoordinates,
     config: SegmentationConfig,
     at_edge: np.ndarray | None = None,
-    occluded: Occlusion | None = None,
+    view: CameraView | None = None,
 ) -> list[np.ndarray]:
     """Flat pixel indices of each cluster of pixels that can be a resting object.
 
@@ -88,7 +88,8 @@ def clusters(
     the height limit but still touches the rest); clusters whose lowest point is more
     than ``resting_max_m`` above the table (a gripper in the air), unless they reach a
     pixel of ``at_edge`` (a block cut by the image's edge may have its foot out of view)
-    or, by ``occluded``, their foot is hidden (a block behind a taller one, its top seen).
+    or, by ``view``, the camera does not see through where their foot would be (a block
+    behind a taller one, its top seen).
     """
     labels, count = ndimage.label(mask, structure=EIGHT_CONNECTED)
     if count == 0:
@@ -112,19 +113,23 @@ def clusters(
     return [
         pixels for pixels in groups
         if flat_heights[pixels].min() <= config.resting_max_m or edge[pixels].any()
-        or (occluded is not None and _foot_hidden(uv(pixels), flat_heights[pixels], occluded))
+        or (view is not None and _foot_hidden(uv(pixels), flat_heights[pixels], view))
     ]
 
 
-def _foot_hidden(uv: np.ndarray, heights: np.ndarray, occluded: Occlusion) -> bool:
-    """Whether the sides of what these points are the top of are hidden from the camera
-    below the lowest point seen, all round its footprint."""
+def _foot_hidden(uv: np.ndarray, heights: np.ndarray, view: CameraView) -> bool:
+    """Whether the camera sees past hardly any point along the near sides of what these
+    points are the top of, below the lowest point seen: something is there, out of sight
+    (the far sides are hidden by the top itself either way)."""
     footprint = min_area_rectangle(uv)
     if footprint is None:
         return False
     sides = _along_sides(footprint, FOOT_STEP_M)
-    low = np.full(len(sides), heights.min() / 2.0)
-    return bool(occluded(sides, low).mean() >= FOOT_HIDDEN_SHARE)
+    near = sides[(sides - footprint.centre) @ (view.foot - footprint.centre) > 0.0]
+    if len(near) == 0:
+        return False
+    low = np.full(len(near), heights.min() / 2.0)
+    return bool(view.seen_past(near, low).mean() <= FOOT_OPEN_SHARE)
 
 
 def _along_sides(rectangle: Rectangle, step: float) -> np.ndarray:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -11,10 +12,20 @@ EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
 # occluded(uv (N, 2), heights (N,)) -> (N,) bool: the camera's view of these plane points
 # is blocked by something nearer.
 Occlusion = Callable[[np.ndarray, np.ndarray], np.ndarray]
+# seen_past(uv (N, 2), heights (N,)) -> (N,) bool: the camera sees beyond these plane
+# points (they are empty space in its view).
+SeenPast = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """What the camera sees through (``seen_past``) and where it stands over the table
+    (``foot``: the plane coordinates of the point under it)."""
+
+    seen_past: SeenPast
+    foot: np.ndarray
 # uv(flat pixel indices (N,)) -> (N, 2) plane coordinates of those pixels.
 PlaneCoordinates = Callable[[np.ndarray], np.ndarray]
-# points_at(flat pixel indices (N,)) -> (N, 3) world points seen by those pixels.
-PointsAt = Callable[[np.ndarray], np.ndarray]
 
 
 class SegmentationConfig(BaseModel):
