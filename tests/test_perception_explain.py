@@ -349,3 +349,20 @@ def test_a_hidden_block_is_slid_to_its_sides_seen():
     assert np.allclose(cube.rectangle.centre, (0.80, 0.0), atol=0.0015)
     (unslid,) = with_hidden([roof, base], [BASE, CUBE, ROOF], face[:5], h[:5])[2:]
     assert np.allclose(unslid.rectangle.centre, (0.78, 0.0))  # too few points to go by
+
+
+def test_a_base_seen_across_by_its_end_is_the_base_hidden_under_the_roof():
+    """Seed 77's crowded scene 181: the end of a BASE beside the ROOF on it was explained
+    as a BASE turned across, its centre 5 mm off the roof's footprint, and a second BASE
+    was then hidden under the roof. The base seen is the hidden one's end: one base. A
+    BASE beside a CUBE on a hidden one (its centre 4 cm off the cube) stays."""
+    roof = placed(ROOF, (0.798, 0.431), 0.04, np.array([0.5, np.sqrt(3) / 2]))
+    across = placed(BASE, (0.778, 0.471), 0.0, np.array([-0.95, 0.31]))
+    found = with_hidden([roof, across], [BASE, CUBE, ROOF])
+    assert [(b.shape.type, round(b.bottom, 3)) for b in found] == [("roof", 0.04), ("base", 0.0)]
+    assert np.allclose(found[1].rectangle.centre, roof.rectangle.centre)
+    cube = placed(CUBE, (0.555, 0.133), 0.04)
+    beside = placed(BASE, (0.553, 0.207), 0.0, np.array([0.0, 1.0]))
+    kept = with_hidden([cube, beside], [BASE, CUBE, ROOF])
+    assert [b.shape.type for b in kept] == ["cube", "base", "base"]
+    assert kept[1] is beside

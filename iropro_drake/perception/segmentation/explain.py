@@ -43,6 +43,9 @@ MAX_ANGLES = 3  # orientations tried in all (the levels' own first)
 EXTRA_ANGLES = 2  # ... and, when no window fits what is left, turned to what is left
 MAX_HIDDEN = 2  # blocks of one kind hidden under a block seen, at most
 SUPPORT_SLACK_M = 0.006  # a block stands on one whose footprint holds its centre within this
+# A block placed whose centre is this near the footprint of a block standing on nothing,
+# of the kind hidden under it and crossing where that one would be, is that one's end seen.
+END_REACH_M = 0.015
 MAX_BLOCKS = 8  # a region holds at most this many blocks
 CLOSE_RESIDUAL_M = 0.0008  # two explanations this close (mean residual) are a toss-up
 MAX_RESIDUAL_M = 0.012  # an explanation worse than this explains nothing
@@ -502,10 +505,19 @@ def with_hidden(blocks: list[Placed], shapes: list[Shape], uv=None, h=None) -> l
         fewest = [stack for stack in fits if len(stack) == min(map(len, fits))]
         if len(fewest) == 1:
             for shape in fewest[0]:
-                if ground is not None:
-                    between.append(len(out))
-                out.append(Placed(shape, Rectangle(block.rectangle.centre, block.rectangle.axis,
-                                                   shape.size), floor))
+                hidden = Placed(shape, Rectangle(block.rectangle.centre, block.rectangle.axis,
+                                                 shape.size), floor)
+                # A block of its kind placed where it would be, its centre by the upper
+                # block's footprint, is its end seen (a BASE's end beside the ROOF on it,
+                # explained as a BASE turned across): it is this one, slid to its sides
+                # like one hidden between two seen.
+                ends = [b for b in out if b.shape == shape and abs(b.bottom - floor)
+                        <= TOP_BELOW_M and _clash(b, hidden) and distance_to_rectangle(
+                            b.rectangle.centre[None], block.rectangle)[0] <= END_REACH_M]
+                out = [b for b in out if not any(b is e for e in ends)]
+                if ground is not None or ends:
+                    between.append(hidden)
+                out.append(hidden)
                 floor += shape.height
     if uv is None:
         return out
@@ -513,9 +525,28 @@ def with_hidden(blocks: list[Placed], shapes: list[Shape], uv=None, h=None) -> l
     # (not to the sides of a neighbour's hidden block, placed after it). One under a block
     # down to the table is not: it is seen by its rim, and its rim is what placed it.
     slid = list(out)
-    for k in between:
-        slid[k] = _slid_to_its_sides(out[k], slid, uv, h)
+    for k, placed in enumerate(out):
+        if any(placed is b for b in between):
+            slid[k] = _slid_to_its_sides(placed, slid, uv, h)
     return slid
+
+
+def _clash(a: Placed, b: Placed) -> bool:
+    """Whether two blocks take the same space: heights overlapping, and footprints
+    crossing by more than RIM_M (no axis of either separates them)."""
+    if min(a.top, b.top) - max(a.bottom, b.bottom) <= TOP_BELOW_M:
+        return False
+    corners_a, corners_b = _corners(a.rectangle), _corners(b.rectangle)
+    for axis in (*_axes(a.rectangle), *_axes(b.rectangle)):
+        pa, pb = corners_a @ axis, corners_b @ axis
+        if pa.max() <= pb.min() + RIM_M or pb.max() <= pa.min() + RIM_M:
+            return False
+    return True
+
+
+def _corners(rectangle: Rectangle) -> np.ndarray:
+    x, y = _axes(rectangle) * (np.asarray(rectangle.size)[:, None] / 2.0)
+    return np.array([rectangle.centre + sx * x + sy * y for sx in (-1, 1) for sy in (-1, 1)])
 
 
 SIDE_POINTS = 20  # a hidden block is slid to its sides seen when this many points show them
