@@ -193,8 +193,8 @@ export default async function problemPage() {
   P.domainId = Number(document.body.dataset.domainId);
   P.vocab = await api("GET", `/api/domains/${P.domainId}/vocabulary`);
   P.problem = await api("GET", `/api/problems/${P.id}`);
-  // awaited: the page is this problem's again before Detect can be pressed (a late answer
-  // once put the old plan's message back over a newer detection)
+  // awaited: Detect waits until this problem is reloaded (a late reload once put the old
+  // plan and its message back over a newer detection)
   await sceneControls(async () => {
     $("#execution").replaceChildren();
     P.problem = await api("GET", `/api/problems/${P.id}`);
