@@ -89,8 +89,8 @@ class TypeKnowledge(BaseModel):
     def sized_only(self, types: Collection[str]) -> TypeKnowledge:
         """The same knowledge with the reference sizes of ``types`` alone: the blocks a
         table can hold (what perception types a box among). The rules are kept."""
-        data = self.model_dump(by_alias=True)
-        data["sizes"] = {t: size for t, size in self.sizes.items() if t in set(types)}
+        data, kept = self.model_dump(by_alias=True), set(types)
+        data["sizes"] = {t: size for t, size in self.sizes.items() if t in kept}
         return TypeKnowledge.model_validate(data)
 
     def domain_parents(self) -> dict[str, str]:

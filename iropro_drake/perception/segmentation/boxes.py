@@ -15,6 +15,7 @@ from iropro_drake.perception.segmentation.config import (
 )
 from iropro_drake.perception.segmentation.rectangles import (
     Rectangle,
+    crossing,
     distance_to_rectangle,
     min_area_rectangle,
 )
@@ -89,26 +90,23 @@ def box_gap(a: Box, b: Box) -> float:
     """Distance between two boxes' footprints (0 when they overlap), via their corners."""
     gaps = []
     for one, other in ((a, b), (b, a)):
-        rectangle = Rectangle(one.X_WB[:2, 3], one.X_WB[:2, 0], one.dims[:2])
-        gaps.append(distance_to_rectangle(footprint_corners(other)[:, :2], rectangle).min())
+        gaps.append(distance_to_rectangle(footprint_corners(other)[:, :2], _footprint(one)).min())
     return float(min(gaps))
 
 
 def footprint_overlap(a: Box, b: Box) -> float:
-    """How far two boxes' footprints cross: the least overlap of their extents along the
-    axes of either (0 when one of those separates them)."""
-    corners_a, corners_b = footprint_corners(a)[:, :2], footprint_corners(b)[:, :2]
-    least = np.inf
-    for axis in (a.X_WB[:2, 0], a.X_WB[:2, 1], b.X_WB[:2, 0], b.X_WB[:2, 1]):
-        pa, pb = corners_a @ axis, corners_b @ axis
-        least = min(least, min(pa.max(), pb.max()) - max(pa.min(), pb.min()))
-    return float(max(least, 0.0))
+    """How far two boxes' footprints cross (``rectangles.crossing``, in world xy)."""
+    return crossing(_footprint(a), _footprint(b))
 
 
 def holds_centre(outer: Box, inner: Box) -> bool:
     """Whether the footprint of ``outer`` holds the centre of ``inner`` (in world xy)."""
-    rectangle = Rectangle(outer.X_WB[:2, 3], outer.X_WB[:2, 0], outer.dims[:2])
-    return bool(distance_to_rectangle(inner.X_WB[None, :2, 3], rectangle)[0] == 0.0)
+    return bool(distance_to_rectangle(inner.X_WB[None, :2, 3], _footprint(outer))[0] == 0.0)
+
+
+def _footprint(box: Box) -> Rectangle:
+    """A box's footprint as a rectangle in world xy."""
+    return Rectangle(box.X_WB[:2, 3], box.X_WB[:2, 0], box.dims[:2])
 
 
 def footprint_corners(box: Box) -> np.ndarray:

@@ -19,6 +19,7 @@ from iropro_drake.perception.segmentation.config import (
 )
 from iropro_drake.perception.segmentation.rectangles import (
     Rectangle,
+    corners,
     distance_to_rectangle,
     min_area_rectangle,
     trimmed_range,
@@ -134,13 +135,9 @@ def _foot_hidden(uv: np.ndarray, heights: np.ndarray, view: CameraView) -> bool:
 
 def _along_sides(rectangle: Rectangle, step: float) -> np.ndarray:
     """Points along a rectangle's sides, about ``step`` apart (its corners included)."""
-    x = rectangle.axis
-    y = np.array([-x[1], x[0]])
-    half = np.asarray(rectangle.size) / 2.0
-    corners = [rectangle.centre + sx * half[0] * x + sy * half[1] * y
-               for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    around = corners(rectangle)[[0, 2, 3, 1]]  # in turn round the rectangle
     points = []
-    for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+    for a, b in zip(around, np.roll(around, -1, axis=0), strict=True):
         count = max(int(np.ceil(np.linalg.norm(b - a) / step)), 1)
         points.append(a + np.outer(np.arange(count) / count, b - a))
     return np.concatenate(points)

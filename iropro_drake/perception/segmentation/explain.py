@@ -28,6 +28,7 @@ from scipy import ndimage
 from iropro_drake.perception.segmentation.config import Occlusion
 from iropro_drake.perception.segmentation.rectangles import (
     Rectangle,
+    crossing,
     distance_to_rectangle,
     min_area_rectangle,
 )
@@ -533,20 +534,9 @@ def with_hidden(blocks: list[Placed], shapes: list[Shape], uv=None, h=None) -> l
 
 def _clash(a: Placed, b: Placed) -> bool:
     """Whether two blocks take the same space: heights overlapping, and footprints
-    crossing by more than RIM_M (no axis of either separates them)."""
-    if min(a.top, b.top) - max(a.bottom, b.bottom) <= TOP_BELOW_M:
-        return False
-    corners_a, corners_b = _corners(a.rectangle), _corners(b.rectangle)
-    for axis in (*_axes(a.rectangle), *_axes(b.rectangle)):
-        pa, pb = corners_a @ axis, corners_b @ axis
-        if pa.max() <= pb.min() + RIM_M or pb.max() <= pa.min() + RIM_M:
-            return False
-    return True
-
-
-def _corners(rectangle: Rectangle) -> np.ndarray:
-    x, y = _axes(rectangle) * (np.asarray(rectangle.size)[:, None] / 2.0)
-    return np.array([rectangle.centre + sx * x + sy * y for sx in (-1, 1) for sy in (-1, 1)])
+    crossing by more than RIM_M."""
+    return (min(a.top, b.top) - max(a.bottom, b.bottom) > TOP_BELOW_M
+            and crossing(a.rectangle, b.rectangle) > RIM_M)
 
 
 SIDE_POINTS = 20  # a hidden block is slid to its sides seen when this many points show them

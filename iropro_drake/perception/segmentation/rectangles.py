@@ -26,6 +26,25 @@ def distance_to_rectangle(points: np.ndarray, rectangle: Rectangle) -> np.ndarra
 
 
 
+def corners(rectangle: Rectangle) -> np.ndarray:
+    """The four corners (4, 2) of a rectangle."""
+    x = rectangle.axis * rectangle.size[0] / 2.0
+    y = np.array([-rectangle.axis[1], rectangle.axis[0]]) * rectangle.size[1] / 2.0
+    return np.array([rectangle.centre + sx * x + sy * y for sx in (-1, 1) for sy in (-1, 1)])
+
+
+def crossing(a: Rectangle, b: Rectangle) -> float:
+    """How far two rectangles cross: the least overlap of their extents along the axes
+    of either (0 when one of those separates them)."""
+    corners_a, corners_b = corners(a), corners(b)
+    least = np.inf
+    for r in (a, b):
+        for axis in (r.axis, np.array([-r.axis[1], r.axis[0]])):
+            pa, pb = corners_a @ axis, corners_b @ axis
+            least = min(least, min(pa.max(), pb.max()) - max(pa.min(), pb.min()))
+    return float(max(least, 0.0))
+
+
 def trimmed_range(values: np.ndarray, share: float) -> tuple[float, float]:
     """The values' range without the lowest and highest ``share`` of them (a partial
     sort: several times cheaper than two quantiles)."""

@@ -22,6 +22,7 @@ from iropro_drake.perception.segmentation.config import (
 )
 from iropro_drake.perception.segmentation.rectangles import (
     Rectangle,
+    corners,
     distance_to_rectangle,
     min_area_rectangle,
     trimmed_range,
@@ -343,10 +344,3 @@ def _mean_shift(values: np.ndarray, start: float, radius: float, steps: int = 3)
             break
         centre = float(np.median(near))
     return centre
-
-
-def corners(rectangle: Rectangle) -> np.ndarray:
-    """The four corners (4, 2) of a rectangle."""
-    x = rectangle.axis * rectangle.size[0] / 2.0
-    y = np.array([-rectangle.axis[1], rectangle.axis[0]]) * rectangle.size[1] / 2.0
-    return np.array([rectangle.centre + sx * x + sy * y for sx in (-1, 1) for sy in (-1, 1)])
