@@ -179,9 +179,6 @@ class Perception:
         in_region = np.zeros(valid.shape, dtype=bool)
         in_region.flat[above] = self.table.inside(above_xy, margin)
         mask = object_mask(heights, sub_depth, in_region, seg)
-        occluded = _occlusion_test(depth, self.intrinsics, X_WC, plane)
-        view = CameraView(_seen_past_test(depth, self.intrinsics, X_WC, plane),
-                          X_WC[:3, 3] @ plane.basis()[:2].T)
         at_edge = self._image_edge(rows, cols)
         inner = margin - self.config.region_edge_m
         at_edge.flat[above] |= ~self.table.inside(above_xy, inner)
@@ -189,6 +186,11 @@ class Perception:
 
         def uv(pixels: np.ndarray) -> np.ndarray:
             return points_at(pixels) @ basis[:2].T
+
+        occluded = _occlusion_test(depth, self.intrinsics, X_WC, plane)
+        # the camera's foot in the same plane coordinates as uv
+        view = CameraView(_seen_past_test(depth, self.intrinsics, X_WC, plane),
+                          X_WC[:3, 3] @ basis[:2].T)
 
         groups = clusters(mask, heights, uv, seg, at_edge, view)
         boxes = boxes_of_clusters(groups, uv, heights, plane, seg, occluded, at_edge)
