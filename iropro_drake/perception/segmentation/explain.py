@@ -21,6 +21,7 @@ Plain numpy/scipy; no Drake.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy import ndimage
@@ -126,8 +127,34 @@ class _Grid:
     heights: np.ndarray  # -inf where no point fell
 
     def frame(self) -> np.ndarray:
+        return self._frame
+
+    @cached_property
+    def _frame(self) -> np.ndarray:
         c, s = np.cos(self.angle), np.sin(self.angle)
         return np.array([[c, s], [-s, c]])  # rows: the grid's x and y axes in the plane
+
+    @cached_property
+    def centres(self) -> np.ndarray:
+        """Each cell's centre (R, C, 2) in the grid's own coordinates."""
+        return (np.stack(np.indices(self.heights.shape), -1) + 0.5) * CELL_M + self.origin
+
+    @cached_property
+    def plane_centres(self) -> np.ndarray:
+        """Each cell's centre (R, C, 2) in plane coordinates."""
+        return self.centres @ self._frame
+
+    def padded(self, pad: int) -> np.ndarray:
+        """The heights with ``pad`` empty cells on every side (windows may hang over)."""
+        if pad not in self._padded:
+            heights = np.full(np.add(self.heights.shape, 2 * pad), -np.inf)
+            heights[pad:-pad, pad:-pad] = self.heights
+            self._padded[pad] = heights
+        return self._padded[pad]
+
+    @cached_property
+    def _padded(self) -> dict[int, np.ndarray]:
+        return {}
 
 
 def height_grid(uv: np.ndarray, h: np.ndarray, angle: float, cell: float = CELL_M) -> _Grid:
@@ -142,10 +169,10 @@ def height_grid(uv: np.ndarray, h: np.ndarray, angle: float, cell: float = CELL_
     return _Grid(angle, origin, grid)
 
 
-def edge_angles(uv: np.ndarray, h: np.ndarray, peaks: int = ANGLE_PEAKS) -> list[float]:
+def edge_angles(grid: _Grid, peaks: int = ANGLE_PEAKS) -> list[float]:
     """The region's strongest edge directions modulo 90° (radians, in [0, π/2)): the
-    gradient of its height map, histogrammed in 1° bins weighted by strength."""
-    grid = height_grid(uv, h, 0.0)
+    gradient of its height map (``grid``, unturned), histogrammed in 1° bins weighted by
+    strength."""
     heights = np.where(np.isfinite(grid.heights), np.clip(grid.heights, 0.0, 0.2), 0.0)
     gx, gy = ndimage.sobel(heights, 0), ndimage.sobel(heights, 1)
     strength = np.hypot(gx, gy).ravel()
@@ -229,9 +256,10 @@ def _integrals(score: np.ndarray, pad: int) -> np.ndarray:
 
 
 def _window_sums(integral: np.ndarray, rows: int, cols: int) -> np.ndarray:
-    """Sums over every rows × cols window of the padded score (index: its corner)."""
-    return (integral[rows:, cols:] - integral[:-rows, cols:]
-            - integral[rows:, :-cols] + integral[:-rows, :-cols])
+    """Sums over every rows × cols window of each padded score layer (index: the layer,
+    then the window's corner)."""
+    return (integral[:, rows:, cols:] - integral[:, :-rows, cols:]
+            - integral[:, rows:, :-cols] + integral[:, :-rows, :-cols])
 
 
 @dataclass(frozen=True)
@@ -257,14 +285,13 @@ class _Peeling:
         self.grids, self.slots, self.lowest = grids, slots, lowest
         self.occluded = occluded
         # Shared by the peelings of one region: the camera's view does not change.
-        self._in_view: dict[tuple[int, float], np.ndarray] = {} if in_view is None else in_view
-        self.centres = [(np.stack(np.indices(g.heights.shape), -1) + 0.5) * CELL_M + g.origin
-                        for g in grids]
+        self._in_view: dict[tuple, np.ndarray] = {} if in_view is None else in_view
         # Per grid: the lowest bottom and highest top of the placed blocks over each cell.
         # [covered, within the rim] per grid.
         self.bottoms = [np.full((2, *g.heights.shape), np.inf) for g in grids]
         self.tops = [np.full((2, *g.heights.shape), -np.inf) for g in grids]
         self.blocks: list[Placed] = []
+        self._window_slots: dict[tuple[int, int, bool], list[int]] | None = None
 
     def place(self, placed: Placed) -> None:
         self.blocks.append(placed)
@@ -272,8 +299,8 @@ class _Peeling:
             self._cover(k, placed)
 
     def _cover(self, k: int, placed: Placed) -> None:
-        grid, centres, bottoms, tops = self.grids[k], self.centres[k], self.bottoms[k], self.tops[k]
-        local = (centres @ grid.frame() - placed.rectangle.centre) @ _axes(placed.rectangle).T
+        bottoms, tops = self.bottoms[k], self.tops[k]
+        local = (self.grids[k].plane_centres - placed.rectangle.centre) @ _axes(placed.rectangle).T
         reach = np.max(np.abs(local) - np.asarray(placed.shape.size) / 2.0, axis=-1)
         # Cells it covers (for what stands on or under it), and those its rim may
         # reach (a window quantised to cells, its sides seen at the rim): no other
@@ -286,8 +313,6 @@ class _Peeling:
     def add_grid(self, grid: _Grid) -> None:
         """One more orientation, with what the blocks placed so far cover on it."""
         self.grids.append(grid)
-        self.centres.append((np.stack(np.indices(grid.heights.shape), -1) + 0.5) * CELL_M
-                            + grid.origin)
         self.bottoms.append(np.full((2, *grid.heights.shape), np.inf))
         self.tops.append(np.full((2, *grid.heights.shape), -np.inf))
         for placed in self.blocks:
@@ -298,7 +323,7 @@ class _Peeling:
         it is none of the grids' (a block turned unlike those placed so far)."""
         grid, tops = self.grids[0], self.tops[0]
         left = np.isfinite(grid.heights) & ~np.isfinite(tops[1])
-        rectangle = min_area_rectangle(self.centres[0][left] @ grid.frame()) \
+        rectangle = min_area_rectangle(grid.plane_centres[left]) \
             if left.sum() >= LEFT_CELLS else None
         if rectangle is None:
             return None
@@ -315,7 +340,7 @@ class _Peeling:
             unseen = ~np.isfinite(grid.heights)
             visible = np.zeros(unseen.shape, dtype=bool)
             if self.occluded is not None and unseen.any():
-                uv = self.centres[k][unseen] @ grid.frame()
+                uv = grid.plane_centres[unseen]
                 visible[unseen] = ~self.occluded(uv, np.full(len(uv), top))
             self._in_view[key] = visible
         return self._in_view[key]
@@ -334,44 +359,74 @@ class _Peeling:
         pad = int(np.ceil(max(max(slot.shape.size) for slot in self.slots) / 2.0 / CELL_M))
         for k, (grid, bottoms, tops) in enumerate(
                 zip(self.grids, self.bottoms, self.tops, strict=True)):
-            in_view = np.stack([self.in_view(k, slot.top - (0.0 if slot.shape.flat else
-                                                            slot.shape.height - slot.shape.eave))
-                                for slot in self.slots])
             score, below = _consistent(grid.heights, self.slots, bottoms, tops, self.lowest,
-                                       in_view)
+                                       self.slots_in_view(k))
             evidence = np.zeros((len(self.slots), *(np.add(grid.heights.shape, 2 * pad))))
             evidence[:, pad:-pad, pad:-pad] = np.where(below, 0.0, score)
             integral = _integrals(score, pad)
+            found = []
+            for (rows, cols, turned), layers in self._windows().items():
+                best = _best_windows(grid, [self.slots[n] for n in layers], turned, rows, cols,
+                                     integral[layers], evidence[layers], pad)
+                found += [((n, turned), c) for n, c in zip(layers, best, strict=True) if c]
+            # In the slots' order, each slot's own way round first: ties go to the first.
+            out += [c for _, c in sorted(found, key=lambda f: f[0])]
+        return out
+
+    def slots_in_view(self, k: int) -> np.ndarray:
+        """Per slot (S, R, C), the cells of grid ``k`` not seen whose point at the slot's
+        lowest top the camera sees (shared like ``in_view``: the peelings of one region
+        have the same slots)."""
+        key = ("slots", round(self.grids[k].angle, 9))
+        if key not in self._in_view:
+            self._in_view[key] = np.stack([
+                self.in_view(k, slot.top - (0.0 if slot.shape.flat else
+                                            slot.shape.height - slot.shape.eave))
+                for slot in self.slots])
+        return self._in_view[key]
+
+    def _windows(self) -> dict[tuple[int, int, bool], list[int]]:
+        """The slots by their window in cells (rows, cols, turned): each shape's footprint
+        both ways round (once for a square one)."""
+        if self._window_slots is None:
+            groups: dict[tuple[int, int, bool], list[int]] = {}
             for n, slot in enumerate(self.slots):
                 square = abs(slot.shape.size[0] - slot.shape.size[1]) < CELL_M
                 for turned in (False,) if square else (False, True):
-                    placed = self._window(grid, slot, turned, integral[n], evidence[n], pad)
-                    if placed is not None:
-                        out.append(placed)
-        return out
+                    across, along = slot.shape.size[::-1] if turned else slot.shape.size
+                    key = (max(1, round(across / CELL_M)), max(1, round(along / CELL_M)), turned)
+                    groups.setdefault(key, []).append(n)
+            self._window_slots = groups
+        return self._window_slots
 
-    @staticmethod
-    def _window(grid, slot, turned, integral, evidence, pad) -> _Candidate | None:
-        """The slot's best window on one grid, one way round, if it is a block (and, for
-        a peaked top, if its heights rise to a ridge as the shape's do)."""
-        across, along = slot.shape.size[::-1] if turned else slot.shape.size
-        rows, cols = max(1, round(across / CELL_M)), max(1, round(along / CELL_M))
-        sums = _window_sums(integral, rows, cols)
-        index = np.unravel_index(int(np.argmax(sums)), sums.shape)
-        window = evidence[index[0]: index[0] + rows, index[1]: index[1] + cols]
-        informative, shown = np.count_nonzero(window), float(window.sum())
-        if informative < MIN_EVIDENCE * rows * cols or shown < MIN_FILL * informative:
-            return None
-        if not slot.shape.flat and not _ridged(grid, slot, index, rows, cols, pad, turned):
-            return None
+
+def _best_windows(grid, slots, turned, rows, cols, integral, evidence,
+                  pad) -> list[_Candidate | None]:
+    """Each slot's best rows × cols window on one grid (slots of one footprint, one way
+    round: their windows summed at once) if it is a block (and, for a peaked top, if its
+    heights rise to a ridge as the shape's do), else None."""
+    sums = _window_sums(integral, rows, cols)
+    best = np.stack(np.unravel_index(sums.reshape(len(slots), -1).argmax(axis=1),
+                                     sums.shape[1:]), axis=1)
+    out: list[_Candidate | None] = []
+    for n, slot in enumerate(slots):
+        index = (int(best[n, 0]), int(best[n, 1]))
+        window = evidence[n, index[0]: index[0] + rows, index[1]: index[1] + cols]
+        informative, fill = np.count_nonzero(window), float(window.sum())
+        if (informative < MIN_EVIDENCE * rows * cols or fill < MIN_FILL * informative
+                or not slot.shape.flat and not _ridged(grid, slot, index, rows, cols, pad,
+                                                       turned)):
+            out.append(None)
+            continue
         frame = grid.frame()
-        corner = (np.asarray(index) + _subcell(sums, index) - pad) * CELL_M + grid.origin
+        corner = (np.asarray(index) + _subcell(sums[n], index) - pad) * CELL_M + grid.origin
         centre = (corner + np.array([rows, cols]) * CELL_M / 2.0) @ frame
         axis = frame[1] if turned else frame[0]
         rectangle = Rectangle(centre, axis, slot.shape.size)
-        return _Candidate(float(sums[index]),
-                          Placed(slot.shape, rectangle, slot.top - slot.shape.height),
-                          shown / informative)
+        out.append(_Candidate(float(sums[n][index]),
+                              Placed(slot.shape, rectangle, slot.top - slot.shape.height),
+                              fill / informative))
+    return out
 
 
 def _ridged(grid: _Grid, slot: _Slot, index, rows: int, cols: int, pad: int,
@@ -379,9 +434,7 @@ def _ridged(grid: _Grid, slot: _Slot, index, rows: int, cols: int, pad: int,
     """Whether the window's top cells follow the shape's slopes (within PROFILE_M on
     average, the middle RIDGE_SHARE of the rise above the eaves): a flat top, even at
     mid-slope height, or a rim of sides seen is no roof."""
-    heights = np.full(np.add(grid.heights.shape, 2 * pad), -np.inf)
-    heights[pad:-pad, pad:-pad] = grid.heights
-    window = heights[index[0]: index[0] + rows, index[1]: index[1] + cols]
+    window = grid.padded(pad)[index[0]: index[0] + rows, index[1]: index[1] + cols]
     across_cells = cols if turned else rows  # the shape's x (shorter) side
     across = np.abs((np.arange(across_cells) + 0.5) / across_cells * 2.0 - 1.0)
     expected = slot.top - (slot.shape.height - slot.shape.eave) * across
@@ -621,13 +674,12 @@ def hidden_stacks(shapes: list[Shape], on_top: Shape | None = None) -> list[tupl
     return [stack for stack in stacks if on_top.may_stand_on(stack[-1])]
 
 
-def residual(uv, h, blocks, occluded: Occlusion | None) -> float:
-    """Mean over the region's cells of |height seen − height the blocks predict| (capped),
-    with each footprint cell the camera should have seen but did not counted in full."""
-    grid = height_grid(uv, h, 0.0)
+def residual(grid: _Grid, blocks, occluded: Occlusion | None) -> float:
+    """Mean over the region's cells (``grid``, unturned) of |height seen − height the
+    blocks predict| (capped), with each footprint cell the camera should have seen but
+    did not counted in full."""
     seen = np.isfinite(grid.heights)
-    rows, cols = np.indices(seen.shape)
-    centres = (np.stack([rows, cols], -1).reshape(-1, 2) + 0.5) * CELL_M + grid.origin
+    centres = grid.centres.reshape(-1, 2)
     predicted = np.full(len(centres), -np.inf)
     for placed in blocks:
         local = (centres - placed.rectangle.centre) @ _axes(placed.rectangle).T
@@ -658,7 +710,8 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     blocks all stand on something, the least residual wins, unless one with other types
     comes within CLOSE_RESIDUAL_M of it. With ``leftovers``, each patch of points an
     explanation leaves outside its blocks is explained alone and its blocks added."""
-    angles = _distinct([*_band_angles(uv, h, shapes, levels), *edge_angles(uv, h)])
+    unturned = height_grid(uv, h, 0.0)
+    angles = _distinct([*_band_angles(uv, h, shapes, levels), *edge_angles(unturned)])
     grids = [height_grid(uv, h, angle) for angle in angles[:MAX_ANGLES]]
     slots = _slots(grids[0], shapes, levels)
     if not slots:
@@ -682,7 +735,7 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
                          uv, h) for start in starts]
     if leftovers:
         found = [_with_leftovers(uv, h, blocks, shapes, levels, occluded) for blocks in found]
-    explained = sorted((Explanation(tuple(b), residual(uv, h, b, occluded))
+    explained = sorted((Explanation(tuple(b), residual(unturned, b, occluded))
                         for b in found if b and supported(b)), key=lambda e: e.residual)
     if not explained:
         return Refusal("what it stands on cannot be made out" if found
