@@ -20,6 +20,7 @@ Plain numpy/scipy; no Drake.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -350,11 +351,13 @@ class _Peeling:
         return min(int((np.isfinite(g.heights) & ~np.isfinite(t[1])).sum())
                    for g, t in zip(self.grids, self.tops, strict=True))
 
-    def candidates(self) -> list[_Candidate]:
+    def candidates(self) -> Iterator[_Candidate]:
         """For each grid and slot (both ways round), the window holding most cells that
         fit it (cells under a placed block count COVERED), if it has enough cells not
-        under one (MIN_EVIDENCE) and they fit it well enough (MIN_FILL)."""
-        out = []
+        under one (MIN_EVIDENCE) and they fit it well enough (MIN_FILL): the best first
+        (ties in the order of grids, slots and ways round), each window checked only
+        when it is reached (a peeling takes the first)."""
+        windows = []
         # A block's window holds at least half of it over the region's grid.
         pad = int(np.ceil(max(max(slot.shape.size) for slot in self.slots) / 2.0 / CELL_M))
         for k, (grid, bottoms, tops) in enumerate(
@@ -364,14 +367,20 @@ class _Peeling:
             evidence = np.zeros((len(self.slots), *(np.add(grid.heights.shape, 2 * pad))))
             evidence[:, pad:-pad, pad:-pad] = np.where(below, 0.0, score)
             integral = _integrals(score, pad)
-            found = []
             for (rows, cols, turned), layers in self._windows().items():
-                best = _best_windows(grid, [self.slots[n] for n in layers], turned, rows, cols,
-                                     integral[layers], evidence[layers], pad)
-                found += [((n, turned), c) for n, c in zip(layers, best, strict=True) if c]
-            # In the slots' order, each slot's own way round first: ties go to the first.
-            out += [c for _, c in sorted(found, key=lambda f: f[0])]
-        return out
+                # The windows of one footprint, one way round, summed at once.
+                sums = _window_sums(integral[layers], rows, cols)
+                flat = sums.reshape(len(layers), -1)
+                best = flat.argmax(axis=1)
+                values = flat[np.arange(len(layers)), best]
+                windows += [_Window(float(values[j]), (k, n, turned), grid, self.slots[n],
+                                    (rows, cols), np.unravel_index(int(best[j]), sums.shape[1:]),
+                                    sums[j], evidence[n], pad)
+                            for j, n in enumerate(layers)]
+        for window in sorted(windows, key=lambda w: (-w.score, w.order)):
+            candidate = window.candidate()
+            if candidate is not None:
+                yield candidate
 
     def slots_in_view(self, k: int) -> np.ndarray:
         """Per slot (S, R, C), the cells of grid ``k`` not seen whose point at the slot's
@@ -400,33 +409,40 @@ class _Peeling:
         return self._window_slots
 
 
-def _best_windows(grid, slots, turned, rows, cols, integral, evidence,
-                  pad) -> list[_Candidate | None]:
-    """Each slot's best rows × cols window on one grid (slots of one footprint, one way
-    round: their windows summed at once) if it is a block (and, for a peaked top, if its
-    heights rise to a ridge as the shape's do), else None."""
-    sums = _window_sums(integral, rows, cols)
-    best = np.stack(np.unravel_index(sums.reshape(len(slots), -1).argmax(axis=1),
-                                     sums.shape[1:]), axis=1)
-    out: list[_Candidate | None] = []
-    for n, slot in enumerate(slots):
-        index = (int(best[n, 0]), int(best[n, 1]))
-        window = evidence[n, index[0]: index[0] + rows, index[1]: index[1] + cols]
+@dataclass(frozen=True)
+class _Window:
+    """A slot's best window on one grid (``index``: its corner, padded cells), by its
+    summed score, before it is checked."""
+
+    score: float
+    order: tuple[int, int, bool]  # grid, slot, turned
+    grid: _Grid
+    slot: _Slot
+    size: tuple[int, int]  # rows, cols
+    index: tuple[int, int]
+    sums: np.ndarray  # every window's sum on this grid (for the sub-cell peak)
+    evidence: np.ndarray
+    pad: int
+
+    def candidate(self) -> _Candidate | None:
+        """The window as a block if it is one (and, for a peaked top, if its heights
+        rise to a ridge as the shape's do)."""
+        (rows, cols), index, slot, grid, turned = self.size, self.index, self.slot, self.grid, \
+            self.order[2]
+        window = self.evidence[index[0]: index[0] + rows, index[1]: index[1] + cols]
         informative, fill = np.count_nonzero(window), float(window.sum())
         if (informative < MIN_EVIDENCE * rows * cols or fill < MIN_FILL * informative
-                or not slot.shape.flat and not _ridged(grid, slot, index, rows, cols, pad,
+                or not slot.shape.flat and not _ridged(grid, slot, index, rows, cols, self.pad,
                                                        turned)):
-            out.append(None)
-            continue
+            return None
         frame = grid.frame()
-        corner = (np.asarray(index) + _subcell(sums[n], index) - pad) * CELL_M + grid.origin
+        corner = ((np.asarray(index) + _subcell(self.sums, index) - self.pad) * CELL_M
+                  + grid.origin)
         centre = (corner + np.array([rows, cols]) * CELL_M / 2.0) @ frame
         axis = frame[1] if turned else frame[0]
         rectangle = Rectangle(centre, axis, slot.shape.size)
-        out.append(_Candidate(float(sums[n][index]),
-                              Placed(slot.shape, rectangle, slot.top - slot.shape.height),
-                              fill / informative))
-    return out
+        return _Candidate(self.score, Placed(slot.shape, rectangle, slot.top - slot.shape.height),
+                          fill / informative)
 
 
 def _ridged(grid: _Grid, slot: _Slot, index, rows: int, cols: int, pad: int,
@@ -491,16 +507,16 @@ def peel(grids: list[_Grid], slots: list[_Slot], first: Placed | None = None,
         if first is not None and not peeling.blocks:
             choice = first
         else:
-            candidates = peeling.candidates()
-            angle = None if candidates or regrid is None or extra == EXTRA_ANGLES \
+            best = next(peeling.candidates(), None)
+            angle = None if best is not None or regrid is None or extra == EXTRA_ANGLES \
                 else peeling.left_angle()
             if angle is not None:
                 extra += 1
                 peeling.add_grid(regrid(angle))
                 continue
-            if not candidates:
+            if best is None:
                 break
-            choice = max(candidates, key=lambda c: c.score).placed
+            choice = best.placed
         peeling.place(choice)
         if peeling.left() < LEFT_CELLS:
             break
@@ -718,8 +734,7 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
         return Refusal("no known block's top is seen in it")
     lowest = min(shape.height for shape in shapes)
     in_view: dict = {}
-    first = sorted(_Peeling(grids, slots, lowest, occluded, in_view).candidates(),
-                   key=lambda c: -c.score)
+    first = _Peeling(grids, slots, lowest, occluded, in_view).candidates()
     starts, types = [], set()
     for candidate in first:
         if len(starts) > RIVALS:
