@@ -286,7 +286,7 @@ class _Peeling:
         self.grids, self.slots, self.lowest = grids, slots, lowest
         self.occluded = occluded
         # Shared by the peelings of one region: the camera's view does not change.
-        self._in_view: dict[tuple, np.ndarray] = {} if in_view is None else in_view
+        self._in_view: dict[float, np.ndarray] = {} if in_view is None else in_view
         # Per grid: the lowest bottom and highest top of the placed blocks over each cell.
         # [covered, within the rim] per grid.
         self.bottoms = [np.full((2, *g.heights.shape), np.inf) for g in grids]
@@ -332,20 +332,6 @@ class _Peeling:
         known = [g.angle for g in self.grids]
         return None if len(_distinct([*known, angle])) == len(known) else angle
 
-    def in_view(self, k: int, top: float) -> np.ndarray:
-        """Cells of grid ``k`` not seen whose point at height ``top`` the camera sees
-        (nothing nearer hides it); none without an occlusion test."""
-        key = (round(self.grids[k].angle, 9), top)  # shared: the angle, not the index
-        if key not in self._in_view:
-            grid = self.grids[k]
-            unseen = ~np.isfinite(grid.heights)
-            visible = np.zeros(unseen.shape, dtype=bool)
-            if self.occluded is not None and unseen.any():
-                uv = grid.plane_centres[unseen]
-                visible[unseen] = ~self.occluded(uv, np.full(len(uv), top))
-            self._in_view[key] = visible
-        return self._in_view[key]
-
     def left(self) -> int:
         """Cells seen that no placed block covers (the fewest over the grids)."""
         return min(int((np.isfinite(g.heights) & ~np.isfinite(t[1])).sum())
@@ -384,14 +370,24 @@ class _Peeling:
 
     def slots_in_view(self, k: int) -> np.ndarray:
         """Per slot (S, R, C), the cells of grid ``k`` not seen whose point at the slot's
-        lowest top the camera sees (shared like ``in_view``: the peelings of one region
-        have the same slots)."""
-        key = ("slots", round(self.grids[k].angle, 9))
+        lowest top the camera sees (nothing nearer hides it); none without an occlusion
+        test. Shared by the peelings of one region (the same slots; the camera's view
+        does not change)."""
+        key = round(self.grids[k].angle, 9)  # the angle, not the index
         if key not in self._in_view:
-            self._in_view[key] = np.stack([
-                self.in_view(k, slot.top - (0.0 if slot.shape.flat else
-                                            slot.shape.height - slot.shape.eave))
-                for slot in self.slots])
+            grid = self.grids[k]
+            tops = [slot.top - (0.0 if slot.shape.flat else slot.shape.height - slot.shape.eave)
+                    for slot in self.slots]
+            unseen = ~np.isfinite(grid.heights)
+            visible = np.zeros((len(tops), *unseen.shape), dtype=bool)
+            if self.occluded is not None and unseen.any():
+                uv = grid.plane_centres[unseen]
+                distinct = sorted(set(tops))
+                hidden = self.occluded(np.tile(uv, (len(distinct), 1)),
+                                       np.repeat(distinct, len(uv))).reshape(len(distinct), -1)
+                for n, top in enumerate(tops):
+                    visible[n][unseen] = ~hidden[distinct.index(top)]
+            self._in_view[key] = visible
         return self._in_view[key]
 
     def _windows(self) -> dict[tuple[int, int, bool], list[int]]:
