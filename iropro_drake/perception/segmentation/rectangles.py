@@ -7,6 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+# The corners' signs along a rectangle's (x, y) sides, in the order ``corners`` gives.
+_CORNER_SIGNS = np.array([(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)])
+
 
 @dataclass(frozen=True)
 class Rectangle:
@@ -17,20 +20,25 @@ class Rectangle:
     size: tuple[float, float]
 
 
-
 def distance_to_rectangle(points: np.ndarray, rectangle: Rectangle) -> np.ndarray:
-    axis = rectangle.axis
-    local = (points - rectangle.centre) @ np.stack([axis, (-axis[1], axis[0])], axis=1)
-    outside = np.maximum(np.abs(local) - np.asarray(rectangle.size) / 2.0, 0.0)
-    return np.linalg.norm(outside, axis=1)
-
+    """Distance of each of (N, 2) points to a rectangle (0 inside it)."""
+    ax, ay = rectangle.axis
+    frame = np.array([[ax, -ay], [ay, ax]])  # columns: the axis and its normal
+    local = (points - rectangle.centre) @ frame
+    outside = np.abs(local)
+    outside -= np.array(rectangle.size) / 2.0
+    np.maximum(outside, 0.0, out=outside)
+    # What np.linalg.norm(axis=1) computes, without its checks (called thousands of
+    # times a frame on a few points).
+    outside *= outside
+    return np.sqrt(np.add.reduce(outside, axis=1))
 
 
 def corners(rectangle: Rectangle) -> np.ndarray:
     """The four corners (4, 2) of a rectangle."""
     x = rectangle.axis * rectangle.size[0] / 2.0
     y = np.array([-rectangle.axis[1], rectangle.axis[0]]) * rectangle.size[1] / 2.0
-    return np.array([rectangle.centre + sx * x + sy * y for sx in (-1, 1) for sy in (-1, 1)])
+    return rectangle.centre + _CORNER_SIGNS[:, :1] * x + _CORNER_SIGNS[:, 1:] * y
 
 
 def crossing(a: Rectangle, b: Rectangle) -> float:
@@ -63,13 +71,15 @@ def min_area_rectangle(points: np.ndarray, edge_quantile: float = 0.0) -> Rectan
     """
     candidates = _hull_candidates(points)
     try:
-        hull = candidates[ConvexHull(candidates).vertices]
+        vertices = ConvexHull(candidates).vertices
     except (QhullError, ValueError):
         return None
-    edges = np.roll(hull, -1, axis=0) - hull
-    angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
-    axes = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    normals = np.stack([-axes[:, 1], axes[:, 0]], axis=1)
+    hull = candidates[vertices]
+    edges = candidates[np.concatenate((vertices[1:], vertices[:1]))] - hull
+    angles = _distinct(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
+    axes, normals = np.empty((len(angles), 2)), np.empty((len(angles), 2))
+    axes[:, 0], axes[:, 1] = np.cos(angles), np.sin(angles)
+    normals[:, 0], normals[:, 1] = -axes[:, 1], axes[:, 0]
     along = hull @ axes.T
     across = hull @ normals.T
     areas = (along.max(axis=0) - along.min(axis=0)) * (across.max(axis=0) - across.min(axis=0))
@@ -84,6 +94,21 @@ def min_area_rectangle(points: np.ndarray, edge_quantile: float = 0.0) -> Rectan
     return Rectangle(centre, normal, (span_b, span_a))
 
 
+def _distinct(values: np.ndarray) -> np.ndarray:
+    """The sorted distinct values (np.unique without its overhead, for a few values)."""
+    ordered = np.sort(values)
+    keep = np.empty(len(ordered), dtype=bool)
+    keep[:1] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=keep[1:])
+    return ordered[keep]
+
+
+# The eight directions of ``_hull_candidates``, as columns.
+_OCTANTS = np.array(
+    [(1.0, 1.0, 0.0, -1.0, -1.0, -1.0, 0.0, 1.0), (0.0, 1.0, 1.0, 1.0, 0.0, -1.0, -1.0, -1.0)]
+)
+
+
 def _hull_candidates(points: np.ndarray) -> np.ndarray:
     """The points that may be hull vertices: those not strictly inside the polygon of
     the extreme points in eight directions (Akl-Toussaint); the same hull, from a
@@ -91,13 +116,14 @@ def _hull_candidates(points: np.ndarray) -> np.ndarray:
     if len(points) < 64:
         return points
     x, y = points[:, 0], points[:, 1]
-    # Counter-clockwise: the extremes along +x, +x+y, +y, -x+y, -x, -x-y, -y, x-y.
-    order = [int(np.argmax(v)) for v in (x, x + y, y, y - x, -x, -x - y, -y, x - y)]
+    # Counter-clockwise: the extremes along +x, +x+y, +y, -x+y, -x, -x-y, -y, x-y (one
+    # product: weights of ±1 and 0 make the same sums as adding the coordinates).
+    order = np.argmax(points @ _OCTANTS, axis=0).tolist()
     corners = [k for n, k in enumerate(order) if k != order[n - 1]]
     if len(corners) < 3:
         return points
-    polygon = points[corners]
-    outside = np.zeros(len(points), dtype=bool)
-    for a, b in zip(polygon, np.roll(polygon, -1, axis=0), strict=True):
-        outside |= (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0]) <= 1e-12
-    return points[outside]
+    a = points[corners]
+    b = points[corners[1:] + corners[:1]]
+    # Every point against every side of the polygon at once (on or right of it: outside).
+    side = (b[:, :1] - a[:, :1]) * (y - a[:, 1:]) - (b[:, 1:] - a[:, 1:]) * (x - a[:, :1])
+    return points[(side <= 1e-12).any(axis=0)]
