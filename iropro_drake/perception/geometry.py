@@ -27,11 +27,19 @@ class Plane:
         return points @ n + points.dtype.type(self.offset)
 
     def basis(self) -> np.ndarray:
-        """Rows e1, e2, n: e1 is world x projected into the plane, e2 = n × e1."""
-        n = self.normal
-        e1 = np.array([1.0, 0.0, 0.0]) - n[0] * n
-        e1 /= np.linalg.norm(e1)
-        return np.stack([e1, np.cross(n, e1), n])
+        """Rows e1, e2, n: e1 is world x projected into the plane, e2 = n × e1.
+
+        Read-only, computed once per plane (every box built on the plane asks for it).
+        """
+        cached = self.__dict__.get("_basis")
+        if cached is None:
+            n = self.normal
+            e1 = np.array([1.0, 0.0, 0.0]) - n[0] * n
+            e1 /= np.linalg.norm(e1)
+            cached = np.stack([e1, np.cross(n, e1), n])
+            cached.flags.writeable = False
+            object.__setattr__(self, "_basis", cached)
+        return cached
 
     def origin(self) -> np.ndarray:
         """The point of the plane nearest the world origin."""

@@ -27,6 +27,8 @@ FRAGMENT_GROWTH = 1.3
 # ... or this much when a box standing on both spans the space between them (the block
 # under it is seen only at its ends).
 BRIDGED_GROWTH = 2.0
+# The signs along a box's (x, y) of its corners, in the order ``footprint_corners`` gives.
+_CORNER_SIGNS = np.array([(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)])
 
 
 @dataclass(frozen=True)
@@ -79,19 +81,26 @@ def box_from_rectangle(rectangle: Rectangle, bottom: float, top: float, plane: P
     x_axis = rectangle.axis[0] * basis[0] + rectangle.axis[1] * basis[1]
     normal = basis[2]
     X_WB = np.eye(4)
-    X_WB[:3, :3] = np.stack([x_axis, np.cross(normal, x_axis), normal], axis=1)
+    X_WB[:3, 0], X_WB[:3, 1], X_WB[:3, 2] = x_axis, _cross(normal, x_axis), normal
     centre_in_plane = rectangle.centre[0] * basis[0] + rectangle.centre[1] * basis[1]
     X_WB[:3, 3] = origin + centre_in_plane + normal * (bottom + top) / 2.0
     dims = (rectangle.size[0], rectangle.size[1], top - bottom)
     return Box(X_WB=X_WB, dims=dims, bottom=bottom, top=top)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross of two 3-vectors (the same products and differences, without its
+    overhead)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def box_gap(a: Box, b: Box) -> float:
     """Distance between two boxes' footprints (0 when they overlap), via their corners."""
-    gaps = []
-    for one, other in ((a, b), (b, a)):
-        gaps.append(distance_to_rectangle(footprint_corners(other)[:, :2], _footprint(one)).min())
-    return float(min(gaps))
+    a_to_b = distance_to_rectangle(_footprint_corners_xy(b), _footprint(a)).min()
+    b_to_a = distance_to_rectangle(_footprint_corners_xy(a), _footprint(b)).min()
+    return float(min(a_to_b, b_to_a))
 
 
 def footprint_overlap(a: Box, b: Box) -> float:
@@ -111,10 +120,20 @@ def _footprint(box: Box) -> Rectangle:
 
 def footprint_corners(box: Box) -> np.ndarray:
     """The four bottom corners of a box in the world (4, 3)."""
-    half_x = box.X_WB[:3, 0] * box.dims[0] / 2.0
-    half_y = box.X_WB[:3, 1] * box.dims[1] / 2.0
-    centre = box.X_WB[:3, 3]
-    return np.array([centre + sx * half_x + sy * half_y for sx in (-1, 1) for sy in (-1, 1)])
+    return _corners_of(box, 3)
+
+
+def _footprint_corners_xy(box: Box) -> np.ndarray:
+    """The world xy (4, 2) of ``footprint_corners`` (the same figures, without z)."""
+    return _corners_of(box, 2)
+
+
+def _corners_of(box: Box, coordinates: int) -> np.ndarray:
+    """The first ``coordinates`` world coordinates of a box's four bottom corners."""
+    half_x = box.X_WB[:coordinates, 0] * box.dims[0] / 2.0
+    half_y = box.X_WB[:coordinates, 1] * box.dims[1] / 2.0
+    centre = box.X_WB[:coordinates, 3]
+    return centre + _CORNER_SIGNS[:, :1] * half_x + _CORNER_SIGNS[:, 1:] * half_y
 
 
 def merged_box(a: Box, b: Box, plane: Plane) -> Box:
