@@ -275,7 +275,7 @@ def _height_bounds(
     refined = []
     for level in levels:
         near = h[np.abs(h - level) <= tol]
-        refined.append(float(np.median(near)) if len(near) else level)
+        refined.append(_median(near) if len(near) else level)
     top = float(np.quantile(cell_heights, 0.97))
     bounds = [0.0, *refined]
     peaked = top > bounds[-1] + config.min_peaked_top_m or len(bounds) == 1
@@ -298,29 +298,28 @@ def flat_levels(
     tol = config.level_tolerance_m
     step = tol / 4.0
     edges = np.arange(0.0, cell_heights.max() + 4 * tol + step, step)
-    counts, _ = np.histogram(cell_heights, bins=edges)
+    bins = _bins(cell_heights, edges)
+    counts = _histogram(bins, len(edges) - 1)
     flat_heights = cell_heights if flat is None else cell_heights[flat]
-    flat_counts, _ = np.histogram(flat_heights, bins=edges)
+    flat_counts = counts if flat is None else _histogram(bins[flat], len(edges) - 1)
     half = 4  # bins in one tolerance
+    cumulative, flat_cumulative = _window_sums(counts, 3 * half), _window_sums(flat_counts, 3 * half)
 
-    def window(counted: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        cumulative = np.concatenate([[0], np.cumsum(counted)])
-        return cumulative[np.clip(hi, 0, len(counts))] - cumulative[np.clip(lo, 0, len(counts))]
+    def window(sums: np.ndarray, lo: int, hi: int) -> np.ndarray:
+        """Per bin, the count of the bins from it + lo to it + hi - 1 (those there)."""
+        pad = 3 * half
+        return sums[pad + hi : pad + hi + len(counts)] - sums[pad + lo : pad + lo + len(counts)]
 
-    centre = np.arange(len(counts))
-    inside = window(flat_counts, centre - half, centre + half + 1)
-    beside = window(counts, centre - 3 * half, centre - half) + window(
-        counts, centre + half + 1, centre + 3 * half + 1
-    )
+    inside = window(flat_cumulative, -half, half + 1)
+    beside = window(cumulative, -3 * half, -half) + window(cumulative, half + 1, 3 * half + 1)
     is_peak = (inside >= config.min_level_cells) & (
         inside >= config.level_concentration * beside
     )
-    narrow = window(flat_counts, centre - 1, centre + 2)  # breaks ties between spiky windows
+    narrow = window(flat_cumulative, -1, 2)  # breaks ties between spiky windows
     levels: list[float] = []
     taken: list[float] = []  # the histogram positions of the peaks kept
-    for index in np.lexsort((-narrow, -inside)):
-        if not is_peak[index]:
-            continue
+    order = np.lexsort((-narrow, -inside))
+    for index in order[is_peak[order]].tolist():
         start = (edges[index] + edges[index + 1]) / 2.0
         if any(abs(start - other) <= 2.5 * tol for other in taken):
             continue  # a shoulder of a peak already kept
@@ -335,6 +334,39 @@ def flat_levels(
     return sorted(levels)
 
 
+def _bins(values: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Each value's histogram bin over ``edges`` as np.histogram counts it (half-open
+    bins, the last one closed), shifted by one: 0 below the first edge, len(edges) above
+    the last."""
+    bins = np.searchsorted(edges, values, side="right")
+    bins[values == edges[-1]] = len(edges) - 1
+    return bins
+
+
+def _histogram(bins: np.ndarray, count: int) -> np.ndarray:
+    """np.histogram's counts from ``_bins`` (without its sort of the values)."""
+    return np.bincount(bins, minlength=count + 2)[1 : count + 1]
+
+
+def _window_sums(counts: np.ndarray, pad: int) -> np.ndarray:
+    """The cumulative counts (0 first) padded by ``pad`` on each side with their first
+    and last: differences of its slices are windowed sums clipped to the histogram."""
+    sums = np.zeros(len(counts) + 1 + 2 * pad, dtype=counts.dtype)
+    np.cumsum(counts, out=sums[pad + 1 : pad + 1 + len(counts)])
+    sums[pad + 1 + len(counts) :] = sums[pad + len(counts)]
+    return sums
+
+
+def _median(values: np.ndarray) -> float:
+    """np.median of a 1-D array without NaN (the same figure, without its overhead:
+    called a few times per level)."""
+    middle = len(values) // 2
+    if len(values) % 2:
+        return float(np.partition(values, middle)[middle])
+    low, high = np.partition(values, (middle - 1, middle))[middle - 1 : middle + 1]
+    return float((low + high) / 2)
+
+
 def _mean_shift(values: np.ndarray, start: float, radius: float, steps: int = 3) -> float:
     """Move ``start`` to the median of the values within ``radius`` of it, a few times."""
     centre = start
@@ -342,5 +374,5 @@ def _mean_shift(values: np.ndarray, start: float, radius: float, steps: int = 3)
         near = values[np.abs(values - centre) <= radius]
         if len(near) == 0:
             break
-        centre = float(np.median(near))
+        centre = _median(near)
     return centre
