@@ -245,23 +245,27 @@ def sloped_cells(height_map: np.ndarray, config: SegmentationConfig) -> np.ndarr
     is higher and the opposite one lower, each by more than half the level tolerance (not
     noise) and less than ``band_step_m`` (not the side of another object)."""
     least, most = config.level_tolerance_m / 2.0, config.band_step_m
-    padded = np.pad(height_map, 1, constant_values=-np.inf)
     rows, cols = height_map.shape
+    padded = np.full((rows + 2, cols + 2), -np.inf)
+    padded[1:-1, 1:-1] = height_map
     centre = padded[1:-1, 1:-1]
 
     def shifted(dr: int, dc: int) -> np.ndarray:
         return padded[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols]
 
-    sloped = np.zeros(height_map.shape, dtype=bool)
+    # The four directions stacked, so that each test runs once over all of them.
+    directions = ((1, 0), (0, 1), (1, 1), (1, -1))
+    ahead = np.stack([shifted(dr, dc) for dr, dc in directions])
+    behind = np.stack([shifted(-dr, -dc) for dr, dc in directions])
     with np.errstate(invalid="ignore"):
-        for dr, dc in ((1, 0), (0, 1), (1, 1), (1, -1)):
-            rise = shifted(dr, dc) - centre
-            fall = centre - shifted(-dr, -dc)
-            same_way = np.sign(rise) == np.sign(fall)
-            sloped |= same_way & (np.minimum(np.abs(rise), np.abs(fall)) > least) & (
-                np.maximum(np.abs(rise), np.abs(fall)) < most
-            )
-    return sloped
+        rise = ahead - centre
+        fall = centre - behind
+        same_way = np.sign(rise) == np.sign(fall)
+        rise_size, fall_size = np.abs(rise), np.abs(fall)
+        sloped = same_way & (np.minimum(rise_size, fall_size) > least) & (
+            np.maximum(rise_size, fall_size) < most
+        )
+    return sloped.any(axis=0)
 
 
 def _height_bounds(
