@@ -212,18 +212,15 @@ def _distinct(angles: list[float], apart: float = np.radians(3.0)) -> list[float
     return out
 
 
-def _consistent(heights: np.ndarray, slots: list[_Slot], bottoms: np.ndarray,
-                tops: np.ndarray, lowest: float, in_view: np.ndarray) -> np.ndarray:
-    """Per slot and cell (S, R, C), how well the cell fits the slot's block: +1 on its
-    top; COVERED under a placed block that may stand on it (whose bottom is no lower
-    than this top: ``bottoms``/``tops`` are the lowest bottom and highest top of the
-    placed blocks over each cell); 0 where nothing was seen that the camera cannot see
-    at this top, or where something taller that could stand on it was seen; UNSEEN
-    where the camera would have seen its top (``in_view``, per slot) but saw nothing;
-    -0.3 lower than its top (its sides, seen at its rim); -1 where a placed block stands
-    beside it or something taller that cannot stand on it is seen."""
+def _seen_score(heights: np.ndarray, slots: list[_Slot], lowest: float,
+                in_view: np.ndarray) -> np.ndarray:
+    """Per slot and cell (S, R, C), how well what is seen there fits the slot's block,
+    before any block is placed: +1 on its top; 0 where nothing was seen that the camera
+    cannot see at this top, or where something taller that could stand on it was seen;
+    UNSEEN where the camera would have seen its top (``in_view``, per slot) but saw
+    nothing; -0.3 lower than its top (its sides, seen at its rim); -1 where something
+    taller that cannot stand on it is seen."""
     top = np.array([slot.top for slot in slots])[:, None, None]
-    height = np.array([slot.shape.height for slot in slots])[:, None, None]
     rise = np.array([0.0 if slot.shape.flat else slot.shape.height - slot.shape.eave
                      for slot in slots])[:, None, None]
     seen = np.isfinite(heights)[None]
@@ -233,6 +230,21 @@ def _consistent(heights: np.ndarray, slots: list[_Slot], bottoms: np.ndarray,
         stands = heights >= top + lowest - TOP_BELOW_M
     score = np.where(on_top, 1.0, np.where(seen, -0.3, np.where(in_view, UNSEEN, 0.0)))
     score[taller] = np.where(stands, 0.0, -1.0)[taller]
+    return score
+
+
+def _consistent(seen_score: np.ndarray, slots: list[_Slot], bottoms: np.ndarray,
+                tops: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The score of what is seen (``_seen_score``) with the blocks placed: COVERED under
+    a placed block that may stand on the slot's block (whose bottom is no lower than its
+    top: ``bottoms``/``tops`` are the lowest bottom and highest top of the placed blocks
+    over each cell); -1 where a placed block stands beside it. Also the cells under a
+    placed block, per slot."""
+    if not np.isfinite(tops[1]).any():  # nothing placed yet
+        return seen_score, np.zeros(seen_score.shape, dtype=bool)
+    top = np.array([slot.top for slot in slots])[:, None, None]
+    height = np.array([slot.shape.height for slot in slots])[:, None, None]
+    score = seen_score.copy()
     below, beside = None, None
     for k in (1, 0):  # the rim first: what covers a cell wins over what is beside it
         covered = np.isfinite(tops[k])[None]
@@ -282,11 +294,11 @@ class _Peeling:
     """The region's grids and what the blocks placed so far cover on each."""
 
     def __init__(self, grids: list[_Grid], slots: list[_Slot], lowest: float,
-                 occluded: Occlusion | None = None, in_view: dict | None = None):
+                 occluded: Occlusion | None = None, seen: dict | None = None):
         self.grids, self.slots, self.lowest = grids, slots, lowest
         self.occluded = occluded
         # Shared by the peelings of one region: the camera's view does not change.
-        self._in_view: dict[float, np.ndarray] = {} if in_view is None else in_view
+        self._seen: dict[float, np.ndarray] = {} if seen is None else seen
         # Per grid: the lowest bottom and highest top of the placed blocks over each cell.
         # [covered, within the rim] per grid.
         self.bottoms = [np.full((2, *g.heights.shape), np.inf) for g in grids]
@@ -348,8 +360,7 @@ class _Peeling:
         pad = int(np.ceil(max(max(slot.shape.size) for slot in self.slots) / 2.0 / CELL_M))
         for k, (grid, bottoms, tops) in enumerate(
                 zip(self.grids, self.bottoms, self.tops, strict=True)):
-            score, below = _consistent(grid.heights, self.slots, bottoms, tops, self.lowest,
-                                       self.slots_in_view(k))
+            score, below = _consistent(self.seen_score(k), self.slots, bottoms, tops)
             evidence = np.zeros((len(self.slots), *(np.add(grid.heights.shape, 2 * pad))))
             evidence[:, pad:-pad, pad:-pad] = np.where(below, 0.0, score)
             integral = _integrals(score, pad)
@@ -368,27 +379,27 @@ class _Peeling:
             if candidate is not None:
                 yield candidate
 
-    def slots_in_view(self, k: int) -> np.ndarray:
-        """Per slot (S, R, C), the cells of grid ``k`` not seen whose point at the slot's
-        lowest top the camera sees (nothing nearer hides it); none without an occlusion
-        test. Shared by the peelings of one region (the same slots; the camera's view
-        does not change)."""
+    def seen_score(self, k: int) -> np.ndarray:
+        """``_seen_score`` on grid ``k``, with the cells not seen whose point at each
+        slot's lowest top the camera sees (nothing nearer hides it; none without an
+        occlusion test). Shared by the peelings of one region (the same slots; the
+        camera's view does not change)."""
         key = round(self.grids[k].angle, 9)  # the angle, not the index
-        if key not in self._in_view:
+        if key not in self._seen:
             grid = self.grids[k]
             tops = [slot.top - (0.0 if slot.shape.flat else slot.shape.height - slot.shape.eave)
                     for slot in self.slots]
             unseen = ~np.isfinite(grid.heights)
-            visible = np.zeros((len(tops), *unseen.shape), dtype=bool)
+            in_view = np.zeros((len(tops), *unseen.shape), dtype=bool)
             if self.occluded is not None and unseen.any():
                 uv = grid.plane_centres[unseen]
                 distinct = sorted(set(tops))
                 hidden = self.occluded(np.tile(uv, (len(distinct), 1)),
                                        np.repeat(distinct, len(uv))).reshape(len(distinct), -1)
                 for n, top in enumerate(tops):
-                    visible[n][unseen] = ~hidden[distinct.index(top)]
-            self._in_view[key] = visible
-        return self._in_view[key]
+                    in_view[n][unseen] = ~hidden[distinct.index(top)]
+            self._seen[key] = _seen_score(grid.heights, self.slots, self.lowest, in_view)
+        return self._seen[key]
 
     def _windows(self) -> dict[tuple[int, int, bool], list[int]]:
         """The slots by their window in cells (rows, cols, turned): each shape's footprint
@@ -493,11 +504,11 @@ def _axes(rectangle: Rectangle) -> np.ndarray:
 
 def peel(grids: list[_Grid], slots: list[_Slot], first: Placed | None = None,
          lowest: float = 0.02, occluded: Occlusion | None = None,
-         in_view: dict | None = None, regrid=None) -> list[Placed]:
+         seen: dict | None = None, regrid=None) -> list[Placed]:
     """Blocks placed greedily, the window holding most fitting cells first (``first``
     forced), until few cells are left. When no window fits what is left, a grid turned
     to what is left is tried (``regrid(angle)``, EXTRA_ANGLES times at most)."""
-    peeling = _Peeling(list(grids), slots, lowest, occluded, in_view)
+    peeling = _Peeling(list(grids), slots, lowest, occluded, seen)
     extra = 0
     while len(peeling.blocks) < MAX_BLOCKS:
         if first is not None and not peeling.blocks:
@@ -729,8 +740,8 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     if not slots:
         return Refusal("no known block's top is seen in it")
     lowest = min(shape.height for shape in shapes)
-    in_view: dict = {}
-    first = _Peeling(grids, slots, lowest, occluded, in_view).candidates()
+    seen: dict = {}
+    first = _Peeling(grids, slots, lowest, occluded, seen).candidates()
     starts, types = [], set()
     for candidate in first:
         if len(starts) > RIVALS:
@@ -742,7 +753,7 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     def regrid(angle: float) -> _Grid:
         return height_grid(uv, h, angle)
 
-    found = [with_hidden(peel(grids, slots, start, lowest, occluded, in_view, regrid), shapes,
+    found = [with_hidden(peel(grids, slots, start, lowest, occluded, seen, regrid), shapes,
                          uv, h) for start in starts]
     if leftovers:
         found = [_with_leftovers(uv, h, blocks, shapes, levels, occluded) for blocks in found]
