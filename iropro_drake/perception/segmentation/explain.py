@@ -732,31 +732,26 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     the best window and from the best windows of other types (RIVALS); of those whose
     blocks all stand on something, the least residual wins, unless one with other types
     comes within CLOSE_RESIDUAL_M of it. With ``leftovers``, each patch of points an
-    explanation leaves outside its blocks is explained alone and its blocks added."""
+    explanation leaves outside its blocks is explained alone and its blocks added; when
+    those are turned unlike every grid (a block turned unlike the rest, which the
+    peeling covered with a block turned as the others), the region is peeled again
+    with their orientations too, and each explanation keeps the better of its two."""
     unturned = height_grid(uv, h, 0.0)
     angles = _distinct([*_band_angles(uv, h, shapes, levels), *edge_angles(unturned)])
     grids = [height_grid(uv, h, angle) for angle in angles[:MAX_ANGLES]]
     slots = _slots(grids[0], shapes, levels)
     if not slots:
         return Refusal("no known block's top is seen in it")
-    lowest = min(shape.height for shape in shapes)
-    seen: dict = {}
-    first = _Peeling(grids, slots, lowest, occluded, seen).candidates()
-    starts, types = [], set()
-    for candidate in first:
-        if len(starts) > RIVALS:
-            break
-        if candidate.placed.shape.type not in types and (
-                not starts or candidate.fill >= RIVAL_FILL):
-            starts.append(candidate.placed)
-            types.add(candidate.placed.shape.type)
-    def regrid(angle: float) -> _Grid:
-        return height_grid(uv, h, angle)
-
-    found = [with_hidden(peel(grids, slots, start, lowest, occluded, seen, regrid), shapes,
-                         uv, h) for start in starts]
-    if leftovers:
-        found = [_with_leftovers(uv, h, blocks, shapes, levels, occluded) for blocks in found]
+    region = _Region(uv, h, shapes, levels, slots, occluded)
+    found = region.explanations(grids, leftovers)
+    known = [g.angle for g in grids]
+    turned = _distinct([*known, *(_angle(b.rectangle) for blocks in found for b in blocks)])
+    if leftovers and len(turned) > len(known):
+        again = region.explanations(grids + [height_grid(uv, h, a) for a in turned[len(known):]],
+                                    leftovers)
+        found = [min((b for b in pair if b), default=pair[0], key=lambda b: (
+            not supported(b), residual(unturned, b, occluded)))
+            for pair in zip(found, again)] + found[len(again):]
     explained = sorted((Explanation(tuple(b), residual(unturned, b, occluded))
                         for b in found if b and supported(b)), key=lambda e: e.residual)
     if not explained:
@@ -772,6 +767,50 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
         return Refusal(f"it could be {_describe(best.blocks)} or {_describe(rival.blocks)}",
                        close=True)
     return best
+
+
+def _angle(rectangle: Rectangle) -> float:
+    """A rectangle's orientation modulo 90° (radians)."""
+    return float(np.mod(np.arctan2(rectangle.axis[1], rectangle.axis[0]), np.pi / 2))
+
+
+@dataclass(frozen=True)
+class _Region:
+    """A region's points and what may explain them (its slots on the first grid)."""
+
+    uv: np.ndarray
+    h: np.ndarray
+    shapes: list[Shape]
+    levels: list[float]
+    slots: list[_Slot]
+    occluded: Occlusion | None
+
+    def explanations(self, grids: list[_Grid], leftovers: bool) -> list[list[Placed]]:
+        """Blocks peeled on these grids from the best window and from the best windows
+        of other types (RIVALS), with the blocks hidden under them (and, with
+        ``leftovers``, those of the points left outside them)."""
+        uv, h, shapes, occluded = self.uv, self.h, self.shapes, self.occluded
+        lowest = min(shape.height for shape in shapes)
+        seen: dict = {}
+        first = _Peeling(grids, self.slots, lowest, occluded, seen).candidates()
+        starts, types = [], set()
+        for candidate in first:
+            if len(starts) > RIVALS:
+                break
+            if candidate.placed.shape.type not in types and (
+                    not starts or candidate.fill >= RIVAL_FILL):
+                starts.append(candidate.placed)
+                types.add(candidate.placed.shape.type)
+
+        def regrid(angle: float) -> _Grid:
+            return height_grid(uv, h, angle)
+
+        found = [with_hidden(peel(grids, self.slots, start, lowest, occluded, seen, regrid),
+                             shapes, uv, h) for start in starts]
+        if leftovers:
+            found = [_with_leftovers(uv, h, blocks, shapes, self.levels, occluded)
+                     for blocks in found]
+        return found
 
 
 def _kinds(blocks) -> list[str]:
