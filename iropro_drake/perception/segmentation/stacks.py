@@ -307,7 +307,8 @@ def flat_levels(
     flat_heights = cell_heights if flat is None else cell_heights[flat]
     flat_counts = counts if flat is None else _histogram(bins[flat], len(edges) - 1)
     half = 4  # bins in one tolerance
-    cumulative, flat_cumulative = _window_sums(counts, 3 * half), _window_sums(flat_counts, 3 * half)
+    cumulative = _window_sums(counts, 3 * half)
+    flat_cumulative = _window_sums(flat_counts, 3 * half)
 
     def window(sums: np.ndarray, lo: int, hi: int) -> np.ndarray:
         """Per bin, the count of the bins from it + lo to it + hi - 1 (those there)."""
