@@ -58,17 +58,22 @@ class TableTop:
 
     def local_xy(self, xy: np.ndarray) -> np.ndarray:
         """World xy (last axis) in the table's frame (origin at its centre)."""
+        return np.stack(self._local_x_and_y(xy), -1)
+
+    def _local_x_and_y(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The two coordinates of ``local_xy``, apart."""
         c, s = np.cos(self.yaw), np.sin(self.yaw)
         d = xy - np.asarray(self.centre, dtype=xy.dtype)
-        return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], -1)
+        return c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]
 
     def inside(self, xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """Whether each world xy lies over the table grown by ``margin`` on every side
         (False for NaN)."""
-        local = np.abs(self.local_xy(xy))
-        half = np.asarray(self.size, dtype=local.dtype) / 2.0 + local.dtype.type(margin)
+        # The coordinates apart: no (N, 2) array to build (run on every pixel above it).
+        x, y = self._local_x_and_y(xy)
+        half = np.asarray(self.size, dtype=x.dtype) / 2.0 + x.dtype.type(margin)
         with np.errstate(invalid="ignore"):
-            return (local[..., 0] <= half[0]) & (local[..., 1] <= half[1])
+            return (np.abs(x) <= half[0]) & (np.abs(y) <= half[1])
 
     def corners(self, margin: float = 0.0) -> np.ndarray:
         """The four corners (4, 2) in world xy of the table grown by ``margin``."""
@@ -146,7 +151,8 @@ def fit_plane(
     plane = Plane(normals[best], float(offsets[best]))
     for _ in range(2):  # refit on the inliers, then once more on the refined inliers
         inliers = np.abs(plane.height(points)) < inlier_m
-        plane = _least_squares_plane(points[inliers])
+        # np.compress: the rows of points[inliers], several times faster than the mask.
+        plane = _least_squares_plane(np.compress(inliers, points, axis=0))
     return plane, np.abs(plane.height(points)) < inlier_m
 
 
