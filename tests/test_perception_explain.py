@@ -185,6 +185,16 @@ TURNED_UNLIKE_ITS_NEIGHBOURS = [
     _block("base", 0.608, 0.014, 172), _block("cube", 0.530, -0.011, -168),
 ]
 
+# Dev seed 91 scene 21: a base beside two stacks, turned unlike both, its end against a
+# base turned its own way; the peeling laid a base turned as the stacks across the two,
+# and the points it left were explained as a third base.
+TURNED_UNLIKE_THE_PEELING = [
+    _block("base", 0.743, 0.380, 128), _block("base", 0.743, 0.384, 123, 0.04),
+    _block("base", 0.787, 0.348, 120), _block("cube", 0.789, 0.337, 136, 0.04),
+    _block("roof", 0.817, 0.449, -88), _block("cube", 0.881, 0.342, -137),
+    _block("base", 0.834, 0.530, 10), _block("base", 0.751, 0.487, 101),
+]
+
 
 def blocks_on_blocks(names, ons):
     return {a for a in ons if a.args[1] in names}
@@ -192,9 +202,9 @@ def blocks_on_blocks(names, ons):
 
 @pytest.mark.parametrize("blocks", [BESIDE_A_STACK, TWO_STACKS_TOUCHING, TWO_BASES_UNDER_A_CUBE,
                                     ROOF_BESIDE_A_CUBE_STACK, HOUSE_BETWEEN_STACKS,
-                                    TURNED_UNLIKE_ITS_NEIGHBOURS],
+                                    TURNED_UNLIKE_ITS_NEIGHBOURS, TURNED_UNLIKE_THE_PEELING],
                          ids=["beside-a-stack", "two-stacks", "two-bases", "roof-left-over",
-                              "house-left-over", "turned-grid"])
+                              "house-left-over", "turned-grid", "peeled-again"])
 def test_the_bench_tables_once_seen_wrong_are_seen_block_by_block(perception, blocks):
     names, ons = seen_as(perception, blocks)
     expected = {on(names[k], names[j]) for k, (_, xy, bottom, _) in enumerate(blocks)

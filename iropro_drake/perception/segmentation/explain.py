@@ -751,7 +751,7 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
                                     leftovers)
         found = [min((b for b in pair if b), default=pair[0], key=lambda b: (
             not supported(b), residual(unturned, b, occluded)))
-            for pair in zip(found, again)] + found[len(again):]
+            for pair in zip(found, again, strict=False)] + found[len(again):]
     explained = sorted((Explanation(tuple(b), residual(unturned, b, occluded))
                         for b in found if b and supported(b)), key=lambda e: e.residual)
     if not explained:
