@@ -19,7 +19,7 @@ from iropro_drake.perception.segmentation import (
     Shape,
     explain_region,
 )
-from iropro_drake.perception.segmentation.explain import with_hidden
+from iropro_drake.perception.segmentation.explain import _pushed_off_hidden, with_hidden
 from iropro_drake.perception.sensor import KinectModel, depth_edges
 
 
@@ -194,7 +194,6 @@ TURNED_UNLIKE_THE_PEELING = [
     _block("roof", 0.817, 0.449, -88), _block("cube", 0.881, 0.342, -137),
     _block("base", 0.834, 0.530, 10), _block("base", 0.751, 0.487, 101),
 ]
-
 
 def blocks_on_blocks(names, ons):
     return {a for a in ons if a.args[1] in names}
@@ -376,3 +375,37 @@ def test_a_base_seen_across_by_its_end_is_the_base_hidden_under_the_roof():
     kept = with_hidden([cube, beside], [BASE, CUBE, ROOF])
     assert [b.shape.type for b in kept] == ["cube", "base", "base"]
     assert kept[1] is beside
+
+
+Y_AXIS = np.array([0.0, 1.0])
+
+
+def test_a_base_seen_by_its_ends_is_pushed_off_the_base_hidden_beside_it():
+    """Dev seed 91's crowded scene 13: two houses' BASEs end to end along x. What stands
+    on the second hides its top but for its ends, and its window slid 4 cm onto the end
+    of the BASE hidden under the block beside it: the two bases took the same space. The
+    base seen is pushed off the hidden one along its length; what is on it stays on it."""
+    roof = placed(ROOF, (0.0, 0.0), 0.04, Y_AXIS)  # on a base hidden along x
+    seen = placed(BASE, (0.072, 0.0), 0.0, Y_AXIS)  # long along x too
+    cube = placed(CUBE, (0.11, 0.0), 0.04, Y_AXIS)
+    blocks = with_hidden([roof, seen, cube], [BASE, CUBE, ROOF])
+    (hidden,) = blocks[3:]
+    pushed = _pushed_off_hidden(blocks, [hidden])
+    assert np.allclose(pushed[1].rectangle.centre, (0.110, 0.0), atol=1e-6)
+    assert pushed[3] is hidden
+    # A block beside it across (not end to end) is left where it was seen.
+    across = placed(BASE, (0.05, 0.07), 0.0, X_AXIS)
+    blocks = with_hidden([roof, across], [BASE, CUBE, ROOF])
+    assert _pushed_off_hidden(blocks, blocks[2:])[1] is across
+
+
+def test_a_base_hidden_under_a_cube_is_turned_off_the_blocks_beside_it():
+    """A square CUBE says nothing of how the BASE hidden under it is turned: turned as the
+    cube, it would run 2.4 cm into the BASE seen beside it; turned a quarter, it does not."""
+    cube = placed(CUBE, (0.0, 0.0), 0.04, X_AXIS)  # a base turned so runs along y
+    beside = placed(BASE, (0.0, -0.0855), 0.0, X_AXIS)  # ... into this one, end to end
+    blocks = with_hidden([cube, beside], [BASE, CUBE, ROOF])
+    (hidden,) = blocks[2:]
+    turned = _pushed_off_hidden(blocks, [hidden])[2]
+    assert abs(turned.rectangle.axis @ Y_AXIS) == pytest.approx(1.0)
+    assert np.allclose(turned.rectangle.centre, (0.0, 0.0))

@@ -30,6 +30,7 @@ from scipy import ndimage
 from iropro_drake.perception.segmentation.config import Occlusion
 from iropro_drake.perception.segmentation.rectangles import (
     Rectangle,
+    corners,
     crossing,
     distance_to_rectangle,
     min_area_rectangle,
@@ -49,6 +50,8 @@ SUPPORT_SLACK_M = 0.006  # a block stands on one whose footprint holds its centr
 # A block placed whose centre is this near the footprint of a block standing on nothing,
 # of the kind hidden under it and crossing where that one would be, is that one's end seen.
 END_REACH_M = 0.015
+PUSH_MAX_M = 0.05  # a seen block is pushed off a hidden one by this much at most
+PUSH_TURN_RAD = np.radians(10.0)  # ... when they lie end to end, turned alike within this
 MAX_BLOCKS = 8  # a region holds at most this many blocks
 CLOSE_RESIDUAL_M = 0.0008  # two explanations this close (mean residual) are a toss-up
 MAX_RESIDUAL_M = 0.012  # an explanation worse than this explains nothing
@@ -608,6 +611,76 @@ def with_hidden(blocks: list[Placed], shapes: list[Shape], uv=None, h=None) -> l
     return slid
 
 
+def _pushed_off_hidden(blocks: list[Placed], hidden: list[Placed]) -> list[Placed]:
+    """The blocks, each hidden one under square blocks alone turned a quarter if that
+    crosses less into the seen blocks beside it (a square top says nothing of the way it
+    is turned), then each seen block that takes the space of a hidden one of its kind end
+    to end with it (what stands on the hidden one pins it down) pushed off it along its
+    length: a BASE whose top the ROOF on it hides but for its ends, its window slid onto
+    the end of the BASE hidden under the CUBE beside it. A push is PUSH_MAX_M at most,
+    and only where the block then clashes with no other and what stands on it still
+    does."""
+    out = list(blocks)
+    seen = [b for b in out if not any(b is h for h in hidden)]
+    for k, block in enumerate(out):
+        if any(block is h for h in hidden):
+            turned = _turned_if_freer(block, out, seen)
+            hidden = [turned if h is block else h for h in hidden]
+            out[k] = turned
+    for k, block in enumerate(out):
+        if any(block is h for h in hidden):
+            continue
+        for pinned in hidden:
+            if abs(pinned.bottom - block.bottom) > TOP_BELOW_M or not _clash(block, pinned):
+                continue
+            moved = _pushed_along(block, pinned)
+            others = [b for b in out if b is not block]
+            if (moved is not None and not any(_clash(moved, b) for b in others)
+                    and all(_over(b, moved) for b in others
+                            if abs(b.bottom - block.top) <= TOP_BELOW_M and _over(b, block))):
+                out[k] = block = moved
+    return out
+
+
+def _turned_if_freer(hidden: Placed, blocks: list[Placed], seen: list[Placed]) -> Placed:
+    """A hidden block under square blocks alone, turned a quarter if it then crosses
+    less into the seen blocks at its level."""
+    on_it = [b for b in blocks if abs(b.bottom - hidden.top) <= TOP_BELOW_M and _over(b, hidden)]
+    size = hidden.shape.size
+    if not on_it or abs(size[0] - size[1]) < CELL_M or any(
+            abs(b.shape.size[0] - b.shape.size[1]) >= CELL_M for b in on_it):
+        return hidden
+    axis = hidden.rectangle.axis
+    turned = Placed(hidden.shape, Rectangle(hidden.rectangle.centre, np.array([-axis[1], axis[0]]),
+                                            size), hidden.bottom)
+    level = [b for b in seen if abs(b.bottom - hidden.bottom) <= TOP_BELOW_M]
+
+    def crossed(block: Placed) -> float:
+        return sum(crossing(block.rectangle, b.rectangle) for b in level)
+
+    return turned if crossed(turned) < crossed(hidden) else hidden
+
+
+def _pushed_along(block: Placed, pinned: Placed) -> Placed | None:
+    """The block slid along its length, away from ``pinned``, until they no longer cross,
+    if they lie end to end (of one kind, turned alike within PUSH_TURN_RAD, their centres
+    less than half their width apart across); None if not, or if that is more than
+    PUSH_MAX_M."""
+    along = np.array([-block.rectangle.axis[1], block.rectangle.axis[0]])
+    apart = pinned.rectangle.centre - block.rectangle.centre
+    if (pinned.shape != block.shape
+            or abs(float(block.rectangle.axis @ pinned.rectangle.axis)) < np.cos(PUSH_TURN_RAD)
+            or abs(float(apart @ block.rectangle.axis)) > block.shape.size[0] / 2.0):
+        return None
+    mine, theirs = corners(block.rectangle) @ along, corners(pinned.rectangle) @ along
+    away = (block.rectangle.centre - pinned.rectangle.centre) @ along >= 0
+    shift = theirs.max() - mine.min() if away else theirs.min() - mine.max()
+    if abs(shift) > PUSH_MAX_M:
+        return None
+    return Placed(block.shape, Rectangle(block.rectangle.centre + shift * along,
+                                         block.rectangle.axis, block.shape.size), block.bottom)
+
+
 def _clash(a: Placed, b: Placed) -> bool:
     """Whether two blocks take the same space: heights overlapping, and footprints
     crossing by more than RIM_M."""
@@ -805,12 +878,25 @@ class _Region:
         def regrid(angle: float) -> _Grid:
             return height_grid(uv, h, angle)
 
-        found = [with_hidden(peel(grids, self.slots, start, lowest, occluded, seen, regrid),
-                             shapes, uv, h) for start in starts]
+        found = [self._unclashed(peel(grids, self.slots, start, lowest, occluded, seen, regrid))
+                 for start in starts]
         if leftovers:
             found = [_with_leftovers(uv, h, blocks, shapes, self.levels, occluded)
                      for blocks in found]
         return found
+
+    def _unclashed(self, peeled: list[Placed]) -> list[Placed]:
+        """The blocks peeled with those hidden under them; or, if it fits the region
+        better (supported first, then the residual), with each seen block pushed off
+        the hidden ones it takes the space of (``_pushed_off_hidden``)."""
+        blocks = with_hidden(peeled, self.shapes, self.uv, self.h)
+        hidden = [b for b in blocks if not any(b is p for p in peeled)]
+        pushed = _pushed_off_hidden(blocks, hidden)
+        if all(a is b for a, b in zip(pushed, blocks, strict=True)):
+            return blocks
+        grid = height_grid(self.uv, self.h, 0.0)
+        return min((blocks, pushed), key=lambda b: (not supported(b),
+                                                    residual(grid, b, self.occluded)))
 
 
 def _kinds(blocks) -> list[str]:
