@@ -368,6 +368,24 @@ def test_a_block_behind_a_taller_one_is_seen_from_its_top_alone(perception):
     assert cube.pose.xyz[:2] == pytest.approx(behind, abs=0.005)
 
 
+def test_the_camera_sees_the_table_through_empty_space_not_past_a_side_set_back(perception):
+    """Dev seed 91's crowded scene 86: a CUBE on a CUBE 6 mm off it, away from the
+    camera, its lower half hidden by a house before it. Points 6 mm before the lower
+    cube's side, half-way up, are empty space the camera sees through, but the ray meets
+    that side, not the table: something stands there (the foot test keeps the upper
+    cube). Over bare table, it meets the table."""
+    from iropro_drake.perception.pipeline import _sees_table_test
+
+    depth, X_WC = synthetic_frame([("cube", (0.80, 0.0), 0.0, 0.0)])
+    _, plane = perception.detect(depth, X_WC)
+    sees_table = _sees_table_test(depth, perception.intrinsics, X_WC, plane)
+    basis = plane.basis()
+    points = np.array([[0.80 - 0.033 - 0.006, y, TABLE_Z + 0.025] for y in (-0.02, 0.0, 0.02)]
+                      + [[0.65, 0.10, TABLE_Z + 0.025]])
+    seen = sees_table(points @ basis[:2].T, np.full(len(points), 0.025))
+    assert seen.tolist() == [False, False, False, True]
+
+
 @pytest.mark.parametrize("shift", [(0.0, 0.0), (-0.3, -0.1), (-0.2, -0.8)])
 def test_a_cube_beside_a_house_is_not_lost_in_its_cluster(perception, shift):
     """A CUBE 1 cm from a house (CUBE + ROOF; a crowded table of the bench, seed 77) is

@@ -62,9 +62,10 @@ UNSURE = 0.5
 INFERRED_CONFIDENCE = 0.7
 # A top that is not flat (a ROOF) rises this much from its eaves to its ridge.
 ROOF_RISE_M = 0.02
-# A point is hidden from the camera (or seen through) when its pixel sees this much nearer
-# (or farther) than it.
+# A point is hidden from the camera when its pixel sees this much nearer than it.
 OCCLUDED_BY_M = 0.01
+# A pixel sees the table where its ray meets it when it sees no nearer than this.
+TABLE_SEEN_M = 0.01
 
 
 class PerceptionConfig(BaseModel):
@@ -189,7 +190,7 @@ class Perception:
 
         occluded = _occlusion_test(depth, self.intrinsics, X_WC, plane)
         # the camera's foot in the same plane coordinates as uv
-        view = CameraView(_seen_past_test(depth, self.intrinsics, X_WC, plane),
+        view = CameraView(_sees_table_test(depth, self.intrinsics, X_WC, plane),
                           X_WC[:3, 3] @ basis[:2].T)
 
         groups = clusters(mask, heights, uv, seg, at_edge, view)
@@ -559,15 +560,19 @@ def _occlusion_test(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: P
     return occluded
 
 
-def _seen_past_test(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):
-    """seen_past(uv, h): the pixel of each plane point sees beyond it (the point is empty
-    space the camera looks through)."""
+def _sees_table_test(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):
+    """sees_table(uv, h): the pixel of each plane point sees the table where its ray
+    meets it (within TABLE_SEEN_M: nothing stands between the point and the table)."""
     depth_gap = _depth_gap(depth, K, X_WC, plane)
+    foot = X_WC[:3, 3] @ plane.basis()[:2].T
+    above = float(X_WC[:3, 3] @ plane.normal + plane.offset)  # the camera's height
 
-    def seen_past(uv: np.ndarray, h: np.ndarray) -> np.ndarray:
-        return depth_gap(uv, h) > OCCLUDED_BY_M
+    def sees_table(uv: np.ndarray, h: np.ndarray) -> np.ndarray:
+        on_table = foot + (uv - foot) * (above / (above - h))[:, None]
+        with np.errstate(invalid="ignore"):
+            return depth_gap(on_table, np.zeros(len(uv))) > -TABLE_SEEN_M
 
-    return seen_past
+    return sees_table
 
 
 def _depth_gap(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):

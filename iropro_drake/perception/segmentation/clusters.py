@@ -25,9 +25,8 @@ from iropro_drake.perception.segmentation.rectangles import (
     trimmed_range,
 )
 
-# A cluster seen only high up stands on the table out of sight when the camera sees past
-# at most this share of the points along its near sides, low down: blocks behind taller
-# ones measured 0-0.05 (one 0.34); boxes in the air, 25-60 mm up, 0.87-1.
+# A cluster seen only high up stands on the table out of sight when the camera sees the
+# table through at most this share of the points along its near sides, low down.
 FOOT_OPEN_SHARE = 0.5
 FOOT_STEP_M = 0.005  # between the points tested along its sides
 
@@ -119,9 +118,11 @@ def clusters(
 
 
 def _foot_hidden(uv: np.ndarray, heights: np.ndarray, view: CameraView) -> bool:
-    """Whether the camera sees past hardly any point along the near sides of what these
-    points are the top of, below the lowest point seen: something is there, out of sight
-    (the far sides are hidden by the top itself either way)."""
+    """Whether the camera sees the table through hardly any point along the near sides
+    of what these points are the top of, below the lowest point seen: something is
+    there, out of sight (the far sides are hidden by the top itself either way), or the
+    side of what it stands on, set back a little (a CUBE on a CUBE 6 mm off it, away
+    from the camera, whose lower part a house before it hides)."""
     footprint = min_area_rectangle(uv)
     if footprint is None:
         return False
@@ -130,7 +131,7 @@ def _foot_hidden(uv: np.ndarray, heights: np.ndarray, view: CameraView) -> bool:
     if len(near) == 0:
         return False
     low = np.full(len(near), heights.min() / 2.0)
-    return bool(view.seen_past(near, low).mean() <= FOOT_OPEN_SHARE)
+    return bool(view.sees_table(near, low).mean() <= FOOT_OPEN_SHARE)
 
 
 def _along_sides(rectangle: Rectangle, step: float) -> np.ndarray:

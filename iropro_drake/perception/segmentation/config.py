@@ -12,17 +12,17 @@ EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
 # occluded(uv (N, 2), heights (N,)) -> (N,) bool: the camera's view of these plane points
 # is blocked by something nearer.
 Occlusion = Callable[[np.ndarray, np.ndarray], np.ndarray]
-# seen_past(uv (N, 2), heights (N,)) -> (N,) bool: the camera sees beyond these plane
-# points (they are empty space in its view).
-SeenPast = Callable[[np.ndarray, np.ndarray], np.ndarray]
+# sees_table(uv (N, 2), heights (N,)) -> (N,) bool: the camera sees the table through
+# these plane points (they are empty space, and so is its ray beyond them).
+SeesTable = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True)
 class CameraView:
-    """What the camera sees through (``seen_past``) and where it stands over the table
-    (``foot``: the plane coordinates of the point under it)."""
+    """Where the camera sees the table through (``sees_table``) and where it stands
+    over the table (``foot``: the plane coordinates of the point under it)."""
 
-    seen_past: SeenPast
+    sees_table: SeesTable
     foot: np.ndarray
 # uv(flat pixel indices (N,)) -> (N, 2) plane coordinates of those pixels.
 PlaneCoordinates = Callable[[np.ndarray], np.ndarray]
