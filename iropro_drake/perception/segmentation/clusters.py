@@ -92,23 +92,28 @@ def clusters(
     or, by ``view``, the camera does not see through where their foot would be (a block
     behind a taller one, its top seen).
     """
-    labels, count = ndimage.label(mask, structure=EIGHT_CONNECTED)
-    if count == 0:
+    # Labelled within the mask's bounding box alone (the same components, numbered
+    # alike): labelling and finding them cost per pixel of the grid, most of it empty.
+    box = _bounding_box(mask)
+    if box is None:
         return []
+    labels, _ = ndimage.label(mask[box], structure=EIGHT_CONNECTED)
     with np.errstate(invalid="ignore"):
         tall = heights > config.max_object_height_m
     next_to_tall = set()
     if tall.any():
-        next_to_tall = set(np.unique(labels[ndimage.binary_dilation(tall, EIGHT_CONNECTED)]))
+        near_tall = ndimage.binary_dilation(tall, EIGHT_CONNECTED)[box]
+        next_to_tall = set(np.unique(labels[near_tall]))
     flat_heights = heights.ravel()
-    width = labels.shape[1]
+    width = mask.shape[1]
+    top, left = box[0].start, box[1].start
     parts = []
     for k, window in enumerate(ndimage.find_objects(labels), start=1):
         if window is None or k in next_to_tall:
             continue
         rows, cols = np.nonzero(labels[window] == k)
         if len(rows) >= config.min_cluster_pixels:
-            parts.append((rows + window[0].start) * width + cols + window[1].start)
+            parts.append((rows + window[0].start + top) * width + cols + window[1].start + left)
     groups = _join_supported(parts, flat_heights, uv, config)
     edge = np.zeros(flat_heights.shape, dtype=bool) if at_edge is None else at_edge.ravel()
     return [
@@ -116,6 +121,15 @@ def clusters(
         if flat_heights[pixels].min() <= config.resting_max_m or edge[pixels].any()
         or (view is not None and _foot_hidden(uv(pixels), flat_heights[pixels], view))
     ]
+
+
+def _bounding_box(mask: np.ndarray) -> tuple[slice, slice] | None:
+    """The rows and columns holding the mask's pixels (None if it has none)."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if len(rows) == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
 
 
 def _foot_hidden(uv: np.ndarray, heights: np.ndarray, view: CameraView) -> bool:
