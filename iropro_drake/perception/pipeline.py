@@ -21,7 +21,6 @@ from iropro_drake.perception.geometry import (
     Intrinsics,
     Plane,
     TableTop,
-    depth_to_world,
     fit_plane,
     pixel_rays,
 )
@@ -137,7 +136,8 @@ class Perception:
         self.config = config or PerceptionConfig()
         self.table_z_prior = float(table.z)
         self._rays = pixel_rays(intrinsics)
-        self._view_cache: tuple[bytes, tuple[slice, slice, np.ndarray]] | None = None
+        # the camera pose, its view (see _view) and the plane sample's rays, flat
+        self._view_cache: tuple[bytes, tuple[slice, slice, np.ndarray], np.ndarray] | None = None
         self._shape_cache: list[Shape] | None = None
 
     def use_catalogue(self, types: Collection[str] | None) -> None:
@@ -158,9 +158,7 @@ class Perception:
         z = np.where(valid, sub_depth, np.float32(np.nan))
         seg = self.config.segmentation
         margin = self.config.region_margin_m
-        stride = self.config.plane_stride
-        sample, _ = depth_to_world(sub_depth[::stride, ::stride], rays_W[::stride, ::stride], X_WC)
-        sample = sample[valid[::stride, ::stride]]
+        sample = self._plane_sample(sub_depth, valid, X_WC)
         sample = sample[self.table.inside(sample[:, :2], margin)]
         plane, _ = fit_plane(sample, inlier_m=seg.plane_inlier_m, max_tilt=seg.plane_max_tilt_rad)
         # Heights straight from depth: (p_WC + z r)·n + offset, without every point.
@@ -477,8 +475,21 @@ class Perception:
         if self._view_cache is None or self._view_cache[0] != key:
             rows, cols = self._compute_roi(X_WC)
             rays_W = (self._rays[rows, cols] @ X_WC[:3, :3].T).astype(np.float32)
-            self._view_cache = (key, (rows, cols, rays_W))
+            stride = self.config.plane_stride
+            sample_rays = rays_W[::stride, ::stride].reshape(-1, 3)  # a copy, contiguous
+            self._view_cache = (key, (rows, cols, rays_W), sample_rays)
         return self._view_cache[1]
+
+    def _plane_sample(self, sub_depth: np.ndarray, valid: np.ndarray, X_WC: np.ndarray):
+        """The world points of every plane_stride-th valid pixel of the searched window,
+        in raster order (``depth_to_world``'s figures, for those pixels alone)."""
+        self._view(X_WC)
+        stride = self.config.plane_stride
+        sampled = valid[::stride, ::stride].ravel()
+        z = np.compress(sampled, sub_depth[::stride, ::stride].ravel())
+        points = np.compress(sampled, self._view_cache[2], axis=0) * z[:, None]
+        points += X_WC[:3, 3].astype(np.float32)
+        return points
 
     def _compute_roi(self, X_WC: np.ndarray) -> tuple[slice, slice]:
         z0 = self.table_z_prior - 0.05
