@@ -10,6 +10,7 @@ rotation, so its torso-frame xy equals world xy.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Annotated
 
@@ -53,6 +54,15 @@ class Pose(BaseModel):
         X = np.asarray(X, dtype=float)
         x, y, z, w = _rotation().from_matrix(X[:3, :3]).as_quat()
         return cls(xyz=tuple(X[:3, 3].tolist()), quat_wxyz=(w, x, y, z))
+
+    @classmethod
+    def from_matrices(cls, Xs: Sequence[np.ndarray]) -> list[Pose]:
+        """``from_matrix`` of each (the same figures): one conversion for them all, as
+        scipy's cost is mostly per call."""
+        Xs = np.asarray(Xs, dtype=float).reshape(-1, 4, 4)
+        quats = _rotation().from_matrix(Xs[:, :3, :3]).as_quat()
+        return [cls(xyz=tuple(X[:3, 3].tolist()), quat_wxyz=(w, x, y, z))
+                for X, (x, y, z, w) in zip(Xs, quats, strict=True)]
 
     @classmethod
     def from_xyz_rpy(cls, xyz, rpy=(0.0, 0.0, 0.0)) -> Pose:

@@ -24,11 +24,12 @@ class Detection:
     partly_out_of_view: bool = False
     reason: str = ""
 
-    def landmark(self, name: str) -> Landmark:
+    def landmark(self, name: str, pose: Pose | None = None) -> Landmark:
+        """The landmark of this detection, named; ``pose``: X_WB's, if converted already."""
         return Landmark(
             name=name,
             type=self.type,
-            pose=Pose.from_matrix(self.X_WB),
+            pose=Pose.from_matrix(self.X_WB) if pose is None else pose,
             dims=tuple(float(v) for v in self.dims),
             type_confidence=float(np.clip(self.confidence, 0.0, 1.0)),
             partly_out_of_view=self.partly_out_of_view,
@@ -84,7 +85,8 @@ def assign_names(
         if i not in names:
             names[i] = _fresh_name(detections[i].type, taken)
             taken.add(names[i])
-    return [detections[i].landmark(names[i]) for i in order]
+    poses = Pose.from_matrices([detections[i].X_WB for i in order])
+    return [detections[i].landmark(names[i], pose) for i, pose in zip(order, poses, strict=True)]
 
 
 def _fresh_name(type_name: str, taken: set[str]) -> str:
