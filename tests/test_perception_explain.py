@@ -214,6 +214,24 @@ def test_the_bench_tables_once_seen_wrong_are_seen_block_by_block(perception, bl
     assert blocks_on_blocks(names, ons) == expected
 
 
+# Dev seed 91 scene 116 under the Kinect model: a region of four stacks and blocks whose
+# tops, blurred by the noise, make no flat level of the whole region; the house left
+# over (a CUBE on a BASE) was explained without levels and lost. A patch left over is
+# explained with its own levels too.
+HOUSE_LEFT_OVER_UNDER_NOISE = [
+    _block("base", 0.981, 0.364, 30), _block("base", 0.981, 0.365, 32, 0.04),
+    _block("base", 0.931, 0.334, -163), _block("cube", 0.934, 0.329, -144, 0.04),
+    _block("roof", 1.015, 0.270, 166), _block("base", 0.881, 0.411, 163),
+    _block("cube", 0.906, 0.238, 49),
+]
+
+
+@pytest.mark.parametrize("sensor_seed", [0, 1])
+def test_a_patch_left_over_is_explained_with_its_own_levels(perception, sensor_seed):
+    names, ons = seen_as(perception, HOUSE_LEFT_OVER_UNDER_NOISE, sensor_seed)
+    assert blocks_on_blocks(names, ons) == {on(names[1], names[0]), on(names[3], names[2])}
+
+
 # --- the explanation on numbers --------------------------------------------------------
 def flat_top(centre, size, height, cell=0.002):
     """Points (uv, h) of a flat top seen from above: a rectangle on a grid."""

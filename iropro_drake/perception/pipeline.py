@@ -312,8 +312,10 @@ class Perception:
         tol = self.config.contact_tolerance_m
         pixels = np.concatenate([region.groups[k] for k in clusters])
         uv_k, h_k = region.uv(pixels), region.heights[pixels]
-        levels = region_levels(uv_k, h_k, self.config.segmentation)
-        verdict = explain_region(uv_k, h_k, self._shapes(), levels, region.occluded)
+        seg = self.config.segmentation
+        levels = region_levels(uv_k, h_k, seg)
+        verdict = explain_region(uv_k, h_k, self._shapes(), levels, region.occluded,
+                                 levels_of=lambda uv, h: region_levels(uv, h, seg))
         if not isinstance(verdict, Explanation):
             return verdict
         found = [replace(box_from_rectangle(p.rectangle, p.bottom, p.top, region.plane),

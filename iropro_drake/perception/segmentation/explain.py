@@ -20,7 +20,7 @@ Plain numpy/scipy; no Drake.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -35,6 +35,9 @@ from iropro_drake.perception.segmentation.rectangles import (
     distance_to_rectangle,
     min_area_rectangle,
 )
+
+# levels_of(uv (N, 2), h (N,)) -> the heights of the flat tops among these points.
+LevelsOf = Callable[[np.ndarray, np.ndarray], list[float]]
 
 CELL_M = 0.004  # the height map's cell
 TOP_BELOW_M = 0.006  # a flat top's cells lie this far below its height at most
@@ -798,7 +801,8 @@ def residual(grid: _Grid, blocks, occluded: Occlusion | None) -> float:
 
 
 def explain_region(uv, h, shapes: list[Shape], levels: list[float],
-                   occluded: Occlusion | None = None, leftovers: bool = True):
+                   occluded: Occlusion | None = None, leftovers: bool = True,
+                   levels_of: LevelsOf | None = None):
     """The blocks that explain a region best, or a Refusal saying why none is chosen.
 
     ``levels`` are the heights of the flat tops seen in it. Explanations are peeled from
@@ -815,7 +819,7 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     slots = _slots(grids[0], shapes, levels)
     if not slots:
         return Refusal("no known block's top is seen in it")
-    region = _Region(uv, h, shapes, levels, slots, occluded)
+    region = _Region(uv, h, shapes, levels, slots, occluded, levels_of)
     found = region.explanations(grids, leftovers)
     known = [g.angle for g in grids]
     turned = _distinct([*known, *(_angle(b.rectangle) for blocks in found for b in blocks)])
@@ -857,6 +861,7 @@ class _Region:
     levels: list[float]
     slots: list[_Slot]
     occluded: Occlusion | None
+    levels_of: LevelsOf | None = None
 
     def explanations(self, grids: list[_Grid], leftovers: bool) -> list[list[Placed]]:
         """Blocks peeled on these grids from the best window and from the best windows
@@ -881,8 +886,8 @@ class _Region:
         found = [self._unclashed(peel(grids, self.slots, start, lowest, occluded, seen, regrid))
                  for start in starts]
         if leftovers:
-            found = [_with_leftovers(uv, h, blocks, shapes, self.levels, occluded)
-                     for blocks in found]
+            found = [_with_leftovers(uv, h, blocks, shapes, self.levels, occluded,
+                                     self.levels_of) for blocks in found]
         return found
 
     def _unclashed(self, peeled: list[Placed]) -> list[Placed]:
@@ -932,15 +937,24 @@ def _slots(grid: _Grid, shapes: list[Shape], levels: list[float]) -> list[_Slot]
     return out
 
 
+def _with_levels(levels: list[float], more: list[float]) -> list[float]:
+    """The levels, and those of ``more`` that are none of them (TOP_BELOW_M apart)."""
+    return sorted([*levels, *(m for m in more
+                              if all(abs(m - level) > TOP_BELOW_M for level in levels))])
+
+
 def _describe(blocks) -> str:
     return " and ".join(sorted(b.shape.type.upper() for b in blocks))
 
 
 def _with_leftovers(uv, h, blocks: list[Placed], shapes: list[Shape], levels: list[float],
-                    occluded: Occlusion | None) -> list[Placed]:
+                    occluded: Occlusion | None, levels_of: LevelsOf | None = None
+                    ) -> list[Placed]:
     """The blocks, and those that explain each patch of the region's points left outside
     every block's footprint (a block partly hidden, or turned unlike the rest, that the
-    peeling of the whole region stopped short of), explained alone."""
+    peeling of the whole region stopped short of), explained alone: with the region's
+    flat levels and, by ``levels_of``, its own (under a noisy sensor the tops of a
+    region of many blocks blur into each other; a patch's alone stand out)."""
     if not blocks:
         return blocks
     outside = np.ones(len(uv), dtype=bool)
@@ -958,7 +972,9 @@ def _with_leftovers(uv, h, blocks: list[Placed], shapes: list[Shape], levels: li
         if sizes[label] < LEFT_CELLS:
             continue
         patch = np.flatnonzero(outside)[point_labels == label]
-        verdict = explain_region(uv[patch], h[patch], shapes, levels, occluded, leftovers=False)
+        own = levels if levels_of is None else _with_levels(levels, levels_of(uv[patch],
+                                                                             h[patch]))
+        verdict = explain_region(uv[patch], h[patch], shapes, own, occluded, leftovers=False)
         if isinstance(verdict, Explanation):
             out += verdict.blocks
     return out
