@@ -232,6 +232,23 @@ def test_a_patch_left_over_is_explained_with_its_own_levels(perception, sensor_s
     assert blocks_on_blocks(names, ons) == {on(names[1], names[0]), on(names[3], names[2])}
 
 
+# Dev seed 91 scene 62 under the Kinect model: clusters joined into one region (a cube
+# stack, a cube on a base, cubes and a base touching) whose tops, blurred by the noise,
+# make no flat level of the whole; each cluster's own levels stand out.
+CLUSTERS_JOINED_UNDER_NOISE = [
+    _block("cube", 0.833, -0.271, 131), _block("cube", 0.834, -0.271, 137, 0.05),
+    _block("base", 0.787, -0.217, -25), _block("cube", 0.781, -0.207, -27, 0.04),
+    _block("cube", 0.737, -0.302, 158), _block("base", 0.706, -0.199, -90),
+    _block("roof", 0.725, -0.372, 28), _block("cube", 0.788, -0.102, -44),
+]
+
+
+@pytest.mark.parametrize("sensor_seed", [0, 1])
+def test_clusters_joined_are_explained_with_each_one_s_levels(perception, sensor_seed):
+    names, ons = seen_as(perception, CLUSTERS_JOINED_UNDER_NOISE, sensor_seed)
+    assert blocks_on_blocks(names, ons) == {on(names[1], names[0]), on(names[3], names[2])}
+
+
 # --- the explanation on numbers --------------------------------------------------------
 def flat_top(centre, size, height, cell=0.002):
     """Points (uv, h) of a flat top seen from above: a rectangle on a grid."""

@@ -46,6 +46,7 @@ from iropro_drake.perception.segmentation import (
     merge_fragments,
     object_mask,
     region_levels,
+    with_levels,
     without_overlapped,
 )
 from iropro_drake.vocabulary import OBJECT_TYPE
@@ -308,12 +309,17 @@ class Perception:
         return found
 
     def _explain(self, clusters: list[int], region: _Region) -> list[Box] | Refusal:
-        """The boxes of the blocks that explain these clusters' points, or the refusal."""
+        """The boxes of the blocks that explain these clusters' points, or the refusal.
+        The flat levels are the region's and each cluster's (under a noisy sensor, the
+        tops of many blocks blur into no level of the whole region)."""
         tol = self.config.contact_tolerance_m
         pixels = np.concatenate([region.groups[k] for k in clusters])
         uv_k, h_k = region.uv(pixels), region.heights[pixels]
         seg = self.config.segmentation
         levels = region_levels(uv_k, h_k, seg)
+        for k in clusters if len(clusters) > 1 else ():
+            own = region.groups[k]
+            levels = with_levels(levels, region_levels(region.uv(own), region.heights[own], seg))
         verdict = explain_region(uv_k, h_k, self._shapes(), levels, region.occluded,
                                  levels_of=lambda uv, h: region_levels(uv, h, seg))
         if not isinstance(verdict, Explanation):

@@ -33,6 +33,7 @@ from iropro_drake.perception.segmentation.explain import (
     Refusal,
     Shape,
     explain_region,
+    with_levels,
 )
 from iropro_drake.perception.segmentation.rectangles import (
     Rectangle,
@@ -69,5 +70,6 @@ __all__ = [
     "object_mask",
     "region_levels",
     "split_stack",
+    "with_levels",
     "without_overlapped",
 ]

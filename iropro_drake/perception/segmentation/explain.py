@@ -937,7 +937,7 @@ def _slots(grid: _Grid, shapes: list[Shape], levels: list[float]) -> list[_Slot]
     return out
 
 
-def _with_levels(levels: list[float], more: list[float]) -> list[float]:
+def with_levels(levels: list[float], more: list[float]) -> list[float]:
     """The levels, and those of ``more`` that are none of them (TOP_BELOW_M apart)."""
     return sorted([*levels, *(m for m in more
                               if all(abs(m - level) > TOP_BELOW_M for level in levels))])
@@ -972,7 +972,7 @@ def _with_leftovers(uv, h, blocks: list[Placed], shapes: list[Shape], levels: li
         if sizes[label] < LEFT_CELLS:
             continue
         patch = np.flatnonzero(outside)[point_labels == label]
-        own = levels if levels_of is None else _with_levels(levels, levels_of(uv[patch],
+        own = levels if levels_of is None else with_levels(levels, levels_of(uv[patch],
                                                                              h[patch]))
         verdict = explain_region(uv[patch], h[patch], shapes, own, occluded, leftovers=False)
         if isinstance(verdict, Explanation):
