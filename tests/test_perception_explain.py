@@ -19,7 +19,13 @@ from iropro_drake.perception.segmentation import (
     Shape,
     explain_region,
 )
-from iropro_drake.perception.segmentation.explain import _pushed_off_hidden, with_hidden
+from iropro_drake.perception.segmentation.explain import (
+    _pruned,
+    _pushed_off_hidden,
+    height_grid,
+    residual,
+    with_hidden,
+)
 from iropro_drake.perception.sensor import KinectModel, depth_edges
 
 
@@ -444,3 +450,17 @@ def test_a_base_hidden_under_a_cube_is_turned_off_the_blocks_beside_it():
     turned = _pushed_off_hidden(blocks, [hidden])[2]
     assert abs(turned.rectangle.axis @ Y_AXIS) == pytest.approx(1.0)
     assert np.allclose(turned.rectangle.centre, (0.0, 0.0))
+
+
+def test_a_block_that_explains_next_to_nothing_is_left_out():
+    """Dev seed 77's stacks scene 133: an explanation held a block besides the ones seen,
+    over cells nothing was seen in: the region fits as well without it, so it goes. The
+    block seen stays: without it, its top is explained by nothing."""
+    uv, h = flat_top((0.8, 0.0), (0.066, 0.066), 0.05)
+    grid = height_grid(uv, h, 0.0)
+    cube = placed(CUBE, (0.8, 0.0), 0.0)
+    phantom = placed(BASE, (0.8, 0.12), 0.0)  # beside the cube, over nothing seen
+    both = Explanation((cube, phantom), residual(grid, [cube, phantom], None))
+    assert _pruned(both, grid, None).blocks == (cube,)
+    alone = Explanation((cube,), residual(grid, [cube], None))
+    assert _pruned(alone, grid, None) is alone

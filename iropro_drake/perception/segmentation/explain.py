@@ -57,6 +57,7 @@ PUSH_MAX_M = 0.05  # a seen block is pushed off a hidden one by this much at mos
 PUSH_TURN_RAD = np.radians(10.0)  # ... when they lie end to end, turned alike within this
 MAX_BLOCKS = 8  # a region holds at most this many blocks
 CLOSE_RESIDUAL_M = 0.0008  # two explanations this close (mean residual) are a toss-up
+PRUNE_M = 0.0001  # a block the region fits as well without (to this much) is left out
 MAX_RESIDUAL_M = 0.012  # an explanation worse than this explains nothing
 RESIDUAL_CAP_M = 0.02  # a cell's residual counts at most this much
 MIN_EVIDENCE = 0.2  # ... and cells not under a placed block make this share of it
@@ -834,7 +835,7 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     if not explained:
         return Refusal("what it stands on cannot be made out" if found
                        else "no known block fits its shape")
-    best = explained[0]
+    best = _pruned(explained[0], unturned, occluded)
     if best.residual > MAX_RESIDUAL_M:
         return Refusal(f"no set of known blocks fits its shape (best off by "
                        f"{best.residual * 1000:.1f} mm)")
@@ -844,6 +845,26 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
         return Refusal(f"it could be {_describe(best.blocks)} or {_describe(rival.blocks)}",
                        close=True)
     return best
+
+
+def _pruned(explanation: Explanation, grid: _Grid, occluded: Occlusion | None) -> Explanation:
+    """The explanation without each block nothing stands on that explains next to
+    nothing: the region fits as well without it (within PRUNE_M of the residual)."""
+    blocks = list(explanation.blocks)
+    for block in sorted(explanation.blocks, key=lambda b: -b.bottom):
+        if any(_stands_on(other, block) for other in blocks if other is not block):
+            continue
+        rest = [b for b in blocks if b is not block]
+        if rest and supported(rest) and residual(grid, rest, occluded) <= (
+                explanation.residual + PRUNE_M):
+            blocks = rest
+    if len(blocks) == len(explanation.blocks):
+        return explanation
+    return Explanation(tuple(blocks), residual(grid, blocks, occluded))
+
+
+def _stands_on(block: Placed, under: Placed) -> bool:
+    return abs(block.bottom - under.top) <= TOP_BELOW_M and _over(block, under)
 
 
 def _angle(rectangle: Rectangle) -> float:
