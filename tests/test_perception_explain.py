@@ -22,6 +22,7 @@ from iropro_drake.perception.segmentation import (
 from iropro_drake.perception.segmentation.explain import (
     _pruned,
     _pushed_off_hidden,
+    _without_blocks_in_hidden_ones,
     height_grid,
     residual,
     with_hidden,
@@ -464,3 +465,21 @@ def test_a_block_that_explains_next_to_nothing_is_left_out():
     assert _pruned(both, grid, None).blocks == (cube,)
     alone = Explanation((cube,), residual(grid, [cube], None))
     assert _pruned(alone, grid, None) is alone
+
+
+def test_a_block_seen_where_a_hidden_one_is_is_not_there():
+    """Dev seed 77's crowded scene 55 under the Kinect model: a BASE was seen in the gap
+    between a CUBE on a CUBE and a CUBE on a BASE, at the foot of both, where the lower
+    cube hidden under the upper one is. What stands on a hidden block pins it down:
+    nothing else is there. A block beside a hidden base only as it would be if turned
+    (under a square cube, its turn is open) stays."""
+    upper = placed(CUBE, (0.667, 0.453), 0.05)
+    phantom = placed(BASE, (0.677, 0.425), 0.0, Y_AXIS)
+    blocks = with_hidden([upper, phantom], [BASE, CUBE, ROOF])
+    hidden = blocks[2:]
+    assert [b.shape.type for b in hidden] == ["cube"]
+    assert _without_blocks_in_hidden_ones(blocks, hidden) == [upper, hidden[0]]
+    cube = placed(CUBE, (0.0, 0.0), 0.04, X_AXIS)  # on a base hidden along y, or along x
+    beside = placed(BASE, (0.0, -0.0855), 0.0, X_AXIS)  # in it if along y, not along x
+    blocks = with_hidden([cube, beside], [BASE, CUBE, ROOF])
+    assert _without_blocks_in_hidden_ones(blocks, blocks[2:]) == blocks

@@ -54,6 +54,7 @@ SUPPORT_SLACK_M = 0.006  # a block stands on one whose footprint holds its centr
 # of the kind hidden under it and crossing where that one would be, is that one's end seen.
 END_REACH_M = 0.015
 PUSH_MAX_M = 0.05  # a seen block is pushed off a hidden one by this much at most
+DROP_CROSS_M = 0.015  # a seen block crossing a hidden one by more than this is not there
 PUSH_TURN_RAD = np.radians(10.0)  # ... when they lie end to end, turned alike within this
 MAX_BLOCKS = 8  # a region holds at most this many blocks
 CLOSE_RESIDUAL_M = 0.0008  # two explanations this close (mean residual) are a toss-up
@@ -646,17 +647,40 @@ def _pushed_off_hidden(blocks: list[Placed], hidden: list[Placed]) -> list[Place
     return out
 
 
+def _without_blocks_in_hidden_ones(blocks: list[Placed], hidden: list[Placed]) -> list[Placed]:
+    """The blocks without each seen one that nothing stands on and that crosses a hidden
+    one by more than DROP_CROSS_M, however that one is turned if a square top leaves
+    its turn open: what stands on the hidden block pins it down, so nothing else is
+    there (a BASE seen in the gap between two stacks, at the foot of both)."""
+    def crossed(block: Placed, pinned: Placed) -> float:
+        turns = [pinned, _quarter_turned(pinned)] if _turnable(pinned, blocks) else [pinned]
+        return min(crossing(block.rectangle, t.rectangle) for t in turns)
+
+    return [b for b in blocks if any(b is h for h in hidden)
+            or any(_stands_on(o, b) for o in blocks if o is not b)
+            or not any(_clash(b, h) and crossed(b, h) > DROP_CROSS_M for h in hidden)]
+
+
+def _quarter_turned(block: Placed) -> Placed:
+    axis = block.rectangle.axis
+    return Placed(block.shape, Rectangle(block.rectangle.centre, np.array([-axis[1], axis[0]]),
+                                         block.shape.size), block.bottom)
+
+
+def _turnable(hidden: Placed, blocks: list[Placed]) -> bool:
+    """Whether a hidden block stands under square blocks alone (its turn is open)."""
+    on_it = [b for b in blocks if _stands_on(b, hidden)]
+    size = hidden.shape.size
+    return bool(on_it) and abs(size[0] - size[1]) >= CELL_M and all(
+        abs(b.shape.size[0] - b.shape.size[1]) < CELL_M for b in on_it)
+
+
 def _turned_if_freer(hidden: Placed, blocks: list[Placed], seen: list[Placed]) -> Placed:
     """A hidden block under square blocks alone, turned a quarter if it then crosses
     less into the seen blocks at its level."""
-    on_it = [b for b in blocks if abs(b.bottom - hidden.top) <= TOP_BELOW_M and _over(b, hidden)]
-    size = hidden.shape.size
-    if not on_it or abs(size[0] - size[1]) < CELL_M or any(
-            abs(b.shape.size[0] - b.shape.size[1]) >= CELL_M for b in on_it):
+    if not _turnable(hidden, blocks):
         return hidden
-    axis = hidden.rectangle.axis
-    turned = Placed(hidden.shape, Rectangle(hidden.rectangle.centre, np.array([-axis[1], axis[0]]),
-                                            size), hidden.bottom)
+    turned = _quarter_turned(hidden)
     level = [b for b in seen if abs(b.bottom - hidden.bottom) <= TOP_BELOW_M]
 
     def crossed(block: Placed) -> float:
@@ -912,11 +936,13 @@ class _Region:
         return found
 
     def _unclashed(self, peeled: list[Placed]) -> list[Placed]:
-        """The blocks peeled with those hidden under them; or, if it fits the region
+        """The blocks peeled with those hidden under them, without a block seen where a
+        hidden one is (``_without_blocks_in_hidden_ones``); or, if it fits the region
         better (supported first, then the residual), with each seen block pushed off
         the hidden ones it takes the space of (``_pushed_off_hidden``)."""
         blocks = with_hidden(peeled, self.shapes, self.uv, self.h)
         hidden = [b for b in blocks if not any(b is p for p in peeled)]
+        blocks = _without_blocks_in_hidden_ones(blocks, hidden)
         pushed = _pushed_off_hidden(blocks, hidden)
         if all(a is b for a, b in zip(pushed, blocks, strict=True)):
             return blocks
