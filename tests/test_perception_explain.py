@@ -201,6 +201,16 @@ TURNED_UNLIKE_THE_PEELING = [
     _block("roof", 0.817, 0.449, -88), _block("cube", 0.881, 0.342, -137),
     _block("base", 0.834, 0.530, 10), _block("base", 0.751, 0.487, 101),
 ]
+# Dev seed 91 scene 46: three bases touching, two of them side by side turned alike; the
+# peeling laid one base turned as the third across the middle of the two, and their
+# ends, left over, were too small to explain: the region is peeled again turned as what
+# was left over.
+TWO_BASES_UNDER_A_TURNED_ONE = [
+    _block("base", 0.671, 0.119, 17), _block("base", 0.597, 0.123, -129),
+    _block("base", 0.726, 0.081, -168), _block("roof", 0.586, 0.208, 104),
+    _block("base", 0.691, 0.207, -83),
+]
+
 
 def blocks_on_blocks(names, ons):
     return {a for a in ons if a.args[1] in names}
@@ -208,9 +218,11 @@ def blocks_on_blocks(names, ons):
 
 @pytest.mark.parametrize("blocks", [BESIDE_A_STACK, TWO_STACKS_TOUCHING, TWO_BASES_UNDER_A_CUBE,
                                     ROOF_BESIDE_A_CUBE_STACK, HOUSE_BETWEEN_STACKS,
-                                    TURNED_UNLIKE_ITS_NEIGHBOURS, TURNED_UNLIKE_THE_PEELING],
+                                    TURNED_UNLIKE_ITS_NEIGHBOURS, TURNED_UNLIKE_THE_PEELING,
+                                    TWO_BASES_UNDER_A_TURNED_ONE],
                          ids=["beside-a-stack", "two-stacks", "two-bases", "roof-left-over",
-                              "house-left-over", "turned-grid", "peeled-again"])
+                              "house-left-over", "turned-grid", "peeled-again",
+                              "peeled-again-as-left"])
 def test_the_bench_tables_once_seen_wrong_are_seen_block_by_block(perception, blocks):
     names, ons = seen_as(perception, blocks)
     expected = {on(names[k], names[j]) for k, (_, xy, bottom, _) in enumerate(blocks)

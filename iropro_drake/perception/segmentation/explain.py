@@ -71,6 +71,7 @@ RIVAL_FILL = 0.8  # ... if it fits its window this well
 RIVALS = 1  # other first blocks tried for a rival explanation
 PLAUSIBLE_SHARE = 0.12  # a shape is tried where its top could fill this share of it
 LEFTOVER_MARGIN_M = 0.008  # points this far outside every block placed are left over
+LEFT_POINTS = 200  # ... and turn the region's grids their way when this many
 
 
 @dataclass(frozen=True)
@@ -847,7 +848,8 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     region = _Region(uv, h, shapes, levels, slots, occluded, levels_of)
     found = region.explanations(grids, leftovers)
     known = [g.angle for g in grids]
-    turned = _distinct([*known, *(_angle(b.rectangle) for blocks in found for b in blocks)])
+    turned = _distinct([*known, *(_angle(b.rectangle) for blocks in found for b in blocks),
+                        *(a for blocks in found if (a := _left_angle(uv, blocks)) is not None)])
     if leftovers and len(turned) > len(known):
         again = region.explanations(grids + [height_grid(uv, h, a) for a in turned[len(known):]],
                                     leftovers)
@@ -889,6 +891,17 @@ def _pruned(explanation: Explanation, grid: _Grid, occluded: Occlusion | None) -
 
 def _stands_on(block: Placed, under: Placed) -> bool:
     return abs(block.bottom - under.top) <= TOP_BELOW_M and _over(block, under)
+
+
+def _left_angle(uv: np.ndarray, blocks: list[Placed]) -> float | None:
+    """The orientation of the points outside every block (LEFTOVER_MARGIN_M), if there
+    are enough to explain (the ends of two blocks a block turned unlike them covers the
+    middle of, left unexplained)."""
+    outside = np.ones(len(uv), dtype=bool)
+    for placed in blocks:
+        outside &= distance_to_rectangle(uv, placed.rectangle) > LEFTOVER_MARGIN_M
+    rectangle = min_area_rectangle(uv[outside]) if outside.sum() >= LEFT_POINTS else None
+    return None if rectangle is None else _angle(rectangle)
 
 
 def _angle(rectangle: Rectangle) -> float:
