@@ -71,7 +71,7 @@ RIVAL_FILL = 0.8  # ... if it fits its window this well
 RIVALS = 1  # other first blocks tried for a rival explanation
 PLAUSIBLE_SHARE = 0.12  # a shape is tried where its top could fill this share of it
 LEFTOVER_MARGIN_M = 0.008  # points this far outside every block placed are left over
-LEFT_POINTS = 200  # ... and turn the region's grids their way when this many
+LEFT_SHARE = 0.15  # ... and turn the region's grids their way when this share of it
 
 
 @dataclass(frozen=True)
@@ -894,13 +894,14 @@ def _stands_on(block: Placed, under: Placed) -> bool:
 
 
 def _left_angle(uv: np.ndarray, blocks: list[Placed]) -> float | None:
-    """The orientation of the points outside every block (LEFTOVER_MARGIN_M), if there
-    are enough to explain (the ends of two blocks a block turned unlike them covers the
-    middle of, left unexplained)."""
+    """The orientation of the points outside every block (LEFTOVER_MARGIN_M), if they
+    are a good share of the region (LEFT_SHARE: the ends of two blocks a block turned
+    unlike them covers the middle of, left unexplained)."""
     outside = np.ones(len(uv), dtype=bool)
     for placed in blocks:
         outside &= distance_to_rectangle(uv, placed.rectangle) > LEFTOVER_MARGIN_M
-    rectangle = min_area_rectangle(uv[outside]) if outside.sum() >= LEFT_POINTS else None
+    rectangle = (min_area_rectangle(uv[outside]) if outside.sum() >= LEFT_SHARE * len(uv)
+                 else None)
     return None if rectangle is None else _angle(rectangle)
 
 
