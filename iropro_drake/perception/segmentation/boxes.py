@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -189,6 +190,7 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
     the box joining them is one too.
     """
     boxes = list(boxes)
+    disc = _Discs()
     merged = True
     while merged:
         merged = False
@@ -200,10 +202,11 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
                 larger, smaller = sorted((a, b), key=lambda x: x.dims[0] * x.dims[1])[::-1]
                 bridges = [
                     c for c in boxes if c is not a and c is not b
-                    and abs(c.bottom - larger.top) <= tolerance and over(c, larger, smaller)
+                    and abs(c.bottom - larger.top) <= tolerance
+                    and disc(c).may_hold_midpoint(disc(a), disc(b)) and over(c, larger, smaller)
                 ]
                 reach = max([join_gap, *(c.dims[1] for c in bridges)])
-                if box_gap(a, b) > reach:
+                if disc(a).apart(disc(b), reach) or box_gap(a, b) > reach:
                     continue
                 # A piece whose centre is inside the other adds nothing to it: its
                 # corners would only widen the box around both.
@@ -228,6 +231,56 @@ def merge_fragments(boxes: list[Box], plane: Plane, *, join_gap: float, toleranc
             if merged:
                 break
     return boxes
+
+
+# Slack for the rounding of the exact tests that the disc tests stand in for.
+_DISC_SLACK = 1e-9
+
+
+@dataclass(frozen=True)
+class _Disc:
+    """The disc around a box's footprint (world xy): cheap tests that spare the exact
+    ones (``box_gap``, ``over``) for boxes far apart, most pairs of a crowded table.
+
+    The footprint's corners lie within ``radius`` of its centre. Its rectangle's x axis
+    is the box's projected (``scale`` <= 1 long: the table is tilted), so distances to
+    that rectangle come out ``scale`` times those to one ``1 / scale`` times as large.
+    """
+
+    x: float
+    y: float
+    radius: float
+    scale: float
+
+    def apart(self, other: _Disc, reach: float) -> bool:
+        """Whether ``box_gap`` of the two boxes surely exceeds ``reach``: every corner of
+        one lies at least ``between - its radius`` from the other's centre."""
+        between = math.hypot(self.x - other.x, self.y - other.y)
+        least = min(other.scale * (between - self.radius) - other.radius,
+                    self.scale * (between - other.radius) - self.radius)
+        return least > reach + _DISC_SLACK
+
+    def may_hold_midpoint(self, a: _Disc, b: _Disc) -> bool:
+        """Whether the footprint may hold the midpoint of a's and b's centres (``over``:
+        it cannot when the midpoint lies outside the disc)."""
+        away = math.hypot((a.x + b.x) / 2.0 - self.x, (a.y + b.y) / 2.0 - self.y)
+        return self.scale * away <= self.radius + _DISC_SLACK
+
+
+class _Discs:
+    """Each box's ``_Disc``, made once. Keyed by identity: the boxes are kept."""
+
+    def __init__(self):
+        self.discs: dict[int, tuple[Box, _Disc]] = {}
+
+    def __call__(self, box: Box) -> _Disc:
+        kept = self.discs.get(id(box))
+        if kept is None:
+            x, y = box.X_WB[:2, 3].tolist()
+            radius = math.hypot(box.dims[0], box.dims[1]) / 2.0
+            scale = math.hypot(*box.X_WB[:2, 0].tolist())
+            kept = self.discs[id(box)] = (box, _Disc(x, y, radius, scale))
+        return kept[1]
 
 
 def _apart(a: Box, b: Box, union: Box, whole: Callable[[Box], bool] | None) -> bool:
