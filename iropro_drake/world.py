@@ -75,6 +75,13 @@ class Pose(BaseModel):
         w, x, y, z = self.quat_wxyz
         return _rotation().from_quat([x, y, z, w]).as_matrix()
 
+    @staticmethod
+    def rotations(poses: Sequence[Pose]) -> np.ndarray:
+        """``rotation`` of each (n, 3, 3) (the same figures): one conversion for them all."""
+        quats = np.array([(x, y, z, w) for w, x, y, z in (p.quat_wxyz for p in poses)],
+                         dtype=float).reshape(-1, 4)
+        return _rotation().from_quat(quats).as_matrix()
+
     def matrix(self) -> np.ndarray:
         X = np.eye(4)
         X[:3, :3] = self.rotation()

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from iropro_drake.knowledge.rules import TypeKnowledge, static_atoms
-from iropro_drake.world import Atom, Landmark
+from iropro_drake.world import Atom, Landmark, Pose
 
 
 def bottom_z(landmark: Landmark) -> float:
@@ -24,11 +24,18 @@ def support_of(obj: Landmark, others: Sequence[Landmark], tolerance: float) -> L
     and obj's centre lies over its footprint (grown by ``tolerance``); the highest such,
     and of those as high the one whose footprint the centre is least outside of (a cube
     on a base beside another base's end is on the base under it)."""
+    return _support_of(obj, others, tolerance, Pose.rotations([o.pose for o in others]))
+
+
+def _support_of(
+    obj: Landmark, others: Sequence[Landmark], tolerance: float, rotations: np.ndarray
+) -> Landmark | None:
+    """``support_of``, with the rotation of each of ``others`` (converted once for all)."""
     found = []  # (under, how far the centre is outside its footprint)
-    for under in others:
+    for under, rotation in zip(others, rotations, strict=True):
         if under is obj or abs(under.top_z - bottom_z(obj)) > tolerance:
             continue
-        offset = under.pose.rotation().T @ (np.subtract(obj.pose.xyz, under.pose.xyz))
+        offset = rotation.T @ (np.subtract(obj.pose.xyz, under.pose.xyz))
         beyond = np.abs(offset[:2]) - np.asarray(under.dims[:2]) / 2.0
         if np.all(beyond <= tolerance):
             found.append((under, float(np.linalg.norm(np.maximum(beyond, 0.0)))))
@@ -63,8 +70,9 @@ def state_atoms(
     """Every true atom, sorted. ``(on o p)`` needs o resting on the table (bottom within
     ``tolerance`` of ``table_z``, nothing under it) within ``on_distance`` of p."""
     atoms: set[Atom] = set()
+    rotations = Pose.rotations([obj.pose for obj in objects])
     for obj in objects:
-        under = support_of(obj, objects, tolerance)
+        under = _support_of(obj, objects, tolerance, rotations)
         if under is None and abs(bottom_z(obj) - table_z) <= tolerance:
             under = nearest_position(obj, positions, on_distance)
         if under is not None:
