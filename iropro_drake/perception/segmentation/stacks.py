@@ -92,7 +92,10 @@ class _Stack:
     def band(self, at_least, in_band, bottom: float, top: float, ridged: bool) -> None:
         """One height band: an object per region of cells reaching it (parts of one
         object can lie apart where what stands on it hides the gap between them)."""
-        bridged = ndimage.binary_dilation(at_least, EIGHT_CONNECTED, iterations=self.bridge)
+        # Dilating ``bridge`` times by the 3x3 square is one dilation by the square
+        # 2 * bridge + 1 wide: a maximum filter, separable (half the time).
+        bridged = ndimage.maximum_filter(at_least, size=2 * self.bridge + 1, mode="constant",
+                                         cval=False)
         regions, count = ndimage.label(bridged, structure=EIGHT_CONNECTED)
         regions[~at_least] = 0
         completed_here = []
