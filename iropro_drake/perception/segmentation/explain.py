@@ -207,8 +207,7 @@ def _band_angles(uv, h, shapes: list[Shape], levels: list[float]) -> list[float]
         band = uv[np.abs(h - top) <= TOP_ABOVE_M]
         rectangle = min_area_rectangle(band) if len(band) >= 3 else None
         if rectangle is not None:
-            angles.append(float(np.mod(np.arctan2(rectangle.axis[1], rectangle.axis[0]),
-                                       np.pi / 2)))
+            angles.append(_angle(rectangle))
     return angles
 
 
@@ -349,7 +348,7 @@ class _Peeling:
             if left.sum() >= LEFT_CELLS else None
         if rectangle is None:
             return None
-        angle = float(np.mod(np.arctan2(rectangle.axis[1], rectangle.axis[0]), np.pi / 2))
+        angle = _angle(rectangle)
         known = [g.angle for g in self.grids]
         return None if len(_distinct([*known, angle])) == len(known) else angle
 
@@ -549,8 +548,7 @@ def _stands(block: Placed, blocks: list[Placed], tolerance: float = TOP_BELOW_M)
     """Whether the block stands on the table or on one of the others (its centre over
     the other's footprint, within SUPPORT_SLACK_M: a window placed a few mm off)."""
     return block.bottom <= tolerance or any(
-        abs(other.top - block.bottom) <= tolerance and _over(block, other)
-        for other in blocks if other is not block)
+        _stands_on(block, other, tolerance) for other in blocks if other is not block)
 
 
 def _over(block: Placed, other: Placed) -> bool:
@@ -642,8 +640,7 @@ def _pushed_off_hidden(blocks: list[Placed], hidden: list[Placed]) -> list[Place
             moved = _pushed_along(block, pinned)
             others = [b for b in out if b is not block]
             if (moved is not None and not any(_clash(moved, b) for b in others)
-                    and all(_over(b, moved) for b in others
-                            if abs(b.bottom - block.top) <= TOP_BELOW_M and _over(b, block))):
+                    and all(_over(b, moved) for b in others if _stands_on(b, block))):
                 out[k] = block = moved
     return out
 
@@ -845,7 +842,7 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     slots = _slots(grids[0], shapes, levels)
     if not slots:
         return Refusal("no known block's top is seen in it")
-    region = _Region(uv, h, shapes, levels, slots, occluded, levels_of)
+    region = _Region(uv, h, unturned, shapes, levels, slots, occluded, levels_of)
     found = region.explanations(grids, leftovers)
     known = [g.angle for g in grids]
     turned = _distinct([*known, *(_angle(b.rectangle) for blocks in found for b in blocks),
@@ -889,20 +886,28 @@ def _pruned(explanation: Explanation, grid: _Grid, occluded: Occlusion | None) -
     return Explanation(tuple(blocks), residual(grid, blocks, occluded))
 
 
-def _stands_on(block: Placed, under: Placed) -> bool:
-    return abs(block.bottom - under.top) <= TOP_BELOW_M and _over(block, under)
+def _stands_on(block: Placed, under: Placed, tolerance: float = TOP_BELOW_M) -> bool:
+    """Whether the block stands on ``under``: its bottom at the other's top, its centre
+    over the other's footprint (``_over``)."""
+    return abs(under.top - block.bottom) <= tolerance and _over(block, under)
 
 
 def _left_angle(uv: np.ndarray, blocks: list[Placed]) -> float | None:
     """The orientation of the points outside every block (LEFTOVER_MARGIN_M), if they
     are a good share of the region (LEFT_SHARE: the ends of two blocks a block turned
     unlike them covers the middle of, left unexplained)."""
-    outside = np.ones(len(uv), dtype=bool)
-    for placed in blocks:
-        outside &= distance_to_rectangle(uv, placed.rectangle) > LEFTOVER_MARGIN_M
+    outside = _left_over(uv, blocks)
     rectangle = (min_area_rectangle(uv[outside]) if outside.sum() >= LEFT_SHARE * len(uv)
                  else None)
     return None if rectangle is None else _angle(rectangle)
+
+
+def _left_over(uv: np.ndarray, blocks: list[Placed]) -> np.ndarray:
+    """Which points lie outside every block's footprint (by LEFTOVER_MARGIN_M)."""
+    outside = np.ones(len(uv), dtype=bool)
+    for placed in blocks:
+        outside &= distance_to_rectangle(uv, placed.rectangle) > LEFTOVER_MARGIN_M
+    return outside
 
 
 def _angle(rectangle: Rectangle) -> float:
@@ -916,6 +921,7 @@ class _Region:
 
     uv: np.ndarray
     h: np.ndarray
+    unturned: _Grid  # its points on a grid along the plane's axes (for residuals)
     shapes: list[Shape]
     levels: list[float]
     slots: list[_Slot]
@@ -960,9 +966,8 @@ class _Region:
         pushed = _pushed_off_hidden(blocks, hidden)
         if all(a is b for a, b in zip(pushed, blocks, strict=True)):
             return blocks
-        grid = height_grid(self.uv, self.h, 0.0)
         return min((blocks, pushed), key=lambda b: (not supported(b),
-                                                    residual(grid, b, self.occluded)))
+                                                    residual(self.unturned, b, self.occluded)))
 
 
 def _kinds(blocks) -> list[str]:
@@ -1018,9 +1023,7 @@ def _with_leftovers(uv, h, blocks: list[Placed], shapes: list[Shape], levels: li
     region of many blocks blur into each other; a patch's alone stand out)."""
     if not blocks:
         return blocks
-    outside = np.ones(len(uv), dtype=bool)
-    for placed in blocks:
-        outside &= distance_to_rectangle(uv, placed.rectangle) > LEFTOVER_MARGIN_M
+    outside = _left_over(uv, blocks)
     if outside.sum() < LEFT_CELLS:
         return blocks
     grid = height_grid(uv[outside], h[outside], 0.0)  # unturned: cells straight from uv
