@@ -374,11 +374,11 @@ def test_the_camera_sees_the_table_through_empty_space_not_past_a_side_set_back(
     cube's side, half-way up, are empty space the camera sees through, but the ray meets
     that side, not the table: something stands there (the foot test keeps the upper
     cube). Over bare table, it meets the table."""
-    from iropro_drake.perception.pipeline import _sees_table_test
+    from iropro_drake.perception.pipeline import _camera_view
 
     depth, X_WC = synthetic_frame([("cube", (0.80, 0.0), 0.0, 0.0)])
     _, plane = perception.detect(depth, X_WC)
-    sees_table = _sees_table_test(depth, perception.intrinsics, X_WC, plane)
+    sees_table = _camera_view(depth, perception.intrinsics, X_WC, plane).sees_table
     basis = plane.basis()
     points = np.array([[0.80 - 0.033 - 0.006, y, TABLE_Z + 0.025] for y in (-0.02, 0.0, 0.02)]
                       + [[0.65, 0.10, TABLE_Z + 0.025]])

@@ -188,9 +188,7 @@ class Perception:
             return points_at(pixels) @ basis[:2].T
 
         occluded = _occlusion_test(depth, self.intrinsics, X_WC, plane)
-        # the camera's foot in the same plane coordinates as uv
-        view = CameraView(_sees_table_test(depth, self.intrinsics, X_WC, plane),
-                          X_WC[:3, 3] @ basis[:2].T)
+        view = _camera_view(depth, self.intrinsics, X_WC, plane)
 
         groups = clusters(mask, heights, uv, seg, at_edge, view)
         boxes = boxes_of_clusters(groups, uv, heights, plane, seg, occluded, at_edge)
@@ -579,9 +577,10 @@ def _occlusion_test(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: P
     return occluded
 
 
-def _sees_table_test(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):
-    """sees_table(uv, h): the pixel of each plane point sees the table where its ray
-    meets it (within TABLE_SEEN_M: nothing stands between the point and the table)."""
+def _camera_view(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):
+    """The camera's foot (in the plane coordinates of uv) and sees_table(uv, h): the
+    pixel of each plane point sees the table where its ray meets it (within
+    TABLE_SEEN_M: nothing stands between the point and the table)."""
     depth_gap = _depth_gap(depth, K, X_WC, plane)
     foot = X_WC[:3, 3] @ plane.basis()[:2].T
     above = float(X_WC[:3, 3] @ plane.normal + plane.offset)  # the camera's height
@@ -591,7 +590,7 @@ def _sees_table_test(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: 
         with np.errstate(invalid="ignore"):
             return depth_gap(on_table, np.zeros(len(uv))) > -TABLE_SEEN_M
 
-    return sees_table
+    return CameraView(sees_table, foot)
 
 
 def _depth_gap(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):

@@ -15,6 +15,7 @@ from iropro_drake.perception.segmentation.config import (
     SegmentationConfig,
 )
 from iropro_drake.perception.segmentation.rectangles import (
+    CORNER_SIGNS,
     Rectangle,
     crossing,
     distance_to_rectangle,
@@ -28,8 +29,6 @@ FRAGMENT_GROWTH = 1.3
 # ... or this much when a box standing on both spans the space between them (the block
 # under it is seen only at its ends).
 BRIDGED_GROWTH = 2.0
-# The signs along a box's (x, y) of its corners, in the order ``footprint_corners`` gives.
-_CORNER_SIGNS = np.array([(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)])
 
 
 @dataclass(frozen=True)
@@ -134,7 +133,7 @@ def _corners_of(box: Box, coordinates: int) -> np.ndarray:
     half_x = box.X_WB[:coordinates, 0] * box.dims[0] / 2.0
     half_y = box.X_WB[:coordinates, 1] * box.dims[1] / 2.0
     centre = box.X_WB[:coordinates, 3]
-    return centre + _CORNER_SIGNS[:, :1] * half_x + _CORNER_SIGNS[:, 1:] * half_y
+    return centre + CORNER_SIGNS[:, :1] * half_x + CORNER_SIGNS[:, 1:] * half_y
 
 
 def merged_box(a: Box, b: Box, plane: Plane) -> Box:
@@ -292,9 +291,8 @@ def _apart(a: Box, b: Box, union: Box, whole: Callable[[Box], bool] | None) -> b
 
 def over(upper: Box, a: Box, b: Box) -> bool:
     """Whether ``upper``'s footprint holds the midpoint of ``a``'s and ``b``'s centres."""
-    rectangle = Rectangle(upper.X_WB[:2, 3], upper.X_WB[:2, 0], upper.dims[:2])
     midpoint = (a.X_WB[None, :2, 3] + b.X_WB[None, :2, 3]) / 2.0
-    return bool(distance_to_rectangle(midpoint, rectangle)[0] == 0.0)
+    return bool(distance_to_rectangle(midpoint, _footprint(upper))[0] == 0.0)
 
 
 def grounded(boxes: list[Box], tolerance: float) -> list[Box]:

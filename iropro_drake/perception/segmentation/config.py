@@ -24,6 +24,8 @@ class CameraView:
 
     sees_table: SeesTable
     foot: np.ndarray
+
+
 # uv(flat pixel indices (N,)) -> (N, 2) plane coordinates of those pixels.
 PlaneCoordinates = Callable[[np.ndarray], np.ndarray]
 

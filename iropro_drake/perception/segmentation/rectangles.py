@@ -7,8 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-# The corners' signs along a rectangle's (x, y) sides, in the order ``corners`` gives.
-_CORNER_SIGNS = np.array([(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)])
+# The corners' signs along a rectangle's (or a box's) x and y sides, in the order
+# ``corners`` (and ``boxes.footprint_corners``) give them.
+CORNER_SIGNS = np.array([(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)])
 
 
 @dataclass(frozen=True)
@@ -38,7 +39,7 @@ def corners(rectangle: Rectangle) -> np.ndarray:
     """The four corners (4, 2) of a rectangle."""
     x = rectangle.axis * rectangle.size[0] / 2.0
     y = np.array([-rectangle.axis[1], rectangle.axis[0]]) * rectangle.size[1] / 2.0
-    return rectangle.centre + _CORNER_SIGNS[:, :1] * x + _CORNER_SIGNS[:, 1:] * y
+    return rectangle.centre + CORNER_SIGNS[:, :1] * x + CORNER_SIGNS[:, 1:] * y
 
 
 def crossing(a: Rectangle, b: Rectangle) -> float:
