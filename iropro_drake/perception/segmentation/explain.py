@@ -847,14 +847,21 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     known = [g.angle for g in grids]
     turned = _distinct([*known, *(_angle(b.rectangle) for blocks in found for b in blocks),
                         *(a for blocks in found if (a := _left_angle(uv, blocks)) is not None)])
+    residuals: dict[int, float] = {}  # by the identity of each list of blocks (all kept)
+
+    def fit(blocks: list[Placed]) -> float:
+        if id(blocks) not in residuals:
+            residuals[id(blocks)] = residual(unturned, blocks, occluded)
+        return residuals[id(blocks)]
+
     if leftovers and len(turned) > len(known):
         again = region.explanations(grids + [height_grid(uv, h, a) for a in turned[len(known):]],
                                     leftovers)
-        found = [min((b for b in pair if b), default=pair[0], key=lambda b: (
-            not supported(b), residual(unturned, b, occluded)))
-            for pair in zip(found, again, strict=False)] + found[len(again):]
-    explained = sorted((Explanation(tuple(b), residual(unturned, b, occluded))
-                        for b in found if b and supported(b)), key=lambda e: e.residual)
+        found = [min((b for b in pair if b), default=pair[0],
+                     key=lambda b: (not supported(b), fit(b)))
+                 for pair in zip(found, again, strict=False)] + found[len(again):]
+    explained = sorted((Explanation(tuple(b), fit(b)) for b in found if b and supported(b)),
+                       key=lambda e: e.residual)
     if not explained:
         return Refusal("what it stands on cannot be made out" if found
                        else "no known block fits its shape")
