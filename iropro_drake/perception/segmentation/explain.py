@@ -167,14 +167,17 @@ class _Grid:
         return {}
 
 
-def height_grid(uv: np.ndarray, h: np.ndarray, angle: float, cell: float = CELL_M) -> _Grid:
+def height_grid(uv: np.ndarray, h: np.ndarray, angle: float, cell: float = CELL_M,
+                order: np.ndarray | None = None) -> _Grid:
+    """The points binned on a grid turned ``angle``; ``order``: np.argsort(h), if known
+    (the grids of one region at several angles sort its points once)."""
     c, s = np.cos(angle), np.sin(angle)
     local = uv @ np.array([[c, -s], [s, c]])
     origin = local.min(axis=0) - cell
     cells = np.floor((local - origin) / cell).astype(np.int64)
     shape = tuple(cells.max(axis=0) + 2)
     grid = np.full(shape, -np.inf)
-    order = np.argsort(h)  # later writes win: each cell keeps its highest point
+    order = np.argsort(h) if order is None else order  # later writes win: the highest
     grid[cells[order, 0], cells[order, 1]] = h[order]
     return _Grid(angle, origin, grid)
 
@@ -836,17 +839,18 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     those are turned unlike every grid (a block turned unlike the rest, which the
     peeling covered with a block turned as the others), the region is peeled again
     with their orientations too, and each explanation keeps the better of its two."""
-    unturned = height_grid(uv, h, 0.0)
+    order = np.argsort(h)
+    unturned = height_grid(uv, h, 0.0, order=order)
     angles = _distinct([*_band_angles(uv, h, shapes, levels), *edge_angles(unturned)])
-    grids = [height_grid(uv, h, angle) for angle in angles[:MAX_ANGLES]]
+    grids = [height_grid(uv, h, angle, order=order) for angle in angles[:MAX_ANGLES]]
     slots = _slots(grids[0], shapes, levels)
     if not slots:
         return Refusal("no known block's top is seen in it")
-    region = _Region(uv, h, unturned, shapes, levels, slots, occluded, levels_of)
+    region = _Region(uv, h, order, unturned, shapes, levels, slots, occluded, levels_of)
     found = region.explanations(grids, leftovers)
     known = [g.angle for g in grids]
     turned = _distinct([*known, *(_angle(b.rectangle) for blocks in found for b in blocks),
-                        *(a for blocks in found if (a := _left_angle(uv, blocks)) is not None)])
+                        *(a for blocks in found if (a := region.left_angle(blocks)) is not None)])
     residuals: dict[int, float] = {}  # by the identity of each list of blocks (all kept)
 
     def fit(blocks: list[Placed]) -> float:
@@ -855,7 +859,7 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
         return residuals[id(blocks)]
 
     if leftovers and len(turned) > len(known):
-        again = region.explanations(grids + [height_grid(uv, h, a) for a in turned[len(known):]],
+        again = region.explanations(grids + [region.grid(a) for a in turned[len(known):]],
                                     leftovers)
         found = [min((b for b in pair if b), default=pair[0],
                      key=lambda b: (not supported(b), fit(b)))
@@ -899,24 +903,6 @@ def _stands_on(block: Placed, under: Placed, tolerance: float = TOP_BELOW_M) -> 
     return abs(under.top - block.bottom) <= tolerance and _over(block, under)
 
 
-def _left_angle(uv: np.ndarray, blocks: list[Placed]) -> float | None:
-    """The orientation of the points outside every block (LEFTOVER_MARGIN_M), if they
-    are a good share of the region (LEFT_SHARE: the ends of two blocks a block turned
-    unlike them covers the middle of, left unexplained)."""
-    outside = _left_over(uv, blocks)
-    rectangle = (min_area_rectangle(uv[outside]) if outside.sum() >= LEFT_SHARE * len(uv)
-                 else None)
-    return None if rectangle is None else _angle(rectangle)
-
-
-def _left_over(uv: np.ndarray, blocks: list[Placed]) -> np.ndarray:
-    """Which points lie outside every block's footprint (by LEFTOVER_MARGIN_M)."""
-    outside = np.ones(len(uv), dtype=bool)
-    for placed in blocks:
-        outside &= distance_to_rectangle(uv, placed.rectangle) > LEFTOVER_MARGIN_M
-    return outside
-
-
 def _angle(rectangle: Rectangle) -> float:
     """A rectangle's orientation modulo 90° (radians)."""
     return float(np.mod(np.arctan2(rectangle.axis[1], rectangle.axis[0]), np.pi / 2))
@@ -928,6 +914,7 @@ class _Region:
 
     uv: np.ndarray
     h: np.ndarray
+    order: np.ndarray  # np.argsort(h)
     unturned: _Grid  # its points on a grid along the plane's axes (for residuals)
     shapes: list[Shape]
     levels: list[float]
@@ -939,7 +926,7 @@ class _Region:
         """Blocks peeled on these grids from the best window and from the best windows
         of other types (RIVALS), with the blocks hidden under them (and, with
         ``leftovers``, those of the points left outside them)."""
-        uv, h, shapes, occluded = self.uv, self.h, self.shapes, self.occluded
+        shapes, occluded = self.shapes, self.occluded
         lowest = min(shape.height for shape in shapes)
         seen: dict = {}
         first = _Peeling(grids, self.slots, lowest, occluded, seen).candidates()
@@ -952,15 +939,15 @@ class _Region:
                 starts.append(candidate.placed)
                 types.add(candidate.placed.shape.type)
 
-        def regrid(angle: float) -> _Grid:
-            return height_grid(uv, h, angle)
-
-        found = [self._unclashed(peel(grids, self.slots, start, lowest, occluded, seen, regrid))
+        found = [self._unclashed(peel(grids, self.slots, start, lowest, occluded, seen,
+                                      self.grid))
                  for start in starts]
         if leftovers:
-            found = [_with_leftovers(uv, h, blocks, shapes, self.levels, occluded,
-                                     self.levels_of) for blocks in found]
+            found = [self._with_leftovers(blocks) for blocks in found]
         return found
+
+    def grid(self, angle: float) -> _Grid:
+        return height_grid(self.uv, self.h, angle, order=self.order)
 
     def _unclashed(self, peeled: list[Placed]) -> list[Placed]:
         """The blocks peeled with those hidden under them, without a block seen where a
@@ -976,6 +963,66 @@ class _Region:
         return min((blocks, pushed), key=lambda b: (not supported(b),
                                                     residual(self.unturned, b, self.occluded)))
 
+
+    def left_angle(self, blocks: list[Placed]) -> float | None:
+        """The orientation of the points outside every block (LEFTOVER_MARGIN_M), if
+        they are a good share of the region (LEFT_SHARE: the ends of two blocks a block
+        turned unlike them covers the middle of, left unexplained)."""
+        outside = self.left_over(blocks)
+        rectangle = (min_area_rectangle(self.uv[outside])
+                     if outside.sum() >= LEFT_SHARE * len(self.uv) else None)
+        return None if rectangle is None else _angle(rectangle)
+
+    def left_over(self, blocks: list[Placed]) -> np.ndarray:
+        """Which points lie outside every block's footprint (by LEFTOVER_MARGIN_M)."""
+        outside = np.ones(len(self.uv), dtype=bool)
+        for placed in blocks:
+            outside &= self._outside(placed)
+        return outside
+
+    def _outside(self, placed: Placed) -> np.ndarray:
+        """The points outside one block's footprint (by LEFTOVER_MARGIN_M), kept: the
+        explanations of one region share most of their blocks."""
+        key = id(placed)
+        if key not in self._outside_of:  # the block is kept with it: its id stays its own
+            self._outside_of[key] = (placed, distance_to_rectangle(
+                self.uv, placed.rectangle) > LEFTOVER_MARGIN_M)
+        return self._outside_of[key][1]
+
+    @cached_property
+    def _outside_of(self) -> dict[int, tuple[Placed, np.ndarray]]:
+        return {}
+
+    def _with_leftovers(self, blocks: list[Placed]) -> list[Placed]:
+        """The blocks, and those that explain each patch of the region's points left
+        outside every block's footprint (a block partly hidden, or turned unlike the
+        rest, that the peeling of the whole region stopped short of), explained alone:
+        with the region's flat levels and, by ``levels_of``, its own (under a noisy
+        sensor the tops of a region of many blocks blur into each other; a patch's alone
+        stand out)."""
+        if not blocks:
+            return blocks
+        uv, h = self.uv, self.h
+        outside = self.left_over(blocks)
+        if outside.sum() < LEFT_CELLS:
+            return blocks
+        grid = height_grid(uv[outside], h[outside], 0.0)  # unturned: cells straight from uv
+        labels, count = ndimage.label(np.isfinite(grid.heights), structure=np.ones((3, 3)))
+        cells = np.floor((uv[outside] - grid.origin) / CELL_M).astype(np.int64)
+        point_labels = labels[cells[:, 0], cells[:, 1]]
+        sizes = np.bincount(labels.ravel(), minlength=count + 1)
+        out = list(blocks)
+        for label in range(1, count + 1):
+            if sizes[label] < LEFT_CELLS:
+                continue
+            patch = np.flatnonzero(outside)[point_labels == label]
+            own = self.levels if self.levels_of is None else with_levels(
+                self.levels, self.levels_of(uv[patch], h[patch]))
+            verdict = explain_region(uv[patch], h[patch], self.shapes, own, self.occluded,
+                                     leftovers=False)
+            if isinstance(verdict, Explanation):
+                out += verdict.blocks
+        return out
 
 def _kinds(blocks) -> list[str]:
     return sorted(b.shape.type for b in blocks)
@@ -1018,34 +1065,3 @@ def with_levels(levels: list[float], more: list[float]) -> list[float]:
 
 def _describe(blocks) -> str:
     return " and ".join(sorted(b.shape.type.upper() for b in blocks))
-
-
-def _with_leftovers(uv, h, blocks: list[Placed], shapes: list[Shape], levels: list[float],
-                    occluded: Occlusion | None, levels_of: LevelsOf | None = None
-                    ) -> list[Placed]:
-    """The blocks, and those that explain each patch of the region's points left outside
-    every block's footprint (a block partly hidden, or turned unlike the rest, that the
-    peeling of the whole region stopped short of), explained alone: with the region's
-    flat levels and, by ``levels_of``, its own (under a noisy sensor the tops of a
-    region of many blocks blur into each other; a patch's alone stand out)."""
-    if not blocks:
-        return blocks
-    outside = _left_over(uv, blocks)
-    if outside.sum() < LEFT_CELLS:
-        return blocks
-    grid = height_grid(uv[outside], h[outside], 0.0)  # unturned: cells straight from uv
-    labels, count = ndimage.label(np.isfinite(grid.heights), structure=np.ones((3, 3)))
-    cells = np.floor((uv[outside] - grid.origin) / CELL_M).astype(np.int64)
-    point_labels = labels[cells[:, 0], cells[:, 1]]
-    sizes = np.bincount(labels.ravel(), minlength=count + 1)
-    out = list(blocks)
-    for label in range(1, count + 1):
-        if sizes[label] < LEFT_CELLS:
-            continue
-        patch = np.flatnonzero(outside)[point_labels == label]
-        own = levels if levels_of is None else with_levels(levels, levels_of(uv[patch],
-                                                                             h[patch]))
-        verdict = explain_region(uv[patch], h[patch], shapes, own, occluded, leftovers=False)
-        if isinstance(verdict, Explanation):
-            out += verdict.blocks
-    return out
