@@ -173,9 +173,10 @@ def height_grid(uv: np.ndarray, h: np.ndarray, angle: float, cell: float = CELL_
     (the grids of one region at several angles sort its points once)."""
     c, s = np.cos(angle), np.sin(angle)
     local = uv @ np.array([[c, -s], [s, c]])
-    origin = local.min(axis=0) - cell
+    # Column by column: a reduction along the first axis of (N, 2) is many times slower.
+    origin = np.array([local[:, 0].min(), local[:, 1].min()]) - cell
     cells = np.floor((local - origin) / cell).astype(np.int64)
-    shape = tuple(cells.max(axis=0) + 2)
+    shape = (int(cells[:, 0].max()) + 2, int(cells[:, 1].max()) + 2)
     grid = np.full(shape, -np.inf)
     order = np.argsort(h) if order is None else order  # later writes win: the highest
     grid[cells[order, 0], cells[order, 1]] = h[order]
@@ -325,7 +326,10 @@ class _Peeling:
     def _cover(self, k: int, placed: Placed) -> None:
         bottoms, tops = self.bottoms[k], self.tops[k]
         local = (self.grids[k].plane_centres - placed.rectangle.centre) @ _axes(placed.rectangle).T
-        reach = np.max(np.abs(local) - np.asarray(placed.shape.size) / 2.0, axis=-1)
+        across, along = np.abs(local[..., 0]), np.abs(local[..., 1])
+        across -= placed.shape.size[0] / 2.0
+        along -= placed.shape.size[1] / 2.0
+        reach = np.maximum(across, along)  # a max over the last axis, without its overhead
         # Cells it covers (for what stands on or under it), and those its rim may
         # reach (a window quantised to cells, its sides seen at the rim): no other
         # block beside it lies there.
@@ -808,7 +812,8 @@ def residual(grid: _Grid, blocks, occluded: Occlusion | None) -> float:
     predicted = np.full(len(centres), -np.inf)
     for placed in blocks:
         local = (centres - placed.rectangle.centre) @ _axes(placed.rectangle).T
-        inside = np.all(np.abs(local) <= np.asarray(placed.shape.size) / 2.0, axis=1)
+        inside = ((np.abs(local[:, 0]) <= placed.shape.size[0] / 2.0)
+                  & (np.abs(local[:, 1]) <= placed.shape.size[1] / 2.0))
         tops = placed.bottom + placed.shape.profile(local[inside])
         predicted[inside] = np.maximum(predicted[inside], tops)
     observed = grid.heights.ravel()
