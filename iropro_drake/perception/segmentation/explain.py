@@ -154,6 +154,22 @@ class _Grid:
         """Each cell's centre (R, C, 2) in plane coordinates."""
         return self.centres @ self._frame
 
+    def tops_of(self, placed: Placed) -> tuple[np.ndarray, np.ndarray]:
+        """The cells (flat indices) under a block's footprint and the heights of its top
+        there, kept: the explanations of one region share most of their blocks."""
+        key = id(placed)
+        if key not in self._tops:  # the block is kept with them: its id stays its own
+            centres = self.centres.reshape(-1, 2)
+            local = (centres - placed.rectangle.centre) @ _axes(placed.rectangle).T
+            inside = np.flatnonzero((np.abs(local[:, 0]) <= placed.shape.size[0] / 2.0)
+                                    & (np.abs(local[:, 1]) <= placed.shape.size[1] / 2.0))
+            self._tops[key] = (placed, inside, placed.bottom + placed.shape.profile(local[inside]))
+        return self._tops[key][1:]
+
+    @cached_property
+    def _tops(self) -> dict[int, tuple[Placed, np.ndarray, np.ndarray]]:
+        return {}
+
     def padded(self, pad: int) -> np.ndarray:
         """The heights with ``pad`` empty cells on every side (windows may hang over)."""
         if pad not in self._padded:
@@ -807,28 +823,27 @@ def residual(grid: _Grid, blocks, occluded: Occlusion | None) -> float:
     """Mean over the region's cells (``grid``, unturned) of |height seen − height the
     blocks predict| (capped), with each footprint cell the camera should have seen but
     did not counted in full."""
-    seen = np.isfinite(grid.heights)
-    centres = grid.centres.reshape(-1, 2)
-    predicted = np.full(len(centres), -np.inf)
+    seen = np.isfinite(grid.heights).ravel()
+    predicted = np.full(len(seen), -np.inf)
     for placed in blocks:
-        local = (centres - placed.rectangle.centre) @ _axes(placed.rectangle).T
-        inside = ((np.abs(local[:, 0]) <= placed.shape.size[0] / 2.0)
-                  & (np.abs(local[:, 1]) <= placed.shape.size[1] / 2.0))
-        tops = placed.bottom + placed.shape.profile(local[inside])
+        inside, tops = grid.tops_of(placed)
         predicted[inside] = np.maximum(predicted[inside], tops)
     observed = grid.heights.ravel()
-    errors = np.full(len(centres), np.nan)
-    both = seen.ravel() & np.isfinite(predicted)
+    placed_over = np.isfinite(predicted)
+    # What np.nanmean does, without its copies: the errors summed (0 where no cell
+    # counts), over the cells that count.
+    errors = np.zeros(len(seen))
+    both = seen & placed_over
     errors[both] = np.minimum(np.abs(observed[both] - predicted[both]), RESIDUAL_CAP_M)
-    errors[seen.ravel() & ~np.isfinite(predicted)] = RESIDUAL_CAP_M
-    missing = np.isfinite(predicted) & ~seen.ravel()
+    errors[seen & ~placed_over] = RESIDUAL_CAP_M
+    missing = placed_over & ~seen
     if occluded is not None and missing.any():
-        hidden = occluded(centres[missing], predicted[missing])
+        hidden = occluded(grid.centres.reshape(-1, 2)[missing], predicted[missing])
         missing[np.flatnonzero(missing)[hidden]] = False
     else:
         missing[:] = False
     errors[missing] = RESIDUAL_CAP_M
-    return float(np.nanmean(errors))
+    return float(errors.sum() / (np.count_nonzero(seen) + np.count_nonzero(missing)))
 
 
 def explain_region(uv, h, shapes: list[Shape], levels: list[float],
