@@ -332,7 +332,8 @@ class _Peeling:
         self.bottoms = [np.full((2, *g.heights.shape), np.inf) for g in grids]
         self.tops = [np.full((2, *g.heights.shape), -np.inf) for g in grids]
         self.blocks: list[Placed] = []
-        self._window_slots: dict[tuple[int, int, bool], list[int]] | None = None
+        self._window_slots: dict[tuple[int, int, bool],
+                                 tuple[list[int], list[int] | slice]] | None = None
 
     def place(self, placed: Placed) -> None:
         self.blocks.append(placed)
@@ -395,16 +396,17 @@ class _Peeling:
             evidence = np.zeros((len(self.slots), *(np.add(grid.heights.shape, 2 * pad))))
             evidence[:, pad:-pad, pad:-pad] = np.where(below, 0.0, score)
             integral = _integrals(score, pad)
-            for (rows, cols, turned), layers in self._windows().items():
+            for (rows, cols, turned), (layers, within) in self._windows().items():
                 # The windows of one footprint, one way round, summed at once.
-                sums = _window_sums(integral[layers], rows, cols)
+                sums = _window_sums(integral[within], rows, cols)
                 flat = sums.reshape(len(layers), -1)
                 best = flat.argmax(axis=1)
-                values = flat[np.arange(len(layers)), best]
-                windows += [_Window(float(values[j]), (k, n, turned), grid, self.slots[n],
-                                    (rows, cols), np.unravel_index(int(best[j]), sums.shape[1:]),
-                                    sums[j], evidence[n], pad)
-                            for j, n in enumerate(layers)]
+                values = flat[np.arange(len(layers)), best].tolist()
+                width = sums.shape[2]
+                windows += [_Window(values[j], (k, n, turned), grid, self.slots[n],
+                                    (rows, cols), divmod(corner, width), sums[j], evidence[n], pad)
+                            for j, (n, corner) in enumerate(zip(layers, best.tolist(),
+                                                                strict=True))]
         for window in sorted(windows, key=lambda w: (-w.score, w.order)):
             candidate = window.candidate()
             if candidate is not None:
@@ -432,9 +434,10 @@ class _Peeling:
             self._seen[key] = _seen_score(grid.heights, self.slots, self.lowest, in_view)
         return self._seen[key]
 
-    def _windows(self) -> dict[tuple[int, int, bool], list[int]]:
+    def _windows(self) -> dict[tuple[int, int, bool], tuple[list[int], list[int] | slice]]:
         """The slots by their window in cells (rows, cols, turned): each shape's footprint
-        both ways round (once for a square one)."""
+        both ways round (once for a square one); with them, the index that picks their
+        layers (a slice where they follow each other: a view, not a copy)."""
         if self._window_slots is None:
             groups: dict[tuple[int, int, bool], list[int]] = {}
             for n, slot in enumerate(self.slots):
@@ -443,7 +446,10 @@ class _Peeling:
                     across, along = slot.shape.size[::-1] if turned else slot.shape.size
                     key = (max(1, round(across / CELL_M)), max(1, round(along / CELL_M)), turned)
                     groups.setdefault(key, []).append(n)
-            self._window_slots = groups
+            self._window_slots = {
+                key: (layers, slice(layers[0], layers[-1] + 1)
+                      if layers == list(range(layers[0], layers[-1] + 1)) else layers)
+                for key, layers in groups.items()}
         return self._window_slots
 
 
