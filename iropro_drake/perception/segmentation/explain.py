@@ -393,8 +393,7 @@ class _Peeling:
         for k, (grid, bottoms, tops) in enumerate(
                 zip(self.grids, self.bottoms, self.tops, strict=True)):
             score, below = _consistent(self.seen_score(k), self.slots, bottoms, tops)
-            evidence = np.zeros((len(self.slots), *(np.add(grid.heights.shape, 2 * pad))))
-            evidence[:, pad:-pad, pad:-pad] = np.where(below, 0.0, score)
+            evidence = _Evidence(score, below, pad)
             integral = _integrals(score, pad)
             for (rows, cols, turned), (layers, within) in self._windows().items():
                 # The windows of one footprint, one way round, summed at once.
@@ -404,7 +403,7 @@ class _Peeling:
                 values = flat[np.arange(len(layers)), best].tolist()
                 width = sums.shape[2]
                 windows += [_Window(values[j], (k, n, turned), grid, self.slots[n],
-                                    (rows, cols), divmod(corner, width), sums[j], evidence[n], pad)
+                                    (rows, cols), divmod(corner, width), sums[j], evidence, pad)
                             for j, (n, corner) in enumerate(zip(layers, best.tolist(),
                                                                 strict=True))]
         for window in sorted(windows, key=lambda w: (-w.score, w.order)):
@@ -453,6 +452,23 @@ class _Peeling:
         return self._window_slots
 
 
+class _Evidence:
+    """Per slot, the score of each cell not under a placed block (0 under one), padded
+    like the windows' sums; made for a slot when one of its windows is checked."""
+
+    def __init__(self, score: np.ndarray, below: np.ndarray, pad: int):
+        self.score, self.below, self.pad = score, below, pad
+        self._layers: dict[int, np.ndarray] = {}
+
+    def layer(self, n: int) -> np.ndarray:
+        if n not in self._layers:
+            pad = self.pad
+            layer = np.zeros(np.add(self.score.shape[1:], 2 * pad))
+            layer[pad:-pad, pad:-pad] = np.where(self.below[n], 0.0, self.score[n])
+            self._layers[n] = layer
+        return self._layers[n]
+
+
 @dataclass(frozen=True)
 class _Window:
     """A slot's best window on one grid (``index``: its corner, padded cells), by its
@@ -465,7 +481,7 @@ class _Window:
     size: tuple[int, int]  # rows, cols
     index: tuple[int, int]
     sums: np.ndarray  # every window's sum on this grid (for the sub-cell peak)
-    evidence: np.ndarray
+    evidence: _Evidence
     pad: int
 
     def candidate(self) -> _Candidate | None:
@@ -473,7 +489,8 @@ class _Window:
         rise to a ridge as the shape's do)."""
         (rows, cols), index, slot, grid, turned = self.size, self.index, self.slot, self.grid, \
             self.order[2]
-        window = self.evidence[index[0]: index[0] + rows, index[1]: index[1] + cols]
+        layer = self.evidence.layer(self.order[1])
+        window = layer[index[0]: index[0] + rows, index[1]: index[1] + cols]
         informative, fill = np.count_nonzero(window), float(window.sum())
         if (informative < MIN_EVIDENCE * rows * cols or fill < MIN_FILL * informative
                 or not slot.shape.flat and not _ridged(grid, slot, index, rows, cols, self.pad,
@@ -529,7 +546,7 @@ def _subcell(sums: np.ndarray, index) -> np.ndarray:
         after = sums[tuple(at)]
         curve = before - 2.0 * sums[index] + after
         if curve < 0:
-            offset[axis] = np.clip(0.5 * (before - after) / curve, -0.5, 0.5)
+            offset[axis] = min(max(0.5 * (before - after) / curve, -0.5), 0.5)  # np.clip
     return offset
 
 
