@@ -92,6 +92,27 @@ def test_two_blocks_side_by_side_are_two_blocks(perception, first, second, gap, 
     assert ons == set()  # both on the table, away from the positions
 
 
+# Pairs of the bench (family 1) under the Kinect model where the sensor blurred the seam
+# between two touching cubes: their tops made one flat strip twice a cube long, the first
+# cube window was laid across the seam, and a cube on each side of it made three.
+TOUCHING_CUBES = {
+    "end to end (dev seed 8642 scene 138)": ([("cube", (0.986, -0.493), 0.0, np.radians(1)),
+                                              ("cube", (0.918, -0.495), 0.0, 0.0)], 0),
+    "turned (dev seed 6151 scene 144)": ([("cube", (0.989, -0.28), 0.0, np.radians(154)),
+                                          ("cube", (0.929, -0.245), 0.0, np.radians(62))], 4),
+    "near the camera (dev seed 77 scene 66)": ([("cube", (0.532, 0.448), 0.0, np.radians(17)),
+                                                ("cube", (0.552, 0.382), 0.0, np.radians(15))],
+                                               4),
+}
+
+
+@pytest.mark.parametrize("case", TOUCHING_CUBES)
+def test_two_cubes_whose_seam_the_sensor_blurs_are_two_cubes(perception, case):
+    blocks, sensor_seed = TOUCHING_CUBES[case]
+    names, ons = seen_as(perception, blocks, sensor_seed)  # two cubes, each where it is
+    assert not any(a.args[1] in names for a in ons)  # both on the table
+
+
 def test_a_cube_against_the_end_of_a_turned_base_is_a_cube_and_a_base(perception):
     """The issue's case: a base turned 71° on B whose end comes within 3 mm of a cube
     (which stands 4 cm from M)."""

@@ -69,6 +69,11 @@ COVERED = 0.4  # the score of a footprint cell under a block already placed on i
 UNSEEN = -0.5  # the score of a footprint cell the camera should have seen but did not
 RIVAL_FILL = 0.8  # ... if it fits its window this well
 RIVALS = 1  # other first blocks tried for a rival explanation
+# The first block is also tried at the ends of the run of windows that tie with its (a
+# flat top longer than it) when the run is this many cells long; windows tie when their
+# sums fall short of its by less than this share of its cells.
+PLATEAU_CELLS = 4
+PLATEAU_DROP = 0.05
 PLAUSIBLE_SHARE = 0.12  # a shape is tried where its top could fill this share of it
 LEFTOVER_MARGIN_M = 0.008  # points this far outside every block placed are left over
 LEFT_SHARE = 0.15  # ... and turn the region's grids their way when this share of it
@@ -169,6 +174,10 @@ class _Grid:
     @cached_property
     def _tops(self) -> dict[int, tuple[Placed, np.ndarray, np.ndarray]]:
         return {}
+
+    def with_margin(self, cells: int) -> _Grid:
+        """The grid with ``cells`` empty cells more on every side."""
+        return _Grid(self.angle, self.origin - cells * CELL_M, self.padded(cells))
 
     def padded(self, pad: int) -> np.ndarray:
         """The heights with ``pad`` empty cells on every side (windows may hang over)."""
@@ -308,6 +317,7 @@ class _Candidate:
     score: float
     placed: Placed
     fill: float = 1.0  # the share of its window's informative cells that fit it
+    window: _Window | None = None
 
 
 @dataclass(frozen=True)
@@ -496,14 +506,43 @@ class _Window:
                 or not slot.shape.flat and not _ridged(grid, slot, index, rows, cols, self.pad,
                                                        turned)):
             return None
+        return _Candidate(self.score, self._placed(np.asarray(index) + _subcell(self.sums, index)),
+                          fill / informative, self)
+
+    def _placed(self, corner_cells: np.ndarray) -> Placed:
+        """The slot's block in the window whose corner is at these (padded) cells."""
+        (rows, cols), slot, grid, turned = self.size, self.slot, self.grid, self.order[2]
         frame = grid.frame()
-        corner = ((np.asarray(index) + _subcell(self.sums, index) - self.pad) * CELL_M
-                  + grid.origin)
+        corner = (corner_cells - self.pad) * CELL_M + grid.origin
         centre = (corner + np.array([rows, cols]) * CELL_M / 2.0) @ frame
         axis = frame[1] if turned else frame[0]
         rectangle = Rectangle(centre, axis, slot.shape.size)
-        return _Candidate(self.score, Placed(slot.shape, rectangle, slot.top - slot.shape.height),
-                          fill / informative)
+        return Placed(slot.shape, rectangle, slot.top - slot.shape.height)
+
+    def plateau_ends(self) -> list[Placed]:
+        """The blocks at the ends of the run of windows, along each of the grid's axes
+        through this one, whose sums tie with its (within PLATEAU_DROP of its cells): a
+        flat top longer than the block, as two blocks end to end show where the sensor
+        blurs the seam between them."""
+        rows, cols = self.size
+        drop = PLATEAU_DROP * rows * cols
+        out = []
+        for axis in (0, 1):
+            line = self.sums[:, self.index[1]] if axis == 0 else self.sums[self.index[0]]
+            at = self.index[axis]
+            tie = line >= line[at] - drop
+            low, high = at, at
+            while low > 0 and tie[low - 1]:
+                low -= 1
+            while high < len(line) - 1 and tie[high + 1]:
+                high += 1
+            if high - low < PLATEAU_CELLS:
+                continue
+            for end in {low, high} - {at}:
+                corner = np.array(self.index, dtype=float)
+                corner[axis] = end
+                out.append(self._placed(corner))
+        return out
 
 
 def _ridged(grid: _Grid, slot: _Slot, index, rows: int, cols: int, pad: int,
@@ -973,14 +1012,17 @@ class _Region:
         lowest = min(shape.height for shape in shapes)
         seen: dict = {}
         first = _Peeling(grids, self.slots, lowest, occluded, seen).candidates()
-        starts, types = [], set()
+        starts, types, ends = [], set(), []
         for candidate in first:
             if len(starts) > RIVALS:
                 break
             if candidate.placed.shape.type not in types and (
                     not starts or candidate.fill >= RIVAL_FILL):
+                if not starts and candidate.window is not None:
+                    ends = candidate.window.plateau_ends()
                 starts.append(candidate.placed)
                 types.add(candidate.placed.shape.type)
+        starts += ends
 
         found = [self._unclashed(peel(grids, self.slots, start, lowest, occluded, seen,
                                       self.grid))
