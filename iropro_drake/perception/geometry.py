@@ -58,22 +58,31 @@ class TableTop:
 
     def local_xy(self, xy: np.ndarray) -> np.ndarray:
         """World xy (last axis) in the table's frame (origin at its centre)."""
-        return np.stack(self._local_x_and_y(xy), -1)
+        return np.stack(self._local_x_and_y(xy[..., 0], xy[..., 1]), -1)
 
-    def _local_x_and_y(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The two coordinates of ``local_xy``, apart."""
+    def _local_x_and_y(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The two coordinates of ``local_xy``, apart, of world x and y given apart."""
         c, s = np.cos(self.yaw), np.sin(self.yaw)
-        d = xy - np.asarray(self.centre, dtype=xy.dtype)
-        return c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]
+        dx = x - np.asarray(self.centre[0], dtype=x.dtype)
+        dy = y - np.asarray(self.centre[1], dtype=y.dtype)
+        return c * dx + s * dy, -s * dx + c * dy
 
     def inside(self, xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """Whether each world xy lies over the table grown by ``margin`` on every side
         (False for NaN)."""
-        # The coordinates apart: no (N, 2) array to build (run on every pixel above it).
-        x, y = self._local_x_and_y(xy)
-        half = np.asarray(self.size, dtype=x.dtype) / 2.0 + x.dtype.type(margin)
+        return self.inside_margins(xy[..., 0], xy[..., 1], (margin,))[0]
+
+    def inside_margins(self, x: np.ndarray, y: np.ndarray,
+                       margins: tuple[float, ...]) -> list[np.ndarray]:
+        """``inside`` of the points with world coordinates ``x`` and ``y`` (given apart:
+        no (N, 2) array to build, run on every pixel above the table), for each margin
+        (the table's frame worked out once)."""
+        local_x, local_y = self._local_x_and_y(x, y)
+        along_x, along_y = np.abs(local_x), np.abs(local_y)
+        halves = np.asarray(self.size, dtype=local_x.dtype) / 2.0
         with np.errstate(invalid="ignore"):
-            return (np.abs(x) <= half[0]) & (np.abs(y) <= half[1])
+            return [(along_x <= halves[0] + local_x.dtype.type(margin))
+                    & (along_y <= halves[1] + local_x.dtype.type(margin)) for margin in margins]
 
     def corners(self, margin: float = 0.0) -> np.ndarray:
         """The four corners (4, 2) in world xy of the table grown by ``margin``."""
@@ -134,8 +143,10 @@ def fit_plane(
     if len(points) < 3:
         raise ValueError("need at least 3 points to fit a plane")
     rng = np.random.default_rng(seed)
-    subset = points[rng.integers(0, len(points), size=min(sample_size, len(points)))]
-    triples = subset[rng.integers(0, len(subset), size=(iterations, 3))]
+    # np.take: the rows of points[indices], several times faster than the fancy index.
+    subset = np.take(points, rng.integers(0, len(points), size=min(sample_size, len(points))),
+                     axis=0)
+    triples = np.take(subset, rng.integers(0, len(subset), size=(iterations, 3)), axis=0)
     normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
     lengths = np.linalg.norm(normals, axis=1)
     usable = lengths > 1e-12
@@ -146,20 +157,31 @@ def fit_plane(
     if len(normals) == 0:
         raise ValueError("no near-horizontal plane candidate")
     offsets = -np.einsum("ij,ij->i", normals, triples[usable][upright][:, 0])
-    support = (np.abs(subset @ normals.T + offsets) < inlier_m).sum(axis=0)
-    best = int(np.argmax(support))
+    best = int(np.argmax(_support(subset, normals, offsets, inlier_m)))
     plane = Plane(normals[best], float(offsets[best]))
+    columns = points.T.astype(np.float64)  # one coordinate a row: what the fits sum over
     for _ in range(2):  # refit on the inliers, then once more on the refined inliers
         inliers = np.abs(plane.height(points)) < inlier_m
-        # np.compress: the rows of points[inliers], several times faster than the mask.
-        plane = _least_squares_plane(np.compress(inliers, points, axis=0))
+        plane = _least_squares_plane(np.compress(inliers, columns, axis=1))
     return plane, np.abs(plane.height(points)) < inlier_m
 
 
-def _least_squares_plane(points: np.ndarray) -> Plane:
-    points = np.asarray(points, dtype=np.float64)
-    centroid = points.mean(axis=0)
-    centred = points - centroid
-    _, vectors = np.linalg.eigh(centred.T @ centred)
+def _support(points: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
+             inlier_m: float) -> np.ndarray:
+    """How many of the points lie within ``inlier_m`` of each candidate plane."""
+    # One candidate a row, worked in place; counted as bytes summed along the rows
+    # (count_nonzero along an axis is several times slower).
+    distances = normals @ points.T
+    distances += offsets[:, None]
+    inside = np.abs(distances, out=distances) < inlier_m
+    return inside.view(np.uint8).sum(axis=1, dtype=np.int32)
+
+
+def _least_squares_plane(columns: np.ndarray) -> Plane:
+    """The plane through (3, N) points (one coordinate a row, float64) nearest them."""
+    # Sums along rows: several times faster than down the columns of (N, 3) points.
+    centroid = columns.sum(axis=1) / columns.shape[1]
+    centred = columns - centroid[:, None]
+    _, vectors = np.linalg.eigh(centred @ centred.T)
     normal = vectors[:, 0] * np.sign(vectors[2, 0] + 1e-12)
     return Plane(normal, float(-normal @ centroid))
