@@ -138,8 +138,7 @@ class Perception:
         self.config = config or PerceptionConfig()
         self.table_z_prior = float(table.z)
         self._rays = pixel_rays(intrinsics)
-        # the camera pose, its view (see _view) and the plane sample's rays, flat
-        self._view_cache: tuple[bytes, tuple[slice, slice, np.ndarray], np.ndarray] | None = None
+        self._view_cache: _PoseView | None = None  # the last camera pose's (see _view)
         self._shape_cache: list[Shape] | None = None
 
     def use_catalogue(self, types: Collection[str] | None) -> None:
@@ -154,19 +153,21 @@ class Perception:
         depth = np.asarray(depth, dtype=np.float32).reshape(
             self.intrinsics.height, self.intrinsics.width
         )
-        rows, cols, rays_W = self._view(X_WC)
-        sub_depth = depth[rows, cols]
+        self._view(X_WC)
+        pose = self._view_cache
+        sub_depth = depth[pose.rows, pose.cols]
         valid = np.isfinite(sub_depth) & (sub_depth > 0)
-        z = np.where(valid, sub_depth, np.float32(np.nan))
         seg = self.config.segmentation
         margin = self.config.region_margin_m
-        sample = self._plane_sample(sub_depth, valid, X_WC)
-        sample = sample[self.table.inside(sample[:, :2], margin)]
+        sample = self._plane_sample(sub_depth, valid, X_WC, margin)
         plane, _ = fit_plane(sample, inlier_m=seg.plane_inlier_m, max_tilt=seg.plane_max_tilt_rad)
-        # Heights straight from depth: (p_WC + z r)·n + offset, without every point.
+        # Heights straight from depth: (p_WC + z r)·n + offset, without every point; NaN
+        # where there is no return.
         n = plane.normal.astype(np.float32)
-        heights = z * (rays_W @ n) + np.float32(X_WC[:3, 3] @ plane.normal + plane.offset)
-        flat_rays, flat_z = rays_W.reshape(-1, 3), z.ravel()
+        heights = sub_depth * (pose.rays_W @ n)
+        heights += np.float32(X_WC[:3, 3] @ plane.normal + plane.offset)
+        np.copyto(heights, np.float32(np.nan), where=~valid)
+        flat_rays, flat_z = pose.flat_rays, sub_depth.ravel()  # pixels asked for are valid
         p_WC = X_WC[:3, 3].astype(np.float32)
 
         def points_at(pixels: np.ndarray) -> np.ndarray:
@@ -175,13 +176,15 @@ class Perception:
         # Only pixels above the table can be objects: the region test runs on those alone.
         with np.errstate(invalid="ignore"):
             above = np.flatnonzero(heights > seg.above_plane_m)
-        above_xy = points_at(above)[:, :2]
+        z_above = flat_z[above]
+        x_above, y_above = (pose.rays_by_axis[k, above] * z_above + p_WC[k] for k in (0, 1))
+        in_table, in_rim = self.table.inside_margins(
+            x_above, y_above, (margin, margin - self.config.region_edge_m))
         in_region = np.zeros(valid.shape, dtype=bool)
-        in_region.flat[above] = self.table.inside(above_xy, margin)
+        in_region.flat[above] = in_table
         mask = object_mask(heights, sub_depth, in_region, seg)
-        at_edge = self._image_edge(rows, cols)
-        inner = margin - self.config.region_edge_m
-        at_edge.flat[above] |= ~self.table.inside(above_xy, inner)
+        at_edge = pose.image_edge.copy()
+        at_edge.flat[above] |= ~in_rim
         basis = plane.basis()
 
         def uv(pixels: np.ndarray) -> np.ndarray:
@@ -477,26 +480,38 @@ class Perception:
 
     def _view(self, X_WC: np.ndarray) -> tuple[slice, slice, np.ndarray]:
         """Image rows and columns that can see the table region, and their rays in the
-        world frame (cached per camera pose)."""
+        world frame (cached per camera pose, with what else depends on it alone)."""
         key = np.asarray(X_WC, dtype=float).tobytes()
-        if self._view_cache is None or self._view_cache[0] != key:
+        if self._view_cache is None or self._view_cache.key != key:
             rows, cols = self._compute_roi(X_WC)
             rays_W = (self._rays[rows, cols] @ X_WC[:3, :3].T).astype(np.float32)
             stride = self.config.plane_stride
-            sample_rays = rays_W[::stride, ::stride].reshape(-1, 3)  # a copy, contiguous
-            self._view_cache = (key, (rows, cols, rays_W), sample_rays)
-        return self._view_cache[1]
+            flat_rays = rays_W.reshape(-1, 3)
+            self._view_cache = _PoseView(
+                key, rows, cols, rays_W, flat_rays, np.ascontiguousarray(flat_rays.T),
+                np.ascontiguousarray(rays_W[::stride, ::stride].reshape(-1, 3).T),
+                self._image_edge(rows, cols))
+        pose = self._view_cache
+        return pose.rows, pose.cols, pose.rays_W
 
-    def _plane_sample(self, sub_depth: np.ndarray, valid: np.ndarray, X_WC: np.ndarray):
-        """The world points of every plane_stride-th valid pixel of the searched window,
-        in raster order (``depth_to_world``'s figures, for those pixels alone)."""
-        self._view(X_WC)
+    def _plane_sample(self, sub_depth: np.ndarray, valid: np.ndarray, X_WC: np.ndarray,
+                      margin: float) -> np.ndarray:
+        """The world points of every plane_stride-th valid pixel of the searched window
+        over the table grown by ``margin``, in raster order (``depth_to_world``'s
+        figures, for those pixels alone)."""
+        pose = self._view_cache
         stride = self.config.plane_stride
-        sampled = valid[::stride, ::stride].ravel()
-        z = np.compress(sampled, sub_depth[::stride, ::stride].ravel())
-        points = np.compress(sampled, self._view_cache[2], axis=0) * z[:, None]
-        points += X_WC[:3, 3].astype(np.float32)
-        return points
+        sampled = np.flatnonzero(valid[::stride, ::stride])
+        z = sub_depth[::stride, ::stride].ravel()[sampled]
+        p_WC = X_WC[:3, 3].astype(np.float32)
+        # Coordinate by coordinate: (N, 3) arithmetic, a ray per row, is several times
+        # slower; the table test needs x and y alone.
+        x, y = (pose.sample_rays[k, sampled] * z + p_WC[k] for k in (0, 1))
+        on_table, = self.table.inside_margins(x, y, (margin,))
+        kept = sampled[on_table]
+        z = z[on_table]
+        return np.stack([x[on_table], y[on_table], pose.sample_rays[2, kept] * z + p_WC[2]],
+                        axis=1)
 
     def _compute_roi(self, X_WC: np.ndarray) -> tuple[slice, slice]:
         z0 = self.table_z_prior - 0.05
@@ -516,6 +531,22 @@ class Perception:
         rows = slice(int(np.clip(np.floor(v.min()), 0, K.height)),
                      int(np.clip(np.ceil(v.max()) + 1, 0, K.height)))
         return rows, cols
+
+
+@dataclass(frozen=True)
+class _PoseView:
+    """What one camera pose fixes: the searched window (rows, cols), its pixels' world
+    rays (as an image, flat, and by axis: (3, N), their x, y and z), the plane sample's
+    rays (by axis) and the window's pixels at the image edge."""
+
+    key: bytes
+    rows: slice
+    cols: slice
+    rays_W: np.ndarray
+    flat_rays: np.ndarray
+    rays_by_axis: np.ndarray
+    sample_rays: np.ndarray
+    image_edge: np.ndarray
 
 
 @dataclass(frozen=True)
