@@ -41,31 +41,42 @@ def object_mask(
     whatever is seen behind an edge, and removing it cuts the grid between objects. A
     pixel with no return (depth 0) makes no jump: its neighbours are kept.
     """
+    # Tested at the pixels of the region alone (few of the window's).
+    candidates = np.flatnonzero(in_region)
+    lifted = heights.ravel()[candidates]
     with np.errstate(invalid="ignore"):
-        mask = (
-            in_region
-            & (heights > config.above_plane_m)
-            & (heights <= config.max_object_height_m)
-        )
-    # A pixel is behind a jump when a neighbour (of the 8 that labelling links) is
-    # nearer by more than the jump; tested at the candidate pixels only.
-    candidates = np.flatnonzero(mask)
-    rows, cols = np.divmod(candidates, mask.shape[1])
-    flat_depth = depth.ravel()
-    here = flat_depth[candidates] - np.float32(config.depth_jump_m)
-    behind = np.zeros(len(candidates), dtype=bool)
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            if dr == dc == 0:
-                continue
-            inside = ((rows + dr >= 0) & (rows + dr < mask.shape[0])
-                      & (cols + dc >= 0) & (cols + dc < mask.shape[1]))
-            neighbour = flat_depth[np.where(inside, candidates + dr * mask.shape[1] + dc, 0)]
-            # A neighbour with no return (depth 0 or NaN) makes no jump.
-            with np.errstate(invalid="ignore"):
-                behind |= inside & (neighbour > 0) & (neighbour < here)
-    mask.flat[candidates[behind]] = False
+        candidates = candidates[(lifted > config.above_plane_m)
+                                & (lifted <= config.max_object_height_m)]
+    candidates = candidates[~_behind_jump(depth, candidates, config.depth_jump_m)]
+    mask = np.zeros(heights.shape, dtype=bool)
+    mask.flat[candidates] = True
     return mask
+
+
+def _behind_jump(depth: np.ndarray, pixels: np.ndarray, jump: float) -> np.ndarray:
+    """Whether each pixel (flat index) has a neighbour, of the 8 that labelling links,
+    nearer by more than ``jump``. A neighbour with no return (depth 0 or NaN) makes no
+    jump."""
+    if len(pixels) == 0:
+        return np.zeros(0, dtype=bool)
+    rows, cols = np.divmod(pixels, depth.shape[1])
+    # The pixels' bounding box grown by one, with no return past the image's border:
+    # every neighbour lies in it, and all eight are looked up at once.
+    top, left = rows.min() - 1, cols.min() - 1
+    box = np.zeros((rows.max() - top + 2, cols.max() - left + 2), dtype=depth.dtype)
+    seen = (slice(max(top, 0), min(top + box.shape[0], depth.shape[0])),
+            slice(max(left, 0), min(left + box.shape[1], depth.shape[1])))
+    box[seen[0].start - top:seen[0].stop - top,
+        seen[1].start - left:seen[1].stop - left] = depth[seen]
+    steps = np.array([dr * box.shape[1] + dc for dr in (-1, 0, 1) for dc in (-1, 0, 1)
+                      if dr or dc])
+    # (8, N): one neighbour a row (N rows of 8 are several times slower to work on).
+    neighbours = box.ravel()[(rows - top) * box.shape[1] + cols - left + steps[:, None]]
+    here = depth.ravel()[pixels] - np.float32(jump)
+    with np.errstate(invalid="ignore"):
+        nearer = neighbours < here
+        nearer &= neighbours > 0
+    return nearer.any(axis=0)
 
 
 def clusters(
