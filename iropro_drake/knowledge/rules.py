@@ -7,6 +7,7 @@ thin, stackable) of any set of typed names, for perception and planning alike.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Collection, Mapping
 from functools import cache, cached_property
 from pathlib import Path
@@ -21,6 +22,8 @@ from iropro_drake.vocabulary import ELEMENT_TYPE, OBJECT_TYPE, POSITION_TYPE
 from iropro_drake.world import Atom
 
 DEFAULT_TYPES_FILE = Path(__file__).with_name("types.yaml")
+# Classifications remembered at most (forgotten all at once past this).
+CLASSIFIED_REMEMBERED = 4096
 
 
 class TypingRule(BaseModel):
@@ -132,15 +135,19 @@ class TypeKnowledge(BaseModel):
         return {}
 
     @cached_property
-    def _sorted_sizes(self) -> tuple[list[str], np.ndarray]:
+    def _sorted_sizes(self) -> tuple[list[str], list[tuple[float, ...]]]:
         names = sorted(self.sizes)
-        return names, np.array([sorted(self.sizes[n]) for n in names], dtype=float)
+        return names, [tuple(float(v) for v in sorted(self.sizes[n])) for n in names]
 
     @cached_property
-    def _upright_sizes(self) -> tuple[list[str], np.ndarray]:
+    def _upright_sizes(self) -> tuple[list[str], list[tuple[float, ...]]]:
         names = sorted(self.sizes)
-        return names, np.array([[*sorted(self.sizes[n][:2]), self.sizes[n][2]] for n in names],
-                               dtype=float)
+        return names, [(*(float(v) for v in sorted(self.sizes[n][:2])), float(self.sizes[n][2]))
+                       for n in names]
+
+    @cached_property
+    def _classified(self) -> dict[tuple, Classification]:
+        return {}
 
     def classify(self, dims, *, upright: bool = False) -> Classification:
         """Type of a box of size ``dims`` (any order): the reference size nearest to it.
@@ -153,23 +160,49 @@ class TypeKnowledge(BaseModel):
         likelihoods (σ = ``sigma_m``) over all types, lowered as the distance nears the
         cutoff; ``obj`` gets the fixed, low ``object_confidence``.
         """
+        # Remembered: perception asks for the same boxes several times in a frame.
+        memo, key = self._classified, (*dims, upright)
+        verdict = memo.get(key)
+        if verdict is None:
+            if len(memo) >= CLASSIFIED_REMEMBERED:
+                memo.clear()
+            verdict = memo[key] = self._classify(dims, upright)
+        return verdict
+
+    def _classify(self, dims, upright: bool) -> Classification:
+        """``classify``, worked out: in plain floats, a handful of sizes (numpy's
+        figures: its exp and sum are kept)."""
         if upright:
             names, refs = self._upright_sizes
-            measured = np.array([*sorted(dims[:2]), dims[2]], dtype=float)
+            measured = [float(v) for v in (*sorted(dims[:2]), dims[2])]
         else:
             names, refs = self._sorted_sizes
-            measured = np.sort(np.asarray(dims, dtype=float))
-        distances = np.linalg.norm(refs - measured, axis=1)
-        best = int(np.argmin(distances))
-        nearest = float(distances[best])
+            measured = np.sort(np.asarray(dims, dtype=float)).tolist()
+        distances = [math.sqrt(_squared_distance(ref, measured)) for ref in refs]
+        nearest = min(distances)
+        best = distances.index(nearest)
         if nearest > self.typing.cutoff_m:
-            return Classification(
+            return Classification.model_construct(
                 type=OBJECT_TYPE, confidence=self.typing.object_confidence, distance_m=nearest
             )
-        log_likelihood = -0.5 * (distances / self.typing.sigma_m) ** 2
-        share = 1.0 / float(np.sum(np.exp(log_likelihood - log_likelihood[best])))
+        log_likelihood = [-0.5 * _squared(d / self.typing.sigma_m) for d in distances]
+        likelihood = np.exp(np.array([v - log_likelihood[best] for v in log_likelihood]))
+        share = 1.0 / float(np.sum(likelihood))
         confidence = share * (1.0 - (nearest / self.typing.cutoff_m) ** 2)
-        return Classification(type=names[best], confidence=confidence, distance_m=nearest)
+        return Classification.model_construct(type=names[best], confidence=confidence,
+                                              distance_m=nearest)
+
+
+def _squared(value: float) -> float:
+    return value * value
+
+
+def _squared_distance(a, b) -> float:
+    """Summed in order, as numpy sums a few values."""
+    total = 0.0
+    for x, y in zip(a, b, strict=True):
+        total += _squared(x - y)
+    return total
 
 
 def model_sizes(hierarchy: dict) -> dict[str, tuple[float, float, float]]:
