@@ -24,26 +24,29 @@ def support_of(obj: Landmark, others: Sequence[Landmark], tolerance: float) -> L
     and obj's centre lies over its footprint (grown by ``tolerance``); the highest such,
     and of those as high the one whose footprint the centre is least outside of (a cube
     on a base beside another base's end is on the base under it)."""
-    return _support_of(obj, others, tolerance, Pose.rotations([o.pose for o in others]))
+    return _support_of(obj, others, tolerance, Pose.rotations([o.pose for o in others]),
+                       [o.top_z for o in others])
 
 
 def _support_of(
-    obj: Landmark, others: Sequence[Landmark], tolerance: float, rotations: np.ndarray
+    obj: Landmark, others: Sequence[Landmark], tolerance: float, rotations: np.ndarray,
+    tops: Sequence[float],
 ) -> Landmark | None:
-    """``support_of``, with the rotation of each of ``others`` (converted once for all)."""
-    found = []  # (under, how far the centre is outside its footprint)
-    for under, rotation in zip(others, rotations, strict=True):
-        if under is obj or abs(under.top_z - bottom_z(obj)) > tolerance:
+    """``support_of``, with the rotation and the top of each of ``others`` (worked out
+    once for all)."""
+    found = []  # (under, its top, how far the centre is outside its footprint)
+    bottom = bottom_z(obj)
+    for under, rotation, top in zip(others, rotations, tops, strict=True):
+        if under is obj or abs(top - bottom) > tolerance:
             continue
         offset = rotation.T @ (np.subtract(obj.pose.xyz, under.pose.xyz))
         beyond = np.abs(offset[:2]) - np.asarray(under.dims[:2]) / 2.0
-        if np.all(beyond <= tolerance):
-            found.append((under, float(np.linalg.norm(np.maximum(beyond, 0.0)))))
+        if (beyond <= tolerance).all():
+            found.append((under, top, float(np.linalg.norm(np.maximum(beyond, 0.0)))))
     if not found:
         return None
-    highest = max(under.top_z for under, _ in found)
-    return min(((u, out) for u, out in found if u.top_z >= highest - tolerance),
-               key=lambda f: f[1])[0]
+    highest = max(top for _, top, _ in found)
+    return min((f for f in found if f[1] >= highest - tolerance), key=lambda f: f[2])[0]
 
 
 def nearest_position(
@@ -51,8 +54,9 @@ def nearest_position(
 ) -> Landmark | None:
     """The position whose centre is nearest obj's in xy, if within ``max_distance``."""
     best, best_distance = None, max_distance
+    x, y = obj.pose.xyz[:2]
     for position in positions:
-        distance = float(np.hypot(*np.subtract(obj.pose.xyz[:2], position.pose.xyz[:2])))
+        distance = float(np.hypot(x - position.pose.xyz[0], y - position.pose.xyz[1]))
         if distance <= best_distance:
             best, best_distance = position, distance
     return best
@@ -71,8 +75,9 @@ def state_atoms(
     ``tolerance`` of ``table_z``, nothing under it) within ``on_distance`` of p."""
     atoms: set[Atom] = set()
     rotations = Pose.rotations([obj.pose for obj in objects])
+    tops = [obj.top_z for obj in objects]
     for obj in objects:
-        under = _support_of(obj, objects, tolerance, rotations)
+        under = _support_of(obj, objects, tolerance, rotations, tops)
         if under is None and abs(bottom_z(obj) - table_z) <= tolerance:
             under = nearest_position(obj, positions, on_distance)
         if under is not None:
