@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -31,7 +30,7 @@ class Detection:
             type=self.type,
             pose=Pose.from_matrix(self.X_WB) if pose is None else pose,
             dims=tuple(float(v) for v in self.dims),
-            type_confidence=float(np.clip(self.confidence, 0.0, 1.0)),
+            type_confidence=min(max(float(self.confidence), 0.0), 1.0),
             partly_out_of_view=self.partly_out_of_view,
             reason=self.reason,
         )
@@ -40,11 +39,10 @@ class Detection:
 def reading_order(detections: Sequence[Detection]) -> list[int]:
     """Indices left to right as the robot sees the table (world +y to -y), then near to
     far, then bottom up; positions rounded to millimetres."""
-    def key(i: int):
-        x, y, z = np.round(detections[i].X_WB[:3, 3], 3)
-        return (-y, x, z)
-
-    return sorted(range(len(detections)), key=key)
+    # Rounded all at once (the same figures as one by one).
+    centres = np.round([d.X_WB[:3, 3] for d in detections], 3).reshape(-1, 3).tolist()
+    return sorted(range(len(detections)), key=lambda i: (-centres[i][1], centres[i][0],
+                                                         centres[i][2]))
 
 
 def assign_names(
@@ -92,9 +90,9 @@ def assign_names(
 def _fresh_name(type_name: str, taken: set[str]) -> str:
     """``<type><k>``; a type ending in a digit gets ``<type>_<k>`` (disc1_2, not disc12)."""
     prefix = f"{type_name}_" if type_name[-1:].isdigit() else type_name
-    used = {
-        int(m.group(1)) for name in taken if (m := re.fullmatch(rf"{re.escape(prefix)}(\d+)", name))
-    }
+    # The names that are the prefix and a number (decimal digits, as a regex's \d).
+    used = {int(name[len(prefix):]) for name in taken
+            if name.startswith(prefix) and name[len(prefix):].isdecimal()}
     k = 1
     while k in used:
         k += 1
