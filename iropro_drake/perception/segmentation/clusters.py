@@ -107,23 +107,19 @@ def clusters(
     box = _bounding_box(mask)
     if box is None:
         return []
-    labels, _ = ndimage.label(mask[box], structure=EIGHT_CONNECTED)
-    with np.errstate(invalid="ignore"):
-        tall = heights > config.max_object_height_m
-    next_to_tall = set()
-    if tall.any():
-        near_tall = ndimage.binary_dilation(tall, EIGHT_CONNECTED)[box]
-        next_to_tall = set(np.unique(labels[near_tall]))
+    labels, count = ndimage.label(mask[box], structure=EIGHT_CONNECTED)
+    next_to_tall = _next_to_tall(heights, labels, box, config.max_object_height_m)
     flat_heights = heights.ravel()
-    width = mask.shape[1]
-    top, left = box[0].start, box[1].start
-    parts = []
-    for k, window in enumerate(ndimage.find_objects(labels), start=1):
-        if window is None or k in next_to_tall:
-            continue
-        rows, cols = np.nonzero(labels[window] == k)
-        if len(rows) >= config.min_cluster_pixels:
-            parts.append((rows + window[0].start + top) * width + cols + window[1].start + left)
+    # Each component's pixels in raster order: the box's pixels sorted by component, in a
+    # stable sort (a radix sort for 16-bit keys); no pass over the box per component.
+    in_box = np.flatnonzero(mask[box])
+    owners = labels.ravel()[in_box]
+    order = np.argsort(owners.astype(np.uint16) if count < 2**16 else owners, kind="stable")
+    rows, cols = np.divmod(in_box[order], labels.shape[1])
+    pixels = (rows + box[0].start) * mask.shape[1] + cols + box[1].start
+    ends = np.cumsum(np.bincount(owners, minlength=count + 1)).tolist()
+    parts = [pixels[ends[k - 1]:ends[k]] for k in range(1, count + 1)
+             if k not in next_to_tall and ends[k] - ends[k - 1] >= config.min_cluster_pixels]
     groups = _join_supported(parts, flat_heights, uv, config)
     edge = np.zeros(flat_heights.shape, dtype=bool) if at_edge is None else at_edge.ravel()
     return [
@@ -131,6 +127,22 @@ def clusters(
         if flat_heights[pixels].min() <= config.resting_max_m or edge[pixels].any()
         or (view is not None and _foot_hidden(uv(pixels), flat_heights[pixels], view))
     ]
+
+
+def _next_to_tall(heights: np.ndarray, labels: np.ndarray, box: tuple[slice, slice],
+                  max_height: float) -> set[int]:
+    """The components (labelled within ``box``) touching a pixel higher than
+    ``max_height``; worked out on the box grown by a pixel alone (all that touches it)."""
+    grown = tuple(slice(max(s.start - 1, 0), min(s.stop + 1, n))
+                  for s, n in zip(box, heights.shape, strict=True))
+    with np.errstate(invalid="ignore"):
+        tall = heights[grown] > max_height
+    if not tall.any():
+        return set()
+    near_tall = ndimage.binary_dilation(tall, EIGHT_CONNECTED)
+    inner = tuple(slice(s.start - g.start, s.stop - g.start)
+                  for s, g in zip(box, grown, strict=True))
+    return set(np.unique(labels[near_tall[inner]]).tolist())
 
 
 def _bounding_box(mask: np.ndarray) -> tuple[slice, slice] | None:
