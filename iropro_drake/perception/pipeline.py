@@ -161,12 +161,7 @@ class Perception:
         margin = self.config.region_margin_m
         sample = self._plane_sample(sub_depth, valid, X_WC, margin)
         plane, _ = fit_plane(sample, inlier_m=seg.plane_inlier_m, max_tilt=seg.plane_max_tilt_rad)
-        # Heights straight from depth: (p_WC + z r)·n + offset, without every point; NaN
-        # where there is no return.
-        n = plane.normal.astype(np.float32)
-        heights = sub_depth * (pose.rays_W @ n)
-        heights += np.float32(X_WC[:3, 3] @ plane.normal + plane.offset)
-        np.copyto(heights, np.float32(np.nan), where=~valid)
+        heights = _heights(sub_depth, valid, pose.rays_by_axis, plane, X_WC)
         flat_rays, flat_z = pose.flat_rays, sub_depth.ravel()  # pixels asked for are valid
         p_WC = X_WC[:3, 3].astype(np.float32)
 
@@ -180,11 +175,12 @@ class Perception:
         x_above, y_above = (pose.rays_by_axis[k, above] * z_above + p_WC[k] for k in (0, 1))
         in_table, in_rim = self.table.inside_margins(
             x_above, y_above, (margin, margin - self.config.region_edge_m))
+        # Set through flat views: ``.flat[indices]`` is several times slower.
         in_region = np.zeros(valid.shape, dtype=bool)
-        in_region.flat[above] = in_table
+        in_region.ravel()[above] = in_table
         mask = object_mask(heights, sub_depth, in_region, seg)
         at_edge = pose.image_edge.copy()
-        at_edge.flat[above] |= ~in_rim
+        at_edge.ravel()[above[~in_rim]] = True
         basis = plane.basis()
 
         def uv(pixels: np.ndarray) -> np.ndarray:
@@ -559,6 +555,22 @@ class _Region:
     heights: np.ndarray  # per pixel of the searched window, flat
     plane: Plane
     occluded: Callable
+
+
+def _heights(depth: np.ndarray, valid: np.ndarray, rays_by_axis: np.ndarray, plane: Plane,
+             X_WC: np.ndarray) -> np.ndarray:
+    """Each pixel's height above the plane straight from its depth, (p_WC + z r)·n +
+    offset, without its point; NaN where there is no return."""
+    n = plane.normal.astype(np.float32)
+    # r·n axis by axis: rays_W @ n's figures, several times faster than the (N, 3) product.
+    heights = rays_by_axis[0] * n[0]
+    heights += rays_by_axis[1] * n[1]
+    heights += rays_by_axis[2] * n[2]
+    heights *= depth.ravel()
+    heights += np.float32(X_WC[:3, 3] @ plane.normal + plane.offset)
+    heights = heights.reshape(depth.shape)
+    np.copyto(heights, np.float32(np.nan), where=~valid)
+    return heights
 
 
 def _without_pieces(boxes: list[Box], join_gap: float) -> list[Box]:

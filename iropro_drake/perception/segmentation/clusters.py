@@ -49,7 +49,7 @@ def object_mask(
                                 & (lifted <= config.max_object_height_m)]
     candidates = candidates[~_behind_jump(depth, candidates, config.depth_jump_m)]
     mask = np.zeros(heights.shape, dtype=bool)
-    mask.flat[candidates] = True
+    mask.ravel()[candidates] = True  # a flat view: .flat[indices] is several times slower
     return mask
 
 
