@@ -182,15 +182,14 @@ class TypeKnowledge(BaseModel):
         nearest = min(distances)
         best = distances.index(nearest)
         if nearest > self.typing.cutoff_m:
-            return Classification.model_construct(
+            return Classification(
                 type=OBJECT_TYPE, confidence=self.typing.object_confidence, distance_m=nearest
             )
         log_likelihood = [-0.5 * _squared(d / self.typing.sigma_m) for d in distances]
         likelihood = np.exp(np.array([v - log_likelihood[best] for v in log_likelihood]))
-        share = 1.0 / float(np.sum(likelihood))
+        share = 1.0 / float(likelihood.sum())
         confidence = share * (1.0 - (nearest / self.typing.cutoff_m) ** 2)
-        return Classification.model_construct(type=names[best], confidence=confidence,
-                                              distance_m=nearest)
+        return Classification(type=names[best], confidence=confidence, distance_m=nearest)
 
 
 def _squared(value: float) -> float:

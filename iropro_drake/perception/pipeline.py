@@ -140,6 +140,7 @@ class Perception:
         self._rays = pixel_rays(intrinsics)
         self._view_cache: _PoseView | None = None  # the last camera pose's (see _view)
         self._shape_cache: list[Shape] | None = None
+        self._holder_cache: list[str] | None = None
 
     def use_catalogue(self, types: Collection[str] | None) -> None:
         """Type what is seen among ``types`` alone (the block types the table's scene
@@ -147,6 +148,7 @@ class Perception:
         type with a size. The rules (flat, thin, stackable) stay whole."""
         self.knowledge = self._known if types is None else self._known.sized_only(types)
         self._shape_cache = None
+        self._holder_cache = None
 
     def detect(self, depth: np.ndarray, X_WC: np.ndarray) -> tuple[list[Detection], Plane]:
         """Typed boxes seen in one frame (unnamed) and the fitted table plane."""
@@ -409,6 +411,8 @@ class Perception:
                 if split.type != OBJECT_TYPE and self.knowledge.can_stack(split.type, split.type):
                     verdict, pieces = split, n
                     break
+        if pieces == 1:  # the box itself (its centre moved by nothing)
+            return [Detection(verdict.type, verdict.confidence, box.X_WB.copy(), tuple(box.dims))]
         height = box.dims[2] / pieces
         detections = []
         for k in range(pieces):
@@ -419,9 +423,18 @@ class Perception:
         return detections
 
     def _holds_something(self, type_name: str) -> bool:
-        """Whether a block of this type may have another standing on it (the rules)."""
-        return type_name == OBJECT_TYPE or any(
-            self.knowledge.can_stack(top, type_name) for top in self.knowledge.sizes)
+        """Whether a block of this type (a sized one, or OBJECT) may have another
+        standing on it (the rules)."""
+        return type_name == OBJECT_TYPE or type_name in self._holders()
+
+    def _holders(self) -> list[str]:
+        """The sized types another may stand on, in the catalogue's order (asked of
+        every box typed: worked out once)."""
+        if self._holder_cache is None:
+            sizes = self.knowledge.sizes
+            self._holder_cache = [name for name in sizes
+                                  if any(self.knowledge.can_stack(top, name) for top in sizes)]
+        return self._holder_cache
 
     def _refit_hidden_side(self, box: Box, p_WC: np.ndarray) -> Detection | None:
         """A box under others is unsure on its sides away from the camera (at ``p_WC``),
@@ -430,10 +443,7 @@ class Perception:
         along one of the box's axes, else along both (each changed by at most
         ``hidden_change_m``); the nearest fit, if within half the typing cutoff, wins,
         the box resized on its sides away from the camera."""
-        holders = [
-            name for name in self.knowledge.sizes
-            if any(self.knowledge.can_stack(top, name) for top in self.knowledge.sizes)
-        ]
+        holders = self._holders()
         best = None
         for changed in ((0,), (1,), (0, 1)):
             if best is not None and changed == (0, 1):
