@@ -164,11 +164,16 @@ class Perception:
         sample = self._plane_sample(sub_depth, valid, X_WC, margin)
         plane, _ = fit_plane(sample, inlier_m=seg.plane_inlier_m, max_tilt=seg.plane_max_tilt_rad)
         heights = _heights(sub_depth, valid, pose.rays_by_axis, plane, X_WC)
-        flat_rays, flat_z = pose.flat_rays, sub_depth.ravel()  # pixels asked for are valid
+        flat_z = sub_depth.ravel()  # the pixels asked for are valid
         p_WC = X_WC[:3, 3].astype(np.float32)
 
         def points_at(pixels: np.ndarray) -> np.ndarray:
-            return flat_rays[pixels] * flat_z[pixels, None] + p_WC
+            # Worked as (3, N), axis by axis: (N, 3) rows times (N, 1) are several times
+            # slower. Handed back in rows (what the plane coordinates' product was given).
+            points = np.take(pose.rays_by_axis, pixels, axis=1)
+            points *= flat_z[pixels]
+            points += p_WC[:, None]
+            return np.ascontiguousarray(points.T)
 
         # Only pixels above the table can be objects: the region test runs on those alone.
         with np.errstate(invalid="ignore"):
@@ -492,9 +497,8 @@ class Perception:
             rows, cols = self._compute_roi(X_WC)
             rays_W = (self._rays[rows, cols] @ X_WC[:3, :3].T).astype(np.float32)
             stride = self.config.plane_stride
-            flat_rays = rays_W.reshape(-1, 3)
             self._view_cache = _PoseView(
-                key, rows, cols, rays_W, flat_rays, np.ascontiguousarray(flat_rays.T),
+                key, rows, cols, rays_W, np.ascontiguousarray(rays_W.reshape(-1, 3).T),
                 np.ascontiguousarray(rays_W[::stride, ::stride].reshape(-1, 3).T),
                 self._image_edge(rows, cols))
         pose = self._view_cache
@@ -542,14 +546,13 @@ class Perception:
 @dataclass(frozen=True)
 class _PoseView:
     """What one camera pose fixes: the searched window (rows, cols), its pixels' world
-    rays (as an image, flat, and by axis: (3, N), their x, y and z), the plane sample's
+    rays (as an image, and flat by axis: (3, N), their x, y and z), the plane sample's
     rays (by axis) and the window's pixels at the image edge."""
 
     key: bytes
     rows: slice
     cols: slice
     rays_W: np.ndarray
-    flat_rays: np.ndarray
     rays_by_axis: np.ndarray
     sample_rays: np.ndarray
     image_edge: np.ndarray
