@@ -138,9 +138,9 @@ class Perception:
         self.config = config or PerceptionConfig()
         self.table_z_prior = float(table.z)
         self._rays = pixel_rays(intrinsics)
-        # the camera pose, its view (see _view) and the plane sample's rays, flat
-        self._view_cache: tuple[bytes, tuple[slice, slice, np.ndarray], np.ndarray] | None = None
+        self._view_cache: _PoseView | None = None  # the last camera pose's (see _view)
         self._shape_cache: list[Shape] | None = None
+        self._holder_cache: list[str] | None = None
 
     def use_catalogue(self, types: Collection[str] | None) -> None:
         """Type what is seen among ``types`` alone (the block types the table's scene
@@ -148,40 +148,46 @@ class Perception:
         type with a size. The rules (flat, thin, stackable) stay whole."""
         self.knowledge = self._known if types is None else self._known.sized_only(types)
         self._shape_cache = None
+        self._holder_cache = None
 
     def detect(self, depth: np.ndarray, X_WC: np.ndarray) -> tuple[list[Detection], Plane]:
         """Typed boxes seen in one frame (unnamed) and the fitted table plane."""
         depth = np.asarray(depth, dtype=np.float32).reshape(
             self.intrinsics.height, self.intrinsics.width
         )
-        rows, cols, rays_W = self._view(X_WC)
-        sub_depth = depth[rows, cols]
+        self._view(X_WC)
+        pose = self._view_cache
+        sub_depth = depth[pose.rows, pose.cols]
         valid = np.isfinite(sub_depth) & (sub_depth > 0)
-        z = np.where(valid, sub_depth, np.float32(np.nan))
         seg = self.config.segmentation
         margin = self.config.region_margin_m
-        sample = self._plane_sample(sub_depth, valid, X_WC)
-        sample = sample[self.table.inside(sample[:, :2], margin)]
+        sample = self._plane_sample(sub_depth, valid, X_WC, margin)
         plane, _ = fit_plane(sample, inlier_m=seg.plane_inlier_m, max_tilt=seg.plane_max_tilt_rad)
-        # Heights straight from depth: (p_WC + z r)·n + offset, without every point.
-        n = plane.normal.astype(np.float32)
-        heights = z * (rays_W @ n) + np.float32(X_WC[:3, 3] @ plane.normal + plane.offset)
-        flat_rays, flat_z = rays_W.reshape(-1, 3), z.ravel()
+        heights = _heights(sub_depth, valid, pose.rays_by_axis, plane, X_WC)
+        flat_z = sub_depth.ravel()  # the pixels asked for are valid
         p_WC = X_WC[:3, 3].astype(np.float32)
 
         def points_at(pixels: np.ndarray) -> np.ndarray:
-            return flat_rays[pixels] * flat_z[pixels, None] + p_WC
+            # Worked as (3, N), axis by axis: (N, 3) rows times (N, 1) are several times
+            # slower. Handed back in rows (what the plane coordinates' product was given).
+            points = np.take(pose.rays_by_axis, pixels, axis=1)
+            points *= flat_z[pixels]
+            points += p_WC[:, None]
+            return np.ascontiguousarray(points.T)
 
         # Only pixels above the table can be objects: the region test runs on those alone.
         with np.errstate(invalid="ignore"):
             above = np.flatnonzero(heights > seg.above_plane_m)
-        above_xy = points_at(above)[:, :2]
+        z_above = flat_z[above]
+        x_above, y_above = (pose.rays_by_axis[k, above] * z_above + p_WC[k] for k in (0, 1))
+        in_table, in_rim = self.table.inside_margins(
+            x_above, y_above, (margin, margin - self.config.region_edge_m))
+        # Set through flat views: ``.flat[indices]`` is several times slower.
         in_region = np.zeros(valid.shape, dtype=bool)
-        in_region.flat[above] = self.table.inside(above_xy, margin)
+        in_region.ravel()[above] = in_table
         mask = object_mask(heights, sub_depth, in_region, seg)
-        at_edge = self._image_edge(rows, cols)
-        inner = margin - self.config.region_edge_m
-        at_edge.flat[above] |= ~self.table.inside(above_xy, inner)
+        at_edge = pose.image_edge.copy()
+        at_edge.ravel()[above[~in_rim]] = True
         basis = plane.basis()
 
         def uv(pixels: np.ndarray) -> np.ndarray:
@@ -410,6 +416,8 @@ class Perception:
                 if split.type != OBJECT_TYPE and self.knowledge.can_stack(split.type, split.type):
                     verdict, pieces = split, n
                     break
+        if pieces == 1:  # the box itself (its centre moved by nothing)
+            return [Detection(verdict.type, verdict.confidence, box.X_WB.copy(), tuple(box.dims))]
         height = box.dims[2] / pieces
         detections = []
         for k in range(pieces):
@@ -420,9 +428,18 @@ class Perception:
         return detections
 
     def _holds_something(self, type_name: str) -> bool:
-        """Whether a block of this type may have another standing on it (the rules)."""
-        return type_name == OBJECT_TYPE or any(
-            self.knowledge.can_stack(top, type_name) for top in self.knowledge.sizes)
+        """Whether a block of this type (a sized one, or OBJECT) may have another
+        standing on it (the rules)."""
+        return type_name == OBJECT_TYPE or type_name in self._holders()
+
+    def _holders(self) -> list[str]:
+        """The sized types another may stand on, in the catalogue's order (asked of
+        every box typed: worked out once)."""
+        if self._holder_cache is None:
+            sizes = self.knowledge.sizes
+            self._holder_cache = [name for name in sizes
+                                  if any(self.knowledge.can_stack(top, name) for top in sizes)]
+        return self._holder_cache
 
     def _refit_hidden_side(self, box: Box, p_WC: np.ndarray) -> Detection | None:
         """A box under others is unsure on its sides away from the camera (at ``p_WC``),
@@ -431,10 +448,7 @@ class Perception:
         along one of the box's axes, else along both (each changed by at most
         ``hidden_change_m``); the nearest fit, if within half the typing cutoff, wins,
         the box resized on its sides away from the camera."""
-        holders = [
-            name for name in self.knowledge.sizes
-            if any(self.knowledge.can_stack(top, name) for top in self.knowledge.sizes)
-        ]
+        holders = self._holders()
         best = None
         for changed in ((0,), (1,), (0, 1)):
             if best is not None and changed == (0, 1):
@@ -477,26 +491,37 @@ class Perception:
 
     def _view(self, X_WC: np.ndarray) -> tuple[slice, slice, np.ndarray]:
         """Image rows and columns that can see the table region, and their rays in the
-        world frame (cached per camera pose)."""
+        world frame (cached per camera pose, with what else depends on it alone)."""
         key = np.asarray(X_WC, dtype=float).tobytes()
-        if self._view_cache is None or self._view_cache[0] != key:
+        if self._view_cache is None or self._view_cache.key != key:
             rows, cols = self._compute_roi(X_WC)
             rays_W = (self._rays[rows, cols] @ X_WC[:3, :3].T).astype(np.float32)
             stride = self.config.plane_stride
-            sample_rays = rays_W[::stride, ::stride].reshape(-1, 3)  # a copy, contiguous
-            self._view_cache = (key, (rows, cols, rays_W), sample_rays)
-        return self._view_cache[1]
+            self._view_cache = _PoseView(
+                key, rows, cols, rays_W, np.ascontiguousarray(rays_W.reshape(-1, 3).T),
+                np.ascontiguousarray(rays_W[::stride, ::stride].reshape(-1, 3).T),
+                self._image_edge(rows, cols))
+        pose = self._view_cache
+        return pose.rows, pose.cols, pose.rays_W
 
-    def _plane_sample(self, sub_depth: np.ndarray, valid: np.ndarray, X_WC: np.ndarray):
-        """The world points of every plane_stride-th valid pixel of the searched window,
-        in raster order (``depth_to_world``'s figures, for those pixels alone)."""
-        self._view(X_WC)
+    def _plane_sample(self, sub_depth: np.ndarray, valid: np.ndarray, X_WC: np.ndarray,
+                      margin: float) -> np.ndarray:
+        """The world points of every plane_stride-th valid pixel of the searched window
+        over the table grown by ``margin``, in raster order (``depth_to_world``'s
+        figures, for those pixels alone)."""
+        pose = self._view_cache
         stride = self.config.plane_stride
-        sampled = valid[::stride, ::stride].ravel()
-        z = np.compress(sampled, sub_depth[::stride, ::stride].ravel())
-        points = np.compress(sampled, self._view_cache[2], axis=0) * z[:, None]
-        points += X_WC[:3, 3].astype(np.float32)
-        return points
+        sampled = np.flatnonzero(valid[::stride, ::stride])
+        z = sub_depth[::stride, ::stride].ravel()[sampled]
+        p_WC = X_WC[:3, 3].astype(np.float32)
+        # Coordinate by coordinate: (N, 3) arithmetic, a ray per row, is several times
+        # slower; the table test needs x and y alone.
+        x, y = (pose.sample_rays[k, sampled] * z + p_WC[k] for k in (0, 1))
+        on_table, = self.table.inside_margins(x, y, (margin,))
+        kept = sampled[on_table]
+        z = z[on_table]
+        return np.stack([x[on_table], y[on_table], pose.sample_rays[2, kept] * z + p_WC[2]],
+                        axis=1)
 
     def _compute_roi(self, X_WC: np.ndarray) -> tuple[slice, slice]:
         z0 = self.table_z_prior - 0.05
@@ -519,6 +544,21 @@ class Perception:
 
 
 @dataclass(frozen=True)
+class _PoseView:
+    """What one camera pose fixes: the searched window (rows, cols), its pixels' world
+    rays (as an image, and flat by axis: (3, N), their x, y and z), the plane sample's
+    rays (by axis) and the window's pixels at the image edge."""
+
+    key: bytes
+    rows: slice
+    cols: slice
+    rays_W: np.ndarray
+    rays_by_axis: np.ndarray
+    sample_rays: np.ndarray
+    image_edge: np.ndarray
+
+
+@dataclass(frozen=True)
 class _Region:
     """One frame's clusters (pixel indices), their plane coordinates and heights, the
     fitted plane and the occlusion test: what explaining clusters needs."""
@@ -528,6 +568,22 @@ class _Region:
     heights: np.ndarray  # per pixel of the searched window, flat
     plane: Plane
     occluded: Callable
+
+
+def _heights(depth: np.ndarray, valid: np.ndarray, rays_by_axis: np.ndarray, plane: Plane,
+             X_WC: np.ndarray) -> np.ndarray:
+    """Each pixel's height above the plane straight from its depth, (p_WC + z r)·n +
+    offset, without its point; NaN where there is no return."""
+    n = plane.normal.astype(np.float32)
+    # r·n axis by axis: rays_W @ n's figures, several times faster than the (N, 3) product.
+    heights = rays_by_axis[0] * n[0]
+    heights += rays_by_axis[1] * n[1]
+    heights += rays_by_axis[2] * n[2]
+    heights *= depth.ravel()
+    heights += np.float32(X_WC[:3, 3] @ plane.normal + plane.offset)
+    heights = heights.reshape(depth.shape)
+    np.copyto(heights, np.float32(np.nan), where=~valid)
+    return heights
 
 
 def _without_pieces(boxes: list[Box], join_gap: float) -> list[Box]:

@@ -41,31 +41,42 @@ def object_mask(
     whatever is seen behind an edge, and removing it cuts the grid between objects. A
     pixel with no return (depth 0) makes no jump: its neighbours are kept.
     """
+    # Tested at the pixels of the region alone (few of the window's).
+    candidates = np.flatnonzero(in_region)
+    lifted = heights.ravel()[candidates]
     with np.errstate(invalid="ignore"):
-        mask = (
-            in_region
-            & (heights > config.above_plane_m)
-            & (heights <= config.max_object_height_m)
-        )
-    # A pixel is behind a jump when a neighbour (of the 8 that labelling links) is
-    # nearer by more than the jump; tested at the candidate pixels only.
-    candidates = np.flatnonzero(mask)
-    rows, cols = np.divmod(candidates, mask.shape[1])
-    flat_depth = depth.ravel()
-    here = flat_depth[candidates] - np.float32(config.depth_jump_m)
-    behind = np.zeros(len(candidates), dtype=bool)
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            if dr == dc == 0:
-                continue
-            inside = ((rows + dr >= 0) & (rows + dr < mask.shape[0])
-                      & (cols + dc >= 0) & (cols + dc < mask.shape[1]))
-            neighbour = flat_depth[np.where(inside, candidates + dr * mask.shape[1] + dc, 0)]
-            # A neighbour with no return (depth 0 or NaN) makes no jump.
-            with np.errstate(invalid="ignore"):
-                behind |= inside & (neighbour > 0) & (neighbour < here)
-    mask.flat[candidates[behind]] = False
+        candidates = candidates[(lifted > config.above_plane_m)
+                                & (lifted <= config.max_object_height_m)]
+    candidates = candidates[~_behind_jump(depth, candidates, config.depth_jump_m)]
+    mask = np.zeros(heights.shape, dtype=bool)
+    mask.ravel()[candidates] = True  # a flat view: .flat[indices] is several times slower
     return mask
+
+
+def _behind_jump(depth: np.ndarray, pixels: np.ndarray, jump: float) -> np.ndarray:
+    """Whether each pixel (flat index) has a neighbour, of the 8 that labelling links,
+    nearer by more than ``jump``. A neighbour with no return (depth 0 or NaN) makes no
+    jump."""
+    if len(pixels) == 0:
+        return np.zeros(0, dtype=bool)
+    rows, cols = np.divmod(pixels, depth.shape[1])
+    # The pixels' bounding box grown by one, with no return past the image's border:
+    # every neighbour lies in it, and all eight are looked up at once.
+    top, left = rows.min() - 1, cols.min() - 1
+    box = np.zeros((rows.max() - top + 2, cols.max() - left + 2), dtype=depth.dtype)
+    seen = (slice(max(top, 0), min(top + box.shape[0], depth.shape[0])),
+            slice(max(left, 0), min(left + box.shape[1], depth.shape[1])))
+    box[seen[0].start - top:seen[0].stop - top,
+        seen[1].start - left:seen[1].stop - left] = depth[seen]
+    steps = np.array([dr * box.shape[1] + dc for dr in (-1, 0, 1) for dc in (-1, 0, 1)
+                      if dr or dc])
+    # (8, N): one neighbour a row (N rows of 8 are several times slower to work on).
+    neighbours = box.ravel()[(rows - top) * box.shape[1] + cols - left + steps[:, None]]
+    here = depth.ravel()[pixels] - np.float32(jump)
+    with np.errstate(invalid="ignore"):
+        nearer = neighbours < here
+        nearer &= neighbours > 0
+    return nearer.any(axis=0)
 
 
 def clusters(
@@ -96,23 +107,19 @@ def clusters(
     box = _bounding_box(mask)
     if box is None:
         return []
-    labels, _ = ndimage.label(mask[box], structure=EIGHT_CONNECTED)
-    with np.errstate(invalid="ignore"):
-        tall = heights > config.max_object_height_m
-    next_to_tall = set()
-    if tall.any():
-        near_tall = ndimage.binary_dilation(tall, EIGHT_CONNECTED)[box]
-        next_to_tall = set(np.unique(labels[near_tall]))
+    labels, count = ndimage.label(mask[box], structure=EIGHT_CONNECTED)
+    next_to_tall = _next_to_tall(heights, labels, box, config.max_object_height_m)
     flat_heights = heights.ravel()
-    width = mask.shape[1]
-    top, left = box[0].start, box[1].start
-    parts = []
-    for k, window in enumerate(ndimage.find_objects(labels), start=1):
-        if window is None or k in next_to_tall:
-            continue
-        rows, cols = np.nonzero(labels[window] == k)
-        if len(rows) >= config.min_cluster_pixels:
-            parts.append((rows + window[0].start + top) * width + cols + window[1].start + left)
+    # Each component's pixels in raster order: the box's pixels sorted by component, in a
+    # stable sort (a radix sort for 16-bit keys); no pass over the box per component.
+    in_box = np.flatnonzero(mask[box])
+    owners = labels.ravel()[in_box]
+    order = np.argsort(owners.astype(np.uint16) if count < 2**16 else owners, kind="stable")
+    rows, cols = np.divmod(in_box[order], labels.shape[1])
+    pixels = (rows + box[0].start) * mask.shape[1] + cols + box[1].start
+    ends = np.cumsum(np.bincount(owners, minlength=count + 1)).tolist()
+    parts = [pixels[ends[k - 1]:ends[k]] for k in range(1, count + 1)
+             if k not in next_to_tall and ends[k] - ends[k - 1] >= config.min_cluster_pixels]
     groups = _join_supported(parts, flat_heights, uv, config)
     edge = np.zeros(flat_heights.shape, dtype=bool) if at_edge is None else at_edge.ravel()
     return [
@@ -120,6 +127,22 @@ def clusters(
         if flat_heights[pixels].min() <= config.resting_max_m or edge[pixels].any()
         or (view is not None and _foot_hidden(uv(pixels), flat_heights[pixels], view))
     ]
+
+
+def _next_to_tall(heights: np.ndarray, labels: np.ndarray, box: tuple[slice, slice],
+                  max_height: float) -> set[int]:
+    """The components (labelled within ``box``) touching a pixel higher than
+    ``max_height``; worked out on the box grown by a pixel alone (all that touches it)."""
+    grown = tuple(slice(max(s.start - 1, 0), min(s.stop + 1, n))
+                  for s, n in zip(box, heights.shape, strict=True))
+    with np.errstate(invalid="ignore"):
+        tall = heights[grown] > max_height
+    if not tall.any():
+        return set()
+    near_tall = ndimage.binary_dilation(tall, EIGHT_CONNECTED)
+    inner = tuple(slice(s.start - g.start, s.stop - g.start)
+                  for s, g in zip(box, grown, strict=True))
+    return set(np.unique(labels[near_tall[inner]]).tolist())
 
 
 def _bounding_box(mask: np.ndarray) -> tuple[slice, slice] | None:
