@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Collection, Mapping
-from functools import cache, cached_property
+from functools import cache, cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -241,13 +241,25 @@ def static_atoms(
     ``(thin o)`` if thin and ``(stackable o e)`` for every other element ``e`` it may be
     put on. Perception (a perceived state) and planning (symbolic scenes) both use it."""
     knowledge = knowledge or default_types()
-    objects = [n for n, t in types.items() if not knowledge.is_a(t, POSITION_TYPE)]
-    facts = {Atom(predicate="flat", args=(e,)) for e, t in types.items() if knowledge.is_flat(t)}
-    facts |= {Atom(predicate="thin", args=(o,)) for o in objects if knowledge.is_thin(types[o])}
-    facts |= {
-        Atom(predicate="stackable", args=(o, e))
-        for o in objects
-        for e in types
-        if e != o and knowledge.can_stack(types[o], types[e])
-    }
+    # Each type's rules asked once, not once per element (or pair of them).
+    by_type: dict[str, list[str]] = {}
+    for name, type_name in types.items():
+        by_type.setdefault(type_name, []).append(name)
+    facts = set()
+    for type_name, names in by_type.items():
+        if knowledge.is_flat(type_name):
+            facts |= {_atom("flat", e) for e in names}
+        if knowledge.is_a(type_name, POSITION_TYPE):
+            continue
+        if knowledge.is_thin(type_name):
+            facts |= {_atom("thin", o) for o in names}
+        under = [e for other, elements in by_type.items()
+                 if knowledge.can_stack(type_name, other) for e in elements]
+        facts |= {_atom("stackable", o, e) for o in names for e in under if e != o}
     return frozenset(facts)
+
+
+@lru_cache(maxsize=4096)
+def _atom(predicate: str, *args: str) -> Atom:
+    """The atom, made once (perception states the same facts frame after frame)."""
+    return Atom(predicate=predicate, args=args)
