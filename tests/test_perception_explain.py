@@ -166,6 +166,19 @@ def test_a_crowded_table_is_seen_block_by_block(perception):
     assert ons == {on(names[3], names[2])}
 
 
+# Dev seed 8642 crowded scene 47: a roof behind a cube stack, seen only in a small piece
+# beside it (its box too small to be a block, the rest of it hidden); it was dropped.
+ROOF_BEHIND_A_CUBE_STACK = [_block("cube", 0.808, 0.09, -72),
+                            _block("cube", 0.806, 0.09, -75, 0.05),
+                            _block("roof", 0.868, 0.122, -171)]
+
+
+@pytest.mark.parametrize("sensor_seed", [None, 2])
+def test_a_roof_mostly_hidden_behind_a_stack_is_a_roof(perception, sensor_seed):
+    names, ons = seen_as(perception, ROOF_BEHIND_A_CUBE_STACK, sensor_seed)
+    assert ons == {on(names[1], names[0])}
+
+
 # Crowded tables of the bench (family 3, seed 2026) once seen wrong, as placed there.
 BESIDE_A_STACK = [  # scene 2: two bases touching a cube on a cube were lost in it
     _block("cube", 0.624, 0.156, -39), _block("roof", 0.622, 0.157, -42, 0.05),

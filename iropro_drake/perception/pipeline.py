@@ -237,7 +237,7 @@ class Perception:
         Clusters cut by the edge of the view are left as they are."""
         out = list(boxes)
         unexplained = [b.clusters for b in boxes if not self._explained(b, p_WC)]
-        unexplained += [frozenset([k]) for k in self._left_out(boxes, region)]
+        unexplained += [frozenset([k]) for k in self._left_out(boxes, raw, region)]
         pending = _joined(unexplained, [b.clusters for b in boxes])
         while pending:
             group = pending.pop(0)
@@ -262,13 +262,19 @@ class Perception:
             out = rest + found
         return _without_pieces(out, self.config.segmentation.join_gap_m)
 
-    def _left_out(self, boxes: list[Box], region: _Region) -> list[int]:
-        """The clusters with pixels that none of their boxes holds (``left_out_*``)."""
+    def _left_out(self, boxes: list[Box], raw: list[Box], region: _Region) -> list[int]:
+        """The clusters with pixels that none of their boxes holds (``left_out_*``),
+        or with that many pixels and no box left (each too small: a block seen in part,
+        the rest of it hidden behind a stack); none cut by the edge of the view."""
         to_plane = region.plane.basis()[:2].T
         left = []
         for k, pixels in enumerate(region.groups):
             own = [b for b in boxes if k in b.clusters]
-            if not own or any(b.cut for b in own):
+            if any(b.cut for b in (*own, *(b for b in raw if k in b.clusters))):
+                continue
+            if not own:
+                if len(pixels) >= self.config.left_out_pixels:
+                    left.append(k)
                 continue
             uv = region.uv(pixels)
             outside = np.ones(len(uv), dtype=bool)
