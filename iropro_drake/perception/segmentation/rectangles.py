@@ -108,6 +108,7 @@ def _distinct(values: np.ndarray) -> np.ndarray:
 _OCTANTS = np.array(
     [(1.0, 1.0, 0.0, -1.0, -1.0, -1.0, 0.0, 1.0), (0.0, 1.0, 1.0, 1.0, 0.0, -1.0, -1.0, -1.0)]
 )
+_OCTANTS_BY_ROW = np.ascontiguousarray(_OCTANTS.T)
 
 
 def _hull_candidates(points: np.ndarray) -> np.ndarray:
@@ -116,15 +117,20 @@ def _hull_candidates(points: np.ndarray) -> np.ndarray:
     fraction of a cluster's thousands of points."""
     if len(points) < 64:
         return points
-    x, y = points[:, 0], points[:, 1]
     # Counter-clockwise: the extremes along +x, +x+y, +y, -x+y, -x, -x-y, -y, x-y (one
-    # product: weights of ±1 and 0 make the same sums as adding the coordinates).
-    order = np.argmax(points @ _OCTANTS, axis=0).tolist()
+    # product: weights of ±1 and 0 make the same sums as adding the coordinates; each
+    # direction's sums in a row, so that argmax runs along contiguous memory).
+    order = np.argmax(_OCTANTS_BY_ROW @ points.T, axis=1).tolist()
     corners = [k for n, k in enumerate(order) if k != order[n - 1]]
     if len(corners) < 3:
         return points
     a = points[corners]
     b = points[corners[1:] + corners[:1]]
-    # Every point against every side of the polygon at once (on or right of it: outside).
-    side = (b[:, :1] - a[:, :1]) * (y - a[:, 1:]) - (b[:, 1:] - a[:, 1:]) * (x - a[:, :1])
-    return points[(side <= 1e-12).any(axis=0)]
+    # Every point against every side of the polygon at once (on or right of it: outside):
+    # (bx - ax) (y - ay) - (by - ay) (x - ax), worked out in place.
+    side = points[:, 1] - a[:, 1:]
+    side *= b[:, :1] - a[:, :1]
+    other = points[:, 0] - a[:, :1]
+    other *= b[:, 1:] - a[:, 1:]
+    side -= other
+    return points[side.min(axis=0) <= 1e-12]

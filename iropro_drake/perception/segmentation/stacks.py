@@ -10,6 +10,7 @@ steps of one cell's rise and would look like narrow levels.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -236,11 +237,14 @@ def region_levels(uv: np.ndarray, h: np.ndarray, config: SegmentationConfig) -> 
 
 def top_down_heights(uv: np.ndarray, h: np.ndarray, cell: float):
     """The highest point per cell of a grid over the points, and each point's cell."""
-    cells = np.floor((uv - uv.min(axis=0)) / cell).astype(np.int64)
-    height_map = np.full(tuple(cells.max(axis=0) + 1), -np.inf)
+    # Per column: reducing an (N, 2) array along its first axis is ten times slower.
+    u, v = uv[:, 0], uv[:, 1]
+    cells = np.floor((uv - np.array([u.min(), v.min()])) / cell).astype(np.int64)
+    rows, cols = cells[:, 0].max() + 1, cells[:, 1].max() + 1
+    height_map = np.full(rows * cols, -np.inf)
     order = np.argsort(h)  # later writes win: each cell keeps its highest point
-    height_map[cells[order, 0], cells[order, 1]] = h[order]
-    return height_map, cells
+    height_map[(cells[:, 0] * cols + cells[:, 1])[order]] = h[order]
+    return height_map.reshape(rows, cols), cells
 
 
 def sloped_cells(height_map: np.ndarray, config: SegmentationConfig) -> np.ndarray:
@@ -283,7 +287,7 @@ def _height_bounds(
     for level in levels:
         near = h[np.abs(h - level) <= tol]
         refined.append(_median(near) if len(near) else level)
-    top = float(np.quantile(cell_heights, 0.97))
+    top = _quantile(cell_heights, 0.97)
     bounds = [0.0, *refined]
     peaked = top > bounds[-1] + config.min_peaked_top_m or len(bounds) == 1
     if peaked:
@@ -363,6 +367,23 @@ def _window_sums(counts: np.ndarray, pad: int) -> np.ndarray:
     np.cumsum(counts, out=sums[pad + 1 : pad + 1 + len(counts)])
     sums[pad + 1 + len(counts) :] = sums[pad + len(counts)]
     return sums
+
+
+def _quantile(values: np.ndarray, q: float) -> float:
+    """np.quantile of a 1-D array without NaN (its default, linear method: the same
+    steps, from a partial sort, without its overhead)."""
+    n = len(values)
+    virtual = (n - 1) * q
+    below = math.floor(virtual)
+    if virtual >= n - 1:
+        return float(values.max())
+    low, high = np.partition(values, (below, below + 1))[below : below + 2]
+    gamma = virtual - below
+    diff = high - low
+    # As np.quantile's _lerp: from the nearer of the two.
+    if gamma >= 0.5:
+        return float(high - diff * (1 - gamma))
+    return float(low + diff * gamma)
 
 
 def _median(values: np.ndarray) -> float:
