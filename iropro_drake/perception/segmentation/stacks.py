@@ -61,7 +61,7 @@ def split_stack(
     occupied = np.isfinite(height_map)
     flat = ~sloped_cells(height_map, config)[occupied]
     bounds, peaked = _height_bounds(height_map[occupied], flat, h, config)
-    stack = _Stack(uv, h, cells, config, occluded)
+    stack = _Stack(uv, h, cells, height_map.shape, config, occluded)
     last = len(bounds) - 2
     # Top down, so that a roof's rectangle, once its hidden side is completed, counts
     # (by its corners) as what stands on the object under it.
@@ -84,8 +84,12 @@ class _Stack:
     """The objects of one cluster found so far, band by band from the top (see
     ``split_stack``), and the completed corners of those above the current band."""
 
-    def __init__(self, uv, h, cells, config: SegmentationConfig, occluded: Occlusion | None):
-        self.uv, self.h, self.cells, self.config, self.occluded = uv, h, cells, config, occluded
+    def __init__(self, uv, h, cells, shape, config: SegmentationConfig,
+                 occluded: Occlusion | None):
+        self.uv, self.h, self.config, self.occluded = uv, h, config, occluded
+        # Each point's cell as an index into the flattened grid: a grid's values at the
+        # points are then one take.
+        self.cell = cells[:, 0] * shape[1] + cells[:, 1]
         self.objects: list[Part] = []
         self.completed_above = np.empty((0, 2))
         self.bridge = max(1, int(np.ceil(config.join_gap_m / 2.0 / config.cell_m)))
@@ -99,33 +103,39 @@ class _Stack:
                                          cval=False)
         regions, count = ndimage.label(bridged, structure=EIGHT_CONNECTED)
         regions[~at_least] = 0
+        # For all regions at once: their top cells counted, each point's region, and
+        # which points a region's object owns (on a top cell, or on a side below it)
+        # and which stand higher.
+        top_cells = np.bincount(regions[in_band], minlength=count + 1)
+        point_region = np.take(regions, self.cell)
+        h, tol = self.h, self.config.level_tolerance_m
+        own = np.take(in_band, self.cell) | ((h < top - tol) & (h > bottom + tol))
+        higher = h > top + self.config.band_step_m
         completed_here = []
-        for region in range(1, count + 1):
-            in_region = regions == region
-            top_cells = in_band & in_region
-            if top_cells.sum() >= self.config.min_object_cells:
-                self._region(in_region, top_cells, bottom, top, ridged, completed_here)
+        for region in np.flatnonzero(top_cells[1:] >= self.config.min_object_cells) + 1:
+            in_region = point_region == region
+            self._region(in_region & own, in_region & higher, bottom, top, ridged,
+                         completed_here)
         self.completed_above = np.concatenate([self.completed_above, *completed_here])
 
-    def _region(self, in_region, top_cells, bottom, top, ridged, completed_here) -> None:
+    def _region(self, own, higher, bottom, top, ridged, completed_here) -> None:
         """The object of one region: its top cells, and its sides (points of the region
-        below its top), completed where hidden."""
-        uv, h, cells, config = self.uv, self.h, self.cells, self.config
-        tol = config.level_tolerance_m
-        point_in_region = in_region[cells[:, 0], cells[:, 1]]
-        on_top = top_cells[cells[:, 0], cells[:, 1]]
-        own = on_top | (point_in_region & (h < top - tol) & (h > bottom + tol))
-        seen = min_area_rectangle(uv[own], config.edge_quantile)
+        below its top), completed where hidden by what stands higher."""
+        uv, h, config = self.uv, self.h, self.config
+        # np.compress: the rows of an (N, 2) array a mask picks, in a fifth of the time
+        # of uv[own].
+        own_uv = np.compress(own, uv, axis=0)
+        seen = min_area_rectangle(own_uv, config.edge_quantile)
         if seen is None:
             return
         rectangle = seen
-        above = uv[point_in_region & (h > top + config.band_step_m)]
+        above = np.compress(higher, uv, axis=0)
         if self.occluded is not None and ridged:
-            rectangle, _ = _complete_ridge(seen, uv[own], h[own], top, self.occluded, config)
+            rectangle, _ = _complete_ridge(seen, own_uv, h[own], top, self.occluded, config)
             completed_here.append(corners(rectangle))
         elif self.occluded is not None and len(above) >= 3:
             above = np.concatenate([above, _near(self.completed_above, above, config)])
-            rectangle = _complete_hidden(seen, uv[own], h[own], above, top, self.occluded,
+            rectangle = _complete_hidden(seen, own_uv, h[own], above, top, self.occluded,
                                          config)
         self.objects.append(Part(rectangle, bottom, top, covered=len(above) >= 3))
 
@@ -137,7 +147,7 @@ def _near(points: np.ndarray, others: np.ndarray, config: SegmentationConfig) ->
     around = min_area_rectangle(others)
     if around is None:
         return points[:0]
-    return points[distance_to_rectangle(points, around) <= config.join_gap_m]
+    return np.compress(distance_to_rectangle(points, around) <= config.join_gap_m, points, axis=0)
 
 
 def _complete_ridge(
@@ -155,7 +165,7 @@ def _complete_ridge(
     points are mirrored through it, and the mirrored points the camera cannot see extend
     it. The rectangle is aligned with the ridge. Returns it and those hidden points.
     """
-    ridge = points[heights >= top - config.level_tolerance_m]
+    ridge = np.compress(heights >= top - config.level_tolerance_m, points, axis=0)
     if len(ridge) < 3:
         return seen, np.empty((0, 2))
     centre = ridge.mean(axis=0)
@@ -164,7 +174,7 @@ def _complete_ridge(
     across = np.array([-along[1], along[0]])
     offset = (points - centre) @ across
     mirrored = points - 2.0 * offset[:, None] * across
-    hidden = mirrored[occluded(mirrored, heights)]
+    hidden = np.compress(occluded(mirrored, heights), mirrored, axis=0)
     everything = np.concatenate([points, hidden])
     extents = []
     for axis in (across, along):
@@ -201,15 +211,14 @@ def _complete_hidden(
     foot = (visible_h >= top - 2 * tol) & (
         distance_to_rectangle(visible, upper) <= config.cell_m
     )
-    visible, visible_h = visible[~foot], visible_h[~foot]
-    visible_top = visible[np.abs(visible_h - top) <= tol]
+    visible, visible_h = np.compress(~foot, visible, axis=0), visible_h[~foot]
+    visible_top = np.compress(np.abs(visible_h - top) <= tol, visible, axis=0)
     if len(visible_top) == 0:
         return visible_rectangle
-    without_foot = min_area_rectangle(visible, config.edge_quantile) or visible_rectangle
     mirrored = 2.0 * upper.centre - visible_top
-    hidden = mirrored[occluded(mirrored, np.full(len(mirrored), top))]
+    hidden = np.compress(occluded(mirrored, np.full(len(mirrored), top)), mirrored, axis=0)
     if len(hidden) == 0:
-        return without_foot
+        return min_area_rectangle(visible, config.edge_quantile) or visible_rectangle
     union = min_area_rectangle(np.concatenate([visible, hidden]), config.edge_quantile)
     if union is None:
         return visible_rectangle
