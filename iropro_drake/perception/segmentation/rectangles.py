@@ -30,9 +30,10 @@ def distance_to_rectangle(points: np.ndarray, rectangle: Rectangle) -> np.ndarra
     outside -= np.array(rectangle.size) / 2.0
     np.maximum(outside, 0.0, out=outside)
     # What np.linalg.norm(axis=1) computes, without its checks (called thousands of
-    # times a frame on a few points).
+    # times a frame on a few points); the two columns added as such: reducing rows of
+    # two is many times slower on many points.
     outside *= outside
-    return np.sqrt(np.add.reduce(outside, axis=1))
+    return np.sqrt(outside[:, 0] + outside[:, 1])
 
 
 def corners(rectangle: Rectangle) -> np.ndarray:
@@ -75,8 +76,9 @@ def min_area_rectangle(points: np.ndarray, edge_quantile: float = 0.0) -> Rectan
         vertices = ConvexHull(candidates).vertices
     except (QhullError, ValueError):
         return None
-    hull = candidates[vertices]
-    edges = candidates[np.concatenate((vertices[1:], vertices[:1]))] - hull
+    closed = candidates[np.append(vertices, vertices[0])]  # the first vertex again last
+    hull = closed[:-1]
+    edges = closed[1:] - hull
     angles = _distinct(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
     axes, normals = np.empty((len(angles), 2)), np.empty((len(angles), 2))
     axes[:, 0], axes[:, 1] = np.cos(angles), np.sin(angles)

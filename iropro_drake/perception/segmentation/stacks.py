@@ -98,9 +98,11 @@ class _Stack:
         """One height band: an object per region of cells reaching it (parts of one
         object can lie apart where what stands on it hides the gap between them)."""
         # Dilating ``bridge`` times by the 3x3 square is one dilation by the square
-        # 2 * bridge + 1 wide: a maximum filter, separable (half the time).
-        bridged = ndimage.maximum_filter(at_least, size=2 * self.bridge + 1, mode="constant",
-                                         cval=False)
+        # 2 * bridge + 1 wide: a maximum filter, separable (half the time), along each
+        # axis in turn (what maximum_filter does, without its checks).
+        width = 2 * self.bridge + 1
+        bridged = ndimage.maximum_filter1d(at_least, width, axis=0, mode="constant", cval=False)
+        bridged = ndimage.maximum_filter1d(bridged, width, axis=1, mode="constant", cval=False)
         regions, count = ndimage.label(bridged, structure=EIGHT_CONNECTED)
         regions[~at_least] = 0
         # For all regions at once: their top cells counted, each point's region, and
@@ -359,7 +361,8 @@ def _bins(values: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """Each value's histogram bin over ``edges`` as np.histogram counts it (half-open
     bins, the last one closed), shifted by one: 0 below the first edge, len(edges) above
     the last."""
-    bins = np.digitize(values, edges)  # i where edges[i - 1] <= value < edges[i]
+    # i where edges[i - 1] <= value < edges[i] (np.digitize's answer, without its checks)
+    bins = np.searchsorted(edges, values, side="right")
     bins[values == edges[-1]] = len(edges) - 1
     return bins
 
