@@ -342,6 +342,7 @@ def flat_levels(
     levels: list[float] = []
     taken: list[float] = []  # the histogram positions of the peaks kept
     order = np.lexsort((-narrow, -inside))
+    ordered = None  # the flat heights sorted, once a peak needs them
     for index in order[is_peak[order]].tolist():
         start = (edges[index] + edges[index + 1]) / 2.0
         if any(abs(start - other) <= 2.5 * tol for other in taken):
@@ -350,7 +351,9 @@ def flat_levels(
         # a level would start, and could end, the shift between them.
         lo = max(index - half, 0)
         densest = lo + int(np.argmax(flat_counts[lo : index + half + 1]))
-        height = _mean_shift(flat_heights, (edges[densest] + edges[densest + 1]) / 2.0, tol)
+        if ordered is None:
+            ordered = np.sort(flat_heights)
+        height = _mean_shift(ordered, (edges[densest] + edges[densest + 1]) / 2.0, tol)
         if all(abs(height - other) > 2.5 * tol for other in levels):
             levels.append(float(height))
             taken.append(start)
@@ -408,12 +411,19 @@ def _median(values: np.ndarray) -> float:
     return float((low + high) / 2)
 
 
-def _mean_shift(values: np.ndarray, start: float, radius: float, steps: int = 3) -> float:
-    """Move ``start`` to the median of the values within ``radius`` of it, a few times."""
+def _mean_shift(ordered: np.ndarray, start: float, radius: float, steps: int = 3) -> float:
+    """Move ``start`` to the median of the values within ``radius`` of it, a few times.
+    ``ordered``: the values sorted; those within the radius of a point are a run of them
+    (``|value - centre|`` only grows away from it), whose median is its middle."""
     centre = start
     for _ in range(steps):
-        near = values[np.abs(values - centre) <= radius]
+        near = np.flatnonzero(np.abs(ordered - centre) <= radius)
         if len(near) == 0:
             break
-        centre = _median(near)
+        first, count = int(near[0]), len(near)
+        middle = first + count // 2
+        if count % 2:
+            centre = float(ordered[middle])
+        else:
+            centre = float((ordered[middle - 1] + ordered[middle]) / 2)
     return centre
