@@ -60,6 +60,8 @@ def trimmed_range(values: np.ndarray, share: float) -> tuple[float, float]:
     sort: several times cheaper than two quantiles)."""
     n = len(values)
     k = min(int(share * n), (n - 1) // 2)
+    if k == 0:  # nothing to trim: the extremes, two passes cheaper than a partial sort
+        return float(values.min()), float(values.max())
     low, high = np.partition(values, (k, n - 1 - k))[[k, n - 1 - k]]
     return float(low), float(high)
 
