@@ -271,18 +271,20 @@ def sloped_cells(height_map: np.ndarray, config: SegmentationConfig) -> np.ndarr
     def shifted(dr: int, dc: int) -> np.ndarray:
         return padded[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols]
 
-    # The four directions stacked, so that each test runs once over all of them.
+    # The four directions stacked, so that each test runs once over all of them (in
+    # place: the stacks are copies).
     directions = ((1, 0), (0, 1), (1, 1), (1, -1))
-    ahead = np.stack([shifted(dr, dc) for dr, dc in directions])
-    behind = np.stack([shifted(-dr, -dc) for dr, dc in directions])
+    rise = np.stack([shifted(dr, dc) for dr, dc in directions])
+    fall = np.stack([shifted(-dr, -dc) for dr, dc in directions])
     with np.errstate(invalid="ignore"):
-        rise = ahead - centre
-        fall = centre - behind
-        same_way = np.sign(rise) == np.sign(fall)
-        rise_size, fall_size = np.abs(rise), np.abs(fall)
-        sloped = same_way & (np.minimum(rise_size, fall_size) > least) & (
-            np.maximum(rise_size, fall_size) < most
-        )
+        rise -= centre
+        np.subtract(centre, fall, out=fall)
+        # One sign: where the size tests below pass, both are finite and nonzero, and
+        # their product is positive just when their signs agree.
+        same_way = rise * fall > 0
+        np.abs(rise, out=rise)
+        np.abs(fall, out=fall)
+        sloped = same_way & (np.minimum(rise, fall) > least) & (np.maximum(rise, fall) < most)
     return sloped.any(axis=0)
 
 
