@@ -366,8 +366,7 @@ def _bins(values: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """Each value's histogram bin over ``edges`` as np.histogram counts it (half-open
     bins, the last one closed), shifted by one: 0 below the first edge, len(edges) above
     the last."""
-    # i where edges[i - 1] <= value < edges[i] (np.digitize's answer, without its checks)
-    bins = np.searchsorted(edges, values, side="right")
+    bins = np.digitize(values, edges)  # i where edges[i - 1] <= value < edges[i]
     bins[values == edges[-1]] = len(edges) - 1
     return bins
 
