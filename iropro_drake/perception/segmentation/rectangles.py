@@ -30,9 +30,10 @@ def distance_to_rectangle(points: np.ndarray, rectangle: Rectangle) -> np.ndarra
     outside -= np.array(rectangle.size) / 2.0
     np.maximum(outside, 0.0, out=outside)
     # What np.linalg.norm(axis=1) computes, without its checks (called thousands of
-    # times a frame on a few points).
+    # times a frame on a few points); the two columns added as such: reducing rows of
+    # two is many times slower on many points.
     outside *= outside
-    return np.sqrt(np.add.reduce(outside, axis=1))
+    return np.sqrt(outside[:, 0] + outside[:, 1])
 
 
 def corners(rectangle: Rectangle) -> np.ndarray:
@@ -59,6 +60,8 @@ def trimmed_range(values: np.ndarray, share: float) -> tuple[float, float]:
     sort: several times cheaper than two quantiles)."""
     n = len(values)
     k = min(int(share * n), (n - 1) // 2)
+    if k == 0:  # nothing to trim: the extremes, two passes cheaper than a partial sort
+        return float(values.min()), float(values.max())
     low, high = np.partition(values, (k, n - 1 - k))[[k, n - 1 - k]]
     return float(low), float(high)
 
@@ -75,8 +78,9 @@ def min_area_rectangle(points: np.ndarray, edge_quantile: float = 0.0) -> Rectan
         vertices = ConvexHull(candidates).vertices
     except (QhullError, ValueError):
         return None
-    hull = candidates[vertices]
-    edges = candidates[np.concatenate((vertices[1:], vertices[:1]))] - hull
+    closed = candidates[np.append(vertices, vertices[0])]  # the first vertex again last
+    hull = closed[:-1]
+    edges = closed[1:] - hull
     angles = _distinct(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
     axes, normals = np.empty((len(angles), 2)), np.empty((len(angles), 2))
     axes[:, 0], axes[:, 1] = np.cos(angles), np.sin(angles)
@@ -108,6 +112,7 @@ def _distinct(values: np.ndarray) -> np.ndarray:
 _OCTANTS = np.array(
     [(1.0, 1.0, 0.0, -1.0, -1.0, -1.0, 0.0, 1.0), (0.0, 1.0, 1.0, 1.0, 0.0, -1.0, -1.0, -1.0)]
 )
+_OCTANTS_BY_ROW = np.ascontiguousarray(_OCTANTS.T)
 
 
 def _hull_candidates(points: np.ndarray) -> np.ndarray:
@@ -116,15 +121,21 @@ def _hull_candidates(points: np.ndarray) -> np.ndarray:
     fraction of a cluster's thousands of points."""
     if len(points) < 64:
         return points
-    x, y = points[:, 0], points[:, 1]
     # Counter-clockwise: the extremes along +x, +x+y, +y, -x+y, -x, -x-y, -y, x-y (one
-    # product: weights of ±1 and 0 make the same sums as adding the coordinates).
-    order = np.argmax(points @ _OCTANTS, axis=0).tolist()
+    # product: weights of ±1 and 0 make the same sums as adding the coordinates; each
+    # direction's sums in a row, so that argmax runs along contiguous memory).
+    order = np.argmax(_OCTANTS_BY_ROW @ points.T, axis=1).tolist()
     corners = [k for n, k in enumerate(order) if k != order[n - 1]]
     if len(corners) < 3:
         return points
     a = points[corners]
     b = points[corners[1:] + corners[:1]]
-    # Every point against every side of the polygon at once (on or right of it: outside).
-    side = (b[:, :1] - a[:, :1]) * (y - a[:, 1:]) - (b[:, 1:] - a[:, 1:]) * (x - a[:, :1])
-    return points[(side <= 1e-12).any(axis=0)]
+    # Every point against every side of the polygon at once (on or right of it: outside):
+    # (bx - ax) (y - ay) - (by - ay) (x - ax), worked out in place.
+    side = points[:, 1] - a[:, 1:]
+    side *= b[:, :1] - a[:, :1]
+    other = points[:, 0] - a[:, :1]
+    other *= b[:, 1:] - a[:, 1:]
+    side -= other
+    # np.compress: points[mask] (the rows a mask picks) in a fifth of the time.
+    return np.compress(side.min(axis=0) <= 1e-12, points, axis=0)

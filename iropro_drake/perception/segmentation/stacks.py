@@ -10,6 +10,7 @@ steps of one cell's rise and would look like narrow levels.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,7 +61,7 @@ def split_stack(
     occupied = np.isfinite(height_map)
     flat = ~sloped_cells(height_map, config)[occupied]
     bounds, peaked = _height_bounds(height_map[occupied], flat, h, config)
-    stack = _Stack(uv, h, cells, config, occluded)
+    stack = _Stack(uv, h, cells, height_map.shape, config, occluded)
     last = len(bounds) - 2
     # Top down, so that a roof's rectangle, once its hidden side is completed, counts
     # (by its corners) as what stands on the object under it.
@@ -83,8 +84,12 @@ class _Stack:
     """The objects of one cluster found so far, band by band from the top (see
     ``split_stack``), and the completed corners of those above the current band."""
 
-    def __init__(self, uv, h, cells, config: SegmentationConfig, occluded: Occlusion | None):
-        self.uv, self.h, self.cells, self.config, self.occluded = uv, h, cells, config, occluded
+    def __init__(self, uv, h, cells, shape, config: SegmentationConfig,
+                 occluded: Occlusion | None):
+        self.uv, self.h, self.config, self.occluded = uv, h, config, occluded
+        # Each point's cell as an index into the flattened grid: a grid's values at the
+        # points are then one take.
+        self.cell = cells[:, 0] * shape[1] + cells[:, 1]
         self.objects: list[Part] = []
         self.completed_above = np.empty((0, 2))
         self.bridge = max(1, int(np.ceil(config.join_gap_m / 2.0 / config.cell_m)))
@@ -93,38 +98,46 @@ class _Stack:
         """One height band: an object per region of cells reaching it (parts of one
         object can lie apart where what stands on it hides the gap between them)."""
         # Dilating ``bridge`` times by the 3x3 square is one dilation by the square
-        # 2 * bridge + 1 wide: a maximum filter, separable (half the time).
-        bridged = ndimage.maximum_filter(at_least, size=2 * self.bridge + 1, mode="constant",
-                                         cval=False)
+        # 2 * bridge + 1 wide: a maximum filter, separable (half the time), along each
+        # axis in turn (what maximum_filter does, without its checks).
+        width = 2 * self.bridge + 1
+        bridged = ndimage.maximum_filter1d(at_least, width, axis=0, mode="constant", cval=False)
+        bridged = ndimage.maximum_filter1d(bridged, width, axis=1, mode="constant", cval=False)
         regions, count = ndimage.label(bridged, structure=EIGHT_CONNECTED)
         regions[~at_least] = 0
+        # For all regions at once: their top cells counted, each point's region, and
+        # which points a region's object owns (on a top cell, or on a side below it)
+        # and which stand higher.
+        top_cells = np.bincount(regions[in_band], minlength=count + 1)
+        point_region = np.take(regions, self.cell)
+        h, tol = self.h, self.config.level_tolerance_m
+        own = np.take(in_band, self.cell) | ((h < top - tol) & (h > bottom + tol))
+        higher = h > top + self.config.band_step_m
         completed_here = []
-        for region in range(1, count + 1):
-            in_region = regions == region
-            top_cells = in_band & in_region
-            if top_cells.sum() >= self.config.min_object_cells:
-                self._region(in_region, top_cells, bottom, top, ridged, completed_here)
+        for region in np.flatnonzero(top_cells[1:] >= self.config.min_object_cells) + 1:
+            in_region = point_region == region
+            self._region(in_region & own, in_region & higher, bottom, top, ridged,
+                         completed_here)
         self.completed_above = np.concatenate([self.completed_above, *completed_here])
 
-    def _region(self, in_region, top_cells, bottom, top, ridged, completed_here) -> None:
+    def _region(self, own, higher, bottom, top, ridged, completed_here) -> None:
         """The object of one region: its top cells, and its sides (points of the region
-        below its top), completed where hidden."""
-        uv, h, cells, config = self.uv, self.h, self.cells, self.config
-        tol = config.level_tolerance_m
-        point_in_region = in_region[cells[:, 0], cells[:, 1]]
-        on_top = top_cells[cells[:, 0], cells[:, 1]]
-        own = on_top | (point_in_region & (h < top - tol) & (h > bottom + tol))
-        seen = min_area_rectangle(uv[own], config.edge_quantile)
+        below its top), completed where hidden by what stands higher."""
+        uv, h, config = self.uv, self.h, self.config
+        # np.compress: the rows of an (N, 2) array a mask picks, in a fifth of the time
+        # of uv[own].
+        own_uv = np.compress(own, uv, axis=0)
+        seen = min_area_rectangle(own_uv, config.edge_quantile)
         if seen is None:
             return
         rectangle = seen
-        above = uv[point_in_region & (h > top + config.band_step_m)]
+        above = np.compress(higher, uv, axis=0)
         if self.occluded is not None and ridged:
-            rectangle, _ = _complete_ridge(seen, uv[own], h[own], top, self.occluded, config)
+            rectangle, _ = _complete_ridge(seen, own_uv, h[own], top, self.occluded, config)
             completed_here.append(corners(rectangle))
         elif self.occluded is not None and len(above) >= 3:
             above = np.concatenate([above, _near(self.completed_above, above, config)])
-            rectangle = _complete_hidden(seen, uv[own], h[own], above, top, self.occluded,
+            rectangle = _complete_hidden(seen, own_uv, h[own], above, top, self.occluded,
                                          config)
         self.objects.append(Part(rectangle, bottom, top, covered=len(above) >= 3))
 
@@ -136,7 +149,7 @@ def _near(points: np.ndarray, others: np.ndarray, config: SegmentationConfig) ->
     around = min_area_rectangle(others)
     if around is None:
         return points[:0]
-    return points[distance_to_rectangle(points, around) <= config.join_gap_m]
+    return np.compress(distance_to_rectangle(points, around) <= config.join_gap_m, points, axis=0)
 
 
 def _complete_ridge(
@@ -154,7 +167,7 @@ def _complete_ridge(
     points are mirrored through it, and the mirrored points the camera cannot see extend
     it. The rectangle is aligned with the ridge. Returns it and those hidden points.
     """
-    ridge = points[heights >= top - config.level_tolerance_m]
+    ridge = np.compress(heights >= top - config.level_tolerance_m, points, axis=0)
     if len(ridge) < 3:
         return seen, np.empty((0, 2))
     centre = ridge.mean(axis=0)
@@ -163,7 +176,7 @@ def _complete_ridge(
     across = np.array([-along[1], along[0]])
     offset = (points - centre) @ across
     mirrored = points - 2.0 * offset[:, None] * across
-    hidden = mirrored[occluded(mirrored, heights)]
+    hidden = np.compress(occluded(mirrored, heights), mirrored, axis=0)
     everything = np.concatenate([points, hidden])
     extents = []
     for axis in (across, along):
@@ -200,15 +213,14 @@ def _complete_hidden(
     foot = (visible_h >= top - 2 * tol) & (
         distance_to_rectangle(visible, upper) <= config.cell_m
     )
-    visible, visible_h = visible[~foot], visible_h[~foot]
-    visible_top = visible[np.abs(visible_h - top) <= tol]
+    visible, visible_h = np.compress(~foot, visible, axis=0), visible_h[~foot]
+    visible_top = np.compress(np.abs(visible_h - top) <= tol, visible, axis=0)
     if len(visible_top) == 0:
         return visible_rectangle
-    without_foot = min_area_rectangle(visible, config.edge_quantile) or visible_rectangle
     mirrored = 2.0 * upper.centre - visible_top
-    hidden = mirrored[occluded(mirrored, np.full(len(mirrored), top))]
+    hidden = np.compress(occluded(mirrored, np.full(len(mirrored), top)), mirrored, axis=0)
     if len(hidden) == 0:
-        return without_foot
+        return min_area_rectangle(visible, config.edge_quantile) or visible_rectangle
     union = min_area_rectangle(np.concatenate([visible, hidden]), config.edge_quantile)
     if union is None:
         return visible_rectangle
@@ -236,11 +248,14 @@ def region_levels(uv: np.ndarray, h: np.ndarray, config: SegmentationConfig) -> 
 
 def top_down_heights(uv: np.ndarray, h: np.ndarray, cell: float):
     """The highest point per cell of a grid over the points, and each point's cell."""
-    cells = np.floor((uv - uv.min(axis=0)) / cell).astype(np.int64)
-    height_map = np.full(tuple(cells.max(axis=0) + 1), -np.inf)
+    # Per column: reducing an (N, 2) array along its first axis is ten times slower.
+    u, v = uv[:, 0], uv[:, 1]
+    cells = np.floor((uv - np.array([u.min(), v.min()])) / cell).astype(np.int64)
+    rows, cols = cells[:, 0].max() + 1, cells[:, 1].max() + 1
+    height_map = np.full(rows * cols, -np.inf)
     order = np.argsort(h)  # later writes win: each cell keeps its highest point
-    height_map[cells[order, 0], cells[order, 1]] = h[order]
-    return height_map, cells
+    height_map[(cells[:, 0] * cols + cells[:, 1])[order]] = h[order]
+    return height_map.reshape(rows, cols), cells
 
 
 def sloped_cells(height_map: np.ndarray, config: SegmentationConfig) -> np.ndarray:
@@ -256,18 +271,20 @@ def sloped_cells(height_map: np.ndarray, config: SegmentationConfig) -> np.ndarr
     def shifted(dr: int, dc: int) -> np.ndarray:
         return padded[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols]
 
-    # The four directions stacked, so that each test runs once over all of them.
+    # The four directions stacked, so that each test runs once over all of them (in
+    # place: the stacks are copies).
     directions = ((1, 0), (0, 1), (1, 1), (1, -1))
-    ahead = np.stack([shifted(dr, dc) for dr, dc in directions])
-    behind = np.stack([shifted(-dr, -dc) for dr, dc in directions])
+    rise = np.stack([shifted(dr, dc) for dr, dc in directions])
+    fall = np.stack([shifted(-dr, -dc) for dr, dc in directions])
     with np.errstate(invalid="ignore"):
-        rise = ahead - centre
-        fall = centre - behind
-        same_way = np.sign(rise) == np.sign(fall)
-        rise_size, fall_size = np.abs(rise), np.abs(fall)
-        sloped = same_way & (np.minimum(rise_size, fall_size) > least) & (
-            np.maximum(rise_size, fall_size) < most
-        )
+        rise -= centre
+        np.subtract(centre, fall, out=fall)
+        # One sign: where the size tests below pass, both are finite and nonzero, and
+        # their product is positive just when their signs agree.
+        same_way = rise * fall > 0
+        np.abs(rise, out=rise)
+        np.abs(fall, out=fall)
+        sloped = same_way & (np.minimum(rise, fall) > least) & (np.maximum(rise, fall) < most)
     return sloped.any(axis=0)
 
 
@@ -283,7 +300,7 @@ def _height_bounds(
     for level in levels:
         near = h[np.abs(h - level) <= tol]
         refined.append(_median(near) if len(near) else level)
-    top = float(np.quantile(cell_heights, 0.97))
+    top = _quantile(cell_heights, 0.97)
     bounds = [0.0, *refined]
     peaked = top > bounds[-1] + config.min_peaked_top_m or len(bounds) == 1
     if peaked:
@@ -327,6 +344,7 @@ def flat_levels(
     levels: list[float] = []
     taken: list[float] = []  # the histogram positions of the peaks kept
     order = np.lexsort((-narrow, -inside))
+    ordered = None  # the flat heights sorted, once a peak needs them
     for index in order[is_peak[order]].tolist():
         start = (edges[index] + edges[index + 1]) / 2.0
         if any(abs(start - other) <= 2.5 * tol for other in taken):
@@ -335,7 +353,9 @@ def flat_levels(
         # a level would start, and could end, the shift between them.
         lo = max(index - half, 0)
         densest = lo + int(np.argmax(flat_counts[lo : index + half + 1]))
-        height = _mean_shift(flat_heights, (edges[densest] + edges[densest + 1]) / 2.0, tol)
+        if ordered is None:
+            ordered = np.sort(flat_heights)
+        height = _mean_shift(ordered, (edges[densest] + edges[densest + 1]) / 2.0, tol)
         if all(abs(height - other) > 2.5 * tol for other in levels):
             levels.append(float(height))
             taken.append(start)
@@ -365,6 +385,23 @@ def _window_sums(counts: np.ndarray, pad: int) -> np.ndarray:
     return sums
 
 
+def _quantile(values: np.ndarray, q: float) -> float:
+    """np.quantile of a 1-D array without NaN (its default, linear method: the same
+    steps, from a partial sort, without its overhead)."""
+    n = len(values)
+    virtual = (n - 1) * q
+    below = math.floor(virtual)
+    if virtual >= n - 1:
+        return float(values.max())
+    low, high = np.partition(values, (below, below + 1))[below : below + 2]
+    gamma = virtual - below
+    diff = high - low
+    # As np.quantile's _lerp: from the nearer of the two.
+    if gamma >= 0.5:
+        return float(high - diff * (1 - gamma))
+    return float(low + diff * gamma)
+
+
 def _median(values: np.ndarray) -> float:
     """np.median of a 1-D array without NaN (the same figure, without its overhead:
     called a few times per level)."""
@@ -375,12 +412,19 @@ def _median(values: np.ndarray) -> float:
     return float((low + high) / 2)
 
 
-def _mean_shift(values: np.ndarray, start: float, radius: float, steps: int = 3) -> float:
-    """Move ``start`` to the median of the values within ``radius`` of it, a few times."""
+def _mean_shift(ordered: np.ndarray, start: float, radius: float, steps: int = 3) -> float:
+    """Move ``start`` to the median of the values within ``radius`` of it, a few times.
+    ``ordered``: the values sorted; those within the radius of a point are a run of them
+    (``|value - centre|`` only grows away from it), whose median is its middle."""
     centre = start
     for _ in range(steps):
-        near = values[np.abs(values - centre) <= radius]
+        near = np.flatnonzero(np.abs(ordered - centre) <= radius)
         if len(near) == 0:
             break
-        centre = _median(near)
+        first, count = int(near[0]), len(near)
+        middle = first + count // 2
+        if count % 2:
+            centre = float(ordered[middle])
+        else:
+            centre = float((ordered[middle - 1] + ordered[middle]) / 2)
     return centre
