@@ -397,7 +397,8 @@ def clustering_costs(perception, frames):
     seg = perception.config.segmentation
     grid, tree, full, same = [], [], [], []
     for depth, X_WC in frames:
-        rows, cols, rays_W = perception._view(X_WC)
+        view = perception._view(X_WC)
+        rows, cols, rays_W = view.rows, view.cols, view.rays_W
         sub = depth[rows, cols]
         points, valid = depth_to_world(sub, rays_W, X_WC)
         plane, _ = fit_plane(points[valid][::9], inlier_m=seg.plane_inlier_m,

@@ -155,13 +155,12 @@ class Perception:
         depth = np.asarray(depth, dtype=np.float32).reshape(
             self.intrinsics.height, self.intrinsics.width
         )
-        self._view(X_WC)
-        pose = self._view_cache
+        pose = self._view(X_WC)
         sub_depth = depth[pose.rows, pose.cols]
         valid = np.isfinite(sub_depth) & (sub_depth > 0)
         seg = self.config.segmentation
         margin = self.config.region_margin_m
-        sample = self._plane_sample(sub_depth, valid, X_WC, margin)
+        sample = self._plane_sample(pose, sub_depth, valid, X_WC, margin)
         plane, _ = fit_plane(sample, inlier_m=seg.plane_inlier_m, max_tilt=seg.plane_max_tilt_rad)
         heights = _heights(sub_depth, valid, pose.rays_by_axis, plane, X_WC)
         flat_z = sub_depth.ravel()  # the pixels asked for are valid
@@ -495,9 +494,9 @@ class Perception:
         n = plane.normal
         return float(-(plane.offset + n[0] * xy[0] + n[1] * xy[1]) / n[2])
 
-    def _view(self, X_WC: np.ndarray) -> tuple[slice, slice, np.ndarray]:
-        """Image rows and columns that can see the table region, and their rays in the
-        world frame (cached per camera pose, with what else depends on it alone)."""
+    def _view(self, X_WC: np.ndarray) -> _PoseView:
+        """Image rows and columns that can see the table region, their rays in the world
+        frame and what else depends on the camera pose alone (cached per pose)."""
         key = np.asarray(X_WC, dtype=float).tobytes()
         if self._view_cache is None or self._view_cache.key != key:
             rows, cols = self._compute_roi(X_WC)
@@ -507,15 +506,13 @@ class Perception:
                 key, rows, cols, rays_W, np.ascontiguousarray(rays_W.reshape(-1, 3).T),
                 np.ascontiguousarray(rays_W[::stride, ::stride].reshape(-1, 3).T),
                 self._image_edge(rows, cols))
-        pose = self._view_cache
-        return pose.rows, pose.cols, pose.rays_W
+        return self._view_cache
 
-    def _plane_sample(self, sub_depth: np.ndarray, valid: np.ndarray, X_WC: np.ndarray,
-                      margin: float) -> np.ndarray:
+    def _plane_sample(self, pose: _PoseView, sub_depth: np.ndarray, valid: np.ndarray,
+                      X_WC: np.ndarray, margin: float) -> np.ndarray:
         """The world points of every plane_stride-th valid pixel of the searched window
         over the table grown by ``margin``, in raster order (``depth_to_world``'s
         figures, for those pixels alone)."""
-        pose = self._view_cache
         stride = self.config.plane_stride
         sampled = np.flatnonzero(valid[::stride, ::stride])
         z = sub_depth[::stride, ::stride].ravel()[sampled]
