@@ -175,10 +175,6 @@ class _Grid:
     def _tops(self) -> dict[int, tuple[Placed, np.ndarray, np.ndarray]]:
         return {}
 
-    def with_margin(self, cells: int) -> _Grid:
-        """The grid with ``cells`` empty cells more on every side."""
-        return _Grid(self.angle, self.origin - cells * CELL_M, self.padded(cells))
-
     def padded(self, pad: int) -> np.ndarray:
         """The heights with ``pad`` empty cells on every side (windows may hang over)."""
         if pad not in self._padded:
@@ -316,8 +312,8 @@ def _window_sums(integral: np.ndarray, rows: int, cols: int) -> np.ndarray:
 class _Candidate:
     score: float
     placed: Placed
-    fill: float = 1.0  # the share of its window's informative cells that fit it
-    window: _Window | None = None
+    fill: float  # the share of its window's informative cells that fit it
+    window: _Window  # the window it was made from
 
 
 @dataclass(frozen=True)
@@ -1018,7 +1014,7 @@ class _Region:
                 break
             if candidate.placed.shape.type not in types and (
                     not starts or candidate.fill >= RIVAL_FILL):
-                if not starts and candidate.window is not None:
+                if not starts:
                     ends = candidate.window.plateau_ends()
                 starts.append(candidate.placed)
                 types.add(candidate.placed.shape.type)
