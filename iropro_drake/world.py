@@ -51,14 +51,12 @@ class Pose(BaseModel):
 
     @classmethod
     def from_matrix(cls, X: np.ndarray) -> Pose:
-        X = np.asarray(X, dtype=float)
-        x, y, z, w = _rotation().from_matrix(X[:3, :3]).as_quat()
-        return cls(xyz=tuple(X[:3, 3].tolist()), quat_wxyz=(w, x, y, z))
+        return cls.from_matrices([X])[0]
 
     @classmethod
     def from_matrices(cls, Xs: Sequence[np.ndarray]) -> list[Pose]:
-        """``from_matrix`` of each (the same figures): one conversion for them all, as
-        scipy's cost is mostly per call."""
+        """``from_matrix`` of each: one conversion for them all, as scipy's cost is
+        mostly per call."""
         Xs = np.asarray(Xs, dtype=float).reshape(-1, 4, 4)
         quats = _rotation().from_matrix(Xs[:, :3, :3]).as_quat()
         return [cls(xyz=tuple(X[:3, 3].tolist()), quat_wxyz=(w, x, y, z))
@@ -72,12 +70,11 @@ class Pose(BaseModel):
         return cls.from_matrix(X)
 
     def rotation(self) -> np.ndarray:
-        w, x, y, z = self.quat_wxyz
-        return _rotation().from_quat([x, y, z, w]).as_matrix()
+        return Pose.rotations([self])[0]
 
     @staticmethod
     def rotations(poses: Sequence[Pose]) -> np.ndarray:
-        """``rotation`` of each (n, 3, 3) (the same figures): one conversion for them all."""
+        """``rotation`` of each (n, 3, 3): one conversion for them all."""
         quats = np.array([(x, y, z, w) for w, x, y, z in (p.quat_wxyz for p in poses)],
                          dtype=float).reshape(-1, 4)
         return _rotation().from_quat(quats).as_matrix()
