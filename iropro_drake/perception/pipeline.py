@@ -503,7 +503,7 @@ class Perception:
             rays_W = (self._rays[rows, cols] @ X_WC[:3, :3].T).astype(np.float32)
             stride = self.config.plane_stride
             self._view_cache = _PoseView(
-                key, rows, cols, rays_W, np.ascontiguousarray(rays_W.reshape(-1, 3).T),
+                key, rows, cols, np.ascontiguousarray(rays_W.reshape(-1, 3).T),
                 np.ascontiguousarray(rays_W[::stride, ::stride].reshape(-1, 3).T),
                 self._image_edge(rows, cols))
         return self._view_cache
@@ -549,16 +549,20 @@ class Perception:
 @dataclass(frozen=True)
 class _PoseView:
     """What one camera pose fixes: the searched window (rows, cols), its pixels' world
-    rays (as an image, and flat by axis: (3, N), their x, y and z), the plane sample's
-    rays (by axis) and the window's pixels at the image edge."""
+    rays (flat by axis: (3, N), their x, y and z), the plane sample's rays (by axis) and
+    the window's pixels at the image edge."""
 
     key: bytes
     rows: slice
     cols: slice
-    rays_W: np.ndarray
     rays_by_axis: np.ndarray
     sample_rays: np.ndarray
     image_edge: np.ndarray
+
+    @property
+    def rays_W(self) -> np.ndarray:
+        """The window's rays as an image (H, W, 3)."""
+        return self.rays_by_axis.T.reshape(*self.image_edge.shape, 3)
 
 
 @dataclass(frozen=True)
