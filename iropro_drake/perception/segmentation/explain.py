@@ -133,6 +133,20 @@ class Refusal:
     close: bool = False  # two explanations fit about as well (not: none fits)
 
 
+class _PerBlock:
+    """What was worked out for each block, kept by its identity (the explanations of a
+    region share most of their blocks; each is kept with it, so its id stays its own)."""
+
+    def __init__(self):
+        self._kept: dict[int, tuple[Placed, object]] = {}
+
+    def of(self, placed: Placed, make: Callable[[], object]):
+        kept = self._kept.get(id(placed))
+        if kept is None:
+            kept = self._kept[id(placed)] = (placed, make())
+        return kept[1]
+
+
 @dataclass(frozen=True)
 class _Grid:
     """The region's points binned on a grid turned ``angle`` (max height per cell)."""
@@ -162,18 +176,18 @@ class _Grid:
     def tops_of(self, placed: Placed) -> tuple[np.ndarray, np.ndarray]:
         """The cells (flat indices) under a block's footprint and the heights of its top
         there, kept: the explanations of one region share most of their blocks."""
-        key = id(placed)
-        if key not in self._tops:  # the block is kept with them: its id stays its own
+        def tops() -> tuple[np.ndarray, np.ndarray]:
             centres = self.centres.reshape(-1, 2)
             local = (centres - placed.rectangle.centre) @ _axes(placed.rectangle).T
             inside = np.flatnonzero((np.abs(local[:, 0]) <= placed.shape.size[0] / 2.0)
                                     & (np.abs(local[:, 1]) <= placed.shape.size[1] / 2.0))
-            self._tops[key] = (placed, inside, placed.bottom + placed.shape.profile(local[inside]))
-        return self._tops[key][1:]
+            return inside, placed.bottom + placed.shape.profile(local[inside])
+
+        return self._tops.of(placed, tops)
 
     @cached_property
-    def _tops(self) -> dict[int, tuple[Placed, np.ndarray, np.ndarray]]:
-        return {}
+    def _tops(self) -> _PerBlock:
+        return _PerBlock()
 
     def padded(self, pad: int) -> np.ndarray:
         """The heights with ``pad`` empty cells on every side (windows may hang over)."""
@@ -399,7 +413,8 @@ class _Peeling:
         for k, (grid, bottoms, tops) in enumerate(
                 zip(self.grids, self.bottoms, self.tops, strict=True)):
             score, below = _consistent(self.seen_score(k), self.slots, bottoms, tops)
-            evidence = _Evidence(score, below, pad)
+            evidence = np.zeros((len(self.slots), *(np.add(grid.heights.shape, 2 * pad))))
+            evidence[:, pad:-pad, pad:-pad] = np.where(below, 0.0, score)
             integral = _integrals(score, pad)
             for (rows, cols, turned), (layers, within) in self._windows().items():
                 # The windows of one footprint, one way round, summed at once.
@@ -409,7 +424,7 @@ class _Peeling:
                 values = flat[np.arange(len(layers)), best].tolist()
                 width = sums.shape[2]
                 windows += [_Window(values[j], (k, n, turned), grid, self.slots[n],
-                                    (rows, cols), divmod(corner, width), sums[j], evidence, pad)
+                                    (rows, cols), divmod(corner, width), sums[j], evidence[n], pad)
                             for j, (n, corner) in enumerate(zip(layers, best.tolist(),
                                                                 strict=True))]
         for window in sorted(windows, key=lambda w: (-w.score, w.order)):
@@ -458,23 +473,6 @@ class _Peeling:
         return self._window_slots
 
 
-class _Evidence:
-    """Per slot, the score of each cell not under a placed block (0 under one), padded
-    like the windows' sums; made for a slot when one of its windows is checked."""
-
-    def __init__(self, score: np.ndarray, below: np.ndarray, pad: int):
-        self.score, self.below, self.pad = score, below, pad
-        self._layers: dict[int, np.ndarray] = {}
-
-    def layer(self, n: int) -> np.ndarray:
-        if n not in self._layers:
-            pad = self.pad
-            layer = np.zeros(np.add(self.score.shape[1:], 2 * pad))
-            layer[pad:-pad, pad:-pad] = np.where(self.below[n], 0.0, self.score[n])
-            self._layers[n] = layer
-        return self._layers[n]
-
-
 @dataclass(frozen=True)
 class _Window:
     """A slot's best window on one grid (``index``: its corner, padded cells), by its
@@ -487,7 +485,7 @@ class _Window:
     size: tuple[int, int]  # rows, cols
     index: tuple[int, int]
     sums: np.ndarray  # every window's sum on this grid (for the sub-cell peak)
-    evidence: _Evidence
+    evidence: np.ndarray  # per cell, its score not under a placed block (padded)
     pad: int
 
     def candidate(self) -> _Candidate | None:
@@ -495,8 +493,7 @@ class _Window:
         rise to a ridge as the shape's do)."""
         (rows, cols), index, slot, grid, turned = self.size, self.index, self.slot, self.grid, \
             self.order[2]
-        layer = self.evidence.layer(self.order[1])
-        window = layer[index[0]: index[0] + rows, index[1]: index[1] + cols]
+        window = self.evidence[index[0]: index[0] + rows, index[1]: index[1] + cols]
         informative, fill = np.count_nonzero(window), float(window.sum())
         if (informative < MIN_EVIDENCE * rows * cols or fill < MIN_FILL * informative
                 or not slot.shape.flat and not _ridged(grid, slot, index, rows, cols, self.pad,
@@ -1064,15 +1061,12 @@ class _Region:
     def _outside(self, placed: Placed) -> np.ndarray:
         """The points outside one block's footprint (by LEFTOVER_MARGIN_M), kept: the
         explanations of one region share most of their blocks."""
-        key = id(placed)
-        if key not in self._outside_of:  # the block is kept with it: its id stays its own
-            self._outside_of[key] = (placed, distance_to_rectangle(
-                self.uv, placed.rectangle) > LEFTOVER_MARGIN_M)
-        return self._outside_of[key][1]
+        return self._outside_of.of(placed, lambda: distance_to_rectangle(
+            self.uv, placed.rectangle) > LEFTOVER_MARGIN_M)
 
     @cached_property
-    def _outside_of(self) -> dict[int, tuple[Placed, np.ndarray]]:
-        return {}
+    def _outside_of(self) -> _PerBlock:
+        return _PerBlock()
 
     def _with_leftovers(self, blocks: list[Placed]) -> list[Placed]:
         """The blocks, and those that explain each patch of the region's points left

@@ -108,11 +108,9 @@ def _distinct(values: np.ndarray) -> np.ndarray:
     return ordered[keep]
 
 
-# The eight directions of ``_hull_candidates``, as columns.
-_OCTANTS = np.array(
-    [(1.0, 1.0, 0.0, -1.0, -1.0, -1.0, 0.0, 1.0), (0.0, 1.0, 1.0, 1.0, 0.0, -1.0, -1.0, -1.0)]
-)
-_OCTANTS_BY_ROW = np.ascontiguousarray(_OCTANTS.T)
+# The eight directions of ``_hull_candidates``, one a row.
+_OCTANTS = np.array([(1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (-1.0, 1.0),
+                     (-1.0, 0.0), (-1.0, -1.0), (0.0, -1.0), (1.0, -1.0)])
 
 
 def _hull_candidates(points: np.ndarray) -> np.ndarray:
@@ -124,7 +122,7 @@ def _hull_candidates(points: np.ndarray) -> np.ndarray:
     # Counter-clockwise: the extremes along +x, +x+y, +y, -x+y, -x, -x-y, -y, x-y (one
     # product: weights of ±1 and 0 make the same sums as adding the coordinates; each
     # direction's sums in a row, so that argmax runs along contiguous memory).
-    order = np.argmax(_OCTANTS_BY_ROW @ points.T, axis=1).tolist()
+    order = np.argmax(_OCTANTS @ points.T, axis=1).tolist()
     corners = [k for n, k in enumerate(order) if k != order[n - 1]]
     if len(corners) < 3:
         return points
