@@ -659,19 +659,23 @@ def _camera_view(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plan
 def _depth_gap(depth: np.ndarray, K: Intrinsics, X_WC: np.ndarray, plane: Plane):
     """gap(uv, h): the depth seen at each plane point's pixel minus the point's own depth
     (NaN where its pixel is out of the image or has no return)."""
-    basis = plane.basis()
-    origin = plane.origin()
+    basis, R_WC = plane.basis(), X_WC[:3, :3]
+    # Plane coordinates (u, v, h) straight to the camera's: p_C = c + u a + v b + h n_C.
+    c = (plane.origin() - X_WC[:3, 3]) @ R_WC
+    (a, b), n_C = basis[:2] @ R_WC, basis[2] @ R_WC
+    flat = depth.ravel()
 
     def gap(uv: np.ndarray, h: np.ndarray) -> np.ndarray:
-        p_W = origin + uv @ basis[:2] + h[:, None] * basis[2]
-        p_C = (p_W - X_WC[:3, 3]) @ X_WC[:3, :3]
-        z = p_C[:, 2]
+        # Coordinate by coordinate: (N, 3) arithmetic is several times slower.
+        u_, v_ = uv[:, 0], uv[:, 1]
+        x, y, z = (c[k] + u_ * a[k] + v_ * b[k] + h * n_C[k] for k in range(3))
         with np.errstate(divide="ignore", invalid="ignore"):
-            u = np.rint(K.fx * p_C[:, 0] / z + K.cx)
-            v = np.rint(K.fy * p_C[:, 1] / z + K.cy)
+            u = np.rint(K.fx * x / z + K.cx)
+            v = np.rint(K.fy * y / z + K.cy)
         inside = (z > 0) & (u >= 0) & (u < K.width) & (v >= 0) & (v < K.height)
         seen = np.full(len(z), np.nan)
-        seen[inside] = depth[v[inside].astype(int), u[inside].astype(int)]
+        pixels = v[inside].astype(np.int64) * K.width + u[inside].astype(np.int64)
+        seen[inside] = np.take(flat, pixels)
         seen[~(seen > 0)] = np.nan  # no return
         return seen - z
 

@@ -28,6 +28,7 @@ import numpy as np
 from scipy import ndimage
 
 from iropro_drake.perception.segmentation.config import Occlusion
+from iropro_drake.perception.segmentation.numerics import histogram, histogram_bins, quantile
 from iropro_drake.perception.segmentation.rectangles import (
     Rectangle,
     corners,
@@ -65,8 +66,12 @@ MIN_EVIDENCE = 0.2  # ... and cells not under a placed block make this share of 
 RIDGE_SHARE = 0.2  # ... and its middle rises this share of its slopes above its eaves
 PROFILE_M = 0.007  # a peaked top's cells lie this near its slopes on average
 RIM_M = 0.003  # a placed block's rim reaches this far past its footprint
-COVERED = 0.4  # the score of a footprint cell under a block already placed on it
-UNSEEN = -0.5  # the score of a footprint cell the camera should have seen but did not
+# Scores per cell, in tenths (whole numbers: window sums are exact in float32, in any
+# order of adding).
+ON_TOP, SIDE, CLASH = 10.0, -3.0, -10.0  # on the slot's top; lower (its sides); refuted
+COVERED = 4.0  # the score of a footprint cell under a block already placed on it
+UNSEEN = -5.0  # the score of a footprint cell the camera should have seen but did not
+SCORE_UNIT = 10.0  # a cell that fits, in those tenths
 RIVAL_FILL = 0.8  # ... if it fits its window this well
 RIVALS = 1  # other first blocks tried for a rival explanation
 # The first block is also tried at the ends of the run of windows that tie with its (a
@@ -173,15 +178,28 @@ class _Grid:
         """Each cell's centre (R, C, 2) in plane coordinates."""
         return self.centres @ self._frame
 
+    def around(self, rectangle: Rectangle, reach: float) -> tuple[slice, slice]:
+        """The rows and columns of the cells whose centres may lie within ``reach`` of the
+        rectangle (a cell more on every side: the rest lie farther)."""
+        corners_g = corners(rectangle) @ self._frame.T  # in the grid's own coordinates
+        low = np.floor((corners_g.min(axis=0) - reach - self.origin) / CELL_M) - 1
+        high = np.ceil((corners_g.max(axis=0) + reach - self.origin) / CELL_M) + 1
+        rows, cols = self.heights.shape
+        return (slice(int(min(max(low[0], 0), rows)), int(min(max(high[0], 0), rows))),
+                slice(int(min(max(low[1], 0), cols)), int(min(max(high[1], 0), cols))))
+
     def tops_of(self, placed: Placed) -> tuple[np.ndarray, np.ndarray]:
         """The cells (flat indices) under a block's footprint and the heights of its top
         there, kept: the explanations of one region share most of their blocks."""
         def tops() -> tuple[np.ndarray, np.ndarray]:
-            centres = self.centres.reshape(-1, 2)
-            local = (centres - placed.rectangle.centre) @ _axes(placed.rectangle).T
-            inside = np.flatnonzero((np.abs(local[:, 0]) <= placed.shape.size[0] / 2.0)
-                                    & (np.abs(local[:, 1]) <= placed.shape.size[1] / 2.0))
-            return inside, placed.bottom + placed.shape.profile(local[inside])
+            rows, cols = self.around(placed.rectangle, 0.0)
+            local = (self.centres[rows, cols] - placed.rectangle.centre) @ _axes(
+                placed.rectangle).T
+            inside = ((np.abs(local[..., 0]) <= placed.shape.size[0] / 2.0)
+                      & (np.abs(local[..., 1]) <= placed.shape.size[1] / 2.0))
+            row, col = np.nonzero(inside)
+            cells = (row + rows.start) * self.heights.shape[1] + col + cols.start
+            return cells, placed.bottom + placed.shape.profile(local[inside])
 
         return self._tops.of(placed, tops)
 
@@ -218,6 +236,9 @@ def height_grid(uv: np.ndarray, h: np.ndarray, angle: float, cell: float = CELL_
     return _Grid(angle, origin, grid)
 
 
+_ANGLE_EDGES = np.linspace(0.0, np.pi / 2, 91)  # 1° bins, as np.histogram makes them
+
+
 def edge_angles(grid: _Grid, peaks: int = ANGLE_PEAKS) -> list[float]:
     """The region's strongest edge directions modulo 90° (radians, in [0, π/2)): the
     gradient of its height map (``grid``, unturned), histogrammed in 1° bins weighted by
@@ -226,7 +247,7 @@ def edge_angles(grid: _Grid, peaks: int = ANGLE_PEAKS) -> list[float]:
     gx, gy = ndimage.sobel(heights, 0), ndimage.sobel(heights, 1)
     strength = np.hypot(gx, gy).ravel()
     angle = np.mod(np.arctan2(gy, gx).ravel(), np.pi / 2)
-    counts, _ = np.histogram(angle, bins=90, range=(0, np.pi / 2), weights=strength)
+    counts = histogram(histogram_bins(angle, _ANGLE_EDGES), 90, weights=strength)
     smooth = ndimage.convolve1d(counts, np.array([1.0, 2.0, 3.0, 2.0, 1.0]), mode="wrap")
     found: list[float] = []
     for index in np.argsort(-smooth):
@@ -240,7 +261,7 @@ def edge_angles(grid: _Grid, peaks: int = ANGLE_PEAKS) -> list[float]:
 def _band_angles(uv, h, shapes: list[Shape], levels: list[float]) -> list[float]:
     """The orientation of the points at each flat level and at the region's top (the
     smallest rectangle around them), modulo 90°: one block's top gives its yaw."""
-    tops = [*levels, float(np.quantile(h, 0.99))]
+    tops = [*levels, quantile(h, 0.99)]
     angles = []
     for top in sorted(tops, reverse=True):
         band = uv[np.abs(h - top) <= TOP_ABOVE_M]
@@ -262,10 +283,10 @@ def _distinct(angles: list[float], apart: float = np.radians(3.0)) -> list[float
 def _seen_score(heights: np.ndarray, slots: list[_Slot], lowest: float,
                 in_view: np.ndarray) -> np.ndarray:
     """Per slot and cell (S, R, C), how well what is seen there fits the slot's block,
-    before any block is placed: +1 on its top; 0 where nothing was seen that the camera
-    cannot see at this top, or where something taller that could stand on it was seen;
-    UNSEEN where the camera would have seen its top (``in_view``, per slot) but saw
-    nothing; -0.3 lower than its top (its sides, seen at its rim); -1 where something
+    before any block is placed: ON_TOP on its top; 0 where nothing was seen that the
+    camera cannot see at this top, or where something taller that could stand on it was
+    seen; UNSEEN where the camera would have seen its top (``in_view``, per slot) but saw
+    nothing; SIDE lower than its top (its sides, seen at its rim); CLASH where something
     taller that cannot stand on it is seen."""
     top = np.array([slot.top for slot in slots])[:, None, None]
     rise = np.array([0.0 if slot.shape.flat else slot.shape.height - slot.shape.eave
@@ -275,9 +296,9 @@ def _seen_score(heights: np.ndarray, slots: list[_Slot], lowest: float,
         on_top = seen & (heights >= top - rise - TOP_BELOW_M) & (heights <= top + TOP_ABOVE_M)
         taller = seen & (heights > top + TOP_ABOVE_M)
         stands = heights >= top + lowest - TOP_BELOW_M
-    score = np.where(on_top, 1.0, np.where(seen, -0.3, np.where(in_view, UNSEEN, 0.0)))
-    score[taller] = np.where(stands, 0.0, -1.0)[taller]
-    return score
+    score = np.where(on_top, ON_TOP, np.where(seen, SIDE, np.where(in_view, UNSEEN, 0.0)))
+    score[taller] = np.where(stands, 0.0, CLASH)[taller]
+    return score.astype(np.float32)
 
 
 def _consistent(seen_score: np.ndarray, slots: list[_Slot], bottoms: np.ndarray,
@@ -285,7 +306,7 @@ def _consistent(seen_score: np.ndarray, slots: list[_Slot], bottoms: np.ndarray,
     """The score of what is seen (``_seen_score``) with the blocks placed: COVERED under
     a placed block that may stand on the slot's block (whose bottom is no lower than its
     top: ``bottoms``/``tops`` are the lowest bottom and highest top of the placed blocks
-    over each cell); -1 where a placed block stands beside it. Also the cells under a
+    over each cell); CLASH where a placed block stands beside it. Also the cells under a
     placed block, per slot."""
     if not np.isfinite(tops[1]).any():  # nothing placed yet
         return seen_score, np.zeros(seen_score.shape, dtype=bool)
@@ -298,7 +319,7 @@ def _consistent(seen_score: np.ndarray, slots: list[_Slot], bottoms: np.ndarray,
         below = covered & (bottoms[k] >= top - TOP_BELOW_M)
         under = covered & (tops[k] <= top - height + TOP_BELOW_M)  # it may stand on them
         beside = covered & ~below & ~under if beside is None else beside
-    score[beside] = -1.0
+    score[beside] = CLASH
     score[below] = COVERED
     return score, below
 
@@ -307,7 +328,7 @@ def _integrals(score: np.ndarray, pad: int) -> np.ndarray:
     """Summed-area tables of each (R, C) layer of ``score`` padded by ``pad`` zero cells
     on every side (index [k, a, b]: the sum of the padded layer's [:a, :b])."""
     layers, rows, cols = score.shape
-    integral = np.zeros((layers, rows + 2 * pad + 1, cols + 2 * pad + 1))
+    integral = np.zeros((layers, rows + 2 * pad + 1, cols + 2 * pad + 1), dtype=score.dtype)
     inner = score.cumsum(1).cumsum(2)
     integral[:, pad + 1: pad + 1 + rows, pad + 1: pad + 1 + cols] = inner
     integral[:, pad + 1 + rows:, pad + 1: pad + 1 + cols] = inner[:, -1:, :]
@@ -338,15 +359,31 @@ class _Slot:
     top: float
 
 
+class _Shared:
+    """What the peelings of one region share: per grid angle, the score of what is seen
+    (the camera's view does not change); per grid and set of blocks placed, the best
+    windows (peelings from other first blocks, or again with more grids, reach the same
+    blocks placed)."""
+
+    def __init__(self):
+        self.seen: dict[float, np.ndarray] = {}
+        self.windows: dict[tuple, list[_Window]] = {}
+
+
+def _key(placed: Placed) -> tuple:
+    """A placed block by its value (equal blocks cover the same cells)."""
+    (x, y), (ax, ay) = placed.rectangle.centre.tolist(), placed.rectangle.axis.tolist()
+    return placed.shape.type, placed.bottom, x, y, ax, ay
+
+
 class _Peeling:
     """The region's grids and what the blocks placed so far cover on each."""
 
     def __init__(self, grids: list[_Grid], slots: list[_Slot], lowest: float,
-                 occluded: Occlusion | None = None, seen: dict | None = None):
+                 occluded: Occlusion | None = None, shared: _Shared | None = None):
         self.grids, self.slots, self.lowest = grids, slots, lowest
         self.occluded = occluded
-        # Shared by the peelings of one region: the camera's view does not change.
-        self._seen: dict[float, np.ndarray] = {} if seen is None else seen
+        self._shared = _Shared() if shared is None else shared
         # Per grid: the lowest bottom and highest top of the placed blocks over each cell.
         # [covered, within the rim] per grid.
         self.bottoms = [np.full((2, *g.heights.shape), np.inf) for g in grids]
@@ -361,8 +398,10 @@ class _Peeling:
             self._cover(k, placed)
 
     def _cover(self, k: int, placed: Placed) -> None:
-        bottoms, tops = self.bottoms[k], self.tops[k]
-        local = (self.grids[k].plane_centres - placed.rectangle.centre) @ _axes(placed.rectangle).T
+        near = self.grids[k].around(placed.rectangle, RIM_M)
+        bottoms, tops = self.bottoms[k][:, *near], self.tops[k][:, *near]
+        centres = self.grids[k].plane_centres[near]
+        local = (centres - placed.rectangle.centre) @ _axes(placed.rectangle).T
         across, along = np.abs(local[..., 0]), np.abs(local[..., 1])
         across -= placed.shape.size[0] / 2.0
         along -= placed.shape.size[1] / 2.0
@@ -407,30 +446,39 @@ class _Peeling:
         under one (MIN_EVIDENCE) and they fit it well enough (MIN_FILL): the best first
         (ties in the order of grids, slots and ways round), each window checked only
         when it is reached (a peeling takes the first)."""
+        placed = tuple(sorted(_key(b) for b in self.blocks))
         windows = []
-        # A block's window holds at least half of it over the region's grid.
-        pad = int(np.ceil(max(max(slot.shape.size) for slot in self.slots) / 2.0 / CELL_M))
-        for k, (grid, bottoms, tops) in enumerate(
-                zip(self.grids, self.bottoms, self.tops, strict=True)):
-            score, below = _consistent(self.seen_score(k), self.slots, bottoms, tops)
-            evidence = np.zeros((len(self.slots), *(np.add(grid.heights.shape, 2 * pad))))
-            evidence[:, pad:-pad, pad:-pad] = np.where(below, 0.0, score)
-            integral = _integrals(score, pad)
-            for (rows, cols, turned), (layers, within) in self._windows().items():
-                # The windows of one footprint, one way round, summed at once.
-                sums = _window_sums(integral[within], rows, cols)
-                flat = sums.reshape(len(layers), -1)
-                best = flat.argmax(axis=1)
-                values = flat[np.arange(len(layers)), best].tolist()
-                width = sums.shape[2]
-                windows += [_Window(values[j], (k, n, turned), grid, self.slots[n],
-                                    (rows, cols), divmod(corner, width), sums[j], evidence[n], pad)
-                            for j, (n, corner) in enumerate(zip(layers, best.tolist(),
-                                                                strict=True))]
+        for k in range(len(self.grids)):
+            key = (k, round(self.grids[k].angle, 9), placed)
+            if key not in self._shared.windows:
+                self._shared.windows[key] = self._best_windows(k)
+            windows += self._shared.windows[key]
         for window in sorted(windows, key=lambda w: (-w.score, w.order)):
-            candidate = window.candidate()
+            candidate = window.candidate
             if candidate is not None:
                 yield candidate
+
+    def _best_windows(self, k: int) -> list[_Window]:
+        """Grid ``k``'s best window per slot and way round, with the blocks placed."""
+        grid, windows = self.grids[k], []
+        # A block's window holds at least half of it over the region's grid.
+        pad = int(np.ceil(max(max(slot.shape.size) for slot in self.slots) / 2.0 / CELL_M))
+        score, below = _consistent(self.seen_score(k), self.slots, self.bottoms[k], self.tops[k])
+        evidence = np.zeros((len(self.slots), *(np.add(grid.heights.shape, 2 * pad))),
+                            dtype=np.float32)
+        evidence[:, pad:-pad, pad:-pad] = np.where(below, 0.0, score)
+        integral = _integrals(score, pad)
+        for (rows, cols, turned), (layers, within) in self._windows().items():
+            # The windows of one footprint, one way round, summed at once.
+            sums = _window_sums(integral[within], rows, cols)
+            flat = sums.reshape(len(layers), -1)
+            best = flat.argmax(axis=1)
+            values = flat[np.arange(len(layers)), best].tolist()
+            width = sums.shape[2]
+            windows += [_Window(values[j], (k, n, turned), grid, self.slots[n],
+                                (rows, cols), divmod(corner, width), sums[j], evidence[n], pad)
+                        for j, (n, corner) in enumerate(zip(layers, best.tolist(), strict=True))]
+        return windows
 
     def seen_score(self, k: int) -> np.ndarray:
         """``_seen_score`` on grid ``k``, with the cells not seen whose point at each
@@ -438,7 +486,7 @@ class _Peeling:
         occlusion test). Shared by the peelings of one region (the same slots; the
         camera's view does not change)."""
         key = round(self.grids[k].angle, 9)  # the angle, not the index
-        if key not in self._seen:
+        if key not in self._shared.seen:
             grid = self.grids[k]
             tops = [slot.top - (0.0 if slot.shape.flat else slot.shape.height - slot.shape.eave)
                     for slot in self.slots]
@@ -451,8 +499,9 @@ class _Peeling:
                                        np.repeat(distinct, len(uv))).reshape(len(distinct), -1)
                 for n, top in enumerate(tops):
                     in_view[n][unseen] = ~hidden[distinct.index(top)]
-            self._seen[key] = _seen_score(grid.heights, self.slots, self.lowest, in_view)
-        return self._seen[key]
+            self._shared.seen[key] = _seen_score(grid.heights, self.slots, self.lowest,
+                                                 in_view)
+        return self._shared.seen[key]
 
     def _windows(self) -> dict[tuple[int, int, bool], tuple[list[int], list[int] | slice]]:
         """The slots by their window in cells (rows, cols, turned): each shape's footprint
@@ -488,13 +537,14 @@ class _Window:
     evidence: np.ndarray  # per cell, its score not under a placed block (padded)
     pad: int
 
+    @cached_property
     def candidate(self) -> _Candidate | None:
         """The window as a block if it is one (and, for a peaked top, if its heights
         rise to a ridge as the shape's do)."""
         (rows, cols), index, slot, grid, turned = self.size, self.index, self.slot, self.grid, \
             self.order[2]
         window = self.evidence[index[0]: index[0] + rows, index[1]: index[1] + cols]
-        informative, fill = np.count_nonzero(window), float(window.sum())
+        informative, fill = np.count_nonzero(window), float(window.sum()) / SCORE_UNIT
         if (informative < MIN_EVIDENCE * rows * cols or fill < MIN_FILL * informative
                 or not slot.shape.flat and not _ridged(grid, slot, index, rows, cols, self.pad,
                                                        turned)):
@@ -518,7 +568,7 @@ class _Window:
         flat top longer than the block, as two blocks end to end show where the sensor
         blurs the seam between them."""
         rows, cols = self.size
-        drop = PLATEAU_DROP * rows * cols
+        drop = PLATEAU_DROP * rows * cols * SCORE_UNIT
         out = []
         for axis in (0, 1):
             line = self.sums[:, self.index[1]] if axis == 0 else self.sums[self.index[0]]
@@ -590,11 +640,11 @@ def _axes(rectangle: Rectangle) -> np.ndarray:
 
 def peel(grids: list[_Grid], slots: list[_Slot], first: Placed | None = None,
          lowest: float = 0.02, occluded: Occlusion | None = None,
-         seen: dict | None = None, regrid=None) -> list[Placed]:
+         shared: _Shared | None = None, regrid=None) -> list[Placed]:
     """Blocks placed greedily, the window holding most fitting cells first (``first``
     forced), until few cells are left. When no window fits what is left, a grid turned
     to what is left is tried (``regrid(angle)``, EXTRA_ANGLES times at most)."""
-    peeling = _Peeling(list(grids), slots, lowest, occluded, seen)
+    peeling = _Peeling(list(grids), slots, lowest, occluded, shared)
     extra = 0
     while len(peeling.blocks) < MAX_BLOCKS:
         if first is not None and not peeling.blocks:
@@ -1003,8 +1053,7 @@ class _Region:
         ``leftovers``, those of the points left outside them)."""
         shapes, occluded = self.shapes, self.occluded
         lowest = min(shape.height for shape in shapes)
-        seen: dict = {}
-        first = _Peeling(grids, self.slots, lowest, occluded, seen).candidates()
+        first = _Peeling(grids, self.slots, lowest, occluded, self._shared).candidates()
         starts, types, ends = [], set(), []
         for candidate in first:
             if len(starts) > RIVALS:
@@ -1017,7 +1066,7 @@ class _Region:
                 types.add(candidate.placed.shape.type)
         starts += ends
 
-        found = [self._unclashed(peel(grids, self.slots, start, lowest, occluded, seen,
+        found = [self._unclashed(peel(grids, self.slots, start, lowest, occluded, self._shared,
                                       self.grid))
                  for start in starts]
         if leftovers:
@@ -1068,6 +1117,10 @@ class _Region:
     def _outside_of(self) -> _PerBlock:
         return _PerBlock()
 
+    @cached_property
+    def _shared(self) -> _Shared:
+        return _Shared()
+
     def _with_leftovers(self, blocks: list[Placed]) -> list[Placed]:
         """The blocks, and those that explain each patch of the region's points left
         outside every block's footprint (a block partly hidden, or turned unlike the
@@ -1113,7 +1166,7 @@ def _slots(grid: _Grid, shapes: list[Shape], levels: list[float]) -> list[_Slot]
     # What hidden blocks may make up under a block: one or a small stack (the rules').
     known = sorted({round(sum(s.height for s in stack), 4) for stack in hidden_stacks(shapes)
                     if len(stack) > 1 or stack[0].on_itself})
-    tops = [*levels, float(np.quantile(seen, 0.98))]
+    tops = [*levels, quantile(seen, 0.98)]
     # What stands at a level (or at the top) may stand on one hidden block of any type.
     hidden = {top - shape.height for top in tops for shape in shapes
               if any(abs(top - shape.height - k) <= TOP_BELOW_M / 2 for k in known)}

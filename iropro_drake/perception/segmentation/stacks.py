@@ -10,7 +10,6 @@ steps of one cell's rise and would look like narrow levels.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +19,12 @@ from iropro_drake.perception.segmentation.config import (
     EIGHT_CONNECTED,
     Occlusion,
     SegmentationConfig,
+)
+from iropro_drake.perception.segmentation.numerics import (
+    histogram,
+    histogram_bins,
+    median,
+    quantile,
 )
 from iropro_drake.perception.segmentation.rectangles import (
     Rectangle,
@@ -299,8 +304,8 @@ def _height_bounds(
     refined = []
     for level in levels:
         near = h[np.abs(h - level) <= tol]
-        refined.append(_median(near) if len(near) else level)
-    top = _quantile(cell_heights, 0.97)
+        refined.append(median(near) if len(near) else level)
+    top = quantile(cell_heights, 0.97)
     bounds = [0.0, *refined]
     peaked = top > bounds[-1] + config.min_peaked_top_m or len(bounds) == 1
     if peaked:
@@ -322,10 +327,10 @@ def flat_levels(
     tol = config.level_tolerance_m
     step = tol / 4.0
     edges = np.arange(0.0, cell_heights.max() + 4 * tol + step, step)
-    bins = _bins(cell_heights, edges)
-    counts = _histogram(bins, len(edges) - 1)
+    bins = histogram_bins(cell_heights, edges)
+    counts = histogram(bins, len(edges) - 1)
     flat_heights = cell_heights if flat is None else cell_heights[flat]
-    flat_counts = counts if flat is None else _histogram(bins[flat], len(edges) - 1)
+    flat_counts = counts if flat is None else histogram(bins[flat], len(edges) - 1)
     half = 4  # bins in one tolerance
     cumulative = _window_sums(counts, 3 * half)
     flat_cumulative = _window_sums(flat_counts, 3 * half)
@@ -362,20 +367,6 @@ def flat_levels(
     return sorted(levels)
 
 
-def _bins(values: np.ndarray, edges: np.ndarray) -> np.ndarray:
-    """Each value's histogram bin over ``edges`` as np.histogram counts it (half-open
-    bins, the last one closed), shifted by one: 0 below the first edge, len(edges) above
-    the last."""
-    bins = np.digitize(values, edges)  # i where edges[i - 1] <= value < edges[i]
-    bins[values == edges[-1]] = len(edges) - 1
-    return bins
-
-
-def _histogram(bins: np.ndarray, count: int) -> np.ndarray:
-    """np.histogram's counts from ``_bins`` (without its sort of the values)."""
-    return np.bincount(bins, minlength=count + 2)[1 : count + 1]
-
-
 def _window_sums(counts: np.ndarray, pad: int) -> np.ndarray:
     """The cumulative counts (0 first) padded by ``pad`` on each side with their first
     and last: differences of its slices are windowed sums clipped to the histogram."""
@@ -383,33 +374,6 @@ def _window_sums(counts: np.ndarray, pad: int) -> np.ndarray:
     np.cumsum(counts, out=sums[pad + 1 : pad + 1 + len(counts)])
     sums[pad + 1 + len(counts) :] = sums[pad + len(counts)]
     return sums
-
-
-def _quantile(values: np.ndarray, q: float) -> float:
-    """np.quantile of a 1-D array without NaN (its default, linear method: the same
-    steps, from a partial sort, without its overhead)."""
-    n = len(values)
-    virtual = (n - 1) * q
-    below = math.floor(virtual)
-    if virtual >= n - 1:
-        return float(values.max())
-    low, high = np.partition(values, (below, below + 1))[below : below + 2]
-    gamma = virtual - below
-    diff = high - low
-    # As np.quantile's _lerp: from the nearer of the two.
-    if gamma >= 0.5:
-        return float(high - diff * (1 - gamma))
-    return float(low + diff * gamma)
-
-
-def _median(values: np.ndarray) -> float:
-    """np.median of a 1-D array without NaN (the same figure, without its overhead:
-    called a few times per level)."""
-    middle = len(values) // 2
-    if len(values) % 2:
-        return float(np.partition(values, middle)[middle])
-    low, high = np.partition(values, (middle - 1, middle))[middle - 1 : middle + 1]
-    return float((low + high) / 2)
 
 
 def _mean_shift(ordered: np.ndarray, start: float, radius: float, steps: int = 3) -> float:
