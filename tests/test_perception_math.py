@@ -17,6 +17,12 @@ from iropro_drake.perception.segmentation import (
     object_mask,
     split_stack,
 )
+from iropro_drake.perception.segmentation.numerics import (
+    histogram,
+    histogram_bins,
+    median,
+    quantile,
+)
 from iropro_drake.perception.segmentation.rectangles import _hull_candidates
 from iropro_drake.world import Atom, Landmark, Pose
 
@@ -109,6 +115,28 @@ def test_hull_candidates_keep_every_hull_vertex(seed):
     assert len(kept) < len(points) / 4
     assert set(map(tuple, kept[ConvexHull(kept).vertices])) == set(
         map(tuple, points[ConvexHull(points).vertices]))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_numerics_give_numpys_figures(seed):
+    """The partial-sort quantile and median and the histogram from bins are numpy's own
+    figures, bit for bit, also with values on the bin edges (angles mod 90°, heights on
+    the cells' levels) and with weights."""
+    rng = np.random.default_rng(seed)
+    edges = np.linspace(0.0, np.pi / 2, 91)
+    for n in (1, 2, 7, 1000, 4001):
+        values = np.mod(rng.normal(0.0, 2.0, n), np.pi / 2)
+        values[: n // 3] = edges[rng.integers(0, 91, n // 3)]
+        weights = rng.random(n)
+        for q in (0.0, 0.5, 0.97, 0.98, 0.99, 1.0):
+            assert quantile(values, q) == float(np.quantile(values, q))
+        assert median(values) == float(np.median(values))
+        bins = histogram_bins(values, edges)
+        assert np.array_equal(histogram(bins, 90), np.histogram(values, bins=edges)[0])
+        assert np.array_equal(histogram(bins, 90, weights=weights),
+                              np.histogram(values, bins=90, range=(0, np.pi / 2),
+                                           weights=weights)[0])
+
 
 
 # --- types ------------------------------------------------------------------------------

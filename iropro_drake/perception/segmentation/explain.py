@@ -20,6 +20,7 @@ Plain numpy/scipy; no Drake.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
@@ -180,13 +181,20 @@ class _Grid:
 
     def around(self, rectangle: Rectangle, reach: float) -> tuple[slice, slice]:
         """The rows and columns of the cells whose centres may lie within ``reach`` of the
-        rectangle (a cell more on every side: the rest lie farther)."""
-        corners_g = corners(rectangle) @ self._frame.T  # in the grid's own coordinates
-        low = np.floor((corners_g.min(axis=0) - reach - self.origin) / CELL_M) - 1
-        high = np.ceil((corners_g.max(axis=0) + reach - self.origin) / CELL_M) + 1
-        rows, cols = self.heights.shape
-        return (slice(int(min(max(low[0], 0), rows)), int(min(max(high[0], 0), rows))),
-                slice(int(min(max(low[1], 0), cols)), int(min(max(high[1], 0), cols))))
+        rectangle (a cell more on every side: the rest lie farther). In plain floats: a
+        few numpy calls on two values cost more than the cells they save on small grids."""
+        (fx0, fx1), (fy0, fy1) = self._frame.tolist()  # the grid's axes in the plane
+        (cx, cy), (ax, ay) = rectangle.centre.tolist(), rectangle.axis.tolist()
+        half_x, half_y = rectangle.size[0] / 2.0, rectangle.size[1] / 2.0
+        spans = []
+        for f0, f1, origin, cells in ((fx0, fx1, self.origin[0], self.heights.shape[0]),
+                                      (fy0, fy1, self.origin[1], self.heights.shape[1])):
+            middle = f0 * cx + f1 * cy  # the centre and the half extent along this axis
+            extent = abs(f0 * ax + f1 * ay) * half_x + abs(f1 * ax - f0 * ay) * half_y + reach
+            low = math.floor((middle - extent - origin) / CELL_M) - 1
+            high = math.ceil((middle + extent - origin) / CELL_M) + 1
+            spans.append(slice(min(max(low, 0), cells), min(max(high, 0), cells)))
+        return spans[0], spans[1]
 
     def tops_of(self, placed: Placed) -> tuple[np.ndarray, np.ndarray]:
         """The cells (flat indices) under a block's footprint and the heights of its top
