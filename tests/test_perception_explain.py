@@ -151,6 +151,27 @@ def test_an_off_centre_stack_is_each_block_on_the_one_under_it(perception, stack
     assert ons == {on(top, under) for under, top in zip(names, names[1:], strict=False)}
 
 
+# Dev seed 77 scenes 181 and 79: a ROOF on a CUBE on a BASE, 7-12 mm off the cube's centre
+# towards the camera and turned 10-13° from it, hides the cube's top but for slivers: no
+# flat level at the cube's top, one box from the base's top to the ridge, 100 mm tall. It
+# was typed as two CUBEs stacked (one top seen), though the top seen is a ridge.
+HOUSES_ON_BASES = {
+    "seed 77 scene 181": [_block("base", 0.763, -0.132, -173),
+                          _block("cube", 0.763, -0.132, -180, 0.04),
+                          _block("roof", 0.756, -0.132, -170, 0.09)],
+    "seed 77 scene 79": [_block("base", 0.91, -0.178, -35),
+                         _block("cube", 0.911, -0.178, -45, 0.04),
+                         _block("roof", 0.899, -0.175, -58, 0.09)],
+}
+
+
+@pytest.mark.parametrize("case", HOUSES_ON_BASES)
+def test_a_ridge_over_a_hidden_top_is_no_stack_of_cubes(perception, case):
+    stack = HOUSES_ON_BASES[case]
+    names, ons = seen_as(perception, stack)
+    assert ons == {on(names[1], names[0]), on(names[2], names[1])}
+
+
 # --- family 3: a crowded table ---------------------------------------------------------
 CROWD = [
     ("cube", (0.62, 0.35), 0.0, 0.2), ("roof", (0.62 + 0.054, 0.35 + 0.011), 0.0, 0.2),

@@ -418,7 +418,10 @@ class Perception:
         if verdict.type == OBJECT_TYPE:
             for n in range(2, self.config.max_identical_stack + 1):
                 split = self.knowledge.classify((*box.dims[:2], box.dims[2] / n), upright=True)
-                if split.type != OBJECT_TYPE and self.knowledge.can_stack(split.type, split.type):
+                # The one top seen is the highest block's: a ridge is no flat block's (a
+                # ROOF on a CUBE whose top it hides is no two CUBEs).
+                if split.type != OBJECT_TYPE and self.knowledge.can_stack(split.type, split.type) \
+                        and self.knowledge.is_flat(split.type) != box.peaked:
                     verdict, pieces = split, n
                     break
         if pieces == 1:  # the box itself (its centre moved by nothing)

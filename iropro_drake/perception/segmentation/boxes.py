@@ -42,6 +42,7 @@ class Box:
     ``covered``: something stands on it, hiding part of it (see ``stacks.Part``).
     ``clusters``: the indices of the clusters it was seen in (several once joined).
     ``reason``: why it is left as one unknown object (empty when it is not).
+    ``peaked``: its top is a ridge, not a flat level (see ``stacks.Part``).
     """
 
     X_WB: np.ndarray
@@ -52,6 +53,7 @@ class Box:
     covered: bool = False
     clusters: frozenset[int] = frozenset()
     reason: str = ""
+    peaked: bool = False
 
 
 def boxes_of_clusters(
@@ -71,7 +73,8 @@ def boxes_of_clusters(
         cut = edge is not None and bool(edge[pixels].any())
         for part in split_stack(uv(pixels), flat_heights[pixels], config, occluded):
             box = box_from_rectangle(part.rectangle, part.bottom, part.top, plane)
-            boxes.append(replace(box, cut=cut, covered=part.covered, clusters=frozenset([index])))
+            boxes.append(replace(box, cut=cut, covered=part.covered, peaked=part.peaked,
+                                 clusters=frozenset([index])))
     return boxes
 
 

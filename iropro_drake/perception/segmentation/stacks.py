@@ -42,12 +42,14 @@ COMPLETE_SHARE = 0.85
 @dataclass(frozen=True)
 class Part:
     """One object of a cluster: its rectangle and bottom and top heights above the table;
-    ``covered``: something stands on it, hiding part of it (its size is less sure)."""
+    ``covered``: something stands on it, hiding part of it (its size is less sure);
+    ``peaked``: its top was taken as a ridge, no flat level (no stack of flat blocks)."""
 
     rectangle: Rectangle
     bottom: float
     top: float
     covered: bool = False
+    peaked: bool = False
 
 
 def split_stack(
@@ -144,7 +146,8 @@ class _Stack:
             above = np.concatenate([above, _near(self.completed_above, above, config)])
             rectangle = _complete_hidden(seen, own_uv, h[own], above, top, self.occluded,
                                          config)
-        self.objects.append(Part(rectangle, bottom, top, covered=len(above) >= 3))
+        self.objects.append(Part(rectangle, bottom, top, covered=len(above) >= 3,
+                                 peaked=ridged))
 
 
 def _near(points: np.ndarray, others: np.ndarray, config: SegmentationConfig) -> np.ndarray:
