@@ -172,6 +172,22 @@ def test_a_ridge_over_a_hidden_top_is_no_stack_of_cubes(perception, case):
     assert ons == {on(names[1], names[0]), on(names[2], names[1])}
 
 
+# Dev seeds 8642 (scene 126) and 91 (scene 148): the upper block overhangs the lower,
+# towards the camera, by 10-14 mm and hides all of it but a strip of its side by the
+# table, too small to be an object and cut from the stack at the depth jump. Its near
+# sides show the table beyond them: the stack stood on nothing seen and was dropped.
+HIDDEN_SUPPORTS = {
+    "cube on cube": [_block("cube", 0.549, 0.185, 116), _block("cube", 0.536, 0.179, 113, 0.05)],
+    "base on base": [_block("base", 0.665, 0.193, -103), _block("base", 0.656, 0.188, -101, 0.04)],
+}
+
+
+@pytest.mark.parametrize("case", HIDDEN_SUPPORTS)
+def test_a_block_over_a_support_hidden_but_its_foot_stands_on_it(perception, case):
+    names, ons = seen_as(perception, HIDDEN_SUPPORTS[case])
+    assert on(names[1], names[0]) in ons
+
+
 # --- family 3: a crowded table ---------------------------------------------------------
 CROWD = [
     ("cube", (0.62, 0.35), 0.0, 0.2), ("roof", (0.62 + 0.054, 0.35 + 0.011), 0.0, 0.2),

@@ -100,7 +100,8 @@ def clusters(
     than ``resting_max_m`` above the table (a gripper in the air), unless they reach a
     pixel of ``at_edge`` (a block cut by the image's edge may have its foot out of view)
     or, by ``view``, the camera does not see through where their foot would be (a block
-    behind a taller one, its top seen).
+    behind a taller one, its top seen), or a component too small to keep lies under them
+    by the table (the foot of what they stand on: ``_over_a_foot``).
     """
     # Labelled within the mask's bounding box alone (the same components, numbered
     # alike): labelling and finding them cost per pixel of the grid, most of it empty.
@@ -118,14 +119,19 @@ def clusters(
     rows, cols = np.divmod(in_box[order], labels.shape[1])
     pixels = (rows + box[0].start) * mask.shape[1] + cols + box[1].start
     ends = np.cumsum(np.bincount(owners, minlength=count + 1)).tolist()
-    parts = [pixels[ends[k - 1]:ends[k]] for k in range(1, count + 1)
-             if k not in next_to_tall and ends[k] - ends[k - 1] >= config.min_cluster_pixels]
+    kept = [k for k in range(1, count + 1) if k not in next_to_tall]
+    parts = [pixels[ends[k - 1]:ends[k]] for k in kept
+             if ends[k] - ends[k - 1] >= config.min_cluster_pixels]
     groups = _join_supported(parts, flat_heights, uv, config)
     edge = np.zeros(flat_heights.shape, dtype=bool) if at_edge is None else at_edge.ravel()
+    # The components too small to be objects (views of the sorted pixels: no copies).
+    feet = [pixels[ends[k - 1]:ends[k]] for k in kept
+            if ends[k] - ends[k - 1] < config.min_cluster_pixels]
     return [
         pixels for pixels in groups
         if flat_heights[pixels].min() <= config.resting_max_m or edge[pixels].any()
         or (view is not None and _foot_hidden(uv(pixels), flat_heights[pixels], view))
+        or _over_a_foot(pixels, feet, flat_heights, uv, config)
     ]
 
 
@@ -169,6 +175,28 @@ def _foot_hidden(uv: np.ndarray, heights: np.ndarray, view: CameraView) -> bool:
         return False
     low = np.full(len(near), heights.min() / 2.0)
     return bool(view.sees_table(near, low).mean() <= FOOT_OPEN_SHARE)
+
+
+def _over_a_foot(pixels: np.ndarray, feet: list[np.ndarray], heights: np.ndarray,
+                 uv: PlaneCoordinates, config: SegmentationConfig) -> bool:
+    """Whether a component too small to be an object, reaching the table, lies under
+    these pixels' footprint and at most ``overhang_gap_m`` below their lowest: the foot
+    of what they stand on, seen under their overhang (a CUBE 14 mm off the one under
+    it, towards the camera, hides all of that one but a strip of its side by the table,
+    cut from it at the depth jump)."""
+    lowest = heights[pixels].min()
+    footprint = None
+    for foot in feet:
+        low, high = heights[foot].min(), heights[foot].max()
+        if low > config.resting_max_m or not 0.0 < lowest - high <= config.overhang_gap_m:
+            continue
+        if footprint is None:
+            footprint = min_area_rectangle(uv(pixels))
+            if footprint is None:
+                return False
+        if distance_to_rectangle(uv(foot), footprint).max() <= 0.0:
+            return True
+    return False
 
 
 def _along_sides(rectangle: Rectangle, step: float) -> np.ndarray:
