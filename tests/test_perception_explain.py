@@ -22,6 +22,8 @@ from iropro_drake.perception.segmentation import (
 from iropro_drake.perception.segmentation.explain import (
     _pruned,
     _pushed_off_hidden,
+    _Region,
+    _slots,
     _without_blocks_in_hidden_ones,
     height_grid,
     residual,
@@ -566,3 +568,33 @@ def test_a_block_seen_where_a_hidden_one_is_is_not_there():
     beside = placed(BASE, (0.0, -0.0855), 0.0, X_AXIS)  # in it if along y, not along x
     blocks = with_hidden([cube, beside], [BASE, CUBE, ROOF])
     assert _without_blocks_in_hidden_ones(blocks, blocks[2:]) == blocks
+
+
+def seen_from_above(blocks, cell=0.0015):
+    """Points (uv, h) of placed blocks seen from straight above: each the highest top."""
+    grid = np.arange(-0.1, 0.1, cell)
+    uv = np.stack(np.meshgrid(grid, grid, indexing="ij"), -1).reshape(-1, 2)
+    h = np.full(len(uv), -np.inf)
+    for block in blocks:
+        axis = block.rectangle.axis
+        local = (uv - block.rectangle.centre) @ np.array([axis, (-axis[1], axis[0])]).T
+        inside = np.all(np.abs(local) <= np.asarray(block.shape.size) / 2, axis=1)
+        h[inside] = np.maximum(h[inside], block.bottom + block.shape.profile(local[inside]))
+    return uv[np.isfinite(h)], h[np.isfinite(h)]
+
+
+def test_what_blocks_leave_out_is_not_explained_by_blocks_in_their_space():
+    """Dev seeds 8642 (scene 39) and 6151 (scene 65): a tower's lower block lies 2.5 cm
+    off the blocks over it, hidden under them where the peeling placed it. The points it
+    shows beyond them, explained alone, were a block in the space of that hidden one: a
+    fourth block. What the placed blocks leave out is explained by blocks beside them."""
+    tower = [placed(CUBE, (0.025, 0.0), 0.0), placed(CUBE, (0.0, 0.0), 0.05),
+             placed(ROOF, (0.0, 0.0), 0.10, Y_AXIS)]
+    uv, h = seen_from_above(tower)
+    order = np.argsort(h)
+    unturned = height_grid(uv, h, 0.0, order=order)
+    shapes, levels = [BASE, CUBE, ROOF], [0.05, 0.10]
+    region = _Region(uv, h, order, unturned, shapes, levels, _slots(unturned, shapes, levels),
+                     None)
+    peeled = [tower[2], tower[1], placed(CUBE, (0.0, 0.0), 0.0)]
+    assert region._with_leftovers(peeled) == peeled
