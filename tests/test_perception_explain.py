@@ -598,3 +598,17 @@ def test_what_blocks_leave_out_is_not_explained_by_blocks_in_their_space():
                      None)
     peeled = [tower[2], tower[1], placed(CUBE, (0.0, 0.0), 0.0)]
     assert region._with_leftovers(peeled) == peeled
+
+
+def test_an_explanation_whose_blocks_take_one_space_loses_to_one_whose_do_not(monkeypatch):
+    """Dev seed 77's stacks scene 169 (Kinect): a BASE hidden under a CUBE 5 cm off the
+    base seen, turned across it, fitted the points best; the region was refused as a
+    toss-up with the house on one base. Two blocks cannot cross: it is the one base."""
+    base = placed(BASE, (0.0, 0.0), 0.0, Y_AXIS)
+    cube, roof = placed(CUBE, (0.01, 0.0), 0.04), placed(ROOF, (0.01, 0.0), 0.09)
+    across = placed(BASE, (0.01, 0.02), 0.0)
+    uv, h = seen_from_above([base, across, cube, roof])
+    crossing, apart = [roof, cube, base, across], [roof, cube, base]
+    monkeypatch.setattr(_Region, "explanations", lambda self, grids, leftovers: [crossing, apart])
+    verdict = explain_region(uv, h, [BASE, CUBE, ROOF], [0.04, 0.09], leftovers=False)
+    assert isinstance(verdict, Explanation) and list(verdict.blocks) == apart

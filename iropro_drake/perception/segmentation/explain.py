@@ -843,6 +843,11 @@ def _pushed_along(block: Placed, pinned: Placed) -> Placed | None:
                                          block.rectangle.axis, block.shape.size), block.bottom)
 
 
+def _clashing(blocks) -> bool:
+    """Whether two of the blocks take the same space (``_clash``)."""
+    return any(_clash(a, b) for k, a in enumerate(blocks) for b in blocks[k + 1:])
+
+
 def _clash(a: Placed, b: Placed) -> bool:
     """Whether two blocks take the same space: heights overlapping, and footprints
     crossing by more than RIM_M."""
@@ -999,6 +1004,9 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
                  for pair in zip(found, again, strict=False)] + found[len(again):]
     explained = sorted((Explanation(tuple(b), fit(b)) for b in found if b and supported(b)),
                        key=lambda e: e.residual)
+    # Two blocks cannot take one space: where some explanations have none that do, the
+    # others are no explanations (a BASE hidden under a CUBE across the BASE seen).
+    explained = [e for e in explained if not _clashing(e.blocks)] or explained
     if not explained:
         return Refusal("what it stands on cannot be made out" if found
                        else "no known block fits its shape")
