@@ -612,3 +612,22 @@ def test_an_explanation_whose_blocks_take_one_space_loses_to_one_whose_do_not(mo
     monkeypatch.setattr(_Region, "explanations", lambda self, grids, leftovers: [crossing, apart])
     verdict = explain_region(uv, h, [BASE, CUBE, ROOF], [0.04, 0.09], leftovers=False)
     assert isinstance(verdict, Explanation) and list(verdict.blocks) == apart
+
+
+def test_a_block_seen_in_the_space_of_a_hidden_one_gives_way_to_it():
+    """Dev seed 91's stacks scenes 163 and 25 (Kinect): a CUBE's window, laid over the
+    rim of a cube's top seen past the ROOF on it, came 5.5 cm off that cube, hidden under
+    the roof, and crossed it by 1 cm (too little to be dropped as no block): two cubes in
+    one space. Without the block seen, the one hidden holds the roof: one cube."""
+    base, roof = placed(BASE, (0.0, 0.0), 0.0, Y_AXIS), placed(ROOF, (0.0, 0.0), 0.09)
+    uv, h = seen_from_above([base, placed(CUBE, (0.0, 0.0), 0.04), roof])
+    order = np.argsort(h)
+    unturned = height_grid(uv, h, 0.0, order=order)
+    shapes, levels = [BASE, CUBE, ROOF], [0.04, 0.09]
+    region = _Region(uv, h, order, unturned, shapes, levels, _slots(unturned, shapes, levels),
+                     None)
+    rim = placed(CUBE, (0.0, -0.055), 0.04)
+    blocks = region._unclashed([roof, base, rim])
+    assert [(b.shape.type, round(b.bottom, 2)) for b in blocks] == [
+        ("roof", 0.09), ("base", 0.0), ("cube", 0.04)]
+    assert not any(b is rim for b in blocks)

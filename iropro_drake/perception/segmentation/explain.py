@@ -1096,15 +1096,30 @@ class _Region:
         """The blocks peeled with those hidden under them, without a block seen where a
         hidden one is (``_without_blocks_in_hidden_ones``); or, if it fits the region
         better (supported first, then the residual), with each seen block pushed off
-        the hidden ones it takes the space of (``_pushed_off_hidden``)."""
+        the hidden ones it takes the space of (``_pushed_off_hidden``). Where two blocks
+        then take one space, without the seen blocks nothing stands on that take a
+        hidden one's (``_without_seen_in_hidden``), if that is supported and has none."""
         blocks = with_hidden(peeled, self.shapes, self.uv, self.h)
         hidden = [b for b in blocks if not any(b is p for p in peeled)]
         blocks = _without_blocks_in_hidden_ones(blocks, hidden)
         pushed = _pushed_off_hidden(blocks, hidden)
-        if all(a is b for a, b in zip(pushed, blocks, strict=True)):
+        if not all(a is b for a, b in zip(pushed, blocks, strict=True)):
+            blocks = min((blocks, pushed), key=lambda b: (
+                not supported(b), residual(self.unturned, b, self.occluded)))
+        if not _clashing(blocks):
             return blocks
-        return min((blocks, pushed), key=lambda b: (not supported(b),
-                                                    residual(self.unturned, b, self.occluded)))
+        apart = self._without_seen_in_hidden(peeled, blocks, hidden)
+        return apart if supported(apart) and not _clashing(apart) else blocks
+
+    def _without_seen_in_hidden(self, peeled: list[Placed], blocks: list[Placed],
+                                hidden: list[Placed]) -> list[Placed]:
+        """The blocks again from those peeled without each seen one that nothing stands on
+        and that takes the space of a hidden one: what stands on the hidden one pins it
+        down (a CUBE's window laid over its top's rim seen past the ROOF on it, 5 cm off
+        the cube, hidden under the roof)."""
+        kept = [b for b in peeled if any(_stands_on(o, b) for o in blocks if o is not b)
+                or not any(_clash(b, h) for h in hidden)]
+        return with_hidden(kept, self.shapes, self.uv, self.h)
 
 
     def left_angle(self, blocks: list[Placed]) -> float | None:
