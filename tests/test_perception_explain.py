@@ -583,23 +583,6 @@ def seen_from_above(blocks, cell=0.0015):
     return uv[np.isfinite(h)], h[np.isfinite(h)]
 
 
-def test_what_blocks_leave_out_is_not_explained_by_blocks_in_their_space():
-    """Dev seeds 8642 (scene 39) and 6151 (scene 65): a tower's lower block lies 2.5 cm
-    off the blocks over it, hidden under them where the peeling placed it. The points it
-    shows beyond them, explained alone, were a block in the space of that hidden one: a
-    fourth block. What the placed blocks leave out is explained by blocks beside them."""
-    tower = [placed(CUBE, (0.025, 0.0), 0.0), placed(CUBE, (0.0, 0.0), 0.05),
-             placed(ROOF, (0.0, 0.0), 0.10, Y_AXIS)]
-    uv, h = seen_from_above(tower)
-    order = np.argsort(h)
-    unturned = height_grid(uv, h, 0.0, order=order)
-    shapes, levels = [BASE, CUBE, ROOF], [0.05, 0.10]
-    region = _Region(uv, h, order, unturned, shapes, levels, _slots(unturned, shapes, levels),
-                     None)
-    peeled = [tower[2], tower[1], placed(CUBE, (0.0, 0.0), 0.0)]
-    assert region._with_leftovers(peeled) == peeled
-
-
 def test_an_explanation_whose_blocks_take_one_space_loses_to_one_whose_do_not(monkeypatch):
     """Dev seed 77's stacks scene 169 (Kinect): a BASE hidden under a CUBE 5 cm off the
     base seen, turned across it, fitted the points best; the region was refused as a

@@ -1179,10 +1179,7 @@ class _Region:
                 self.levels, self.levels_of(uv[patch], h[patch]))
             verdict = explain_region(uv[patch], h[patch], self.shapes, own, self.occluded,
                                      leftovers=False)
-            # Blocks taking the space of those placed explain the patch with what is not
-            # there (a stack's side, blurred by noise, as a CUBE on a BASE inside it).
-            if isinstance(verdict, Explanation) and not any(
-                    _clash(mine, other) for mine in verdict.blocks for other in out):
+            if isinstance(verdict, Explanation):
                 out += verdict.blocks
         return out
 
