@@ -1180,8 +1180,22 @@ class _Region:
             verdict = explain_region(uv[patch], h[patch], self.shapes, own, self.occluded,
                                      leftovers=False)
             if isinstance(verdict, Explanation):
-                out += verdict.blocks
+                out = _seen_again(out, verdict.blocks)
         return out
+
+def _seen_again(blocks: list[Placed], found) -> list[Placed]:
+    """The blocks and those found in a patch they leave out. One found that takes the
+    space of a block of its kind at its height is that block, seen where it is (a
+    tower's lower block 2.5 cm off those over it, placed hidden under them, its sides
+    seen beyond them): it takes that one's place, if all then still stand."""
+    out = list(blocks)
+    for new in found:
+        twins = [b for b in out if b.shape == new.shape
+                 and abs(b.bottom - new.bottom) <= TOP_BELOW_M and _clash(b, new)]
+        moved = [new if b is twins[0] else b for b in out] if len(twins) == 1 else None
+        out = moved if moved is not None and supported(moved) else [*out, new]
+    return out
+
 
 def _kinds(blocks) -> list[str]:
     return sorted(b.shape.type for b in blocks)
