@@ -620,7 +620,8 @@ def test_a_block_seen_in_the_space_of_a_hidden_one_gives_way_to_it():
     """Dev seed 91's stacks scenes 163 and 25 (Kinect): a CUBE's window, laid over the
     rim of a cube's top seen past the ROOF on it, came 5.5 cm off that cube, hidden under
     the roof, and crossed it by 1 cm (too little to be dropped as no block): two cubes in
-    one space. Without the block seen, the one hidden holds the roof: one cube."""
+    one space, the one seen on a BASE hidden under it. Without the block seen, the one
+    hidden holds the roof: one cube."""
     base, roof = placed(BASE, (0.0, 0.0), 0.0, Y_AXIS), placed(ROOF, (0.0, 0.0), 0.09)
     uv, h = seen_from_above([base, placed(CUBE, (0.0, 0.0), 0.04), roof])
     order = np.argsort(h)
@@ -633,6 +634,9 @@ def test_a_block_seen_in_the_space_of_a_hidden_one_gives_way_to_it():
     assert [(b.shape.type, round(b.bottom, 2)) for b in blocks] == [
         ("roof", 0.09), ("base", 0.0), ("cube", 0.04)]
     assert not any(b is rim for b in blocks)
+    # On the BASE seen (along y, its end under the window), the cube seen stays.
+    along = placed(BASE, (0.0, 0.0), 0.0)
+    assert any(b is rim for b in region._unclashed([roof, along, rim]))
 
 
 def test_a_level_is_turned_as_its_top_not_as_the_foot_of_what_stands_on_it():

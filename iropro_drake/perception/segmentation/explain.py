@@ -1118,11 +1118,17 @@ class _Region:
 
     def _without_seen_in_hidden(self, peeled: list[Placed], blocks: list[Placed],
                                 hidden: list[Placed]) -> list[Placed]:
-        """The blocks again from those peeled without each seen one that nothing stands on
-        and that takes the space of a hidden one: what stands on the hidden one pins it
-        down (a CUBE's window laid over its top's rim seen past the ROOF on it, 5 cm off
-        the cube, hidden under the roof)."""
-        kept = [b for b in peeled if any(_stands_on(o, b) for o in blocks if o is not b)
+        """The blocks again from those peeled without each seen one that nothing stands on,
+        that stands on hidden blocks alone and that takes the space of a hidden one: what
+        stands on the hidden one pins it down, while nothing seen holds the seen one up
+        (a CUBE's window laid over its top's rim seen past the ROOF on it, 5 cm off the
+        cube, hidden under the roof, and a BASE hidden under that window)."""
+        def afloat(block: Placed) -> bool:
+            return block.bottom > TOP_BELOW_M and not any(
+                _stands_on(block, o) for o in peeled if o is not block)
+
+        kept = [b for b in peeled if not afloat(b)
+                or any(_stands_on(o, b) for o in blocks if o is not b)
                 or not any(_clash(b, h) for h in hidden)]
         return with_hidden(kept, self.shapes, self.uv, self.h)
 
