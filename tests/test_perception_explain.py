@@ -20,7 +20,6 @@ from iropro_drake.perception.segmentation import (
     explain_region,
 )
 from iropro_drake.perception.segmentation.explain import (
-    _band_angles,
     _pruned,
     _pushed_off_hidden,
     _Region,
@@ -637,23 +636,3 @@ def test_a_block_seen_in_the_space_of_a_hidden_one_gives_way_to_it():
     # On the BASE seen (along y, its end under the window), the cube seen stays.
     along = placed(BASE, (0.0, 0.0), 0.0)
     assert any(b is rim for b in region._unclashed([roof, along, rim]))
-
-
-def test_a_level_is_turned_as_its_top_not_as_the_foot_of_what_stands_on_it():
-    """Dev seed 91's stacks scene 128 (and seed 77's 83): a BASE turned 19° on a BASE
-    shows the lower one's top at its ends alone, and its own sides down to that level:
-    the points at the level's height were mostly the upper base's foot, turned as it is,
-    and no grid was turned as the lower base. The level's top is what is seen from above."""
-    lower = placed(BASE, (0.0, 0.0), 0.0, np.array([np.cos(0.07), np.sin(0.07)]))
-    upper = placed(BASE, (-0.003, -0.014), 0.04, np.array([np.cos(0.4), np.sin(0.4)]))
-    uv, h = seen_from_above([lower, upper], cell=0.0005)
-    axis = upper.rectangle.axis
-    # Its sides, 1 mm inside its footprint's edges (where the camera sees them).
-    across, along = np.meshgrid(np.linspace(-0.019, 0.019, 20), np.linspace(-0.054, 0.054, 55))
-    local = np.stack([across.ravel(), along.ravel()], -1)
-    rim = local[(np.abs(local[:, 0]) > 0.0185) | (np.abs(local[:, 1]) > 0.0535)]
-    foot = upper.rectangle.centre + rim @ np.array([axis, (-axis[1], axis[0])])
-    for height in (0.041, 0.043, 0.045):  # its sides seen down to the lower top
-        uv, h = np.concatenate([uv, foot]), np.concatenate([h, np.full(len(foot), height)])
-    angles = _band_angles(uv, h, [BASE], [0.04, 0.08], height_grid(uv, h, 0.0))
-    assert min(abs(a - 0.07) for a in angles) < np.radians(1.5)

@@ -266,18 +266,13 @@ def edge_angles(grid: _Grid, peaks: int = ANGLE_PEAKS) -> list[float]:
     return [np.radians(index + 0.5) for index in found]
 
 
-def _band_angles(uv, h, shapes: list[Shape], levels: list[float], grid: _Grid) -> list[float]:
+def _band_angles(uv, h, shapes: list[Shape], levels: list[float]) -> list[float]:
     """The orientation of the points at each flat level and at the region's top (the
-    smallest rectangle around them), modulo 90°: one block's top gives its yaw. Only
-    points seen from above count (none under a higher point of their cell of ``grid``,
-    the region unturned): the foot of the sides of a block standing on a level is no
-    part of that level's top."""
+    smallest rectangle around them), modulo 90°: one block's top gives its yaw."""
     tops = [*levels, quantile(h, 0.99)]
-    cells = np.floor((uv - grid.origin) / CELL_M).astype(np.int64)
-    highest = grid.heights[cells[:, 0], cells[:, 1]]
     angles = []
     for top in sorted(tops, reverse=True):
-        band = uv[(np.abs(h - top) <= TOP_ABOVE_M) & (highest <= top + TOP_ABOVE_M)]
+        band = uv[np.abs(h - top) <= TOP_ABOVE_M]
         rectangle = min_area_rectangle(band) if len(band) >= 3 else None
         if rectangle is not None:
             angles.append(_angle(rectangle))
@@ -984,7 +979,7 @@ def explain_region(uv, h, shapes: list[Shape], levels: list[float],
     with their orientations too, and each explanation keeps the better of its two."""
     order = np.argsort(h)
     unturned = height_grid(uv, h, 0.0, order=order)
-    angles = _distinct([*_band_angles(uv, h, shapes, levels, unturned), *edge_angles(unturned)])
+    angles = _distinct([*_band_angles(uv, h, shapes, levels), *edge_angles(unturned)])
     grids = [height_grid(uv, h, angle, order=order) for angle in angles[:MAX_ANGLES]]
     slots = _slots(grids[0], shapes, levels)
     if not slots:
