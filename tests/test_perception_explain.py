@@ -583,24 +583,6 @@ def seen_from_above(blocks, cell=0.0015):
     return uv[np.isfinite(h)], h[np.isfinite(h)]
 
 
-def test_a_block_seen_beyond_those_over_it_is_the_one_hidden_under_them():
-    """Dev seed 8642's stacks scene 39: a tower's lower CUBE lies 2.5 cm off the blocks
-    over it, placed hidden under them. The points it shows beyond them, explained alone,
-    were a fourth block in its space. It is that block, seen where it is: three blocks."""
-    tower = [placed(CUBE, (0.025, 0.0), 0.0), placed(CUBE, (0.0, 0.0), 0.05),
-             placed(ROOF, (0.0, 0.0), 0.10, Y_AXIS)]
-    uv, h = seen_from_above(tower)
-    order = np.argsort(h)
-    unturned = height_grid(uv, h, 0.0, order=order)
-    shapes, levels = [BASE, CUBE, ROOF], [0.05, 0.10]
-    region = _Region(uv, h, order, unturned, shapes, levels, _slots(unturned, shapes, levels),
-                     None)
-    peeled = [tower[2], tower[1], placed(CUBE, (0.0, 0.0), 0.0)]
-    found = region._with_leftovers(peeled)
-    assert found[:2] == peeled[:2] and len(found) == 3
-    assert found[2].rectangle.centre[0] > 0.015 and found[2].bottom == 0.0
-
-
 def test_an_explanation_whose_blocks_take_one_space_loses_to_one_whose_do_not(monkeypatch):
     """Dev seed 77's stacks scene 169 (Kinect): a BASE hidden under a CUBE 5 cm off the
     base seen, turned across it, fitted the points best; the region was refused as a

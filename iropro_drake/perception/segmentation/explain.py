@@ -1186,33 +1186,8 @@ class _Region:
             verdict = explain_region(uv[patch], h[patch], self.shapes, own, self.occluded,
                                      leftovers=False)
             if isinstance(verdict, Explanation):
-                out = _seen_again(out, verdict.blocks, self.unturned)
+                out += verdict.blocks
         return out
-
-def _seen_again(blocks: list[Placed], found, grid: _Grid) -> list[Placed]:
-    """The blocks and those found in a patch they leave out. One found that takes the
-    space of a block of its kind at its height, and whose top is seen on more cells of
-    ``grid`` (the region unturned), is that block seen where it is (a tower's lower
-    block 2.5 cm off those over it, placed hidden under them, its sides seen beyond
-    them): it takes that one's place, if all then still stand."""
-    out = list(blocks)
-    for new in found:
-        twins = [b for b in out if b.shape == new.shape
-                 and abs(b.bottom - new.bottom) <= TOP_BELOW_M and _clash(b, new)]
-        moved = None
-        if len(twins) == 1 and _top_seen(grid, new) > _top_seen(grid, twins[0]):
-            moved = [new if b is twins[0] else b for b in out]
-        out = moved if moved is not None and supported(moved) else [*out, new]
-    return out
-
-
-def _top_seen(grid: _Grid, placed: Placed) -> int:
-    """The cells under a block's footprint seen at the height of its top there."""
-    inside, tops = grid.tops_of(placed)
-    with np.errstate(invalid="ignore"):
-        error = grid.heights.ravel()[inside] - tops
-    return int(np.count_nonzero((error >= -TOP_BELOW_M) & (error <= TOP_ABOVE_M)))
-
 
 def _kinds(blocks) -> list[str]:
     return sorted(b.shape.type for b in blocks)
