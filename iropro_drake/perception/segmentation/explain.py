@@ -844,8 +844,13 @@ def _pushed_along(block: Placed, pinned: Placed) -> Placed | None:
 
 
 def _clashing(blocks) -> bool:
-    """Whether two of the blocks take the same space (``_clash``)."""
-    return any(_clash(a, b) for k, a in enumerate(blocks) for b in blocks[k + 1:])
+    """Whether two of the blocks take the same space (``_clash``). Pairs whose centres
+    lie farther apart than their half diagonals together cannot cross: they are passed
+    over in plain floats (most pairs of a crowded region)."""
+    discs = [(*b.rectangle.centre.tolist(), math.hypot(*b.shape.size) / 2.0) for b in blocks]
+    return any(math.hypot(discs[k][0] - discs[j][0], discs[k][1] - discs[j][1])
+               < discs[k][2] + discs[j][2] and _clash(blocks[k], blocks[j])
+               for k in range(len(blocks)) for j in range(k + 1, len(blocks)))
 
 
 def _clash(a: Placed, b: Placed) -> bool:
