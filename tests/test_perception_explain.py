@@ -245,6 +245,18 @@ TWO_BASES_UNDER_A_TURNED_ONE = [
     _block("base", 0.691, 0.207, -83),
 ]
 
+# Dev seed 6151 crowded scene 53: a base on a base 7 mm off it towards the camera,
+# between a house and a base; the upper one's overhang hides the lower one's end but
+# for slivers too small to be clusters, and halfway down to the table the ray past the
+# upper one's near side meets that end a few mm above the table (as if it saw the
+# table): the upper base stood on nothing seen and was dropped, the lower one with it.
+BASE_ON_A_BASE_OFF_TOWARDS_THE_CAMERA = [
+    _block("cube", 0.653, -0.045, -40), _block("roof", 0.652, -0.053, -45, 0.05),
+    _block("base", 0.656, 0.026, 103), _block("base", 0.649, 0.033, 102, 0.04),
+    _block("base", 0.562, -0.004, 57), _block("roof", 0.972, -0.53, -54),
+    _block("base", 0.646, 0.104, -145), _block("roof", 0.7, 0.132, -54),
+]
+
 
 def blocks_on_blocks(names, ons):
     return {a for a in ons if a.args[1] in names}
@@ -253,10 +265,11 @@ def blocks_on_blocks(names, ons):
 @pytest.mark.parametrize("blocks", [BESIDE_A_STACK, TWO_STACKS_TOUCHING, TWO_BASES_UNDER_A_CUBE,
                                     ROOF_BESIDE_A_CUBE_STACK, HOUSE_BETWEEN_STACKS,
                                     TURNED_UNLIKE_ITS_NEIGHBOURS, TURNED_UNLIKE_THE_PEELING,
-                                    TWO_BASES_UNDER_A_TURNED_ONE],
+                                    TWO_BASES_UNDER_A_TURNED_ONE,
+                                    BASE_ON_A_BASE_OFF_TOWARDS_THE_CAMERA],
                          ids=["beside-a-stack", "two-stacks", "two-bases", "roof-left-over",
                               "house-left-over", "turned-grid", "peeled-again",
-                              "peeled-again-as-left"])
+                              "peeled-again-as-left", "foot-set-back"])
 def test_the_bench_tables_once_seen_wrong_are_seen_block_by_block(perception, blocks):
     names, ons = seen_as(perception, blocks)
     expected = {on(names[k], names[j]) for k, (_, xy, bottom, _) in enumerate(blocks)

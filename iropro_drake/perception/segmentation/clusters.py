@@ -29,6 +29,10 @@ from iropro_drake.perception.segmentation.rectangles import (
 # table through at most this share of the points along its near sides, low down.
 FOOT_OPEN_SHARE = 0.5
 FOOT_STEP_M = 0.005  # between the points tested along its sides
+# ... each this far below its lowest point seen: just under it, where the ray past its
+# near side meets the side of a block it stands on set back under it (halfway down to
+# the table, that ray meets such a side a few mm above the table: as if it saw the table).
+FOOT_BELOW_M = 0.005
 
 
 def object_mask(
@@ -159,7 +163,9 @@ def _foot_hidden(uv: np.ndarray, heights: np.ndarray, view: CameraView) -> bool:
     of what these points are the top of, below the lowest point seen: something is
     there, out of sight (the far sides are hidden by the top itself either way), or the
     side of what it stands on, set back a little (a CUBE on a CUBE 6 mm off it, away
-    from the camera, whose lower part a house before it hides)."""
+    from the camera, whose lower part a house before it hides; a BASE on a BASE 7 mm
+    off it towards the camera, the lower one's end seen in slivers too small to be
+    clusters). Tested just under the lowest point (FOOT_BELOW_M)."""
     footprint = min_area_rectangle(uv)
     if footprint is None:
         return False
@@ -167,7 +173,7 @@ def _foot_hidden(uv: np.ndarray, heights: np.ndarray, view: CameraView) -> bool:
     near = sides[(sides - footprint.centre) @ (view.foot - footprint.centre) > 0.0]
     if len(near) == 0:
         return False
-    low = np.full(len(near), heights.min() / 2.0)
+    low = np.full(len(near), heights.min() - FOOT_BELOW_M)
     return bool(view.sees_table(near, low).mean() <= FOOT_OPEN_SHARE)
 
 
