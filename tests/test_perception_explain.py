@@ -257,9 +257,24 @@ BASE_ON_A_BASE_OFF_TOWARDS_THE_CAMERA = [
     _block("base", 0.646, 0.104, -145), _block("roof", 0.7, 0.132, -54),
 ]
 
-
 def blocks_on_blocks(names, ons):
     return {a for a in ons if a.args[1] in names}
+
+
+# Dev seed 6151 crowded scene 103: a base on A against a house, a cube touching both.
+# The base, explained alone, ran into the house's box: the house's cluster and the base's
+# were explained together; the cluster of the house and the cube, explained after them,
+# put its blocks in place of theirs, and the base was lost.
+BASE_AGAINST_A_HOUSE_AND_A_CUBE = [
+    _block("cube", 0.552, -0.245, 148), _block("roof", 0.558, -0.258, 152, 0.05),
+    _block("base", 0.636, -0.292, 55), _block("cube", 0.606, -0.179, -73),
+]
+
+
+@pytest.mark.parametrize("sensor_seed", [None, 5])
+def test_clusters_a_region_grows_into_are_explained_with_it(perception, sensor_seed):
+    names, ons = seen_as(perception, BASE_AGAINST_A_HOUSE_AND_A_CUBE, sensor_seed)
+    assert blocks_on_blocks(names, ons) == {on(names[1], names[0])}
 
 
 @pytest.mark.parametrize("blocks", [BESIDE_A_STACK, TWO_STACKS_TOUCHING, TWO_BASES_UNDER_A_CUBE,

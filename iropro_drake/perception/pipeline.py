@@ -250,11 +250,15 @@ class Perception:
                     own, verdict, p_WC)
             rest = [b for b in out if not b.clusters & group]
             # A block found here that runs into a box of other clusters (the end of a BASE
-            # seen apart from the rest of it under a CUBE): those clusters are one region.
+            # seen apart from the rest of it under a CUBE): those clusters are one region,
+            # with every group still to explain that shares one of them (explained apart
+            # later, it would put its blocks in place of this region's, and lose those of
+            # the clusters it does not hold).
             into = [b for b in rest if not b.cut and any(
                 _overlapping(f, b, self.config.contact_tolerance_m) for f in found)]
             if into:
                 group = group.union(*(b.clusters for b in into))
+                group = group.union(*(g for g in pending if g & group))
                 pending = [group, *(g for g in pending if not g <= group)]
                 continue
             pending = [g for g in pending if not g <= group]
