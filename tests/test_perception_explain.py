@@ -378,6 +378,29 @@ def test_a_block_something_stands_on_is_no_roof(perception):
     assert covered.type != "roof"
 
 
+@pytest.mark.parametrize("peaked", [False, True])
+def test_a_roof_sized_box_with_a_flat_top_is_explained_anew(perception, peaked):
+    """Dev seed 91 crowded scene 126: a CUBE half hidden behind a stack, seen 47 x 66 mm,
+    was a ROOF by its size alone; its top is flat (a roof's falls from its ridge to its
+    eaves), so no ROOF explains it: its cluster is explained anew."""
+    from iropro_drake.perception.geometry import Plane
+    from iropro_drake.perception.pipeline import _Region
+
+    X_WB = np.eye(4)
+    X_WB[:3, 3] = (0.9, -0.48, TABLE_Z + 0.025)
+    box = Box(X_WB=X_WB, dims=(0.047, 0.066, 0.05), bottom=0.0, top=0.05, clusters=frozenset([0]))
+    across, along = (g.ravel() for g in np.meshgrid(np.arange(-0.0235, 0.0235, 0.002),
+                                                    np.arange(-0.033, 0.033, 0.002)))
+    h = 0.05 - 0.02 * np.abs(across) / 0.0235 * peaked  # a roof: 2 cm from ridge to eaves
+    points = np.stack([X_WB[0, 3] + across, X_WB[1, 3] + along, TABLE_Z + h], axis=1)
+    plane = Plane(normal=np.array([0.0, 0.0, 1.0]), offset=-TABLE_Z)
+    region = _Region([np.arange(len(h))], lambda pixels: points[pixels] @ plane.basis()[:2].T,
+                     h, plane, lambda uv, height: np.zeros(len(uv), dtype=bool))
+    p_WC = np.array([0.19, 0.0, 1.5])
+    assert perception._typed(box, p_WC)[0].type == "roof"  # by its size alone
+    assert perception._explained(box, p_WC, region) == peaked
+
+
 def test_a_refused_region_is_one_object_with_the_reason(perception, monkeypatch):
     import iropro_drake.perception.pipeline as pipeline
 

@@ -215,13 +215,17 @@ class Perception:
         verdict = self.knowledge.classify(box.dims, upright=True)
         return verdict.type != OBJECT_TYPE and verdict.confidence >= UNSURE
 
-    def _explained(self, box: Box, p_WC: np.ndarray) -> bool:
+    def _explained(self, box: Box, p_WC: np.ndarray, region: _Region) -> bool:
         """Whether one known block (or a stack of identical ones) explains the box, sure
-        of its type (a block under others may be less sure: part of it is hidden)."""
+        of its type (a block under others may be less sure: part of it is hidden), and
+        its top as that type's is (a CUBE half hidden behind a stack is a ROOF's size,
+        but its top is flat)."""
         if box.cut or box.reason:
             return True
         typed = self._typed(box, p_WC)
         if typed[0].type == OBJECT_TYPE:
+            return False
+        if not self.knowledge.is_flat(typed[0].type) and _flat_top(box, region):
             return False
         # Blocks of one kind stacked must fit it surely: a CUBE on a BASE turned under it
         # (90 mm, the base's top hidden) is no two 45 mm cubes.
@@ -235,7 +239,7 @@ class Perception:
         boxes where those are known blocks): blocks near each other, not one block.
         Clusters cut by the edge of the view are left as they are."""
         out = list(boxes)
-        unexplained = [b.clusters for b in boxes if not self._explained(b, p_WC)]
+        unexplained = [b.clusters for b in boxes if not self._explained(b, p_WC, region)]
         unexplained += [frozenset([k]) for k in self._left_out(boxes, raw, region)]
         pending = _joined(unexplained, [b.clusters for b in boxes])
         while pending:
@@ -269,7 +273,6 @@ class Perception:
         """The clusters with pixels that none of their boxes holds (``left_out_*``),
         or with that many pixels and no box left (each too small: a block seen in part,
         the rest of it hidden behind a stack); none cut by the edge of the view."""
-        to_plane = region.plane.basis()[:2].T
         left = []
         for k, pixels in enumerate(region.groups):
             own = [b for b in boxes if k in b.clusters]
@@ -282,10 +285,8 @@ class Perception:
             uv = region.uv(pixels)
             outside = np.ones(len(uv), dtype=bool)
             for box in own:
-                axis = box.X_WB[:3, 0] @ to_plane
-                footprint = Rectangle(box.X_WB[:3, 3] @ to_plane, axis / np.linalg.norm(axis),
-                                      box.dims[:2])
-                outside &= distance_to_rectangle(uv, footprint) > self.config.left_out_m
+                outside &= distance_to_rectangle(uv, _footprint(box, region.plane)) > (
+                    self.config.left_out_m)
             if np.count_nonzero(outside) >= self.config.left_out_pixels:
                 left.append(k)
         return left
@@ -308,7 +309,7 @@ class Perception:
         found: list[Box] = []
         for k in sorted(group):
             own = [b for b in raw if b.clusters == {k}]
-            if own and all(self._explained(b, p_WC) and not b.reason for b in own):
+            if own and all(self._explained(b, p_WC, region) and not b.reason for b in own):
                 here = own
             else:
                 here = self._explain([k], region)
@@ -595,6 +596,28 @@ def _heights(depth: np.ndarray, valid: np.ndarray, rays_by_axis: np.ndarray, pla
     heights = heights.reshape(depth.shape)
     np.copyto(heights, np.float32(np.nan), where=~valid)
     return heights
+
+
+def _footprint(box: Box, plane: Plane) -> Rectangle:
+    """The box's footprint in the plane's coordinates."""
+    to_plane = plane.basis()[:2].T
+    axis = box.X_WB[:3, 0] @ to_plane
+    return Rectangle(box.X_WB[:3, 3] @ to_plane, axis / np.linalg.norm(axis), box.dims[:2])
+
+
+def _flat_top(box: Box, region: _Region) -> bool:
+    """Whether the points of the box's clusters over its footprint show a flat top: those
+    near its top (ROOF_RISE_M) lie at its highest but for under a quarter of that rise
+    (a peaked top's slopes fall from its ridge to its eaves)."""
+    pixels = np.concatenate([region.groups[k] for k in box.clusters])
+    h = region.heights[pixels]
+    near_top = np.flatnonzero((h >= box.top - ROOF_RISE_M) & (h <= box.top + ROOF_RISE_M))
+    footprint = _footprint(box, region.plane)
+    inside = near_top[distance_to_rectangle(region.uv(pixels[near_top]), footprint) <= 0.0]
+    if len(inside) == 0:
+        return False
+    top = h[inside]
+    return float(np.quantile(top, 0.97) - np.median(top)) < ROOF_RISE_M / 4.0
 
 
 def _without_pieces(boxes: list[Box], join_gap: float) -> list[Box]:
