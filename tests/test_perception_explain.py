@@ -284,18 +284,46 @@ TWO_BASES_UNDER_A_TURNED_ONE = [
     _block("base", 0.691, 0.207, -83),
 ]
 
+# Dev seed 6151 crowded scene 53: a base on a base 7 mm off it towards the camera,
+# between a house and a base; the upper one's overhang hides the lower one's end but
+# for slivers too small to be clusters, and halfway down to the table the ray past the
+# upper one's near side meets that end a few mm above the table (as if it saw the
+# table): the upper base stood on nothing seen and was dropped, the lower one with it.
+BASE_ON_A_BASE_OFF_TOWARDS_THE_CAMERA = [
+    _block("cube", 0.653, -0.045, -40), _block("roof", 0.652, -0.053, -45, 0.05),
+    _block("base", 0.656, 0.026, 103), _block("base", 0.649, 0.033, 102, 0.04),
+    _block("base", 0.562, -0.004, 57), _block("roof", 0.972, -0.53, -54),
+    _block("base", 0.646, 0.104, -145), _block("roof", 0.7, 0.132, -54),
+]
 
 def blocks_on_blocks(names, ons):
     return {a for a in ons if a.args[1] in names}
 
 
+# Dev seed 6151 crowded scene 103: a base on A against a house, a cube touching both.
+# The base, explained alone, ran into the house's box: the house's cluster and the base's
+# were explained together; the cluster of the house and the cube, explained after them,
+# put its blocks in place of theirs, and the base was lost.
+BASE_AGAINST_A_HOUSE_AND_A_CUBE = [
+    _block("cube", 0.552, -0.245, 148), _block("roof", 0.558, -0.258, 152, 0.05),
+    _block("base", 0.636, -0.292, 55), _block("cube", 0.606, -0.179, -73),
+]
+
+
+@pytest.mark.parametrize("sensor_seed", [None, 5])
+def test_clusters_a_region_grows_into_are_explained_with_it(perception, sensor_seed):
+    names, ons = seen_as(perception, BASE_AGAINST_A_HOUSE_AND_A_CUBE, sensor_seed)
+    assert blocks_on_blocks(names, ons) == {on(names[1], names[0])}
+
+
 @pytest.mark.parametrize("blocks", [BESIDE_A_STACK, TWO_STACKS_TOUCHING, TWO_BASES_UNDER_A_CUBE,
                                     ROOF_BESIDE_A_CUBE_STACK, HOUSE_BETWEEN_STACKS,
                                     TURNED_UNLIKE_ITS_NEIGHBOURS, TURNED_UNLIKE_THE_PEELING,
-                                    TWO_BASES_UNDER_A_TURNED_ONE],
+                                    TWO_BASES_UNDER_A_TURNED_ONE,
+                                    BASE_ON_A_BASE_OFF_TOWARDS_THE_CAMERA],
                          ids=["beside-a-stack", "two-stacks", "two-bases", "roof-left-over",
                               "house-left-over", "turned-grid", "peeled-again",
-                              "peeled-again-as-left"])
+                              "peeled-again-as-left", "foot-set-back"])
 def test_the_bench_tables_once_seen_wrong_are_seen_block_by_block(perception, blocks):
     names, ons = seen_as(perception, blocks)
     expected = {on(names[k], names[j]) for k, (_, xy, bottom, _) in enumerate(blocks)
@@ -387,6 +415,29 @@ def test_a_block_something_stands_on_is_no_roof(perception):
     assert perception._typed(rim, p_WC)[0].type == "roof"  # alone, a roof by its size
     (covered,) = perception._typed(dataclasses.replace(rim, covered=True), p_WC)
     assert covered.type != "roof"
+
+
+@pytest.mark.parametrize("peaked", [False, True])
+def test_a_roof_sized_box_with_a_flat_top_is_explained_anew(perception, peaked):
+    """Dev seed 91 crowded scene 126: a CUBE half hidden behind a stack, seen 47 x 66 mm,
+    was a ROOF by its size alone; its top is flat (a roof's falls from its ridge to its
+    eaves), so no ROOF explains it: its cluster is explained anew."""
+    from iropro_drake.perception.geometry import Plane
+    from iropro_drake.perception.pipeline import _Region
+
+    X_WB = np.eye(4)
+    X_WB[:3, 3] = (0.9, -0.48, TABLE_Z + 0.025)
+    box = Box(X_WB=X_WB, dims=(0.047, 0.066, 0.05), bottom=0.0, top=0.05, clusters=frozenset([0]))
+    across, along = (g.ravel() for g in np.meshgrid(np.arange(-0.0235, 0.0235, 0.002),
+                                                    np.arange(-0.033, 0.033, 0.002)))
+    h = 0.05 - 0.02 * np.abs(across) / 0.0235 * peaked  # a roof: 2 cm from ridge to eaves
+    points = np.stack([X_WB[0, 3] + across, X_WB[1, 3] + along, TABLE_Z + h], axis=1)
+    plane = Plane(normal=np.array([0.0, 0.0, 1.0]), offset=-TABLE_Z)
+    region = _Region([np.arange(len(h))], lambda pixels: points[pixels] @ plane.basis()[:2].T,
+                     h, plane, lambda uv, height: np.zeros(len(uv), dtype=bool))
+    p_WC = np.array([0.19, 0.0, 1.5])
+    assert perception._typed(box, p_WC)[0].type == "roof"  # by its size alone
+    assert perception._explained(box, p_WC, region) == peaked
 
 
 def test_a_refused_region_is_one_object_with_the_reason(perception, monkeypatch):
