@@ -190,6 +190,21 @@ def test_a_block_over_a_support_hidden_but_its_foot_stands_on_it(perception, cas
     assert on(names[1], names[0]) in ons
 
 
+# Seed 3301 stacks scene 143 (the eighth session's measure; a dev seed since): a cube on
+# a base on a base, the upper base 13 mm off towards the camera. The lower base is hidden
+# and the cube cuts the upper base's end from the rest. The end's foot is hidden; past
+# the rest's near sides the camera sees the table: the rest, cube with it, was dropped
+# as standing on nothing, and the end was left as an OBJECT.
+A_STACK_CUT_IN_TWO_OVER_A_HIDDEN_BASE = [
+    _block("base", 0.711, 0.098, 35), _block("base", 0.698, 0.092, 38, 0.04),
+    _block("cube", 0.690, 0.099, 55, 0.08)]
+
+
+def test_the_pieces_of_a_block_cut_apart_stand_on_the_same(perception):
+    names, ons = seen_as(perception, A_STACK_CUT_IN_TWO_OVER_A_HIDDEN_BASE)
+    assert {on(names[1], names[0]), on(names[2], names[1])} <= ons
+
+
 # --- family 3: a crowded table ---------------------------------------------------------
 CROWD = [
     ("cube", (0.62, 0.35), 0.0, 0.2), ("roof", (0.62 + 0.054, 0.35 + 0.011), 0.0, 0.2),

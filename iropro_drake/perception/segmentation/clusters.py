@@ -131,12 +131,39 @@ def clusters(
     # The components too small to be objects (views of the sorted pixels: no copies).
     feet = [pixels[ends[k - 1]:ends[k]] for k in kept
             if ends[k] - ends[k - 1] < config.min_cluster_pixels]
-    return [
-        pixels for pixels in groups
-        if flat_heights[pixels].min() <= config.resting_max_m or edge[pixels].any()
+    standing = [
+        flat_heights[pixels].min() <= config.resting_max_m or edge[pixels].any()
         or (view is not None and _foot_hidden(uv(pixels), flat_heights[pixels], view))
         or _over_a_foot(pixels, feet, flat_heights, uv, config)
+        for pixels in groups
     ]
+    return [pixels for pixels, kept in zip(groups, _with_pieces(groups, standing, flat_heights,
+                                                                 uv, config), strict=True)
+            if kept]
+
+
+def _with_pieces(groups: list[np.ndarray], standing: list[bool], heights: np.ndarray,
+                 uv: PlaneCoordinates, config: SegmentationConfig) -> list[bool]:
+    """``standing``, and each group that stands on nothing seen whose lowest point is
+    that of a group standing (within ``join_height_m``), beside it (within
+    ``join_gap_m``): two pieces of one block that what stands on it cuts apart (a CUBE
+    on a BASE on a BASE set off under it, the lowest one hidden: the upper BASE's far
+    end seen apart from the rest) stand on the same."""
+    lows = [float(heights[pixels].min()) for pixels in groups]
+    out = list(standing)
+    for i, pixels in enumerate(groups):
+        if standing[i]:
+            continue
+        for j, other in enumerate(groups):
+            if not standing[j] or lows[j] <= config.resting_max_m \
+                    or abs(lows[i] - lows[j]) > config.join_height_m:
+                continue
+            footprint = min_area_rectangle(uv(other))
+            if footprint is not None and (
+                    distance_to_rectangle(uv(pixels), footprint).min() <= config.join_gap_m):
+                out[i] = True
+                break
+    return out
 
 
 def _next_to_tall(heights: np.ndarray, labels: np.ndarray, box: tuple[slice, slice],
