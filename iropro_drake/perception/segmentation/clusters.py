@@ -105,7 +105,8 @@ def clusters(
     pixel of ``at_edge`` (a block cut by the image's edge may have its foot out of view)
     or, by ``view``, the camera does not see through where their foot would be (a block
     behind a taller one, its top seen), or a component too small to keep lies under them
-    by the table (the foot of what they stand on: ``_over_a_foot``).
+    by the table (the foot of what they stand on: ``_over_a_foot``), or they are a piece
+    of a block kept, cut from it by what stands on it (``_with_pieces``).
     """
     # Labelled within the mask's bounding box alone (the same components, numbered
     # alike): labelling and finding them cost per pixel of the grid, most of it empty.
