@@ -121,16 +121,17 @@ def test_hull_candidates_keep_every_hull_vertex(seed):
 def test_numerics_give_numpys_figures(seed):
     """The partial-sort quantile and median and the histogram from bins are numpy's own
     figures, bit for bit, also with values on the bin edges (angles mod 90°, heights on
-    the cells' levels) and with weights."""
+    the cells' levels), with weights, and on float32 (the pixels' heights)."""
     rng = np.random.default_rng(seed)
     edges = np.linspace(0.0, np.pi / 2, 91)
     for n in (1, 2, 7, 1000, 4001):
         values = np.mod(rng.normal(0.0, 2.0, n), np.pi / 2)
         values[: n // 3] = edges[rng.integers(0, 91, n // 3)]
         weights = rng.random(n)
-        for q in (0.0, 0.5, 0.97, 0.98, 0.99, 1.0):
-            assert quantile(values, q) == float(np.quantile(values, q))
-        assert median(values) == float(np.median(values))
+        for array in (values, values.astype(np.float32)):
+            for q in (0.0, 0.5, 0.97, 0.98, 0.99, 1.0):
+                assert quantile(array, q) == float(np.quantile(array, q))
+            assert median(array) == float(np.median(array))
         bins = histogram_bins(values, edges)
         assert np.array_equal(histogram(bins, 90), np.histogram(values, bins=edges)[0])
         assert np.array_equal(histogram(bins, 90, weights=weights),

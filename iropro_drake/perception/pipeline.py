@@ -49,6 +49,7 @@ from iropro_drake.perception.segmentation import (
     with_levels,
     without_overlapped,
 )
+from iropro_drake.perception.segmentation.numerics import median, quantile
 from iropro_drake.vocabulary import OBJECT_TYPE
 from iropro_drake.world import Landmark, WorldState
 
@@ -620,7 +621,7 @@ def _flat_top(box: Box, region: _Region) -> bool:
     if len(inside) == 0:
         return False
     top = h[inside]
-    return float(np.quantile(top, 0.97) - np.median(top)) < ROOF_RISE_M / 4.0
+    return quantile(top, 0.97) - median(top) < ROOF_RISE_M / 4.0
 
 
 def _without_pieces(boxes: list[Box], join_gap: float) -> list[Box]:

@@ -124,42 +124,45 @@ def clusters(
     rows, cols = np.divmod(in_box[order], labels.shape[1])
     pixels = (rows + box[0].start) * mask.shape[1] + cols + box[1].start
     ends = np.cumsum(np.bincount(owners, minlength=count + 1)).tolist()
-    kept = [k for k in range(1, count + 1) if k not in next_to_tall]
-    parts = [pixels[ends[k - 1]:ends[k]] for k in kept
+    labelled = [k for k in range(1, count + 1) if k not in next_to_tall]
+    parts = [pixels[ends[k - 1]:ends[k]] for k in labelled
              if ends[k] - ends[k - 1] >= config.min_cluster_pixels]
     groups = _join_supported(parts, flat_heights, uv, config)
     edge = np.zeros(flat_heights.shape, dtype=bool) if at_edge is None else at_edge.ravel()
     # The components too small to be objects (views of the sorted pixels: no copies).
-    feet = [pixels[ends[k - 1]:ends[k]] for k in kept
+    feet = [pixels[ends[k - 1]:ends[k]] for k in labelled
             if ends[k] - ends[k - 1] < config.min_cluster_pixels]
+    lows = [flat_heights[pixels].min() for pixels in groups]
+    # Each raised group's footprint, worked out once for the tests of what it stands on.
+    footprints = [min_area_rectangle(uv(pixels)) if low > config.resting_max_m else None
+                  for pixels, low in zip(groups, lows, strict=True)]
     standing = [
-        flat_heights[pixels].min() <= config.resting_max_m or edge[pixels].any()
-        or (view is not None and _foot_hidden(uv(pixels), flat_heights[pixels], view))
-        or _over_a_foot(pixels, feet, flat_heights, uv, config)
-        for pixels in groups
+        low <= config.resting_max_m or edge[pixels].any()
+        or (view is not None and _foot_hidden(footprint, low, view))
+        or _over_a_foot(footprint, low, feet, flat_heights, uv, config)
+        for pixels, low, footprint in zip(groups, lows, footprints, strict=True)
     ]
-    return [pixels for pixels, kept in zip(groups, _with_pieces(groups, standing, flat_heights,
-                                                                 uv, config), strict=True)
-            if kept]
+    kept = _with_pieces(groups, standing, lows, footprints, uv, config)
+    return [pixels for pixels, keep in zip(groups, kept, strict=True) if keep]
 
 
-def _with_pieces(groups: list[np.ndarray], standing: list[bool], heights: np.ndarray,
-                 uv: PlaneCoordinates, config: SegmentationConfig) -> list[bool]:
+def _with_pieces(groups: list[np.ndarray], standing: list[bool], lows: list[float],
+                 footprints: list[Rectangle | None], uv: PlaneCoordinates,
+                 config: SegmentationConfig) -> list[bool]:
     """``standing``, and each group that stands on nothing seen whose lowest point is
     that of a group standing (within ``join_height_m``), beside it (within
     ``join_gap_m``): two pieces of one block that what stands on it cuts apart (a CUBE
     on a BASE on a BASE set off under it, the lowest one hidden: the upper BASE's far
-    end seen apart from the rest) stand on the same."""
-    lows = [float(heights[pixels].min()) for pixels in groups]
+    end seen apart from the rest) stand on the same. ``lows``: each group's lowest
+    point; ``footprints``: each raised group's."""
     out = list(standing)
     for i, pixels in enumerate(groups):
         if standing[i]:
             continue
-        for j, other in enumerate(groups):
+        for j, footprint in enumerate(footprints):
             if not standing[j] or lows[j] <= config.resting_max_m \
-                    or abs(lows[i] - lows[j]) > config.join_height_m:
+                    or abs(float(lows[i]) - float(lows[j])) > config.join_height_m:
                 continue
-            footprint = min_area_rectangle(uv(other))
             if footprint is not None and (
                     distance_to_rectangle(uv(pixels), footprint).min() <= config.join_gap_m):
                 out[i] = True
@@ -192,42 +195,37 @@ def _bounding_box(mask: np.ndarray) -> tuple[slice, slice] | None:
     return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
 
 
-def _foot_hidden(uv: np.ndarray, heights: np.ndarray, view: CameraView) -> bool:
+def _foot_hidden(footprint: Rectangle | None, lowest: float, view: CameraView) -> bool:
     """Whether the camera sees the table through hardly any point along the near sides
-    of what these points are the top of, below the lowest point seen: something is
+    of a group's footprint, below its lowest point seen: something is
     there, out of sight (the far sides are hidden by the top itself either way), or the
     side of what it stands on, set back a little (a CUBE on a CUBE 6 mm off it, away
     from the camera, whose lower part a house before it hides; a BASE on a BASE 7 mm
     off it towards the camera, the lower one's end seen in slivers too small to be
     clusters). Tested just under the lowest point (FOOT_BELOW_M)."""
-    footprint = min_area_rectangle(uv)
     if footprint is None:
         return False
     sides = _along_sides(footprint, FOOT_STEP_M)
     near = sides[(sides - footprint.centre) @ (view.foot - footprint.centre) > 0.0]
     if len(near) == 0:
         return False
-    low = np.full(len(near), heights.min() - FOOT_BELOW_M)
+    low = np.full(len(near), lowest - FOOT_BELOW_M)
     return bool(view.sees_table(near, low).mean() <= FOOT_OPEN_SHARE)
 
 
-def _over_a_foot(pixels: np.ndarray, feet: list[np.ndarray], heights: np.ndarray,
-                 uv: PlaneCoordinates, config: SegmentationConfig) -> bool:
-    """Whether a component too small to be an object, reaching the table, lies under
-    these pixels' footprint and at most ``overhang_gap_m`` below their lowest: the foot
+def _over_a_foot(footprint: Rectangle | None, lowest: float, feet: list[np.ndarray],
+                 heights: np.ndarray, uv: PlaneCoordinates, config: SegmentationConfig) -> bool:
+    """Whether a component too small to be an object, reaching the table, lies under a
+    group's footprint and at most ``overhang_gap_m`` below its lowest point: the foot
     of what they stand on, seen under their overhang (a CUBE 14 mm off the one under
     it, towards the camera, hides all of that one but a strip of its side by the table,
     cut from it at the depth jump)."""
-    lowest = heights[pixels].min()
-    footprint = None
+    if footprint is None:
+        return False
     for foot in feet:
         low, high = heights[foot].min(), heights[foot].max()
         if low > config.resting_max_m or not 0.0 < lowest - high <= config.overhang_gap_m:
             continue
-        if footprint is None:
-            footprint = min_area_rectangle(uv(pixels))
-            if footprint is None:
-                return False
         if distance_to_rectangle(uv(foot), footprint).max() <= 0.0:
             return True
     return False
